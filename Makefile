@@ -1,0 +1,67 @@
+# granfluct: every step of the workflow goes through this Makefile.
+#   make setup   venv from PyPI (pinned), the LAMMPS plugin, the granfluct command
+#   make demo    short homogeneous-gas study: figures and summary in results/demo
+#   make test    fast test suite (real LAMMPS on small systems)
+#   make bench   benchmarks (bench/), results in bench/results
+PYTHON  ?= python3
+VENV    := .venv
+PY      := $(VENV)/bin/python
+BUILD   := build
+PLUGIN  := $(BUILD)/granfluctplugin.so
+STAMP   := $(VENV)/.granfluct-installed
+# the wheel's package directory (lmp, liblammps.so.0, include/lammps); found without importing it
+LMPDIR   = $(shell $(PY) -c 'import importlib.util as u, os; print(os.path.dirname(u.find_spec("lammps").origin))')
+GRANFLUCT_VERSION := $(shell sed -n 's/^version *= *"\(.*\)"/\1/p' pyproject.toml)
+CXXFLAGS ?= -O3
+PLUGIN_SRC := $(wildcard src_fix/*.cpp)
+PLUGIN_HDR := $(wildcard src_fix/*.h)
+export LD_LIBRARY_PATH := $(abspath $(VENV)/lib):$(LD_LIBRARY_PATH)
+export LAMMPS_PLUGIN_PATH := $(abspath $(BUILD))
+export OMP_NUM_THREADS ?= 1
+
+.PHONY: setup plugin demo test test-cpp bench clean distclean
+
+setup: $(STAMP) $(PLUGIN)
+
+$(STAMP): requirements.lock pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install -q --disable-pip-version-check -r requirements.lock
+	$(VENV)/bin/pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $@
+
+plugin: $(PLUGIN)
+
+# The wheel's LAMMPSConfig.cmake is not relocatable: build by hand against its
+# headers and liblammps.so.0 (see DEVELOPERS.md).
+$(PLUGIN): $(PLUGIN_SRC) $(PLUGIN_HDR) $(STAMP)
+	@mkdir -p $(BUILD)
+	$(eval LMPDIR_ := $(LMPDIR))
+	$(eval LMPVER := $(shell LD_LIBRARY_PATH=$(abspath $(VENV)/lib) $(LMPDIR_)/lmp -h | sed -n 's/.*Simulator - \([0-9]* [A-Za-z]* [0-9]*\).*/\1/p'))
+	@test -n "$(LMPVER)" || { echo "cannot read the LAMMPS version from $(LMPDIR_)/lmp -h"; exit 1; }
+	$(VENV)/bin/mpicxx -std=c++17 $(CXXFLAGS) -fPIC -shared -DLAMMPS_SMALLBIG \
+	  -DGRANFLUCT_LAMMPS_VERSION='"$(LMPVER)"' -DGRANFLUCT_VERSION='"$(GRANFLUCT_VERSION)"' \
+	  -I$(LMPDIR_)/include/lammps -I$(VENV)/include -Isrc_fix \
+	  $(PLUGIN_SRC) -o $@.tmp $(LMPDIR_)/liblammps.so.0 -Wl,-rpath,'$$ORIGIN'
+	mv $@.tmp $@
+
+test-cpp: $(BUILD)/test_random
+	$(BUILD)/test_random
+
+$(BUILD)/test_random: tests/cpp/test_random.cpp src_fix/granfluct_random.h
+	@mkdir -p $(BUILD)
+	g++ -std=c++17 -O2 -Isrc_fix $< -o $@
+
+test: setup test-cpp
+	$(VENV)/bin/pytest -q tests
+
+demo: setup
+	$(VENV)/bin/granfluct demo --out results/demo
+
+bench: setup
+	$(PY) bench/run_benchmarks.py --out bench/results
+
+clean:
+	rm -rf $(BUILD)
+
+distclean: clean
+	rm -rf $(VENV)

@@ -1,0 +1,106 @@
+"""Analysis of one homogeneously driven gas: its energy time series -> summary.
+
+The LAMMPS inputs (lammps_inputs/dsmc_homogeneous.in, md_homogeneous.in) write a
+``fix ave/time`` file whose first four columns are
+
+    step, E (centre-of-mass-frame kinetic energy), sum |c|^2, sum |c|^4
+
+followed by method-specific columns (injected energy, ...).  Runs resumed from a
+restart file append to it; :func:`load_series` keeps one consistent trajectory.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from . import estimators, theory
+
+DSMC_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "dissipated", "collisions")
+MD_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "E_x", "E_y")
+
+
+def load_series(path: Path) -> np.ndarray:
+    """Read a time-series file; after a resume, rows superseded by the continuation are dropped.
+
+    A resumed run restarts at the step of its restart file, which is not later
+    than the last row already written: the earlier rows with step >= the first
+    step of the continuation are removed, so the steps increase strictly.
+    """
+    data = np.loadtxt(path, comments="#", ndmin=2)
+    if data.size == 0:
+        raise ValueError(f"time series {path} is empty")
+    step = data[:, 0]
+    keep = np.ones(len(step), dtype=bool)
+    # walk backwards: a row is kept only if its step is below every later kept step
+    lowest = np.inf
+    for i in range(len(step) - 1, -1, -1):
+        if step[i] < lowest:
+            lowest = step[i]
+        else:
+            keep[i] = False
+    return data[keep]
+
+
+def theory_values(run) -> dict:
+    """Theory for the run's parameters (paper eqs. sigmauncorr, eq:sigmaegauss, temperatures)."""
+    out = {
+        "a2": float(theory.a2_stochastic(run.alpha, run.d) if run.thermostat == "stochastic"
+                    else theory.a2_gaussian(run.alpha, run.d)),
+        "sigma_E2_uncorrelated": float(theory.sigma2_uncorrelated(run.alpha, run.d,
+                                                                  thermostat=run.thermostat)),
+    }
+    if run.thermostat == "gaussian":
+        out["a2_printed"] = float(theory.a2_gaussian(run.alpha, run.d, variant="printed"))
+        out["sigma_E2_brey"] = float(theory.sigma2_brey(run.alpha, run.d))
+        out["sigma_E2_brey_printed"] = float(theory.sigma2_brey(run.alpha, run.d, variant="printed"))
+    return out
+
+
+def summarize_series(data: np.ndarray, run, derived: dict) -> dict:
+    """Statistics of the production part of a series, with autocorrelation-aware errors.
+
+    Parameters
+    ----------
+    data : array (n_rows, >= 4): step, E, sum|c|^2, sum|c|^4, ...
+    run : workflow.schema.HomogeneousRun
+    derived : dict from workflow.runner.lammps_variables (dt, sample_dt, equilibrate_steps, ...)
+    """
+    step = data[:, 0]
+    prod = step >= step[0] + derived["equilibrate_steps"]
+    if prod.sum() < 200:
+        raise ValueError(f"only {int(prod.sum())} samples after equilibration "
+                         f"({derived['equilibrate_steps']} steps); need >= 200: "
+                         "raise collisions_per_particle or lower sample_every")
+    E, m2, m4 = data[prod, 1], data[prod, 2], data[prod, 3]
+    stats = estimators.energy_statistics(E, run.N, run.d, dof=run.dof, dt=derived["sample_dt"])
+    a2 = estimators.a2_from_moments(m2, m4, run.N, run.d)
+    out = {k: stats[k] for k in ("sigma_E2", "sigma_E2_err", "N_f", "N_f_err", "T_E", "T_E_err",
+                                 "mean_E", "mean_E_err", "var_E", "var_E_err", "T_g", "T_g_err",
+                                 "skewness", "skewness_err", "excess_kurtosis",
+                                 "excess_kurtosis_err", "tau_int", "tau_int_err", "tau_int_time",
+                                 "tau_reliable", "n_samples", "n_eff", "block_len", "dof")}
+    out["a2"], out["a2_err"] = a2.a2, a2.a2_err
+    out["tau_int_collisions"] = stats["tau_int_time"] * derived["collision_frequency"]
+    out["units"] = {"mean_E": "energy (m = sigma = k_B = 1)", "T_g": "energy", "T_E": "energy",
+                    "tau_int": "samples", "tau_int_time": "time",
+                    "tau_int_collisions": "collisions per particle (at the expected T)",
+                    "sigma_E2": "dimensionless", "N_f": "dimensionless", "a2": "dimensionless"}
+    return out
+
+
+def summarize_run(out: Path, run, derived: dict) -> dict:
+    """Summary of a finished run directory (series.dat), with theory beside measurement."""
+    data = load_series(Path(out) / "series.dat")
+    summary = {"params": run.as_dict(), "derived": derived}
+    summary.update(summarize_series(data, run, derived))
+    if run.method == "dsmc":
+        last = dict(zip(DSMC_COLUMNS, data[-1]))
+        summary["collisions"] = int(last["collisions"])
+        summary["energy_injected"] = float(last["injected"])
+        summary["energy_dissipated"] = float(last["dissipated"])
+    else:
+        summary["energy_injected"] = float(data[-1, MD_COLUMNS.index("injected")])
+    summary["theory"] = theory_values(run)
+    summary["T_expected"] = derived["T_expected"]
+    return summary

@@ -1,0 +1,50 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   granfluct LAMMPS plugin
+
+   compute ID group-ID peculiar/moments keyword value
+
+     keyword = frame
+       frame value = com | lab
+         com = velocities relative to the group's centre-of-mass velocity V
+               (default; the homogeneous gases conserve momentum)
+         lab = velocities as they are (walls: momentum is not conserved)
+
+   Global vector of 9 sums over the group's atoms of the velocity
+   c = v - V (frame com) or c = v (frame lab):
+     1 = E   = sum m |c|^2 / 2     kinetic energy (energy units)
+     2 = E_x = sum m c_x^2 / 2, 3 = E_y, 4 = E_z
+     5 = sum |c|^2, 6 = sum |c|^4  (for a2 = d/(d+2) N sum|c|^4/(sum|c|^2)^2 - 1)
+     7 = sum c_x^4, 8 = sum c_y^4, 9 = sum c_z^4  (per-component kurtosis)
+   Moments 5-9 carry no mass (velocity units).  One pass over the atoms and
+   one MPI reduction, so a time series can be sampled often at O(N) cost.
+------------------------------------------------------------------------- */
+
+#ifdef COMPUTE_CLASS
+// clang-format off
+ComputeStyle(peculiar/moments,ComputePeculiarMoments);
+// clang-format on
+#else
+
+#ifndef GRANFLUCT_COMPUTE_PECULIAR_MOMENTS_H
+#define GRANFLUCT_COMPUTE_PECULIAR_MOMENTS_H
+
+#include "compute.h"
+
+namespace LAMMPS_NS {
+
+class ComputePeculiarMoments : public Compute {
+ public:
+  static constexpr int NMOMENTS = 9;
+  ComputePeculiarMoments(class LAMMPS *, int, char **);
+  ~ComputePeculiarMoments() override;
+  void init() override {}
+  void compute_vector() override;
+
+ private:
+  int com;    // 1 = subtract the centre-of-mass velocity
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif

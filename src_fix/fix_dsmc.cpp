@@ -1,0 +1,418 @@
+/* ----------------------------------------------------------------------
+   granfluct LAMMPS plugin: fix dsmc (doc in the header)
+------------------------------------------------------------------------- */
+
+#include "fix_dsmc.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "group.h"
+#include "update.h"
+#include "utils.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <mpi.h>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+static constexpr int NRESTART = 10;
+
+/* ---------------------------------------------------------------------- */
+
+FixDSMC::FixDSMC(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), alpha(-1.0), sigma(1.0), density(-1.0), xi2(0.0), gamma(0.0),
+    wmax_factor(-1.0), thermostat(NONE), rng(1), step_time(0.0), growth(1.0), mass_atom(1.0),
+    wmax_last(0.0)
+{
+  const char *usage = "fix ID group dsmc alpha A density n seed S [diameter sigma] "
+                      "[thermostat none|stochastic xi2|gaussian gamma] [wmax_factor f]";
+  int seed = 0;
+  int iarg = 3;
+  auto need = [&](int nvalues) {
+    if (iarg + nvalues >= narg)
+      error->all(FLERR, "Fix dsmc: keyword {} needs {} value(s); usage: {}", arg[iarg], nvalues,
+                 usage);
+  };
+  while (iarg < narg) {
+    if (strcmp(arg[iarg], "alpha") == 0) {
+      need(1);
+      alpha = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(alpha > 0.0 && alpha <= 1.0))
+        error->all(FLERR, "Fix dsmc: alpha = {} is invalid, valid range is 0 < alpha <= 1",
+                   arg[iarg + 1]);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "density") == 0) {
+      need(1);
+      density = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(density > 0.0))
+        error->all(FLERR, "Fix dsmc: density = {} is invalid, valid range is density > 0",
+                   arg[iarg + 1]);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "seed") == 0) {
+      need(1);
+      seed = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (seed <= 0)
+        error->all(FLERR, "Fix dsmc: seed = {} is invalid, valid range is seed > 0", seed);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "diameter") == 0) {
+      need(1);
+      sigma = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(sigma > 0.0))
+        error->all(FLERR, "Fix dsmc: diameter = {} is invalid, valid range is diameter > 0",
+                   arg[iarg + 1]);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "wmax_factor") == 0) {
+      need(1);
+      wmax_factor = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(wmax_factor >= 1.0))
+        error->all(FLERR, "Fix dsmc: wmax_factor = {} is invalid, valid range is wmax_factor >= 1",
+                   arg[iarg + 1]);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "thermostat") == 0) {
+      need(1);
+      const std::string kind = arg[iarg + 1];
+      if (kind == "none") {
+        thermostat = NONE;
+        iarg += 2;
+      } else if (kind == "stochastic") {
+        iarg += 1;
+        need(1);
+        thermostat = STOCHASTIC;
+        xi2 = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+        if (!(xi2 >= 0.0))
+          error->all(FLERR, "Fix dsmc: thermostat stochastic xi2 = {} is invalid, valid range is "
+                            "xi2 >= 0", arg[iarg + 1]);
+        iarg += 2;
+      } else if (kind == "gaussian") {
+        iarg += 1;
+        need(1);
+        thermostat = GAUSSIAN;
+        gamma = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+        if (!(gamma > 0.0))
+          error->all(FLERR, "Fix dsmc: thermostat gaussian gamma = {} is invalid, valid range is "
+                            "gamma > 0", arg[iarg + 1]);
+        iarg += 2;
+      } else
+        error->all(FLERR, "Fix dsmc: thermostat '{}' is unknown (valid: none, stochastic, gaussian)",
+                   kind);
+    } else
+      error->all(FLERR, "Fix dsmc: unknown keyword '{}'; usage: {}", arg[iarg], usage);
+  }
+  if (alpha < 0.0) error->all(FLERR, "Fix dsmc: missing required keyword alpha; usage: {}", usage);
+  if (density < 0.0)
+    error->all(FLERR, "Fix dsmc: missing required keyword density; usage: {}", usage);
+  if (seed <= 0) error->all(FLERR, "Fix dsmc: missing required keyword seed; usage: {}", usage);
+  if (wmax_factor < 0.0) wmax_factor = (thermostat == STOCHASTIC) ? 1.1 : 1.0;
+
+  rng.reseed((uint64_t) seed);
+
+  scalar_flag = 1;
+  extscalar = 1;
+  vector_flag = 1;
+  size_vector = 5;
+  extvector = -1;
+  extlist = new int[5]{1, 1, 1, 1, 0};
+  global_freq = 1;
+  restart_global = 1;
+  nevery = 1;
+  dynamic_group_allow = 0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixDSMC::setmask()
+{
+  return END_OF_STEP;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDSMC::init()
+{
+  if (comm->nprocs > 1)
+    error->all(FLERR, "Fix dsmc runs on one MPI rank, found {} ranks: run independent systems "
+                      "in parallel (granfluct sweep) instead", comm->nprocs);
+  const bigint count = group->count(igroup);
+  if (count < 2) error->all(FLERR, "Fix dsmc needs at least 2 atoms in group, found {}", count);
+
+  // all atoms of the group must have the same mass
+  const double *rmass = atom->rmass;
+  const double *mass = atom->mass;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  double mmin = 1e300, mmax = -1e300;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double m = rmass ? rmass[i] : mass[type[i]];
+    mmin = std::min(mmin, m);
+    mmax = std::max(mmax, m);
+  }
+  if (mmax > mmin * (1.0 + 1e-12))
+    error->all(FLERR, "Fix dsmc needs equal masses in the group, found {} to {}", mmin, mmax);
+  mass_atom = mmin;
+  reset_dt();
+}
+
+void FixDSMC::reset_dt()
+{
+  const double dt = update->dt;
+  if (thermostat == GAUSSIAN) {
+    growth = std::exp(gamma * dt);
+    step_time = std::expm1(gamma * dt) / gamma;    // internal time of one step
+  } else {
+    growth = 1.0;
+    step_time = dt;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   advance the velocities of one cell of n atoms (packed in vel, peculiar,
+   zero mean) by one step; pair_rate = beta_d sigma^(d-1)/V_cell is the
+   collision rate of a pair per unit relative speed
+------------------------------------------------------------------------- */
+
+template <int DIM, int THERMO> void FixDSMC::collide_cell(int n, double pair_rate, Tally &tally)
+{
+  double *const v = vel.data();
+  double *const tl = tlast.data();
+  const double half1pa = 0.5 * (1.0 + alpha);
+  const double loss = 0.25 * (1.0 - alpha * alpha);
+  const double tend = step_time;
+  const double npairs_rate = 0.5 * n * (n - 1) * pair_rate;
+
+  double vmax2 = 0.0, eu = 0.0;
+  for (int i = 0; i < n; i++) {
+    double s2 = 0.0;
+    for (int a = 0; a < DIM; a++) s2 += v[DIM * i + a] * v[DIM * i + a];
+    vmax2 = std::max(vmax2, s2);
+    eu += 0.5 * s2;
+  }
+  // majorant of |v_ij|; for the stochastic thermostat never below the
+  // typical kick of one step, so that a gas at rest starts colliding
+  double vfloor2 = 0.0;
+  if (THERMO == STOCHASTIC) vfloor2 = xi2 * tend;
+  double wmax = 2.0 * wmax_factor * std::sqrt(std::max(vmax2, vfloor2));
+  double rate = npairs_rate * wmax;
+  auto raise_bound = [&](double s2) {
+    if (s2 > vmax2) {
+      vmax2 = s2;
+      wmax = 2.0 * wmax_factor * std::sqrt(std::max(vmax2, vfloor2));
+      rate = npairs_rate * wmax;
+    }
+  };
+  // stochastic: apply the pending Wiener increment of atom i up to time t
+  auto kick = [&](int i, double t) {
+    const double h = t - tl[i];
+    if (h <= 0.0) return;
+    const double amp = std::sqrt(xi2 * h);
+    double *vi = v + DIM * i;
+    double e = 0.0, s2 = 0.0;
+    for (int a = 0; a < DIM; a++) {
+      const double dv = amp * rng.normal();
+      e += dv * (2.0 * vi[a] + dv);
+      vi[a] += dv;
+      s2 += vi[a] * vi[a];
+    }
+    tally.injected += 0.5 * e;
+    tl[i] = t;
+    raise_bound(s2);
+  };
+
+  double t = 0.0, s2_prev = 1.0;
+  while (rate > 0.0) {
+    t += rng.exponential() / rate;
+    if (t >= tend) break;
+    tally.ncand += 1.0;
+
+    const uint64_t r = rng.next();
+    const int i = (int) (((r >> 32) * (uint64_t) n) >> 32);
+    int j = (int) (((r & 0xffffffffULL) * (uint64_t) (n - 1)) >> 32);
+    j += (j >= i);
+    if (THERMO == STOCHASTIC) {
+      kick(i, t);
+      kick(j, t);
+    }
+    double *vi = v + DIM * i;
+    double *vj = v + DIM * j;
+    double g[DIM], g2 = 0.0;
+    for (int a = 0; a < DIM; a++) {
+      g[a] = vi[a] - vj[a];
+      g2 += g[a] * g[a];
+    }
+    const double w = rng.uniform() * wmax;
+    if (g2 > wmax * wmax) {
+      tally.nviol += 1.0;    // majorant violated: accept, the rate bound grows below
+    } else if (w * w >= g2)
+      continue;
+
+    // post-collisional velocities, eq. (coll): dv = (1+alpha)/2 (g.s) s,
+    // s drawn with density proportional to (g.s) on the hemisphere g.s > 0
+    double dv[DIM], gs2;
+    if (DIM == 2) {
+      const double sn = 2.0 * rng.uniform() - 1.0;    // sin of the angle (g, s): uniform
+      const double c2 = 1.0 - sn * sn;
+      const double cs = std::sqrt(c2) * sn;
+      dv[0] = half1pa * (c2 * g[0] - cs * g[1]);
+      dv[1] = half1pa * (c2 * g[1] + cs * g[0]);
+      gs2 = c2 * g2;
+    } else {
+      // s = (g_hat + u)/|g_hat + u| with u uniform on the sphere has the cosine
+      // law, and then (g.s) s = (g + |g| u)/2 and (g.s)^2 = (g^2 + |g| g.u)/2
+      double a, b, q;
+      do {
+        a = 2.0 * rng.uniform() - 1.0;
+        b = 2.0 * rng.uniform() - 1.0;
+        q = a * a + b * b;
+      } while (q >= 1.0);
+      const double f = 2.0 * std::sqrt(1.0 - q);
+      const double u[3] = {a * f, b * f, 1.0 - 2.0 * q};
+      const double gn = std::sqrt(g2);
+      double gu = 0.0;
+      for (int k = 0; k < DIM; k++) {
+        dv[k] = 0.5 * half1pa * (g[k] + gn * u[k]);
+        gu += g[k] * u[k];
+      }
+      gs2 = 0.5 * (g2 + gn * gu);
+    }
+    double si2 = 0.0, sj2 = 0.0;
+    for (int a = 0; a < DIM; a++) {
+      vi[a] -= dv[a];
+      vj[a] += dv[a];
+      si2 += vi[a] * vi[a];
+      sj2 += vj[a] * vj[a];
+    }
+    const double dl = loss * gs2;
+    if (THERMO == GAUSSIAN) {
+      const double s = 1.0 + gamma * t;    // velocity scale at internal time t
+      tally.injected += eu * (s * s - s2_prev);
+      s2_prev = s * s;
+      tally.dissipated += s * s * dl;
+      eu -= dl;
+    } else
+      tally.dissipated += dl;
+    tally.ncoll += 1.0;
+    raise_bound(std::max(si2, sj2));
+  }
+
+  if (THERMO == GAUSSIAN) {
+    tally.injected += eu * (growth * growth - s2_prev);
+    for (int k = 0; k < DIM * n; k++) v[k] *= growth;
+  } else if (THERMO == STOCHASTIC) {
+    for (int i = 0; i < n; i++) kick(i, tend);
+    double mean[DIM] = {0.0}, m2 = 0.0;
+    for (int i = 0; i < n; i++)
+      for (int a = 0; a < DIM; a++) mean[a] += v[DIM * i + a];
+    for (int a = 0; a < DIM; a++) {
+      mean[a] /= n;
+      m2 += mean[a] * mean[a];
+    }
+    for (int i = 0; i < n; i++)
+      for (int a = 0; a < DIM; a++) v[DIM * i + a] -= mean[a];
+    tally.injected -= 0.5 * n * m2;    // energy of the centre of mass is not the gas's
+  }
+  wmax_last = (THERMO == GAUSSIAN) ? growth * wmax : wmax;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDSMC::end_of_step()
+{
+  double **v_atom = atom->v;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const int dim = domain->dimension;
+
+  index.clear();
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit) index.push_back(i);
+  const int n = (int) index.size();
+  vel.resize((size_t) dim * n);
+  if (thermostat == STOCHASTIC) tlast.assign(n, 0.0);
+
+  double vcm[3] = {0.0, 0.0, 0.0};
+  for (int k = 0; k < n; k++)
+    for (int a = 0; a < dim; a++) vcm[a] += v_atom[index[k]][a];
+  for (int a = 0; a < dim; a++) vcm[a] /= n;
+  for (int k = 0; k < n; k++)
+    for (int a = 0; a < dim; a++) vel[dim * k + a] = v_atom[index[k]][a] - vcm[a];
+
+  // per pair and unit relative speed: beta_d sigma^(d-1) / V, V = n/density
+  const double beta = (dim == 2) ? 2.0 : M_PI;
+  const double pair_rate = beta * std::pow(sigma, dim - 1) * density / n;
+
+  Tally tally;
+  if (dim == 2) {
+    if (thermostat == NONE) collide_cell<2, NONE>(n, pair_rate, tally);
+    else if (thermostat == STOCHASTIC) collide_cell<2, STOCHASTIC>(n, pair_rate, tally);
+    else collide_cell<2, GAUSSIAN>(n, pair_rate, tally);
+  } else {
+    if (thermostat == NONE) collide_cell<3, NONE>(n, pair_rate, tally);
+    else if (thermostat == STOCHASTIC) collide_cell<3, STOCHASTIC>(n, pair_rate, tally);
+    else collide_cell<3, GAUSSIAN>(n, pair_rate, tally);
+  }
+
+  for (int k = 0; k < n; k++)
+    for (int a = 0; a < dim; a++) v_atom[index[k]][a] = vcm[a] + vel[dim * k + a];
+
+  total.injected += mass_atom * tally.injected;
+  total.dissipated += mass_atom * tally.dissipated;
+  total.ncoll += tally.ncoll;
+  total.ncand += tally.ncand;
+  total.nviol += tally.nviol;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixDSMC::compute_scalar()
+{
+  return total.injected;
+}
+
+double FixDSMC::compute_vector(int n)
+{
+  switch (n) {
+    case 0: return total.dissipated;
+    case 1: return total.ncoll;
+    case 2: return total.ncand;
+    case 3: return total.nviol;
+    case 4: return wmax_last;
+    default: return 0.0;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDSMC::write_restart(FILE *fp)
+{
+  double list[NRESTART];
+  list[0] = total.injected;
+  list[1] = total.dissipated;
+  list[2] = total.ncoll;
+  list[3] = total.ncand;
+  list[4] = total.nviol;
+  list[5] = wmax_last;
+  memcpy(&list[6], rng.s, sizeof(rng.s));
+  if (comm->me == 0) {
+    int size = sizeof(list);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(list, sizeof(list), 1, fp);
+  }
+}
+
+void FixDSMC::restart(char *buf)
+{
+  double list[NRESTART];
+  memcpy(list, buf, sizeof(list));
+  total.injected = list[0];
+  total.dissipated = list[1];
+  total.ncoll = list[2];
+  total.ncand = list[3];
+  total.nviol = list[4];
+  wmax_last = list[5];
+  memcpy(rng.s, &list[6], sizeof(rng.s));
+}

@@ -1,0 +1,54 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   granfluct LAMMPS plugin
+
+   fix ID group-ID thermostat/gaussian gamma
+
+     gamma = anti-drag rate (1/time), > 0
+
+   "Gaussian" (anti-drag) thermostat of Visco et al. (2006), sec. III B,
+   eq. (eqmotgauss), acting on peculiar velocities (NOTES.md):
+     dv_i/dt = F_i/m + gamma (v_i - V),   V = group centre-of-mass velocity.
+   At the end of every step the thermostat part is integrated exactly,
+     v_i <- V + (v_i - V) exp(gamma dt),
+   so the group momentum is unchanged and the peculiar kinetic energy of a
+   collisionless gas grows as exp(2 gamma t).
+
+   Output: global scalar = cumulative kinetic energy injected (energy
+   units, extensive), saved in restart files.
+------------------------------------------------------------------------- */
+
+#ifdef FIX_CLASS
+// clang-format off
+FixStyle(thermostat/gaussian,FixThermostatGaussian);
+// clang-format on
+#else
+
+#ifndef GRANFLUCT_FIX_THERMOSTAT_GAUSSIAN_H
+#define GRANFLUCT_FIX_THERMOSTAT_GAUSSIAN_H
+
+#include "fix.h"
+
+namespace LAMMPS_NS {
+
+class FixThermostatGaussian : public Fix {
+ public:
+  FixThermostatGaussian(class LAMMPS *, int, char **);
+  int setmask() override;
+  void init() override;
+  void reset_dt() override;
+  void end_of_step() override;
+  double compute_scalar() override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+
+ private:
+  double gamma;        // anti-drag rate
+  double growth;       // exp(gamma dt), set in init()/reset_dt()
+  double e_local;      // energy injected by this rank since the run began
+  double e_restart;    // energy injected before the restart (rank 0 only)
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif

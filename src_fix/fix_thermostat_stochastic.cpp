@@ -1,0 +1,175 @@
+/* ----------------------------------------------------------------------
+   granfluct LAMMPS plugin: fix thermostat/stochastic (doc in the header)
+------------------------------------------------------------------------- */
+
+#include "fix_thermostat_stochastic.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "update.h"
+#include "utils.h"
+
+#include "granfluct_random.h"
+
+#include <cmath>
+#include <cstring>
+#include <mpi.h>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+/* ---------------------------------------------------------------------- */
+
+FixThermostatStochastic::FixThermostatStochastic(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), xi2(0.0), key(0), momentum(1), amplitude(0.0), e_local(0.0),
+    e_restart(0.0)
+{
+  if (narg < 5)
+    error->all(FLERR, "Fix thermostat/stochastic: expected 'fix ID group thermostat/stochastic "
+                      "xi2 seed [momentum yes|no]', got {} arguments", narg);
+
+  xi2 = utils::numeric(FLERR, arg[3], false, lmp);
+  if (!(xi2 >= 0.0))
+    error->all(FLERR, "Fix thermostat/stochastic: xi2 = {} is invalid, valid range is xi2 >= 0",
+               arg[3]);
+  const int seed = utils::inumeric(FLERR, arg[4], false, lmp);
+  if (seed <= 0)
+    error->all(FLERR, "Fix thermostat/stochastic: seed = {} is invalid, valid range is seed > 0",
+               seed);
+  key = GranFluct::mix64((uint64_t) seed);
+
+  int iarg = 5;
+  while (iarg < narg) {
+    if (strcmp(arg[iarg], "momentum") == 0) {
+      if (iarg + 2 > narg)
+        error->all(FLERR, "Fix thermostat/stochastic: keyword momentum needs a value yes|no");
+      momentum = utils::logical(FLERR, arg[iarg + 1], false, lmp);
+      iarg += 2;
+    } else
+      error->all(FLERR, "Fix thermostat/stochastic: unknown keyword '{}' (valid: momentum)",
+                 arg[iarg]);
+  }
+
+  scalar_flag = 1;
+  extscalar = 1;
+  global_freq = 1;
+  restart_global = 1;
+  nevery = 1;
+  dynamic_group_allow = 0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixThermostatStochastic::setmask()
+{
+  return END_OF_STEP;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixThermostatStochastic::init()
+{
+  reset_dt();
+}
+
+void FixThermostatStochastic::reset_dt()
+{
+  amplitude = std::sqrt(12.0 * xi2 * update->dt);
+}
+
+/* ----------------------------------------------------------------------
+   kick every atom of the group; in 2d only x and y are kicked
+------------------------------------------------------------------------- */
+
+void FixThermostatStochastic::end_of_step()
+{
+  double **v = atom->v;
+  const int *mask = atom->mask;
+  const tagint *tag = atom->tag;
+  const double *rmass = atom->rmass;
+  const double *mass = atom->mass;
+  const int *type = atom->type;
+  const int nlocal = atom->nlocal;
+  const int dim = domain->dimension;
+  const uint64_t step = (uint64_t) update->ntimestep;
+
+  if ((int) kick.size() < 3 * nlocal) kick.resize(3 * nlocal);
+
+  // draw the kicks; accumulate momentum and mass of the group
+  double p[4] = {0.0, 0.0, 0.0, 0.0};    // px, py, pz, mass
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double m = rmass ? rmass[i] : mass[type[i]];
+    const uint64_t r0 = GranFluct::counter_hash(key, (uint64_t) tag[i], 2 * step);
+    double *k = &kick[3 * i];
+    k[0] = amplitude * (GranFluct::to_unit32((uint32_t) r0) - 0.5);
+    k[1] = amplitude * (GranFluct::to_unit32((uint32_t) (r0 >> 32)) - 0.5);
+    if (dim == 3) {
+      const uint64_t r1 = GranFluct::counter_hash(key, (uint64_t) tag[i], 2 * step + 1);
+      k[2] = amplitude * (GranFluct::to_unit32((uint32_t) r1) - 0.5);
+    } else
+      k[2] = 0.0;
+    p[0] += m * k[0];
+    p[1] += m * k[1];
+    p[2] += m * k[2];
+    p[3] += m;
+  }
+
+  double shift[3] = {0.0, 0.0, 0.0};
+  if (momentum) {
+    double ptot[4];
+    MPI_Allreduce(p, ptot, 4, MPI_DOUBLE, MPI_SUM, world);
+    if (ptot[3] > 0.0)
+      for (int a = 0; a < 3; a++) shift[a] = ptot[a] / ptot[3];
+  }
+
+  // apply; the injected energy is the exact change of kinetic energy
+  double de = 0.0;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double m = rmass ? rmass[i] : mass[type[i]];
+    const double *k = &kick[3 * i];
+    double e = 0.0;
+    for (int a = 0; a < 3; a++) {
+      const double dv = k[a] - shift[a];
+      e += dv * (2.0 * v[i][a] + dv);
+      v[i][a] += dv;
+    }
+    de += 0.5 * m * e;
+  }
+  e_local += de;
+}
+
+/* ----------------------------------------------------------------------
+   cumulative injected energy, summed over ranks
+------------------------------------------------------------------------- */
+
+double FixThermostatStochastic::compute_scalar()
+{
+  double mine = e_local + e_restart, all = 0.0;
+  MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+  return all;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixThermostatStochastic::write_restart(FILE *fp)
+{
+  double list[1];
+  list[0] = compute_scalar();
+  if (comm->me == 0) {
+    int size = sizeof(list);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(list, sizeof(list), 1, fp);
+  }
+}
+
+void FixThermostatStochastic::restart(char *buf)
+{
+  double list[1];
+  memcpy(list, buf, sizeof(list));
+  e_local = 0.0;
+  e_restart = (comm->me == 0) ? list[0] : 0.0;
+}

@@ -1,0 +1,82 @@
+"""Provenance of a run: code and LAMMPS versions, plugin hash, host, time.
+
+The *simulation code hash* (plugin sources and LAMMPS input templates) enters the
+run-cache key: changing the C++ or an input script reruns the simulations,
+changing only the Python analysis does not (summaries are recomputed from the
+stored time series).
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import platform
+import re
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+
+from . import paths
+
+GRANFLUCT_VERSION = metadata.version("granfluct")
+
+
+def _sha256(files) -> str:
+    h = hashlib.sha256()
+    for f in sorted(files):
+        h.update(Path(f).name.encode())
+        h.update(Path(f).read_bytes())
+    return h.hexdigest()
+
+
+@functools.lru_cache(maxsize=1)
+def simulation_code_hash() -> str:
+    """Hash of src_fix/* and lammps_inputs/*: what determines the simulated numbers."""
+    files = list((paths.REPO_ROOT / "src_fix").glob("*.[ch]*")) + list(paths.INPUTS_DIR.glob("*.in"))
+    return _sha256(files)[:16]
+
+
+def code_version() -> str:
+    """Version string entering the cache key: package version + simulation code hash."""
+    return f"{GRANFLUCT_VERSION}+{simulation_code_hash()}"
+
+
+@functools.lru_cache(maxsize=1)
+def lammps_version() -> str:
+    """Version line of the LAMMPS executable (e.g. '22 Jul 2025 - Update 4')."""
+    out = subprocess.run([str(paths.lmp_executable()), "-h"], capture_output=True, text=True,
+                         env=paths.lammps_environment(), check=True).stdout
+    m = re.search(r"Simulator - (.+)", out)
+    return m.group(1).strip() if m else "unknown"
+
+
+def git_commit() -> str:
+    """Commit of the repository, with '-dirty' when tracked files are modified."""
+    try:
+        root = str(paths.REPO_ROOT)
+        rev = subprocess.run(["git", "-C", root, "rev-parse", "HEAD"], capture_output=True,
+                             text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, check=True).stdout.strip()
+        return rev + ("-dirty" if dirty else "")
+    except (subprocess.CalledProcessError, FileNotFoundError):
+        return "unknown"
+
+
+def collect(np_ranks: int) -> dict:
+    """Everything needed to say where a number came from."""
+    plugin = paths.plugin_path()
+    return {
+        "granfluct_version": GRANFLUCT_VERSION,
+        "simulation_code_hash": simulation_code_hash(),
+        "git_commit": git_commit(),
+        "lammps_version": lammps_version(),
+        "lammps_executable": str(paths.lmp_executable()),
+        "plugin": str(plugin),
+        "plugin_sha256": _sha256([plugin])[:16],
+        "python": sys.version.split()[0],
+        "numpy": metadata.version("numpy"),
+        "scipy": metadata.version("scipy"),
+        "host": platform.node(),
+        "mpi_ranks": np_ranks,
+    }

@@ -1,0 +1,194 @@
+"""Run one parameter set in its own directory: LAMMPS input, log, time series, summary.
+
+Layout of a run directory ``DIR``::
+
+    run.json        parameters, derived LAMMPS variables, provenance (written first)
+    in.lammps       the exact LAMMPS input (copy of the template in lammps_inputs/)
+    command.txt     the exact command line
+    log.lammps      LAMMPS log
+    series.dat      raw time series (fix ave/time), one row per sample
+    restart.1/.2    rolling restart files; restart.final at the end
+    summary.json    results with error bars (written last, atomically)
+
+A directory with a ``summary.json`` whose ``key`` matches is finished and is
+reused.  A directory with ``run.json`` but no summary is resumed from its
+newest readable restart file.  Every file is written atomically or by LAMMPS
+itself; rerunning any step is safe.
+"""
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+from . import paths, provenance
+from .io import atomic_write_json, atomic_write_text, read_json
+from .schema import HomogeneousRun
+
+from analysis import theory
+
+
+class RunError(RuntimeError):
+    """LAMMPS failed; the message carries the end of its log."""
+
+
+# ---------------------------------------------------------------------------
+# physical set-up of a homogeneous run
+
+def thermostat_parameter(run: HomogeneousRun) -> float:
+    """xi0^2 or gamma of the run; when unset, the value whose theoretical T is 1.
+
+    Uses :func:`analysis.theory.temperature_stochastic` (T ~ xi2^(2/3)) and
+    :func:`analysis.theory.temperature_gaussian` (T ~ gamma^2).
+    """
+    if run.thermostat == "stochastic":
+        if run.xi2 is not None:
+            return run.xi2
+        return theory.temperature_stochastic(1.0, run.alpha, run.d, run.density) ** -1.5
+    if run.gamma is not None:
+        return run.gamma
+    return theory.temperature_gaussian(1.0, run.alpha, run.d, run.density) ** -0.5
+
+
+def expected_temperature(run: HomogeneousRun) -> float:
+    """Stationary temperature predicted by the paper's formulas (with the Sonine factor)."""
+    p = thermostat_parameter(run)
+    if run.thermostat == "stochastic":
+        return theory.temperature_stochastic(p, run.alpha, run.d, run.density)
+    return theory.temperature_gaussian(p, run.alpha, run.d, run.density)
+
+
+def md_contact(run: HomogeneousRun, T: float) -> dict:
+    """Spring stiffness, contact time and time step of the MD.
+
+    The stiffness makes the maximal overlap of a head-on collision at relative
+    normal speed v_ref = 4 sqrt(T) equal to ``run.overlap`` (sigma = 1): for the
+    linear spring with reduced mass m/2, delta_max = v_ref sqrt(m_eff/k_n).
+    The contact time of the undamped spring is t_c = pi sqrt(m_eff/k_n) and the
+    time step dt = t_c/steps_per_contact.  About 2 % of collisions are faster
+    than v_ref in a Maxwellian gas (their overlap is at most ~1.5 times larger).
+    """
+    m_eff = 0.5
+    v_ref = 4.0 * math.sqrt(T)
+    kn = m_eff * (v_ref / run.overlap) ** 2
+    t_c = math.pi * math.sqrt(m_eff / kn)
+    return {"kn": kn, "t_contact": t_c, "dt": t_c / run.steps_per_contact, "v_ref": v_ref}
+
+
+def lammps_variables(run: HomogeneousRun) -> dict:
+    """All ``-var`` values of the run's LAMMPS input, with the derived times."""
+    T = expected_temperature(run)
+    nu = theory.collision_frequency(T, run.density, run.d)
+    p = thermostat_parameter(run)
+    total_cpp = run.equilibrate_cpp + run.collisions_per_particle
+    common = {"N": run.N, "alpha": run.alpha, "seed": run.seed}
+    if run.method == "dsmc":
+        dt = run.sample_every / nu          # one step = one sample
+        nsample = 1
+        thermo = f"{run.thermostat} {p:.17g}"
+        v = dict(common, dim=run.d, density=run.density, thermo=thermo, dt=dt)
+        template = "dsmc_homogeneous.in"
+    else:
+        contact = md_contact(run, T)
+        dt = contact["dt"]
+        nsample = max(1, round(run.sample_every / (nu * dt)))
+        fix = (f"thermostat/stochastic {p:.17g} {run.seed}" if run.thermostat == "stochastic"
+               else f"thermostat/gaussian {p:.17g}")
+        L = math.sqrt(run.N / run.density)
+        v = dict(common, L=L, kn=contact["kn"], thermo_fix=fix, T0=T, dt=dt)
+        template = "md_homogeneous.in"
+    steps_per_cpp = 1.0 / (nu * dt)
+    nsteps = nsample * math.ceil(total_cpp * steps_per_cpp / nsample)
+    nrestart = 0 if run.restart_every_cpp == 0 else max(
+        nsample, nsample * round(run.restart_every_cpp * steps_per_cpp / nsample))
+    v.update(nsteps=nsteps, nsample=nsample, nrestart=nrestart,
+             nthermo=max(nsample, nsteps // 20))
+    derived = {"template": template, "T_expected": T, "collision_frequency": nu,
+               "thermostat_parameter": p, "dt": dt, "sample_dt": nsample * dt,
+               "steps_per_collision_per_particle": steps_per_cpp,
+               "equilibrate_steps": math.ceil(run.equilibrate_cpp * steps_per_cpp)}
+    if run.method == "md-homogeneous":
+        derived.update(md_contact(run, T))
+    return v, derived
+
+
+# ---------------------------------------------------------------------------
+# executing LAMMPS
+
+def _restart_candidates(out: Path) -> list[Path]:
+    files = [f for f in (out / "restart.1", out / "restart.2") if f.exists()]
+    return sorted(files, key=lambda f: f.stat().st_mtime, reverse=True)
+
+
+def lammps_command(np_ranks: int, input_file: Path, variables: dict, log: Path) -> list[str]:
+    cmd = [] if np_ranks == 1 else [str(paths.mpirun()), "-np", str(np_ranks)]
+    cmd += [str(paths.lmp_executable()), "-in", str(input_file), "-log", str(log), "-screen", "none",
+            "-nocite"]
+    for k, val in variables.items():
+        cmd += ["-var", k, str(val)]
+    return cmd
+
+
+def run_lammps(out: Path, np_ranks: int, variables: dict) -> float:
+    """Run (or resume) LAMMPS in ``out``; returns the wall time in seconds."""
+    base = dict(variables, plugin=paths.plugin_path(), series="series.dat", restart="restart")
+    # resume from the newest readable restart file; a fresh start only when there is none
+    attempts = _restart_candidates(out) or [None]
+    t0 = time.perf_counter()
+    errors = []
+    for restart_in in attempts:
+        v = dict(base, resume=0 if restart_in is None else 1,
+                 restart_in="none" if restart_in is None else restart_in.name,
+                 series_mode="file" if restart_in is None else "append")
+        log = "log.lammps" if restart_in is None else f"log.resume.{int(time.time())}.lammps"
+        cmd = lammps_command(np_ranks, Path("in.lammps"), v, Path(log))
+        atomic_write_text(out / "command.txt", " ".join(cmd) + "\n")
+        proc = subprocess.run(cmd, cwd=out, env=paths.lammps_environment(), capture_output=True,
+                              text=True)
+        if proc.returncode == 0:
+            return time.perf_counter() - t0
+        tail = ""
+        if (out / log).exists():
+            tail = "\n".join((out / log).read_text(errors="replace").splitlines()[-15:])
+        errors.append(f"[{'fresh start' if restart_in is None else restart_in.name}] exit "
+                      f"{proc.returncode}\n{tail}\n{proc.stderr[-2000:]}")
+    raise RunError(f"LAMMPS failed in {out}:\n" + "\n".join(errors))
+
+
+# ---------------------------------------------------------------------------
+
+def run_homogeneous(run: HomogeneousRun, out: Path, force: bool = False) -> dict:
+    """Run one homogeneous gas in ``out`` (created) and return its summary.
+
+    A finished run with the same key is returned as is unless ``force``.
+    """
+    from analysis.homogeneous import summarize_run  # analysis imports no workflow
+
+    out = Path(out)
+    key = run.key(provenance.code_version())
+    summary_file = out / "summary.json"
+    if summary_file.exists() and not force:
+        summary = read_json(summary_file)
+        if summary.get("key") == key:
+            return summary
+    if (out / "run.json").exists():
+        previous = read_json(out / "run.json")
+        if previous.get("key") != key:
+            raise RunError(f"{out} holds a different run (key {previous.get('key')}, this one {key}); "
+                           "choose another --out or delete it")
+    out.mkdir(parents=True, exist_ok=True)
+    variables, derived = lammps_variables(run)
+    if force:
+        for f in list(out.glob("restart.*")) + [out / "series.dat", summary_file]:
+            f.unlink(missing_ok=True)
+    meta = {"key": key, "params": run.as_dict(), "lammps_variables": variables, "derived": derived,
+            "provenance": provenance.collect(run.np), "created": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    atomic_write_json(out / "run.json", meta)
+    shutil.copyfile(paths.INPUTS_DIR / derived["template"], out / "in.lammps")
+    wall = run_lammps(out, run.np, variables)
+    summary = summarize_run(out, run, derived)
+    summary.update(key=key, wall_seconds=wall, provenance=meta["provenance"])
+    atomic_write_json(summary_file, summary)
+    return summary
