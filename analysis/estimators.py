@@ -78,7 +78,7 @@ __all__ = [
 
 #: Minimum series length accepted by :func:`tau_int`.
 TAU_MIN_SAMPLES = 16
-#: :func:`tau_int` flags its result reliable only if n >= this factor * tau.
+#: :func:`tau_int` flags its result reliable only if n >= this factor * (tau + tau_err).
 TAU_RELIABLE_FACTOR = 50.0
 #: Minimum series length accepted by :func:`blocking`.
 BLOCKING_MIN_SAMPLES = 32
@@ -168,8 +168,10 @@ class TauIntResult(NamedTuple):
         Summation window M, in samples.
     reliable : bool
         True when a self-consistent window was found (``M >= c tau(M)`` with
-        ``M <= n // 2``), ``tau > 0`` and ``n >= TAU_RELIABLE_FACTOR * tau``
-        (i.e. n >= 50 tau).
+        ``M <= n // 2``), ``tau > 0`` and
+        ``n >= TAU_RELIABLE_FACTOR * (tau + tau_err)`` (i.e. n >= 50 tau,
+        using the 1-sigma upper value of tau; with M ~ 5 tau this amounts to
+        n >~ 77 tau for short series and -> 50 tau for long ones).
     n : int
         Number of samples used.
     """
@@ -221,7 +223,9 @@ def tau_int(x, c: float = 5.0) -> TauIntResult:
         ``window`` in samples.  ``tau_err = sqrt(2 (2M + 1) / n) * tau``
         (Madras & Sokal 1988).  ``reliable`` is False if no window with
         ``M <= n // 2`` satisfies the condition (then ``M = n // 2`` is used),
-        if ``tau <= 0``, or if ``n < 50 tau``.
+        if ``tau <= 0``, or if ``n < 50 (tau + tau_err)``.  The upper value
+        guards against the frequent underestimate of tau on series only a
+        few tens of tau long.
 
     Raises
     ------
@@ -246,7 +250,7 @@ def tau_int(x, c: float = 5.0) -> TauIntResult:
     window = int(np.argmax(ok)) if found else mmax
     tau = float(taus[window])
     tau_err = float(math.sqrt(2.0 * (2 * window + 1) / n) * abs(tau))
-    reliable = found and tau > 0.0 and n >= TAU_RELIABLE_FACTOR * tau
+    reliable = found and tau > 0.0 and n >= TAU_RELIABLE_FACTOR * (tau + tau_err)
     return TauIntResult(tau=tau, tau_err=tau_err, window=window, reliable=bool(reliable), n=n)
 
 

@@ -349,24 +349,41 @@ def test_histogram_pdf_iid_chi2():
     np.testing.assert_allclose(np.sum(h.density * np.diff(edges)), np.mean(np.abs(x) <= 4))
 
 
+def test_histogram_pdf_tau_inflation_formula():
+    rng = np.random.default_rng(93)
+    x = ar1(0.8, 5000, rng)
+    h = histogram_pdf(x, bins=20)
+    counts, _ = np.histogram(x, bins=h.edges)
+    p = counts / x.size
+    w = np.diff(h.edges)
+    expected = np.sqrt(x.size * p * (1 - p)) / (x.size * w) * math.sqrt(2 * tau_int(x).tau)
+    np.testing.assert_allclose(h.err, expected, rtol=1e-12)
+
+
 @pytest.mark.parametrize("phi", [0.5, 0.9])
 def test_histogram_pdf_error_bars_correlated(phi):
+    """Scatter of the density over replicas vs the reported error bars.
+
+    Compared as variances, sqrt(mean_bins(scatter^2 / mean_replicas(err^2))),
+    over bins with >= 100 expected counts, so that the Jensen bias of
+    mean(err) for sparse bins does not enter.
+    """
     R, n = 50, 20_000
     rng = np.random.default_rng(92 + int(10 * phi))
     X = ar1(phi, n, rng, size=R)
     edges = np.linspace(-4, 4, 33)
+    ok = n * np.diff(stats.norm.cdf(edges)) >= 100
     res = {m: [histogram_pdf(X[:, j], bins=edges, errors=m) for j in range(R)]
            for m in ("tau", "blocks")}
     dens = np.array([h.density for h in res["tau"]])
     scatter2 = dens.var(axis=0, ddof=1)
-    ok = scatter2 > 0
     for m, hs in res.items():
-        err = np.mean([h.err for h in hs], axis=0)
-        ratio = math.sqrt(np.mean(scatter2[ok] / err[ok] ** 2))
+        err2 = np.mean([h.err ** 2 for h in hs], axis=0)
+        ratio = math.sqrt(np.mean(scatter2[ok] / err2[ok]))
         if m == "tau":
-            # Gaussian AR(1), phi > 0: iid error <= true scatter <= sqrt(2 tau) iid error
-            tau_mean = np.mean([h.tau for h in hs])
-            assert 1.0 / math.sqrt(2 * tau_mean) < ratio < 1.1, ratio
+            # Gaussian AR(1), phi > 0: true scatter <= sqrt(2 tau) * iid error
+            # (Gebelein); without the inflation phi = 0.9 would give ~1.5 here
+            assert ratio < 1.1, ratio
         else:
             assert abs(ratio - 1.0) < 0.15, ratio
 

@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 from . import paths, provenance
+from .calibration import measure_restitution
 from .io import atomic_write_json, atomic_write_text, read_json
 from .schema import HomogeneousRun
 
@@ -111,6 +112,7 @@ def lammps_variables(run: HomogeneousRun) -> dict:
                "equilibrate_steps": math.ceil(run.equilibrate_cpp * steps_per_cpp)}
     if run.method == "md-homogeneous":
         derived.update(md_contact(run, T))
+        derived["restitution_realised"] = measure_restitution(run.alpha, v["kn"], dt, math.sqrt(T))
     return v, derived
 
 

@@ -1,0 +1,51 @@
+"""Shared helpers of the test suite: run real LAMMPS (the wheel's lmp) with the plugin."""
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from workflow import paths
+
+
+class LammpsResult:
+    def __init__(self, proc: subprocess.CompletedProcess, log: str, cwd: Path):
+        self.returncode = proc.returncode
+        self.stdout = proc.stdout
+        self.stderr = proc.stderr
+        self.log = log
+        self.cwd = cwd
+
+    def table(self, name: str) -> np.ndarray:
+        """A fix ave/time or print file written in the run directory."""
+        return np.loadtxt(self.cwd / name, comments="#", ndmin=2)
+
+
+def run_lammps(cwd: Path, script: str, np_ranks: int = 1, variables: dict | None = None,
+               check: bool = True) -> LammpsResult:
+    """Run ``script`` (the plugin is loaded first) in ``cwd``; raise on failure if ``check``."""
+    cwd = Path(cwd)
+    cwd.mkdir(parents=True, exist_ok=True)
+    (cwd / "in.test").write_text(f"plugin load {paths.plugin_path()}\n" + script)
+    cmd = [] if np_ranks == 1 else [str(paths.mpirun()), "-np", str(np_ranks)]
+    cmd += [str(paths.lmp_executable()), "-in", "in.test", "-log", "log.lammps", "-screen", "none",
+            "-nocite"]
+    for k, v in (variables or {}).items():
+        cmd += ["-var", k, str(v)]
+    proc = subprocess.run(cmd, cwd=cwd, env=paths.lammps_environment(), capture_output=True,
+                          text=True, timeout=600)
+    log = (cwd / "log.lammps").read_text(errors="replace") if (cwd / "log.lammps").exists() else ""
+    res = LammpsResult(proc, log, cwd)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"LAMMPS failed (exit {proc.returncode}):\n{log[-3000:]}\n{proc.stderr[-2000:]}")
+    return res
+
+
+@pytest.fixture
+def lammps(tmp_path):
+    """Callable fixture: lammps(script, name='run', np_ranks=1, check=True)."""
+    def _run(script: str, name: str = "run", **kw) -> LammpsResult:
+        return run_lammps(tmp_path / name, script, **kw)
+    return _run

@@ -1,0 +1,267 @@
+"""The granfluct LAMMPS plugin in small real LAMMPS runs.
+
+Exact identities are checked to round-off; statistical ones with a tolerance of
+five standard errors computed from the run itself.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from workflow.calibration import measure_restitution
+
+# ---------------------------------------------------------------------------
+# scripts
+
+def dsmc_script(d=2, N=200, alpha=0.5, thermo="stochastic 1.0", dt=0.5, nsteps=400, nevery=10,
+                extra_fix="", seed=11, density=0.04):
+    z = "-0.5 0.5" if d == 2 else "0 1"
+    return f"""
+units lj
+dimension {d}
+atom_style atomic
+atom_modify map array sort 0 0.0
+boundary p p p
+region box block 0 1 0 1 {z}
+create_box 1 box
+create_atoms 1 random {N} 4321 box
+mass 1 1.0
+velocity all create 1.0 987 dist gaussian mom yes
+neighbor 0.0 nsq
+neigh_modify every 1000000000 delay 0 check no
+comm_modify cutoff 0.0
+timestep {dt}
+fix gas all dsmc alpha {alpha} density {density} seed {seed} thermostat {thermo} {extra_fix}
+compute mom all peculiar/moments frame com
+fix out all ave/time {nevery} 1 {nevery} c_mom[1] f_gas f_gas[1] f_gas[2] f_gas[4] file out.dat format " %.17g"
+run {nsteps}
+"""
+
+
+def md_free_script(thermo_fix, N=400, dt=0.01, nsteps=2000, nevery=100, pair=""):
+    """Disks without interactions (no pair style) unless ``pair`` is given."""
+    side = max(100, int(2 * math.sqrt(N)))
+    overlap = "overlap 1.0 maxtry 1000" if pair else ""  # free disks may overlap
+    return f"""
+units lj
+dimension 2
+atom_style sphere
+atom_modify map array
+boundary p p p
+comm_modify vel yes
+region box block 0 {side} 0 {side} -0.5 0.5
+create_box 1 box
+create_atoms 1 random {N} 4321 box {overlap}
+set group all diameter 1.0
+set group all mass 1.0
+velocity all create 1.0 987 dist gaussian mom yes
+{pair}
+timestep {dt}
+fix integrate all nve/sphere disc
+fix heat all {thermo_fix}
+fix twod all enforce2d
+compute mom all peculiar/moments frame com
+compute lab all peculiar/moments frame lab
+variable px equal vcm(all,x)
+variable py equal vcm(all,y)
+fix out all ave/time {nevery} 1 {nevery} c_mom[1] f_heat v_px v_py c_lab[1] file out.dat format " %.17g"
+run {nsteps}
+"""
+
+
+def _brownian_sigma(E, dt_sample, xi2):
+    """Standard error of the energy injected by white noise up to each sample.
+
+    d(v^2/2) = v.dW + (d/2) xi2 dt, so the martingale part has variance
+    xi2 * int 2 E(t) dt (m = 1).
+    """
+    return np.sqrt(xi2 * np.concatenate([[0.0], np.cumsum(2.0 * E[:-1] * dt_sample)]))
+
+
+# ---------------------------------------------------------------------------
+# fix dsmc
+
+@pytest.mark.parametrize("d", [2, 3])
+@pytest.mark.parametrize("thermo", ["stochastic 0.3", "gaussian 0.05", "none"])
+def test_dsmc_energy_balance_exact(lammps, d, thermo):
+    """E(t) - E(0) = injected - dissipated, to round-off, sample by sample."""
+    out = lammps(dsmc_script(d=d, thermo=thermo, dt=2.0, nsteps=200)).table("out.dat")
+    E, inj, diss, ncoll = out[:, 1], out[:, 2], out[:, 3], out[:, 4]
+    assert ncoll[-1] > 1000
+    np.testing.assert_allclose(E - E[0], inj - diss, rtol=0, atol=1e-9 * (abs(inj).max() + E[0]))
+    if thermo == "none":
+        assert np.all(np.diff(E) < 0) and np.all(inj == 0)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_dsmc_white_noise_heating_rate(lammps, d):
+    """Elastic gas with white noise: <E(t) - E(0)> = (N-1) d xi2 t / 2 (CM frame).
+
+    N = 20000 makes the relative standard error about 0.7 %, so a 4 % error in
+    the rate fails the 5-sigma test.
+    """
+    N, xi2, dt, nevery = 20000, 0.5, 0.5, 10
+    out = lammps(dsmc_script(d=d, N=N, alpha=1.0, thermo=f"stochastic {xi2}", dt=dt, nsteps=200,
+                             nevery=nevery, density=1e-3)).table("out.dat")
+    t = out[:, 0] * dt
+    E = out[:, 1]
+    expected = (N - 1) * d * xi2 * t / 2
+    sigma = _brownian_sigma(E, nevery * dt, xi2)
+    dev = (E - E[0] - expected)[1:] / sigma[1:]
+    assert np.all(np.abs(dev) < 5), dev.max()
+    np.testing.assert_allclose(E - E[0], out[:, 2], rtol=1e-10, atol=1e-9)  # injected = dE
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_dsmc_gaussian_growth_exact(lammps, d):
+    """Elastic gas with the anti-drag thermostat: E(t) = E(0) exp(2 gamma t) exactly."""
+    gamma, dt = 0.01, 0.5
+    out = lammps(dsmc_script(d=d, alpha=1.0, thermo=f"gaussian {gamma}", dt=dt, nsteps=400)
+                 ).table("out.dat")
+    t = out[:, 0] * dt
+    np.testing.assert_allclose(out[:, 1], out[0, 1] * np.exp(2 * gamma * t), rtol=1e-10)
+    assert out[-1, 4] > 1000  # it did collide
+
+
+def test_dsmc_majorant_never_violated(lammps):
+    """The candidate-pair majorant bounds every relative speed (column 4 of the fix vector)."""
+    res = lammps(dsmc_script(N=300, thermo="stochastic 1.0", dt=5.0, nsteps=400) +
+                 "print 'VIOL $(f_gas[4]) CAND $(f_gas[3])'\n")
+    viol = [line for line in res.log.splitlines() if line.startswith("VIOL")][-1].split()
+    assert float(viol[1]) == 0 and float(viol[3]) > 1e5
+
+
+def test_dsmc_same_seed_same_numbers(lammps):
+    a = lammps(dsmc_script(), name="a").table("out.dat")
+    b = lammps(dsmc_script(), name="b").table("out.dat")
+    c = lammps(dsmc_script(seed=12), name="c").table("out.dat")
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a[1:, 1], c[1:, 1])
+
+
+def test_dsmc_restart_continuity(lammps):
+    """A run resumed from a restart file continues the same trajectory, bit for bit."""
+    full = dsmc_script(nsteps=200).replace("run 200", "run 200\nwrite_restart half.rst\nrun 200")
+    ref = lammps(full, name="full").table("out.dat")
+    half = lammps(dsmc_script(nsteps=200) + "write_restart half.rst\n", name="half")
+    resumed = dsmc_script(nsteps=200).split("mass 1 1.0")[1]
+    head = "units lj\ndimension 2\natom_style atomic\natom_modify map array sort 0 0.0\n" \
+           f"read_restart {half.cwd / 'half.rst'}\n"
+    resumed = head + resumed.replace("velocity all create 1.0 987 dist gaussian mom yes", "")
+    res = lammps(resumed, name="resumed").table("out.dat")
+    end = ref[ref[:, 0] == 400][0]
+    np.testing.assert_array_equal(res[res[:, 0] == 400][0], end)
+
+
+def test_dsmc_refuses_two_ranks(lammps):
+    res = lammps(dsmc_script(), np_ranks=2, check=False)
+    assert res.returncode != 0
+    assert "runs on one MPI rank, found 2 ranks" in res.log + res.stdout
+
+
+# ---------------------------------------------------------------------------
+# MD thermostat fixes
+
+@pytest.mark.parametrize("momentum, dof_removed", [("yes", 1), ("no", 0)])
+def test_stochastic_heating_rate(lammps, momentum, dof_removed):
+    """No collisions: <dE/dt> = (N - m) d xi2/2, m = 1 with momentum conservation, else 0.
+
+    N = 20000 makes the relative standard error about 0.7 % (a 4 % error fails).
+    """
+    N, xi2, dt, nevery = 20000, 0.2, 0.04, 25
+    out = lammps(md_free_script(f"thermostat/stochastic {xi2} 77 momentum {momentum}", N=N, dt=dt,
+                                nsteps=500, nevery=nevery)).table("out.dat")
+    t = out[:, 0] * dt
+    E = out[:, 5] if momentum == "no" else out[:, 1]   # lab frame when momentum drifts
+    expected = (N - dof_removed) * 2 * xi2 * t / 2
+    sigma = _brownian_sigma(E, nevery * dt, xi2)
+    dev = (E - E[0] - expected)[1:] / sigma[1:]
+    assert np.all(np.abs(dev) < 5), dev
+    # the scalar is the exact kinetic-energy change (lab frame)
+    np.testing.assert_allclose(out[:, 5] - out[0, 5], out[:, 2], rtol=1e-9, atol=1e-9)
+    if momentum == "yes":
+        assert np.abs(out[:, 3:5]).max() < 1e-12
+
+
+def test_stochastic_rank_independent(lammps):
+    """Counter-based noise: 1 and 2 MPI ranks give the same trajectory (to round-off)."""
+    script = md_free_script("thermostat/stochastic 0.2 77", nsteps=500)
+    one = lammps(script, name="np1").table("out.dat")
+    two = lammps(script, name="np2", np_ranks=2).table("out.dat")
+    np.testing.assert_allclose(one, two, rtol=1e-10, atol=1e-12)
+
+
+def test_gaussian_growth_exact(lammps):
+    """No collisions: the peculiar energy grows as exp(2 gamma t), momentum is unchanged."""
+    gamma, dt = 0.05, 0.01
+    out = lammps(md_free_script(f"thermostat/gaussian {gamma}", dt=dt)).table("out.dat")
+    t = out[:, 0] * dt
+    np.testing.assert_allclose(out[:, 1], out[0, 1] * np.exp(2 * gamma * t), rtol=1e-10)
+    np.testing.assert_allclose(out[:, 2], out[:, 1] - out[0, 1], rtol=1e-10)
+    assert np.abs(out[:, 3:5]).max() < 1e-12
+
+
+@pytest.mark.parametrize("fix", ["thermostat/stochastic 0.2 77", "thermostat/gaussian 0.05"])
+def test_thermostat_scalar_survives_restart(lammps, fix):
+    """The injected energy (global scalar) is saved in and restored from restart files."""
+    res = lammps(md_free_script(fix, nsteps=500) +
+                 "print 'BEFORE $(f_heat:%.15g)'\nwrite_restart r.rst\n", name="w")
+    before = float([ln for ln in res.log.splitlines() if ln.startswith("BEFORE")][-1].split()[1])
+    reread = lammps(f"""read_restart {res.cwd / 'r.rst'}
+fix heat all {fix}
+print 'AFTER $(f_heat:%.15g)'
+""", name="r")
+    after = float([ln for ln in reread.log.splitlines() if ln.startswith("AFTER")][-1].split()[1])
+    assert before != 0 and after == pytest.approx(before, rel=1e-14)
+
+
+# ---------------------------------------------------------------------------
+# argument checking
+
+BAD = [
+    ("fix t all thermostat/gaussian -1", "gamma = -1"),
+    ("fix t all thermostat/gaussian 0", "gamma = 0"),
+    ("fix t all thermostat/gaussian", "expected 'fix ID group thermostat/gaussian gamma'"),
+    ("fix t all thermostat/stochastic -0.5 5", "xi2 = -0.5"),
+    ("fix t all thermostat/stochastic 1.0 0", "seed = 0"),
+    ("fix t all thermostat/stochastic 1.0 5 colour 1", "unknown keyword 'colour'"),
+    ("fix t all dsmc alpha 1.5 density 0.1 seed 3", "alpha = 1.5"),
+    ("fix t all dsmc alpha 0 density 0.1 seed 3", "alpha = 0"),
+    ("fix t all dsmc alpha 0.5 density -1 seed 3", "density = -1"),
+    ("fix t all dsmc alpha 0.5 density 0.1 seed -3", "seed = -3"),
+    ("fix t all dsmc alpha 0.5 density 0.1 seed 3 diameter 0", "diameter = 0"),
+    ("fix t all dsmc alpha 0.5 density 0.1 seed 3 thermostat stochastic -1", "xi2 = -1"),
+    ("fix t all dsmc alpha 0.5 density 0.1 seed 3 thermostat gaussian 0", "gamma = 0"),
+    ("fix t all dsmc alpha 0.5 density 0.1 seed 3 thermostat bogus", "thermostat 'bogus'"),
+    ("fix t all dsmc alpha 0.5 density 0.1 seed 3 colour red", "unknown keyword 'colour'"),
+    ("fix t all dsmc alpha 0.5 density 0.1 seed 3 wmax_factor 0.5", "wmax_factor = 0.5"),
+    ("fix t all dsmc density 0.1 seed 3", "missing required keyword alpha"),
+    ("fix t all dsmc alpha 0.5 seed 3", "missing required keyword density"),
+    ("compute c all peculiar/moments frame foo", "frame = foo"),
+]
+
+
+@pytest.mark.parametrize("command, message", BAD)
+def test_bad_arguments_rejected(lammps, command, message):
+    res = lammps("units lj\nregion b block 0 1 0 1 0 1\ncreate_box 1 b\n" + command + "\n",
+                 check=False)
+    assert res.returncode != 0
+    assert message in res.log + res.stdout, (res.log + res.stdout)[-800:]
+
+
+# ---------------------------------------------------------------------------
+# the MD contact model
+
+@pytest.mark.parametrize("alpha", [0.5, 0.9, 0.99])
+def test_two_disk_restitution(alpha):
+    """Realised restitution of the hooke/coeff_restitution contact at t_c/dt = 35.
+
+    The discretisation error of velocity Verlet is about 1 %: the project's MD
+    contact parameters (workflow.runner.md_contact) must stay within 1.5 %.
+    """
+    kn = 0.5 * (4 / 0.015) ** 2
+    dt = math.pi * math.sqrt(0.5 / kn) / 35
+    e = measure_restitution(alpha, kn, dt, v=1.0)
+    assert abs(e - alpha) / alpha < 0.015, e

@@ -1,0 +1,176 @@
+"""The ``granfluct`` command.
+
+    granfluct run dsmc|md-homogeneous --N 100 --alpha 0.5 --thermostat stochastic \
+        [--xi2 X | --gamma G] [--d 2|3] [--density n] --seed S \
+        --collisions-per-particle C [--np P] --out DIR      (or --config run.toml)
+    granfluct sweep --config sweep.toml --out ROOT [--jobs J]
+    granfluct theory sigma2|a2|temperature --thermostat gaussian --alpha 0.5 --d 2
+    granfluct figures --runs ROOT --out DIR
+    granfluct demo --out DIR
+
+Every parameter is validated (workflow.schema) before anything runs.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .schema import HomogeneousRun, ParameterError, load_toml
+
+RUN_OPTIONS = {
+    # option: (type, help)
+    "N": (int, "number of particles"),
+    "alpha": (float, "restitution coefficient, 0 < alpha < 1"),
+    "thermostat": (str, "stochastic | gaussian"),
+    "xi2": (float, "white-noise strength xi0^2 (default: the value giving T = 1)"),
+    "gamma": (float, "anti-drag rate (default: the value giving T = 1)"),
+    "d": (int, "dimension, 2 or 3 (MD: 2)"),
+    "density": (float, "number density n sigma^d (default 0.04)"),
+    "seed": (int, "random seed >= 1"),
+    "collisions_per_particle": (float, "production length in collisions per particle"),
+    "equilibrate": (float, "collisions per particle discarded first (default max(20, 2/(1-alpha^2)))"),
+    "sample_every": (float, "collisions per particle between samples (default 0.5)"),
+    "np": (int, "MPI ranks for LAMMPS (MD only)"),
+    "restart_every": (float, "collisions per particle between restart files"),
+}
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    for name, (typ, help_) in RUN_OPTIONS.items():
+        p.add_argument("--" + name.replace("_", "-"), dest=name, type=typ, help=help_)
+
+
+def _run_params(args, method: str | None) -> dict:
+    params = load_toml(args.config) if args.config else {}
+    params = dict(params.get("run", params))
+    if method is not None:
+        params["method"] = method
+    for name in RUN_OPTIONS:
+        value = getattr(args, name)
+        if value is not None:
+            params[name] = value
+    return params
+
+
+def cmd_run(args) -> int:
+    from .runner import run_homogeneous
+
+    run = HomogeneousRun.from_mapping(_run_params(args, args.method))
+    summary = run_homogeneous(run, Path(args.out), force=args.force)
+    keys = ("sigma_E2", "N_f", "T_E", "mean_E", "a2", "tau_int")
+    for k in keys:
+        print(f"{k:10s} = {summary[k]:.6g} +- {summary.get(k + '_err', float('nan')):.2g}")
+    print(f"theory: {json.dumps(summary['theory'])}")
+    print(f"summary: {Path(args.out) / 'summary.json'}")
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import expand_grid, run_sweep
+
+    cfg = load_toml(args.config)
+    if "base" not in cfg or "grid" not in cfg:
+        raise ParameterError(f"config={args.config!r} needs tables [base] and [grid]")
+    runs = expand_grid(cfg["base"], cfg["grid"])
+    print(f"{len(runs)} runs in {args.out}", file=sys.stderr)
+    run_sweep(runs, Path(args.out), jobs=args.jobs)
+    return 0
+
+
+def cmd_theory(args) -> int:
+    from analysis import theory
+
+    th, a, d = args.thermostat, args.alpha, args.d
+    if args.quantity == "sigma2":
+        rows = [("sigma2_uncorrelated (eq. sigmauncorr)",
+                 theory.sigma2_uncorrelated(a, d, thermostat=th))]
+        if th == "gaussian":
+            rows += [("sigma2_brey (eq. sigmaegauss, a2 corrected)", theory.sigma2_brey(a, d)),
+                     ("sigma2_brey (eq. sigmaegauss, a2 as printed)",
+                      theory.sigma2_brey(a, d, variant="printed"))]
+    elif args.quantity == "a2":
+        rows = ([("a2 (van Noije-Ernst)", theory.a2_stochastic(a, d))] if th == "stochastic" else
+                [("a2 (eq. a2gauss, corrected)", theory.a2_gaussian(a, d)),
+                 ("a2 (eq. a2gauss, as printed)", theory.a2_gaussian(a, d, variant="printed"))])
+    else:
+        if th == "stochastic":
+            rows = [("T_g (stochastic, xi2 = %g)" % args.param,
+                     theory.temperature_stochastic(args.param, a, d, args.density))]
+        else:
+            rows = [("T (eq. temperaturegauss, gamma = %g)" % args.param,
+                     theory.temperature_gaussian(args.param, a, d, args.density))]
+    for name, value in rows:
+        print(f"{name:48s} {float(value):.6f}")
+    return 0
+
+
+def cmd_figures(args) -> int:
+    from analysis.figures import homogeneous_figures
+
+    for f in homogeneous_figures(Path(args.runs), Path(args.out)):
+        print(f)
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from .demo import demo
+
+    demo(Path(args.out), jobs=args.jobs)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="granfluct", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="run one system into its own directory")
+    p.add_argument("method", choices=["dsmc", "md-homogeneous"], nargs="?")
+    _add_run_options(p)
+    p.add_argument("--config", help="TOML file with the parameters (options override it)")
+    p.add_argument("--out", required=True, help="run directory")
+    p.add_argument("--force", action="store_true", help="rerun even if finished")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("sweep", help="run a grid of systems in parallel, reusing finished runs")
+    p.add_argument("--config", required=True, help="TOML with [base] parameters and [grid] lists")
+    p.add_argument("--out", required=True, help="root directory of the run directories")
+    p.add_argument("--jobs", type=int, help="simultaneous runs (default: number of cores)")
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("theory", help="print analytic values")
+    p.add_argument("quantity", choices=["sigma2", "a2", "temperature"])
+    p.add_argument("--thermostat", choices=["stochastic", "gaussian"], required=True)
+    p.add_argument("--alpha", type=float, required=True)
+    p.add_argument("--d", type=int, default=2)
+    p.add_argument("--density", type=float, default=0.04)
+    p.add_argument("--param", type=float, default=1.0, help="xi2 or gamma (temperature)")
+    p.set_defaults(func=cmd_theory)
+
+    p = sub.add_parser("figures", help="figures of paper sec. III from a sweep's run directories")
+    p.add_argument("--runs", required=True)
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_figures)
+
+    p = sub.add_parser("demo", help="short homogeneous-gas study: runs, figures, summary")
+    p.add_argument("--out", default="results/demo")
+    p.add_argument("--jobs", type=int)
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ParameterError as exc:
+        print(f"granfluct: error: {exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:  # domain errors of the theory functions
+        print(f"granfluct: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,117 @@
+"""Sweeps: many independent systems, each in its own run directory, run in parallel.
+
+Parallelism is the operating system's and MPI's, nothing home-made:
+
+* on one machine, up to ``jobs`` LAMMPS processes run at once (a thread pool
+  whose threads only wait for their LAMMPS child process);
+* under ``mpirun -np P granfluct sweep ...`` (mpi4py), rank r takes the runs
+  r, r+P, r+2P, ... of the sorted list and rank 0 gathers the summaries.
+
+A run directory is named by the run's cache key, so a second sweep, or an
+interrupted one started again, reuses finished runs and resumes the others.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from pathlib import Path
+
+from . import provenance
+from .io import atomic_write_json
+from .runner import RunError, run_homogeneous
+from .schema import HomogeneousRun, ParameterError
+
+GRID_KEYS = ("alpha", "N", "xi2", "gamma", "seed")
+
+
+def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
+    """Cartesian product of ``grid`` (lists) over ``base``; every point validated first."""
+    unknown = sorted(set(grid) - set(GRID_KEYS) - {"thermostat", "method", "d", "density"})
+    if unknown:
+        raise ParameterError(f"sweep over {unknown} is not supported; sweepable: "
+                             f"{sorted(GRID_KEYS + ('thermostat', 'method', 'd', 'density'))}")
+    names = sorted(grid)
+    values = []
+    for k in names:
+        v = grid[k]
+        if not isinstance(v, (list, tuple)) or len(v) == 0:
+            raise ParameterError(f"sweep {k}={v!r} is invalid: valid is a non-empty list")
+        values.append(list(v))
+    runs = []
+    for combo in itertools.product(*values):
+        params = dict(base, **dict(zip(names, combo)))
+        # a thermostat parameter only applies to its own thermostat
+        if params.get("thermostat") == "stochastic":
+            params.pop("gamma", None)
+        if params.get("thermostat") == "gaussian":
+            params.pop("xi2", None)
+        runs.append(HomogeneousRun.from_mapping(params))
+    return list(dict.fromkeys(runs))  # drop duplicates, keep order
+
+
+def run_dir(root: Path, run: HomogeneousRun) -> Path:
+    slug = f"{run.method}_d{run.d}_N{run.N}_a{run.alpha:g}_{run.thermostat}_s{run.seed}"
+    return Path(root) / f"{slug}_{run.key(provenance.code_version())}"
+
+
+def _mpi_comm():
+    """The MPI world communicator when launched under mpirun with several ranks, else None."""
+    if not any(k in os.environ for k in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMI_SIZE")):
+        return None
+    from mpi4py import MPI
+
+    return MPI.COMM_WORLD if MPI.COMM_WORLD.Get_size() > 1 else None
+
+
+def run_sweep(runs: list[HomogeneousRun], root: Path, jobs: int | None = None,
+              progress=sys.stderr) -> list[dict]:
+    """Run every parameter set (reusing finished ones); return their summaries in order.
+
+    A failed run does not stop the others; the failures are raised together at the end.
+    """
+    root = Path(root)
+    comm = _mpi_comm()
+    rank, size = (comm.Get_rank(), comm.Get_size()) if comm else (0, 1)
+    mine = [i for i in range(len(runs)) if i % size == rank]
+    jobs = max(1, jobs or (1 if comm else (os.cpu_count() or 1)))
+    results, failures = {}, {}
+    t0 = time.perf_counter()
+
+    def one(i):
+        return i, run_homogeneous(runs[i], run_dir(root, runs[i]))
+
+    done = 0
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        futures = {pool.submit(one, i): i for i in mine}
+        for fut in as_completed(futures):
+            i = futures[fut]
+            done += 1
+            try:
+                _, summary = fut.result()
+                results[i] = summary
+                msg = (f"sigma_E2 = {summary['sigma_E2']:.4f} +- {summary['sigma_E2_err']:.4f}, "
+                       f"{summary['wall_seconds']:.1f} s")
+            except (RunError, ValueError) as exc:
+                failures[i] = str(exc)
+                msg = f"FAILED: {str(exc).splitlines()[0]}"
+            if progress:
+                print(f"[{done}/{len(mine)}{'' if size == 1 else f' rank {rank}'}] "
+                      f"{runs[i].label()}: {msg} (elapsed {time.perf_counter() - t0:.0f} s)",
+                      file=progress, flush=True)
+    if comm:
+        gathered = comm.allgather((results, failures))
+        results, failures = {}, {}
+        for r, f in gathered:
+            results.update(r)
+            failures.update(f)
+    if failures:
+        raise RunError(f"{len(failures)} of {len(runs)} runs failed:\n" + "\n".join(
+            f"- {runs[i].label()}: {msg}" for i, msg in sorted(failures.items())))
+    summaries = [results[i] for i in range(len(runs))]
+    if rank == 0:
+        atomic_write_json(root / "sweep.json", {"runs": [
+            {"dir": str(run_dir(root, r).name), "params": r.as_dict()} for r in runs]})
+    return summaries
