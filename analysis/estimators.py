@@ -457,6 +457,12 @@ def default_block_len(*series, tau_factor: float = JACKKNIFE_TAU_FACTOR,
     -------
     int
         Block length in samples.
+
+    Raises
+    ------
+    ValueError
+        If no series is given, a series is not 1-D/finite, lengths differ,
+        or ``tau_factor``/``max_blocks`` are out of range.
     """
     arrs = _validate_series_list(series)
     tau_factor = _check_positive_float(tau_factor, "tau_factor")

@@ -59,6 +59,9 @@ PARAM_KEYS = ("method", "N", "alpha", "thermostat", "d", "density", "strength")
 #: one point of a sigma_E^2-vs-alpha figure (thermostat and d are selected first)
 POINT_KEYS = ("method", "N", "density", "alpha")
 MARKERS = ("o", "s", "^", "v", "D", "p", "h", "<", ">")
+MARKER_NAMES = dict(zip(MARKERS, ("circles", "squares", "up-triangles", "down-triangles",
+                                  "diamonds", "pentagons", "hexagons", "left-triangles",
+                                  "right-triangles")))
 COLOURS = ("k", "tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown")
 ENERGY_LABEL = r"$E$ (energy, $m=\sigma=k_B=1$)"
 RESCALED_LABEL = r"$\widetilde{E} = (E-\langle E\rangle)/\sqrt{\langle E^2\rangle-\langle E\rangle^2}$"
@@ -73,9 +76,26 @@ def _note(msg: str) -> None:
 # the runs table and pooling
 # ---------------------------------------------------------------------------
 
+def _summary_files(runs_root: Path) -> list[Path]:
+    """Every ``summary.json`` below ``runs_root``, following symbolic links, each run once."""
+    found, seen = [], set()
+    for top, dirs, files in os.walk(runs_root, followlinks=True):
+        real = os.path.realpath(top)
+        if real in seen:  # a link cycle or a run linked twice
+            dirs[:] = []
+            continue
+        seen.add(real)
+        dirs.sort()
+        if "summary.json" in files:
+            found.append(Path(top) / "summary.json")
+    return found
+
+
 def _gather_runs(runs_root: Path) -> list[dict]:
     """One dict per homogeneous run directory below ``runs_root`` (found by ``summary.json``).
 
+    Directories are searched recursively, following symbolic links; a run
+    reached twice (e.g. linked from two places) is counted once.
     Keys: ``dir``, the parameters of :data:`PARAM_KEYS` (``strength`` =
     derived thermostat_parameter), ``seed``, ``equilibrate_steps``,
     ``sigma_E2``, ``sigma_E2_err``, ``n_samples``, ``tau_int`` (the last two
@@ -87,7 +107,7 @@ def _gather_runs(runs_root: Path) -> list[dict]:
         _note(f"runs_root {runs_root} is not a directory: no runs")
         return []
     table = []
-    for path in sorted(runs_root.rglob("summary.json")):
+    for path in _summary_files(runs_root):
         try:
             s = json.loads(path.read_text())
             p, der = s["params"], s["derived"]
@@ -195,6 +215,20 @@ def _record(pool: dict) -> dict:
     return {k: v for k, v in pool.items() if k not in ("E", "x")}
 
 
+def _describe(items: list[dict], name: Callable[[dict], str], stats: Callable[[dict], str]) -> str:
+    """'name, filled circles (stats); ...' for the caption."""
+    return "; ".join(f"{name(s)}, {'filled' if s['filled'] else 'open'} "
+                     f"{MARKER_NAMES[s['marker']]} ({stats(s)})" for s in items)
+
+
+def _pdf_data(sets: list[dict], **extra) -> dict:
+    return dict(sets=[_record(s) for s in sets], **extra)
+
+
+def _sigma_data(series: list[dict]) -> dict:
+    return {"points": [_record(p) for s in series for p in s["points"]]}
+
+
 # ---------------------------------------------------------------------------
 # drawing (shared by all figures)
 # ---------------------------------------------------------------------------
@@ -208,9 +242,9 @@ def _save(fig: Figure, out_dir: Path, name: str) -> tuple[Path, Path]:
 
 
 def _new_axes(title: str):
-    fig = Figure(figsize=(6.0, 4.5), layout="constrained")
+    fig = Figure(figsize=(6.0, 4.5))
     FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
+    ax = fig.add_axes((0.13, 0.12, 0.83, 0.8))
     ax.set_title(title, fontsize=11)
     return fig, ax
 
@@ -228,11 +262,13 @@ def _pdf_figure(out_dir: Path, name: str, title: str, xlabel: str, ylabel: str,
     for s in sets:
         h = estimators.histogram_pdf(s["x"], bins=PDF_BINS, tau=s["tau"])
         m = h.density > 0
-        ax.errorbar(h.centres[m], h.density[m], yerr=h.err[m], fmt=s["marker"], ms=4,
+        # on a log axis a bar reaching 0 is drawn down to the bottom of the axes
+        lower = np.minimum(h.err, (1.0 - 1e-6) * h.density) if logy else h.err
+        ax.errorbar(h.centres[m], h.density[m], yerr=(lower[m], h.err[m]), fmt=s["marker"], ms=4,
                     color=s["colour"], mfc=s["colour"] if s["filled"] else "none",
                     capsize=2, lw=0.8, label=s["label"])
         lo, hi = min(lo, h.edges[0]), max(hi, h.edges[-1])
-        ymin, ymax = min(ymin, h.density[m].min()), max(ymax, h.density[m].max())
+        ymin, ymax = min(ymin, h.density[m].min()), max(ymax, (h.density + h.err)[m].max())
     grid = np.linspace(lo, hi, 600)
     for c in curves:
         ax.plot(grid, c["f"](grid), ls=c["ls"], color=c["colour"], lw=1.3, label=c["label"])
@@ -240,7 +276,7 @@ def _pdf_figure(out_dir: Path, name: str, title: str, xlabel: str, ylabel: str,
         ax.set_yscale("log", nonpositive="mask")
         ax.set_ylim(0.3 * ymin, 2.0 * ymax)
     else:
-        ax.set_ylim(0.0, 1.15 * ymax)
+        ax.set_ylim(0.0, 1.3 * ymax)  # room for the legend
     ax.set_xlim(lo, hi)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
@@ -292,7 +328,8 @@ def _fig_figenpdfdriv(table, out_dir, d):
     if not pools:
         return None
     pool = max(pools, key=lambda p: p["n_samples"])  # one temperature scale per panel
-    if len(pools) > 1:
+    others = ", ".join(f"{p['strength']:.4g}" for p in pools if p is not pool)
+    if others:
         _note(f"{name}: {len(pools)} noise strengths; plotting xi0^2={pool['strength']:.4g} "
               "(most samples)")
     E = pool["E"]
@@ -310,38 +347,44 @@ def _fig_figenpdfdriv(table, out_dir, d):
                f"{pool['strength']:.4g}) at alpha = {ALPHA_PDF} ({_stats_text([pool])} pooled); "
                f"points: histogram with autocorrelation-corrected error bars. Solid line: gamma "
                f"distribution with the same mean and variance as the samples "
-               f"(N_f = 2<E>^2/Var E = {n_f:.1f}).")
-    return png, pdf, caption, {"sets": [_record(pool)], "N_f": n_f}
+               f"(N_f = 2<E>^2/Var E = {n_f:.1f})."
+               + (f" Runs at xi0^2 = {others} (other energy scales) are not shown." if others
+                  else ""))
+    return png, pdf, caption, _pdf_data([pool], N_f=n_f)
 
 
-def _sigma_points(table, thermostat, d):
-    """Pooled sigma_E^2 per (method, N, density, alpha), grouped in series per (method, N, density)."""
+def _sigma_series(table, thermostat: str, d: int, colours: dict) -> list[dict]:
+    """Pooled sigma_E^2 per (method, N, density, alpha), as plot series per (method, N, density)."""
     rows = _select(table, thermostat=thermostat, d=d)
-    points = [_pool(g) for g in _groups(rows, POINT_KEYS)]
-    series = {}
-    for p in points:
-        series.setdefault((p["N"], p["method"], p["density"]), []).append(p)
-    return series
-
-
-def _sigma_series(series: dict, colours: dict) -> list[dict]:
-    densities = {k[2] for k in series}
+    by_series: dict[tuple, list[dict]] = {}
+    for p in (_pool(g) for g in _groups(rows, POINT_KEYS)):
+        by_series.setdefault((p["N"], p["method"], p["density"]), []).append(p)
+    densities = {k[2] for k in by_series}
     out = []
-    for (N, method, density), pts in sorted(series.items()):
+    for (N, method, density), pts in sorted(by_series.items()):
         label = f"{METHOD_LABEL[method]}, $N={N}$" + (
             f", $n={density:g}$" if len(densities) > 1 else "")
-        out.append(dict(_style_by_N(N, method, colours), points=pts, label=label))
+        out.append(dict(_style_by_N(N, method, colours), points=pts, label=label, N=N,
+                        method=method, density=density))
     return out
 
 
-def _sigma_caption_stats(series: dict) -> str:
-    return "; ".join(f"{METHOD_LABEL[m]} N = {N}: {len(pts)} alpha values, {_stats_text(pts)}"
-                     for (N, m, _), pts in sorted(series.items()))
+def _sigma_caption(series: list[dict], thermostat_text: str, pooled_over: str) -> str:
+    def stats(s):
+        n = len(s["points"])
+        return f"{n} alpha value{'s' if n != 1 else ''}, {_stats_text(s['points'])}"
+    text = _describe(series, lambda s: f"{METHOD_LABEL[s['method']]} N = {s['N']}"
+                     + (f" n = {s['density']:g}" if len({x['density'] for x in series}) > 1
+                        else ""), stats)
+    return (f"Relative energy fluctuations sigma_E^2 = N Var(E)/<E>^2 versus the restitution "
+            f"coefficient alpha for gases driven by the {thermostat_text}: {text}. Each point is "
+            f"the inverse-variance weighted mean of the runs' sigma_E^2 over seeds and "
+            f"{pooled_over}, with its error.")
 
 
 def _fig_ealphadriven(table, out_dir, d):
     name = "ealphadriven"
-    series = _sigma_points(table, "stochastic", d)
+    series = _sigma_series(table, "stochastic", d, {100: "k", 1000: "tab:red"})
     if not series:
         return None
     N0 = 100
@@ -352,21 +395,18 @@ def _fig_ealphadriven(table, out_dir, d):
          "ls": ":", "colour": "0.3",
          "label": rf"eq. (sigmauncorr)$\times N/(N-1)$, $N={N0}$ (CM frame: $(N-1)d$ dof)"},
     ]
-    png, pdf = _sigma_figure(out_dir, name, "Energy fluctuations, stochastic thermostat",
-                             _sigma_series(series, {100: "k", 1000: "tab:red"}), curves)
-    caption = (f"Relative energy fluctuations sigma_E^2 = N Var(E)/<E>^2 versus the restitution "
-               f"coefficient alpha for gases (d = {d}) driven by the stochastic thermostat: "
-               f"N = 100 circles, N = 1000 squares, DSMC filled, MD open; each point is the "
-               f"inverse-variance weighted mean over seeds and noise strengths "
-               f"({_sigma_caption_stats(series)}). Dashed line: uncorrelated Sonine gas, eq. "
-               f"(sigmauncorr); dotted line: the same times N/(N-1) for N = {N0}, the energy being "
-               f"measured in the centre-of-mass frame with (N-1)d degrees of freedom.")
-    return png, pdf, caption, {"points": [_record(p) for pts in series.values() for p in pts]}
+    png, pdf = _sigma_figure(out_dir, name, rf"Energy fluctuations, stochastic thermostat, $d={d}$",
+                             series, curves)
+    caption = (_sigma_caption(series, f"stochastic thermostat (d = {d})", "noise strengths")
+               + f" Dashed line: uncorrelated Sonine gas, eq. (sigmauncorr); dotted line: the same "
+               f"times N/(N-1) for N = {N0}, the energy being measured in the centre-of-mass "
+               f"frame with (N-1)d degrees of freedom.")
+    return png, pdf, caption, _sigma_data(series)
 
 
 def _fig_ealphacooling(table, out_dir, d):
     name = "ealphacooling"
-    series = _sigma_points(table, "gaussian", d)
+    series = _sigma_series(table, "gaussian", d, {100: "k", 1000: "tab:blue"})
     if not series:
         return None
     curves = [
@@ -375,16 +415,13 @@ def _fig_ealphacooling(table, out_dir, d):
         {"f": lambda a: theory.sigma2_brey(a, d, variant="printed"), "ls": "--",
          "colour": "tab:blue", "label": r"eq. (eq:sigmaegauss), $a_2$ as printed (a2gauss)"},
     ]
-    png, pdf = _sigma_figure(out_dir, name, "Energy fluctuations, Gaussian thermostat",
-                             _sigma_series(series, {100: "k", 1000: "tab:blue"}), curves)
-    caption = (f"Relative energy fluctuations sigma_E^2 = N Var(E)/<E>^2 versus alpha for gases "
-               f"(d = {d}) driven by the Gaussian thermostat: N = 100 circles, N = 1000 squares, "
-               f"DSMC filled, MD open; each point is the inverse-variance weighted mean over "
-               f"seeds and thermostat rates ({_sigma_caption_stats(series)}). Solid line: Brey "
-               f"et al., eq. (eq:sigmaegauss), with a2 of eq. (a2gauss) corrected to "
-               f"16(1-alpha)(1-2alpha^2) (NOTES correction 4); dashed line: the same with a2 as "
-               f"printed, 16(1-alpha^2)(1-2alpha^2).")
-    return png, pdf, caption, {"points": [_record(p) for pts in series.values() for p in pts]}
+    png, pdf = _sigma_figure(out_dir, name, rf"Energy fluctuations, Gaussian thermostat, $d={d}$",
+                             series, curves)
+    caption = (_sigma_caption(series, f"Gaussian thermostat (d = {d})", "thermostat rates gamma")
+               + " Solid line: Brey et al., eq. (eq:sigmaegauss), with a2 of eq. (a2gauss) "
+               "corrected to 16(1-alpha)(1-2alpha^2) (NOTES correction 4); dashed line: the same "
+               "with a2 as printed, 16(1-alpha^2)(1-2alpha^2).")
+    return png, pdf, caption, _sigma_data(series)
 
 
 def _rescaled_sets(rows: list[dict], style: Callable[[int, dict], dict]) -> list[dict]:
@@ -396,6 +433,10 @@ def _rescaled_sets(rows: list[dict], style: Callable[[int, dict], dict]) -> list
 def _fig_allrescaled(table, out_dir, d, N, name):
     rows = _select(table, thermostat="stochastic", alpha=ALPHA_PDF, N=N, d=d)
     densities = {r["density"] for r in rows}
+
+    def set_name(p):
+        return f"{METHOD_LABEL[p['method']]} xi0^2 = {p['strength']:.4g}" + (
+            f" n = {p['density']:g}" if len(densities) > 1 else "")
 
     def style(i, p):
         label = rf"{METHOD_LABEL[p['method']]}, $\xi_0^2={p['strength']:.3g}$" + (
@@ -409,38 +450,41 @@ def _fig_allrescaled(table, out_dir, d, N, name):
     ref_rows = [r for r in rows if r["method"] == "dsmc"] or rows
     ref = _pool(ref_rows)
     curves = []
-    if ref["sigma_E2"] is not None:
-        n_f = 2.0 * N / ref["sigma_E2"]
+    n_f = None if ref["sigma_E2"] is None else 2.0 * N / ref["sigma_E2"]
+    if n_f is not None:
         curves.append({"f": lambda y: estimators.rescaled_gamma_pdf(y, n_f), "ls": "-",
                        "colour": "tab:red",
                        "label": rf"rescaled gamma, $N_f=2N/\sigma_E^2={n_f:.0f}$"})
+        nf_text = (f"Solid line: rescaled gamma distribution with N_f = 2N/sigma_E^2 = "
+                   f"{n_f:.1f} degrees of freedom, sigma_E^2 = {ref['sigma_E2']:.4f} +- "
+                   f"{ref['sigma_E2_err']:.4f} the weighted mean of the "
+                   f"{METHOD_LABEL[ref_rows[0]['method']]} runs; dashed")
     else:
-        n_f = None
         _note(f"{name}: no usable sigma_E2 errors, rescaled gamma line omitted")
+        nf_text = "No gamma line (no usable sigma_E^2 errors). Dashed"
     curves.append({"f": estimators.unit_gaussian_pdf, "ls": "--", "colour": "0.3",
                    "label": "unit Gaussian"})
     png, pdf = _pdf_figure(out_dir, name, rf"Rescaled energy pdf, stochastic thermostat, "
                            rf"$\alpha={ALPHA_PDF}$, $N={N}$", RESCALED_LABEL,
                            r"$P(\widetilde{E})$", sets, curves, logy=True)
-    which = "DSMC" if ref_rows[0]["method"] == "dsmc" else "MD"
-    nf_text = (f"N_f = 2N/sigma_E^2 = {n_f:.1f} degrees of freedom, sigma_E^2 = "
-               f"{ref['sigma_E2']:.4f} +- {ref['sigma_E2_err']:.4f} the weighted mean of the "
-               f"{which} runs") if n_f is not None else "omitted (no usable sigma_E^2)"
     caption = (f"Pdf of the rescaled energy E~ = (E - <E>)/sqrt(Var E) for N = {N} particles "
-               f"(d = {d}) driven by the stochastic thermostat at alpha = {ALPHA_PDF}, for "
-               f"{len(sets)} combinations of noise strength xi0^2 and method (DSMC filled, MD "
-               f"open markers; {_stats_text(sets)}). Solid line: rescaled gamma distribution "
-               f"with {nf_text}; dashed line: unit Gaussian.")
-    return png, pdf, caption, {"sets": [_record(s) for s in sets], "N_f": n_f,
-                               "sigma_E2_pooled": _record(ref)}
+               f"(d = {d}) driven by the stochastic thermostat at alpha = {ALPHA_PDF}: "
+               f"{_describe(sets, set_name, lambda s: _stats_text([s]))}; histograms of the "
+               f"pooled production samples of each set with autocorrelation-corrected error "
+               f"bars. {nf_text} line: unit Gaussian.")
+    return png, pdf, caption, _pdf_data(sets, N_f=n_f, sigma_E2_pooled=_record(ref))
 
 
 def _fig_figenpdfcool(table, out_dir, d):
     name = "figenpdfcool"
-    rows = _select(table, thermostat="gaussian", alpha=ALPHA_PDF, d=d)
-    rows = [r for r in rows if r["N"] in (100, 1000)]
+    rows = [r for r in _select(table, thermostat="gaussian", alpha=ALPHA_PDF, d=d)
+            if r["N"] in (100, 1000)]
     colours = {100: "k", 1000: "tab:blue"}
     multi = {N: len({r["strength"] for r in rows if r["N"] == N}) > 1 for N in (100, 1000)}
+
+    def set_name(p):
+        return f"{METHOD_LABEL[p['method']]} N = {p['N']}" + (
+            f" gamma = {p['strength']:.4g}" if multi[p["N"]] else "")
 
     def style(i, p):
         label = f"{METHOD_LABEL[p['method']]}, $N={p['N']}$" + (
@@ -462,14 +506,14 @@ def _fig_figenpdfcool(table, out_dir, d):
                            rf"$\alpha={ALPHA_PDF}$", RESCALED_LABEL, r"$P(\widetilde{E})$",
                            sets, curves, logy=True)
     caption = (f"Pdf of the rescaled energy E~ = (E - <E>)/sqrt(Var E) for gases (d = {d}) driven "
-               f"by the Gaussian thermostat at alpha = {ALPHA_PDF}, N = 100 (circles) and N = 1000 "
-               f"(squares), DSMC filled, MD open ({_stats_text(sets)}). Solid lines: rescaled "
+               f"by the Gaussian thermostat at alpha = {ALPHA_PDF}: "
+               f"{_describe(sets, set_name, lambda s: _stats_text([s]))}. Solid lines: rescaled "
                f"gamma distributions with N_f = 2N/sigma_E^2, sigma_E^2 = {s2:.4f} from Brey et "
                f"al., eq. (eq:sigmaegauss) with the corrected a2 ("
                + ", ".join(f"N_f = {nf:.1f} for N = {N}" for N, nf in n_fs.items())
                + "); dashed line: unit Gaussian.")
-    return png, pdf, caption, {"sets": [_record(s) for s in sets], "sigma_E2_brey": s2,
-                               "N_f": {str(N): nf for N, nf in n_fs.items()}}
+    return png, pdf, caption, _pdf_data(sets, sigma_E2_brey=s2,
+                                        N_f={str(N): nf for N, nf in n_fs.items()})
 
 
 # ---------------------------------------------------------------------------

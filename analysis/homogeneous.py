@@ -25,7 +25,8 @@ def load_series(path: Path) -> np.ndarray:
 
     A resumed run restarts at the step of its restart file, which is not later
     than the last row already written: the earlier rows with step >= the first
-    step of the continuation are removed, so the steps increase strictly.
+    step of the continuation are removed, so the steps increase strictly.  A
+    series whose steps are then not equally spaced has lost rows: ValueError.
     """
     data = np.loadtxt(path, comments="#", ndmin=2)
     if data.size == 0:
@@ -39,7 +40,13 @@ def load_series(path: Path) -> np.ndarray:
             lowest = step[i]
         else:
             keep[i] = False
-    return data[keep]
+    data = data[keep]
+    gaps = np.diff(data[:, 0])
+    if len(gaps) and np.any(gaps != gaps[0]):
+        where = data[1:, 0][gaps != gaps[0]][0]
+        raise ValueError(f"time series {path} has a gap before step {int(where)} "
+                         f"(sampling interval {int(gaps[0])} steps): rows were lost")
+    return data
 
 
 def theory_values(run) -> dict:
@@ -54,6 +61,10 @@ def theory_values(run) -> dict:
         out["a2_printed"] = float(theory.a2_gaussian(run.alpha, run.d, variant="printed"))
         out["sigma_E2_brey"] = float(theory.sigma2_brey(run.alpha, run.d))
         out["sigma_E2_brey_printed"] = float(theory.sigma2_brey(run.alpha, run.d, variant="printed"))
+    # the same at finite N in the centre-of-mass frame (theory.cm_frame_factor)
+    factor = theory.cm_frame_factor(run.N)
+    for k in [k for k in out if k.startswith("sigma_E2")]:
+        out[k + "_finiteN"] = out[k] * factor
     return out
 
 

@@ -1099,3 +1099,28 @@ def strip_energy_cumulant(p: int, n_dx: ArrayLike, T: ArrayLike, d: int) -> Arra
     T = _check_positive(T, "T")
     d = _check_d(d, allowed=(1, 2, 3))
     return _scalar_or_array(n * T**p * special.poch(0.5 * d, p))
+
+
+def cm_frame_factor(N: int) -> float:
+    r"""Finite-N factor N/(N-1) of sigma_E^2 measured in the centre-of-mass frame.
+
+    A momentum-conserving gas of N particles has (N-1) d kinetic degrees of
+    freedom (NOTES.md "Conventions"). For uncorrelated velocities the
+    centre-of-mass-frame energy is a sum of (N-1) d/2 independent gamma
+    variables, so eq. (eq:sigmae), which normalises by N, gives
+    sigma_E^2 = (2/d) N/(N-1) instead of 2/d. The analytic sigma_E^2 of the paper
+    (eqs. sigmauncorr, eq:sigmaegauss) are N -> infinity limits; multiplying them
+    by this factor is the leading finite-N correction for comparison with
+    simulations (it is exact for the uncorrelated gas, and the O(1/N) correlation
+    corrections of Brey et al. are not included).
+
+    Parameters
+    ----------
+    N : int, number of particles, >= 2.
+
+    Returns
+    -------
+    float, N/(N-1) (dimensionless).
+    """
+    N = _check_posint(N, "N", minimum=2)
+    return N / (N - 1.0)

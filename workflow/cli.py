@@ -79,6 +79,21 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_study(args) -> int:
+    from .studies import section3_runs
+    from .sweep import run_sweep
+
+    runs = section3_runs(args.preset, seed=args.seed)
+    print(f"section III, preset {args.preset}: {len(runs)} runs in {args.out}", file=sys.stderr)
+    run_sweep(runs, Path(args.out), jobs=args.jobs)
+    if not args.no_figures:
+        from analysis.figures import homogeneous_figures
+
+        for f in homogeneous_figures(Path(args.out), Path(args.out) / "figures"):
+            print(f)
+    return 0
+
+
 def cmd_theory(args) -> int:
     from analysis import theory
 
@@ -138,6 +153,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="root directory of the run directories")
     p.add_argument("--jobs", type=int, help="simultaneous runs (default: number of cores)")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("study", help="the runs behind the paper's section III, then its figures")
+    p.add_argument("name", choices=["section3"])
+    p.add_argument("--preset", default="demo", help="demo | full")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--out", required=True)
+    p.add_argument("--jobs", type=int)
+    p.add_argument("--no-figures", action="store_true")
+    p.set_defaults(func=cmd_study)
 
     p = sub.add_parser("theory", help="print analytic values")
     p.add_argument("quantity", choices=["sigma2", "a2", "temperature"])

@@ -36,6 +36,12 @@ def simulation_code_hash() -> str:
     return _sha256(files)[:16]
 
 
+@functools.lru_cache(maxsize=1)
+def analysis_code_hash() -> str:
+    """Hash of analysis/*.py: a summary computed by other analysis code is recomputed."""
+    return _sha256(list((paths.REPO_ROOT / "analysis").glob("*.py")))[:16]
+
+
 def code_version() -> str:
     """Version string entering the cache key: package version + simulation code hash."""
     return f"{GRANFLUCT_VERSION}+{simulation_code_hash()}"
@@ -69,6 +75,7 @@ def collect(np_ranks: int) -> dict:
     return {
         "granfluct_version": GRANFLUCT_VERSION,
         "simulation_code_hash": simulation_code_hash(),
+        "analysis_code_hash": analysis_code_hash(),
         "git_commit": git_commit(),
         "lammps_version": lammps_version(),
         "lammps_executable": str(paths.lmp_executable()),

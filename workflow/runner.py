@@ -166,15 +166,17 @@ def run_homogeneous(run: HomogeneousRun, out: Path, force: bool = False) -> dict
 
     A finished run with the same key is returned as is unless ``force``.
     """
-    from analysis.homogeneous import summarize_run  # analysis imports no workflow
-
     out = Path(out)
     key = run.key(provenance.code_version())
     summary_file = out / "summary.json"
     if summary_file.exists() and not force:
         summary = read_json(summary_file)
         if summary.get("key") == key:
-            return summary
+            if summary.get("analysis_code_hash") == provenance.analysis_code_hash():
+                return summary
+            # same simulation, newer analysis: recompute the summary from the stored series
+            meta = read_json(out / "run.json")
+            return _write_summary(out, run, meta, summary["wall_seconds"])
     if (out / "run.json").exists():
         previous = read_json(out / "run.json")
         if previous.get("key") != key:
@@ -190,7 +192,14 @@ def run_homogeneous(run: HomogeneousRun, out: Path, force: bool = False) -> dict
     atomic_write_json(out / "run.json", meta)
     shutil.copyfile(paths.INPUTS_DIR / derived["template"], out / "in.lammps")
     wall = run_lammps(out, run.np, variables)
-    summary = summarize_run(out, run, derived)
-    summary.update(key=key, wall_seconds=wall, provenance=meta["provenance"])
-    atomic_write_json(summary_file, summary)
+    return _write_summary(out, run, meta, wall)
+
+
+def _write_summary(out: Path, run: HomogeneousRun, meta: dict, wall: float) -> dict:
+    from analysis.homogeneous import summarize_run
+
+    summary = summarize_run(out, run, meta["derived"])
+    summary.update(key=meta["key"], wall_seconds=wall, provenance=meta["provenance"],
+                   analysis_code_hash=provenance.analysis_code_hash())
+    atomic_write_json(out / "summary.json", summary)
     return summary

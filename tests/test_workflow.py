@@ -1,0 +1,134 @@
+"""The workflow end to end on small real runs: validation, run directories, cache, resume."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from analysis import theory
+from analysis.homogeneous import load_series
+from workflow.runner import run_homogeneous
+from workflow.schema import HomogeneousRun, ParameterError
+from workflow.sweep import expand_grid, run_dir, run_sweep
+
+
+def small(**kw):
+    base = dict(method="dsmc", N=50, alpha=0.5, thermostat="stochastic", seed=3,
+                collisions_per_particle=400, sample_every=0.5)
+    base.update(kw)
+    return HomogeneousRun(**base)
+
+
+@pytest.mark.parametrize("kw, name", [
+    ({"alpha": 1.2}, "alpha=1.2"), ({"alpha": 0.0}, "alpha=0.0"), ({"N": 1}, "N=1"),
+    ({"thermostat": "andersen"}, "thermostat='andersen'"), ({"xi2": -1.0}, "xi2=-1.0"),
+    ({"gamma": 0.1}, "gamma=0.1"), ({"seed": 0}, "seed=0"), ({"d": 4}, "d=4"),
+    ({"np": 2}, "np=2"), ({"density": -0.1}, "density=-0.1"),
+    ({"collisions_per_particle": 0}, "collisions_per_particle=0"),
+    ({"sample_every": 100.0}, "sample_every=100.0"),
+    ({"method": "md-homogeneous", "d": 3}, "d=3"),
+    ({"method": "md-homogeneous", "density": 0.5}, "density=0.5"),
+])
+def test_bad_parameters_named(kw, name):
+    with pytest.raises(ParameterError, match=name.replace("(", r"\(")):
+        small(**kw)
+
+
+def test_cli_rejects_bad_input_before_running(tmp_path):
+    out = tmp_path / "never"
+    proc = subprocess.run([sys.executable, "-m", "workflow.cli", "run", "dsmc", "--N", "100",
+                           "--alpha", "1.5", "--thermostat", "stochastic", "--seed", "1",
+                           "--collisions-per-particle", "100", "--out", str(out)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "alpha=1.5" in proc.stderr and "0.0 < alpha < 1.0" in proc.stderr
+    assert not out.exists()
+
+
+def test_cli_theory_prints_brey_variants():
+    proc = subprocess.run([sys.executable, "-m", "workflow.cli", "theory", "sigma2",
+                           "--thermostat", "gaussian", "--alpha", "0.5", "--d", "2"],
+                          capture_output=True, text=True, check=True)
+    assert "1.511601" in proc.stdout and "1.588156" in proc.stdout
+
+
+def test_run_directory_contents_and_reuse(tmp_path):
+    run = small()
+    out = tmp_path / "r"
+    s = run_homogeneous(run, out)
+    for f in ("run.json", "in.lammps", "command.txt", "log.lammps", "series.dat", "summary.json"):
+        assert (out / f).is_file(), f
+    for k in ("sigma_E2", "sigma_E2_err", "N_f", "T_E", "mean_E", "a2", "a2_err", "tau_int",
+              "n_samples", "collisions", "wall_seconds"):
+        assert k in s, k
+    assert s["collisions"] > 0.9 * run.N * (run.collisions_per_particle + run.equilibrate_cpp) / 2
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["provenance"]["lammps_version"].startswith("22 Jul 2025")
+    assert meta["params"]["seed"] == 3
+    # a second call reuses the finished run (no LAMMPS)
+    mtime = (out / "series.dat").stat().st_mtime_ns
+    s2 = run_homogeneous(run, out)
+    assert s2["sigma_E2"] == s["sigma_E2"] and (out / "series.dat").stat().st_mtime_ns == mtime
+    # another parameter set may not overwrite this directory
+    with pytest.raises(RuntimeError, match="different run"):
+        run_homogeneous(small(seed=4), out)
+
+
+def test_resume_after_interruption_gives_the_same_numbers(tmp_path):
+    """A run stopped after a restart file resumes from it and ends on the same trajectory.
+
+    The interrupted state is made by hand: no summary, no final restart, only the
+    older rolling restart file, and a series that runs past it (as LAMMPS flushes
+    every row); the rows after the restart step are superseded by the continuation.
+    """
+    run = small(restart_every=100)
+    ref = run_homogeneous(run, tmp_path / "ref")
+    ref_series = load_series(tmp_path / "ref" / "series.dat")
+    # fake an interruption: keep restart files and a series truncated mid-way, no summary
+    out = tmp_path / "cut"
+    run_homogeneous(run, out)
+    (out / "summary.json").unlink()
+    (out / "restart.final").unlink()
+    newer = max((out / "restart.1", out / "restart.2"), key=lambda f: f.stat().st_mtime)
+    newer.unlink()      # keep the older rolling restart: more rows to supersede
+    resumed = run_homogeneous(run, out)
+    assert any(p.name.startswith("log.resume") for p in out.iterdir())
+    np.testing.assert_array_equal(load_series(out / "series.dat"), ref_series)
+    assert resumed["sigma_E2"] == ref["sigma_E2"]
+    # a series with a hole (rows lost before the restart step) is an error, not a silent gap
+    rows = (out / "series.dat").read_text().splitlines()
+    (out / "series.dat").write_text("\n".join(rows[:100] + rows[200:]) + "\n")
+    with pytest.raises(ValueError, match="gap"):
+        load_series(out / "series.dat")
+
+
+def test_sweep_parallel_and_cached(tmp_path):
+    runs = expand_grid({"method": "dsmc", "N": 40, "thermostat": "gaussian", "seed": 1,
+                        "collisions_per_particle": 6000.0, "sample_every": 1.0},
+                       {"alpha": [0.5, 0.8], "seed": [1, 2]})
+    assert len(runs) == 4
+    first = run_sweep(runs, tmp_path, jobs=2, progress=None)
+    again = run_sweep(runs, tmp_path, jobs=2, progress=None)
+    assert [s["sigma_E2"] for s in first] == [s["sigma_E2"] for s in again]
+    assert len({run_dir(tmp_path, r) for r in runs}) == 4
+    with pytest.raises(ParameterError, match="sweep over"):
+        expand_grid({}, {"colour": [1]})
+
+
+def test_dsmc_gaussian_sigma2_against_brey(tmp_path):
+    """DSMC, Gaussian thermostat, alpha = 0.5, N = 100: sigma_E^2 against Brey et al.
+
+    Theory: eq. (eq:sigmaegauss) with the corrected a2 (NOTES correction 4) times
+    N/(N-1) (centre-of-mass frame); tolerance three standard errors of the run.
+    """
+    run = HomogeneousRun(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=7,
+                         collisions_per_particle=30000, sample_every=0.5)
+    s = run_homogeneous(run, tmp_path / "brey")
+    expected = theory.sigma2_brey(0.5, 2) * theory.cm_frame_factor(100)
+    assert s["sigma_E2_err"] < 0.03
+    assert abs(s["sigma_E2"] - expected) < 3 * s["sigma_E2_err"], (s["sigma_E2"], expected)
+    # and the a2 of the corrected Montanero-Santos closure within 5 % + 3 errors
+    assert abs(s["a2"] - theory.a2_gaussian(0.5, 2)) < 0.05 * s["a2"] + 3 * s["a2_err"]

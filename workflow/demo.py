@@ -1,0 +1,57 @@
+"""``make demo``: a short homogeneous-gas study, its figures and a summary table.
+
+DSMC of both thermostats at N = 100 for alpha = 0.5 and 0.9 (and two noise
+strengths at alpha = 0.5), one small MD run, the section III figures, and
+``summary.md`` / ``summary.json`` with every measured number beside theory.
+A couple of minutes on 2 cores; rerunning reuses the finished runs.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .io import atomic_write_json, atomic_write_text
+from .schema import HomogeneousRun
+from .studies import section3_runs
+from .sweep import run_sweep
+
+
+def demo_runs() -> list[HomogeneousRun]:
+    return section3_runs("demo") + [
+        HomogeneousRun(method="md-homogeneous", N=100, alpha=0.5, thermostat="stochastic", seed=1,
+                       collisions_per_particle=100, equilibrate=20, sample_every=0.5)]
+
+
+def table(summaries: list[dict]) -> str:
+    """Markdown table: measured sigma_E^2 (+- error) beside the theory values."""
+    lines = ["| method | thermostat | N | alpha | sigma_E^2 | theory (N/(N-1) x) | "
+             "(meas - th)/err | N_f | T_E | a2 (theory) | tau_int [coll/particle] | wall [s] |",
+             "|" + "---|" * 12]
+    for s in summaries:
+        p, th = s["params"], s["theory"]
+        ref = th.get("sigma_E2_brey_finiteN", th["sigma_E2_uncorrelated_finiteN"])
+        name = "Brey" if "sigma_E2_brey_finiteN" in th else "uncorr."
+        z = (s["sigma_E2"] - ref) / s["sigma_E2_err"]
+        lines.append(
+            f"| {p['method']} | {p['thermostat']} | {p['N']} | {p['alpha']:g} | "
+            f"{s['sigma_E2']:.4f} +- {s['sigma_E2_err']:.4f} | {ref:.4f} ({name}) | {z:+.1f} | "
+            f"{s['N_f']:.1f} +- {s['N_f_err']:.1f} | {s['T_E']:.4f} +- {s['T_E_err']:.4f} | "
+            f"{s['a2']:.4f} +- {s['a2_err']:.4f} ({th['a2']:.4f}) | "
+            f"{s['tau_int_collisions']:.2f} | {s['wall_seconds']:.1f} |")
+    return "\n".join(lines) + "\n"
+
+
+def demo(out: Path, jobs: int | None = None) -> None:
+    from analysis.figures import homogeneous_figures
+
+    out = Path(out)
+    summaries = run_sweep(demo_runs(), out / "runs", jobs=jobs)
+    figures = homogeneous_figures(out / "runs", out / "figures")
+    text = ("# granfluct demo: homogeneously driven granular gas (paper sec. III)\n\n"
+            "Short runs (reduced statistics). Theory: eq. sigmauncorr (stochastic, uncorrelated "
+            "velocities; the paper shows the simulations lie above it) and Brey et al. "
+            "eq. sigmaegauss with the corrected a2 (gaussian), both times N/(N-1) for the "
+            "centre-of-mass frame.\n\n" + table(summaries) + "\nFigures:\n" +
+            "".join(f"- {f}\n" for f in figures))
+    atomic_write_text(out / "summary.md", text)
+    atomic_write_json(out / "summary.json", {"runs": summaries})
+    print(text)
