@@ -54,4 +54,8 @@ def lammps_environment() -> dict:
     env.setdefault("OMP_NUM_THREADS", "1")
     # the plugin is loaded explicitly by every input; no autoload from elsewhere
     env.pop("LAMMPS_PLUGIN_PATH", None)
+    # a sweep rank started by mpirun must not hand its process-manager connection to
+    # the LAMMPS it launches (that child starts its own MPI, singleton or mpirun)
+    for k in [k for k in env if k.startswith(("PMI_", "PMIX_", "HYDRA_", "OMPI_", "MPI_LOCALRANKID"))]:
+        del env[k]
     return env
