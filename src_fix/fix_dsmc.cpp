@@ -174,84 +174,43 @@ void FixDSMC::reset_dt()
    advance the velocities of one cell of n atoms (packed in vel, peculiar,
    zero mean) by one step; pair_rate = beta_d sigma^(d-1)/V_cell is the
    collision rate of a pair per unit relative speed
+
+   Majorants of |v_ij| (thinning is exact whenever the majorant bounds the
+   current relative speed of every pair):
+   - none/gaussian: speed classes.  Class k holds the atoms with
+     |v|^2 in (top2 2^-(k+1), top2 2^-k] and has the bound b_k = sqrt(top2 2^-k)
+     (the last class takes every slower atom); w_ij = b_i + b_j >= |v_i| + |v_j|
+     >= |v_ij|.  A candidate is a "lead" atom drawn with probability b_i/W,
+     W = sum_i b_i, and a partner drawn uniformly: the unordered pair then has
+     probability w_ij/((n-1) W), and the candidate rate is pair_rate (n-1) W.
+   - stochastic: the pending Wiener increments make speeds unbounded, so the
+     bound is 2 wmax_factor max|v| over the up-to-date speeds (uniform pairs),
+     raised whenever a speed grows; a candidate above it is counted.
 ------------------------------------------------------------------------- */
 
 template <int DIM, int THERMO> void FixDSMC::collide_cell(int n, double pair_rate, Tally &tally)
 {
   double *const v = vel.data();
-  double *const tl = tlast.data();
   const double half1pa = 0.5 * (1.0 + alpha);
   const double loss = 0.25 * (1.0 - alpha * alpha);
   const double tend = step_time;
-  const double npairs_rate = 0.5 * n * (n - 1) * pair_rate;
 
-  double vmax2 = 0.0, eu = 0.0;
-  for (int i = 0; i < n; i++) {
+  auto speed2 = [&](int i) {
     double s2 = 0.0;
     for (int a = 0; a < DIM; a++) s2 += v[DIM * i + a] * v[DIM * i + a];
+    return s2;
+  };
+  double vmax2 = 0.0, eu = 0.0;
+  for (int i = 0; i < n; i++) {
+    const double s2 = speed2(i);
     vmax2 = std::max(vmax2, s2);
     eu += 0.5 * s2;
   }
-  // majorant of |v_ij|; for the stochastic thermostat never below the
-  // typical kick of one step, so that a gas at rest starts colliding
-  double vfloor2 = 0.0;
-  if (THERMO == STOCHASTIC) vfloor2 = xi2 * tend;
-  double wmax = 2.0 * wmax_factor * std::sqrt(std::max(vmax2, vfloor2));
-  double rate = npairs_rate * wmax;
-  auto raise_bound = [&](double s2) {
-    if (s2 > vmax2) {
-      vmax2 = s2;
-      wmax = 2.0 * wmax_factor * std::sqrt(std::max(vmax2, vfloor2));
-      rate = npairs_rate * wmax;
-    }
-  };
-  // stochastic: apply the pending Wiener increment of atom i up to time t
-  auto kick = [&](int i, double t) {
-    const double h = t - tl[i];
-    if (h <= 0.0) return;
-    const double amp = std::sqrt(xi2 * h);
-    double *vi = v + DIM * i;
-    double e = 0.0, s2 = 0.0;
-    for (int a = 0; a < DIM; a++) {
-      const double dv = amp * rng.normal();
-      e += dv * (2.0 * vi[a] + dv);
-      vi[a] += dv;
-      s2 += vi[a] * vi[a];
-    }
-    tally.injected += 0.5 * e;
-    tl[i] = t;
-    raise_bound(s2);
-  };
 
-  double t = 0.0, s2_prev = 1.0;
-  while (rate > 0.0) {
-    t += rng.exponential() / rate;
-    if (t >= tend) break;
-    tally.ncand += 1.0;
-
-    const uint64_t r = rng.next();
-    const int i = (int) (((r >> 32) * (uint64_t) n) >> 32);
-    int j = (int) (((r & 0xffffffffULL) * (uint64_t) (n - 1)) >> 32);
-    j += (j >= i);
-    if (THERMO == STOCHASTIC) {
-      kick(i, t);
-      kick(j, t);
-    }
-    double *vi = v + DIM * i;
-    double *vj = v + DIM * j;
-    double g[DIM], g2 = 0.0;
-    for (int a = 0; a < DIM; a++) {
-      g[a] = vi[a] - vj[a];
-      g2 += g[a] * g[a];
-    }
-    const double w = rng.uniform() * wmax;
-    if (g2 > wmax * wmax) {
-      tally.nviol += 1.0;    // majorant violated: accept, the rate bound grows below
-    } else if (w * w >= g2)
-      continue;
-
-    // post-collisional velocities, eq. (coll): dv = (1+alpha)/2 (g.s) s,
-    // s drawn with density proportional to (g.s) on the hemisphere g.s > 0
+  // post-collisional velocities, eq. (coll): dv = (1+alpha)/2 (g.s) s with s
+  // drawn with density proportional to (g.s) on the hemisphere g.s > 0;
+  // returns the energy lost per unit mass, (1-alpha^2)/4 (g.s)^2
+  auto collide = [&](double *vi, double *vj, const double *g, double g2) {
     double dv[DIM], gs2;
     if (DIM == 2) {
       const double sn = 2.0 * rng.uniform() - 1.0;    // sin of the angle (g, s): uniform
@@ -279,30 +238,70 @@ template <int DIM, int THERMO> void FixDSMC::collide_cell(int n, double pair_rat
       }
       gs2 = 0.5 * (g2 + gn * gu);
     }
-    double si2 = 0.0, sj2 = 0.0;
     for (int a = 0; a < DIM; a++) {
       vi[a] -= dv[a];
       vj[a] += dv[a];
-      si2 += vi[a] * vi[a];
-      sj2 += vj[a] * vj[a];
     }
-    const double dl = loss * gs2;
-    if (THERMO == GAUSSIAN) {
-      const double s = 1.0 + gamma * t;    // velocity scale at internal time t
-      tally.injected += eu * (s * s - s2_prev);
-      s2_prev = s * s;
-      tally.dissipated += s * s * dl;
-      eu -= dl;
-    } else
-      tally.dissipated += dl;
     tally.ncoll += 1.0;
-    raise_bound(std::max(si2, sj2));
-  }
+    return loss * gs2;
+  };
 
-  if (THERMO == GAUSSIAN) {
-    tally.injected += eu * (growth * growth - s2_prev);
-    for (int k = 0; k < DIM * n; k++) v[k] *= growth;
-  } else if (THERMO == STOCHASTIC) {
+  double t = 0.0, s2_prev = 1.0;
+  if (THERMO == STOCHASTIC) {
+    double *const tl = tlast.data();
+    const double npairs_rate = 0.5 * n * (n - 1) * pair_rate;
+    // never below the typical kick of one step, so that a gas at rest starts colliding
+    const double vfloor2 = xi2 * tend;
+    double wmax = 2.0 * wmax_factor * std::sqrt(std::max(vmax2, vfloor2));
+    double rate = npairs_rate * wmax;
+    auto raise_bound = [&](double s2) {
+      if (s2 > vmax2) {
+        vmax2 = s2;
+        wmax = 2.0 * wmax_factor * std::sqrt(std::max(vmax2, vfloor2));
+        rate = npairs_rate * wmax;
+      }
+    };
+    // apply the pending Wiener increment of atom i up to time t
+    auto kick = [&](int i, double tk) {
+      const double h = tk - tl[i];
+      if (h <= 0.0) return;
+      const double amp = std::sqrt(xi2 * h);
+      double *vi = v + DIM * i;
+      double e = 0.0, s2 = 0.0;
+      for (int a = 0; a < DIM; a++) {
+        const double dv = amp * rng.normal();
+        e += dv * (2.0 * vi[a] + dv);
+        vi[a] += dv;
+        s2 += vi[a] * vi[a];
+      }
+      tally.injected += 0.5 * e;
+      tl[i] = tk;
+      raise_bound(s2);
+    };
+    while (rate > 0.0) {
+      t += rng.exponential() / rate;
+      if (t >= tend) break;
+      tally.ncand += 1.0;
+      const uint64_t r = rng.next();
+      const int i = (int) (((r >> 32) * (uint64_t) n) >> 32);
+      int j = (int) (((r & 0xffffffffULL) * (uint64_t) (n - 1)) >> 32);
+      j += (j >= i);
+      kick(i, t);
+      kick(j, t);
+      double *vi = v + DIM * i, *vj = v + DIM * j;
+      double g[DIM], g2 = 0.0;
+      for (int a = 0; a < DIM; a++) {
+        g[a] = vi[a] - vj[a];
+        g2 += g[a] * g[a];
+      }
+      const double w = rng.uniform() * wmax;
+      if (g2 > wmax * wmax)
+        tally.nviol += 1.0;    // majorant exceeded: accept; the bound grows below
+      else if (w * w >= g2)
+        continue;
+      tally.dissipated += collide(vi, vj, g, g2);
+      raise_bound(std::max(speed2(i), speed2(j)));
+    }
     for (int i = 0; i < n; i++) kick(i, tend);
     double mean[DIM] = {0.0}, m2 = 0.0;
     for (int i = 0; i < n; i++)
@@ -314,8 +313,102 @@ template <int DIM, int THERMO> void FixDSMC::collide_cell(int n, double pair_rat
     for (int i = 0; i < n; i++)
       for (int a = 0; a < DIM; a++) v[DIM * i + a] -= mean[a];
     tally.injected -= 0.5 * n * m2;    // energy of the centre of mass is not the gas's
+    wmax_last = wmax;
+    return;
   }
-  wmax_last = (THERMO == GAUSSIAN) ? growth * wmax : wmax;
+
+  // ---- none / gaussian: speed classes --------------------------------------
+  if (vmax2 > 0.0) {
+    constexpr int NC = NCLASS;
+    double top2 = 0.0, bound[NC];
+    int count[NC];
+    auto class_of = [&](double s2) {
+      if (!(s2 > 0.0)) return NC - 1;
+      int e;
+      std::frexp(top2 / s2, &e);    // top2/s2 in [2^(e-1), 2^e)
+      return std::min(NC - 1, std::max(0, e - 1));
+    };
+    auto rebuild = [&](double new_top2) {
+      top2 = new_top2;
+      for (int k = 0; k < NC; k++) {
+        bound[k] = std::sqrt(std::ldexp(top2, -k));
+        count[k] = 0;
+      }
+      for (int i = 0; i < n; i++) {
+        const int k = class_of(speed2(i));
+        cls[i] = k;
+        pos[i] = count[k];
+        members[k * n + count[k]++] = i;
+      }
+    };
+    auto total_bound = [&]() {
+      double w = 0.0;
+      for (int k = 0; k < NC; k++) w += count[k] * bound[k];
+      return w;
+    };
+    cls.resize(n);
+    pos.resize(n);
+    members.resize((size_t) NC * n);
+    rebuild(2.0 * vmax2);
+    double W = total_bound();
+    const double rate_per_w = (n - 1) * pair_rate;
+    // move atom i to the class of its new speed; false if it left the top class
+    auto reclass = [&](int i) {
+      const double s2 = speed2(i);
+      if (s2 > top2) return false;
+      const int k = class_of(s2), k0 = cls[i];
+      if (k == k0) return true;
+      const int last = members[k0 * n + --count[k0]];    // swap-remove from k0
+      members[k0 * n + pos[i]] = last;
+      pos[last] = pos[i];
+      cls[i] = k;
+      pos[i] = count[k];
+      members[k * n + count[k]++] = i;
+      W = total_bound();
+      return true;
+    };
+    while (true) {
+      t += rng.exponential() / (rate_per_w * W);
+      if (t >= tend) break;
+      tally.ncand += 1.0;
+      // lead atom: class with probability count_k b_k / W, then a member uniformly
+      double u = rng.uniform() * W;
+      int k = 0;
+      while (k < NC - 1 && (u -= count[k] * bound[k]) >= 0.0) ++k;
+      while (count[k] == 0) --k;    // round-off at the end of the scan
+      const uint64_t r = rng.next();
+      const int i = members[k * n + (int) (((r >> 32) * (uint64_t) count[k]) >> 32)];
+      int j = (int) (((r & 0xffffffffULL) * (uint64_t) (n - 1)) >> 32);
+      j += (j >= i);
+      double *vi = v + DIM * i, *vj = v + DIM * j;
+      double g[DIM], g2 = 0.0;
+      for (int a = 0; a < DIM; a++) {
+        g[a] = vi[a] - vj[a];
+        g2 += g[a] * g[a];
+      }
+      const double w = rng.uniform() * (bound[cls[i]] + bound[cls[j]]);
+      if (w * w >= g2) continue;
+      const double dl = collide(vi, vj, g, g2);
+      if (THERMO == GAUSSIAN) {
+        const double sc = 1.0 + gamma * t;    // velocity scale at internal time t
+        tally.injected += eu * (sc * sc - s2_prev);
+        s2_prev = sc * sc;
+        tally.dissipated += sc * sc * dl;
+        eu -= dl;
+      } else
+        tally.dissipated += dl;
+      if (!reclass(i) || !reclass(j)) {
+        rebuild(2.0 * std::max(speed2(i), speed2(j)));
+        W = total_bound();
+      }
+    }
+    wmax_last = 2.0 * std::sqrt(top2);
+  }
+  if (THERMO == GAUSSIAN) {
+    tally.injected += eu * (growth * growth - s2_prev);
+    for (int k = 0; k < DIM * n; k++) v[k] *= growth;
+    wmax_last *= growth;
+  }
 }
 
 /* ---------------------------------------------------------------------- */

@@ -14,9 +14,9 @@
          none           = free cooling (default)
          stochastic xi2 = white-noise acceleration, xi0^2 > 0 (velocity^2/time)
          gaussian gamma = anti-drag dv/dt = gamma (v - V), gamma > 0 (1/time)
-       wmax_factor value = f >= 1: majorant of the relative speed used for
-         candidate pairs is f * 2 max|v - V| (default 1 for none/gaussian,
-         where the bound is exact, 1.1 for stochastic)
+       wmax_factor value = f >= 1 (stochastic only): the majorant of the
+         relative speed of candidate pairs is f * 2 max|v - V| (default 1.1);
+         none/gaussian use exact speed-class bounds (see fix_dsmc.cpp)
 
    Direct simulation Monte Carlo of inelastic smooth hard spheres (d = 3)
    or disks (d = 2) in a homogeneous state (Visco et al. 2006, sec. III).
@@ -46,7 +46,7 @@
      3 = candidate pairs (cumulative)
      4 = candidates whose |v_ij| exceeded the majorant (cumulative; must
          stay 0 for an exact run, nonzero only possible for stochastic)
-     5 = current majorant w_max (velocity units)
+     5 = largest majorant of the last step (velocity units)
    All of these, and the generator state, are saved in restart files.
 ------------------------------------------------------------------------- */
 
@@ -104,6 +104,8 @@ class FixDSMC : public Fix {
   std::vector<int> index;       // local indices of the group's atoms
   std::vector<double> vel;      // their peculiar velocities, packed dim by dim
   std::vector<double> tlast;    // time of each atom's last thermostat update (stochastic)
+  static constexpr int NCLASS = 24;    // speed classes (none, gaussian): bounds top * 2^(-k/2)
+  std::vector<int> cls, pos, members;    // class of each atom, its slot, class member lists
 
   template <int DIM, int THERMO> void collide_cell(int n, double pair_rate, Tally &tally);
 };

@@ -22,19 +22,32 @@ using namespace FixConst;
 FixThermostatGaussian::FixThermostatGaussian(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), gamma(0.0), growth(1.0), e_local(0.0), e_restart(0.0)
 {
-  if (narg != 4)
-    error->all(FLERR, "Fix thermostat/gaussian: expected 'fix ID group thermostat/gaussian gamma', "
-                      "got {} arguments", narg);
+  if (narg < 4)
+    error->all(FLERR, "Fix thermostat/gaussian: expected 'fix ID group thermostat/gaussian gamma "
+                      "[every M]', got {} arguments", narg);
   gamma = utils::numeric(FLERR, arg[3], false, lmp);
   if (!(gamma > 0.0))
     error->all(FLERR, "Fix thermostat/gaussian: gamma = {} is invalid, valid range is gamma > 0",
                arg[3]);
+  nevery = 1;
+  int iarg = 4;
+  while (iarg < narg) {
+    if (strcmp(arg[iarg], "every") == 0) {
+      if (iarg + 2 > narg)
+        error->all(FLERR, "Fix thermostat/gaussian: keyword every needs a value M >= 1");
+      nevery = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (nevery < 1)
+        error->all(FLERR, "Fix thermostat/gaussian: every = {} is invalid, valid range is "
+                          "every >= 1", nevery);
+      iarg += 2;
+    } else
+      error->all(FLERR, "Fix thermostat/gaussian: unknown keyword '{}' (valid: every)", arg[iarg]);
+  }
 
   scalar_flag = 1;
   extscalar = 1;
   global_freq = 1;
   restart_global = 1;
-  nevery = 1;
   dynamic_group_allow = 0;
 }
 
@@ -52,7 +65,7 @@ void FixThermostatGaussian::init()
 
 void FixThermostatGaussian::reset_dt()
 {
-  growth = std::exp(gamma * update->dt);
+  growth = std::exp(gamma * nevery * update->dt);
 }
 
 /* ---------------------------------------------------------------------- */

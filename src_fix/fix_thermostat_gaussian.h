@@ -1,15 +1,19 @@
 /* -*- c++ -*- ----------------------------------------------------------
    granfluct LAMMPS plugin
 
-   fix ID group-ID thermostat/gaussian gamma
+   fix ID group-ID thermostat/gaussian gamma keyword value
 
      gamma = anti-drag rate (1/time), > 0
+     keyword = every
+       every value = M >= 1 : apply every M steps, v <- V + (v - V) exp(gamma M dt)
+                     (default 1); M dt must stay small against the mean free time
 
    "Gaussian" (anti-drag) thermostat of Visco et al. (2006), sec. III B,
    eq. (eqmotgauss), acting on peculiar velocities (NOTES.md):
      dv_i/dt = F_i/m + gamma (v_i - V),   V = group centre-of-mass velocity.
-   At the end of every step the thermostat part is integrated exactly,
-     v_i <- V + (v_i - V) exp(gamma dt),
+   At the end of every M-th step the thermostat part is integrated exactly
+   over the M steps,
+     v_i <- V + (v_i - V) exp(gamma M dt),
    so the group momentum is unchanged and the peculiar kinetic energy of a
    collisionless gas grows as exp(2 gamma t).
 
@@ -43,7 +47,7 @@ class FixThermostatGaussian : public Fix {
 
  private:
   double gamma;        // anti-drag rate
-  double growth;       // exp(gamma dt), set in init()/reset_dt()
+  double growth;       // exp(gamma M dt), set in init()/reset_dt()
   double e_local;      // energy injected by this rank since the run began
   double e_restart;    // energy injected before the restart (rank 0 only)
 };

@@ -26,6 +26,7 @@ FixThermostatStochastic::FixThermostatStochastic(LAMMPS *lmp, int narg, char **a
     Fix(lmp, narg, arg), xi2(0.0), key(0), momentum(1), amplitude(0.0), e_local(0.0),
     e_restart(0.0)
 {
+  nevery = 1;
   if (narg < 5)
     error->all(FLERR, "Fix thermostat/stochastic: expected 'fix ID group thermostat/stochastic "
                       "xi2 seed [momentum yes|no]', got {} arguments", narg);
@@ -47,8 +48,16 @@ FixThermostatStochastic::FixThermostatStochastic(LAMMPS *lmp, int narg, char **a
         error->all(FLERR, "Fix thermostat/stochastic: keyword momentum needs a value yes|no");
       momentum = utils::logical(FLERR, arg[iarg + 1], false, lmp);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "every") == 0) {
+      if (iarg + 2 > narg)
+        error->all(FLERR, "Fix thermostat/stochastic: keyword every needs a value M >= 1");
+      nevery = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (nevery < 1)
+        error->all(FLERR, "Fix thermostat/stochastic: every = {} is invalid, valid range is "
+                          "every >= 1", nevery);
+      iarg += 2;
     } else
-      error->all(FLERR, "Fix thermostat/stochastic: unknown keyword '{}' (valid: momentum)",
+      error->all(FLERR, "Fix thermostat/stochastic: unknown keyword '{}' (valid: momentum, every)",
                  arg[iarg]);
   }
 
@@ -56,7 +65,6 @@ FixThermostatStochastic::FixThermostatStochastic(LAMMPS *lmp, int narg, char **a
   extscalar = 1;
   global_freq = 1;
   restart_global = 1;
-  nevery = 1;
   dynamic_group_allow = 0;
 }
 
@@ -76,7 +84,7 @@ void FixThermostatStochastic::init()
 
 void FixThermostatStochastic::reset_dt()
 {
-  amplitude = std::sqrt(12.0 * xi2 * update->dt);
+  amplitude = std::sqrt(12.0 * xi2 * nevery * update->dt);
 }
 
 /* ----------------------------------------------------------------------

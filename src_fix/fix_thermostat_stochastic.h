@@ -5,15 +5,18 @@
 
      xi2     = noise strength xi0^2 (velocity^2/time), >= 0
      seed    = positive integer
-     keyword = momentum
+     keyword = momentum | every
        momentum value = yes | no : subtract the group-mean kick so that
                         total momentum is conserved (default yes)
+       every value = M >= 1 : kick every M steps with the variance of M steps,
+                        xi0^2 M dt (default 1); M dt must stay small against
+                        the mean free time (the workflow uses 1 %)
 
    White-noise ("stochastic") thermostat of Visco et al. (2006), sec. III A:
      dv_i/dt = F_i/m + xi_i(t),  <xi_ia(t) xi_jb(t')> = xi0^2 d_ij d_ab d(t-t').
-   Every step each atom of the group receives the velocity kick
-     dv = sqrt(12 xi0^2 dt) (u - 1/2),  u uniform in [0,1) per component,
-   whose variance xi0^2 dt matches the Wiener increment (as fix langevin
+   Every M steps each atom of the group receives the velocity kick
+     dv = sqrt(12 xi0^2 M dt) (u - 1/2),  u uniform in [0,1) per component,
+   whose variance xi0^2 M dt matches the Wiener increment (as fix langevin
    does).  Components are x, y (and z in 3d).  The uniform deviates come
    from a counter-based hash of (seed, atom tag, step, component), so the
    noise of an atom does not depend on the number of MPI ranks.
@@ -55,7 +58,7 @@ class FixThermostatStochastic : public Fix {
   double xi2;          // noise strength xi0^2
   uint64_t key;        // RNG key derived from the seed
   int momentum;        // 1 = subtract the mass-weighted mean kick
-  double amplitude;    // sqrt(12 xi0^2 dt), set in init()/reset_dt()
+  double amplitude;    // sqrt(12 xi0^2 M dt), set in init()/reset_dt()
   double e_local;      // energy injected by this rank since the run began
   double e_restart;    // energy injected before the restart (rank 0 only)
   std::vector<double> kick;    // per-atom kicks of the current step

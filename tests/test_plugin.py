@@ -164,14 +164,16 @@ def test_dsmc_refuses_two_ranks(lammps):
 # ---------------------------------------------------------------------------
 # MD thermostat fixes
 
-@pytest.mark.parametrize("momentum, dof_removed", [("yes", 1), ("no", 0)])
-def test_stochastic_heating_rate(lammps, momentum, dof_removed):
+@pytest.mark.parametrize("momentum, dof_removed, every", [("yes", 1, 1), ("no", 0, 1),
+                                                          ("yes", 1, 5)])
+def test_stochastic_heating_rate(lammps, momentum, dof_removed, every):
     """No collisions: <dE/dt> = (N - m) d xi2/2, m = 1 with momentum conservation, else 0.
 
     N = 20000 makes the relative standard error about 0.7 % (a 4 % error fails).
     """
     N, xi2, dt, nevery = 20000, 0.2, 0.04, 25
-    out = lammps(md_free_script(f"thermostat/stochastic {xi2} 77 momentum {momentum}", N=N, dt=dt,
+    out = lammps(md_free_script(f"thermostat/stochastic {xi2} 77 momentum {momentum} every {every}",
+                                N=N, dt=dt,
                                 nsteps=500, nevery=nevery)).table("out.dat")
     t = out[:, 0] * dt
     E = out[:, 5] if momentum == "no" else out[:, 1]   # lab frame when momentum drifts
@@ -193,10 +195,12 @@ def test_stochastic_rank_independent(lammps):
     np.testing.assert_allclose(one, two, rtol=1e-10, atol=1e-12)
 
 
-def test_gaussian_growth_exact(lammps):
+@pytest.mark.parametrize("every", [1, 4])
+def test_gaussian_growth_exact(lammps, every):
     """No collisions: the peculiar energy grows as exp(2 gamma t), momentum is unchanged."""
     gamma, dt = 0.05, 0.01
-    out = lammps(md_free_script(f"thermostat/gaussian {gamma}", dt=dt)).table("out.dat")
+    out = lammps(md_free_script(f"thermostat/gaussian {gamma} every {every}", dt=dt)
+                 ).table("out.dat")
     t = out[:, 0] * dt
     np.testing.assert_allclose(out[:, 1], out[0, 1] * np.exp(2 * gamma * t), rtol=1e-10)
     np.testing.assert_allclose(out[:, 2], out[:, 1] - out[0, 1], rtol=1e-10)
@@ -223,10 +227,13 @@ print 'AFTER $(f_heat:%.15g)'
 BAD = [
     ("fix t all thermostat/gaussian -1", "gamma = -1"),
     ("fix t all thermostat/gaussian 0", "gamma = 0"),
-    ("fix t all thermostat/gaussian", "expected 'fix ID group thermostat/gaussian gamma'"),
+    ("fix t all thermostat/gaussian", "expected 'fix ID group thermostat/gaussian gamma [every M]'"),
     ("fix t all thermostat/stochastic -0.5 5", "xi2 = -0.5"),
     ("fix t all thermostat/stochastic 1.0 0", "seed = 0"),
     ("fix t all thermostat/stochastic 1.0 5 colour 1", "unknown keyword 'colour'"),
+    ("fix t all thermostat/stochastic 1.0 5 every 0", "every = 0"),
+    ("fix t all thermostat/gaussian 0.1 every -2", "every = -2"),
+    ("fix t all thermostat/gaussian 0.1 colour 2", "unknown keyword 'colour'"),
     ("fix t all dsmc alpha 1.5 density 0.1 seed 3", "alpha = 1.5"),
     ("fix t all dsmc alpha 0 density 0.1 seed 3", "alpha = 0"),
     ("fix t all dsmc alpha 0.5 density -1 seed 3", "density = -1"),

@@ -31,6 +31,10 @@ from .schema import HomogeneousRun
 from analysis import theory
 
 
+#: MD thermostat interval in mean free times (fix thermostat/* keyword every)
+THERMOSTAT_INTERVAL = 0.01
+
+
 class RunError(RuntimeError):
     """LAMMPS failed; the message carries the end of its log."""
 
@@ -95,8 +99,10 @@ def lammps_variables(run: HomogeneousRun) -> dict:
         contact = md_contact(run, T)
         dt = contact["dt"]
         nsample = max(1, round(run.sample_every / (nu * dt)))
-        fix = (f"thermostat/stochastic {p:.17g} {run.seed}" if run.thermostat == "stochastic"
-               else f"thermostat/gaussian {p:.17g}")
+        # thermostat applied every M steps, M dt <= 1 % of the mean free time 1/nu
+        every = max(1, math.floor(THERMOSTAT_INTERVAL / (nu * dt)))
+        fix = (f"thermostat/stochastic {p:.17g} {run.seed} every {every}"
+               if run.thermostat == "stochastic" else f"thermostat/gaussian {p:.17g} every {every}")
         L = math.sqrt(run.N / run.density)
         v = dict(common, L=L, kn=contact["kn"], thermo_fix=fix, T0=T, dt=dt)
         template = "md_homogeneous.in"
@@ -111,7 +117,7 @@ def lammps_variables(run: HomogeneousRun) -> dict:
                "steps_per_collision_per_particle": steps_per_cpp,
                "equilibrate_steps": math.ceil(run.equilibrate_cpp * steps_per_cpp)}
     if run.method == "md-homogeneous":
-        derived.update(md_contact(run, T))
+        derived.update(md_contact(run, T), thermostat_every=int(v["thermo_fix"].split()[-1]))
         derived["restitution_realised"] = measure_restitution(run.alpha, v["kn"], dt, math.sqrt(T))
     return v, derived
 

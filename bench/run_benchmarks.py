@@ -1,0 +1,158 @@
+"""Benchmarks of the plugin (not timed tests): DSMC collisions per second, MD atom-steps per second.
+
+    .venv/bin/python bench/run_benchmarks.py [--out bench/results] [--quick]
+
+1. DSMC (fix dsmc), N = 100 and 1000, d = 2 (and 3 at N = 1000), alpha = 0.5,
+   each thermostat at T ~ 1: accepted collisions per second of LAMMPS loop time,
+   candidates per collision.
+2. MD (pair_style granular, 2D, n sigma^2 = 0.04, N = 1000): atom-steps per second
+   with fix nve/sphere only, and with each thermostat fix; the fix's overhead.
+Each figure is the best of `repeat` runs (the machine may be loaded).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from analysis import theory  # noqa: E402
+from workflow import paths, provenance  # noqa: E402
+from workflow.io import atomic_write_json  # noqa: E402
+
+
+def lmp(script: str) -> str:
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "in.bench").write_text(f"plugin load {paths.plugin_path()}\n" + script)
+        proc = subprocess.run([str(paths.lmp_executable()), "-in", "in.bench", "-log", "log",
+                               "-screen", "none", "-nocite"], cwd=tmp, capture_output=True,
+                              text=True, env=paths.lammps_environment())
+        log = (Path(tmp) / "log").read_text()
+        if proc.returncode != 0:
+            raise RuntimeError(log[-2000:])
+        return log
+
+
+def loop_time(log: str) -> float:
+    return float(re.findall(r"Loop time of ([0-9.eE+-]+) on", log)[-1])
+
+
+def dsmc(N: int, d: int, thermostat: str, steps: int, repeat: int) -> dict:
+    alpha, n = 0.5, 0.04
+    if thermostat == "stochastic":
+        p = theory.temperature_stochastic(1.0, alpha, d, n) ** -1.5
+    elif thermostat == "gaussian":
+        p = theory.temperature_gaussian(1.0, alpha, d, n) ** -0.5
+    nu = theory.collision_frequency(1.0, n, d)
+    dt = 5.0 / nu  # 5 collisions per particle per step
+    z = "-0.5 0.5" if d == 2 else "0 1"
+    th = "none" if thermostat == "none" else f"{thermostat} {p}"
+    # free cooling ("none") slows down: keep it short and start hot
+    T0 = 1.0 if thermostat != "none" else 100.0
+    best = None
+    for r in range(repeat):
+        log = lmp(f"""units lj
+dimension {d}
+atom_style atomic
+atom_modify map array sort 0 0.0
+region box block 0 1 0 1 {z}
+create_box 1 box
+create_atoms 1 random {N} 5 box
+mass 1 1.0
+velocity all create {T0} 9 dist gaussian mom yes
+neighbor 0.0 nsq
+neigh_modify every 1000000000 delay 0 check no
+comm_modify cutoff 0.0
+timestep {dt}
+fix gas all dsmc alpha {alpha} density {n} seed {r + 1} thermostat {th}
+run 20
+variable c0 equal f_gas[2]
+variable k0 equal f_gas[3]
+print "START $(v_c0) $(v_k0)"
+run {steps}
+print "END $(f_gas[2]) $(f_gas[3])"
+""")
+        c0, k0 = map(float, re.findall(r"^START (\S+) (\S+)", log, re.M)[-1])
+        c1, k1 = map(float, re.findall(r"^END (\S+) (\S+)", log, re.M)[-1])
+        rate = (c1 - c0) / loop_time(log)
+        if best is None or rate > best["collisions_per_second"]:
+            best = {"N": N, "d": d, "thermostat": thermostat, "collisions_per_second": rate,
+                    "candidates_per_collision": (k1 - k0) / (c1 - c0), "collisions": c1 - c0,
+                    "loop_seconds": loop_time(log)}
+    return best
+
+
+def md(N: int, fix: str, steps: int, repeat: int) -> dict:
+    L = math.sqrt(N / 0.04)
+    kn = 0.5 * (4 / 0.015) ** 2
+    dt = math.pi * math.sqrt(0.5 / kn) / 35
+    best = None
+    for _ in range(repeat):
+        log = lmp(f"""units lj
+dimension 2
+atom_style sphere
+boundary p p p
+comm_modify vel yes
+newton off
+region box block 0 {L} 0 {L} -0.5 0.5
+create_box 1 box
+create_atoms 1 random {N} 5 box overlap 1.0 maxtry 1000
+set group all diameter 1.0
+set group all mass 1.0
+velocity all create 1.0 9 dist gaussian mom yes
+pair_style granular
+pair_coeff * * hooke {kn} 0.5 tangential linear_nohistory 0.0 0.0 damping coeff_restitution
+neighbor 0.5 bin
+neigh_modify delay 0 every 1 check yes
+timestep {dt}
+fix integrate all nve/sphere disc
+{fix}
+fix twod all enforce2d
+thermo {steps}
+run 1000
+run {steps}
+""")
+        rate = N * steps / loop_time(log)
+        if best is None or rate > best["atom_steps_per_second"]:
+            best = {"N": N, "fix": fix or "none", "atom_steps_per_second": rate,
+                    "loop_seconds": loop_time(log)}
+    return best
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="bench/results")
+    ap.add_argument("--quick", action="store_true", help="shorter runs")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    f = 0.2 if args.quick else 1.0
+    results = {"provenance": provenance.collect(1), "dsmc": [], "md": []}
+    for N, d in ((1000, 2), (100, 2), (1000, 3)):
+        for th in ("stochastic", "gaussian", "none"):
+            steps = int(f * (400 if N == 1000 else 4000))
+            r = dsmc(N, d, th, steps, args.repeat)
+            results["dsmc"].append(r)
+            print(f"DSMC N={N} d={d} {th:10s}: {r['collisions_per_second']:.3g} collisions/s, "
+                  f"{r['candidates_per_collision']:.2f} candidates/collision", flush=True)
+    base = None
+    for fix in ("", "fix heat all thermostat/stochastic 0.05 7", "fix heat all thermostat/gaussian 0.01"):
+        r = md(1000, fix, int(f * 20000), args.repeat)
+        base = base or r["atom_steps_per_second"]
+        r["overhead_vs_nve"] = base / r["atom_steps_per_second"] - 1.0
+        results["md"].append(r)
+        print(f"MD N=1000 {r['fix']:45s}: {r['atom_steps_per_second']:.3g} atom-steps/s, "
+              f"overhead {100 * r['overhead_vs_nve']:+.1f} %", flush=True)
+    out = Path(args.out)
+    atomic_write_json(out / "benchmarks.json", results)
+    print(f"written {out / 'benchmarks.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
