@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Union
+from typing import Callable, Optional, Union
 
 import numpy as np
 from scipy import special, stats
@@ -1124,3 +1124,47 @@ def cm_frame_factor(N: int) -> float:
     """
     N = _check_posint(N, "N", minimum=2)
     return N / (N - 1.0)
+
+
+def sigma2_stochastic_elastic_limit(d: int, N: Optional[int] = None) -> float:
+    r"""sigma_E^2 of the white-noise-driven gas in the elastic limit alpha -> 1.
+
+    Derived here (NOTES.md correction 5: the paper's "~ d/sqrt(2)" cannot be
+    right). As alpha -> 1 at fixed T the collisions relax the velocity
+    distribution at fixed energy much faster than the energy itself relaxes
+    (rate ~ (1 - alpha^2) nu), so the centre-of-mass-frame energy E obeys the
+    one-dimensional Ito equation
+
+        dE = [ (N-1) d xi0^2 / 2 - B E^{3/2} ] dt + sqrt(2 xi0^2 E) dW,
+
+    the injection of momentum-conserving white noise (drift and the martingale
+    sum_i c_i . dW_i) against the collisional loss of hard spheres, which for a
+    distribution of fixed shape scales as E^{3/2}. Its stationary density is a
+    generalised gamma law, P(E) ~ E^{k-1} exp(-(2B/(3 xi0^2)) E^{3/2}) with
+    k = (N-1) d/2, i.e. Y = const E^{3/2} ~ Gamma(a), a = 2k/3 = (N-1) d/3, and
+
+        sigma_E^2 = N [ Gamma(a + 4/3) Gamma(a) / Gamma(a + 2/3)^2 - 1 ]
+                  -> (4/(3d)) N/(N-1) -> 4/(3d)  (N -> infinity),
+
+    that is 2/3 in 2D: (2/3) of the equilibrium value 2/d, because the loss
+    grows as E^{3/2} and pulls fluctuations back faster than a linear restoring
+    force would. Without the noise term (Gaussian thermostat) the same
+    argument gives sigma_E^2 -> 0, as eq. (eq:b) does.
+
+    Parameters
+    ----------
+    d : int, 2 or 3.
+    N : int >= 2, optional. None gives the N -> infinity limit 4/(3d).
+
+    Returns
+    -------
+    float, sigma_E^2 (dimensionless, eq. sigmae normalisation with N).
+    """
+    d = _check_d(d)
+    if N is None:
+        return 4.0 / (3.0 * d)
+    N = _check_posint(N, "N", minimum=2)
+    from scipy.special import poch  # Gamma(a+m)/Gamma(a), accurate for large a
+
+    a = (N - 1) * d / 3.0
+    return N * (poch(a, 4.0 / 3.0) / poch(a, 2.0 / 3.0) ** 2 - 1.0)

@@ -579,3 +579,33 @@ def test_domain_errors(func, args, kwargs, name):
 def test_domain_message_format():
     with pytest.raises(ValueError, match=r"^alpha=1\.3 outside \(0, 1\]$"):
         th.a2_stochastic(1.3, 2)
+
+
+# ---------------------------------------------------------------------------
+# elastic limit of the white-noise-driven gas (NOTES correction 5)
+
+def test_sigma2_stochastic_elastic_limit_values():
+    from analysis.theory import sigma2_stochastic_elastic_limit as lim
+    assert lim(2) == pytest.approx(2.0 / 3.0, rel=1e-15)
+    assert lim(3) == pytest.approx(4.0 / 9.0, rel=1e-15)
+    for d in (2, 3):
+        for N in (100, 1000, 10000):
+            # leading finite-N behaviour (4/(3d)) N/(N-1); the rest is O(1/N) relative
+            assert lim(d, N) == pytest.approx(lim(d) * N / (N - 1), rel=3.0 / N)
+        assert abs(lim(d, 10**7) - lim(d)) < 1e-6
+    with pytest.raises(ValueError, match="N"):
+        lim(2, 1)
+    with pytest.raises(ValueError, match="d"):
+        lim(4)
+
+
+def test_sigma2_stochastic_elastic_limit_generalised_gamma_sampling():
+    """The closed form equals N Var(E)/<E>^2 of E = Y^(2/3), Y ~ Gamma((N-1)d/3), sampled."""
+    from analysis.theory import sigma2_stochastic_elastic_limit as lim
+    rng = np.random.default_rng(5)
+    N, d = 50, 2
+    E = rng.gamma((N - 1) * d / 3.0, size=2_000_000) ** (2.0 / 3.0)
+    s2 = N * E.var() / E.mean() ** 2
+    # standard error of the variance ratio for iid samples (delta method, generous 5 sigma)
+    err = s2 * np.sqrt(2.0 / E.size) * 2
+    assert abs(s2 - lim(d, N)) < 5 * err

@@ -12,10 +12,15 @@ from .schema import HomogeneousRun, ParameterError
 
 ALPHAS = (0.3, 0.5, 0.7, 0.9, 0.99)
 PRESETS = {
-    # production collisions per particle at alpha = 0.5 (scaled by (1-0.25)/(1-alpha^2))
-    "demo": {"cpp": 2000.0, "sizes": (100,), "alphas": (0.5, 0.9), "xi2_factors": (1.0, 4.0)},
-    "full": {"cpp": 40000.0, "sizes": (100, 1000), "alphas": ALPHAS, "xi2_factors": (0.25, 1.0, 4.0)},
+    # cpp: production collisions per particle at alpha = 0.5, scaled by (1-0.25)/(1-alpha^2)
+    #      (the Gaussian thermostat, whose energy decorrelates ~3x slower, gets 1.5x more);
+    # elastic: white-noise runs approaching alpha -> 1 (NOTES correction 5)
+    "demo": {"cpp": 2000.0, "sizes": (100,), "alphas": (0.5, 0.9), "xi2_factors": (1.0, 4.0),
+             "elastic": {}},
+    "full": {"cpp": 40000.0, "sizes": (100, 1000), "alphas": ALPHAS, "xi2_factors": (0.25, 1.0, 4.0),
+             "elastic": {"cpp": 10000.0, "sizes": (100, 300), "alphas": (0.995, 0.999)}},
 }
+GAUSSIAN_FACTOR = 1.5
 
 
 def _scaled(cpp_half: float, alpha: float) -> tuple[float, float]:
@@ -34,7 +39,8 @@ def section3_runs(preset: str = "demo", seed: int = 1) -> list[HomogeneousRun]:
     for thermostat in ("stochastic", "gaussian"):
         for N in p["sizes"]:
             for alpha in p["alphas"]:
-                cpp, every = _scaled(p["cpp"], alpha)
+                cpp, every = _scaled(p["cpp"] * (GAUSSIAN_FACTOR if thermostat == "gaussian" else 1),
+                                     alpha)
                 runs.append(HomogeneousRun(method="dsmc", N=N, alpha=alpha, thermostat=thermostat,
                                            seed=seed, collisions_per_particle=cpp,
                                            sample_every=every))
@@ -51,4 +57,10 @@ def section3_runs(preset: str = "demo", seed: int = 1) -> list[HomogeneousRun]:
             runs.append(HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat="stochastic",
                                        xi2=f * thermostat_parameter(base), seed=seed,
                                        collisions_per_particle=cpp, sample_every=every))
+    el = p["elastic"]
+    for N in el.get("sizes", ()):
+        for alpha in el["alphas"]:
+            cpp, every = _scaled(el["cpp"], alpha)
+            runs.append(HomogeneousRun(method="dsmc", N=N, alpha=alpha, thermostat="stochastic",
+                                       seed=seed, collisions_per_particle=cpp, sample_every=every))
     return runs
