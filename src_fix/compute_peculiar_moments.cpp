@@ -6,6 +6,7 @@
 
 #include "atom.h"
 #include "error.h"
+#include "group.h"
 #include "update.h"
 
 #include <cstring>
@@ -53,16 +54,8 @@ void ComputePeculiarMoments::compute_vector()
 
   double vcm[3] = {0.0, 0.0, 0.0};
   if (com) {
-    double p[4] = {0.0, 0.0, 0.0, 0.0}, ptot[4];
-    for (int i = 0; i < nlocal; i++) {
-      if (!(mask[i] & groupbit)) continue;
-      const double m = rmass ? rmass[i] : mass[type[i]];
-      for (int a = 0; a < 3; a++) p[a] += m * v[i][a];
-      p[3] += m;
-    }
-    MPI_Allreduce(p, ptot, 4, MPI_DOUBLE, MPI_SUM, world);
-    if (ptot[3] > 0.0)
-      for (int a = 0; a < 3; a++) vcm[a] = ptot[a] / ptot[3];
+    const double masstotal = group->mass(igroup);
+    if (masstotal > 0.0) group->vcm(igroup, masstotal, vcm);
   }
 
   double s[NMOMENTS] = {0.0};

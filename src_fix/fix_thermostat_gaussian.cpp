@@ -7,6 +7,7 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "group.h"
 #include "update.h"
 #include "utils.h"
 
@@ -20,7 +21,7 @@ using namespace FixConst;
 /* ---------------------------------------------------------------------- */
 
 FixThermostatGaussian::FixThermostatGaussian(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), gamma(0.0), growth(1.0), e_local(0.0), e_restart(0.0)
+    FixEnergyTally(lmp, narg, arg), gamma(0.0), growth(1.0), masstotal(0.0)
 {
   if (narg < 4)
     error->all(FLERR, "Fix thermostat/gaussian: expected 'fix ID group thermostat/gaussian gamma "
@@ -29,26 +30,13 @@ FixThermostatGaussian::FixThermostatGaussian(LAMMPS *lmp, int narg, char **arg) 
   if (!(gamma > 0.0))
     error->all(FLERR, "Fix thermostat/gaussian: gamma = {} is invalid, valid range is gamma > 0",
                arg[3]);
-  nevery = 1;
   int iarg = 4;
   while (iarg < narg) {
-    if (strcmp(arg[iarg], "every") == 0) {
-      if (iarg + 2 > narg)
-        error->all(FLERR, "Fix thermostat/gaussian: keyword every needs a value M >= 1");
-      nevery = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
-      if (nevery < 1)
-        error->all(FLERR, "Fix thermostat/gaussian: every = {} is invalid, valid range is "
-                          "every >= 1", nevery);
-      iarg += 2;
+    if (int used = parse_every(narg, arg, iarg)) {
+      iarg += used;
     } else
       error->all(FLERR, "Fix thermostat/gaussian: unknown keyword '{}' (valid: every)", arg[iarg]);
   }
-
-  scalar_flag = 1;
-  extscalar = 1;
-  global_freq = 1;
-  restart_global = 1;
-  dynamic_group_allow = 0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -60,6 +48,7 @@ int FixThermostatGaussian::setmask()
 
 void FixThermostatGaussian::init()
 {
+  masstotal = group->mass(igroup);
   reset_dt();
 }
 
@@ -79,18 +68,9 @@ void FixThermostatGaussian::end_of_step()
   const int *type = atom->type;
   const int nlocal = atom->nlocal;
 
-  double p[4] = {0.0, 0.0, 0.0, 0.0}, ptot[4];
-  for (int i = 0; i < nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
-    const double m = rmass ? rmass[i] : mass[type[i]];
-    p[0] += m * v[i][0];
-    p[1] += m * v[i][1];
-    p[2] += m * v[i][2];
-    p[3] += m;
-  }
-  MPI_Allreduce(p, ptot, 4, MPI_DOUBLE, MPI_SUM, world);
-  if (ptot[3] <= 0.0) return;
-  const double vcm[3] = {ptot[0] / ptot[3], ptot[1] / ptot[3], ptot[2] / ptot[3]};
+  if (masstotal <= 0.0) return;
+  double vcm[3];
+  group->vcm(igroup, masstotal, vcm);
 
   double e2 = 0.0;    // twice the peculiar kinetic energy before the update
   for (int i = 0; i < nlocal; i++) {
@@ -105,32 +85,4 @@ void FixThermostatGaussian::end_of_step()
     e2 += m * c2;
   }
   e_local += 0.5 * e2 * (growth * growth - 1.0);
-}
-
-/* ---------------------------------------------------------------------- */
-
-double FixThermostatGaussian::compute_scalar()
-{
-  double mine = e_local + e_restart, all = 0.0;
-  MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_SUM, world);
-  return all;
-}
-
-void FixThermostatGaussian::write_restart(FILE *fp)
-{
-  double list[1];
-  list[0] = compute_scalar();
-  if (comm->me == 0) {
-    int size = sizeof(list);
-    fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(list), 1, fp);
-  }
-}
-
-void FixThermostatGaussian::restart(char *buf)
-{
-  double list[1];
-  memcpy(list, buf, sizeof(list));
-  e_local = 0.0;
-  e_restart = (comm->me == 0) ? list[0] : 0.0;
 }

@@ -30,26 +30,22 @@ FixStyle(thermostat/gaussian,FixThermostatGaussian);
 #ifndef GRANFLUCT_FIX_THERMOSTAT_GAUSSIAN_H
 #define GRANFLUCT_FIX_THERMOSTAT_GAUSSIAN_H
 
-#include "fix.h"
+#include "fix_energy_tally.h"
 
 namespace LAMMPS_NS {
 
-class FixThermostatGaussian : public Fix {
+class FixThermostatGaussian : public FixEnergyTally {
  public:
   FixThermostatGaussian(class LAMMPS *, int, char **);
   int setmask() override;
   void init() override;
   void reset_dt() override;
   void end_of_step() override;
-  double compute_scalar() override;
-  void write_restart(FILE *) override;
-  void restart(char *) override;
 
  private:
   double gamma;        // anti-drag rate
   double growth;       // exp(gamma M dt), set in init()/reset_dt()
-  double e_local;      // energy injected by this rank since the run began
-  double e_restart;    // energy injected before the restart (rank 0 only)
+  double masstotal;    // group mass, set in init()
 };
 
 }    // namespace LAMMPS_NS

@@ -23,10 +23,8 @@ using namespace FixConst;
 /* ---------------------------------------------------------------------- */
 
 FixThermostatStochastic::FixThermostatStochastic(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), xi2(0.0), key(0), momentum(1), amplitude(0.0), e_local(0.0),
-    e_restart(0.0)
+    FixEnergyTally(lmp, narg, arg), xi2(0.0), key(0), momentum(1), amplitude(0.0)
 {
-  nevery = 1;
   if (narg < 5)
     error->all(FLERR, "Fix thermostat/stochastic: expected 'fix ID group thermostat/stochastic "
                       "xi2 seed [momentum yes|no]', got {} arguments", narg);
@@ -48,24 +46,13 @@ FixThermostatStochastic::FixThermostatStochastic(LAMMPS *lmp, int narg, char **a
         error->all(FLERR, "Fix thermostat/stochastic: keyword momentum needs a value yes|no");
       momentum = utils::logical(FLERR, arg[iarg + 1], false, lmp);
       iarg += 2;
-    } else if (strcmp(arg[iarg], "every") == 0) {
-      if (iarg + 2 > narg)
-        error->all(FLERR, "Fix thermostat/stochastic: keyword every needs a value M >= 1");
-      nevery = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
-      if (nevery < 1)
-        error->all(FLERR, "Fix thermostat/stochastic: every = {} is invalid, valid range is "
-                          "every >= 1", nevery);
-      iarg += 2;
+    } else if (int used = parse_every(narg, arg, iarg)) {
+      iarg += used;
     } else
       error->all(FLERR, "Fix thermostat/stochastic: unknown keyword '{}' (valid: momentum, every)",
                  arg[iarg]);
   }
 
-  scalar_flag = 1;
-  extscalar = 1;
-  global_freq = 1;
-  restart_global = 1;
-  dynamic_group_allow = 0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -148,36 +135,4 @@ void FixThermostatStochastic::end_of_step()
     de += 0.5 * m * e;
   }
   e_local += de;
-}
-
-/* ----------------------------------------------------------------------
-   cumulative injected energy, summed over ranks
-------------------------------------------------------------------------- */
-
-double FixThermostatStochastic::compute_scalar()
-{
-  double mine = e_local + e_restart, all = 0.0;
-  MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_SUM, world);
-  return all;
-}
-
-/* ---------------------------------------------------------------------- */
-
-void FixThermostatStochastic::write_restart(FILE *fp)
-{
-  double list[1];
-  list[0] = compute_scalar();
-  if (comm->me == 0) {
-    int size = sizeof(list);
-    fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(list), 1, fp);
-  }
-}
-
-void FixThermostatStochastic::restart(char *buf)
-{
-  double list[1];
-  memcpy(list, buf, sizeof(list));
-  e_local = 0.0;
-  e_restart = (comm->me == 0) ? list[0] : 0.0;
 }

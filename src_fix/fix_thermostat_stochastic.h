@@ -36,31 +36,26 @@ FixStyle(thermostat/stochastic,FixThermostatStochastic);
 #ifndef GRANFLUCT_FIX_THERMOSTAT_STOCHASTIC_H
 #define GRANFLUCT_FIX_THERMOSTAT_STOCHASTIC_H
 
-#include "fix.h"
+#include "fix_energy_tally.h"
 
 #include <cstdint>
 #include <vector>
 
 namespace LAMMPS_NS {
 
-class FixThermostatStochastic : public Fix {
+class FixThermostatStochastic : public FixEnergyTally {
  public:
   FixThermostatStochastic(class LAMMPS *, int, char **);
   int setmask() override;
   void init() override;
   void reset_dt() override;
   void end_of_step() override;
-  double compute_scalar() override;
-  void write_restart(FILE *) override;
-  void restart(char *) override;
 
  private:
   double xi2;          // noise strength xi0^2
   uint64_t key;        // RNG key derived from the seed
   int momentum;        // 1 = subtract the mass-weighted mean kick
   double amplitude;    // sqrt(12 xi0^2 M dt), set in init()/reset_dt()
-  double e_local;      // energy injected by this rank since the run began
-  double e_restart;    // energy injected before the restart (rank 0 only)
   std::vector<double> kick;    // per-atom kicks of the current step
 };
 
