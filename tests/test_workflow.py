@@ -132,3 +132,20 @@ def test_dsmc_gaussian_sigma2_against_brey(tmp_path):
     assert abs(s["sigma_E2"] - expected) < 3 * s["sigma_E2_err"], (s["sigma_E2"], expected)
     # and the a2 of the corrected Montanero-Santos closure within 5 % + 3 errors
     assert abs(s["a2"] - theory.a2_gaussian(0.5, 2)) < 0.05 * s["a2"] + 3 * s["a2_err"]
+
+
+def test_run_from_toml_config_with_override(tmp_path):
+    cfg = tmp_path / "run.toml"
+    cfg.write_text('[run]\nmethod = "dsmc"\nN = 40\nalpha = 0.6\nthermostat = "gaussian"\n'
+                   'seed = 5\ncollisions_per_particle = 2000.0\n')
+    out = tmp_path / "cfg"
+    proc = subprocess.run([sys.executable, "-m", "workflow.cli", "run", "--config", str(cfg),
+                           "--seed", "6", "--out", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["params"]["alpha"] == 0.6 and meta["params"]["seed"] == 6
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[run]\nmethod = "dsmc"\nN = 40\ncolour = 3\n')
+    proc = subprocess.run([sys.executable, "-m", "workflow.cli", "run", "--config", str(bad),
+                           "--out", str(tmp_path / "never")], capture_output=True, text=True)
+    assert proc.returncode == 2 and "colour" in proc.stderr
