@@ -10,6 +10,7 @@
 #include "fix_dsmc.h"
 #include "fix_thermostat_gaussian.h"
 #include "fix_thermostat_stochastic.h"
+#include "fix_wall_vibrating.h"
 
 #ifndef GRANFLUCT_LAMMPS_VERSION
 #error "define GRANFLUCT_LAMMPS_VERSION as the host's version string, e.g. \"22 Jul 2025\""
@@ -56,6 +57,9 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   register_style(reg, lmp, handle, "fix", "dsmc",
                "DSMC of inelastic hard spheres (granfluct) v" GRANFLUCT_VERSION,
                (lammpsplugin_factory2 *) &create_fix<FixDSMC>);
+  register_style(reg, lmp, handle, "fix", "wall/vibrating",
+                 "vibrating, sawtooth or thermal hard wall (granfluct) v" GRANFLUCT_VERSION,
+                 (lammpsplugin_factory2 *) &create_fix<FixWallVibrating>);
   register_style(reg, lmp, handle, "compute", "peculiar/moments",
                  "velocity moments in the centre-of-mass frame (granfluct) v" GRANFLUCT_VERSION,
                  (lammpsplugin_factory2 *) &create_compute<ComputePeculiarMoments>);
