@@ -27,10 +27,11 @@ static constexpr int NRESTART = 10;
 FixDSMC::FixDSMC(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), alpha(-1.0), sigma(1.0), density(-1.0), xi2(0.0), gamma(0.0),
     wmax_factor(-1.0), thermostat(NONE), rng(1), step_time(0.0), growth(1.0), mass_atom(1.0),
-    wmax_last(0.0)
+    wmax_last(0.0), ncells(0), enskog(0), cell_volume(0.0)
 {
-  const char *usage = "fix ID group dsmc alpha A density n seed S [diameter sigma] "
-                      "[thermostat none|stochastic xi2|gaussian gamma] [wmax_factor f]";
+  const char *usage = "fix ID group dsmc alpha A density n|cells N seed S [diameter sigma] "
+                      "[thermostat none|stochastic xi2|gaussian gamma] [enskog yes|no] "
+                      "[wmax_factor f]";
   int seed = 0;
   int iarg = 3;
   auto need = [&](int nvalues) {
@@ -65,6 +66,16 @@ FixDSMC::FixDSMC(LAMMPS *lmp, int narg, char **arg) :
       if (!(sigma > 0.0))
         error->all(FLERR, "Fix dsmc: diameter = {} is invalid, valid range is diameter > 0",
                    arg[iarg + 1]);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "cells") == 0) {
+      need(1);
+      ncells = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (ncells < 1)
+        error->all(FLERR, "Fix dsmc: cells = {} is invalid, valid range is cells >= 1", ncells);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "enskog") == 0) {
+      need(1);
+      enskog = utils::logical(FLERR, arg[iarg + 1], false, lmp);
       iarg += 2;
     } else if (strcmp(arg[iarg], "wmax_factor") == 0) {
       need(1);
@@ -104,8 +115,15 @@ FixDSMC::FixDSMC(LAMMPS *lmp, int narg, char **arg) :
       error->all(FLERR, "Fix dsmc: unknown keyword '{}'; usage: {}", arg[iarg], usage);
   }
   if (alpha < 0.0) error->all(FLERR, "Fix dsmc: missing required keyword alpha; usage: {}", usage);
-  if (density < 0.0)
-    error->all(FLERR, "Fix dsmc: missing required keyword density; usage: {}", usage);
+  if (density < 0.0 && ncells == 0)
+    error->all(FLERR, "Fix dsmc: needs keyword density (homogeneous gas) or cells (cells along x); "
+                      "usage: {}", usage);
+  if (density > 0.0 && ncells > 0)
+    error->all(FLERR, "Fix dsmc: keywords density and cells exclude each other (with cells the "
+                      "density of each cell is counted)");
+  if (ncells > 0 && thermostat != NONE)
+    error->all(FLERR, "Fix dsmc: a thermostat acts on the homogeneous gas only; with cells use "
+                      "thermostat none and drive the gas with a wall fix");
   if (seed <= 0) error->all(FLERR, "Fix dsmc: missing required keyword seed; usage: {}", usage);
   if (wmax_factor < 0.0) wmax_factor = (thermostat == STOCHASTIC) ? 1.1 : 1.0;
 
@@ -155,6 +173,10 @@ void FixDSMC::init()
   if (mmax > mmin * (1.0 + 1e-12))
     error->all(FLERR, "Fix dsmc needs equal masses in the group, found {} to {}", mmin, mmax);
   mass_atom = mmin;
+  if (ncells > 0) {
+    cell_volume = domain->prd[0] / ncells * domain->prd[1];
+    if (domain->dimension == 3) cell_volume *= domain->prd[2];
+  }
   reset_dt();
 }
 
@@ -171,8 +193,8 @@ void FixDSMC::reset_dt()
 }
 
 /* ----------------------------------------------------------------------
-   advance the velocities of one cell of n atoms (packed in vel, peculiar,
-   zero mean) by one step; pair_rate = beta_d sigma^(d-1)/V_cell is the
+   advance the velocities v[DIM*n] of one cell of n atoms (peculiar, zero
+   mean; tl[n] their thermostat clocks, stochastic only) by one step; pair_rate = beta_d sigma^(d-1)/V_cell is the
    collision rate of a pair per unit relative speed
 
    Majorants of |v_ij| (thinning is exact whenever the majorant bounds the
@@ -188,9 +210,9 @@ void FixDSMC::reset_dt()
      raised whenever a speed grows; a candidate above it is counted.
 ------------------------------------------------------------------------- */
 
-template <int DIM, int THERMO> void FixDSMC::collide_cell(int n, double pair_rate, Tally &tally)
+template <int DIM, int THERMO>
+void FixDSMC::collide_cell(double *const v, double *const tl, int n, double pair_rate, Tally &tally)
 {
-  double *const v = vel.data();
   const double half1pa = 0.5 * (1.0 + alpha);
   const double loss = 0.25 * (1.0 - alpha * alpha);
   const double tend = step_time;
@@ -248,7 +270,6 @@ template <int DIM, int THERMO> void FixDSMC::collide_cell(int n, double pair_rat
 
   double t = 0.0, s2_prev = 1.0;
   if (THERMO == STOCHASTIC) {
-    double *const tl = tlast.data();
     const double npairs_rate = 0.5 * n * (n - 1) * pair_rate;
     // never below the typical kick of one step, so that a gas at rest starts colliding
     const double vfloor2 = xi2 * tend;
@@ -313,7 +334,7 @@ template <int DIM, int THERMO> void FixDSMC::collide_cell(int n, double pair_rat
     for (int i = 0; i < n; i++)
       for (int a = 0; a < DIM; a++) v[DIM * i + a] -= mean[a];
     tally.injected -= 0.5 * n * m2;    // energy of the centre of mass is not the gas's
-    wmax_last = wmax;
+    tally.wmax = std::max(tally.wmax, wmax);
     return;
   }
 
@@ -402,12 +423,11 @@ template <int DIM, int THERMO> void FixDSMC::collide_cell(int n, double pair_rat
         W = total_bound();
       }
     }
-    wmax_last = 2.0 * std::sqrt(top2);
+    tally.wmax = std::max(tally.wmax, 2.0 * std::sqrt(top2) * growth);
   }
   if (THERMO == GAUSSIAN) {
     tally.injected += eu * (growth * growth - s2_prev);
     for (int k = 0; k < DIM * n; k++) v[k] *= growth;
-    wmax_last *= growth;
   }
 }
 
@@ -415,48 +435,92 @@ template <int DIM, int THERMO> void FixDSMC::collide_cell(int n, double pair_rat
 
 void FixDSMC::end_of_step()
 {
+  double **x_atom = atom->x;
   double **v_atom = atom->v;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
   const int dim = domain->dimension;
+  const double beta = (dim == 2) ? 2.0 : M_PI;    // int over the hemisphere of cos
+  const double sig = std::pow(sigma, dim - 1);
 
+  // the group's atoms, ordered by cell (counting sort on x for ncells > 0)
+  const int ncell = std::max(ncells, 1);
+  cell_start.assign(ncell + 1, 0);
   index.clear();
   for (int i = 0; i < nlocal; i++)
     if (mask[i] & groupbit) index.push_back(i);
   const int n = (int) index.size();
+  order.resize(n);
+  if (ncells > 0) {
+    const double xlo = domain->boxlo[0], inv = ncells / domain->prd[0];
+    cell_of.resize(n);
+    for (int k = 0; k < n; k++) {
+      const int c = (int) std::floor((x_atom[index[k]][0] - xlo) * inv);
+      cell_of[k] = std::min(ncells - 1, std::max(0, c));
+      ++cell_start[cell_of[k] + 1];
+    }
+    for (int c = 0; c < ncells; c++) cell_start[c + 1] += cell_start[c];
+    std::vector<int> fill(cell_start.begin(), cell_start.end() - 1);
+    for (int k = 0; k < n; k++) order[fill[cell_of[k]]++] = index[k];
+  } else {
+    cell_start[1] = n;
+    for (int k = 0; k < n; k++) order[k] = index[k];
+  }
   vel.resize((size_t) dim * n);
   if (thermostat == STOCHASTIC) tlast.assign(n, 0.0);
 
-  double vcm[3] = {0.0, 0.0, 0.0};
-  for (int k = 0; k < n; k++)
-    for (int a = 0; a < dim; a++) vcm[a] += v_atom[index[k]][a];
-  for (int a = 0; a < dim; a++) vcm[a] /= n;
-  for (int k = 0; k < n; k++)
-    for (int a = 0; a < dim; a++) vel[dim * k + a] = v_atom[index[k]][a] - vcm[a];
-
-  // per pair and unit relative speed: beta_d sigma^(d-1) / V, V = n/density
-  const double beta = (dim == 2) ? 2.0 : M_PI;
-  const double pair_rate = beta * std::pow(sigma, dim - 1) * density / n;
-
   Tally tally;
-  if (dim == 2) {
-    if (thermostat == NONE) collide_cell<2, NONE>(n, pair_rate, tally);
-    else if (thermostat == STOCHASTIC) collide_cell<2, STOCHASTIC>(n, pair_rate, tally);
-    else collide_cell<2, GAUSSIAN>(n, pair_rate, tally);
-  } else {
-    if (thermostat == NONE) collide_cell<3, NONE>(n, pair_rate, tally);
-    else if (thermostat == STOCHASTIC) collide_cell<3, STOCHASTIC>(n, pair_rate, tally);
-    else collide_cell<3, GAUSSIAN>(n, pair_rate, tally);
-  }
+  for (int c = 0; c < ncell; c++) {
+    const int off = cell_start[c], nc = cell_start[c + 1] - off;
+    if (nc < 2) continue;
+    // velocities relative to the cell's mean (collisions conserve it)
+    double vcm[3] = {0.0, 0.0, 0.0};
+    for (int k = off; k < off + nc; k++)
+      for (int a = 0; a < dim; a++) vcm[a] += v_atom[order[k]][a];
+    for (int a = 0; a < dim; a++) vcm[a] /= nc;
+    double *vc = vel.data() + (size_t) dim * off;
+    for (int k = 0; k < nc; k++)
+      for (int a = 0; a < dim; a++) vc[dim * k + a] = v_atom[order[off + k]][a] - vcm[a];
 
-  for (int k = 0; k < n; k++)
-    for (int a = 0; a < dim; a++) v_atom[index[k]][a] = vcm[a] + vel[dim * k + a];
+    // collision rate of a pair per unit relative speed: beta_d sigma^(d-1) chi / V_cell
+    const double volume = (ncells > 0) ? cell_volume : n / density;
+    const double chi = enskog ? enskog_chi(nc / volume, dim) : 1.0;
+    const double pair_rate = beta * sig * chi / volume;
+    double *tl = (thermostat == STOCHASTIC) ? tlast.data() + off : nullptr;
+    if (dim == 2) {
+      if (thermostat == NONE) collide_cell<2, NONE>(vc, tl, nc, pair_rate, tally);
+      else if (thermostat == STOCHASTIC) collide_cell<2, STOCHASTIC>(vc, tl, nc, pair_rate, tally);
+      else collide_cell<2, GAUSSIAN>(vc, tl, nc, pair_rate, tally);
+    } else {
+      if (thermostat == NONE) collide_cell<3, NONE>(vc, tl, nc, pair_rate, tally);
+      else if (thermostat == STOCHASTIC) collide_cell<3, STOCHASTIC>(vc, tl, nc, pair_rate, tally);
+      else collide_cell<3, GAUSSIAN>(vc, tl, nc, pair_rate, tally);
+    }
+    for (int k = 0; k < nc; k++)
+      for (int a = 0; a < dim; a++) v_atom[order[off + k]][a] = vcm[a] + vc[dim * k + a];
+  }
 
   total.injected += mass_atom * tally.injected;
   total.dissipated += mass_atom * tally.dissipated;
   total.ncoll += tally.ncoll;
   total.ncand += tally.ncand;
   total.nviol += tally.nviol;
+  wmax_last = tally.wmax;
+}
+
+/* ----------------------------------------------------------------------
+   pair correlation at contact of hard disks (Henderson 1975) and spheres
+   (Carnahan & Starling 1969) at number density n, diameter sigma
+------------------------------------------------------------------------- */
+
+double FixDSMC::enskog_chi(double n, int dim) const
+{
+  if (dim == 2) {
+    const double eta = M_PI * n * sigma * sigma / 4.0;
+    return (1.0 - 7.0 * eta / 16.0) / ((1.0 - eta) * (1.0 - eta));
+  }
+  const double eta = M_PI * n * sigma * sigma * sigma / 6.0;
+  return (1.0 - 0.5 * eta) / ((1.0 - eta) * (1.0 - eta) * (1.0 - eta));
 }
 
 /* ---------------------------------------------------------------------- */

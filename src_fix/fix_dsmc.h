@@ -1,19 +1,26 @@
 /* -*- c++ -*- ----------------------------------------------------------
    granfluct LAMMPS plugin
 
-   fix ID group-ID dsmc alpha A density n seed S keyword value ...
+   fix ID group-ID dsmc alpha A density n|cells N seed S keyword value ...
 
      alpha   = normal restitution coefficient, 0 < alpha <= 1
      density = number density n (atoms per unit volume, sigma^-d when
-               sigma = 1) of the homogeneous gas; with diameter sigma it
-               sets the collision rate n sigma^(d-1)
+               sigma = 1) of a homogeneous gas (one cell: positions play no
+               role); with diameter sigma it sets the rate n sigma^(d-1)
+     cells   = N >= 1 equal cells along x spanning the box: an inhomogeneous
+               gas, collisions among the atoms of a cell with the cell's own
+               density (count/volume); positions are streamed by LAMMPS
+               (fix nve) and bounded by walls in x
      seed    = positive integer
-     keyword = diameter | thermostat | wmax_factor
+     keyword = diameter | thermostat | enskog | wmax_factor
        diameter value = sigma (distance units, > 0, default 1)
        thermostat values = none | stochastic xi2 | gaussian gamma
          none           = free cooling (default)
          stochastic xi2 = white-noise acceleration, xi0^2 > 0 (velocity^2/time)
          gaussian gamma = anti-drag dv/dt = gamma (v - V), gamma > 0 (1/time)
+       enskog value = yes | no: multiply the collision rate by the pair
+         correlation at contact chi(n) (Henderson in 2D, Carnahan-Starling in
+         3D) at the cell's density (default no: the Boltzmann limit)
        wmax_factor value = f >= 1 (stochastic only): the majorant of the
          relative speed of candidate pairs is f * 2 max|v - V| (default 1.1);
          none/gaussian use exact speed-class bounds (see fix_dsmc.cpp)
@@ -37,6 +44,8 @@
                  tau = (exp(gamma t) - 1)/gamma, in which the rate is constant.
    Each LAMMPS step advances the gas by dt; positions play no role (do not
    integrate them).  The group's centre-of-mass velocity is conserved.
+   With cells, no thermostat is allowed (the gas is driven by a wall) and the
+   velocities of each cell are taken relative to the cell's mean velocity.
    Runs on one MPI rank: independent systems run in parallel as a sweep.
 
    Output: global scalar = cumulative energy injected by the thermostat into
@@ -88,6 +97,7 @@ class FixDSMC : public Fix {
     double ncoll = 0.0;
     double ncand = 0.0;
     double nviol = 0.0;
+    double wmax = 0.0;    // largest majorant used
   };
 
  private:
@@ -107,7 +117,14 @@ class FixDSMC : public Fix {
   static constexpr int NCLASS = 24;    // speed classes (none, gaussian): bounds top * 2^(-k/2)
   std::vector<int> cls, pos, members;    // class of each atom, its slot, class member lists
 
-  template <int DIM, int THERMO> void collide_cell(int n, double pair_rate, Tally &tally);
+  int ncells;              // cells along x (0: homogeneous gas, one cell)
+  int enskog;              // 1: multiply the rate by the contact value chi(n)
+  double cell_volume;      // volume (area in 2D) of a cell, set in init()
+  std::vector<int> order, cell_of, cell_start;    // atoms sorted by cell
+
+  template <int DIM, int THERMO>
+  void collide_cell(double *v, double *tl, int n, double pair_rate, Tally &tally);
+  double enskog_chi(double n, int dim) const;
 };
 
 }    // namespace LAMMPS_NS

@@ -245,7 +245,11 @@ BAD = [
     ("fix t all dsmc alpha 0.5 density 0.1 seed 3 colour red", "unknown keyword 'colour'"),
     ("fix t all dsmc alpha 0.5 density 0.1 seed 3 wmax_factor 0.5", "wmax_factor = 0.5"),
     ("fix t all dsmc density 0.1 seed 3", "missing required keyword alpha"),
-    ("fix t all dsmc alpha 0.5 seed 3", "missing required keyword density"),
+    ("fix t all dsmc alpha 0.5 seed 3", "needs keyword density (homogeneous gas) or cells"),
+    ("fix t all dsmc alpha 0.5 cells 0 seed 3", "cells = 0"),
+    ("fix t all dsmc alpha 0.5 cells 10 density 0.1 seed 3", "density and cells exclude each other"),
+    ("fix t all dsmc alpha 0.5 cells 10 seed 3 thermostat gaussian 0.1", "thermostat acts on the homogeneous gas only"),
+    ("fix t all dsmc alpha 0.5 density 0.1 seed 3 enskog maybe", "enskog"),
     ("compute c all peculiar/moments frame foo", "frame = foo"),
 ]
 
@@ -272,3 +276,60 @@ def test_two_disk_restitution(alpha):
     dt = math.pi * math.sqrt(0.5 / kn) / 35
     e = measure_restitution(alpha, kn, dt, v=1.0)
     assert abs(e - alpha) / alpha < 0.015, e
+
+
+# ---------------------------------------------------------------------------
+# fix dsmc with cells along x (inhomogeneous gas between walls)
+
+def dsmc_cells_script(alpha=1.0, wall="thermal 1.0 seed 4", N=2000, H=100.0, L=50.0, cells=50,
+                      dt=0.2, nsteps=3000, nevery=50, extra="", T_init=1.0):
+    return f"""
+units lj
+dimension 2
+atom_style atomic
+atom_modify map array sort 0 0.0
+boundary f p p
+region box block 0 {H} 0 {L} -0.5 0.5
+create_box 1 box
+create_atoms 1 random {N} 4321 box
+mass 1 1.0
+velocity all create {T_init} 987 dist gaussian mom yes
+neighbor 0.0 nsq
+neigh_modify every 1000000000 delay 0 check no
+comm_modify cutoff 0.0
+timestep {dt}
+fix stream all nve
+fix wall all wall/vibrating xlo {wall}
+fix top all wall/reflect xhi EDGE
+fix gas all dsmc alpha {alpha} cells {cells} seed 17 {extra}
+fix twod all enforce2d
+compute lab all peculiar/moments frame lab
+fix out all ave/time {nevery} 1 {nevery} c_lab[1] f_wall f_gas[1] f_gas[2] c_lab[2] c_lab[3] file out.dat format " %.17g"
+run {nsteps}
+"""
+
+
+def test_dsmc_cells_energy_balance_exact(lammps):
+    """Gas between a sawtooth wall and a hard wall: E(t) - E(0) = wall injection - dissipation."""
+    out = lammps(dsmc_cells_script(alpha=0.9, wall="sawtooth 1.0", nsteps=1000)).table("out.dat")
+    E, inj, diss, ncoll = out[:, 1], out[:, 2], out[:, 3], out[:, 4]
+    assert ncoll[-1] > 1e4 and inj[-1] > 0
+    np.testing.assert_allclose(E - E[0], inj - diss, rtol=0, atol=1e-9 * (E[0] + inj[-1]))
+
+
+def test_dsmc_cells_elastic_gas_equilibrates_with_thermal_wall(lammps):
+    """Elastic gas and a thermal wall at T0: equipartition at T0 (per component), within 5 errors.
+
+    The gas starts at T0; a wall emitting any other law than the flux-weighted
+    Maxwellian (e.g. a half-Maxwellian) would drive it to another temperature.
+    """
+    from analysis.estimators import tau_int
+
+    T0, N = 2.0, 1000
+    out = lammps(dsmc_cells_script(alpha=1.0, wall=f"thermal {T0} seed 4", N=N, nsteps=40000,
+                                   nevery=20, T_init=T0, dt=0.1)).table("out.dat")
+    prod = out[len(out) // 10:]
+    for col in (5, 6):  # E_x, E_y: N T0/2 each
+        t = prod[:, col] / (N * T0 / 2)
+        err = t.std() * np.sqrt(2 * tau_int(t).tau / len(t))
+        assert abs(t.mean() - 1.0) < 5 * err, (t.mean(), err)

@@ -27,7 +27,7 @@ def lammps_package_dir() -> Path:
 
 def lmp_executable() -> Path:
     """The LAMMPS executable (``GRANFLUCT_LMP`` or the wheel's ``lmp``)."""
-    exe = Path(os.environ.get("GRANFLUCT_LMP", lammps_package_dir() / "lmp"))
+    exe = Path(os.environ.get("GRANFLUCT_LMP", lammps_package_dir() / "lmp")).resolve()
     if not exe.exists():
         raise RuntimeError(f"LAMMPS executable {exe} not found; run `make setup`")
     return exe
@@ -35,7 +35,7 @@ def lmp_executable() -> Path:
 
 def plugin_path() -> Path:
     """The granfluct LAMMPS plugin (``GRANFLUCT_PLUGIN`` or ``build/granfluctplugin.so``)."""
-    path = Path(os.environ.get("GRANFLUCT_PLUGIN", REPO_ROOT / "build" / "granfluctplugin.so"))
+    path = Path(os.environ.get("GRANFLUCT_PLUGIN", REPO_ROOT / "build" / "granfluctplugin.so")).resolve()
     if not path.exists():
         raise RuntimeError(f"plugin {path} not found; build it with `make plugin`")
     return path
