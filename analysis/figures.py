@@ -285,12 +285,13 @@ def _pdf_figure(out_dir: Path, name: str, title: str, xlabel: str, ylabel: str,
 
 
 def _sigma_figure(out_dir: Path, name: str, title: str, series: list[dict],
-                  curves: list[dict]) -> tuple[Path, Path]:
+                  curves: list[dict], marks: tuple = ()) -> tuple[Path, Path]:
     """sigma_E^2 versus alpha: measured ``series`` (with error bars) and theory ``curves``.
 
     series : dicts with ``points`` (pools with alpha, sigma_E2, sigma_E2_err),
         ``label``, ``marker``, ``colour``, ``filled``.
     curves : dicts with ``f`` (callable of alpha), ``label``, ``ls``, ``colour``.
+    marks : dicts with ``x``, ``y``, ``marker``, ``colour``, ``label`` (single theory values).
     """
     fig, ax = _new_axes(title)
     for s in series:
@@ -303,6 +304,9 @@ def _sigma_figure(out_dir: Path, name: str, title: str, series: list[dict],
     grid = np.linspace(max(0.02, min(alphas) - 0.05), 1.0, 400)
     for c in curves:
         ax.plot(grid, c["f"](grid), ls=c["ls"], color=c["colour"], lw=1.3, label=c["label"])
+    for m in marks:
+        ax.plot([m["x"]], [m["y"]], m["marker"], ms=11, color=m["colour"], mfc="none", mew=1.5,
+                clip_on=False, label=m["label"])
     ax.set_xlim(grid[0], 1.0)
     ax.set_xlabel(r"restitution coefficient $\alpha$")
     ax.set_ylabel(SIGMA_LABEL)
@@ -395,12 +399,20 @@ def _fig_ealphadriven(table, out_dir, d):
          "ls": ":", "colour": "0.3",
          "label": rf"eq. (sigmauncorr)$\times N/(N-1)$, $N={N0}$ (CM frame: $(N-1)d$ dof)"},
     ]
+    marks = [
+        {"x": 1.0, "y": theory.sigma2_stochastic_elastic_limit(d), "marker": "*", "colour": "tab:green",
+         "label": rf"$\alpha\to 1$: $4/(3d)$ (derived here)"},
+        {"x": 1.0, "y": d / np.sqrt(2.0), "marker": "x", "colour": "tab:purple",
+         "label": r"$\alpha\to 1$: $d/\sqrt{2}$ as stated in the paper"},
+    ]
     png, pdf = _sigma_figure(out_dir, name, rf"Energy fluctuations, stochastic thermostat, $d={d}$",
-                             series, curves)
+                             series, curves, marks)
     caption = (_sigma_caption(series, f"stochastic thermostat (d = {d})", "noise strengths")
                + f" Dashed line: uncorrelated Sonine gas, eq. (sigmauncorr); dotted line: the same "
                f"times N/(N-1) for N = {N0}, the energy being measured in the centre-of-mass "
-               f"frame with (N-1)d degrees of freedom.")
+               f"frame with (N-1)d degrees of freedom. Star: the elastic limit 4/(3d) of the "
+               f"energy's Langevin equation (analysis.theory.sigma2_stochastic_elastic_limit); "
+               f"cross: the paper's stated limit d/sqrt(2), which the data exclude.")
     return png, pdf, caption, _sigma_data(series)
 
 

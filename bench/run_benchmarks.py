@@ -3,10 +3,11 @@
     .venv/bin/python bench/run_benchmarks.py [--out bench/results] [--quick]
 
 1. DSMC (fix dsmc), N = 100 and 1000, d = 2 (and 3 at N = 1000), alpha = 0.5,
-   each thermostat at T ~ 1: accepted collisions per second of LAMMPS loop time,
-   candidates per collision.
+   both thermostats at T ~ 1, 5 collisions per particle per step: accepted
+   collisions per second of LAMMPS loop time, candidates per collision.
 2. MD (pair_style granular, 2D, n sigma^2 = 0.04, N = 1000): atom-steps per second
-   with fix nve/sphere only, and with each thermostat fix; the fix's overhead.
+   with fix nve/sphere only, and with each thermostat fix (every 200 steps as the
+   workflow uses them, and every step); the fix's overhead.
 Each figure is the best of `repeat` runs (the machine may be loaded).
 """
 from __future__ import annotations
@@ -134,14 +135,18 @@ def main() -> int:
     f = 0.2 if args.quick else 1.0
     results = {"provenance": provenance.collect(1), "dsmc": [], "md": []}
     for N, d in ((1000, 2), (100, 2), (1000, 3)):
-        for th in ("stochastic", "gaussian", "none"):
+        for th in ("stochastic", "gaussian"):
             steps = int(f * (400 if N == 1000 else 4000))
             r = dsmc(N, d, th, steps, args.repeat)
             results["dsmc"].append(r)
             print(f"DSMC N={N} d={d} {th:10s}: {r['collisions_per_second']:.3g} collisions/s, "
                   f"{r['candidates_per_collision']:.2f} candidates/collision", flush=True)
     base = None
-    for fix in ("", "fix heat all thermostat/stochastic 0.05 7", "fix heat all thermostat/gaussian 0.01"):
+    # the thermostats as the workflow runs them (every M steps, M dt = 1 % of the mean free
+    # time: M = 200 here) and every step
+    for fix in ("", "fix heat all thermostat/stochastic 0.05 7 every 200",
+                "fix heat all thermostat/gaussian 0.01 every 200",
+                "fix heat all thermostat/stochastic 0.05 7", "fix heat all thermostat/gaussian 0.01"):
         r = md(1000, fix, int(f * 20000), args.repeat)
         base = base or r["atom_steps_per_second"]
         r["overhead_vs_nve"] = base / r["atom_steps_per_second"] - 1.0

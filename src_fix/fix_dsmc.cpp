@@ -211,8 +211,12 @@ void FixDSMC::reset_dt()
 ------------------------------------------------------------------------- */
 
 template <int DIM, int THERMO>
-void FixDSMC::collide_cell(double *const v, double *const tl, int n, double pair_rate, Tally &tally)
+void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict tl, int n,
+                           double pair_rate, Tally &out)
 {
+  // the tallies and the generator live in registers during the loop (v may not alias them)
+  Tally tally;
+  GranFluct::Xoshiro256pp rng = this->rng;
   const double half1pa = 0.5 * (1.0 + alpha);
   const double loss = 0.25 * (1.0 - alpha * alpha);
   const double tend = step_time;
@@ -334,45 +338,60 @@ void FixDSMC::collide_cell(double *const v, double *const tl, int n, double pair
     for (int i = 0; i < n; i++)
       for (int a = 0; a < DIM; a++) v[DIM * i + a] -= mean[a];
     tally.injected -= 0.5 * n * m2;    // energy of the centre of mass is not the gas's
-    tally.wmax = std::max(tally.wmax, wmax);
+    tally.wmax = wmax;
+    out.add(tally);
+    this->rng = rng;
     return;
   }
 
   // ---- none / gaussian: speed classes --------------------------------------
   if (vmax2 > 0.0) {
     constexpr int NC = NCLASS;
-    double top2 = 0.0, bound[NC];
+    double top2 = 0.0, bound[NC], weight[NC], W = 0.0;    // weight_k = count_k bound_k, W = sum
     int count[NC];
+    // class of a speed^2: floor(log2(top2/s2)) from the binary exponent, clamped to [0, NC-1]
     auto class_of = [&](double s2) {
       if (!(s2 > 0.0)) return NC - 1;
-      int e;
-      std::frexp(top2 / s2, &e);    // top2/s2 in [2^(e-1), 2^e)
-      return std::min(NC - 1, std::max(0, e - 1));
+      const double q = top2 / s2;    // >= 1
+      uint64_t bits;
+      std::memcpy(&bits, &q, sizeof(bits));
+      const int e = (int) ((bits >> 52) & 0x7ff) - 1023;    // q in [2^e, 2^(e+1))
+      return std::min(NC - 1, std::max(0, e));
     };
-    auto rebuild = [&](double new_top2) {
-      top2 = new_top2;
+    // classes from the current speeds, top2 = 2 max|v|^2; redone when an atom outgrows
+    // the top class and every n/2 collisions, as dissipation (and, for the Gaussian
+    // thermostat, the internal time) shrink the speeds against the bounds
+    auto rebuild = [&]() {
+      double m2 = 0.0;
+      for (int i = 0; i < n; i++) {
+        s2buf[i] = speed2(i);
+        m2 = std::max(m2, s2buf[i]);
+      }
+      top2 = 2.0 * m2;
       for (int k = 0; k < NC; k++) {
         bound[k] = std::sqrt(std::ldexp(top2, -k));
         count[k] = 0;
       }
       for (int i = 0; i < n; i++) {
-        const int k = class_of(speed2(i));
+        const int k = class_of(s2buf[i]);
         cls[i] = k;
         pos[i] = count[k];
         members[k * n + count[k]++] = i;
       }
-    };
-    auto total_bound = [&]() {
-      double w = 0.0;
-      for (int k = 0; k < NC; k++) w += count[k] * bound[k];
-      return w;
+      W = 0.0;
+      for (int k = 0; k < NC; k++) {
+        weight[k] = count[k] * bound[k];
+        W += weight[k];
+      }
     };
     cls.resize(n);
     pos.resize(n);
+    s2buf.resize(n);
     members.resize((size_t) NC * n);
-    rebuild(2.0 * vmax2);
-    double W = total_bound();
+    rebuild();
     const double rate_per_w = (n - 1) * pair_rate;
+    double inv_rate = 1.0 / (rate_per_w * W);    // updated whenever W changes
+    int since_rebuild = 0;
     // move atom i to the class of its new speed; false if it left the top class
     auto reclass = [&](int i) {
       const double s2 = speed2(i);
@@ -385,17 +404,19 @@ void FixDSMC::collide_cell(double *const v, double *const tl, int n, double pair
       cls[i] = k;
       pos[i] = count[k];
       members[k * n + count[k]++] = i;
-      W = total_bound();
+      weight[k0] = count[k0] * bound[k0];
+      weight[k] = count[k] * bound[k];
+      W += bound[k] - bound[k0];
       return true;
     };
     while (true) {
-      t += rng.exponential() / (rate_per_w * W);
+      t += rng.exponential() * inv_rate;
       if (t >= tend) break;
       tally.ncand += 1.0;
-      // lead atom: class with probability count_k b_k / W, then a member uniformly
+      // lead atom: class with probability weight_k / W, then a member uniformly
       double u = rng.uniform() * W;
       int k = 0;
-      while (k < NC - 1 && (u -= count[k] * bound[k]) >= 0.0) ++k;
+      while (k < NC - 1 && (u -= weight[k]) >= 0.0) ++k;
       while (count[k] == 0) --k;    // round-off at the end of the scan
       const uint64_t r = rng.next();
       const int i = members[k * n + (int) (((r >> 32) * (uint64_t) count[k]) >> 32)];
@@ -418,10 +439,11 @@ void FixDSMC::collide_cell(double *const v, double *const tl, int n, double pair
         eu -= dl;
       } else
         tally.dissipated += dl;
-      if (!reclass(i) || !reclass(j)) {
-        rebuild(2.0 * std::max(speed2(i), speed2(j)));
-        W = total_bound();
+      if (!reclass(i) || !reclass(j) || 2 * ++since_rebuild >= n) {
+        rebuild();
+        since_rebuild = 0;
       }
+      inv_rate = 1.0 / (rate_per_w * W);
     }
     tally.wmax = std::max(tally.wmax, 2.0 * std::sqrt(top2) * growth);
   }
@@ -429,6 +451,8 @@ void FixDSMC::collide_cell(double *const v, double *const tl, int n, double pair
     tally.injected += eu * (growth * growth - s2_prev);
     for (int k = 0; k < DIM * n; k++) v[k] *= growth;
   }
+  out.add(tally);
+  this->rng = rng;
 }
 
 /* ---------------------------------------------------------------------- */

@@ -98,6 +98,15 @@ class FixDSMC : public Fix {
     double ncand = 0.0;
     double nviol = 0.0;
     double wmax = 0.0;    // largest majorant used
+    void add(const Tally &o)
+    {
+      injected += o.injected;
+      dissipated += o.dissipated;
+      ncoll += o.ncoll;
+      ncand += o.ncand;
+      nviol += o.nviol;
+      wmax = wmax > o.wmax ? wmax : o.wmax;
+    }
   };
 
  private:
@@ -114,8 +123,9 @@ class FixDSMC : public Fix {
   std::vector<int> index;       // local indices of the group's atoms
   std::vector<double> vel;      // their peculiar velocities, packed dim by dim
   std::vector<double> tlast;    // time of each atom's last thermostat update (stochastic)
-  static constexpr int NCLASS = 24;    // speed classes (none, gaussian): bounds top * 2^(-k/2)
+  static constexpr int NCLASS = 16;    // speed classes (none, gaussian): bounds top * 2^(-k/2)
   std::vector<int> cls, pos, members;    // class of each atom, its slot, class member lists
+  std::vector<double> s2buf;             // speeds^2 while the classes are rebuilt
 
   int ncells;              // cells along x (0: homogeneous gas, one cell)
   int enskog;              // 1: multiply the rate by the contact value chi(n)
