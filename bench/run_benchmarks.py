@@ -133,7 +133,7 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     f = 0.2 if args.quick else 1.0
-    results = {"provenance": provenance.collect(1), "dsmc": [], "md": []}
+    results = {"provenance": provenance.collect(1, "dsmc_homogeneous.in"), "dsmc": [], "md": []}
     for N, d in ((1000, 2), (100, 2), (1000, 3)):
         for th in ("stochastic", "gaussian"):
             steps = int(f * (400 if N == 1000 else 4000))

@@ -1,7 +1,7 @@
 """Provenance of a run: code and LAMMPS versions, plugin hash, host, time.
 
-The *simulation code hash* (plugin sources and LAMMPS input templates) enters the
-run-cache key: changing the C++ or an input script reruns the simulations,
+The *simulation code hash* (plugin sources and the run's LAMMPS input template) enters
+the run-cache key: changing the C++ or an input script reruns the simulations,
 changing only the Python analysis does not (summaries are recomputed from the
 stored time series).
 """
@@ -29,10 +29,10 @@ def _sha256(files) -> str:
     return h.hexdigest()
 
 
-@functools.lru_cache(maxsize=1)
-def simulation_code_hash() -> str:
-    """Hash of src_fix/* and lammps_inputs/*: what determines the simulated numbers."""
-    files = list((paths.REPO_ROOT / "src_fix").glob("*.[ch]*")) + list(paths.INPUTS_DIR.glob("*.in"))
+@functools.lru_cache(maxsize=None)
+def simulation_code_hash(template: str) -> str:
+    """Hash of src_fix/* and of the run's input template: what determines its numbers."""
+    files = list((paths.REPO_ROOT / "src_fix").glob("*.[ch]*")) + [paths.INPUTS_DIR / template]
     return _sha256(files)[:16]
 
 
@@ -42,9 +42,9 @@ def analysis_code_hash() -> str:
     return _sha256(list((paths.REPO_ROOT / "analysis").glob("*.py")))[:16]
 
 
-def code_version() -> str:
+def code_version(template: str) -> str:
     """Version string entering the cache key: package version + simulation code hash."""
-    return f"{GRANFLUCT_VERSION}+{simulation_code_hash()}"
+    return f"{GRANFLUCT_VERSION}+{simulation_code_hash(template)}"
 
 
 @functools.lru_cache(maxsize=1)
@@ -69,12 +69,12 @@ def git_commit() -> str:
         return "unknown"
 
 
-def collect(np_ranks: int) -> dict:
+def collect(np_ranks: int, template: str) -> dict:
     """Everything needed to say where a number came from."""
     plugin = paths.plugin_path()
     return {
         "granfluct_version": GRANFLUCT_VERSION,
-        "simulation_code_hash": simulation_code_hash(),
+        "simulation_code_hash": simulation_code_hash(template),
         "analysis_code_hash": analysis_code_hash(),
         "git_commit": git_commit(),
         "lammps_version": lammps_version(),

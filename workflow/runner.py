@@ -94,7 +94,6 @@ def lammps_variables(run: HomogeneousRun) -> dict:
         nsample = 1
         thermo = f"{run.thermostat} {p:.17g}"
         v = dict(common, dim=run.d, density=run.density, thermo=thermo, dt=dt)
-        template = "dsmc_homogeneous.in"
     else:
         contact = md_contact(run, T)
         dt = contact["dt"]
@@ -105,14 +104,13 @@ def lammps_variables(run: HomogeneousRun) -> dict:
                if run.thermostat == "stochastic" else f"thermostat/gaussian {p:.17g} every {every}")
         L = math.sqrt(run.N / run.density)
         v = dict(common, L=L, kn=contact["kn"], thermo_fix=fix, T0=T, dt=dt)
-        template = "md_homogeneous.in"
     steps_per_cpp = 1.0 / (nu * dt)
     nsteps = nsample * math.ceil(total_cpp * steps_per_cpp / nsample)
     nrestart = 0 if run.restart_every_cpp == 0 else max(
         nsample, nsample * round(run.restart_every_cpp * steps_per_cpp / nsample))
     v.update(nsteps=nsteps, nsample=nsample, nrestart=nrestart,
              nthermo=max(nsample, nsteps // 20))
-    derived = {"template": template, "T_expected": T, "collision_frequency": nu,
+    derived = {"template": run.template, "T_expected": T, "collision_frequency": nu,
                "thermostat_parameter": p, "dt": dt, "sample_dt": nsample * dt,
                "steps_per_collision_per_particle": steps_per_cpp,
                "equilibrate_steps": math.ceil(run.equilibrate_cpp * steps_per_cpp)}
@@ -173,7 +171,7 @@ def run_homogeneous(run: HomogeneousRun, out: Path, force: bool = False) -> dict
     A finished run with the same key is returned as is unless ``force``.
     """
     out = Path(out)
-    key = run.key(provenance.code_version())
+    key = run.key(provenance.code_version(run.template))
     summary_file = out / "summary.json"
     if summary_file.exists() and not force:
         summary = read_json(summary_file)
@@ -194,7 +192,8 @@ def run_homogeneous(run: HomogeneousRun, out: Path, force: bool = False) -> dict
         for f in list(out.glob("restart.*")) + [out / "series.dat", summary_file]:
             f.unlink(missing_ok=True)
     meta = {"key": key, "params": run.as_dict(), "lammps_variables": variables, "derived": derived,
-            "provenance": provenance.collect(run.np), "created": time.strftime("%Y-%m-%dT%H:%M:%S")}
+            "provenance": provenance.collect(run.np, run.template),
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S")}
     atomic_write_json(out / "run.json", meta)
     shutil.copyfile(paths.INPUTS_DIR / derived["template"], out / "in.lammps")
     wall = run_lammps(out, run.np, variables)

@@ -183,6 +183,11 @@ class HomogeneousRun:
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
 
+    @property
+    def template(self) -> str:
+        """The LAMMPS input template (lammps_inputs/) of this run."""
+        return "dsmc_homogeneous.in" if self.method == "dsmc" else "md_homogeneous.in"
+
     def key(self, code_version: str) -> str:
         """Hash of every parameter (and the code version): the run directory's name."""
         blob = json.dumps({"params": self.as_dict(), "code": code_version}, sort_keys=True)

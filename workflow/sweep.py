@@ -54,7 +54,7 @@ def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
 
 def run_dir(root: Path, run: HomogeneousRun) -> Path:
     slug = f"{run.method}_d{run.d}_N{run.N}_a{run.alpha:g}_{run.thermostat}_s{run.seed}"
-    return Path(root) / f"{slug}_{run.key(provenance.code_version())}"
+    return Path(root) / f"{slug}_{run.key(provenance.code_version(run.template))}"
 
 
 def _mpi_comm():
