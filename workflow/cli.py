@@ -3,6 +3,9 @@
     granfluct run dsmc|md-homogeneous --N 100 --alpha 0.5 --thermostat stochastic \
         [--xi2 X | --gamma G] [--d 2|3] [--density n] --seed S \
         --collisions-per-particle C [--np P] --out DIR      (or --config run.toml)
+    granfluct run md-vibrated|dsmc-vibrated --N 1000 --H 200 --density 0.05 --alpha 0.99 \
+        --wall thermal|sawtooth|sine [--T0 | --V | --A --omega] --seed S \
+        --collisions-per-particle C --out DIR
     granfluct sweep --config sweep.toml --out ROOT [--jobs J]
     granfluct theory sigma2|a2|temperature --thermostat gaussian --alpha 0.5 --d 2
     granfluct figures --runs ROOT --out DIR
@@ -34,6 +37,17 @@ RUN_OPTIONS = {
     "sample_every": (float, "collisions per particle between samples (default 0.5)"),
     "np": (int, "MPI ranks for LAMMPS (MD only)"),
     "restart_every": (float, "collisions per particle between restart files"),
+    # vibrated gas (md-vibrated, dsmc-vibrated)
+    "H": (float, "vibrated gas: distance between the walls"),
+    "wall": (str, "vibrated gas: thermal | sawtooth | sine"),
+    "T0": (float, "thermal wall temperature (default 1)"),
+    "V": (float, "sawtooth wall speed"),
+    "A": (float, "sine wall amplitude"),
+    "omega": (float, "sine wall angular frequency"),
+    "alpha_w": (float, "restitution of the moving wall (default 1)"),
+    "dump_every": (float, "collisions per particle between dumps (profiles)"),
+    "cell_width": (float, "DSMC cell width in mean free paths (default 0.1)"),
+    "dsmc_step": (float, "DSMC step in mean free times (default 0.05)"),
 }
 
 
@@ -55,14 +69,20 @@ def _run_params(args, method: str | None) -> dict:
 
 
 def cmd_run(args) -> int:
-    from .runner import run_homogeneous
+    from .runner import run_system
+    from .schema import VIBRATED_METHODS, VibratedRun
 
-    run = HomogeneousRun.from_mapping(_run_params(args, args.method))
-    summary = run_homogeneous(run, Path(args.out), force=args.force)
-    keys = ("sigma_E2", "N_f", "T_E", "mean_E", "a2", "tau_int")
+    params = _run_params(args, args.method)
+    cls = VibratedRun if params.get("method") in VIBRATED_METHODS else HomogeneousRun
+    run = cls.from_mapping(params)
+    summary = run_system(run, Path(args.out), force=args.force)
+    keys = ("sigma_E2", "N_f", "T_E", "mean_E") + (("a2", "tau_int") if cls is HomogeneousRun else ())
     for k in keys:
         print(f"{k:10s} = {summary[k]:.6g} +- {summary.get(k + '_err', float('nan')):.2g}")
-    print(f"theory: {json.dumps(summary['theory'])}")
+    if cls is VibratedRun:
+        print(f"fit: {json.dumps(summary['fit'])}")
+        print(f"measured/theory: {json.dumps(summary['measured_over_theory'], default=float)}")
+    print(f"theory: {json.dumps(summary['theory'], default=float)}")
     print(f"summary: {Path(args.out) / 'summary.json'}")
     return 0
 
@@ -141,7 +161,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("run", help="run one system into its own directory")
-    p.add_argument("method", choices=["dsmc", "md-homogeneous"], nargs="?")
+    p.add_argument("method", choices=["dsmc", "md-homogeneous", "md-vibrated", "dsmc-vibrated"],
+                   nargs="?")
     _add_run_options(p)
     p.add_argument("--config", help="TOML file with the parameters (options override it)")
     p.add_argument("--out", required=True, help="run directory")

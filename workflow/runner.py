@@ -26,7 +26,7 @@ from pathlib import Path
 from . import paths, provenance
 from .calibration import measure_restitution
 from .io import atomic_write_json, atomic_write_text, read_json
-from .schema import HomogeneousRun
+from .schema import HomogeneousRun, VibratedRun
 
 from analysis import theory
 
@@ -65,7 +65,7 @@ def expected_temperature(run: HomogeneousRun) -> float:
     return theory.temperature_gaussian(p, run.alpha, run.d, run.density)
 
 
-def md_contact(run: HomogeneousRun, T: float) -> dict:
+def md_contact(run, T: float) -> dict:
     """Spring stiffness, contact time and time step of the MD.
 
     The stiffness makes the maximal overlap of a head-on collision at relative
@@ -82,8 +82,10 @@ def md_contact(run: HomogeneousRun, T: float) -> dict:
     return {"kn": kn, "t_contact": t_c, "dt": t_c / run.steps_per_contact, "v_ref": v_ref}
 
 
-def lammps_variables(run: HomogeneousRun) -> dict:
+def lammps_variables(run) -> tuple[dict, dict]:
     """All ``-var`` values of the run's LAMMPS input, with the derived times."""
+    if isinstance(run, VibratedRun):
+        return _vibrated_variables(run)
     T = expected_temperature(run)
     nu = theory.collision_frequency(T, run.density, run.d)
     p = thermostat_parameter(run)
@@ -117,6 +119,47 @@ def lammps_variables(run: HomogeneousRun) -> dict:
     if run.method == "md-homogeneous":
         derived.update(md_contact(run, T), thermostat_every=int(v["thermo_fix"].split()[-1]))
         derived["restitution_realised"] = measure_restitution(run.alpha, v["kn"], dt, math.sqrt(T))
+    return v, derived
+
+
+def _vibrated_variables(run: VibratedRun) -> tuple[dict, dict]:
+    """-var values of md_vibrated.in / dsmc_vibrated.in.
+
+    Times are measured in collisions per particle at the mean density and the wall's
+    temperature scale T_ref (collision frequency of a Maxwellian gas,
+    analysis.theory.collision_frequency); the gas near the elastic wall is denser and
+    colder, so these are nominal rates.
+    """
+    T = run.T_ref
+    nu = theory.collision_frequency(T, run.density, 2)
+    total_cpp = run.equilibrate_cpp + run.collisions_per_particle
+    v = {"N": run.N, "H": run.H, "L": run.L, "alpha": run.alpha, "seed": run.seed, "T0": T,
+         "wall": run.wall_arguments(), "xlo": -run.A if run.wall == "sine" else 0.0}
+    derived = {"template": run.template, "T_ref": T, "collision_frequency": nu, "L": run.L,
+               "mean_free_path": run.mean_free_path}
+    if run.method == "dsmc-vibrated":
+        dt = run.dsmc_step / nu
+        cells = max(1, math.ceil(run.H / (run.cell_width * run.mean_free_path)))
+        v.update(cells=cells, enskog="yes" if run.enskog else "no")
+        derived["cells"] = cells
+    else:
+        contact = md_contact(run, T)
+        dt = contact["dt"]
+        v["kn"] = contact["kn"]
+        derived.update(contact)
+        derived["restitution_realised"] = measure_restitution(run.alpha, contact["kn"], dt,
+                                                              math.sqrt(T))
+    steps_per_cpp = 1.0 / (nu * dt)
+    nsample = max(1, round(run.sample_every * steps_per_cpp))
+    ndump = max(nsample, nsample * round(run.dump_every * steps_per_cpp / nsample))
+    nsteps = ndump * math.ceil(total_cpp * steps_per_cpp / ndump)
+    nrestart = 0 if run.restart_every_cpp == 0 else max(
+        ndump, ndump * round(run.restart_every_cpp * steps_per_cpp / ndump))
+    v.update(dt=dt, nsteps=nsteps, nsample=nsample, ndump=ndump, nrestart=nrestart,
+             nthermo=max(nsample, nsteps // 20))
+    derived.update(dt=dt, sample_dt=nsample * dt, dump_dt=ndump * dt,
+                   steps_per_collision_per_particle=steps_per_cpp,
+                   equilibrate_steps=math.ceil(run.equilibrate_cpp * steps_per_cpp))
     return v, derived
 
 
@@ -165,8 +208,8 @@ def run_lammps(out: Path, np_ranks: int, variables: dict) -> float:
 
 # ---------------------------------------------------------------------------
 
-def run_homogeneous(run: HomogeneousRun, out: Path, force: bool = False) -> dict:
-    """Run one homogeneous gas in ``out`` (created) and return its summary.
+def run_system(run, out: Path, force: bool = False) -> dict:
+    """Run one system (HomogeneousRun or VibratedRun) in ``out`` (created); return its summary.
 
     A finished run with the same key is returned as is unless ``force``.
     """
@@ -189,19 +232,34 @@ def run_homogeneous(run: HomogeneousRun, out: Path, force: bool = False) -> dict
     out.mkdir(parents=True, exist_ok=True)
     variables, derived = lammps_variables(run)
     if force:
-        for f in list(out.glob("restart.*")) + [out / "series.dat", summary_file]:
+        for f in list(out.glob("restart.*")) + [out / "series.dat", summary_file,
+                                                out / "dump.lammpstrj.gz", out / "traj.h5md",
+                                                out / "lammps.done.json"]:
             f.unlink(missing_ok=True)
     meta = {"key": key, "params": run.as_dict(), "lammps_variables": variables, "derived": derived,
             "provenance": provenance.collect(run.np, run.template),
             "created": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    finished = out / "lammps.done.json"
+    if finished.exists() and not force:
+        # the simulation finished, only its analysis is missing: do not run LAMMPS again
+        return _write_summary(out, run, read_json(out / "run.json"),
+                              read_json(finished)["wall_seconds"])
     atomic_write_json(out / "run.json", meta)
     shutil.copyfile(paths.INPUTS_DIR / derived["template"], out / "in.lammps")
     wall = run_lammps(out, run.np, variables)
+    atomic_write_json(finished, {"wall_seconds": wall})
     return _write_summary(out, run, meta, wall)
 
 
-def _write_summary(out: Path, run: HomogeneousRun, meta: dict, wall: float) -> dict:
-    from analysis.homogeneous import summarize_run
+#: the name under which the homogeneous-gas issue introduced it
+run_homogeneous = run_system
+
+
+def _write_summary(out: Path, run, meta: dict, wall: float) -> dict:
+    if isinstance(run, VibratedRun):
+        from analysis.vibrated import summarize_run
+    else:
+        from analysis.homogeneous import summarize_run
 
     summary = summarize_run(out, run, meta["derived"])
     summary.update(key=meta["key"], wall_seconds=wall, provenance=meta["provenance"],

@@ -223,3 +223,181 @@ def load_toml(path: Path) -> dict:
             return tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"config={str(path)!r} is not valid TOML: {exc}") from exc
+
+
+WALLS = ("thermal", "sawtooth", "sine")
+VIBRATED_METHODS = ("md-vibrated", "dsmc-vibrated")
+
+
+@dataclass(frozen=True)
+class VibratedRun:
+    """A 2D gas between a driving wall (x = 0) and an elastic wall (x = H), paper sec. II.
+
+    Parameters
+    ----------
+    method : {"md-vibrated", "dsmc-vibrated"}
+    N : int
+        Number of disks (diameter 1, mass 1), >= 10.
+    H : float
+        Distance between the walls (sigma), > 2.
+    density : float
+        Mean number density rho = N/(L H) (sigma^-2), 0 < rho <= 0.3; sets the width L.
+    alpha : float
+        Disk-disk restitution, 0 < alpha < 1.
+    wall : {"thermal", "sawtooth", "sine"}
+        Driving wall (fix wall/vibrating): a thermal wall at T0, a sawtooth wall of speed V,
+        or a sine wall of amplitude A and angular frequency omega.
+    T0, V, A, omega : float
+        Wall parameters (T0 for thermal, default 1; V for sawtooth; A and omega for sine).
+    alpha_w : float
+        Restitution of the moving wall (sawtooth, sine), 0 < alpha_w <= 1.
+    seed : int
+        >= 1.
+    collisions_per_particle : float
+        Production length, in collisions per particle at the mean density and the wall's
+        temperature scale T_ref (T0, V^2 or (A omega)^2).
+    equilibrate : float, optional
+        Discarded collisions per particle; default max(5/(1-alpha^2), 2 (H/lambda)^2),
+        lambda the mean free path at the mean density (the heat-diffusion time across H).
+    sample_every : float
+        Collisions per particle between samples of E, E_x, E_y and the injected power.
+    dump_every : float
+        Collisions per particle between dumps (positions and velocities) for the profiles.
+    np : int
+        MPI ranks for LAMMPS (MD); DSMC runs on 1.
+    dsmc_step : float
+        DSMC time step in mean free times (at the mean density and T_ref), 0 < . <= 0.5.
+    cell_width : float
+        DSMC cell width in mean free paths at the mean density, 0 < . <= 1/3.
+    enskog : bool
+        DSMC: multiply the collision rate by the contact value chi(n) of the cell density.
+    overlap, steps_per_contact : float
+        MD contact model, as for HomogeneousRun.
+    restart_every : float, optional
+        Collisions per particle between restart files (default: about 20 per run).
+    """
+
+    method: str
+    N: int
+    H: float
+    alpha: float
+    wall: str
+    seed: int
+    collisions_per_particle: float
+    density: float = 0.05
+    T0: float = 1.0
+    V: Optional[float] = None
+    A: Optional[float] = None
+    omega: Optional[float] = None
+    alpha_w: float = 1.0
+    equilibrate: Optional[float] = None
+    sample_every: float = 0.1
+    dump_every: float = 2.0
+    np: int = 1
+    dsmc_step: float = 0.05
+    cell_width: float = 0.1
+    enskog: bool = False
+    overlap: float = 0.015
+    steps_per_contact: float = 35.0
+    restart_every: Optional[float] = None
+
+    d = 2
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
+        if self.method not in VIBRATED_METHODS:
+            _fail("method", self.method, " | ".join(VIBRATED_METHODS))
+        if self.wall not in WALLS:
+            _fail("wall", self.wall, " | ".join(WALLS))
+        set_("N", _int("N", self.N, 10, 10_000_000))
+        set_("H", _float("H", self.H, 2.0))
+        set_("density", _float("density", self.density, 0.0, 0.3))
+        set_("alpha", _float("alpha", self.alpha, 0.0, 1.0, hi_open=True))
+        set_("alpha_w", _float("alpha_w", self.alpha_w, 0.0, 1.0))
+        set_("seed", _int("seed", self.seed, 1, 2**31 - 1))
+        set_("T0", _float("T0", self.T0, 0.0))
+        if self.wall == "sawtooth":
+            if self.V is None:
+                _fail("V", None, "V > 0 (required for the sawtooth wall)")
+            set_("V", _float("V", self.V, 0.0))
+        elif self.V is not None:
+            _fail("V", self.V, "unset unless wall = sawtooth")
+        if self.wall == "sine":
+            if self.A is None or self.omega is None:
+                _fail("A" if self.A is None else "omega", None,
+                      "A > 0 and omega > 0 (required for the sine wall)")
+            set_("A", _float("A", self.A, 0.0))
+            set_("omega", _float("omega", self.omega, 0.0))
+        elif self.A is not None or self.omega is not None:
+            _fail("A" if self.A is not None else "omega", self.A if self.A is not None else self.omega,
+                  "unset unless wall = sine")
+        for name in ("collisions_per_particle", "sample_every", "dump_every"):
+            set_(name, _float(name, getattr(self, name), 0.0))
+        if self.sample_every > self.collisions_per_particle / 20:
+            _fail("sample_every", self.sample_every,
+                  f"0 < sample_every <= collisions_per_particle/20 = {self.collisions_per_particle / 20:g}")
+        set_("np", _int("np", self.np, 1, 100_000))
+        if self.method == "dsmc-vibrated" and self.np != 1:
+            _fail("np", self.np, "1 for dsmc-vibrated")
+        set_("dsmc_step", _float("dsmc_step", self.dsmc_step, 0.0, 0.5))
+        set_("cell_width", _float("cell_width", self.cell_width, 0.0, 1.0 / 3.0))
+        if not isinstance(self.enskog, bool):
+            _fail("enskog", self.enskog, "true | false")
+        if self.equilibrate is not None:
+            set_("equilibrate", _float("equilibrate", self.equilibrate, 0.0, lo_open=False))
+        if self.restart_every is not None:
+            set_("restart_every", _float("restart_every", self.restart_every, 0.0, lo_open=False))
+        set_("overlap", _float("overlap", self.overlap, 0.0, 0.05))
+        set_("steps_per_contact", _float("steps_per_contact", self.steps_per_contact, 20.0,
+                                         lo_open=False))
+        if self.L < 2.0:
+            _fail("density", self.density, f"a width L = N/(H density) >= 2 (here {self.L:g})")
+
+    # -- derived ----------------------------------------------------------------
+    @property
+    def L(self) -> float:
+        """Width of the periodic direction, L = N/(H density)."""
+        return self.N / (self.H * self.density)
+
+    @property
+    def template(self) -> str:
+        return "md_vibrated.in" if self.method == "md-vibrated" else "dsmc_vibrated.in"
+
+    @property
+    def T_ref(self) -> float:
+        """Temperature scale of the wall: T0, V^2 or (A omega)^2."""
+        return {"thermal": self.T0, "sawtooth": (self.V or 0.0) ** 2,
+                "sine": ((self.A or 0.0) * (self.omega or 0.0)) ** 2}[self.wall]
+
+    @property
+    def mean_free_path(self) -> float:
+        """lambda = 1/(c_2 sigma n) at the mean density (paper eq. lscale, c_2 = 2 sqrt 2)."""
+        return 1.0 / (2.0 * math.sqrt(2.0) * self.density)
+
+    @property
+    def equilibrate_cpp(self) -> float:
+        if self.equilibrate is not None:
+            return self.equilibrate
+        return max(5.0 / (1.0 - self.alpha**2), 2.0 * (self.H / self.mean_free_path) ** 2)
+
+    @property
+    def restart_every_cpp(self) -> float:
+        if self.restart_every is not None:
+            return self.restart_every
+        return (self.equilibrate_cpp + self.collisions_per_particle) / 20.0
+
+    def wall_arguments(self) -> str:
+        """Arguments of fix wall/vibrating after the face."""
+        if self.wall == "thermal":
+            return f"thermal {self.T0:.17g} seed {self.seed}"
+        if self.wall == "sawtooth":
+            return f"sawtooth {self.V:.17g} alpha_w {self.alpha_w:.17g}"
+        return f"sine {self.A:.17g} {self.omega:.17g} alpha_w {self.alpha_w:.17g} position 0.0"
+
+    as_dict = HomogeneousRun.as_dict
+    key = HomogeneousRun.key
+    from_mapping = classmethod(HomogeneousRun.from_mapping.__func__)
+
+    def label(self) -> str:
+        return (f"{self.method} N={self.N} H={self.H:g} rho={self.density:g} alpha={self.alpha:g} "
+                f"{self.wall} seed={self.seed}")

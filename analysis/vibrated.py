@@ -1,0 +1,281 @@
+"""Analysis of the vibrated gas (paper sec. II): dumps -> H5MD -> profiles on the l scale.
+
+Pipeline of one run directory:
+
+1. :func:`ingest_h5md` streams the LAMMPS dump (``dump.lammpstrj.gz``, read by
+   MDAnalysis) into an H5MD file (``traj.h5md``, written by MDAnalysis's H5MDWriter),
+   one frame at a time, with the run's parameters and provenance as attributes of
+   the ``/parameters/granfluct`` group;
+2. :class:`ProfileAnalysis` (an MDAnalysis ``AnalysisBase``) bins every frame along
+   x: density n(x), temperatures T_x, T_y, T = (T_x + T_y)/2, kurtosis excesses;
+   errors from block averages of the frames;
+3. :func:`ell_transform` maps x to the l scale of eq. (lscale) and :func:`fit_T0`
+   fits eq. (tempprofile) with T0 the only free parameter;
+4. :func:`summarize_run` adds the statistics of the total energy (N_f, T_E) beside
+   the closed forms of NOTES.md.
+
+Units: m = sigma = k_B = 1.  MDAnalysis shifts positions by the box's lower corner:
+the true x is the stored x plus ``xlo``.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+from MDAnalysis.analysis.base import AnalysisBase, Results
+
+from . import estimators, theory
+
+SERIES_COLUMNS = ("step", "E", "E_x", "E_y", "injected", "power", "wall_collisions")
+
+
+# ---------------------------------------------------------------------------
+# 1. ingest
+
+def _universe(path: Path):
+    import MDAnalysis as mda
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # MDAnalysis warns about missing masses etc.
+        return mda.Universe(str(path), topology_format="LAMMPSDUMP", format="LAMMPSDUMP")
+
+
+def ingest_h5md(dump: Path, h5md: Path, attrs: dict) -> Path:
+    """Stream a LAMMPS dump into H5MD with bounded memory; parameters as attributes.
+
+    Parameters
+    ----------
+    dump : path of a ``dump custom`` file with ``id type x y z vx vy vz`` (text or .gz).
+    h5md : output path; written to a temporary file in the same directory, then renamed.
+    attrs : JSON-serialisable dict (run parameters, provenance) stored as JSON strings
+        in the attributes of ``/parameters/granfluct``.
+
+    Returns
+    -------
+    Path of the H5MD file.  Memory use is one frame (MDAnalysis reads and writes frame
+    by frame).
+    """
+    import h5py
+    import MDAnalysis as mda
+
+    dump, h5md = Path(dump), Path(h5md)
+    u = _universe(dump)
+    fd, tmp = tempfile.mkstemp(dir=h5md.parent, prefix=f".{h5md.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            with mda.Writer(tmp, n_atoms=u.atoms.n_atoms, format="H5MD", positions=True,
+                            velocities=True, forces=False, creator="granfluct",
+                            convert_units=False) as w:  # LAMMPS lj units: no conversion
+                for _ in u.trajectory:
+                    w.write(u.atoms)
+        with h5py.File(tmp, "a") as f:
+            g = f.require_group("parameters").require_group("granfluct")
+            for k, v in attrs.items():
+                g.attrs[k] = json.dumps(v, sort_keys=True, default=str)
+        os.replace(tmp, h5md)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return h5md
+
+
+def read_h5md_attrs(h5md: Path) -> dict:
+    import h5py
+
+    with h5py.File(h5md, "r") as f:
+        g = f["parameters/granfluct"]
+        return {k: json.loads(v) for k, v in g.attrs.items()}
+
+
+# ---------------------------------------------------------------------------
+# 2. profiles
+
+class ProfileAnalysis(AnalysisBase):
+    """Profiles along x of a 2D gas between walls.
+
+    Parameters
+    ----------
+    atomgroup : MDAnalysis AtomGroup (with velocities).
+    H : float, distance between the walls (the gas occupies 0 < x < H).
+    L : float, width of the periodic direction y.
+    nbins : int, number of bins of equal width H/nbins.
+    xlo : float, the box's lower x (added back to MDAnalysis positions).
+    n_blocks : int, frames are grouped into this many blocks for the error bars.
+
+    Results (``self.results``)
+    --------------------------
+    x : bin centres (sigma).  n, n_err : number density (sigma^-2).
+    T_x, T_y, T (= (T_x + T_y)/2) and their ``_err`` (energy, m = k_B = 1).
+    kappa_x, kappa_y : kurtosis excesses <v^4>/<v^2>^2 - 3, with ``_err``.
+    n_frames : frames analysed.  units : dict.
+    Errors are standard errors of the block means (blocks of consecutive frames).
+    """
+
+    def __init__(self, atomgroup, H, L, nbins=100, xlo=0.0, n_blocks=20, **kwargs):
+        super().__init__(atomgroup.universe.trajectory, **kwargs)
+        if not (H > 0 and L > 0):
+            raise ValueError(f"H={H}, L={L}: valid are H > 0 and L > 0")
+        if int(nbins) < 1:
+            raise ValueError(f"nbins={nbins} is invalid: valid range is nbins >= 1")
+        self.ag, self.H, self.L, self.nbins = atomgroup, float(H), float(L), int(nbins)
+        self.xlo, self.n_blocks = float(xlo), int(n_blocks)
+
+    def _prepare(self):
+        self.edges = np.linspace(0.0, self.H, self.nbins + 1)
+        self._frames = []  # per-frame bin sums: count, vx^2, vy^2, vx^4, vy^4
+
+    def _single_frame(self):
+        x = self.ag.positions[:, 0].astype(float) + self.xlo
+        v = self.ag.velocities.astype(float)
+        vx2, vy2 = v[:, 0] ** 2, v[:, 1] ** 2
+        sums = [np.histogram(x, self.edges, weights=w)[0]
+                for w in (None, vx2, vy2, vx2 * vx2, vy2 * vy2)]
+        self._frames.append(np.array(sums))
+
+    def _conclude(self):
+        data = np.array(self._frames)  # (frames, 5, nbins): 5 small per-bin sums per frame
+        nb = max(2, min(self.n_blocks, len(data)))
+        blocks = np.array([b.sum(axis=0) for b in np.array_split(data, nb)])
+
+        def stats(block_sums):
+            c, sx2, sy2, sx4, sy4 = block_sums
+            with np.errstate(invalid="ignore", divide="ignore"):
+                tx, ty = sx2 / c, sy2 / c
+                return np.array([c, tx, ty, 0.5 * (tx + ty),
+                                 sx4 / c / tx**2 - 3.0, sy4 / c / ty**2 - 3.0])
+
+        full = stats(blocks.sum(axis=0))
+        per = np.array([stats(b) for b in blocks])
+        err = per.std(axis=0, ddof=1) / np.sqrt(nb)
+        dx = self.H / self.nbins
+        norm = len(data) * self.L * dx
+        r = Results()
+        r.x = 0.5 * (self.edges[1:] + self.edges[:-1])
+        r.n, r.n_err = full[0] / norm, err[0] * nb / norm
+        for i, k in enumerate(("T_x", "T_y", "T", "kappa_x", "kappa_y"), start=1):
+            r[k], r[k + "_err"] = full[i], err[i]
+        r.n_frames = len(data)
+        r.units = {"x": "sigma", "n": "sigma^-2", "T": "energy (m = k_B = 1)",
+                   "kappa": "dimensionless"}
+        self.results = r
+
+
+
+def profiles(h5md: Path, topology: Path, H: float, L: float, nbins: int, xlo: float,
+             start: int = 0):
+    """Run :class:`ProfileAnalysis` over the frames of an H5MD file from frame ``start``."""
+    import MDAnalysis as mda
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = mda.Universe(str(topology), str(h5md), topology_format="LAMMPSDUMP", format="H5MD",
+                         convert_units=False)
+        return ProfileAnalysis(u.atoms, H, L, nbins=nbins, xlo=xlo).run(start=start).results
+
+
+# ---------------------------------------------------------------------------
+# 3. the l scale and the hydrodynamic profile
+
+def ell_transform(x, n, dx: float, d: int = 2, sigma: float = 1.0):
+    """l at the bin centres, eq. (lscale): dl = dx/lambda(x), 1/lambda = c_d sigma^(d-1) n(x).
+
+    Parameters
+    ----------
+    x : bin centres (sigma), equally spaced by ``dx`` from 0.
+    n : number density in each bin (sigma^-d).
+    Returns (l at the centres, l_m = l at x = H), dimensionless.
+    """
+    n = np.asarray(n, dtype=float)
+    if np.any(n < 0) or not np.all(np.isfinite(n)):
+        raise ValueError("n must be finite and >= 0 in every bin")
+    c = theory.ell_scale_constant(d) * sigma ** (d - 1)
+    cum = np.concatenate([[0.0], np.cumsum(n * dx)])
+    return c * 0.5 * (cum[1:] + cum[:-1]), c * cum[-1]
+
+
+def fit_T0(ell, T, T_err, alpha: float, ell_m: float, ell_min: float = 1.0, d: int = 2) -> dict:
+    """Fit eq. (tempprofile), T(l) = T0 f(l), with T0 the only free parameter.
+
+    Weighted least squares over the bins with l >= ell_min (the hydrodynamic bulk;
+    the layer next to the wall is excluded).  Returns T0, T0_err, chi2_dof, the rms
+    relative deviation of T from the fit in the bulk, and the bins used.
+    """
+    ell, T, T_err = map(lambda a: np.asarray(a, dtype=float), (ell, T, T_err))
+    f = np.asarray(theory.temperature_profile(ell, 1.0, alpha, ell_m, d))
+    use = (ell >= ell_min) & np.isfinite(T) & np.isfinite(T_err) & (T_err > 0)
+    if use.sum() < 3:
+        raise ValueError(f"only {int(use.sum())} usable bins with l >= {ell_min}; need >= 3")
+    w = 1.0 / T_err[use] ** 2
+    T0 = float(np.sum(w * T[use] * f[use]) / np.sum(w * f[use] ** 2))
+    T0_err = float(1.0 / np.sqrt(np.sum(w * f[use] ** 2)))
+    resid = T[use] - T0 * f[use]
+    return {"T0": T0, "T0_err": T0_err, "chi2_dof": float(np.sum(w * resid**2) / (use.sum() - 1)),
+            "rms_relative_deviation": float(np.sqrt(np.mean((resid / (T0 * f[use])) ** 2))),
+            "bins_used": int(use.sum()), "ell_min": ell_min}
+
+
+# ---------------------------------------------------------------------------
+# 4. one run
+
+def load_series(path: Path) -> np.ndarray:
+    from .homogeneous import load_series as _load
+
+    return _load(path)
+
+
+def summarize_run(out: Path, run, derived: dict) -> dict:
+    """Energy statistics, profiles, l-scale fit and theory for one vibrated-gas run."""
+    out = Path(out)
+    data = load_series(out / "series.dat")
+    prod = data[:, 0] >= data[0, 0] + derived["equilibrate_steps"]
+    if prod.sum() < 200:
+        raise ValueError(f"only {int(prod.sum())} samples after equilibration; need >= 200")
+    E, Ey = data[prod, 1], 2.0 * data[prod, 3]   # E_y = sum v_y^2 (Fig. figenpdf, no 1/2)
+    N, d = run.N, 2
+    stats = estimators.energy_statistics(E, N, d, dof=N * d, dt=derived["sample_dt"])
+    stats_y = estimators.energy_statistics(Ey, N, 1, dof=N, dt=derived["sample_dt"])
+    summary = {"params": run.as_dict(), "derived": derived}
+    for k in ("mean_E", "mean_E_err", "N_f", "N_f_err", "T_E", "T_E_err", "T_g", "T_g_err",
+              "sigma_E2", "sigma_E2_err", "tau_int", "tau_int_time", "n_samples"):
+        summary[k] = stats[k]
+    summary["E_y"] = {k: stats_y[k] for k in ("mean_E", "mean_E_err", "N_f", "N_f_err", "T_E",
+                                             "T_E_err")}
+    summary["power_mean"] = float(np.mean(data[prod, 5]))
+
+    # profiles from the dumps (after equilibration)
+    dump = out / "dump.lammpstrj.gz"
+    h5 = out / "traj.h5md"
+    if not h5.exists():
+        ingest_h5md(dump, h5, {"params": run.as_dict(), "derived": derived})
+    first = int(np.ceil(derived["equilibrate_steps"] / (derived["dump_dt"] / derived["dt"])))
+    nbins = max(10, int(round(run.H / max(1.0, 0.5 * run.mean_free_path))))
+    prof = profiles(h5, dump, run.H, run.L, nbins, 0.0 if run.wall != "sine" else -run.A,
+                    start=first)
+    ell, ell_m_meas = ell_transform(prof.x, prof.n, run.H / nbins)
+    ell_m = theory.ell_max(N, run.L, d)
+    fit = fit_T0(ell, prof.T, prof.T_err, run.alpha, ell_m)
+    X = float(np.sqrt(theory.a_profile(run.alpha, d)) * ell_m)
+    summary["profile"] = {k: np.asarray(prof[k]).tolist() for k in
+                          ("x", "n", "n_err", "T", "T_err", "T_x", "T_x_err", "T_y", "T_y_err",
+                           "kappa_x", "kappa_x_err", "kappa_y", "kappa_y_err")}
+    summary["profile"]["ell"] = ell.tolist()
+    summary["profile"]["n_frames"] = int(prof.n_frames)
+    summary["fit"] = fit
+    summary["theory"] = {
+        "ell_m": ell_m, "ell_m_measured": ell_m_meas, "a": float(theory.a_profile(run.alpha, d)),
+        "X": X, "N_f_over_Nd": float(theory.nf_over_Nd(X)),
+        "T_E_over_T0": float(theory.te_over_t0(X)), "T_g_over_T0": float(theory.tg_over_t0(X))}
+    summary["measured_over_theory"] = {
+        "N_f_over_Nd": stats["N_f"] / (N * d), "N_f_over_Nd_err": stats["N_f_err"] / (N * d),
+        "T_E_over_T0": stats["T_E"] / fit["T0"],
+        "T_E_over_T0_err": abs(stats["T_E"] / fit["T0"]) * np.hypot(
+            stats["T_E_err"] / stats["T_E"], fit["T0_err"] / fit["T0"]),
+        "T_g_over_T0": stats["T_g"] / fit["T0"]}
+    return summary

@@ -1,0 +1,113 @@
+"""The vibrated-gas analysis: H5MD ingest round trip, profiles, the l scale, the T0 fit."""
+from __future__ import annotations
+
+import gzip
+
+import h5py
+import numpy as np
+import pytest
+
+from analysis import theory
+from analysis.vibrated import ell_transform, fit_T0, ingest_h5md, profiles, read_h5md_attrs
+from workflow.runner import lammps_variables, run_lammps
+from workflow.schema import ParameterError, VibratedRun
+
+
+def small_run(**kw):
+    base = dict(method="dsmc-vibrated", N=200, H=40.0, alpha=0.9, wall="thermal", seed=2,
+                collisions_per_particle=60.0, equilibrate=0.0, sample_every=0.5, dump_every=2.0)
+    base.update(kw)
+    return VibratedRun(**base)
+
+
+@pytest.mark.parametrize("kw, name", [
+    ({"wall": "shaker"}, "wall='shaker'"), ({"H": 1.0}, "H=1.0"), ({"density": 0.5}, "density=0.5"),
+    ({"wall": "sawtooth"}, "V=None"), ({"V": 1.0}, "V=1.0"), ({"wall": "sine", "A": 0.1}, "omega=None"),
+    ({"alpha_w": 0.0}, "alpha_w=0.0"), ({"cell_width": 0.5}, "cell_width=0.5"),
+    ({"np": 2}, "np=2"), ({"method": "vibrated"}, "method='vibrated'"), ({"enskog": "yes"}, "enskog"),
+])
+def test_vibrated_parameters_validated(kw, name):
+    with pytest.raises(ParameterError, match=name.replace("(", r"\(")):
+        small_run(**kw)
+
+
+def test_ell_transform_uniform_density():
+    """A uniform density n0 over 0 < x < H: l = c_2 n0 x and l_m = c_2 N/L (eq. lscale)."""
+    H, nb, n0 = 50.0, 25, 0.04
+    dx = H / nb
+    x = (np.arange(nb) + 0.5) * dx
+    ell, ell_m = ell_transform(x, np.full(nb, n0), dx)
+    c2 = 2 * np.sqrt(2)
+    np.testing.assert_allclose(ell, c2 * n0 * x, rtol=1e-14)
+    L = 30.0
+    assert ell_m == pytest.approx(theory.ell_max(n0 * H * L, L, 2), rel=1e-14)
+    with pytest.raises(ValueError, match="n must"):
+        ell_transform(x, -np.ones(nb), dx)
+
+
+def test_fit_T0_recovers_the_wall_temperature():
+    """Synthetic profile T0 f(l) with Gaussian noise: the fit returns T0 within its error."""
+    rng = np.random.default_rng(4)
+    alpha, ell_m, T0 = 0.99, 28.28, 1.7
+    ell = np.linspace(0.2, ell_m - 0.2, 60)
+    T_true = theory.temperature_profile(ell, T0, alpha, ell_m, 2)
+    err = 0.01 * T_true
+    fits = []
+    for _ in range(200):
+        T = T_true + err * rng.normal(size=ell.size)
+        fits.append(fit_T0(ell, T, err, alpha, ell_m))
+    T0s = np.array([f["T0"] for f in fits])
+    # unbiased, and the reported error is the scatter of the estimate
+    assert abs(T0s.mean() - T0) < 4 * T0s.std() / np.sqrt(len(T0s))
+    assert np.std(T0s) == pytest.approx(fits[0]["T0_err"], rel=0.15)
+    assert np.mean([f["chi2_dof"] for f in fits]) == pytest.approx(1.0, abs=0.1)
+    with pytest.raises(ValueError, match="usable bins"):
+        fit_T0(ell[:2], T_true[:2], err[:2], alpha, ell_m)
+
+
+@pytest.fixture(scope="module")
+def short_vibrated_run(tmp_path_factory):
+    """A short DSMC run of the vibrated gas: its directory, parameters, derived values."""
+    out = tmp_path_factory.mktemp("vib")
+    run = small_run()
+    variables, derived = lammps_variables(run)
+    from workflow import paths
+    import shutil
+    shutil.copyfile(paths.INPUTS_DIR / run.template, out / "in.lammps")
+    run_lammps(out, 1, variables)
+    return out, run, derived
+
+
+def test_h5md_ingest_round_trip(short_vibrated_run):
+    out, run, derived = short_vibrated_run
+    h5 = ingest_h5md(out / "dump.lammpstrj.gz", out / "traj.h5md", {"params": run.as_dict()})
+    assert read_h5md_attrs(h5)["params"]["N"] == run.N
+    # the last frame of the text dump, sorted by id, against the H5MD copy
+    lines = gzip.open(out / "dump.lammpstrj.gz", "rt").read().splitlines()
+    n_frames = sum(1 for ln in lines if ln.startswith("ITEM: TIMESTEP"))
+    last = np.array([list(map(float, ln.split())) for ln in lines[-run.N:]])
+    with h5py.File(h5, "r") as f:
+        pos = f["particles/trajectory/position/value"]
+        vel = f["particles/trajectory/velocity/value"]
+        assert pos.shape == (n_frames, run.N, 3)
+        np.testing.assert_allclose(pos[-1][:, 0], last[:, 2], rtol=1e-6, atol=1e-5)  # xlo = 0
+        np.testing.assert_allclose(vel[-1][:, :2], last[:, 5:7], rtol=1e-6, atol=1e-6)
+    assert not list(out.glob(".traj.h5md.*"))  # no temporary file left
+
+
+def test_profiles_conserve_particles_and_match_the_dump(short_vibrated_run):
+    out, run, derived = short_vibrated_run
+    h5 = out / "traj.h5md"
+    if not h5.exists():
+        ingest_h5md(out / "dump.lammpstrj.gz", h5, {})
+    nb = 20
+    prof = profiles(h5, out / "dump.lammpstrj.gz", run.H, run.L, nb, 0.0)
+    dx = run.H / nb
+    # every frame holds N disks between the walls
+    assert np.sum(prof.n) * dx * run.L == pytest.approx(run.N, rel=1e-12)
+    assert np.all(prof.T > 0) and prof.n_frames >= 10
+    # mean temperature of the profile equals <E>/N over the same frames (density-weighted)
+    lines = gzip.open(out / "dump.lammpstrj.gz", "rt").read().splitlines()
+    v2 = [float(ln.split()[5]) ** 2 + float(ln.split()[6]) ** 2 for ln in lines
+          if len(ln.split()) == 8 and not ln.startswith("ITEM")]
+    assert np.sum(prof.n * prof.T) * dx * run.L / run.N == pytest.approx(np.mean(v2) / 2, rel=1e-5)
