@@ -92,6 +92,7 @@ def test_resume_after_interruption_gives_the_same_numbers(tmp_path):
     run_homogeneous(run, out)
     (out / "summary.json").unlink()
     (out / "restart.final").unlink()
+    (out / "lammps.done.json").unlink()
     newer = max((out / "restart.1", out / "restart.2"), key=lambda f: f.stat().st_mtime)
     newer.unlink()      # keep the older rolling restart: more rows to supersede
     resumed = run_homogeneous(run, out)
@@ -149,3 +150,15 @@ def test_run_from_toml_config_with_override(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "workflow.cli", "run", "--config", str(bad),
                            "--out", str(tmp_path / "never")], capture_output=True, text=True)
     assert proc.returncode == 2 and "colour" in proc.stderr
+
+
+def test_finished_simulation_is_not_rerun_for_a_missing_summary(tmp_path):
+    """LAMMPS finished but the analysis did not: the next call only analyses."""
+    run = small()
+    out = tmp_path / "r"
+    first = run_homogeneous(run, out)
+    (out / "summary.json").unlink()
+    mtime = (out / "series.dat").stat().st_mtime_ns
+    again = run_homogeneous(run, out)
+    assert (out / "series.dat").stat().st_mtime_ns == mtime
+    assert again["sigma_E2"] == first["sigma_E2"]
