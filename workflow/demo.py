@@ -3,7 +3,7 @@
 DSMC of both thermostats at N = 100 for alpha = 0.5 and 0.9 (and two noise
 strengths at alpha = 0.5), one small MD run, the section III figures, and
 ``summary.md`` / ``summary.json`` with every measured number beside theory.
-A couple of minutes on 2 cores; rerunning reuses the finished runs.
+About two minutes on 2 cores; rerunning reuses the finished runs.
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from .sweep import run_sweep
 def demo_runs() -> list[HomogeneousRun]:
     return section3_runs("demo") + [
         HomogeneousRun(method="md-homogeneous", N=100, alpha=0.5, thermostat="stochastic", seed=1,
-                       collisions_per_particle=100, equilibrate=20, sample_every=0.5)]
+                       collisions_per_particle=600, equilibrate=20, sample_every=0.25)]
 
 
 def table(summaries: list[dict]) -> str:

@@ -15,7 +15,7 @@ PRESETS = {
     # cpp: production collisions per particle at alpha = 0.5, scaled by (1-0.25)/(1-alpha^2)
     #      (the Gaussian thermostat, whose energy decorrelates ~3x slower, gets 1.5x more);
     # elastic: white-noise runs approaching alpha -> 1 (NOTES correction 5)
-    "demo": {"cpp": 2000.0, "sizes": (100,), "alphas": (0.5, 0.9), "xi2_factors": (1.0, 4.0),
+    "demo": {"cpp": 20000.0, "sizes": (100,), "alphas": (0.5, 0.9), "xi2_factors": (1.0, 4.0),
              "elastic": {}},
     "full": {"cpp": 40000.0, "sizes": (100, 1000), "alphas": ALPHAS, "xi2_factors": (0.25, 1.0, 4.0),
              "elastic": {"cpp": 10000.0, "sizes": (100, 300), "alphas": (0.995, 0.999)}},
