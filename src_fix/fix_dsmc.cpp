@@ -349,18 +349,20 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
     constexpr int NC = NCLASS;
     double top2 = 0.0, bound[NC], weight[NC], W = 0.0;    // weight_k = count_k bound_k, W = sum
     int count[NC];
-    // class of a speed^2: floor(log2(top2/s2)) from the binary exponent, clamped to [0, NC-1]
+    // class of a speed^2: floor(log2(top2/s2)), exactly, from the exponents and mantissas
+    // (x = m 2^E, 1 <= m < 2: log2(top2/s2) = E_t - E_s + log2(m_t/m_s), |log2(m_t/m_s)| < 1)
+    uint64_t top_bits = 0;
     auto class_of = [&](double s2) {
       if (!(s2 > 0.0)) return NC - 1;
-      const double q = top2 / s2;    // >= 1
-      uint64_t bits;
-      std::memcpy(&bits, &q, sizeof(bits));
-      const int e = (int) ((bits >> 52) & 0x7ff) - 1023;    // q in [2^e, 2^(e+1))
+      uint64_t b;
+      std::memcpy(&b, &s2, sizeof(b));
+      const int e = (int) (top_bits >> 52) - (int) (b >> 52) -
+          ((top_bits & 0xfffffffffffffULL) < (b & 0xfffffffffffffULL) ? 1 : 0);
       return std::min(NC - 1, std::max(0, e));
     };
     // classes from the current speeds, top2 = 2 max|v|^2; redone when an atom outgrows
-    // the top class and every n/2 collisions, as dissipation (and, for the Gaussian
-    // thermostat, the internal time) shrink the speeds against the bounds
+    // the top class, or when dissipation (and, for the Gaussian thermostat, the internal
+    // time) has shrunk so many speeds that 1/16 of the atoms sit in the lowest class
     auto rebuild = [&]() {
       double m2 = 0.0;
       for (int i = 0; i < n; i++) {
@@ -368,6 +370,7 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
         m2 = std::max(m2, s2buf[i]);
       }
       top2 = 2.0 * m2;
+      std::memcpy(&top_bits, &top2, sizeof(top_bits));
       for (int k = 0; k < NC; k++) {
         bound[k] = std::sqrt(std::ldexp(top2, -k));
         count[k] = 0;
@@ -391,7 +394,6 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
     rebuild();
     const double rate_per_w = (n - 1) * pair_rate;
     double inv_rate = 1.0 / (rate_per_w * W);    // updated whenever W changes
-    int since_rebuild = 0;
     // move atom i to the class of its new speed; false if it left the top class
     auto reclass = [&](int i) {
       const double s2 = speed2(i);
@@ -439,10 +441,7 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
         eu -= dl;
       } else
         tally.dissipated += dl;
-      if (!reclass(i) || !reclass(j) || 2 * ++since_rebuild >= n) {
-        rebuild();
-        since_rebuild = 0;
-      }
+      if (!reclass(i) || !reclass(j) || 16 * count[NC - 1] > n) rebuild();
       inv_rate = 1.0 / (rate_per_w * W);
     }
     tally.wmax = std::max(tally.wmax, 2.0 * std::sqrt(top2) * growth);
