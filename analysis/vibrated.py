@@ -222,7 +222,56 @@ def fit_T0(ell, T, T_err, alpha: float, ell_m: float, ell_min: float = 1.0, d: i
 
 
 # ---------------------------------------------------------------------------
-# 4. one run
+# 4. the energy against the characteristic-function theory
+
+def profile_function(T0: float, alpha: float, ell_m: float, d: int = 2):
+    """T(l) of eq. (tempprofile) with the fitted T0, as a callable of l."""
+    return lambda ell: theory.temperature_profile(ell, T0, alpha, ell_m, d)
+
+
+def energy_y_pdf(Ey, T0: float, alpha: float, ell_m: float, N: int, stats_y: dict,
+                 tau: float, bins: int = 60) -> dict:
+    """pdf of E_y = sum v_y^2 (Fig. figenpdf: no factor 1/2) and its three models.
+
+    - ``charfun``: the inverse Fourier transform of eq. (charfunen) for one velocity
+      component (d = 1) on the fitted profile: E_y/2 has the pdf of
+      theory.pdf_energy_charfun(..., d=1), so P(E_y) = P_1(E_y/2)/2;
+    - ``gamma_same_moments``: the chi^2 (gamma) law with the measured mean and variance;
+    - ``gamma_Tg``: the chi^2 law with N degrees of freedom and the granular
+      temperature, E_y/(T_g) ~ chi^2_N, T_g = <E_y>/N.
+    Energies are in units of the fitted T0 in the returned arrays (``E_over_T0``).
+    """
+    hist = estimators.histogram_pdf(Ey, bins=bins, tau=tau)
+    E = hist.centres
+    T = profile_function(T0, alpha, ell_m, 2)
+    charfun = 0.5 * np.asarray(theory.pdf_energy_charfun(0.5 * E, T, ell_m, N, 1))
+    same = estimators.gamma_same_moments(stats_y["mean_E"], stats_y["var_E"])
+    from scipy import stats as sst
+
+    Tg = stats_y["mean_E"] / N
+    g_tg = sst.gamma(a=N / 2.0, scale=2.0 * Tg)
+    return {"E_over_T0": (E / T0).tolist(), "density_T0": (hist.density * T0).tolist(),
+            "err_T0": (hist.err * T0).tolist(), "charfun_T0": (charfun * T0).tolist(),
+            "gamma_same_moments_T0": (same.pdf(E) * T0).tolist(),
+            "gamma_Tg_T0": (g_tg.pdf(E) * T0).tolist(), "T0": T0,
+            "units": "E in units of T0; densities per unit E/T0"}
+
+
+def energy_cumulants(E, T0: float, alpha: float, ell_m: float, N: int, d: int,
+                     stats: dict) -> dict:
+    """Cumulants of E (p = 1, 2, 3) against eq. (energymom) with the (p-1)! of NOTES.md."""
+    T = profile_function(T0, alpha, ell_m, d)
+    th = {p: float(theory.cumulant_energy(p, T, ell_m, N, d)) for p in (1, 2, 3)}
+    E = np.asarray(E, dtype=float)
+    k3 = float(np.mean((E - E.mean()) ** 3))
+    return {"measured": {"1": stats["mean_E"], "1_err": stats["mean_E_err"],
+                         "2": stats["var_E"], "2_err": stats["var_E_err"], "3": k3},
+            "theory": {str(p): v for p, v in th.items()},
+            "ratio": {"1": stats["mean_E"] / th[1], "2": stats["var_E"] / th[2], "3": k3 / th[3]}}
+
+
+# ---------------------------------------------------------------------------
+# 5. one run
 
 def load_series(path: Path) -> np.ndarray:
     from .homogeneous import load_series as _load
@@ -272,6 +321,9 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
         "ell_m": ell_m, "ell_m_measured": ell_m_meas, "a": float(theory.a_profile(run.alpha, d)),
         "X": X, "N_f_over_Nd": float(theory.nf_over_Nd(X)),
         "T_E_over_T0": float(theory.te_over_t0(X)), "T_g_over_T0": float(theory.tg_over_t0(X))}
+    summary["pdf_E_y"] = energy_y_pdf(Ey, fit["T0"], run.alpha, ell_m, N, stats_y,
+                                      tau=stats_y["tau_int"])
+    summary["cumulants"] = energy_cumulants(E, fit["T0"], run.alpha, ell_m, N, d, stats)
     summary["measured_over_theory"] = {
         "N_f_over_Nd": stats["N_f"] / (N * d), "N_f_over_Nd_err": stats["N_f_err"] / (N * d),
         "T_E_over_T0": stats["T_E"] / fit["T0"],

@@ -128,3 +128,31 @@ def test_no_runs(tmp_path):
     assert homogeneous_figures(tmp_path / "empty", tmp_path / "out") == []
     assert homogeneous_figures(tmp_path / "does-not-exist", tmp_path / "out") == []
     assert not (tmp_path / "out").exists()
+
+
+def test_vibrated_figures_from_a_summary(tmp_path):
+    """profiles and figenpdf are drawn from a vibrated run's summary.json."""
+    import json
+
+    from analysis.figures_vibrated import vibrated_figures
+
+    x = np.linspace(1, 79, 20)
+    prof = {k: list(np.full(20, 0.5)) for k in ("n", "n_err", "T", "T_err", "T_x", "T_x_err",
+                                              "T_y", "T_y_err", "kappa_x", "kappa_x_err",
+                                              "kappa_y", "kappa_y_err")}
+    prof.update(x=list(x), ell=list(np.linspace(0.1, 11, 20)), n_frames=10)
+    E = list(np.linspace(150, 250, 30))
+    s = {"params": {"N": 400, "H": 80.0, "alpha": 0.95, "method": "dsmc-vibrated"},
+         "profile": prof, "fit": {"T0": 0.65, "T0_err": 0.01, "ell_min": 1.0, "chi2_dof": 1.0,
+                                  "rms_relative_deviation": 0.01},
+         "theory": {"ell_m": 11.3, "a": 0.0103},
+         "pdf_E_y": {k: list(np.full(30, 0.01)) for k in ("density_T0", "err_T0", "charfun_T0",
+                                                         "gamma_same_moments_T0", "gamma_Tg_T0")}}
+    s["pdf_E_y"]["E_over_T0"] = E
+    (tmp_path / "summary.json").write_text(json.dumps(s))
+    files = vibrated_figures(tmp_path, tmp_path / "fig")
+    names = {f.name for f in files}
+    assert {"profiles.png", "profiles.pdf", "figenpdf.png", "figenpdf.pdf"} <= names
+    assert all(f.stat().st_size > 0 for f in files)
+    index = json.loads((tmp_path / "fig" / "figures_vibrated.json").read_text())
+    assert "T0 = 0.6500" in index["profiles"]["caption"]

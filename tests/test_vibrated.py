@@ -111,3 +111,38 @@ def test_profiles_conserve_particles_and_match_the_dump(short_vibrated_run):
     v2 = [float(ln.split()[5]) ** 2 + float(ln.split()[6]) ** 2 for ln in lines
           if len(ln.split()) == 8 and not ln.startswith("ITEM")]
     assert np.sum(prof.n * prof.T) * dx * run.L / run.N == pytest.approx(np.mean(v2) / 2, rel=1e-5)
+
+
+def test_energy_y_pdf_flat_profile_is_the_chi2_law():
+    """Nearly elastic, thin gas: flat profile, so the charfun model equals chi^2_N at T0.
+
+    Checks the plumbing of E_y = sum v_y^2 (no 1/2): P(E_y) = P_1(E_y/2)/2 with the
+    d = 1 characteristic function, against the chi^2 law of T_g and N.
+    """
+    from analysis import estimators
+    from analysis.vibrated import energy_y_pdf
+
+    rng = np.random.default_rng(8)
+    N, T0, alpha, ell_m = 50, 1.3, 0.99999, 0.05   # X = sqrt(a) l_m ~ 1e-4: T flat to 1e-8
+    Ey = rng.gamma(N / 2.0, 2.0 * T0, size=200_000)
+    st = estimators.energy_statistics(Ey, N, 1, dof=N)
+    q = energy_y_pdf(Ey, T0, alpha, ell_m, N, st, tau=st["tau_int"])
+    exact = np.array([__import__("scipy").stats.gamma(N / 2.0, scale=2 * T0).pdf(e * T0) * T0
+                      for e in q["E_over_T0"]])
+    np.testing.assert_allclose(q["charfun_T0"], exact, rtol=1e-5, atol=1e-9)
+    # the histogram agrees with the exact law within its error bars (chi^2 per bin ~ 1)
+    dens, err = np.array(q["density_T0"]), np.array(q["err_T0"])
+    ok = err > 0
+    assert np.mean(((dens - exact)[ok] / err[ok]) ** 2) < 2.0
+
+
+def test_energy_cumulants_flat_profile():
+    """eq. (energymom) with (p-1)!: a flat profile gives the gamma cumulants (p-1)! (N d/2) T0^p."""
+    from analysis.vibrated import energy_cumulants
+
+    N, d, T0 = 100, 2, 0.7
+    E = np.random.default_rng(3).gamma(N * d / 2.0, T0, size=10)  # values unused by the theory
+    stats = {"mean_E": 1.0, "mean_E_err": 0.1, "var_E": 1.0, "var_E_err": 0.1}
+    c = energy_cumulants(E, T0, 0.99999, 0.05, N, d, stats)
+    for p, fact in ((1, 1), (2, 1), (3, 2)):
+        assert c["theory"][str(p)] == pytest.approx(fact * N * d / 2 * T0**p, rel=1e-6)

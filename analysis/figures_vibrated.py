@@ -1,0 +1,89 @@
+"""Figures of the vibrated gas (paper sec. II) from one run's summary.json.
+
+- ``profiles``: T(l)/T0 against eq. (tempprofile) with the fitted T0; inset T_x, T_y
+  against x (Fig. profiles);
+- ``figenpdf``: pdf of E_y = sum v_y^2 (no factor 1/2) in units of T0 with the inverse
+  Fourier transform of eq. (charfunen), the chi^2 law of the same mean and variance and
+  the chi^2 law with T_g and N degrees of freedom; inset kurtosis excess of v_x, v_y.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from . import theory
+from .figures import _new_axes, _save, _write_json_atomic
+
+
+def _profiles(s: dict, out_dir: Path):
+    p, fit, th = s["profile"], s["fit"], s["theory"]
+    alpha = s["params"]["alpha"]
+    fig, ax = _new_axes(rf"Temperature profile, $N={s['params']['N']}$, "
+                        rf"$H={s['params']['H']:g}$, $\alpha={alpha:g}$")
+    ell, T, Te = map(np.asarray, (p["ell"], p["T"], p["T_err"]))
+    T0 = fit["T0"]
+    ax.errorbar(ell, T / T0, yerr=Te / T0, fmt="o", ms=3, color="k", capsize=1.5, lw=0.7,
+                label=f"{s['params']['method']}")
+    grid = np.linspace(0, th["ell_m"], 300)
+    ax.plot(grid, theory.temperature_profile(grid, 1.0, alpha, th["ell_m"], 2), "r-",
+            label=rf"eq. (tempprofile), $a(\alpha)={th['a']:.3g}$, fitted $T_0={T0:.3f}$")
+    ax.set_xlabel(r"$\ell$ (eq. lscale)")
+    ax.set_ylabel(r"$T(\ell)/T_0$")
+    ax.legend(fontsize=8, frameon=False, loc="upper right")
+    ins = fig.add_axes((0.22, 0.2, 0.33, 0.3))
+    x = np.asarray(p["x"])
+    ins.plot(x, np.asarray(p["T_x"]) / T0, "b-", lw=1, label=r"$T_x$")
+    ins.plot(x, np.asarray(p["T_y"]) / T0, "g--", lw=1, label=r"$T_y$")
+    ins.set_xlabel(r"$x/\sigma$", fontsize=7)
+    ins.tick_params(labelsize=6)
+    ins.legend(fontsize=6, frameon=False)
+    png, pdf = _save(fig, out_dir, "profiles")
+    caption = (f"Temperature on the l scale (eq. lscale), {p['n_frames']} frames; line: eq. "
+               f"(tempprofile) with a(alpha) of NOTES.md and T0 = {T0:.4f} +- {fit['T0_err']:.4f} "
+               f"fitted on l >= {fit['ell_min']:g} (chi2/dof {fit['chi2_dof']:.2f}, rms relative "
+               f"deviation {100 * fit['rms_relative_deviation']:.1f} %). Inset: T_x and T_y against x.")
+    return png, pdf, caption
+
+
+def _figenpdf(s: dict, out_dir: Path):
+    q, p = s["pdf_E_y"], s["profile"]
+    fig, ax = _new_axes(r"pdf of $E_y=\sum_i v_{y,i}^2$")
+    E = np.asarray(q["E_over_T0"])
+    ax.errorbar(E, q["density_T0"], yerr=q["err_T0"], fmt="o", ms=3, color="k", capsize=1.5,
+                lw=0.7, label="simulation")
+    ax.plot(E, q["charfun_T0"], "r-", label="inverse FT of eq. (charfunen), fitted $T_0$")
+    ax.plot(E, q["gamma_same_moments_T0"], "b--", label=r"$\chi^2$, same mean and variance")
+    ax.plot(E, q["gamma_Tg_T0"], "g:", label=r"$\chi^2$, $T_g$ and $N$ degrees of freedom")
+    ax.set_xlabel(r"$E_y/T_0$")
+    ax.set_ylabel(r"$P(E_y/T_0)$")
+    ax.legend(fontsize=8, frameon=False, loc="upper right")
+    ins = fig.add_axes((0.2, 0.55, 0.28, 0.3))
+    x = np.asarray(p["x"])
+    ins.plot(x, p["kappa_x"], "b-", lw=1, label=r"$\kappa_x$")
+    ins.plot(x, p["kappa_y"], "g--", lw=1, label=r"$\kappa_y$")
+    ins.axhline(0, color="0.5", lw=0.5)
+    ins.set_xlabel(r"$x/\sigma$", fontsize=7)
+    ins.tick_params(labelsize=6)
+    ins.legend(fontsize=6, frameon=False)
+    png, pdf = _save(fig, out_dir, "figenpdf")
+    caption = ("pdf of E_y = sum v_y^2 in units of the fitted T0; solid: numerical inverse "
+               "Fourier transform of eq. (charfunen) on the fitted hydrodynamic profile (d = 1 per "
+               "component); dashed: chi^2 law with the measured mean and variance; dotted: chi^2 "
+               "law with the granular temperature and N degrees of freedom. Inset: kurtosis "
+               "excess of v_x and v_y against x.")
+    return png, pdf, caption
+
+
+def vibrated_figures(run_dir: Path, out_dir: Path) -> list[Path]:
+    """Figures profiles and figenpdf of one vibrated-gas run directory."""
+    s = json.loads((Path(run_dir) / "summary.json").read_text())
+    out_dir = Path(out_dir)
+    written, index = [], {}
+    for name, make in (("profiles", _profiles), ("figenpdf", _figenpdf)):
+        png, pdf, caption = make(s, out_dir)
+        written += [png, pdf]
+        index[name] = {"png": png.name, "pdf": pdf.name, "caption": caption}
+    _write_json_atomic(out_dir / "figures_vibrated.json", index)
+    return written + [out_dir / "figures_vibrated.json"]
