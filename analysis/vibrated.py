@@ -221,6 +221,32 @@ def fit_T0(ell, T, T_err, alpha: float, ell_m: float, ell_min: float = 1.0, d: i
             "bins_used": int(use.sum()), "ell_min": ell_min}
 
 
+def fit_T0_a(ell, T, T_err, ell_m: float, a_guess: float, ell_min: float = 3.0) -> dict:
+    """Fit eq. (tempprofile) with T0 and a both free (a test of a(alpha) of NOTES.md).
+
+    Weighted least squares (scipy.optimize.curve_fit, absolute errors) over the bins
+    with l >= ell_min (default 3: outside the Knudsen layer of the wall, l being
+    counted in local mean free paths).  Returns T0, a with their errors and chi2/dof.
+    """
+    from scipy.optimize import curve_fit
+
+    ell, T, T_err = map(lambda v: np.asarray(v, dtype=float), (ell, T, T_err))
+    use = (ell >= ell_min) & np.isfinite(T) & (T_err > 0)
+    if use.sum() < 4:
+        raise ValueError(f"only {int(use.sum())} usable bins with l >= {ell_min}; need >= 4")
+
+    def model(l, T0, a):
+        a = abs(a)
+        return T0 * (np.cosh(np.sqrt(a) * (ell_m - l)) / np.cosh(np.sqrt(a) * ell_m)) ** 2
+
+    popt, pcov = curve_fit(model, ell[use], T[use], p0=(T[use][0], a_guess), sigma=T_err[use],
+                           absolute_sigma=True)
+    resid = (T[use] - model(ell[use], *popt)) / T_err[use]
+    return {"T0": float(popt[0]), "T0_err": float(np.sqrt(pcov[0, 0])), "a": float(abs(popt[1])),
+            "a_err": float(np.sqrt(pcov[1, 1])), "chi2_dof": float(np.sum(resid**2) / (use.sum() - 2)),
+            "bins_used": int(use.sum()), "ell_min": ell_min}
+
+
 # ---------------------------------------------------------------------------
 # 4. the energy against the characteristic-function theory
 
@@ -310,6 +336,7 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
     ell, ell_m_meas = ell_transform(prof.x, prof.n, run.H / nbins)
     ell_m = theory.ell_max(N, run.L, d)
     fit = fit_T0(ell, prof.T, prof.T_err, run.alpha, ell_m)
+    fit_free_a = fit_T0_a(ell, prof.T, prof.T_err, ell_m, float(theory.a_profile(run.alpha, d)))
     X = float(np.sqrt(theory.a_profile(run.alpha, d)) * ell_m)
     summary["profile"] = {k: np.asarray(prof[k]).tolist() for k in
                           ("x", "n", "n_err", "T", "T_err", "T_x", "T_x_err", "T_y", "T_y_err",
@@ -317,6 +344,7 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
     summary["profile"]["ell"] = ell.tolist()
     summary["profile"]["n_frames"] = int(prof.n_frames)
     summary["fit"] = fit
+    summary["fit_T0_and_a"] = fit_free_a
     summary["theory"] = {
         "ell_m": ell_m, "ell_m_measured": ell_m_meas, "a": float(theory.a_profile(run.alpha, d)),
         "X": X, "N_f_over_Nd": float(theory.nf_over_Nd(X)),

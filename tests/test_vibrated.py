@@ -146,3 +146,18 @@ def test_energy_cumulants_flat_profile():
     c = energy_cumulants(E, T0, 0.99999, 0.05, N, d, stats)
     for p, fact in ((1, 1), (2, 1), (3, 2)):
         assert c["theory"][str(p)] == pytest.approx(fact * N * d / 2 * T0**p, rel=1e-6)
+
+
+def test_fit_T0_a_recovers_both_parameters():
+    from analysis.vibrated import fit_T0_a
+
+    rng = np.random.default_rng(11)
+    ell_m, T0, a = 28.28, 0.9, 0.0017
+    ell = np.linspace(0.2, ell_m - 0.2, 60)
+    T_true = T0 * (np.cosh(np.sqrt(a) * (ell_m - ell)) / np.cosh(np.sqrt(a) * ell_m)) ** 2
+    err = 0.005 * T_true
+    res = [fit_T0_a(ell, T_true + err * rng.normal(size=ell.size), err, ell_m, 0.002)
+           for _ in range(100)]
+    a_fit = np.array([r["a"] for r in res])
+    assert abs(a_fit.mean() - a) < 4 * a_fit.std() / 10
+    assert a_fit.std() == pytest.approx(res[0]["a_err"], rel=0.25)

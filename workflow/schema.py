@@ -59,6 +59,17 @@ def _float(name, value, lo=None, hi=None, lo_open=True, hi_open=False):
     return value
 
 
+def _validate_run_control(run, set_) -> None:
+    """Checks shared by every kind of run: equilibration, restarts, the MD contact model."""
+    if run.equilibrate is not None:
+        set_("equilibrate", _float("equilibrate", run.equilibrate, 0.0, lo_open=False))
+    if run.restart_every is not None:
+        set_("restart_every", _float("restart_every", run.restart_every, 0.0, lo_open=False))
+    set_("overlap", _float("overlap", run.overlap, 0.0, 0.05))
+    set_("steps_per_contact", _float("steps_per_contact", run.steps_per_contact, 20.0,
+                                     lo_open=False))
+
+
 @dataclass(frozen=True)
 class HomogeneousRun:
     """One homogeneously driven gas (paper sec. III), by DSMC or by LAMMPS MD.
@@ -153,13 +164,7 @@ class HomogeneousRun:
                 _fail("xi2", self.xi2, "unset for the gaussian thermostat (give gamma)")
             if self.gamma is not None:
                 set_("gamma", _float("gamma", self.gamma, 0.0))
-        if self.equilibrate is not None:
-            set_("equilibrate", _float("equilibrate", self.equilibrate, 0.0, lo_open=False))
-        if self.restart_every is not None:
-            set_("restart_every", _float("restart_every", self.restart_every, 0.0, lo_open=False))
-        set_("overlap", _float("overlap", self.overlap, 0.0, 0.05))
-        set_("steps_per_contact", _float("steps_per_contact", self.steps_per_contact, 20.0,
-                                         lo_open=False))
+        _validate_run_control(self, set_)
 
     # -- derived quantities -------------------------------------------------
     @property
@@ -343,13 +348,7 @@ class VibratedRun:
         set_("cell_width", _float("cell_width", self.cell_width, 0.0, 1.0 / 3.0))
         if not isinstance(self.enskog, bool):
             _fail("enskog", self.enskog, "true | false")
-        if self.equilibrate is not None:
-            set_("equilibrate", _float("equilibrate", self.equilibrate, 0.0, lo_open=False))
-        if self.restart_every is not None:
-            set_("restart_every", _float("restart_every", self.restart_every, 0.0, lo_open=False))
-        set_("overlap", _float("overlap", self.overlap, 0.0, 0.05))
-        set_("steps_per_contact", _float("steps_per_contact", self.steps_per_contact, 20.0,
-                                         lo_open=False))
+        _validate_run_control(self, set_)
         if self.L < 2.0:
             _fail("density", self.density, f"a width L = N/(H density) >= 2 (here {self.L:g})")
 
