@@ -1,0 +1,80 @@
+"""Benchmark: fix wall/vibrating (sine) against LAMMPS's fix wall/gran ... wiggle.
+
+    .venv/bin/python bench/bench_wall.py [--steps 20000] [--repeat 3]
+
+Same system (2D, N = 1000 disks, H = 200, rho = 0.05, alpha = 0.99, pair_style granular
+as md_vibrated.in), same wall motion x_w = A sin(omega t) with A = 0.5, omega = 2 pi/5,
+restitution alpha_w = 1 (wall/gran: a hooke wall contact of the disks' stiffness and
+coeff_restitution damping). Reports atom-steps per second of the whole run.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from bench.run_benchmarks import lmp, loop_time  # noqa: E402
+from workflow.io import atomic_write_json  # noqa: E402
+
+
+def script(wall: str, steps: int) -> str:
+    N, H, L = 1000, 200.0, 100.0
+    kn = 0.5 * (4 / 0.015) ** 2
+    dt = math.pi * math.sqrt(0.5 / kn) / 35
+    A, period = 0.5, 5.0
+    walls = {
+        "vibrating": f"fix wall all wall/vibrating xlo sine {A} {2 * math.pi / period} position 0.0",
+        "wallgran": (f"fix wall all wall/gran granular hooke {kn} 1.0 tangential linear_nohistory "
+                     f"0.0 0.0 damping coeff_restitution xplane 0.0 NULL wiggle x {A} {period}"),
+    }
+    return f"""units lj
+dimension 2
+atom_style sphere
+boundary f p p
+comm_modify vel yes
+newton off
+region box block -{A} {H} 0 {L} -0.5 0.5
+region inner block 1.2 {H - 1} 0 {L} -0.5 0.5
+create_box 1 box
+create_atoms 1 random {N} 5 inner overlap 1.0 maxtry 1000
+set group all diameter 1.0
+set group all mass 1.0
+velocity all create 1.0 9 dist gaussian mom yes
+pair_style granular
+pair_coeff * * hooke {kn} 0.99 tangential linear_nohistory 0.0 0.0 damping coeff_restitution
+neighbor 0.5 bin
+neigh_modify delay 0 every 1 check yes
+timestep {dt}
+fix integrate all nve/sphere disc
+{walls[wall]}
+fix top all wall/reflect xhi EDGE
+fix twod all enforce2d
+thermo {steps}
+run 1000
+run {steps}
+"""
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--out", default="bench/results")
+    args = ap.parse_args()
+    res = {}
+    for wall in ("vibrating", "wallgran"):
+        best = max(1000 * args.steps / loop_time(lmp(script(wall, args.steps)))
+                   for _ in range(args.repeat))
+        res[wall] = best
+        print(f"{wall:10s}: {best:.3g} atom-steps/s", flush=True)
+    res["speedup"] = res["vibrating"] / res["wallgran"]
+    print(f"speed-up of fix wall/vibrating: {res['speedup']:.2f}x")
+    atomic_write_json(Path(args.out) / "bench_wall.json", res)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
