@@ -76,12 +76,50 @@ def _figenpdf(s: dict, out_dir: Path):
     return png, pdf, caption
 
 
+def _effectivedensity(s: dict, out_dir: Path):
+    st = s["strips"]
+    fig, ax = _new_axes(r"Effective density $n_f(x)/n(x)$")
+    ax.errorbar(st["x"], st["n_f_over_n"], yerr=st["n_f_over_n_err"], fmt="o", ms=3, color="k",
+                capsize=1.5, lw=0.7, label=f"{s['params']['method']}, strips of width "
+                                           f"{st['dx']:.2g}")
+    ax.axhline(1.0, color="r", lw=1, label="uncorrelated Gaussian velocities, eq. (localcumulant)")
+    ax.set_xlabel(r"$x/\sigma$")
+    ax.set_ylabel(r"$n_f(x)/n(x)$")
+    ax.legend(fontsize=8, frameon=False)
+    png, pdf = _save(fig, out_dir, "effectivedensity")
+    caption = ("Effective density n_f(x) = (d(d+2)/d^2) <eps>^2/<eps^2>_c of strips across the "
+               "width, over the true mean occupation; 1 for uncorrelated Gaussian velocities "
+               "(eq. localcumulant). Errors: block jackknife over frames.")
+    return png, pdf, caption
+
+
+def _localenergypdf(s: dict, out_dir: Path):
+    q = s["strips"]["pdf_mid"]
+    fig, ax = _new_axes(r"Strip energy pdf at $x = H/2$")
+    ax.errorbar(q["eps"], q["density"], yerr=q["err"], fmt="o", ms=3, color="k", capsize=1.5,
+                lw=0.7, label="simulation (continuous part)")
+    ax.plot(q["eps"], q["theory"], "r-", label=r"eq. (pdfstripe2), $\langle N\rangle = %.2f$"
+            % q["mean_N"])
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\epsilon$")
+    ax.set_ylabel(r"$P_l(\epsilon)$")
+    ax.legend(fontsize=8, frameon=False)
+    png, pdf = _save(fig, out_dir, "localenergypdf")
+    caption = (f"pdf of the energy of the strip at x = H/2 against eq. (pdfstripe2) with the local "
+               f"T and <N>; empty strip: measured {q['empty_fraction']:.4f}, theory e^(-<N>) = "
+               f"{q['empty_theory']:.4f} (NOTES correction 3: weight 1, not 2).")
+    return png, pdf, caption
+
+
 def vibrated_figures(run_dir: Path, out_dir: Path) -> list[Path]:
-    """Figures profiles and figenpdf of one vibrated-gas run directory."""
+    """Figures profiles, figenpdf, effectivedensity, localenergypdf of one vibrated-gas run."""
     s = json.loads((Path(run_dir) / "summary.json").read_text())
     out_dir = Path(out_dir)
     written, index = [], {}
-    for name, make in (("profiles", _profiles), ("figenpdf", _figenpdf)):
+    makers = [("profiles", _profiles), ("figenpdf", _figenpdf)]
+    if "strips" in s:
+        makers += [("effectivedensity", _effectivedensity), ("localenergypdf", _localenergypdf)]
+    for name, make in makers:
         png, pdf, caption = make(s, out_dir)
         written += [png, pdf]
         index[name] = {"png": png.name, "pdf": pdf.name, "caption": caption}

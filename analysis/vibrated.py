@@ -168,6 +168,100 @@ class ProfileAnalysis(AnalysisBase):
 
 
 
+class StripAnalysis(AnalysisBase):
+    """Energy of strips of width dx across the whole width L (paper sec. II B).
+
+    For every strip (the bins of :class:`ProfileAnalysis`) and frame: the number of
+    disks N_s and their kinetic energy eps = sum |v|^2/2.  Kept per block of frames:
+    sums of N_s, eps, eps^2 (bounded memory); for one strip (``keep``) the full time
+    series of eps for its pdf.
+
+    Results: x, mean_N (= n(x) dx L), mean_eps, var_eps with ``_err`` (block
+    jackknife), n_f_over_n = (d(d+2)/d^2) <eps>^2/<eps^2>_c / <N_s> with its error
+    (the effective density of the paper over the true one; 1 for uncorrelated Gaussian
+    velocities, eq. localcumulant), eps_keep (time series of the kept strip).
+    """
+
+    def __init__(self, atomgroup, H, nbins=100, xlo=0.0, keep=None, n_blocks=20, **kwargs):
+        super().__init__(atomgroup.universe.trajectory, **kwargs)
+        self.ag, self.H, self.nbins, self.xlo = atomgroup, float(H), int(nbins), float(xlo)
+        self.keep = self.nbins // 2 if keep is None else int(keep)
+        self.n_blocks = int(n_blocks)
+
+    def _prepare(self):
+        self.edges = np.linspace(0.0, self.H, self.nbins + 1)
+        self._frames, self._keep = [], []
+
+    def _single_frame(self):
+        x = self.ag.positions[:, 0].astype(float) + self.xlo
+        v = self.ag.velocities.astype(float)
+        e = 0.5 * (v[:, 0] ** 2 + v[:, 1] ** 2)
+        count = np.histogram(x, self.edges)[0].astype(float)
+        eps = np.histogram(x, self.edges, weights=e)[0]
+        self._frames.append(np.array([count, eps, eps * eps]))
+        self._keep.append(eps[self.keep])
+
+    def _conclude(self):
+        d = 2
+        data = np.array(self._frames)
+        nb = max(2, min(self.n_blocks, len(data)))
+        blocks = np.array([b.mean(axis=0) for b in np.array_split(data, nb)])
+        sizes = np.array([len(b) for b in np.array_split(data, nb)], dtype=float)
+
+        def stats(m):
+            N, e1, e2 = m
+            var = e2 - e1 * e1
+            with np.errstate(invalid="ignore", divide="ignore"):
+                nf = (d * (d + 2) / d**2) * e1 * e1 / var / N
+            return np.array([N, e1, var, nf])
+
+        full = stats(np.average(blocks, axis=0, weights=sizes))
+        # leave-one-block-out jackknife
+        reps = np.array([stats(np.average(np.delete(blocks, k, axis=0), axis=0,
+                                          weights=np.delete(sizes, k))) for k in range(nb)])
+        err = np.sqrt((nb - 1) / nb * np.sum((reps - reps.mean(axis=0)) ** 2, axis=0))
+        r = Results()
+        r.x = 0.5 * (self.edges[1:] + self.edges[:-1])
+        for i, k in enumerate(("mean_N", "mean_eps", "var_eps", "n_f_over_n")):
+            r[k], r[k + "_err"] = full[i], err[i]
+        r.eps_keep = np.array(self._keep)
+        r.x_keep = float(r.x[self.keep])
+        r.n_frames = len(data)
+        r.units = {"x": "sigma", "eps": "energy", "mean_N": "disks per strip"}
+        self.results = r
+
+
+def strips(h5md: Path, topology: Path, H: float, nbins: int, xlo: float, start: int = 0,
+           keep=None):
+    """Run :class:`StripAnalysis` over an H5MD file from frame ``start``."""
+    import MDAnalysis as mda
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = mda.Universe(str(topology), str(h5md), topology_format="LAMMPSDUMP", format="H5MD",
+                         convert_units=False)
+        return StripAnalysis(u.atoms, H, nbins=nbins, xlo=xlo, keep=keep).run(start=start).results
+
+
+def strip_pdf(eps, mean_N: float, T: float, tau: float = 1.0, bins: int = 40) -> dict:
+    """pdf of a strip's energy against eqs. (eq:pdfstripe1/2) (NOTES correction 3).
+
+    The continuous part is theory.strip_energy_pdf; the empty strip has probability
+    theory.strip_empty_probability (e^{-<N>}), compared with the measured fraction of
+    frames with eps = 0.
+    """
+    eps = np.asarray(eps, dtype=float)
+    empty = float(np.mean(eps == 0.0))
+    pos = eps[eps > 0]
+    hist = estimators.histogram_pdf(pos, bins=bins, tau=tau)
+    scale = len(pos) / len(eps)   # density of the continuous part
+    return {"eps": hist.centres.tolist(), "density": (hist.density * scale).tolist(),
+            "err": (hist.err * scale).tolist(),
+            "theory": np.asarray(theory.strip_energy_pdf(hist.centres, mean_N, T, d=2)).tolist(),
+            "empty_fraction": empty,
+            "empty_theory": float(theory.strip_empty_probability(mean_N)), "mean_N": mean_N, "T": T}
+
+
 def profiles(h5md: Path, topology: Path, H: float, L: float, nbins: int, xlo: float,
              start: int = 0):
     """Run :class:`ProfileAnalysis` over the frames of an H5MD file from frame ``start``."""
@@ -334,6 +428,13 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
     prof = profiles(h5, dump, run.H, run.L, nbins, 0.0 if run.wall != "sine" else -run.A,
                     start=first)
     ell, ell_m_meas = ell_transform(prof.x, prof.n, run.H / nbins)
+    xlo = 0.0 if run.wall != "sine" else -run.A
+    st = strips(h5, dump, run.H, nbins, xlo, start=first)
+    summary["strips"] = {"x": st.x.tolist(), "n_f_over_n": st.n_f_over_n.tolist(),
+                         "n_f_over_n_err": st.n_f_over_n_err.tolist(),
+                         "mean_N": st.mean_N.tolist(), "dx": run.H / nbins,
+                         "pdf_mid": strip_pdf(st.eps_keep, float(st.mean_N[nbins // 2]),
+                                              float(prof.T[nbins // 2]))}
     ell_m = theory.ell_max(N, run.L, d)
     fit = fit_T0(ell, prof.T, prof.T_err, run.alpha, ell_m)
     fit_free_a = fit_T0_a(ell, prof.T, prof.T_err, ell_m, float(theory.a_profile(run.alpha, d)))

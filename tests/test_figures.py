@@ -149,10 +149,18 @@ def test_vibrated_figures_from_a_summary(tmp_path):
          "pdf_E_y": {k: list(np.full(30, 0.01)) for k in ("density_T0", "err_T0", "charfun_T0",
                                                          "gamma_same_moments_T0", "gamma_Tg_T0")}}
     s["pdf_E_y"]["E_over_T0"] = E
+    s["strips"] = {"x": list(x), "n_f_over_n": list(np.full(20, 0.95)),
+                   "n_f_over_n_err": list(np.full(20, 0.03)), "mean_N": list(np.full(20, 20.0)),
+                   "dx": 4.0, "pdf_mid": {"eps": list(np.linspace(1, 40, 30)),
+                                          "density": list(np.full(30, 0.02)),
+                                          "err": list(np.full(30, 0.002)),
+                                          "theory": list(np.full(30, 0.02)), "mean_N": 16.0,
+                                          "empty_fraction": 0.0, "empty_theory": 1e-7}}
     (tmp_path / "summary.json").write_text(json.dumps(s))
     files = vibrated_figures(tmp_path, tmp_path / "fig")
     names = {f.name for f in files}
-    assert {"profiles.png", "profiles.pdf", "figenpdf.png", "figenpdf.pdf"} <= names
+    assert {"profiles.png", "profiles.pdf", "figenpdf.png", "figenpdf.pdf", "effectivedensity.png",
+            "localenergypdf.pdf"} <= names
     assert all(f.stat().st_size > 0 for f in files)
     index = json.loads((tmp_path / "fig" / "figures_vibrated.json").read_text())
     assert "T0 = 0.6500" in index["profiles"]["caption"]
