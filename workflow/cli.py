@@ -100,9 +100,14 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_study(args) -> int:
-    from .studies import section3_runs
+    from .studies import section2_size_scan, section3_runs
     from .sweep import run_sweep
 
+    if args.name == "section2-scan":
+        runs = section2_size_scan(args.scan, seed=args.seed)
+        print(f"section II, {args.scan} scan: {len(runs)} runs in {args.out}", file=sys.stderr)
+        run_sweep(runs, Path(args.out), jobs=args.jobs)
+        return 0
     runs = section3_runs(args.preset, seed=args.seed)
     print(f"section III, preset {args.preset}: {len(runs)} runs in {args.out}", file=sys.stderr)
     run_sweep(runs, Path(args.out), jobs=args.jobs)
@@ -176,8 +181,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("study", help="the runs behind the paper's section III, then its figures")
-    p.add_argument("name", choices=["section3"])
-    p.add_argument("--preset", default="demo", help="demo | full")
+    p.add_argument("name", choices=["section3", "section2-scan"])
+    p.add_argument("--preset", default="demo", help="section3: demo | full")
+    p.add_argument("--scan", default="square", help="section2-scan: square | L | H")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--out", required=True)
     p.add_argument("--jobs", type=int)

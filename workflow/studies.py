@@ -64,3 +64,35 @@ def section3_runs(preset: str = "demo", seed: int = 1) -> list[HomogeneousRun]:
             runs.append(HomogeneousRun(method="dsmc", N=N, alpha=alpha, thermostat="stochastic",
                                        seed=seed, collisions_per_particle=cpp, sample_every=every))
     return runs
+
+
+# ---------------------------------------------------------------------------
+# section II: size scans of the vibrated gas at fixed density
+
+SCANS = ("square", "L", "H")
+
+
+def section2_size_scan(kind: str = "square", sizes=(100, 300, 1000, 3000), density: float = 0.04,
+                       alpha: float = 0.99, base_side: float = 50.0, seed: int = 1,
+                       method: str = "dsmc-vibrated", relax_factor: float = 150.0):
+    """Runs of the vibrated gas (thermal wall, T0 = 1) at fixed density for N_f(N), T_E(N).
+
+    kind : "square" (H = L = sqrt(N/density)), "L" (H = base_side fixed, L grows) or
+        "H" (L = base_side fixed, H grows).
+    The production length is relax_factor times the heat-diffusion time across H,
+    (H/lambda)^2 collisions per particle (with a floor of 4000), so that every size gets
+    a comparable number of independent samples; dumps ~1000 frames per run.
+    """
+    if kind not in SCANS:
+        raise ParameterError(f"kind={kind!r} is invalid: valid are {SCANS}")
+    from .schema import VibratedRun
+
+    runs = []
+    lam = 1.0 / (2.0 * 2.0**0.5 * density)
+    for N in sizes:
+        H = {"square": (N / density) ** 0.5, "L": base_side, "H": N / (density * base_side)}[kind]
+        cpp = max(4000.0, relax_factor * (H / lam) ** 2)
+        runs.append(VibratedRun(method=method, N=int(N), H=float(H), density=density, alpha=alpha,
+                                wall="thermal", T0=1.0, seed=seed, collisions_per_particle=cpp,
+                                sample_every=max(0.5, cpp / 40000), dump_every=cpp / 1000))
+    return runs

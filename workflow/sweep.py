@@ -52,8 +52,12 @@ def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
     return list(dict.fromkeys(runs))  # drop duplicates, keep order
 
 
-def run_dir(root: Path, run: HomogeneousRun) -> Path:
-    slug = f"{run.method}_d{run.d}_N{run.N}_a{run.alpha:g}_{run.thermostat}_s{run.seed}"
+def run_dir(root: Path, run) -> Path:
+    """ROOT/<readable slug>_<cache key> for a HomogeneousRun or a VibratedRun."""
+    if isinstance(run, HomogeneousRun):
+        slug = f"{run.method}_d{run.d}_N{run.N}_a{run.alpha:g}_{run.thermostat}_s{run.seed}"
+    else:
+        slug = f"{run.method}_N{run.N}_H{run.H:g}_a{run.alpha:g}_{run.wall}_s{run.seed}"
     return Path(root) / f"{slug}_{run.key(provenance.code_version(run.template))}"
 
 
@@ -66,7 +70,7 @@ def _mpi_comm():
     return MPI.COMM_WORLD if MPI.COMM_WORLD.Get_size() > 1 else None
 
 
-def run_sweep(runs: list[HomogeneousRun], root: Path, jobs: int | None = None,
+def run_sweep(runs: list, root: Path, jobs: int | None = None,
               progress=sys.stderr) -> list[dict]:
     """Run every parameter set (reusing finished ones); return their summaries in order.
 
@@ -93,6 +97,7 @@ def run_sweep(runs: list[HomogeneousRun], root: Path, jobs: int | None = None,
                 _, summary = fut.result()
                 results[i] = summary
                 msg = (f"sigma_E2 = {summary['sigma_E2']:.4f} +- {summary['sigma_E2_err']:.4f}, "
+                       f"N_f = {summary['N_f']:.1f} +- {summary['N_f_err']:.1f}, "
                        f"{summary['wall_seconds']:.1f} s")
             except (RunError, ValueError) as exc:
                 failures[i] = str(exc)
