@@ -125,3 +125,37 @@ def vibrated_figures(run_dir: Path, out_dir: Path) -> list[Path]:
         index[name] = {"png": png.name, "pdf": pdf.name, "caption": caption}
     _write_json_atomic(out_dir / "figures_vibrated.json", index)
     return written + [out_dir / "figures_vibrated.json"]
+
+
+def scan_figures(root: Path, out_dir: Path, kind: str) -> list[Path]:
+    """N_f/(N d) and T_E/T0 against N for a size scan, beside the closed forms of NOTES.md.
+
+    The theory is evaluated at each run's X = sqrt(a) l_m (eq. lscale with the run's
+    N/L); T_E is divided by each run's fitted T0.  Also fits N_f ~ N^beta.
+    """
+    from .vibrated import fit_power_law, scan_table
+
+    rows = scan_table(root)
+    if len(rows) < 2:
+        return []
+    N = np.array([r["N"] for r in rows], dtype=float)
+    fit = fit_power_law(N, [r["N_f"] for r in rows], [r["N_f_err"] for r in rows])
+    fig, ax = _new_axes(rf"Size scan ({kind}): effective degrees of freedom and temperature")
+    ax.errorbar(N, [r["Nf_Nd"] for r in rows], yerr=[r["Nf_Nd_err"] for r in rows], fmt="o",
+                color="k", capsize=2, label=r"$N_f/(N d)$ measured")
+    ax.plot(N, [r["theory_Nf_Nd"] for r in rows], "k--", label=r"$N_f/(N d)$ uncorrelated theory")
+    ax.errorbar(N, [r["TE_T0"] for r in rows], yerr=[r["TE_T0_err"] for r in rows], fmt="s",
+                color="tab:red", capsize=2, label=r"$T_E/T_0$ measured")
+    ax.plot(N, [r["theory_TE_T0"] for r in rows], "--", color="tab:red",
+            label=r"$T_E/T_0$ theory")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$N$")
+    ax.legend(fontsize=8, frameon=False)
+    png, pdf = _save(fig, Path(out_dir), f"scan_{kind}")
+    caption = (f"{kind} scan at fixed density: N_f/(N d) and T_E/T0 (T0 fitted per run) against "
+               f"N, with the closed forms of NOTES.md at each run's X = sqrt(a) l_m. Fit "
+               f"N_f ~ N^beta: beta = {fit['beta']:.3f} +- {fit['beta_err']:.3f} "
+               f"(chi2/dof {fit['chi2_dof']:.2f}).")
+    _write_json_atomic(Path(out_dir) / f"scan_{kind}.json",
+                       {"rows": rows, "power_law": fit, "caption": caption})
+    return [png, pdf, Path(out_dir) / f"scan_{kind}.json"]

@@ -460,3 +460,38 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
             stats["T_E_err"] / stats["T_E"], fit["T0_err"] / fit["T0"]),
         "T_g_over_T0": stats["T_g"] / fit["T0"]}
     return summary
+
+
+# ---------------------------------------------------------------------------
+# 6. size scans
+
+def fit_power_law(N, y, y_err) -> dict:
+    """Weighted fit y = c N^beta in log-log (errors dy/y); returns beta, its error, chi2/dof."""
+    N, y, y_err = (np.asarray(v, dtype=float) for v in (N, y, y_err))
+    if len(N) < 2 or np.any(y <= 0) or np.any(y_err <= 0):
+        raise ValueError("need >= 2 points with y > 0 and y_err > 0")
+    X, Y, w = np.log(N), np.log(y), (y / y_err) ** 2
+    A = np.vstack([np.ones_like(X), X]).T
+    cov = np.linalg.inv(A.T @ (w[:, None] * A))
+    c = cov @ (A.T @ (w * Y))
+    chi2 = float(np.sum(w * (Y - A @ c) ** 2))
+    dof = max(1, len(N) - 2)
+    return {"beta": float(c[1]), "beta_err": float(np.sqrt(cov[1, 1])),
+            "prefactor": float(np.exp(c[0])), "chi2_dof": chi2 / dof}
+
+
+def scan_table(root: Path) -> list[dict]:
+    """One row per vibrated run under ``root``: N, H, L, N_f/(Nd), T_E/T0 and theory."""
+    rows = []
+    for f in sorted(Path(root).glob("*/summary.json")):
+        s = json.loads(f.read_text())
+        if "fit" not in s:
+            continue
+        p, mt, th = s["params"], s["measured_over_theory"], s["theory"]
+        rows.append({"N": p["N"], "H": p["H"], "L": s["derived"]["L"], "N_f": s["N_f"],
+                     "N_f_err": s["N_f_err"], "Nf_Nd": mt["N_f_over_Nd"],
+                     "Nf_Nd_err": mt["N_f_over_Nd_err"], "TE_T0": mt["T_E_over_T0"],
+                     "TE_T0_err": mt["T_E_over_T0_err"], "theory_Nf_Nd": th["N_f_over_Nd"],
+                     "theory_TE_T0": th["T_E_over_T0"], "X": th["X"], "T0": s["fit"]["T0"],
+                     "a_fit": s.get("fit_T0_and_a", {}).get("a")})
+    return sorted(rows, key=lambda r: r["N"])

@@ -164,3 +164,24 @@ def test_vibrated_figures_from_a_summary(tmp_path):
     assert all(f.stat().st_size > 0 for f in files)
     index = json.loads((tmp_path / "fig" / "figures_vibrated.json").read_text())
     assert "T0 = 0.6500" in index["profiles"]["caption"]
+
+
+def test_scan_figure_from_summaries(tmp_path):
+    import json
+
+    from analysis.figures_vibrated import scan_figures
+
+    for i, N in enumerate((100, 300, 1000)):
+        d = tmp_path / f"run{i}"
+        d.mkdir()
+        d.joinpath("summary.json").write_text(json.dumps({
+            "params": {"N": N, "H": 50.0}, "derived": {"L": 50.0}, "N_f": 2 * N * 0.9,
+            "N_f_err": 0.05 * N, "fit": {"T0": 0.8},
+            "measured_over_theory": {"N_f_over_Nd": 0.9, "N_f_over_Nd_err": 0.05,
+                                     "T_E_over_T0": 0.6, "T_E_over_T0_err": 0.03},
+            "theory": {"N_f_over_Nd": 0.95, "T_E_over_T0": 0.58, "X": 0.5}}))
+    files = scan_figures(tmp_path, tmp_path / "fig", "square")
+    assert {f.name for f in files} == {"scan_square.png", "scan_square.pdf", "scan_square.json"}
+    rec = json.loads((tmp_path / "fig" / "scan_square.json").read_text())
+    assert rec["power_law"]["beta"] == pytest.approx(1.0, abs=1e-9)
+    assert scan_figures(tmp_path / "empty", tmp_path / "fig2", "square") == []

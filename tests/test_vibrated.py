@@ -206,3 +206,19 @@ def test_strip_statistics_of_an_uncorrelated_gas():
     dens, err, th = map(np.array, (q["density"], q["err"], q["theory"]))
     ok = err > 0
     assert np.mean(((dens - th)[ok] / err[ok]) ** 2) < 2.0
+
+
+def test_fit_power_law_recovers_exponent():
+    from analysis.vibrated import fit_power_law
+
+    rng = np.random.default_rng(2)
+    N = np.array([100, 300, 1000, 3000, 10000.0])
+    y = 3.0 * N**0.5
+    err = 0.03 * y
+    betas = [fit_power_law(N, y * (1 + 0.03 * rng.normal(size=N.size)), err)["beta"]
+             for _ in range(300)]
+    r = fit_power_law(N, y, err)
+    assert r["beta"] == pytest.approx(0.5, abs=1e-12)
+    assert np.std(betas) == pytest.approx(r["beta_err"], rel=0.15)
+    with pytest.raises(ValueError):
+        fit_power_law([1], [1], [1])

@@ -107,6 +107,11 @@ def cmd_study(args) -> int:
         runs = section2_size_scan(args.scan, seed=args.seed)
         print(f"section II, {args.scan} scan: {len(runs)} runs in {args.out}", file=sys.stderr)
         run_sweep(runs, Path(args.out), jobs=args.jobs)
+        if not args.no_figures:
+            from analysis.figures_vibrated import scan_figures
+
+            for f in scan_figures(Path(args.out), Path(args.out) / "figures", args.scan):
+                print(f)
         return 0
     runs = section3_runs(args.preset, seed=args.seed)
     print(f"section III, preset {args.preset}: {len(runs)} runs in {args.out}", file=sys.stderr)
