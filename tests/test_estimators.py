@@ -6,17 +6,13 @@ tuned to make a particular seed pass.
 """
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import integrate, stats
 from scipy.signal import lfilter
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from analysis.estimators import (  # noqa: E402
+from analysis.estimators import (
     a2_from_moments,
     blocked_jackknife,
     blocking,

@@ -5,16 +5,12 @@ quadrature, without calling the library formula under test.
 """
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import integrate, optimize, special, stats
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from analysis import theory as th  # noqa: E402
+from analysis import theory as th
 
 DIMS = (2, 3)
 INV_SQRT2 = 1.0 / math.sqrt(2.0)
