@@ -6,9 +6,10 @@ Pipeline of one run directory:
    MDAnalysis) into an H5MD file (``traj.h5md``, written by MDAnalysis's H5MDWriter),
    one frame at a time, with the run's parameters and provenance as attributes of
    the ``/parameters/granfluct`` group;
-2. :class:`ProfileAnalysis` (an MDAnalysis ``AnalysisBase``) bins every frame along
-   x: density n(x), temperatures T_x, T_y, T = (T_x + T_y)/2, kurtosis excesses;
-   errors from block averages of the frames;
+2. :class:`LayerAnalysis` (an MDAnalysis ``AnalysisBase``) bins every frame along
+   x, in one pass: density n(x), temperatures T_x, T_y, T = (T_x + T_y)/2, kurtosis
+   excesses, and the energies of the strips (effective density); errors from a
+   jackknife over blocks of frames;
 3. :func:`ell_transform` maps x to the l scale of eq. (lscale) and :func:`fit_T0`
    fits eq. (tempprofile) with T0 the only free parameter;
 4. :func:`summarize_run` adds the statistics of the total energy (N_f, T_E) beside
@@ -97,28 +98,37 @@ def read_h5md_attrs(h5md: Path) -> dict:
 # ---------------------------------------------------------------------------
 # 2. profiles
 
-class ProfileAnalysis(AnalysisBase):
-    """Profiles along x of a 2D gas between walls.
+class LayerAnalysis(AnalysisBase):
+    """Profiles along x and strip energies of a 2D gas between walls, in one pass.
 
     Parameters
     ----------
     atomgroup : MDAnalysis AtomGroup (with velocities).
     H : float, distance between the walls (the gas occupies 0 < x < H).
     L : float, width of the periodic direction y.
-    nbins : int, number of bins of equal width H/nbins.
+    nbins : int, number of bins (strips) of equal width H/nbins.
     xlo : float, the box's lower x (added back to MDAnalysis positions).
-    n_blocks : int, frames are grouped into this many blocks for the error bars.
+    keep : int, the strip whose energy time series is kept (default: the middle one).
+    n_blocks : int, frames are grouped into this many consecutive blocks for the errors.
+
+    Memory is bounded: per block and bin 7 sums (count, v_x^2, v_y^2, v_x^4, v_y^4,
+    strip energy eps = sum |v|^2/2 and eps^2) plus one float per frame for ``keep``.
 
     Results (``self.results``)
     --------------------------
     x : bin centres (sigma).  n, n_err : number density (sigma^-2).
-    T_x, T_y, T (= (T_x + T_y)/2) and their ``_err`` (energy, m = k_B = 1).
+    T_x, T_y, T (= (T_x + T_y)/2) and ``_err`` (energy, m = k_B = 1).
     kappa_x, kappa_y : kurtosis excesses <v^4>/<v^2>^2 - 3, with ``_err``.
-    n_frames : frames analysed.  units : dict.
-    Errors are standard errors of the block means (blocks of consecutive frames).
+    mean_N (disks per strip, n(x) dx L), mean_eps, var_eps, and n_f_over_n =
+    (d(d+2)/d^2) <eps>^2/<eps^2>_c / <N> (the paper's effective density over the true
+    one; 1 for uncorrelated Gaussian velocities, eq. localcumulant), each with ``_err``.
+    eps_keep, x_keep : time series and position of the kept strip.  n_frames.
+    Errors: leave-one-block-out jackknife over the blocks.
     """
 
-    def __init__(self, atomgroup, H, L, nbins=100, xlo=0.0, n_blocks=20, **kwargs):
+    NSUM = 7
+
+    def __init__(self, atomgroup, H, L, nbins=100, xlo=0.0, keep=None, n_blocks=20, **kwargs):
         super().__init__(atomgroup.universe.trajectory, **kwargs)
         if not (H > 0 and L > 0):
             raise ValueError(f"H={H}, L={L}: valid are H > 0 and L > 0")
@@ -126,121 +136,57 @@ class ProfileAnalysis(AnalysisBase):
             raise ValueError(f"nbins={nbins} is invalid: valid range is nbins >= 1")
         self.ag, self.H, self.L, self.nbins = atomgroup, float(H), float(L), int(nbins)
         self.xlo, self.n_blocks = float(xlo), int(n_blocks)
+        self.keep = self.nbins // 2 if keep is None else int(keep)
 
     def _prepare(self):
         self.edges = np.linspace(0.0, self.H, self.nbins + 1)
-        self._frames = []  # per-frame bin sums: count, vx^2, vy^2, vx^4, vy^4
+        self._nb = max(2, min(self.n_blocks, self.n_frames))
+        self._sums = np.zeros((self._nb, self.NSUM, self.nbins))
+        self._frames_in = np.zeros(self._nb)
+        self._keep = []
 
     def _single_frame(self):
         x = self.ag.positions[:, 0].astype(float) + self.xlo
         v = self.ag.velocities.astype(float)
         vx2, vy2 = v[:, 0] ** 2, v[:, 1] ** 2
-        sums = [np.histogram(x, self.edges, weights=w)[0]
-                for w in (None, vx2, vy2, vx2 * vx2, vy2 * vy2)]
-        self._frames.append(np.array(sums))
+        h = [np.histogram(x, self.edges, weights=w)[0]
+             for w in (None, vx2, vy2, vx2 * vx2, vy2 * vy2, 0.5 * (vx2 + vy2))]
+        block = self._frame_index * self._nb // self.n_frames
+        self._sums[block] += np.array(h + [h[5] * h[5]])
+        self._frames_in[block] += 1
+        self._keep.append(h[5][self.keep])
 
-    def _conclude(self):
-        data = np.array(self._frames)  # (frames, 5, nbins): 5 small per-bin sums per frame
-        nb = max(2, min(self.n_blocks, len(data)))
-        blocks = np.array([b.sum(axis=0) for b in np.array_split(data, nb)])
-
-        def stats(block_sums):
-            c, sx2, sy2, sx4, sy4 = block_sums
-            with np.errstate(invalid="ignore", divide="ignore"):
-                tx, ty = sx2 / c, sy2 / c
-                return np.array([c, tx, ty, 0.5 * (tx + ty),
-                                 sx4 / c / tx**2 - 3.0, sy4 / c / ty**2 - 3.0])
-
-        full = stats(blocks.sum(axis=0))
-        per = np.array([stats(b) for b in blocks])
-        err = per.std(axis=0, ddof=1) / np.sqrt(nb)
-        dx = self.H / self.nbins
-        norm = len(data) * self.L * dx
-        r = Results()
-        r.x = 0.5 * (self.edges[1:] + self.edges[:-1])
-        r.n, r.n_err = full[0] / norm, err[0] * nb / norm
-        for i, k in enumerate(("T_x", "T_y", "T", "kappa_x", "kappa_y"), start=1):
-            r[k], r[k + "_err"] = full[i], err[i]
-        r.n_frames = len(data)
-        r.units = {"x": "sigma", "n": "sigma^-2", "T": "energy (m = k_B = 1)",
-                   "kappa": "dimensionless"}
-        self.results = r
-
-
-
-class StripAnalysis(AnalysisBase):
-    """Energy of strips of width dx across the whole width L (paper sec. II B).
-
-    For every strip (the bins of :class:`ProfileAnalysis`) and frame: the number of
-    disks N_s and their kinetic energy eps = sum |v|^2/2.  Kept per block of frames:
-    sums of N_s, eps, eps^2 (bounded memory); for one strip (``keep``) the full time
-    series of eps for its pdf.
-
-    Results: x, mean_N (= n(x) dx L), mean_eps, var_eps with ``_err`` (block
-    jackknife), n_f_over_n = (d(d+2)/d^2) <eps>^2/<eps^2>_c / <N_s> with its error
-    (the effective density of the paper over the true one; 1 for uncorrelated Gaussian
-    velocities, eq. localcumulant), eps_keep (time series of the kept strip).
-    """
-
-    def __init__(self, atomgroup, H, nbins=100, xlo=0.0, keep=None, n_blocks=20, **kwargs):
-        super().__init__(atomgroup.universe.trajectory, **kwargs)
-        self.ag, self.H, self.nbins, self.xlo = atomgroup, float(H), int(nbins), float(xlo)
-        self.keep = self.nbins // 2 if keep is None else int(keep)
-        self.n_blocks = int(n_blocks)
-
-    def _prepare(self):
-        self.edges = np.linspace(0.0, self.H, self.nbins + 1)
-        self._frames, self._keep = [], []
-
-    def _single_frame(self):
-        x = self.ag.positions[:, 0].astype(float) + self.xlo
-        v = self.ag.velocities.astype(float)
-        e = 0.5 * (v[:, 0] ** 2 + v[:, 1] ** 2)
-        count = np.histogram(x, self.edges)[0].astype(float)
-        eps = np.histogram(x, self.edges, weights=e)[0]
-        self._frames.append(np.array([count, eps, eps * eps]))
-        self._keep.append(eps[self.keep])
-
-    def _conclude(self):
-        d = 2
-        data = np.array(self._frames)
-        nb = max(2, min(self.n_blocks, len(data)))
-        blocks = np.array([b.mean(axis=0) for b in np.array_split(data, nb)])
-        sizes = np.array([len(b) for b in np.array_split(data, nb)], dtype=float)
-
-        def stats(m):
-            N, e1, e2 = m
+    @staticmethod
+    def _stats(S, frames, d=2):
+        """Profile and strip statistics from summed block data S (7, nbins) over ``frames``."""
+        c, sx2, sy2, sx4, sy4, se, se2 = S
+        with np.errstate(invalid="ignore", divide="ignore"):
+            tx, ty = sx2 / c, sy2 / c
+            N, e1, e2 = c / frames, se / frames, se2 / frames
             var = e2 - e1 * e1
-            with np.errstate(invalid="ignore", divide="ignore"):
-                nf = (d * (d + 2) / d**2) * e1 * e1 / var / N
-            return np.array([N, e1, var, nf])
+            return np.array([c / frames, tx, ty, 0.5 * (tx + ty), sx4 / c / tx**2 - 3.0,
+                             sy4 / c / ty**2 - 3.0, N, e1, var,
+                             (d * (d + 2) / d**2) * e1 * e1 / var / N])
 
-        full = stats(np.average(blocks, axis=0, weights=sizes))
-        # leave-one-block-out jackknife
-        reps = np.array([stats(np.average(np.delete(blocks, k, axis=0), axis=0,
-                                          weights=np.delete(sizes, k))) for k in range(nb)])
+    def _conclude(self):
+        nb, S, F = self._nb, self._sums, self._frames_in
+        full = self._stats(S.sum(axis=0), F.sum())
+        reps = np.array([self._stats(S.sum(axis=0) - S[k], F.sum() - F[k]) for k in range(nb)])
         err = np.sqrt((nb - 1) / nb * np.sum((reps - reps.mean(axis=0)) ** 2, axis=0))
+        dx = self.H / self.nbins
         r = Results()
         r.x = 0.5 * (self.edges[1:] + self.edges[:-1])
-        for i, k in enumerate(("mean_N", "mean_eps", "var_eps", "n_f_over_n")):
+        r.n, r.n_err = full[0] / (self.L * dx), err[0] / (self.L * dx)
+        names = ("T_x", "T_y", "T", "kappa_x", "kappa_y", "mean_N", "mean_eps", "var_eps",
+                 "n_f_over_n")
+        for i, k in enumerate(names, start=1):
             r[k], r[k + "_err"] = full[i], err[i]
         r.eps_keep = np.array(self._keep)
         r.x_keep = float(r.x[self.keep])
-        r.n_frames = len(data)
-        r.units = {"x": "sigma", "eps": "energy", "mean_N": "disks per strip"}
+        r.n_frames = int(F.sum())
+        r.units = {"x": "sigma", "n": "sigma^-2", "T": "energy (m = k_B = 1)",
+                   "kappa": "dimensionless", "eps": "energy", "mean_N": "disks per strip"}
         self.results = r
-
-
-def strips(h5md: Path, topology: Path, H: float, nbins: int, xlo: float, start: int = 0,
-           keep=None):
-    """Run :class:`StripAnalysis` over an H5MD file from frame ``start``."""
-    import MDAnalysis as mda
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        u = mda.Universe(str(topology), str(h5md), topology_format="LAMMPSDUMP", format="H5MD",
-                         convert_units=False)
-        return StripAnalysis(u.atoms, H, nbins=nbins, xlo=xlo, keep=keep).run(start=start).results
 
 
 def strip_pdf(eps, mean_N: float, T: float, tau: float = 1.0, bins: int = 40) -> dict:
@@ -263,15 +209,15 @@ def strip_pdf(eps, mean_N: float, T: float, tau: float = 1.0, bins: int = 40) ->
 
 
 def profiles(h5md: Path, topology: Path, H: float, L: float, nbins: int, xlo: float,
-             start: int = 0):
-    """Run :class:`ProfileAnalysis` over the frames of an H5MD file from frame ``start``."""
+             start: int = 0, keep=None):
+    """Run :class:`LayerAnalysis` over the frames of an H5MD file from frame ``start``."""
     import MDAnalysis as mda
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         u = mda.Universe(str(topology), str(h5md), topology_format="LAMMPSDUMP", format="H5MD",
                          convert_units=False)
-        return ProfileAnalysis(u.atoms, H, L, nbins=nbins, xlo=xlo).run(start=start).results
+        return LayerAnalysis(u.atoms, H, L, nbins=nbins, xlo=xlo, keep=keep).run(start=start).results
 
 
 # ---------------------------------------------------------------------------
@@ -428,8 +374,7 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
     prof = profiles(h5, dump, run.H, run.L, nbins, 0.0 if run.wall != "sine" else -run.A,
                     start=first)
     ell, ell_m_meas = ell_transform(prof.x, prof.n, run.H / nbins)
-    xlo = 0.0 if run.wall != "sine" else -run.A
-    st = strips(h5, dump, run.H, nbins, xlo, start=first)
+    st = prof
     summary["strips"] = {"x": st.x.tolist(), "n_f_over_n": st.n_f_over_n.tolist(),
                          "n_f_over_n_err": st.n_f_over_n_err.tolist(),
                          "mean_N": st.mean_N.tolist(), "dx": run.H / nbins,

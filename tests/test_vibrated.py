@@ -165,13 +165,13 @@ def test_fit_T0_a_recovers_both_parameters():
 
 def test_strips_on_the_short_run(short_vibrated_run):
     """Strip statistics: <N_s> sums to N; the kept strip's pdf is normalised with its empty weight."""
-    from analysis.vibrated import strip_pdf, strips
+    from analysis.vibrated import strip_pdf
 
     out, run, derived = short_vibrated_run
     h5 = out / "traj.h5md"
     if not h5.exists():
         ingest_h5md(out / "dump.lammpstrj.gz", h5, {})
-    st = strips(h5, out / "dump.lammpstrj.gz", run.H, 10, 0.0)
+    st = profiles(h5, out / "dump.lammpstrj.gz", run.H, run.L, 10, 0.0)
     assert np.sum(st.mean_N) == pytest.approx(run.N, rel=1e-12)
     q = strip_pdf(st.eps_keep, float(st.mean_N[5]), 1.0)
     width = np.diff(q["eps"])[0]
@@ -180,12 +180,12 @@ def test_strips_on_the_short_run(short_vibrated_run):
 
 def test_strip_statistics_of_an_uncorrelated_gas():
     """Uniform, uncorrelated disks with Maxwellian velocities (in-memory MDAnalysis trajectory):
-    StripAnalysis gives n_f/n = 1 (eq. localcumulant) within its errors, and the strip pdf
+    LayerAnalysis gives n_f/n = 1 (eq. localcumulant) within its errors, and the strip pdf
     follows eq. (pdfstripe2) with the empty weight e^{-<N>} (NOTES correction 3)."""
     import MDAnalysis as mda
     from MDAnalysis.coordinates.memory import MemoryReader
 
-    from analysis.vibrated import StripAnalysis, strip_pdf
+    from analysis.vibrated import LayerAnalysis, strip_pdf
 
     rng = np.random.default_rng(21)
     n_atoms, frames, H, T, nbins = 60, 4000, 20.0, 0.8, 20   # <N> = 3 per strip
@@ -195,7 +195,10 @@ def test_strip_statistics_of_an_uncorrelated_gas():
     vel[:, :, :2] = rng.normal(0, np.sqrt(T), size=(frames, n_atoms, 2))
     u = mda.Universe.empty(n_atoms, trajectory=False, velocities=True)
     u.load_new(pos, format=MemoryReader, velocities=vel)
-    r = StripAnalysis(u.atoms, H, nbins=nbins, keep=7).run().results
+    r = LayerAnalysis(u.atoms, H, 1.0, nbins=nbins, keep=7).run().results
+    # the profile part: uniform density and the Maxwellian temperature, kurtosis 0
+    assert np.all(np.abs((r.T - T) / r.T_err) < 5)
+    assert np.all(np.abs(r.kappa_x / r.kappa_x_err) < 5)
     # N is fixed, so N_s is binomial (p = 1/nbins), not Poisson: Var(eps) = <N> T^2 (2 - p)
     # in 2D and n_f/n = 2/(2 - p) exactly (1 for a Poisson strip, eq. localcumulant)
     expected = 2.0 / (2.0 - 1.0 / nbins)
