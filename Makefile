@@ -3,6 +3,7 @@
 #   make demo    short homogeneous-gas study: figures and summary in results/demo
 #   make test    fast test suite (real LAMMPS on small systems)
 #   make bench   benchmarks (bench/), results in bench/results
+#   make section3 / make section2   the long physics validations (results/)
 PYTHON  ?= python3
 VENV    := .venv
 PY      := $(VENV)/bin/python
@@ -19,7 +20,7 @@ export LD_LIBRARY_PATH := $(abspath $(VENV)/lib):$(LD_LIBRARY_PATH)
 export LAMMPS_PLUGIN_PATH := $(abspath $(BUILD))
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: setup plugin demo test test-cpp bench clean distclean
+.PHONY: setup plugin demo test test-cpp bench section3 section2 clean distclean
 
 setup: $(STAMP) $(PLUGIN)
 
@@ -59,6 +60,20 @@ demo: setup
 
 bench: setup
 	$(PY) bench/run_benchmarks.py --out bench/results
+	$(PY) bench/bench_wall.py --out bench/results
+
+# paper sec. III: sigma_E^2(alpha), pdfs, elastic limit (DSMC, ~11 min on 2 cores)
+section3: setup
+	$(VENV)/bin/granfluct study section3 --preset full --out results/section3
+
+# paper sec. II by DSMC: the Fig. profiles system, then the L and square size scans (~20 min)
+section2: setup
+	$(VENV)/bin/granfluct run dsmc-vibrated --N 1000 --H 200 --density 0.05 --alpha 0.99 \
+	  --wall thermal --T0 1 --seed 1 --collisions-per-particle 40000 --sample-every 0.5 \
+	  --dump-every 20 --out results/vib_profiles_dsmc
+	$(VENV)/bin/granfluct figures --runs results/vib_profiles_dsmc --out results/vib_profiles_dsmc/figures
+	$(VENV)/bin/granfluct study section2-scan --scan L --out results/scan_L
+	$(VENV)/bin/granfluct study section2-scan --scan square --out results/scan_square
 
 clean:
 	rm -rf $(BUILD)

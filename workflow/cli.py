@@ -152,9 +152,18 @@ def cmd_theory(args) -> int:
 
 
 def cmd_figures(args) -> int:
+    """Section III figures from a tree of homogeneous runs, or section II figures of a
+    vibrated run directory (one with a summary.json holding a profile fit)."""
     from analysis.figures import homogeneous_figures
+    from analysis.figures_vibrated import vibrated_figures
 
-    for f in homogeneous_figures(Path(args.runs), Path(args.out)):
+    runs = Path(args.runs)
+    summary = runs / "summary.json"
+    if summary.is_file() and "fit" in json.loads(summary.read_text()):
+        files = vibrated_figures(runs, Path(args.out))
+    else:
+        files = homogeneous_figures(runs, Path(args.out))
+    for f in files:
         print(f)
     return 0
 
@@ -204,7 +213,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--param", type=float, default=1.0, help="xi2 or gamma (temperature)")
     p.set_defaults(func=cmd_theory)
 
-    p = sub.add_parser("figures", help="figures of paper sec. III from a sweep's run directories")
+    p = sub.add_parser("figures", help="figures of paper sec. III (a tree of runs) or sec. II "
+                                      "(one vibrated run directory)")
     p.add_argument("--runs", required=True)
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_figures)
