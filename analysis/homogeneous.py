@@ -61,6 +61,9 @@ def theory_values(run) -> dict:
         out["a2_printed"] = float(theory.a2_gaussian(run.alpha, run.d, variant="printed"))
         out["sigma_E2_brey"] = float(theory.sigma2_brey(run.alpha, run.d))
         out["sigma_E2_brey_printed"] = float(theory.sigma2_brey(run.alpha, run.d, variant="printed"))
+        if run.d != 2:  # the printed expression is Var(E)/(N T^2), = sigma_E^2 only in 2D
+            out["sigma_E2_brey_printed_normalisation"] = float(
+                theory.sigma2_brey(run.alpha, run.d, normalisation="printed"))
     # the same at finite N in the centre-of-mass frame (theory.cm_frame_factor)
     factor = theory.cm_frame_factor(run.N)
     for k in [k for k in out if k.startswith("sigma_E2")]:

@@ -285,32 +285,43 @@ def b_brey(alpha: ArrayLike, d: int) -> ArrayLike:
     return _scalar_or_array(num / den)
 
 
-def sigma2_brey(alpha: ArrayLike, d: int, variant: str = "corrected") -> ArrayLike:
+def sigma2_brey(alpha: ArrayLike, d: int, variant: str = "corrected",
+                normalisation: str = "sigmae") -> ArrayLike:
     r"""Brey et al. relative energy fluctuations of the HCS / Gaussian thermostat.
 
-    Paper eq. (eq:sigmaegauss)::
+    Paper eq. (eq:sigmaegauss), as printed::
 
-        sigma_E^2 = d(d+1)/2 + d(d+2)/4 a2(alpha) + d^2 b(alpha)
+        S(alpha) = d(d+1)/2 + d(d+2)/4 a2(alpha) + d^2 b(alpha)
 
     with a2 = :func:`a2_gaussian` (``variant``; NOTES correction 4) and
-    b = :func:`b_brey`. sigma_E^2 -> 0 as alpha -> 1, = d/2 at alpha = 1/sqrt 2.
-    At d = 2, alpha = 0.5: 1.512 ("corrected") and 1.588 ("printed").
+    b = :func:`b_brey`.  S -> 0 as alpha -> 1 and S = d/2 at alpha = 1/sqrt 2.
+
+    Normalisation (found here, not in NOTES.md): S is the energy variance in units
+    of the temperature, Var(E)/(N T^2) -- its uncorrelated Maxwellian value is d/2,
+    which is why S(1/sqrt 2) = d/2 -- whereas eq. (eq:sigmae) defines
+    sigma_E^2 = N Var(E)/<E>^2 with <E> = N d T/2, i.e. sigma_E^2 = (2/d)^2 S.  The two
+    coincide only in d = 2 (the paper's case).  DSMC in d = 3 (N = 100, alpha = 0.5 and
+    1/sqrt 2) agrees with (2/d)^2 S and excludes S by tens of standard errors.
 
     Parameters
     ----------
     alpha : float or array, domain (0, 1].
     d : int, 2 or 3.
     variant : {"corrected", "printed"} for a2 of eq. (a2gauss).
+    normalisation : {"sigmae", "printed"}: "sigmae" (default) returns
+        sigma_E^2 = N Var(E)/<E>^2 of eq. (eq:sigmae), "printed" returns S.
 
     Returns
     -------
-    sigma_E^2 = N Var(E)/<E>^2 : dimensionless.
+    dimensionless; at d = 2, alpha = 0.5: 1.512 (a2 "corrected"), 1.588 ("printed").
     """
     _check_alpha(alpha)
     d = _check_d(d)
+    _check_choice(normalisation, "normalisation", ("sigmae", "printed"))
     a2 = np.asarray(a2_gaussian(alpha, d, variant=variant))
     b = np.asarray(b_brey(alpha, d))
-    return _scalar_or_array(0.5 * d * (d + 1) + 0.25 * d * (d + 2) * a2 + d**2 * b)
+    S = 0.5 * d * (d + 1) + 0.25 * d * (d + 2) * a2 + d**2 * b
+    return _scalar_or_array(S if normalisation == "printed" else (2.0 / d) ** 2 * S)
 
 
 # --------------------------------------------------------------------------

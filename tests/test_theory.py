@@ -43,7 +43,13 @@ def test_sigma2_brey_limits(d, variant):
     # continuous approach to 0
     s = th.sigma2_brey(np.array([1 - 1e-3, 1 - 1e-5]), d, variant=variant)
     assert abs(s[1]) < abs(s[0]) < 1e-1
-    assert th.sigma2_brey(INV_SQRT2, d, variant=variant) == pytest.approx(d / 2, rel=1e-13)
+    # printed normalisation S = Var(E)/(N T^2): d/2 at 1/sqrt 2 (NOTES "Checks");
+    # eq. (eq:sigmae) normalisation: (2/d)^2 S = 2/d, the uncorrelated Maxwellian value
+    assert th.sigma2_brey(INV_SQRT2, d, variant=variant, normalisation="printed") == \
+        pytest.approx(d / 2, rel=1e-13)
+    assert th.sigma2_brey(INV_SQRT2, d, variant=variant) == pytest.approx(2 / d, rel=1e-13)
+    with pytest.raises(ValueError, match="normalisation"):
+        th.sigma2_brey(0.5, d, normalisation="other")
 
 
 def test_sigma2_brey_correction4_values():

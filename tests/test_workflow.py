@@ -119,20 +119,26 @@ def test_sweep_parallel_and_cached(tmp_path):
         expand_grid({}, {"colour": [1]})
 
 
-def test_dsmc_gaussian_sigma2_against_brey(tmp_path):
+@pytest.mark.parametrize("d, cpp", [(2, 30000), (3, 30000)])
+def test_dsmc_gaussian_sigma2_against_brey(tmp_path, d, cpp):
     """DSMC, Gaussian thermostat, alpha = 0.5, N = 100: sigma_E^2 against Brey et al.
 
-    Theory: eq. (eq:sigmaegauss) with the corrected a2 (NOTES correction 4) times
-    N/(N-1) (centre-of-mass frame); tolerance three standard errors of the run.
+    Theory: eq. (eq:sigmaegauss) with the corrected a2 (NOTES correction 4), in the
+    normalisation of eq. (eq:sigmae) ((2/d)^2 times the printed expression, which
+    matters for d = 3), times N/(N-1) (centre-of-mass frame); tolerance three standard
+    errors of the run.  In d = 3 the printed normalisation (2.28) is excluded.
     """
-    run = HomogeneousRun(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=7,
-                         collisions_per_particle=30000, sample_every=0.5)
+    run = HomogeneousRun(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=7, d=d,
+                         collisions_per_particle=cpp, sample_every=0.5)
     s = run_homogeneous(run, tmp_path / "brey")
-    expected = theory.sigma2_brey(0.5, 2) * theory.cm_frame_factor(100)
+    expected = theory.sigma2_brey(0.5, d) * theory.cm_frame_factor(100)
     assert s["sigma_E2_err"] < 0.03
     assert abs(s["sigma_E2"] - expected) < 3 * s["sigma_E2_err"], (s["sigma_E2"], expected)
+    if d == 3:
+        printed = theory.sigma2_brey(0.5, d, normalisation="printed") * theory.cm_frame_factor(100)
+        assert abs(s["sigma_E2"] - printed) > 10 * s["sigma_E2_err"]
     # and the a2 of the corrected Montanero-Santos closure within 5 % + 3 errors
-    assert abs(s["a2"] - theory.a2_gaussian(0.5, 2)) < 0.05 * s["a2"] + 3 * s["a2_err"]
+    assert abs(s["a2"] - theory.a2_gaussian(0.5, d)) < 0.05 * s["a2"] + 3 * s["a2_err"]
 
 
 def test_run_from_toml_config_with_override(tmp_path):

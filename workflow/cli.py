@@ -135,6 +135,9 @@ def cmd_theory(args) -> int:
             rows += [("sigma2_brey (eq. sigmaegauss, a2 corrected)", theory.sigma2_brey(a, d)),
                      ("sigma2_brey (eq. sigmaegauss, a2 as printed)",
                       theory.sigma2_brey(a, d, variant="printed"))]
+            if d != 2:
+                rows += [("eq. sigmaegauss as printed: Var E/(N T^2)",
+                          theory.sigma2_brey(a, d, normalisation="printed"))]
     elif args.quantity == "a2":
         rows = ([("a2 (van Noije-Ernst)", theory.a2_stochastic(a, d))] if th == "stochastic" else
                 [("a2 (eq. a2gauss, corrected)", theory.a2_gaussian(a, d)),
