@@ -32,7 +32,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Callable, Optional
 
@@ -41,6 +40,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from . import estimators, theory
+from .io import atomic_write_json
 from .homogeneous import load_series
 
 __all__ = ["homogeneous_figures", "FIGURES"]
@@ -533,17 +533,8 @@ def _fig_figenpdfcool(table, out_dir, d):
 # ---------------------------------------------------------------------------
 
 def _write_json_atomic(path: Path, obj) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(obj, fh, indent=1, ensure_ascii=False, default=str)
-            fh.write("\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """figures.json and friends, written atomically (analysis.io)."""
+    atomic_write_json(path, obj)
 
 
 def homogeneous_figures(runs_root: Path, out_dir: Path, *, d: int = 2) -> list[Path]:
