@@ -30,6 +30,7 @@ import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase, Results
 
 from . import estimators, theory
+from .homogeneous import load_series
 
 SERIES_COLUMNS = ("step", "E", "E_x", "E_y", "injected", "power", "wall_collisions")
 
@@ -338,12 +339,6 @@ def energy_cumulants(E, T0: float, alpha: float, ell_m: float, N: int, d: int,
 
 # ---------------------------------------------------------------------------
 # 5. one run
-
-def load_series(path: Path) -> np.ndarray:
-    from .homogeneous import load_series as _load
-
-    return _load(path)
-
 
 def summarize_run(out: Path, run, derived: dict) -> dict:
     """Energy statistics, profiles, l-scale fit and theory for one vibrated-gas run."""

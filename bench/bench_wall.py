@@ -16,40 +16,21 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.run_benchmarks import lmp, loop_time  # noqa: E402
+from bench.run_benchmarks import lmp, loop_time, md_disks  # noqa: E402
 from workflow.io import atomic_write_json  # noqa: E402
 
 
 def script(wall: str, steps: int) -> str:
     N, H, L = 1000, 200.0, 100.0
-    kn = 0.5 * (4 / 0.015) ** 2
-    dt = math.pi * math.sqrt(0.5 / kn) / 35
     A, period = 0.5, 5.0
+    head, kn = md_disks(N, f"-{A} {H} 0 {L}", "f p p", 0.99,
+                        place=f"region inner block 1.2 {H - 1} 0 {L} -0.5 0.5")
     walls = {
         "vibrating": f"fix wall all wall/vibrating xlo sine {A} {2 * math.pi / period} position 0.0",
         "wallgran": (f"fix wall all wall/gran granular hooke {kn} 1.0 tangential linear_nohistory "
                      f"0.0 0.0 damping coeff_restitution xplane 0.0 NULL wiggle x {A} {period}"),
     }
-    return f"""units lj
-dimension 2
-atom_style sphere
-boundary f p p
-comm_modify vel yes
-newton off
-region box block -{A} {H} 0 {L} -0.5 0.5
-region inner block 1.2 {H - 1} 0 {L} -0.5 0.5
-create_box 1 box
-create_atoms 1 random {N} 5 inner overlap 1.0 maxtry 1000
-set group all diameter 1.0
-set group all mass 1.0
-velocity all create 1.0 9 dist gaussian mom yes
-pair_style granular
-pair_coeff * * hooke {kn} 0.99 tangential linear_nohistory 0.0 0.0 damping coeff_restitution
-neighbor 0.5 bin
-neigh_modify delay 0 every 1 check yes
-timestep {dt}
-fix integrate all nve/sphere disc
-{walls[wall]}
+    return head + f"""{walls[wall]}
 fix top all wall/reflect xhi EDGE
 fix twod all enforce2d
 thermo {steps}

@@ -89,31 +89,42 @@ print "END $(f_gas[2]) $(f_gas[3])"
     return best
 
 
-def md(N: int, fix: str, steps: int, repeat: int) -> dict:
-    L = math.sqrt(N / 0.04)
+def md_disks(N: int, box: str, boundary: str, alpha: float, place: str = "box") -> tuple[str, float]:
+    """The MD gas of the workflow (diameter 1, mass 1, hooke + coeff_restitution contact of
+    1.5 % overlap at 4 sqrt(T), t_c/dt = 35, T = 1), up to fix nve/sphere; and dt.
+
+    box : "xlo xhi ylo yhi" of the region; place : region where the disks are created.
+    """
     kn = 0.5 * (4 / 0.015) ** 2
     dt = math.pi * math.sqrt(0.5 / kn) / 35
-    best = None
-    for _ in range(repeat):
-        log = lmp(f"""units lj
+    return f"""units lj
 dimension 2
 atom_style sphere
-boundary p p p
+boundary {boundary}
 comm_modify vel yes
 newton off
-region box block 0 {L} 0 {L} -0.5 0.5
+region box block {box} -0.5 0.5
 create_box 1 box
-create_atoms 1 random {N} 5 box overlap 1.0 maxtry 1000
+{"" if place == "box" else place}
+create_atoms 1 random {N} 5 {"box" if place == "box" else "inner"} overlap 1.0 maxtry 1000
 set group all diameter 1.0
 set group all mass 1.0
 velocity all create 1.0 9 dist gaussian mom yes
 pair_style granular
-pair_coeff * * hooke {kn} 0.5 tangential linear_nohistory 0.0 0.0 damping coeff_restitution
+pair_coeff * * hooke {kn} {alpha} tangential linear_nohistory 0.0 0.0 damping coeff_restitution
 neighbor 0.5 bin
 neigh_modify delay 0 every 1 check yes
 timestep {dt}
 fix integrate all nve/sphere disc
-{fix}
+""", kn
+
+
+def md(N: int, fix: str, steps: int, repeat: int) -> dict:
+    L = math.sqrt(N / 0.04)
+    head, _ = md_disks(N, f"0 {L} 0 {L}", "p p p", 0.5)
+    best = None
+    for _ in range(repeat):
+        log = lmp(head + f"""{fix}
 fix twod all enforce2d
 thermo {steps}
 run 1000

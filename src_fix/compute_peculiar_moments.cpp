@@ -15,7 +15,7 @@
 using namespace LAMMPS_NS;
 
 ComputePeculiarMoments::ComputePeculiarMoments(LAMMPS *lmp, int narg, char **arg) :
-    Compute(lmp, narg, arg), com(1)
+    Compute(lmp, narg, arg), com(1), masstotal(0.0)
 {
   int iarg = 3;
   while (iarg < narg) {
@@ -42,6 +42,11 @@ ComputePeculiarMoments::~ComputePeculiarMoments()
   delete[] vector;
 }
 
+void ComputePeculiarMoments::init()
+{
+  masstotal = group->mass(igroup);
+}
+
 void ComputePeculiarMoments::compute_vector()
 {
   invoked_vector = update->ntimestep;
@@ -53,10 +58,7 @@ void ComputePeculiarMoments::compute_vector()
   const int nlocal = atom->nlocal;
 
   double vcm[3] = {0.0, 0.0, 0.0};
-  if (com) {
-    const double masstotal = group->mass(igroup);
-    if (masstotal > 0.0) group->vcm(igroup, masstotal, vcm);
-  }
+  if (com && masstotal > 0.0) group->vcm(igroup, masstotal, vcm);
 
   double s[NMOMENTS] = {0.0};
   for (int i = 0; i < nlocal; i++) {

@@ -37,11 +37,12 @@ class ComputePeculiarMoments : public Compute {
   static constexpr int NMOMENTS = 9;
   ComputePeculiarMoments(class LAMMPS *, int, char **);
   ~ComputePeculiarMoments() override;
-  void init() override {}
+  void init() override;
   void compute_vector() override;
 
  private:
-  int com;    // 1 = subtract the centre-of-mass velocity
+  int com;             // 1 = subtract the centre-of-mass velocity
+  double masstotal;    // group mass, set in init()
 };
 
 }    // namespace LAMMPS_NS

@@ -483,8 +483,8 @@ void FixDSMC::end_of_step()
       ++cell_start[cell_of[k] + 1];
     }
     for (int c = 0; c < ncells; c++) cell_start[c + 1] += cell_start[c];
-    std::vector<int> fill(cell_start.begin(), cell_start.end() - 1);
-    for (int k = 0; k < n; k++) order[fill[cell_of[k]]++] = index[k];
+    cell_fill.assign(cell_start.begin(), cell_start.end() - 1);
+    for (int k = 0; k < n; k++) order[cell_fill[cell_of[k]]++] = index[k];
   } else {
     cell_start[1] = n;
     for (int k = 0; k < n; k++) order[k] = index[k];

@@ -130,7 +130,7 @@ class FixDSMC : public Fix {
   int ncells;              // cells along x (0: homogeneous gas, one cell)
   int enskog;              // 1: multiply the rate by the contact value chi(n)
   double cell_volume;      // volume (area in 2D) of a cell, set in init()
-  std::vector<int> order, cell_of, cell_start;    // atoms sorted by cell
+  std::vector<int> order, cell_of, cell_start, cell_fill;    // atoms sorted by cell
 
   template <int DIM, int THERMO>
   void collide_cell(double *v, double *tl, int n, double pair_rate, Tally &tally);

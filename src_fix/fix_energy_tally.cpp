@@ -13,8 +13,8 @@
 
 using namespace LAMMPS_NS;
 
-FixEnergyTally::FixEnergyTally(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), e_local(0.0), e_restart(0.0)
+FixEnergyTally::FixEnergyTally(LAMMPS *lmp, int narg, char **arg, int ntally) :
+    Fix(lmp, narg, arg), t_local(ntally, 0.0), t_restart(ntally, 0.0)
 {
   scalar_flag = 1;
   extscalar = 1;
@@ -34,28 +34,38 @@ int FixEnergyTally::parse_every(int narg, char **arg, int iarg)
   return 2;
 }
 
-double FixEnergyTally::compute_scalar()
+double FixEnergyTally::tally(int k)
 {
-  double mine = e_local + e_restart, all = 0.0;
+  double mine = t_local[k] + t_restart[k], all = 0.0;
   MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_SUM, world);
   return all;
 }
 
+double FixEnergyTally::compute_scalar()
+{
+  return tally(0);
+}
+
 void FixEnergyTally::write_restart(FILE *fp)
 {
-  double list[1];
-  list[0] = compute_scalar();
+  std::vector<double> list;
+  for (int k = 0; k < (int) t_local.size(); k++) list.push_back(tally(k));
+  pack_state(list);
   if (comm->me == 0) {
-    int size = sizeof(list);
+    int size = (int) (list.size() * sizeof(double));
     fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(list), 1, fp);
+    fwrite(list.data(), sizeof(double), list.size(), fp);
   }
 }
 
 void FixEnergyTally::restart(char *buf)
 {
-  double list[1];
-  memcpy(list, buf, sizeof(list));
-  e_local = 0.0;
-  e_restart = (comm->me == 0) ? list[0] : 0.0;
+  const int n = (int) t_local.size();
+  std::vector<double> list(n);
+  memcpy(list.data(), buf, n * sizeof(double));
+  for (int k = 0; k < n; k++) {
+    t_local[k] = 0.0;
+    t_restart[k] = (comm->me == 0) ? list[k] : 0.0;
+  }
+  unpack_state(buf + n * sizeof(double));
 }

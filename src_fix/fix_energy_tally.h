@@ -1,10 +1,13 @@
 /* -*- c++ -*- ----------------------------------------------------------
-   granfluct LAMMPS plugin: common base of the thermostat fixes.
+   granfluct LAMMPS plugin: common base of the energy-injecting fixes
+   (thermostat/stochastic, thermostat/gaussian, wall/vibrating).
 
-   Not a style.  Holds the energy a thermostat fix has injected: each rank
-   adds to its local tally; the global scalar is the MPI sum (extensive,
-   energy units); the total is saved in restart files and, after a restart,
-   carried by rank 0 whatever the number of ranks.
+   Not a style.  Holds extensive tallies (tally 0 = energy injected, energy
+   units; others as a subclass defines them, e.g. wall collisions): each rank
+   adds to its local tally, tally(k) is the MPI sum, the global scalar is
+   tally(0).  The totals are saved in restart files and, after a restart,
+   carried by rank 0 whatever the number of ranks; a subclass adds further
+   global state (e.g. a clock) through pack_state()/unpack_state().
 ------------------------------------------------------------------------- */
 
 #ifndef GRANFLUCT_FIX_ENERGY_TALLY_H
@@ -12,18 +15,24 @@
 
 #include "fix.h"
 
+#include <vector>
+
 namespace LAMMPS_NS {
 
 class FixEnergyTally : public Fix {
  public:
-  FixEnergyTally(class LAMMPS *, int, char **);
+  FixEnergyTally(class LAMMPS *, int, char **, int ntally = 1);
   double compute_scalar() override;
   void write_restart(FILE *) override;
   void restart(char *) override;
 
  protected:
-  double e_local;      // energy injected by this rank since the run began
-  double e_restart;    // energy injected before the restart (rank 0 only)
+  std::vector<double> t_local;      // this rank's tallies since the run began
+  std::vector<double> t_restart;    // totals before the restart (rank 0 only)
+  double tally(int k);              // MPI sum of tally k
+  // further global state saved in restart files (not summed over ranks)
+  virtual void pack_state(std::vector<double> &) {}
+  virtual void unpack_state(const char *) {}    // bytes after the tallies
   // parse "every M" at arg[iarg]; returns the number of arguments consumed (0 if not "every")
   int parse_every(int narg, char **arg, int iarg);
 };

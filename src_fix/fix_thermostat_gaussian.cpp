@@ -84,5 +84,5 @@ void FixThermostatGaussian::end_of_step()
     }
     e2 += m * c2;
   }
-  e_local += 0.5 * e2 * (growth * growth - 1.0);
+  t_local[0] += 0.5 * e2 * (growth * growth - 1.0);
 }

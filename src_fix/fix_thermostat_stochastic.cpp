@@ -134,5 +134,5 @@ void FixThermostatStochastic::end_of_step()
     }
     de += 0.5 * m * e;
   }
-  e_local += de;
+  t_local[0] += de;
 }

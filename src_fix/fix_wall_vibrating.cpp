@@ -21,14 +21,11 @@
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
-static constexpr int NRESTART = 3;
-
 /* ---------------------------------------------------------------------- */
 
 FixWallVibrating::FixWallVibrating(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), mode(SINE), side(1), amplitude(0.0), omega(0.0), vwall(0.0), twall(0.0),
-    alpha_w(1.0), diameter(1.0), x0(0.0), x0_set(0), key(0), clock(0.0), e_local(0.0),
-    e_restart(0.0), e_step(0.0), n_local(0.0), n_restart(0.0)
+    FixEnergyTally(lmp, narg, arg, 2), mode(SINE), side(1), amplitude(0.0), omega(0.0), vwall(0.0), twall(0.0),
+    alpha_w(1.0), diameter(1.0), x0(0.0), x0_set(0), key(0), clock(0.0), e_step(0.0)
 {
   const char *usage = "fix ID group wall/vibrating xlo|xhi sine A omega|sawtooth V|thermal T0 "
                       "[alpha_w a] [diameter sigma] [position x0] [seed S]";
@@ -97,15 +94,10 @@ FixWallVibrating::FixWallVibrating(LAMMPS *lmp, int narg, char **arg) :
     error->all(FLERR, "Fix wall/vibrating: mode thermal needs keyword seed S (S > 0)");
   key = GranFluct::mix64((uint64_t) seed + 0x5bd1e995ULL);
 
-  scalar_flag = 1;
-  extscalar = 1;
   vector_flag = 1;
   size_vector = 3;
   extvector = -1;
   extlist = new int[3]{1, 1, 0};
-  global_freq = 1;
-  restart_global = 1;
-  dynamic_group_allow = 0;
   time_integrate = 0;
 }
 
@@ -222,9 +214,9 @@ template <int MODE> void FixWallVibrating::reflect(double dt)
     v[i][2] = vnew[2];
     ncoll += 1.0;
   }
-  e_local += de;
+  t_local[0] += de;
+  t_local[1] += ncoll;
   e_step = de;    // this rank's share; summed in compute_vector
-  n_local += ncoll;
 }
 
 void FixWallVibrating::post_integrate()
@@ -238,40 +230,21 @@ void FixWallVibrating::post_integrate()
 
 /* ---------------------------------------------------------------------- */
 
-double FixWallVibrating::compute_scalar()
-{
-  double mine = e_local + e_restart, all = 0.0;
-  MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_SUM, world);
-  return all;
-}
-
 double FixWallVibrating::compute_vector(int n)
 {
   if (n == 2) return wall_position(clock);
-  double mine = (n == 0) ? e_step : n_local + n_restart, all = 0.0;
-  MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_SUM, world);
-  return (n == 0) ? all / update->dt : all;
+  if (n == 1) return tally(1);
+  double all = 0.0;
+  MPI_Allreduce(&e_step, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+  return all / update->dt;
 }
 
-void FixWallVibrating::write_restart(FILE *fp)
+void FixWallVibrating::pack_state(std::vector<double> &list)
 {
-  double list[NRESTART];
-  list[0] = clock;
-  list[1] = compute_scalar();
-  list[2] = compute_vector(1);
-  if (comm->me == 0) {
-    int size = sizeof(list);
-    fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(list), 1, fp);
-  }
+  list.push_back(clock);
 }
 
-void FixWallVibrating::restart(char *buf)
+void FixWallVibrating::unpack_state(const char *buf)
 {
-  double list[NRESTART];
-  memcpy(list, buf, sizeof(list));
-  clock = list[0];
-  e_local = n_local = 0.0;
-  e_restart = (comm->me == 0) ? list[1] : 0.0;
-  n_restart = (comm->me == 0) ? list[2] : 0.0;
+  memcpy(&clock, buf, sizeof(double));
 }

@@ -47,13 +47,13 @@ FixStyle(wall/vibrating,FixWallVibrating);
 #ifndef GRANFLUCT_FIX_WALL_VIBRATING_H
 #define GRANFLUCT_FIX_WALL_VIBRATING_H
 
-#include "fix.h"
+#include "fix_energy_tally.h"
 
 #include <cstdint>
 
 namespace LAMMPS_NS {
 
-class FixWallVibrating : public Fix {
+class FixWallVibrating : public FixEnergyTally {
  public:
   enum Mode { SINE = 0, SAWTOOTH = 1, THERMAL = 2 };
 
@@ -61,20 +61,18 @@ class FixWallVibrating : public Fix {
   int setmask() override;
   void init() override;
   void post_integrate() override;
-  double compute_scalar() override;
   double compute_vector(int) override;
-  void write_restart(FILE *) override;
-  void restart(char *) override;
 
  private:
   int mode, side;             // side = +1 for xlo (gas at larger x), -1 for xhi
   double amplitude, omega, vwall, twall, alpha_w, diameter, x0;
   int x0_set;
   uint64_t key;
-  double clock;               // wall time t (advanced by dt per step; restart-safe)
-  double e_local, e_restart;  // injected energy: this rank since the run began / before restart
-  double e_step;              // injected on all ranks during the last step
-  double n_local, n_restart;  // wall collisions
+  double clock;               // wall time t (advanced by dt per step; saved in restarts)
+  double e_step;              // injected by this rank during the last step
+  // tallies (FixEnergyTally): 0 = injected energy, 1 = wall collisions
+  void pack_state(std::vector<double> &) override;
+  void unpack_state(const char *) override;
 
   double wall_position(double t) const;
   double wall_velocity(double t) const;

@@ -10,7 +10,7 @@ import pytest
 
 from analysis import theory
 from analysis.homogeneous import load_series
-from workflow.runner import run_homogeneous
+from workflow.runner import run_system
 from workflow.schema import HomogeneousRun, ParameterError
 from workflow.sweep import expand_grid, run_dir, run_sweep
 
@@ -58,7 +58,7 @@ def test_cli_theory_prints_brey_variants():
 def test_run_directory_contents_and_reuse(tmp_path):
     run = small()
     out = tmp_path / "r"
-    s = run_homogeneous(run, out)
+    s = run_system(run, out)
     for f in ("run.json", "in.lammps", "command.txt", "log.lammps", "series.dat", "summary.json"):
         assert (out / f).is_file(), f
     for k in ("sigma_E2", "sigma_E2_err", "N_f", "T_E", "mean_E", "a2", "a2_err", "tau_int",
@@ -70,11 +70,11 @@ def test_run_directory_contents_and_reuse(tmp_path):
     assert meta["params"]["seed"] == 3
     # a second call reuses the finished run (no LAMMPS)
     mtime = (out / "series.dat").stat().st_mtime_ns
-    s2 = run_homogeneous(run, out)
+    s2 = run_system(run, out)
     assert s2["sigma_E2"] == s["sigma_E2"] and (out / "series.dat").stat().st_mtime_ns == mtime
     # another parameter set may not overwrite this directory
     with pytest.raises(RuntimeError, match="different run"):
-        run_homogeneous(small(seed=4), out)
+        run_system(small(seed=4), out)
 
 
 def test_resume_after_interruption_gives_the_same_numbers(tmp_path):
@@ -85,17 +85,17 @@ def test_resume_after_interruption_gives_the_same_numbers(tmp_path):
     every row); the rows after the restart step are superseded by the continuation.
     """
     run = small(restart_every=100)
-    ref = run_homogeneous(run, tmp_path / "ref")
+    ref = run_system(run, tmp_path / "ref")
     ref_series = load_series(tmp_path / "ref" / "series.dat")
     # fake an interruption: keep restart files and a series truncated mid-way, no summary
     out = tmp_path / "cut"
-    run_homogeneous(run, out)
+    run_system(run, out)
     (out / "summary.json").unlink()
     (out / "restart.final").unlink()
     (out / "lammps.done.json").unlink()
     newer = max((out / "restart.1", out / "restart.2"), key=lambda f: f.stat().st_mtime)
     newer.unlink()      # keep the older rolling restart: more rows to supersede
-    resumed = run_homogeneous(run, out)
+    resumed = run_system(run, out)
     assert any(p.name.startswith("log.resume") for p in out.iterdir())
     np.testing.assert_array_equal(load_series(out / "series.dat"), ref_series)
     assert resumed["sigma_E2"] == ref["sigma_E2"]
@@ -130,7 +130,7 @@ def test_dsmc_gaussian_sigma2_against_brey(tmp_path, d, cpp):
     """
     run = HomogeneousRun(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=7, d=d,
                          collisions_per_particle=cpp, sample_every=0.5)
-    s = run_homogeneous(run, tmp_path / "brey")
+    s = run_system(run, tmp_path / "brey")
     expected = theory.sigma2_brey(0.5, d) * theory.cm_frame_factor(100)
     assert s["sigma_E2_err"] < 0.03
     assert abs(s["sigma_E2"] - expected) < 3 * s["sigma_E2_err"], (s["sigma_E2"], expected)
@@ -162,10 +162,10 @@ def test_finished_simulation_is_not_rerun_for_a_missing_summary(tmp_path):
     """LAMMPS finished but the analysis did not: the next call only analyses."""
     run = small()
     out = tmp_path / "r"
-    first = run_homogeneous(run, out)
+    first = run_system(run, out)
     (out / "summary.json").unlink()
     mtime = (out / "series.dat").stat().st_mtime_ns
-    again = run_homogeneous(run, out)
+    again = run_system(run, out)
     assert (out / "series.dat").stat().st_mtime_ns == mtime
     assert again["sigma_E2"] == first["sigma_E2"]
 

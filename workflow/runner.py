@@ -251,10 +251,6 @@ def run_system(run, out: Path, force: bool = False) -> dict:
     return _write_summary(out, run, meta, wall)
 
 
-#: the name under which the homogeneous-gas issue introduced it
-run_homogeneous = run_system
-
-
 def _write_summary(out: Path, run, meta: dict, wall: float) -> dict:
     if isinstance(run, VibratedRun):
         from analysis.vibrated import summarize_run

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from . import provenance
 from .io import atomic_write_json
-from .runner import RunError, run_homogeneous
+from .runner import RunError, run_system
 from .schema import HomogeneousRun, ParameterError
 
 GRID_KEYS = ("alpha", "N", "xi2", "gamma", "seed")
@@ -85,7 +85,7 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     t0 = time.perf_counter()
 
     def one(i):
-        return i, run_homogeneous(runs[i], run_dir(root, runs[i]))
+        return i, run_system(runs[i], run_dir(root, runs[i]))
 
     done = 0
     with ThreadPoolExecutor(max_workers=jobs) as pool:
