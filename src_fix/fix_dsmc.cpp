@@ -416,7 +416,9 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
       if (t >= tend) break;
       tally.ncand += 1.0;
       // lead atom: class with probability weight_k / W, then a member uniformly
-      double u = rng.uniform() * W;
+      // one word: its high half picks the class, its low half decides acceptance below
+      const uint64_t ru = rng.next();
+      double u = GranFluct::to_unit32((uint32_t) (ru >> 32)) * W;
       int k = 0;
       while (k < NC - 1 && (u -= weight[k]) >= 0.0) ++k;
       while (count[k] == 0) --k;    // round-off at the end of the scan
@@ -430,7 +432,7 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
         g[a] = vi[a] - vj[a];
         g2 += g[a] * g[a];
       }
-      const double w = rng.uniform() * (bound[cls[i]] + bound[cls[j]]);
+      const double w = GranFluct::to_unit32((uint32_t) ru) * (bound[cls[i]] + bound[cls[j]]);
       if (w * w >= g2) continue;
       const double dl = collide(vi, vj, g, g2);
       if (THERMO == GAUSSIAN) {
