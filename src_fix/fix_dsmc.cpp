@@ -208,6 +208,10 @@ void FixDSMC::reset_dt()
    - stochastic: the pending Wiener increments make speeds unbounded, so the
      bound is 2 wmax_factor max|v| over the up-to-date speeds (uniform pairs),
      raised whenever a speed grows; a candidate above it is counted.
+   - none in a cell of fewer than SMALL_CELL atoms (the inhomogeneous gas has
+     ~10 per cell and ~0.1 collisions per cell and step, so setting up classes
+     would cost more than it saves): uniform pairs with the exact bound
+     2 max|v|, raised after each collision.
 ------------------------------------------------------------------------- */
 
 template <int DIM, int THERMO>
@@ -273,21 +277,24 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
   };
 
   double t = 0.0, s2_prev = 1.0;
-  if (THERMO == STOCHASTIC) {
+  if (THERMO == STOCHASTIC || (THERMO == NONE && n < SMALL_CELL)) {
     const double npairs_rate = 0.5 * n * (n - 1) * pair_rate;
-    // never below the typical kick of one step, so that a gas at rest starts colliding
+    // stochastic: never below the typical kick of one step, so that a gas at rest
+    // starts colliding; none: the bound is exact
     const double vfloor2 = xi2 * tend;
-    double wmax = 2.0 * wmax_factor * std::sqrt(std::max(vmax2, vfloor2));
+    const double factor = (THERMO == STOCHASTIC) ? wmax_factor : 1.0;
+    double wmax = 2.0 * factor * std::sqrt(std::max(vmax2, vfloor2));
     double rate = npairs_rate * wmax;
     auto raise_bound = [&](double s2) {
       if (s2 > vmax2) {
         vmax2 = s2;
-        wmax = 2.0 * wmax_factor * std::sqrt(std::max(vmax2, vfloor2));
+        wmax = 2.0 * factor * std::sqrt(std::max(vmax2, vfloor2));
         rate = npairs_rate * wmax;
       }
     };
     // apply the pending Wiener increment of atom i up to time t
     auto kick = [&](int i, double tk) {
+      if (THERMO != STOCHASTIC) return;
       const double h = tk - tl[i];
       if (h <= 0.0) return;
       const double amp = std::sqrt(xi2 * h);
@@ -327,17 +334,19 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
       tally.dissipated += collide(vi, vj, g, g2);
       raise_bound(std::max(speed2(i), speed2(j)));
     }
-    for (int i = 0; i < n; i++) kick(i, tend);
-    double mean[DIM] = {0.0}, m2 = 0.0;
-    for (int i = 0; i < n; i++)
-      for (int a = 0; a < DIM; a++) mean[a] += v[DIM * i + a];
-    for (int a = 0; a < DIM; a++) {
-      mean[a] /= n;
-      m2 += mean[a] * mean[a];
+    if (THERMO == STOCHASTIC) {
+      for (int i = 0; i < n; i++) kick(i, tend);
+      double mean[DIM] = {0.0}, m2 = 0.0;
+      for (int i = 0; i < n; i++)
+        for (int a = 0; a < DIM; a++) mean[a] += v[DIM * i + a];
+      for (int a = 0; a < DIM; a++) {
+        mean[a] /= n;
+        m2 += mean[a] * mean[a];
+      }
+      for (int i = 0; i < n; i++)
+        for (int a = 0; a < DIM; a++) v[DIM * i + a] -= mean[a];
+      tally.injected -= 0.5 * n * m2;    // energy of the centre of mass is not the gas's
     }
-    for (int i = 0; i < n; i++)
-      for (int a = 0; a < DIM; a++) v[DIM * i + a] -= mean[a];
-    tally.injected -= 0.5 * n * m2;    // energy of the centre of mass is not the gas's
     tally.wmax = wmax;
     out.add(tally);
     this->rng = rng;
@@ -460,71 +469,16 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
 
 void FixDSMC::end_of_step()
 {
-  double **x_atom = atom->x;
-  double **v_atom = atom->v;
-  const int *mask = atom->mask;
-  const int nlocal = atom->nlocal;
-  const int dim = domain->dimension;
-  const double beta = (dim == 2) ? 2.0 : M_PI;    // int over the hemisphere of cos
-  const double sig = std::pow(sigma, dim - 1);
-
-  // the group's atoms, ordered by cell (counting sort on x for ncells > 0)
-  const int ncell = std::max(ncells, 1);
-  cell_start.assign(ncell + 1, 0);
-  index.clear();
-  for (int i = 0; i < nlocal; i++)
-    if (mask[i] & groupbit) index.push_back(i);
-  const int n = (int) index.size();
-  order.resize(n);
-  if (ncells > 0) {
-    const double xlo = domain->boxlo[0], inv = ncells / domain->prd[0];
-    cell_of.resize(n);
-    for (int k = 0; k < n; k++) {
-      const int c = (int) std::floor((x_atom[index[k]][0] - xlo) * inv);
-      cell_of[k] = std::min(ncells - 1, std::max(0, c));
-      ++cell_start[cell_of[k] + 1];
-    }
-    for (int c = 0; c < ncells; c++) cell_start[c + 1] += cell_start[c];
-    cell_fill.assign(cell_start.begin(), cell_start.end() - 1);
-    for (int k = 0; k < n; k++) order[cell_fill[cell_of[k]]++] = index[k];
-  } else {
-    cell_start[1] = n;
-    for (int k = 0; k < n; k++) order[k] = index[k];
-  }
-  vel.resize((size_t) dim * n);
-  if (thermostat == STOCHASTIC) tlast.assign(n, 0.0);
-
   Tally tally;
-  for (int c = 0; c < ncell; c++) {
-    const int off = cell_start[c], nc = cell_start[c + 1] - off;
-    if (nc < 2) continue;
-    // velocities relative to the cell's mean (collisions conserve it)
-    double vcm[3] = {0.0, 0.0, 0.0};
-    for (int k = off; k < off + nc; k++)
-      for (int a = 0; a < dim; a++) vcm[a] += v_atom[order[k]][a];
-    for (int a = 0; a < dim; a++) vcm[a] /= nc;
-    double *vc = vel.data() + (size_t) dim * off;
-    for (int k = 0; k < nc; k++)
-      for (int a = 0; a < dim; a++) vc[dim * k + a] = v_atom[order[off + k]][a] - vcm[a];
-
-    // collision rate of a pair per unit relative speed: beta_d sigma^(d-1) chi / V_cell
-    const double volume = (ncells > 0) ? cell_volume : n / density;
-    const double chi = enskog ? enskog_chi(nc / volume, dim) : 1.0;
-    const double pair_rate = beta * sig * chi / volume;
-    double *tl = (thermostat == STOCHASTIC) ? tlast.data() + off : nullptr;
-    if (dim == 2) {
-      if (thermostat == NONE) collide_cell<2, NONE>(vc, tl, nc, pair_rate, tally);
-      else if (thermostat == STOCHASTIC) collide_cell<2, STOCHASTIC>(vc, tl, nc, pair_rate, tally);
-      else collide_cell<2, GAUSSIAN>(vc, tl, nc, pair_rate, tally);
-    } else {
-      if (thermostat == NONE) collide_cell<3, NONE>(vc, tl, nc, pair_rate, tally);
-      else if (thermostat == STOCHASTIC) collide_cell<3, STOCHASTIC>(vc, tl, nc, pair_rate, tally);
-      else collide_cell<3, GAUSSIAN>(vc, tl, nc, pair_rate, tally);
-    }
-    for (int k = 0; k < nc; k++)
-      for (int a = 0; a < dim; a++) v_atom[order[off + k]][a] = vcm[a] + vc[dim * k + a];
+  if (domain->dimension == 2) {
+    if (thermostat == NONE) step_cells<2, NONE>(tally);
+    else if (thermostat == STOCHASTIC) step_cells<2, STOCHASTIC>(tally);
+    else step_cells<2, GAUSSIAN>(tally);
+  } else {
+    if (thermostat == NONE) step_cells<3, NONE>(tally);
+    else if (thermostat == STOCHASTIC) step_cells<3, STOCHASTIC>(tally);
+    else step_cells<3, GAUSSIAN>(tally);
   }
-
   total.injected += mass_atom * tally.injected;
   total.dissipated += mass_atom * tally.dissipated;
   total.ncoll += tally.ncoll;
@@ -533,6 +487,79 @@ void FixDSMC::end_of_step()
   wmax_last = tally.wmax;
 }
 
+/* ----------------------------------------------------------------------
+   one step: the group's atoms sorted by cell (counting sort on x), their
+   velocities copied cell by cell into vel, each cell's collisions, and the
+   velocities of the cells that changed copied back
+------------------------------------------------------------------------- */
+
+template <int DIM, int THERMO>
+void FixDSMC::step_cells(Tally &tally)
+{
+  // atom->x and atom->v are contiguous nmax x 3 blocks
+  const double *const x_atom = atom->x[0];
+  double *const v_atom = atom->v[0];
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const double beta = (DIM == 2) ? 2.0 : M_PI;    // int over the hemisphere of cos
+  const double sig = (DIM == 2) ? sigma : sigma * sigma;
+
+  const int ncell = std::max(ncells, 1);
+  cell_start.assign(ncell + 1, 0);
+  index.clear();
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit) index.push_back(i);
+  const int n = (int) index.size();
+  // order[p] = local index of the p-th atom in cell order, vel[DIM p + a] its velocity
+  order.resize(n);
+  vel.resize((size_t) DIM * n);
+  auto copy_in = [&](int p, int i) {
+    order[p] = i;
+    for (int a = 0; a < DIM; a++) vel[(size_t) DIM * p + a] = v_atom[3 * i + a];
+  };
+  if (ncells > 0) {
+    const double xlo = domain->boxlo[0], inv = ncells / domain->prd[0];
+    cell_of.resize(n);
+    for (int k = 0; k < n; k++) {
+      // the walls keep x in the box; truncation is floor for x >= xlo
+      const int c = (int) ((x_atom[3 * index[k]] - xlo) * inv);
+      cell_of[k] = std::min(ncells - 1, std::max(0, c));
+      ++cell_start[cell_of[k] + 1];
+    }
+    for (int c = 0; c < ncells; c++) cell_start[c + 1] += cell_start[c];
+    cell_fill.assign(cell_start.begin(), cell_start.end() - 1);
+    for (int k = 0; k < n; k++) copy_in(cell_fill[cell_of[k]]++, index[k]);
+  } else {
+    cell_start[1] = n;
+    for (int k = 0; k < n; k++) copy_in(k, index[k]);
+  }
+  if (THERMO == STOCHASTIC) tlast.assign(n, 0.0);
+
+  for (int c = 0; c < ncell; c++) {
+    const int off = cell_start[c], nc = cell_start[c + 1] - off;
+    if (nc < 2) continue;
+    // velocities relative to the cell's mean (collisions conserve it)
+    double *vc = vel.data() + (size_t) DIM * off;
+    double vcm[DIM] = {0.0};
+    for (int k = 0; k < nc; k++)
+      for (int a = 0; a < DIM; a++) vcm[a] += vc[DIM * k + a];
+    for (int a = 0; a < DIM; a++) vcm[a] /= nc;
+    for (int k = 0; k < nc; k++)
+      for (int a = 0; a < DIM; a++) vc[DIM * k + a] -= vcm[a];
+
+    // collision rate of a pair per unit relative speed: beta_d sigma^(d-1) chi / V_cell
+    const double volume = (ncells > 0) ? cell_volume : n / density;
+    const double chi = enskog ? enskog_chi(nc / volume, DIM) : 1.0;
+    const double pair_rate = beta * sig * chi / volume;
+    double *tl = (THERMO == STOCHASTIC) ? tlast.data() + off : nullptr;
+    const double ncoll0 = tally.ncoll;
+    collide_cell<DIM, THERMO>(vc, tl, nc, pair_rate, tally);
+    // a cell without collisions and thermostat keeps its velocities (no round-off)
+    if (THERMO == NONE && tally.ncoll == ncoll0) continue;
+    for (int k = 0; k < nc; k++)
+      for (int a = 0; a < DIM; a++) v_atom[3 * order[off + k] + a] = vcm[a] + vc[DIM * k + a];
+  }
+}
 /* ----------------------------------------------------------------------
    pair correlation at contact of hard disks (Henderson 1975) and spheres
    (Carnahan & Starling 1969) at number density n, diameter sigma

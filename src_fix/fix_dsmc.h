@@ -124,6 +124,7 @@ class FixDSMC : public Fix {
   std::vector<double> vel;      // their peculiar velocities, packed dim by dim
   std::vector<double> tlast;    // time of each atom's last thermostat update (stochastic)
   static constexpr int NCLASS = 16;    // speed classes (none, gaussian): bounds top * 2^(-k/2)
+  static constexpr int SMALL_CELL = 64;    // none: a cell of fewer atoms uses uniform pairs
   std::vector<int> cls, pos, members;    // class of each atom, its slot, class member lists
   std::vector<double> s2buf;             // speeds^2 while the classes are rebuilt
 
@@ -132,6 +133,7 @@ class FixDSMC : public Fix {
   double cell_volume;      // volume (area in 2D) of a cell, set in init()
   std::vector<int> order, cell_of, cell_start, cell_fill;    // atoms sorted by cell
 
+  template <int DIM, int THERMO> void step_cells(Tally &tally);
   template <int DIM, int THERMO>
   void collide_cell(double *v, double *tl, int n, double pair_rate, Tally &tally);
   double enskog_chi(double n, int dim) const;

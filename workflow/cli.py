@@ -37,6 +37,9 @@ RUN_OPTIONS = {
     "sample_every": (float, "collisions per particle between samples (default 0.5)"),
     "np": (int, "MPI ranks for LAMMPS (MD only)"),
     "restart_every": (float, "collisions per particle between restart files"),
+    "overlap": (float, "MD: overlap of a head-on collision at 4 sqrt(T), sigma units "
+                       "(sets k_n; default 0.015, at most 0.05)"),
+    "steps_per_contact": (float, "MD: contact time over time step (default 35, at least 20)"),
     # vibrated gas (md-vibrated, dsmc-vibrated)
     "H": (float, "vibrated gas: distance between the walls"),
     "wall": (str, "vibrated gas: thermal | sawtooth | sine"),
