@@ -159,3 +159,35 @@ def scan_figures(root: Path, out_dir: Path, kind: str) -> list[Path]:
     _write_json_atomic(Path(out_dir) / f"scan_{kind}.json",
                        {"rows": rows, "power_law": fit, "caption": caption})
     return [png, pdf, Path(out_dir) / f"scan_{kind}.json"]
+
+
+def effectivedensity_scan(root: Path, out_dir: Path) -> list[Path]:
+    """Fig. effectivedensity as in the paper: n_f(x)/n(x) against x/H for every run of a
+    square-box scan under ``root`` (one curve per N, with its N_f/(N d) in the legend)."""
+    runs = []
+    for f in sorted(Path(root).glob("*/summary.json")):
+        s = json.loads(f.read_text())
+        if "strips" in s and "fit" in s:
+            runs.append(s)
+    if not runs:
+        return []
+    runs.sort(key=lambda s: s["params"]["N"])
+    fig, ax = _new_axes(r"Effective density $n_f(x)/n(x)$, square boxes")
+    for i, s in enumerate(runs):
+        st, mt = s["strips"], s["measured_over_theory"]
+        x = np.asarray(st["x"]) / s["params"]["H"]
+        ax.errorbar(x, st["n_f_over_n"], yerr=st["n_f_over_n_err"], fmt="o-", ms=2.5, lw=0.7,
+                    capsize=1, color=f"C{i}",
+                    label=rf"$N={s['params']['N']}$: $N_f/(Nd)={mt['N_f_over_Nd']:.2f}\pm"
+                          rf"{mt['N_f_over_Nd_err']:.2f}$ (theory {s['theory']['N_f_over_Nd']:.2f})")
+    ax.axhline(1.0, color="k", lw=0.8, ls="--", label="uncorrelated, eq. (localcumulant)")
+    ax.set_xlabel(r"$x/H$")
+    ax.set_ylabel(r"$n_f(x)/n(x)$")
+    ax.legend(fontsize=7, frameon=False)
+    png, pdf = _save(fig, Path(out_dir), "effectivedensity")
+    caption = ("Effective density n_f(x)/n(x) of strips across square boxes at rho sigma^2 = 0.04, "
+               "alpha = 0.99, for several N; legend: the measured N_f/(N d) of each box with the "
+               "uncorrelated-profile theory (NOTES closed form). The paper quotes 0.99, 0.77, 0.63, "
+               "0.47 for its (unstated) sizes.")
+    _write_json_atomic(Path(out_dir) / "effectivedensity.json", {"caption": caption})
+    return [png, pdf]

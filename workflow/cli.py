@@ -10,6 +10,7 @@
     granfluct theory sigma2|a2|temperature --thermostat gaussian --alpha 0.5 --d 2
     granfluct figures --runs ROOT --out DIR
     granfluct demo --out DIR
+    granfluct reproduce [--preset quick|paper|FILE.toml] [--out DIR] [--jobs J]
 
 Every parameter is validated (workflow.schema) before anything runs.
 """
@@ -174,6 +175,13 @@ def cmd_figures(args) -> int:
     return 0
 
 
+def cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    reproduce(args.preset, Path(args.out) if args.out else None, jobs=args.jobs)
+    return 0
+
+
 def cmd_demo(args) -> int:
     from .demo import demo
 
@@ -229,6 +237,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/demo")
     p.add_argument("--jobs", type=int)
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("reproduce", help="every run of the paper's figures and numbers (cached, "
+                                         "resumable), the figures and an HTML report")
+    p.add_argument("--preset", default="quick",
+                   help="quick | paper (files in presets/) or the path of a preset TOML file")
+    p.add_argument("--out", help="output directory (default results/<preset name>)")
+    p.add_argument("--jobs", type=int, help="simultaneous runs (default: number of cores)")
+    p.set_defaults(func=cmd_reproduce)
     return parser
 
 

@@ -29,12 +29,19 @@ def _scaled(cpp_half: float, alpha: float) -> tuple[float, float]:
     return cpp_half * relax, max(0.5, 0.1 / (1 - alpha**2))
 
 
-def section3_runs(preset: str = "demo", seed: int = 1) -> list[HomogeneousRun]:
+def section3_runs(preset="demo", seed: int = 1) -> list[HomogeneousRun]:
     """DSMC runs of paper sec. III: sigma_E^2(alpha) for both thermostats and several N,
-    plus alpha = 0.5 at several noise strengths (Figs. allrescaled, allrescalebis)."""
-    if preset not in PRESETS:
-        raise ParameterError(f"preset={preset!r} is invalid: valid are {sorted(PRESETS)}")
-    p = PRESETS[preset]
+    plus alpha = 0.5 at several noise strengths (Figs. allrescaled, allrescalebis).
+
+    preset : a name of :data:`PRESETS`, or a mapping with the same keys ("cpp", "sizes",
+        "alphas", "xi2_factors", "elastic": {"cpp", "sizes", "alphas"} or {}).
+    """
+    if isinstance(preset, str):
+        if preset not in PRESETS:
+            raise ParameterError(f"preset={preset!r} is invalid: valid are {sorted(PRESETS)}")
+        p = PRESETS[preset]
+    else:
+        p = preset
     runs = []
     for thermostat in ("stochastic", "gaussian"):
         for N in p["sizes"]:
@@ -74,13 +81,14 @@ SCANS = ("square", "L", "H")
 
 def section2_size_scan(kind: str = "square", sizes=(100, 300, 1000, 3000), density: float = 0.04,
                        alpha: float = 0.99, base_side: float = 50.0, seed: int = 1,
-                       method: str = "dsmc-vibrated", relax_factor: float = 150.0):
+                       method: str = "dsmc-vibrated", relax_factor: float = 150.0,
+                       cpp_floor: float = 4000.0):
     """Runs of the vibrated gas (thermal wall, T0 = 1) at fixed density for N_f(N), T_E(N).
 
     kind : "square" (H = L = sqrt(N/density)), "L" (H = base_side fixed, L grows) or
         "H" (L = base_side fixed, H grows).
     The production length is relax_factor times the heat-diffusion time across H,
-    (H/lambda)^2 collisions per particle (with a floor of 4000), so that every size gets
+    (H/lambda)^2 collisions per particle (at least cpp_floor), so that every size gets
     a comparable number of independent samples; dumps ~1000 frames per run.
     """
     if kind not in SCANS:
@@ -91,7 +99,7 @@ def section2_size_scan(kind: str = "square", sizes=(100, 300, 1000, 3000), densi
     lam = 1.0 / (2.0 * 2.0**0.5 * density)
     for N in sizes:
         H = {"square": (N / density) ** 0.5, "L": base_side, "H": N / (density * base_side)}[kind]
-        cpp = max(4000.0, relax_factor * (H / lam) ** 2)
+        cpp = max(cpp_floor, relax_factor * (H / lam) ** 2)
         runs.append(VibratedRun(method=method, N=int(N), H=float(H), density=density, alpha=alpha,
                                 wall="thermal", T0=1.0, seed=seed, collisions_per_particle=cpp,
                                 sample_every=max(0.5, cpp / 40000), dump_every=cpp / 1000))

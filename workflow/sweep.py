@@ -71,12 +71,16 @@ def _mpi_comm():
 
 
 def run_sweep(runs: list, root: Path, jobs: int | None = None,
-              progress=sys.stderr) -> list[dict]:
+              progress=sys.stderr, dirs: list | None = None) -> list[dict]:
     """Run every parameter set (reusing finished ones); return their summaries in order.
 
-    A failed run does not stop the others; the failures are raised together at the end.
+    Run i goes to ``dirs[i]`` if given, else to :func:`run_dir` (root, run).  A failed run
+    does not stop the others; the failures are raised together at the end.
     """
     root = Path(root)
+    dirs = [Path(d) for d in dirs] if dirs is not None else [run_dir(root, r) for r in runs]
+    if len(dirs) != len(runs):
+        raise ValueError(f"dirs has {len(dirs)} entries for {len(runs)} runs")
     comm = _mpi_comm()
     rank, size = (comm.Get_rank(), comm.Get_size()) if comm else (0, 1)
     mine = [i for i in range(len(runs)) if i % size == rank]
@@ -85,7 +89,7 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     t0 = time.perf_counter()
 
     def one(i):
-        return i, run_system(runs[i], run_dir(root, runs[i]))
+        return i, run_system(runs[i], dirs[i])
 
     done = 0
     with ThreadPoolExecutor(max_workers=jobs) as pool:
@@ -118,5 +122,5 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     summaries = [results[i] for i in range(len(runs))]
     if rank == 0:
         atomic_write_json(root / "sweep.json", {"runs": [
-            {"dir": str(run_dir(root, r).name), "params": r.as_dict()} for r in runs]})
+            {"dir": os.path.relpath(d, root), "params": r.as_dict()} for r, d in zip(runs, dirs)]})
     return summaries

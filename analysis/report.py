@@ -1,0 +1,350 @@
+"""The report of ``granfluct reproduce``: figures with captions, and measured against paper
+and theory, as one offline HTML page (``report/index.html``, PNGs beside it) and JSON.
+
+The comparison table has one row per quantity: the paper's value (where it prints one or
+draws a curve from a formula), the theory of this project (the corrected formula,
+``analysis.theory``), the measurement with its error bar (blocked jackknife over blocks of
+10 tau_int, see ``analysis.estimators``), and the agreement z = (measured - reference)/error
+for both references.  The corrections of the paper that the project makes (NOTES.md) are
+listed with what each one changes, computed from the same functions.
+"""
+from __future__ import annotations
+
+import html
+import json
+import math
+import shutil
+from datetime import datetime, timezone
+from pathlib import Path
+
+from . import theory
+from .io import atomic_write_json, atomic_write_text
+
+# the paper's captions (abridged) of the figures it shows, by our figure names
+PAPER_FIGURES = [
+    ("profiles:dsmc-vibrated:thermal", "Fig. profiles",
+     "Temperature profile on the l scale, N = 1000, H = 200 sigma, n sigma^2 = 0.05, alpha = 0.99, "
+     "scaled by the wall temperature T0; inset T_x, T_y against x (isotropic except near the wall)."),
+    ("profiles:md-vibrated:thermal", "Fig. profiles (MD)", "The same system by LAMMPS MD."),
+    ("profiles:dsmc-vibrated:sawtooth", "Fig. profiles, sawtooth wall", "The same system, sawtooth wall."),
+    ("profiles:dsmc-vibrated:sine", "Fig. profiles, sine wall", "The same system, sine wall."),
+    ("figenpdf:dsmc-vibrated:thermal", "Fig. figenpdf",
+     "pdf of E_y = sum v_y^2 of the Fig. profiles system: inverse Fourier transform of eq. "
+     "(charfunen), chi^2 law of the same mean and variance, chi^2 law with T_g and N; inset "
+     "kurtosis excess of v_x, v_y."),
+    ("figenpdf:md-vibrated:thermal", "Fig. figenpdf (MD)", "The same by LAMMPS MD."),
+    ("effectivedensity", "Fig. effectivedensity",
+     "n_f(x)/n(x) in square boxes at rho sigma^2 = 0.04, alpha = 0.99, several sizes; the paper "
+     "quotes N_f/(N d) = 0.99, 0.77, 0.63, 0.47."),
+    ("localenergypdf", "Fig. localenergypdf",
+     "pdf of the energy of a strip of width 1.66 sigma at x = H/2, N = 100, square box, "
+     "rho sigma^2 = 0.04, alpha = 0.95, against eq. (pdfstripe2)."),
+    ("scan_square", "N_f, T_E against N (square boxes)",
+     "Sec. II.C: N_f ~ sqrt(N) for square boxes (Aumaitre et al.: N^0.4)."),
+    ("scan_L", "N_f, T_E against N (L grows)", "Sec. II.C: extensive N_f when only L grows."),
+    ("scan_H", "N_f, T_E against N (H grows)", "Sec. II.C: N_f constant when only H grows."),
+    ("figenpdfdriv", "Fig. figenpdfdriv",
+     "pdf of the energy, N = 1000, alpha = 0.5, white noise, against the rescaled chi^2 law with "
+     "N_f = 2N/sigma_E^2 ~ 1759."),
+    ("ealphadriven", "Fig. ealphadriven",
+     "sigma_E^2 against alpha, white noise, N = 100 and 1000, against eq. (sigmauncorr)."),
+    ("allrescaled", "Fig. allrescaled",
+     "Rescaled energy pdfs, N = 100, alpha = 0.5, several xi0^2, DSMC and MD, against the Gaussian."),
+    ("allrescalebis", "Fig. allrescalebis", "The same at N = 1000."),
+    ("ealphacooling", "Fig. ealphacooling",
+     "sigma_E^2 against alpha, Gaussian thermostat, N = 100 and 1000, against Brey et al. eq. "
+     "(sigmaegauss)."),
+    ("figenpdfcool", "Fig. figenpdfcool", "Rescaled energy pdfs, Gaussian thermostat, against the Gaussian."),
+]
+
+
+def _z(measured, reference, err):
+    if reference is None or err is None or not err > 0 or measured is None:
+        return None
+    return (measured - reference) / err
+
+
+def _row(section, quantity, measured, err, theory_value=None, paper=None, paper_value=None,
+         note=""):
+    """One table row; paper is the text shown, paper_value the number z is taken against."""
+    return {"section": section, "quantity": quantity, "paper": paper,
+            "paper_value": paper_value, "theory": theory_value, "measured": measured, "err": err,
+            "z_theory": _z(measured, theory_value, err), "z_paper": _z(measured, paper_value, err),
+            "note": note}
+
+
+def _homogeneous_rows(items) -> list[dict]:
+    rows = []
+    dsmc = [(r, s) for r, _, s in items if r.method == "dsmc" and r.d == 2]
+    default = [(r, s) for r, s in dsmc if r.xi2 is None and r.gamma is None]
+    for r, s in sorted(default, key=lambda t: (t[0].thermostat, t[0].N, t[0].alpha)):
+        th = s["theory"]
+        if r.thermostat == "gaussian":
+            rows.append(_row("III", f"sigma_E^2, Gaussian thermostat, N={r.N}, alpha={r.alpha:g}",
+                             s["sigma_E2"], s["sigma_E2_err"], th["sigma_E2_brey_finiteN"],
+                             f"{th['sigma_E2_brey_printed_finiteN']:.4f} (eq. sigmaegauss, a2 as "
+                             "printed)", th["sigma_E2_brey_printed_finiteN"],
+                             "theory: eq. sigmaegauss with the corrected a2, x N/(N-1)"))
+        else:
+            rows.append(_row("III", f"sigma_E^2, white noise, N={r.N}, alpha={r.alpha:g}",
+                             s["sigma_E2"], s["sigma_E2_err"], th["sigma_E2_uncorrelated_finiteN"],
+                             "figure only", None, "theory: eq. sigmauncorr x N/(N-1) (the paper "
+                             "shows the simulations depart from it)"))
+    for r, s in default:
+        if r.thermostat == "stochastic" and r.alpha == 0.5 and r.N == 1000:
+            nf_th = 2 * r.N / s["theory"]["sigma_E2_uncorrelated_finiteN"]
+            rows.append(_row("III", "N_f = 2N/sigma_E^2, white noise, N=1000, alpha=0.5",
+                             s["N_f"], s["N_f_err"], nf_th, "1759 (text, Fig. figenpdfdriv)", 1759.0,
+                             "theory: uncorrelated, eq. sigmauncorr"))
+            rows.append(_row("III", "a2 (kurtosis), white noise, N=1000, alpha=0.5", s["a2"],
+                             s["a2_err"], s["theory"]["a2"], None, None, "van Noije-Ernst a2"))
+    stoch = [(r, s) for r, s in default if r.thermostat == "stochastic" and r.alpha >= 0.99]
+    for r, s in sorted(stoch, key=lambda t: (t[0].N, t[0].alpha)):
+        rows.append(_row("III", f"sigma_E^2 as alpha -> 1, white noise, N={r.N}, alpha={r.alpha:g}",
+                         s["sigma_E2"], s["sigma_E2_err"],
+                         theory.sigma2_stochastic_elastic_limit(2, r.N),
+                         f"~ d/sqrt(2) = {2 / math.sqrt(2):.3f} (text)", 2 / math.sqrt(2),
+                         "theory: elastic limit 4/(3d) with its finite-N form (NOTES correction 5)"))
+    md = [(r, s) for r, _, s in items if r.method == "md-homogeneous"]
+    for r, s in md:
+        ref = [t for t in default if t[0].N == r.N and t[0].alpha == r.alpha
+               and t[0].thermostat == r.thermostat]
+        if ref:
+            sd = ref[0][1]
+            err = math.hypot(s["sigma_E2_err"], sd["sigma_E2_err"])
+            rows.append(_row("III", f"sigma_E^2 MD - DSMC, {r.thermostat}, N={r.N}, alpha={r.alpha:g}",
+                             s["sigma_E2"] - sd["sigma_E2"], err, 0.0, None, None,
+                             f"MD {s['sigma_E2']:.4f} +- {s['sigma_E2_err']:.4f}, DSMC "
+                             f"{sd['sigma_E2']:.4f} +- {sd['sigma_E2_err']:.4f}; MD restitution "
+                             f"realised {s['derived'].get('restitution_realised', float('nan')):.5f}"))
+    return rows
+
+
+def _vibrated_rows(group, items) -> list[dict]:
+    rows = []
+    for r, _, s in items:
+        mt, th, fit = s["measured_over_theory"], s["theory"], s["fit"]
+        tag = f"{r.method}, {r.wall} wall, N={r.N}, H={r.H:g}, rho={r.density:g}, alpha={r.alpha:g}"
+        if group in ("profiles", "localenergy"):
+            rows.append(_row("II", f"T(l): fitted T0 and rms deviation, {tag}", fit["T0"],
+                             fit["T0_err"], None, None, None,
+                             f"rms relative deviation {100 * fit['rms_relative_deviation']:.1f} % on "
+                             f"l >= {fit['ell_min']:g}, chi2/dof {fit['chi2_dof']:.1f}; free-a fit: "
+                             f"a = {s.get('fit_T0_and_a', {}).get('a', float('nan')):.3e} against "
+                             f"a(alpha) = {th['a']:.3e}"))
+        rows.append(_row("II", f"N_f/(N d), {tag}", mt["N_f_over_Nd"], mt["N_f_over_Nd_err"],
+                         th["N_f_over_Nd"], None, None, f"X = sqrt(a) l_m = {th['X']:.3f}"))
+        rows.append(_row("II", f"T_E/T0, {tag}", mt["T_E_over_T0"], mt["T_E_over_T0_err"],
+                         th["T_E_over_T0"], None, None, "T0 fitted"))
+        if group == "localenergy" and "strips" in s:
+            q = s["strips"]["pdf_mid"]
+            n = q["mean_N"]
+            err = math.sqrt(q["empty_fraction"] * (1 - q["empty_fraction"])
+                            / max(1, s["profile"]["n_frames"]))
+            rows.append(_row("II", f"empty-strip probability at x = H/2, {tag}",
+                             q["empty_fraction"], err, q["empty_theory"],
+                             f"{2 * q['empty_theory']:.4f} (eq. pdfstripe2, weight 2)",
+                             2 * q["empty_theory"], f"<N> = {n:.3f}; binomial error over frames "
+                             "(frames correlated: a lower bound); NOTES correction 3"))
+    return rows
+
+
+def _scan_rows(kind, view_root: Path) -> list[dict]:
+    from .vibrated import fit_power_law, scan_table
+
+    rows = scan_table(view_root)
+    out = []
+    paper_sq = "0.99, 0.77, 0.63, 0.47 (Fig. effectivedensity, sizes not stated)"
+    for r in rows:
+        out.append(_row("II", f"N_f/(N d), {kind} scan, N={r['N']} (H={r['H']:.4g}, L={r['L']:.4g})",
+                         r["Nf_Nd"], r["Nf_Nd_err"], r["theory_Nf_Nd"],
+                         paper_sq if kind == "square" else None, None,
+                         f"T_E/T0 = {r['TE_T0']:.3f} +- {r['TE_T0_err']:.3f} (theory "
+                         f"{r['theory_TE_T0']:.3f})"))
+    if len(rows) >= 2:
+        import numpy as np
+
+        N = np.array([r["N"] for r in rows], float)
+        fit = fit_power_law(N, [r["N_f"] for r in rows], [r["N_f_err"] for r in rows])
+        th = fit_power_law(N, [r["theory_Nf_Nd"] * 2 * r["N"] for r in rows],
+                           [1e-6 * r["theory_Nf_Nd"] * 2 * r["N"] for r in rows])
+        # the paper's exponents are large-size limits: no z against them at finite N
+        paper = {"square": ("1/2 for large N (sqrt N); Aumaitre et al. 0.4", None),
+                 "L": ("1 (extensive)", None), "H": ("0 for large H (N_f constant)", None)}[kind]
+        out.append(_row("II", f"exponent beta of N_f ~ N^beta, {kind} scan, N = "
+                        f"{int(N.min())}..{int(N.max())}", fit["beta"], fit["beta_err"],
+                        th["beta"], paper[0], paper[1],
+                        f"theory: the same fit to the uncorrelated-profile N_f at these N; "
+                        f"chi2/dof {fit['chi2_dof']:.2f}"))
+    return out
+
+
+def corrections() -> list[dict]:
+    """The paper's typos that the project corrects (NOTES.md), each with what it changes."""
+    b_c, b_p = theory.sigma2_brey(0.5, 2), theory.sigma2_brey(0.5, 2, variant="printed")
+    s3 = theory.sigma2_brey(0.5, 3)
+    s3p = theory.sigma2_brey(0.5, 3, normalisation="printed")
+    return [
+        {"where": "eq. (energymom)", "printed": "<E^p>_c = (N d/(2 l_m)) int T^p dl",
+         "corrected": "<E^p>_c = (p-1)! (N d/(2 l_m)) int T^p dl",
+         "changes": "only p >= 3: the third cumulant is twice the printed one "
+                    "(analysis.theory.cumulant_energy)."},
+        {"where": "eq. (boltz)", "printed": "Fokker-Planck term with a single derivative",
+         "corrected": "(xi0^2/2) nabla_v^2 f",
+         "changes": "none numerically: the thermostat fix realises it (heating rate d xi0^2/2 per "
+                    "particle, a fast test)."},
+        {"where": "eq. (pdfstripe2)", "printed": "point mass at eps = 0 with weight 2 e^{-n dx}",
+         "corrected": "weight e^{-n dx}, the probability of an empty strip",
+         "changes": "the pdf integrates to 1; the measured empty-strip fraction is in the table."},
+        {"where": "eq. (a2gauss)", "printed": "numerator 16(1-alpha^2)(1-2alpha^2)",
+         "corrected": "16(1-alpha)(1-2alpha^2)",
+         "changes": f"Brey's sigma_E^2 at d = 2, alpha = 0.5: {b_c:.4f} instead of {b_p:.4f}; the "
+                    "DSMC rows of the table say which one holds."},
+        {"where": "text, sec. III.B", "printed": "white noise: sigma_E^2 -> ~ d/sqrt(2) as alpha -> 1",
+         "corrected": "sigma_E^2 -> 4/(3d) (2/3 in 2D), with the finite-N generalised-gamma form",
+         "changes": "1.414 against 0.667 in 2D; measured rows in the table."},
+        {"where": "eq. (boltzpos), local Maxwellian", "printed": "mixes v and v_1; one Cartesian "
+         "component written", "corrected": "consistent notation", "changes": "none numerically."},
+        {"where": "eq. (sigmaegauss) in d = 3 (found here)", "printed": "the expression is "
+         "Var(E)/(N T^2)", "corrected": "sigma_E^2 of eq. (sigmae) is (2/d)^2 times it",
+         "changes": f"d = 3, alpha = 0.5: sigma_E^2 = {s3:.4f}, not {s3p:.4f}; identical in 2D."},
+    ]
+
+
+def _fmt(x, digits=4):
+    if x is None:
+        return ""
+    if isinstance(x, str):
+        return html.escape(x)
+    if x != 0 and (abs(x) >= 1e4 or abs(x) < 1e-3):
+        return f"{x:.{digits - 1}e}"
+    return f"{x:.{digits}g}" if abs(x) >= 100 else f"{x:.{digits}f}"
+
+
+def _provenance(by_group) -> tuple[dict, list[dict]]:
+    runs = []
+    for g, items in by_group.items():
+        for r, d, s in items:
+            pv = s.get("provenance", {})
+            runs.append({"group": g, "run": r.label(), "dir": d.name, "seed": r.seed,
+                         "mpi_ranks": pv.get("mpi_ranks"), "wall_seconds": s.get("wall_seconds"),
+                         "git_commit": pv.get("git_commit"), "lammps_version": pv.get("lammps_version"),
+                         "plugin_sha256": pv.get("plugin_sha256"),
+                         "granfluct_version": pv.get("granfluct_version")})
+    keys = ("git_commit", "lammps_version", "plugin_sha256", "granfluct_version")
+    common = {k: sorted({str(r[k]) for r in runs}) for k in keys}
+    return common, runs
+
+
+def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds: float) -> Path:
+    """Write ``out/index.html`` (figures copied into ``out/``) and ``out/report.json``.
+
+    by_group : {group: [(run, run_dir, summary)]}; figures : {name: (png path, caption)}.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    if "section3" in by_group:
+        rows += _homogeneous_rows(by_group["section3"])
+    for g in ("profiles", "localenergy"):
+        if g in by_group:
+            rows += _vibrated_rows(g, by_group[g])
+    view = out.parent / "view"
+    for kind in ("square", "L", "H"):
+        if f"scan_{kind}" in by_group:
+            rows += _scan_rows(kind, view / f"scan_{kind}")
+    common, runs = _provenance(by_group)
+    fixes = corrections()
+
+    shown = []
+    for name, title, paper_caption in PAPER_FIGURES:
+        if name not in figures:
+            continue
+        png, caption = figures[name]
+        target = f"{name.replace(':', '_')}.png"
+        shutil.copyfile(png, out / target)
+        shown.append({"name": name, "title": title, "paper_caption": paper_caption,
+                      "caption": caption, "png": target})
+
+    def zcell(z):
+        if z is None:
+            return "<td></td>"
+        cls = "ok" if abs(z) <= 2 else ("warn" if abs(z) <= 3 else "bad")
+        return f'<td class="{cls}">{z:+.1f}</td>'
+
+    table = "\n".join(
+        f"<tr><td>{r['section']}</td><td>{html.escape(r['quantity'])}</td>"
+        f"<td>{_fmt(r['paper']) if isinstance(r['paper'], str) else _fmt(r['paper_value'])}</td>"
+        f"<td>{_fmt(r['theory'])}</td><td>{_fmt(r['measured'])} &plusmn; {_fmt(r['err'], 2)}</td>"
+        f"{zcell(r['z_theory'])}{zcell(r['z_paper'])}<td>{html.escape(r['note'])}</td></tr>"
+        for r in rows)
+    figs = "\n".join(
+        f'<figure><h3>{html.escape(f["title"])}</h3><img src="{f["png"]}" alt="{f["name"]}">'
+        f'<figcaption><b>Paper:</b> {html.escape(f["paper_caption"])}<br><b>Here:</b> '
+        f'{html.escape(f["caption"])}</figcaption></figure>' for f in shown)
+    fixrows = "\n".join(
+        f"<tr><td>{html.escape(c['where'])}</td><td>{html.escape(c['printed'])}</td>"
+        f"<td>{html.escape(c['corrected'])}</td><td>{html.escape(c['changes'])}</td></tr>"
+        for c in fixes)
+    provrows = "\n".join(
+        f"<tr><td>{html.escape(r['group'])}</td><td>{html.escape(r['run'])}</td><td>{r['seed']}</td>"
+        f"<td>{r['mpi_ranks']}</td><td>{_fmt(r['wall_seconds'], 3)}</td>"
+        f"<td>{html.escape(str(r['git_commit'])[:12])}</td><td>{html.escape(r['dir'])}</td></tr>"
+        for r in runs)
+    missing = [t for n, t, _ in PAPER_FIGURES if n not in figures]
+    now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>granfluct report: preset {html.escape(preset.name)}</title>
+<style>
+body {{ font-family: sans-serif; max-width: 1200px; margin: 1em auto; padding: 0 1em; }}
+table {{ border-collapse: collapse; font-size: 0.85em; margin: 1em 0; }}
+td, th {{ border: 1px solid #bbb; padding: 2px 6px; vertical-align: top; }}
+th {{ background: #eee; }} td.ok {{ background: #d9f2d9; }} td.warn {{ background: #fff2cc; }}
+td.bad {{ background: #f8d0d0; }} figure {{ display: inline-block; width: 46%; margin: 1%;
+vertical-align: top; }} img {{ width: 100%; }} figcaption {{ font-size: 0.8em; }}
+.note {{ background: #fff8e0; padding: 0.5em; border-left: 4px solid #e0a000; }}
+</style></head><body>
+<h1>Energy fluctuations in vibrated and driven granular gases: reproduction report</h1>
+<p>Visco, Puglisi, Barrat, van Wijland, Trizac, Eur. Phys. J. B 51, 377 (2006), regenerated by
+<b>granfluct</b> with preset <b>{html.escape(preset.name)}</b> ({html.escape(preset.source)}), {now};
+{sum(len(v) for v in by_group.values())} runs, {wall_seconds:.0f} s of wall time for this call
+(cached runs cost nothing).</p>
+<p class="note">{html.escape(preset.note) or "&nbsp;"}</p>
+<p>Provenance: git commit {html.escape(", ".join(common["git_commit"]))}; LAMMPS
+{html.escape(", ".join(common["lammps_version"]))}; plugin sha256
+{html.escape(", ".join(common["plugin_sha256"]))}; granfluct {html.escape(", ".join(common["granfluct_version"]))}.
+Each run directory holds its exact LAMMPS input, log, series, <code>run.json</code> and
+<code>summary.json</code> with the full provenance.</p>
+
+<h2>Measured against paper and theory</h2>
+<p>Errors: blocked jackknife over blocks of 10 integrated autocorrelation times. z columns:
+(measured &minus; reference)/error; green |z| &le; 2, yellow &le; 3, red &gt; 3.
+"Theory" is this project's formula with the corrections below.</p>
+<table><tr><th>sec.</th><th>quantity</th><th>paper</th><th>theory</th><th>measured</th>
+<th>z (theory)</th><th>z (paper)</th><th>note</th></tr>
+{table}
+</table>
+
+<h2>Corrections to the printed paper (../shared/theory/NOTES.md)</h2>
+<table><tr><th>where</th><th>printed</th><th>corrected</th><th>what it changes</th></tr>
+{fixrows}
+</table>
+
+<h2>Figures</h2>
+{figs}
+{"<p>Not in this preset: " + html.escape(", ".join(missing)) + ".</p>" if missing else ""}
+
+<h2>Runs</h2>
+<table><tr><th>group</th><th>run</th><th>seed</th><th>MPI ranks</th><th>wall [s]</th>
+<th>git commit</th><th>directory</th></tr>
+{provrows}
+</table>
+</body></html>
+"""
+    atomic_write_json(out / "report.json", {"preset": preset.name, "note": preset.note,
+                                            "rows": rows, "corrections": fixes,
+                                            "figures": shown, "provenance": common, "runs": runs,
+                                            "wall_seconds": wall_seconds})
+    atomic_write_text(out / "index.html", page)
+    return out / "index.html"

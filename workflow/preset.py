@@ -1,0 +1,257 @@
+"""Presets of ``granfluct reproduce``: which runs regenerate the paper, at what statistics.
+
+A preset is a TOML file (``presets/quick.toml``, ``presets/paper.toml``; copy one and edit
+it).  :func:`load_preset` validates it once, against :class:`Preset`, before anything runs:
+an unknown table or key, or a value outside its range, is a :class:`ParameterError` that
+names the file, the key, the value and the valid range.  :meth:`Preset.groups` turns it
+into the run parameter sets (``HomogeneousRun`` / ``VibratedRun``, validated in turn),
+grouped by the figure or number they feed.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+from .schema import HomogeneousRun, ParameterError, VibratedRun, WALLS, _float, _int, load_toml
+
+
+@dataclass(frozen=True)
+class Homogeneous:
+    """[homogeneous]: DSMC of paper sec. III (Figs. ealphadriven ... figenpdfcool).
+
+    cpp : production collisions per particle at alpha = 0.5 (scaled by 1/(1-alpha^2)),
+        > 0.  sizes : N values (>= 10).  alphas : restitutions in (0, 1).
+    xi2_factors : white-noise strengths at alpha = 0.5 as multiples of the T = 1 value.
+    elastic_cpp, elastic_sizes, elastic_alphas : white-noise runs towards alpha -> 1
+        (NOTES correction 5); empty sizes for none.
+    """
+    cpp: float = 8000.0
+    sizes: tuple = (100, 1000)
+    alphas: tuple = (0.3, 0.5, 0.7, 0.9, 0.99)
+    xi2_factors: tuple = (0.25, 1.0, 4.0)
+    elastic_cpp: float = 2000.0
+    elastic_sizes: tuple = (100,)
+    elastic_alphas: tuple = (0.995, 0.999)
+
+
+@dataclass(frozen=True)
+class MDHomogeneous:
+    """[md_homogeneous]: LAMMPS MD beside the DSMC (stochastic thermostat).
+
+    cpp : production collisions per particle (0: no MD run).  N >= 10, alpha in (0, 1),
+    np : MPI ranks of the LAMMPS run (>= 1).
+    """
+    cpp: float = 500.0
+    N: int = 100
+    alpha: float = 0.5
+    np: int = 1
+
+
+@dataclass(frozen=True)
+class Vibrated:
+    """[vibrated]: the Fig. profiles system (paper sec. II) with every wall mode.
+
+    N, H, density, alpha : the system (1000, 200, 0.05, 0.99 in the paper).
+    walls : wall modes run by DSMC (thermal T0 = 1; sawtooth V = 1; sine A = 0.5,
+        omega = 2).  dsmc_cpp : DSMC production, collisions per particle (> 0).
+    md_cpp : MD production of the thermal-wall system (0: no MD run); md_overlap :
+        the MD contact's overlap at 4 sqrt(T0) (0 < md_overlap <= 0.05); md_np : ranks.
+    """
+    N: int = 1000
+    H: float = 200.0
+    density: float = 0.05
+    alpha: float = 0.99
+    walls: tuple = WALLS
+    dsmc_cpp: float = 10000.0
+    md_cpp: float = 0.0
+    md_overlap: float = 0.04
+    md_np: int = 1
+
+
+@dataclass(frozen=True)
+class Scans:
+    """[scans]: N_f(N) and T_E(N) at rho = 0.04, alpha = 0.99, thermal wall, by DSMC.
+
+    square, L, H : the N of each scan (empty: skip it); base_side : the fixed side of the
+    L and H scans; relax_factor : production in heat-diffusion times (H/lambda)^2
+    (>= 20: the blocked jackknife needs about 200 tau_int, tau_int ~ 0.1 (H/lambda)^2);
+    cpp_floor : least production, collisions per particle.
+    """
+    square: tuple = (100, 300, 1000, 3000)
+    L: tuple = (100, 300, 1000, 3000)
+    H: tuple = (100, 300, 1000)
+    base_side: float = 50.0
+    relax_factor: float = 30.0
+    cpp_floor: float = 4000.0
+
+
+@dataclass(frozen=True)
+class LocalEnergy:
+    """[localenergy]: Fig. localenergypdf (N = 100 square box, rho = 0.04, alpha = 0.95).
+
+    cpp : DSMC production, collisions per particle (0: skip).
+    """
+    N: int = 100
+    density: float = 0.04
+    alpha: float = 0.95
+    cpp: float = 40000.0
+
+
+SECTIONS = {"homogeneous": Homogeneous, "md_homogeneous": MDHomogeneous, "vibrated": Vibrated,
+            "scans": Scans, "localenergy": LocalEnergy}
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A whole preset: its name, a note printed in the report, the seed, and the sections."""
+    name: str
+    note: str
+    seed: int
+    homogeneous: Homogeneous
+    md_homogeneous: MDHomogeneous
+    vibrated: Vibrated
+    scans: Scans
+    localenergy: LocalEnergy
+    source: str = ""
+
+    # ------------------------------------------------------------------ runs
+    def groups(self) -> dict[str, list]:
+        """Run parameter sets by group; a group's runs share a directory tree.
+
+        Keys: "section3" (homogeneous DSMC and MD), "profiles" (vibrated, every wall and
+        method), "scan_square", "scan_L", "scan_H", "localenergy".  Empty groups are omitted.
+        """
+        from .studies import section2_size_scan, section3_runs
+
+        h = self.homogeneous
+        spec = {"cpp": h.cpp, "sizes": h.sizes, "alphas": h.alphas, "xi2_factors": h.xi2_factors,
+                "elastic": ({"cpp": h.elastic_cpp, "sizes": h.elastic_sizes,
+                             "alphas": h.elastic_alphas} if h.elastic_sizes else {})}
+        out = {"section3": list(dict.fromkeys(section3_runs(spec, seed=self.seed)))}
+        m = self.md_homogeneous
+        if m.cpp > 0:
+            out["section3"].append(HomogeneousRun(
+                method="md-homogeneous", N=m.N, alpha=m.alpha, thermostat="stochastic",
+                seed=self.seed, collisions_per_particle=m.cpp, sample_every=0.25, np=m.np))
+        v = self.vibrated
+        wall_args = {"thermal": {"T0": 1.0}, "sawtooth": {"V": 1.0},
+                     "sine": {"A": 0.5, "omega": 2.0}}
+        prof = [VibratedRun(method="dsmc-vibrated", N=v.N, H=v.H, density=v.density,
+                            alpha=v.alpha, wall=w, seed=self.seed,
+                            collisions_per_particle=v.dsmc_cpp, sample_every=0.5,
+                            dump_every=v.dsmc_cpp / 2000, **wall_args[w]) for w in v.walls]
+        if v.md_cpp > 0:
+            prof.append(VibratedRun(method="md-vibrated", N=v.N, H=v.H, density=v.density,
+                                    alpha=v.alpha, wall="thermal", T0=1.0, seed=self.seed,
+                                    collisions_per_particle=v.md_cpp, sample_every=0.5,
+                                    dump_every=v.md_cpp / 300, overlap=v.md_overlap, np=v.md_np))
+        if prof:
+            out["profiles"] = prof
+        s = self.scans
+        for kind in ("square", "L", "H"):
+            sizes = getattr(s, kind)
+            if sizes:
+                out[f"scan_{kind}"] = section2_size_scan(
+                    kind, sizes=sizes, seed=self.seed, base_side=s.base_side,
+                    relax_factor=s.relax_factor, cpp_floor=s.cpp_floor)
+        e = self.localenergy
+        if e.cpp > 0:
+            H = math.sqrt(e.N / e.density)
+            out["localenergy"] = [VibratedRun(
+                method="dsmc-vibrated", N=e.N, H=H, density=e.density, alpha=e.alpha,
+                wall="thermal", T0=1.0, seed=self.seed, collisions_per_particle=e.cpp,
+                sample_every=0.5, dump_every=e.cpp / 2000)]
+        return out
+
+
+def _check_section(path: str, name: str, cls, table) -> object:
+    if not isinstance(table, dict):
+        raise ParameterError(f"preset {path}: [{name}] must be a table, found {table!r}")
+    known = {f.name: f for f in fields(cls)}
+    unknown = sorted(set(table) - set(known))
+    if unknown:
+        raise ParameterError(f"preset {path}: [{name}] has unknown key(s) {unknown}; valid keys "
+                             f"are {sorted(known)}")
+    values = {}
+    for key, value in table.items():
+        default = known[key].default
+        q = f"[{name}] {key}"
+        try:
+            if isinstance(default, tuple):
+                if not isinstance(value, list):
+                    raise ParameterError(f"{q}={value!r} is invalid: valid is a list")
+                proto = default[0] if default else 0.0
+                values[key] = tuple(_item(q, proto, x) for x in value)
+            else:
+                values[key] = _item(q, default, value)
+        except ParameterError as exc:
+            raise ParameterError(f"preset {path}: {exc}") from None
+    obj = cls(**values)
+    _check_ranges(path, name, obj)
+    return obj
+
+
+def _item(q: str, proto, x):
+    """x converted to the type of the default value proto (str: a wall mode)."""
+    if isinstance(proto, str):
+        if x not in WALLS:
+            raise ParameterError(f"{q} entry {x!r} is invalid: valid are {list(WALLS)}")
+        return x
+    if isinstance(proto, int):
+        return _int(q, x, 1)
+    return _float(q, x, 0.0, lo_open=False)
+
+
+def _check_ranges(path: str, name: str, obj) -> None:
+    def bad(key, value, valid):
+        raise ParameterError(f"preset {path}: [{name}] {key}={value!r} is invalid: valid range "
+                             f"is {valid}")
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        items = value if isinstance(value, tuple) else (value,)
+        if f.name in ("alphas", "elastic_alphas", "alpha"):
+            for a in items:
+                if not 0.0 < a < 1.0:
+                    bad(f.name, value, "0 < alpha < 1")
+        if f.name in ("sizes", "elastic_sizes", "N", "square", "L") or (
+                f.name == "H" and name == "scans"):
+            if any(n < 10 for n in items):
+                bad(f.name, value, "N >= 10")
+        if f.name in ("cpp", "elastic_cpp") and name == "homogeneous" and value <= 0:
+            bad(f.name, value, "> 0")
+        if f.name in ("dsmc_cpp", "H") and name == "vibrated" and value <= 0:
+            bad(f.name, value, "> 0")
+        if f.name == "relax_factor" and value < 20:
+            bad(f.name, value, ">= 20 (about 200 tau_int per run)")
+        if f.name == "md_overlap" and not 0 < value <= 0.05:
+            bad(f.name, value, "0 < md_overlap <= 0.05")
+        if f.name in ("density",) and not 0 < value <= 0.3:
+            bad(f.name, value, "0 < density <= 0.3")
+        if f.name in ("xi2_factors",) and any(x <= 0 for x in items):
+            bad(f.name, value, "every factor > 0")
+
+
+def load_preset(path) -> Preset:
+    """Read and validate a preset file (see the module docstring); nothing runs here."""
+    path = Path(path)
+    data = load_toml(path)
+    top = {"name", "note", "seed"} | set(SECTIONS)
+    unknown = sorted(set(data) - top)
+    if unknown:
+        raise ParameterError(f"preset {path}: unknown key(s) or table(s) {unknown}; valid are "
+                             f"{sorted(top)}")
+    name = data.get("name", path.stem)
+    if not isinstance(name, str) or not name:
+        raise ParameterError(f"preset {path}: name={name!r} is invalid: valid is a non-empty string")
+    note = data.get("note", "")
+    if not isinstance(note, str):
+        raise ParameterError(f"preset {path}: note={note!r} is invalid: valid is a string")
+    try:
+        seed = _int("seed", data.get("seed", 1), 1)
+    except ParameterError as exc:
+        raise ParameterError(f"preset {path}: {exc}") from None
+    sections = {k: _check_section(str(path), k, cls, data.get(k, {})) for k, cls in SECTIONS.items()}
+    preset = Preset(name=name, note=note, seed=seed, source=str(path), **sections)
+    preset.groups()  # every run validated (HomogeneousRun / VibratedRun) before anything runs
+    return preset

@@ -1,0 +1,134 @@
+"""``granfluct reproduce`` / ``make reproduce``: every run behind the paper, then one report.
+
+Layout of ``OUT`` (default ``results/<preset>``)::
+
+    OUT/preset.toml          the preset as read (a copy: what this report used)
+    OUT/runs/<group>/<slug>_<key>/   run directories, the cache: <key> hashes the full
+                             parameter set and the code version, so a finished run is
+                             reused, an interrupted one resumes from its restart files,
+                             and a changed parameter makes a new directory
+    OUT/view/<group>/        symbolic links to this preset's runs only (figures read these,
+                             so stale runs of an edited preset never enter a figure)
+    OUT/figures/...          PNG + PDF of every figure, with JSON indices of their data
+    OUT/report/index.html    the report (PNG figures copied beside it: readable offline)
+    OUT/report/report.json   the comparison table as data
+
+Groups: ``section3`` (homogeneous DSMC + MD), ``profiles`` (the Fig. profiles system, every
+wall mode, DSMC and MD), ``scan_square`` / ``scan_L`` / ``scan_H``, ``localenergy``.
+Runs of all groups share one pool of workers (threads, or mpi4py ranks under mpirun).
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import time
+from pathlib import Path
+
+from .preset import load_preset
+from .sweep import run_dir, run_sweep
+
+PRESET_DIR = Path(__file__).resolve().parents[1] / "presets"
+
+
+def resolve_preset(name_or_path: str) -> Path:
+    """A preset name of ``presets/`` ("quick", "paper") or a path to a TOML file."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        return p
+    return PRESET_DIR / f"{name_or_path}.toml"
+
+
+def _make_view(out: Path, groups: dict, dirs: dict) -> Path:
+    """OUT/view/<group>/<run> -> OUT/runs/<group>/<run>, rebuilt from scratch (write, rename)."""
+    view, tmp = out / "view", out / "view.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    for g in groups:
+        (tmp / g).mkdir(parents=True)
+        for d in dirs[g]:
+            os.symlink(os.path.relpath(d, tmp / g), tmp / g / d.name)
+    shutil.rmtree(view, ignore_errors=True)
+    os.rename(tmp, view)
+    return view
+
+
+def figures(view: Path, fig_root: Path, groups: dict) -> dict:
+    """Draw every figure the runs of ``view`` allow; returns {figure name: (png, caption)}."""
+    import json
+
+    from analysis.figures import homogeneous_figures
+    from analysis.figures_vibrated import effectivedensity_scan, scan_figures, vibrated_figures
+
+    made = {}
+    if "section3" in groups:
+        sub = fig_root / "section3"
+        homogeneous_figures(view / "section3", sub)
+        index = sub / "figures.json"
+        if index.exists():
+            for name, e in json.loads(index.read_text()).items():
+                made[name] = (sub / e["png"], e["caption"])
+    for run, d in groups.get("profiles", []):
+        sub = fig_root / f"profiles_{run.method}_{run.wall}"
+        vibrated_figures(d, sub)
+        e = json.loads((sub / "figures_vibrated.json").read_text())
+        for name in ("profiles", "figenpdf"):
+            made[f"{name}:{run.method}:{run.wall}"] = (sub / e[name]["png"], e[name]["caption"])
+    for kind in ("square", "L", "H"):
+        g = f"scan_{kind}"
+        if g in groups:
+            files = scan_figures(view / g, fig_root / "scans", kind)
+            if files:
+                cap = json.loads(files[-1].read_text())["caption"]
+                made[f"scan_{kind}"] = (files[0], cap)
+            if kind == "square":
+                files = effectivedensity_scan(view / g, fig_root / "scans")
+                if files:
+                    cap = json.loads((fig_root / "scans" / "effectivedensity.json").read_text())
+                    made["effectivedensity"] = (files[0], cap["caption"])
+    for run, d in groups.get("localenergy", []):
+        sub = fig_root / "localenergy"
+        vibrated_figures(d, sub)
+        e = json.loads((sub / "figures_vibrated.json").read_text())
+        if "localenergypdf" in e:
+            made["localenergypdf"] = (sub / e["localenergypdf"]["png"], e["localenergypdf"]["caption"])
+    return made
+
+
+def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> Path:
+    """Run (or reuse) every run of the preset, draw the figures, write the report.
+
+    Returns the path of ``report/index.html``.  Raises ParameterError (bad preset) before
+    anything runs, RunError when runs fail (the finished ones stay cached).
+    """
+    from analysis.report import write_report
+
+    path = resolve_preset(preset)
+    p = load_preset(path)
+    out = Path(out or f"results/{p.name}")
+    t0 = time.perf_counter()
+    groups = p.groups()
+    flat, dirs = [], {}
+    for g, runs in groups.items():
+        dirs[g] = [run_dir(out / "runs" / g, r) for r in runs]
+        flat += list(zip(runs, dirs[g]))
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / "preset.toml.tmp"
+    tmp.write_text(path.read_text())
+    os.replace(tmp, out / "preset.toml")
+    print(f"reproduce, preset {p.name} ({path}): {len(flat)} runs in {out / 'runs'}",
+          file=sys.stderr, flush=True)
+    summaries = run_sweep([r for r, _ in flat], out / "runs", jobs=jobs, dirs=[d for _, d in flat])
+    from .sweep import _mpi_comm
+
+    comm = _mpi_comm()
+    if comm is not None and comm.Get_rank() != 0:
+        return out / "report" / "index.html"
+    by_group, i = {}, 0
+    for g, runs in groups.items():
+        by_group[g] = [(r, d, summaries[i + k]) for k, (r, d) in enumerate(zip(runs, dirs[g]))]
+        i += len(runs)
+    view = _make_view(out, groups, dirs)
+    made = figures(view, out / "figures", {g: [(r, d) for r, d, _ in v] for g, v in by_group.items()})
+    report = write_report(out / "report", p, by_group, made, wall_seconds=time.perf_counter() - t0)
+    print(f"report: {report}", file=sys.stderr)
+    return report
