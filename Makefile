@@ -1,5 +1,7 @@
 # granfluct: every step of the workflow goes through this Makefile.
 #   make setup   venv from PyPI (pinned), the LAMMPS plugin, the granfluct command
+#   make reproduce   every figure and number of the paper, and an HTML report
+#                (PRESET=quick, the default, <= 30 min on 2 cores; PRESET=paper)
 #   make demo    short homogeneous-gas study: figures and summary in results/demo
 #   make test    fast test suite (real LAMMPS on small systems)
 #   make bench   benchmarks (bench/), results in bench/results
@@ -20,7 +22,7 @@ export LD_LIBRARY_PATH := $(abspath $(VENV)/lib):$(LD_LIBRARY_PATH)
 export LAMMPS_PLUGIN_PATH := $(abspath $(BUILD))
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: setup plugin demo test test-cpp bench section3 section2 clean distclean
+.PHONY: setup plugin reproduce demo test test-cpp bench section3 section2 clean distclean
 
 setup: $(STAMP) $(PLUGIN)
 
@@ -54,6 +56,10 @@ $(BUILD)/test_random: tests/cpp/test_random.cpp src_fix/granfluct_random.h
 
 test: setup test-cpp
 	$(VENV)/bin/pytest -q tests
+
+PRESET ?= quick
+reproduce: setup
+	$(VENV)/bin/granfluct reproduce --preset $(PRESET) --out results/$(notdir $(basename $(PRESET)))
 
 demo: setup
 	$(VENV)/bin/granfluct demo --out results/demo

@@ -108,7 +108,16 @@ def cmd_study(args) -> int:
     from .sweep import run_sweep
 
     if args.name == "section2-scan":
-        runs = section2_size_scan(args.scan, seed=args.seed)
+        extra = {}
+        if args.sizes:
+            try:
+                extra["sizes"] = tuple(int(v) for v in args.sizes.split(","))
+            except ValueError:
+                raise ParameterError(f"sizes={args.sizes!r} is invalid: valid is a comma-separated "
+                                     "list of integers N >= 10") from None
+        if args.relax_factor is not None:
+            extra["relax_factor"] = args.relax_factor
+        runs = section2_size_scan(args.scan, seed=args.seed, **extra)
         print(f"section II, {args.scan} scan: {len(runs)} runs in {args.out}", file=sys.stderr)
         run_sweep(runs, Path(args.out), jobs=args.jobs)
         if not args.no_figures:
@@ -212,6 +221,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", choices=["section3", "section2-scan"])
     p.add_argument("--preset", default="demo", help="section3: demo | full")
     p.add_argument("--scan", default="square", help="section2-scan: square | L | H")
+    p.add_argument("--sizes", help="section2-scan: comma-separated N (default 100,300,1000,3000)")
+    p.add_argument("--relax-factor", type=float,
+                   help="section2-scan: production in heat-diffusion times (H/lambda)^2 (default 150)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--out", required=True)
     p.add_argument("--jobs", type=int)

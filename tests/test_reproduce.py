@@ -1,0 +1,119 @@
+"""granfluct reproduce: preset validation, a miniature preset end to end (real LAMMPS), the
+run cache (a finished run is reused, a changed parameter reruns only what it enters)."""
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from workflow.preset import load_preset
+from workflow.reproduce import reproduce, resolve_preset
+from workflow.schema import ParameterError
+
+MINI = Path(__file__).parent / "data" / "mini.toml"
+
+
+@pytest.mark.parametrize("name", ["quick", "paper"])
+def test_shipped_presets_load_and_cover_every_group(name):
+    p = load_preset(resolve_preset(name))
+    groups = p.groups()
+    assert set(groups) == {"section3", "profiles", "scan_square", "scan_L", "scan_H", "localenergy"}
+    assert {r.wall for r in groups["profiles"]} == {"thermal", "sawtooth", "sine"}
+    if name == "paper":
+        assert any(r.method == "md-vibrated" for r in groups["profiles"])
+        assert max(r.N for r in groups["scan_square"]) == 10000
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[homogeneous]\nalphas = [0.5, 1.2]\n", r"\[homogeneous\] alphas=\(0.5, 1.2\) is invalid: valid range is 0 < alpha < 1"),
+    ("[vibrated]\nwalls = ['thermal', 'piston']\n", r"\[vibrated\] walls entry 'piston' is invalid"),
+    ("[scans]\nrelax_factor = 5.0\n", r"\[scans\] relax_factor=5.0 is invalid: valid range is >= 20"),
+    ("[scans]\nsquare = [5]\n", r"\[scans\] square=\(5,\) is invalid: valid range is N >= 10"),
+    ("[homogeneous]\ncpp = 'lots'\n", r"\[homogeneous\] cpp='lots' is invalid"),
+    ("[homogeneous]\nsize = [100]\n", r"\[homogeneous\] has unknown key\(s\) \['size'\]"),
+    ("[md]\ncpp = 1.0\n", r"unknown key\(s\) or table\(s\) \['md'\]"),
+    ("seed = 0\n", r"seed=0 is invalid"),
+    ("[vibrated]\nmd_overlap = 0.2\n", r"md_overlap=0.2 is invalid: valid range is 0 < md_overlap <= 0.05"),
+])
+def test_bad_preset_is_rejected_naming_the_key(tmp_path, text, message):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    with pytest.raises(ParameterError, match=message):
+        load_preset(f)
+    with pytest.raises(ParameterError, match=message):
+        reproduce(str(f), tmp_path / "out")
+    assert not (tmp_path / "out").exists()  # nothing written before validation passed
+
+
+@pytest.fixture(scope="module")
+def mini(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce") / "mini"
+    report = reproduce(str(MINI), out, jobs=2)
+    return out, report
+
+
+def _logs(out: Path) -> dict:
+    return {p.parent.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*/*/log.lammps")}
+
+
+def test_mini_preset_runs_end_to_end(mini):
+    out, report = mini
+    assert report == out / "report" / "index.html" and report.is_file()
+    data = json.loads((out / "report" / "report.json").read_text())
+    assert data["preset"] == "mini"
+    # every group gave rows, each with a finite measurement and error
+    quantities = [r["quantity"] for r in data["rows"]]
+    for pattern in ("sigma_E\\^2, Gaussian thermostat", "sigma_E\\^2, white noise",
+                    "T\\(l\\): fitted T0", "N_f/\\(N d\\), dsmc-vibrated, sawtooth",
+                    "square scan, N=80", "exponent beta"):
+        assert any(re.search(pattern, q) for q in quantities), pattern
+    for r in data["rows"]:
+        assert r["err"] > 0 and r["measured"] == r["measured"]
+    # Brey's formula with the printed a2 is the paper column of the Gaussian rows
+    g = next(r for r in data["rows"] if r["quantity"].startswith("sigma_E^2, Gaussian"))
+    assert g["paper_value"] is not None and g["z_paper"] is not None
+    # the corrections of NOTES.md are listed, with numbers
+    assert any("1.5116" in c["changes"] and "1.5882" in c["changes"] for c in data["corrections"])
+    # figures copied beside the page, and referenced by it
+    html = report.read_text()
+    for f in data["figures"]:
+        assert (out / "report" / f["png"]).stat().st_size > 1000
+        assert f'src="{f["png"]}"' in html
+    assert {f["name"] for f in data["figures"]} >= {"ealphadriven", "ealphacooling",
+                                                   "profiles:dsmc-vibrated:thermal",
+                                                   "figenpdf:dsmc-vibrated:thermal",
+                                                   "scan_square", "effectivedensity"}
+    # provenance of every run
+    assert len(data["runs"]) == 8
+    for r in data["runs"]:
+        assert r["seed"] == 3 and r["mpi_ranks"] == 1 and r["wall_seconds"] > 0
+        assert re.fullmatch(r"[0-9a-f]{40}(-dirty)?|unknown", r["git_commit"])
+    assert data["provenance"]["lammps_version"][0].startswith("22 Jul 2025")
+    assert (out / "preset.toml").read_text() == MINI.read_text()
+
+
+def test_cache_reuses_finished_runs_and_reruns_a_changed_one(mini, tmp_path):
+    out, _ = mini
+    before = _logs(out)
+    reproduce(str(MINI), out, jobs=2)
+    assert _logs(out) == before  # nothing rerun
+    # one parameter changed: only the runs it enters are new, the others are reused
+    edited = tmp_path / "mini.toml"
+    edited.write_text(MINI.read_text().replace("walls = [\"thermal\", \"sawtooth\"]",
+                                               "walls = [\"thermal\", \"sine\"]"))
+    assert edited.read_text() != MINI.read_text()
+    reproduce(str(edited), out, jobs=2)
+    after = _logs(out)
+    new = set(after) - set(before)
+    assert len(new) == 1 and next(iter(new)).startswith("dsmc-vibrated_N100_H40_a0.9_sine")
+    assert all(after[k] == v for k, v in before.items())
+    # the view (and so the figures and report) holds the edited preset's runs only
+    view = sorted(p.name for p in (out / "view" / "profiles").iterdir())
+    assert [v.split("_")[4] for v in view] == ["sine", "thermal"]
+    rows = json.loads((out / "report" / "report.json").read_text())["rows"]
+    assert not any("sawtooth" in r["quantity"] for r in rows)
+    assert any("sine wall" in r["quantity"] for r in rows)
+    shutil.rmtree(out / "view")
