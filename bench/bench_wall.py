@@ -5,12 +5,15 @@
 Same system (2D, N = 1000 disks, H = 200, rho = 0.05, alpha = 0.99, pair_style granular
 as md_vibrated.in), same wall motion x_w = A sin(omega t) with A = 0.5, omega = 2 pi/5,
 restitution alpha_w = 1 (wall/gran: a hooke wall contact of the disks' stiffness and
-coeff_restitution damping). Reports atom-steps per second of the whole run.
+coeff_restitution damping). Reports atom-steps per second of the whole run, and, as the
+ceiling that no driving wall can beat, the same run with a static fix wall/reflect at x = 0
+(no energy input: the cost of the MD without any wall work).
 """
 from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -29,6 +32,7 @@ def script(wall: str, steps: int) -> str:
         "vibrating": f"fix wall all wall/vibrating xlo sine {A} {2 * math.pi / period} position 0.0",
         "wallgran": (f"fix wall all wall/gran granular hooke {kn} 1.0 tangential linear_nohistory "
                      f"0.0 0.0 damping coeff_restitution xplane 0.0 NULL wiggle x {A} {period}"),
+        "ceiling": "fix wall all wall/reflect xlo EDGE",
     }
     return head + f"""{walls[wall]}
 fix top all wall/reflect xhi EDGE
@@ -45,14 +49,27 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", default="bench/results")
     args = ap.parse_args()
-    res = {}
+    res, modify = {}, {}
+    for wall in ("vibrating", "wallgran", "ceiling"):
+        logs = [lmp(script(wall, args.steps)) for _ in range(args.repeat)]
+        res[wall] = max(1000 * args.steps / loop_time(log) for log in logs)
+        # "Modify" row of the timing breakdown (the fixes), least over repeats, per atom-step
+        modify[wall] = min(float(re.findall(r"^Modify\s*\|\s*\S+\s*\|\s*(\S+)", log, re.M)[-1])
+                           for log in logs) / (1000 * args.steps)
+        print(f"{wall:10s}: {res[wall]:.3g} atom-steps/s, fixes {1e9 * modify[wall]:.2f} ns "
+              "per atom-step", flush=True)
+    # the driving wall's own cost: the fixes' time beyond the run with a static reflecting wall
     for wall in ("vibrating", "wallgran"):
-        best = max(1000 * args.steps / loop_time(lmp(script(wall, args.steps)))
-                   for _ in range(args.repeat))
-        res[wall] = best
-        print(f"{wall:10s}: {best:.3g} atom-steps/s", flush=True)
+        res[f"{wall}_wall_ns_per_atom_step"] = 1e9 * (modify[wall] - modify["ceiling"])
+    res["fix_cost_ratio"] = (res["wallgran_wall_ns_per_atom_step"]
+                             / max(res["vibrating_wall_ns_per_atom_step"], 1e-3))
+    print(f"wall fix cost beyond a static reflecting wall: wall/vibrating "
+          f"{res['vibrating_wall_ns_per_atom_step']:.2f} ns, wall/gran wiggle "
+          f"{res['wallgran_wall_ns_per_atom_step']:.2f} ns per atom-step")
     res["speedup"] = res["vibrating"] / res["wallgran"]
-    print(f"speed-up of fix wall/vibrating: {res['speedup']:.2f}x")
+    res["speedup_ceiling"] = res["ceiling"] / res["wallgran"]
+    print(f"speed-up of fix wall/vibrating: {res['speedup']:.2f}x (a wall costing nothing: "
+          f"{res['speedup_ceiling']:.2f}x)")
     atomic_write_json(Path(args.out) / "bench_wall.json", res)
     return 0
 
