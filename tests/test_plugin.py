@@ -333,3 +333,23 @@ def test_dsmc_cells_elastic_gas_equilibrates_with_thermal_wall(lammps):
         t = prod[:, col] / (N * T0 / 2)
         err = t.std() * np.sqrt(2 * tau_int(t).tau / len(t))
         assert abs(t.mean() - 1.0) < 5 * err, (t.mean(), err)
+
+
+@pytest.mark.parametrize("cells", [50, 4])
+def test_dsmc_cells_collision_rate_is_boltzmann(lammps, cells):
+    """Elastic gas at equilibrium with a thermal wall: collisions per unit time equal the
+    Boltzmann rate N(N-1) sqrt(pi T0)/V (2D, sigma = 1), whatever the cell count, within 5
+    errors (blocked over samples).  50 cells hold ~20 atoms each (uniform pairs under the
+    exact bound 2 max|v|), 4 cells ~250 (speed classes): both paths are checked."""
+    from analysis.estimators import blocked_jackknife
+
+    T0, N, H, L, dt, nevery = 1.0, 1000, 100.0, 100.0, 0.1, 20
+    out = lammps(dsmc_cells_script(alpha=1.0, wall=f"thermal {T0} seed 4", N=N, H=H, L=L,
+                                   cells=cells, nsteps=20000, nevery=nevery, T_init=T0, dt=dt)
+                 ).table("out.dat")
+    rate = np.diff(out[:, 4]) / (nevery * dt)
+    expected = N * (N - 1) * math.sqrt(math.pi * T0) / (H * L)
+    res = blocked_jackknife(np.mean, rate, block_len=50)
+    mean, err = res.value, res.err
+    assert abs(mean - expected) < 5 * err, (mean, err, expected)
+    assert err < 0.01 * expected  # the test can resolve a 5 % error
