@@ -117,6 +117,10 @@ def cmd_study(args) -> int:
                                      "list of integers N >= 10") from None
         if args.relax_factor is not None:
             extra["relax_factor"] = args.relax_factor
+        if args.method:
+            extra["method"] = args.method
+        if args.overlap is not None:
+            extra["overlap"] = args.overlap
         runs = section2_size_scan(args.scan, seed=args.seed, **extra)
         print(f"section II, {args.scan} scan: {len(runs)} runs in {args.out}", file=sys.stderr)
         run_sweep(runs, Path(args.out), jobs=args.jobs)
@@ -224,6 +228,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sizes", help="section2-scan: comma-separated N (default 100,300,1000,3000)")
     p.add_argument("--relax-factor", type=float,
                    help="section2-scan: production in heat-diffusion times (H/lambda)^2 (default 150)")
+    p.add_argument("--method", choices=["dsmc-vibrated", "md-vibrated"],
+                   help="section2-scan: simulation method (default dsmc-vibrated)")
+    p.add_argument("--overlap", type=float, help="section2-scan, MD: contact overlap at 4 sqrt(T0)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--out", required=True)
     p.add_argument("--jobs", type=int)

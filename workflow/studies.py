@@ -82,14 +82,15 @@ SCANS = ("square", "L", "H")
 def section2_size_scan(kind: str = "square", sizes=(100, 300, 1000, 3000), density: float = 0.04,
                        alpha: float = 0.99, base_side: float = 50.0, seed: int = 1,
                        method: str = "dsmc-vibrated", relax_factor: float = 150.0,
-                       cpp_floor: float = 4000.0):
+                       cpp_floor: float = 4000.0, **run_options):
     """Runs of the vibrated gas (thermal wall, T0 = 1) at fixed density for N_f(N), T_E(N).
 
     kind : "square" (H = L = sqrt(N/density)), "L" (H = base_side fixed, L grows) or
         "H" (L = base_side fixed, H grows).
     The production length is relax_factor times the heat-diffusion time across H,
     (H/lambda)^2 collisions per particle (at least cpp_floor), so that every size gets
-    a comparable number of independent samples; dumps ~1000 frames per run.
+    a comparable number of independent samples; dumps ~1000 frames per run (300 for MD).
+    run_options : further VibratedRun parameters (e.g. overlap, np for MD).
     """
     if kind not in SCANS:
         raise ParameterError(f"kind={kind!r} is invalid: valid are {SCANS}")
@@ -102,5 +103,7 @@ def section2_size_scan(kind: str = "square", sizes=(100, 300, 1000, 3000), densi
         cpp = max(cpp_floor, relax_factor * (H / lam) ** 2)
         runs.append(VibratedRun(method=method, N=int(N), H=float(H), density=density, alpha=alpha,
                                 wall="thermal", T0=1.0, seed=seed, collisions_per_particle=cpp,
-                                sample_every=max(0.5, cpp / 40000), dump_every=cpp / 1000))
+                                sample_every=max(0.5, cpp / 40000),
+                                dump_every=cpp / (300 if method == "md-vibrated" else 1000),
+                                **run_options))
     return runs
