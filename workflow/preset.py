@@ -63,7 +63,7 @@ class Vibrated:
     density: float = 0.05
     alpha: float = 0.99
     walls: tuple = WALLS
-    dsmc_cpp: float = 10000.0
+    dsmc_cpp: float = 25000.0
     md_cpp: float = 0.0
     md_overlap: float = 0.04
     md_np: int = 1
