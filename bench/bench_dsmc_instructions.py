@@ -20,34 +20,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from analysis import theory  # noqa: E402
+from bench.run_benchmarks import dsmc_script  # noqa: E402
 from workflow import paths  # noqa: E402
 from workflow.io import atomic_write_json  # noqa: E402
 
 
 def instructions_per_collision(thermostat: str, N: int = 1000, steps: int = 200) -> dict:
-    alpha, n, d = 0.5, 0.04, 2
-    p = (theory.temperature_stochastic(1.0, alpha, d, n) ** -1.5 if thermostat == "stochastic"
-         else theory.temperature_gaussian(1.0, alpha, d, n) ** -0.5)
-    dt = 5.0 / theory.collision_frequency(1.0, n, d)
-    script = f"""plugin load {paths.plugin_path()}
-units lj
-dimension 2
-atom_style atomic
-atom_modify map array sort 0 0.0
-region box block 0 1 0 1 -0.5 0.5
-create_box 1 box
-create_atoms 1 random {N} 5 box
-mass 1 1.0
-velocity all create 1.0 9 dist gaussian mom yes
-neighbor 0.0 nsq
-neigh_modify every 1000000000 delay 0 check no
-comm_modify cutoff 0.0
-timestep {dt}
-fix gas all dsmc alpha {alpha} density {n} seed 1 thermostat {thermostat} {p}
-run {steps}
-print "NCOLL $(f_gas[2]) NCAND $(f_gas[3])"
-"""
+    script = (f"plugin load {paths.plugin_path()}\n" + dsmc_script(N, 2, thermostat) +
+              f'run {steps}\nprint "NCOLL $(f_gas[2]) NCAND $(f_gas[3])"\n')
     with tempfile.TemporaryDirectory() as tmp:
         (Path(tmp) / "in.bench").write_text(script)
         subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=cg.out",

@@ -44,7 +44,9 @@ def loop_time(log: str) -> float:
     return float(re.findall(r"Loop time of ([0-9.eE+-]+) on", log)[-1])
 
 
-def dsmc(N: int, d: int, thermostat: str, steps: int, repeat: int) -> dict:
+def dsmc_script(N: int, d: int, thermostat: str, seed: int = 1) -> str:
+    """LAMMPS set-up of the benchmark gas (alpha = 0.5, n = 0.04, T ~ 1, 5 collisions per
+    particle per step), up to and including fix dsmc; the caller adds the runs."""
     alpha, n = 0.5, 0.04
     if thermostat == "stochastic":
         p = theory.temperature_stochastic(1.0, alpha, d, n) ** -1.5
@@ -56,9 +58,7 @@ def dsmc(N: int, d: int, thermostat: str, steps: int, repeat: int) -> dict:
     th = "none" if thermostat == "none" else f"{thermostat} {p}"
     # free cooling ("none") slows down: keep it short and start hot
     T0 = 1.0 if thermostat != "none" else 100.0
-    best = None
-    for r in range(repeat):
-        log = lmp(f"""units lj
+    return f"""units lj
 dimension {d}
 atom_style atomic
 atom_modify map array sort 0 0.0
@@ -71,8 +71,14 @@ neighbor 0.0 nsq
 neigh_modify every 1000000000 delay 0 check no
 comm_modify cutoff 0.0
 timestep {dt}
-fix gas all dsmc alpha {alpha} density {n} seed {r + 1} thermostat {th}
-run 20
+fix gas all dsmc alpha {alpha} density {n} seed {seed} thermostat {th}
+"""
+
+
+def dsmc(N: int, d: int, thermostat: str, steps: int, repeat: int) -> dict:
+    best = None
+    for r in range(repeat):
+        log = lmp(dsmc_script(N, d, thermostat, seed=r + 1) + f"""run 20
 variable c0 equal f_gas[2]
 variable k0 equal f_gas[3]
 print "START $(v_c0) $(v_k0)"
