@@ -52,6 +52,9 @@ RUN_OPTIONS = {
     "dump_every": (float, "collisions per particle between dumps (profiles)"),
     "cell_width": (float, "DSMC cell width in mean free paths (default 0.1)"),
     "dsmc_step": (float, "DSMC step in mean free times (default 0.05)"),
+    "enskog": (lambda v: {"yes": True, "no": False}[v] if v in ("yes", "no") else v,
+               "DSMC of the vibrated gas: yes to multiply the collision rate by the contact "
+               "value chi(n) (default no)"),
 }
 
 
