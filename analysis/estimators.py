@@ -71,6 +71,7 @@ __all__ = [
     "TAU_RELIABLE_FACTOR",
     "BLOCKING_MIN_SAMPLES",
     "BLOCKING_MIN_BLOCKS",
+    "SeriesTooShortError",
     "JACKKNIFE_MIN_BLOCKS",
     "JACKKNIFE_TAU_FACTOR",
     "JACKKNIFE_MAX_BLOCKS",
@@ -486,15 +487,23 @@ def _validate_series_list(series) -> list:
     return arrs
 
 
+class SeriesTooShortError(ValueError):
+    """A series is too short for a reliable error bar; ``n_needed`` samples would do."""
+
+    def __init__(self, message: str, n: int, n_needed: int):
+        super().__init__(message)
+        self.n, self.n_needed = int(n), int(n_needed)
+
+
 def _check_enough_blocks(n: int, block_len: int, name: str) -> None:
     nb = n // block_len
     if nb < JACKKNIFE_MIN_BLOCKS:
-        raise ValueError(
+        raise SeriesTooShortError(
             f"{name} is too short for the blocked jackknife: n={n} samples with "
             f"block_len={block_len} gives only {nb} blocks; valid: at least "
             f"{JACKKNIFE_MIN_BLOCKS} blocks, i.e. n >= {JACKKNIFE_MIN_BLOCKS * block_len} "
             f"(or a smaller block_len, at the cost of a biased error if "
-            f"block_len is not >> tau_int)"
+            f"block_len is not >> tau_int)", n, JACKKNIFE_MIN_BLOCKS * block_len
         )
 
 

@@ -83,9 +83,10 @@ def summarize_series(data: np.ndarray, run, derived: dict) -> dict:
     step = data[:, 0]
     prod = step >= step[0] + derived["equilibrate_steps"]
     if prod.sum() < 200:
-        raise ValueError(f"only {int(prod.sum())} samples after equilibration "
-                         f"({derived['equilibrate_steps']} steps); need >= 200: "
-                         "raise collisions_per_particle or lower sample_every")
+        raise estimators.SeriesTooShortError(
+            f"only {int(prod.sum())} samples after equilibration ({derived['equilibrate_steps']} "
+            "steps); need >= 200: raise collisions_per_particle or lower sample_every",
+            int(prod.sum()), 200)
     E, m2, m4 = data[prod, 1], data[prod, 2], data[prod, 3]
     stats = estimators.energy_statistics(E, run.N, run.d, dof=run.dof, dt=derived["sample_dt"])
     a2 = estimators.a2_from_moments(m2, m4, run.N, run.d)

@@ -46,12 +46,21 @@ def _universe(path: Path):
         return mda.Universe(str(path), topology_format="LAMMPSDUMP", format="LAMMPSDUMP")
 
 
-def ingest_h5md(dump: Path, h5md: Path, attrs: dict) -> Path:
+def dump_parts(out: Path) -> list[Path]:
+    """The dump files of a run directory in the order they were written: ``dump.lammpstrj.gz``,
+    then the ``dump.resume.<ns>.lammpstrj.gz`` written by each resume (by time stamp)."""
+    out = Path(out)
+    resumed = sorted(out.glob("dump.resume.*.lammpstrj.gz"), key=lambda p: int(p.name.split(".")[2]))
+    return [out / "dump.lammpstrj.gz"] + resumed
+
+
+def ingest_h5md(dump, h5md: Path, attrs: dict) -> Path:
     """Stream a LAMMPS dump into H5MD with bounded memory; parameters as attributes.
 
     Parameters
     ----------
-    dump : path of a ``dump custom`` file with ``id type x y z vx vy vz`` (text or .gz).
+    dump : path of a ``dump custom`` file with ``id type x y z vx vy vz`` (text or .gz), or
+        a list of such files, read in order (the parts of a resumed run, :func:`dump_parts`).
     h5md : output path; written to a temporary file in the same directory, then renamed.
     attrs : JSON-serialisable dict (run parameters, provenance) stored as JSON strings
         in the attributes of ``/parameters/granfluct``.
@@ -59,13 +68,15 @@ def ingest_h5md(dump: Path, h5md: Path, attrs: dict) -> Path:
     Returns
     -------
     Path of the H5MD file.  Memory use is one frame (MDAnalysis reads and writes frame
-    by frame).
+    by frame).  Frames whose step does not exceed the last one written (a resumed run's
+    dump repeats the steps after its restart file) are skipped.
     """
     import h5py
     import MDAnalysis as mda
 
-    dump, h5md = Path(dump), Path(h5md)
-    u = _universe(dump)
+    parts = [Path(p) for p in (dump if isinstance(dump, (list, tuple)) else [dump])]
+    h5md = Path(h5md)
+    u = _universe(parts[0])
     fd, tmp = tempfile.mkstemp(dir=h5md.parent, prefix=f".{h5md.name}.", suffix=".tmp")
     os.close(fd)
     try:
@@ -74,8 +85,17 @@ def ingest_h5md(dump: Path, h5md: Path, attrs: dict) -> Path:
             with mda.Writer(tmp, n_atoms=u.atoms.n_atoms, format="H5MD", positions=True,
                             velocities=True, forces=False, creator="granfluct",
                             convert_units=False) as w:  # LAMMPS lj units: no conversion
-                for _ in u.trajectory:
-                    w.write(u.atoms)
+                last = None
+                for part in parts:
+                    up = u if part == parts[0] else _universe(part)
+                    for ts in up.trajectory:
+                        # a resume re-dumps the steps between its restart file and the
+                        # interruption: keep each step once (the first copy; they are equal)
+                        step = ts.data.get("step", ts.frame)
+                        if last is not None and step <= last:
+                            continue
+                        last = step
+                        w.write(up.atoms)
         with h5py.File(tmp, "a") as f:
             g = f.require_group("parameters").require_group("granfluct")
             for k, v in attrs.items():
@@ -346,7 +366,8 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
     data = load_series(out / "series.dat")
     prod = data[:, 0] >= data[0, 0] + derived["equilibrate_steps"]
     if prod.sum() < 200:
-        raise ValueError(f"only {int(prod.sum())} samples after equilibration; need >= 200")
+        raise estimators.SeriesTooShortError(
+            f"only {int(prod.sum())} samples after equilibration; need >= 200", int(prod.sum()), 200)
     E, Ey = data[prod, 1], 2.0 * data[prod, 3]   # E_y = sum v_y^2 (Fig. figenpdf, no 1/2)
     N, d = run.N, 2
     stats = estimators.energy_statistics(E, N, d, dof=N * d, dt=derived["sample_dt"])
@@ -360,10 +381,11 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
     summary["power_mean"] = float(np.mean(data[prod, 5]))
 
     # profiles from the dumps (after equilibration)
-    dump = out / "dump.lammpstrj.gz"
+    parts = dump_parts(out)
+    dump = parts[0]
     h5 = out / "traj.h5md"
     if not h5.exists():
-        ingest_h5md(dump, h5, {"params": run.as_dict(), "derived": derived})
+        ingest_h5md(parts, h5, {"params": run.as_dict(), "derived": derived})
     first = int(np.ceil(derived["equilibrate_steps"] / (derived["dump_dt"] / derived["dt"])))
     nbins = max(10, int(round(run.H / max(1.0, 0.5 * run.mean_free_path))))
     prof = profiles(h5, dump, run.H, run.L, nbins, 0.0 if run.wall != "sine" else -run.A,

@@ -225,3 +225,35 @@ def test_fit_power_law_recovers_exponent():
     assert np.std(betas) == pytest.approx(r["beta_err"], rel=0.15)
     with pytest.raises(ValueError):
         fit_power_law([1], [1], [1])
+
+
+def test_resumed_vibrated_run_keeps_every_frame_once(tmp_path):
+    """A vibrated run interrupted after a restart file and resumed: the first dump part, then
+    the resume's part, which repeats the frames after the restart step; the H5MD copy has
+    every dumped step once, equal to the uninterrupted run's, and so do the numbers."""
+    from workflow.runner import run_system
+
+    run = small_run(collisions_per_particle=4000.0, sample_every=0.5, dump_every=20.0,
+                    restart_every=800.0)
+    ref = tmp_path / "ref"
+    run_system(run, ref)
+    cut = tmp_path / "cut"
+    run_system(run, cut)
+    for f in ("summary.json", "restart.final", "lammps.done.json", "traj.h5md"):
+        (cut / f).unlink()
+    newer = max((cut / "restart.1", cut / "restart.2"), key=lambda f: f.stat().st_mtime)
+    newer.unlink()  # resume from the older rolling restart: frames to drop
+    resumed = run_system(run, cut)
+    assert any(p.name.startswith("log.resume") for p in cut.iterdir())
+    from analysis.vibrated import dump_parts
+
+    parts = dump_parts(cut)
+    assert len(parts) == 2 and parts[1].name.startswith("dump.resume.")
+    n_dumped = sum(gzip.open(p, "rt").read().count("ITEM: TIMESTEP") for p in parts)
+    with h5py.File(ref / "traj.h5md", "r") as a, h5py.File(cut / "traj.h5md", "r") as b:
+        pa, pb = a["particles/trajectory/position/value"], b["particles/trajectory/position/value"]
+        assert pb.shape == pa.shape and n_dumped > pa.shape[0]
+        np.testing.assert_array_equal(pb[...], pa[...])
+    ref_summary = run_system(run, ref)
+    assert resumed["sigma_E2"] == ref_summary["sigma_E2"]
+    assert resumed["fit"]["T0"] == ref_summary["fit"]["T0"]

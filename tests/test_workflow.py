@@ -10,7 +10,7 @@ import pytest
 
 from analysis import theory
 from analysis.homogeneous import load_series
-from workflow.runner import run_system
+from workflow.runner import RunError, run_system
 from workflow.schema import HomogeneousRun, ParameterError
 from workflow.sweep import expand_grid, run_dir, run_sweep
 
@@ -187,3 +187,33 @@ def test_sweep_under_mpirun_splits_runs_over_ranks(tmp_path):
     assert "rank 0" in proc.stderr and "rank 1" in proc.stderr
     assert len(list(out.glob("*/summary.json"))) == 4
     assert json.loads((out / "sweep.json").read_text())["runs"][0]["params"]["N"] == 40
+
+
+def test_too_short_run_is_extended_from_its_final_restart(tmp_path):
+    """A production too short for 20 blocks of 10 tau_int is continued from restart.final
+    (at most 4x the requested length): the series is the prefix-continuation of one
+    uninterrupted trajectory, and the extension is recorded.  A run that 4x cannot save
+    is an error naming the way out."""
+    from workflow.runner import EXTEND_MAX_FACTOR
+
+    run = small(collisions_per_particle=150)
+    out = tmp_path / "short"
+    s = run_system(run, out)
+    meta = json.loads((out / "run.json").read_text())
+    ext = meta["derived"]["production_extended_cpp"]
+    assert 150 < ext <= EXTEND_MAX_FACTOR * 150
+    assert s["n_samples"] >= 20 * s["block_len"]
+    assert any(p.name.startswith("log.resume") for p in out.iterdir())
+    # the same trajectory as one run asked for the extended length from the start
+    steps = meta["lammps_variables"]["nsteps_extended"]
+    direct = small(collisions_per_particle=ext)
+    ref = run_system(direct, tmp_path / "direct")
+    ref_meta = json.loads((tmp_path / "direct" / "run.json").read_text())
+    n = min(steps, ref_meta["lammps_variables"]["nsteps"]) // meta["lammps_variables"]["nsample"]
+    np.testing.assert_array_equal(load_series(out / "series.dat")[:n],
+                                  load_series(tmp_path / "direct" / "series.dat")[:n])
+    assert abs(ref["sigma_E2"] - s["sigma_E2"]) < 3 * s["sigma_E2_err"]
+    # reused as is on a second call
+    assert run_system(run, out)["sigma_E2"] == s["sigma_E2"]
+    with pytest.raises(RunError, match="already extended to 4 times"):
+        run_system(small(collisions_per_particle=10, equilibrate=20), tmp_path / "hopeless")

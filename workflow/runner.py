@@ -29,6 +29,7 @@ from .io import atomic_write_json, atomic_write_text, read_json
 from .schema import HomogeneousRun, VibratedRun
 
 from analysis import theory
+from analysis.estimators import SeriesTooShortError
 
 
 #: MD thermostat interval in mean free times (fix thermostat/* keyword every)
@@ -180,18 +181,24 @@ def lammps_command(np_ranks: int, input_file: Path, variables: dict, log: Path) 
     return cmd
 
 
-def run_lammps(out: Path, np_ranks: int, variables: dict) -> float:
-    """Run (or resume) LAMMPS in ``out``; returns the wall time in seconds."""
+def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | None = None) -> float:
+    """Run (or resume) LAMMPS in ``out``; returns the wall time in seconds.
+
+    Resumes from ``restart_in`` if given, else from the newest readable rolling restart
+    file; a fresh start only when there is none.
+    """
     base = dict(variables, plugin=paths.plugin_path(), series="series.dat", restart="restart")
-    # resume from the newest readable restart file; a fresh start only when there is none
-    attempts = _restart_candidates(out) or [None]
+    attempts = [Path(restart_in)] if restart_in is not None else (_restart_candidates(out) or [None])
     t0 = time.perf_counter()
     errors = []
     for restart_in in attempts:
+        stamp = time.time_ns()
         v = dict(base, resume=0 if restart_in is None else 1,
                  restart_in="none" if restart_in is None else restart_in.name,
-                 series_mode="file" if restart_in is None else "append")
-        log = "log.lammps" if restart_in is None else f"log.resume.{int(time.time())}.lammps"
+                 series_mode="file" if restart_in is None else "append",
+                 dumpfile=("dump.lammpstrj.gz" if restart_in is None
+                           else f"dump.resume.{stamp}.lammpstrj.gz"))
+        log = "log.lammps" if restart_in is None else f"log.resume.{stamp}.lammps"
         cmd = lammps_command(np_ranks, Path("in.lammps"), v, Path(log))
         atomic_write_text(out / "command.txt", " ".join(cmd) + "\n")
         proc = subprocess.run(cmd, cwd=out, env=paths.lammps_environment(), capture_output=True,
@@ -232,7 +239,8 @@ def run_system(run, out: Path, force: bool = False) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     variables, derived = lammps_variables(run)
     if force:
-        for f in list(out.glob("restart.*")) + [out / "series.dat", summary_file,
+        for f in list(out.glob("restart.*")) + list(out.glob("dump.resume.*")) + [
+                                                out / "series.dat", summary_file,
                                                 out / "dump.lammpstrj.gz", out / "traj.h5md",
                                                 out / "lammps.done.json"]:
             f.unlink(missing_ok=True)
@@ -251,7 +259,46 @@ def run_system(run, out: Path, force: bool = False) -> dict:
     return _write_summary(out, run, meta, wall)
 
 
+# a production too short for a reliable error bar (20 blocks of 10 tau_int) is extended,
+# from the final restart file, up to this factor times the requested production
+EXTEND_MAX_FACTOR = 4.0
+EXTEND_MARGIN = 1.25
+
+
+def _extend(out: Path, run, meta: dict, wall: float, exc: SeriesTooShortError) -> float:
+    """Continue a finished run until its production holds ``EXTEND_MARGIN`` times the samples
+    ``exc`` asks for (at most ``EXTEND_MAX_FACTOR`` times the requested production)."""
+    v, der = dict(meta["lammps_variables"]), meta["derived"]
+    nsample, eq = int(v["nsample"]), int(der["equilibrate_steps"])
+    last = int(v.get("nsteps_extended", v["nsteps"]))
+    requested = int(v["nsteps"]) - eq
+    want = eq + math.ceil(EXTEND_MARGIN * exc.n_needed) * nsample
+    limit = eq + int(EXTEND_MAX_FACTOR * requested)
+    if last >= limit:
+        raise RunError(f"{out}: {exc}; the production was already extended to "
+                       f"{EXTEND_MAX_FACTOR:g} times the requested one: raise "
+                       "collisions_per_particle") from exc
+    target = min(max(want, last + nsample), limit)
+    v["nsteps"] = target
+    wall += run_lammps(out, run.np, v, restart_in=out / "restart.final")
+    (out / "traj.h5md").unlink(missing_ok=True)  # rebuilt from every dump part
+    meta["lammps_variables"]["nsteps_extended"] = target
+    meta["derived"]["production_extended_cpp"] = (target - eq) / der["steps_per_collision_per_particle"]
+    atomic_write_json(out / "run.json", meta)
+    atomic_write_json(out / "lammps.done.json", {"wall_seconds": wall})
+    return wall
+
+
 def _write_summary(out: Path, run, meta: dict, wall: float) -> dict:
+    """Analyse the run (extending it when it is too short for its error bars); write summary."""
+    while True:
+        try:
+            return _summary(out, run, meta, wall)
+        except SeriesTooShortError as exc:
+            wall = _extend(out, run, meta, wall, exc)
+
+
+def _summary(out: Path, run, meta: dict, wall: float) -> dict:
     if isinstance(run, VibratedRun):
         from analysis.vibrated import summarize_run
     else:
