@@ -23,11 +23,17 @@ from bench.run_benchmarks import lmp, loop_time, md_disks  # noqa: E402
 from workflow.io import atomic_write_json  # noqa: E402
 
 
-def script(wall: str, steps: int) -> str:
+def script(wall: str, steps: int, pair: bool = True) -> str:
+    """The benchmark run; pair=False removes the disk-disk interactions (an ideal gas between
+    the walls), so that the step is the integration and the walls only: the walls' own cost."""
     N, H, L = 1000, 200.0, 100.0
     A, period = 0.5, 5.0
     head, kn = md_disks(N, f"-{A} {H} 0 {L}", "f p p", 0.99,
                         place=f"region inner block 1.2 {H - 1} 0 {L} -0.5 0.5")
+    if not pair:
+        head = "".join(line + "\n" for line in head.splitlines()
+                       if not line.startswith(("pair_style", "pair_coeff")))
+        head = head.replace("neighbor 0.5 bin", "neighbor 0.5 bin\ncomm_modify cutoff 2.0")
     walls = {
         "vibrating": f"fix wall all wall/vibrating xlo sine {A} {2 * math.pi / period} position 0.0",
         "wallgran": (f"fix wall all wall/gran granular hooke {kn} 1.0 tangential linear_nohistory "
@@ -50,6 +56,18 @@ def main() -> int:
     ap.add_argument("--out", default="bench/results")
     args = ap.parse_args()
     res, modify = {}, {}
+    # the walls' own cost per atom-step, in an ideal gas between them (no pair style)
+    for wall in ("vibrating", "wallgran", "ceiling"):
+        logs = [lmp(script(wall, args.steps, pair=False)) for _ in range(args.repeat)]
+        res[f"{wall}_ideal_gas_ns_per_atom_step"] = 1e9 * min(loop_time(g) for g in logs) / (
+            1000 * args.steps)
+    res["wall_cost_ratio_ideal_gas"] = (
+        (res["wallgran_ideal_gas_ns_per_atom_step"] - res["ceiling_ideal_gas_ns_per_atom_step"])
+        / max(res["vibrating_ideal_gas_ns_per_atom_step"] - res["ceiling_ideal_gas_ns_per_atom_step"],
+              1e-3))
+    print("ideal gas between the walls, ns per atom-step: " + ", ".join(
+        f"{w} {res[f'{w}_ideal_gas_ns_per_atom_step']:.2f}" for w in ("vibrating", "wallgran",
+                                                                    "ceiling")), flush=True)
     for wall in ("vibrating", "wallgran", "ceiling"):
         logs = [lmp(script(wall, args.steps)) for _ in range(args.repeat)]
         res[wall] = max(1000 * args.steps / loop_time(log) for log in logs)
