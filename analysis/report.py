@@ -139,13 +139,13 @@ def _vibrated_rows(group, items) -> list[dict]:
         if group == "localenergy" and "strips" in s:
             q = s["strips"]["pdf_mid"]
             n = q["mean_N"]
-            err = math.sqrt(q["empty_fraction"] * (1 - q["empty_fraction"])
-                            / max(1, s["profile"]["n_frames"]))
+            p_th = q["empty_theory"]  # binomial error at the predicted probability (defined
+            err = math.sqrt(p_th * (1 - p_th) / max(1, s["profile"]["n_frames"]))  # at 0 counts)
             rows.append(_row("II", f"empty-strip probability at x = H/2, {tag}",
                              q["empty_fraction"], err, q["empty_theory"],
                              f"{2 * q['empty_theory']:.4f} (eq. pdfstripe2, weight 2)",
                              2 * q["empty_theory"], f"<N> = {n:.3f}; binomial error over frames "
-                             "(frames correlated: a lower bound); NOTES correction 3"))
+                             "at the predicted probability (frames correlated: a lower bound); NOTES correction 3"))
     return rows
 
 
