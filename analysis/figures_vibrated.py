@@ -105,8 +105,9 @@ def _localenergypdf(s: dict, out_dir: Path):
     ax.set_ylabel(r"$P_l(\epsilon)$")
     ax.legend(fontsize=8, frameon=False)
     png, pdf = _save(fig, out_dir, "localenergypdf")
-    caption = (f"pdf of the energy of the strip at x = H/2 against eq. (pdfstripe2) with the local "
-               f"T and <N>; empty strip: measured {q['empty_fraction']:.4f}, theory e^(-<N>) = "
+    caption = (f"pdf of the energy of the strip of width {q.get('dx', float('nan')):.3g} sigma at "
+               f"x = H/2 against eq. (pdfstripe2) with the local T and <N>; empty strip: measured "
+               f"{q['empty_fraction']:.4f}, theory e^(-<N>) = "
                f"{q['empty_theory']:.4f} (NOTES correction 3: weight 1, not 2).")
     return png, pdf, caption
 

@@ -131,6 +131,8 @@ class LayerAnalysis(AnalysisBase):
     xlo : float, the box's lower x (added back to MDAnalysis positions).
     keep : int, the strip whose energy time series is kept (default: the middle one).
     n_blocks : int, frames are grouped into this many consecutive blocks for the errors.
+    strip : (centre, width) or None: also keep the energy and occupation time series of
+        this strip (e.g. the paper's Fig. localenergypdf strip, width 1.66 at x = H/2).
 
     Memory is bounded: per block and bin 7 sums (count, v_x^2, v_y^2, v_x^4, v_y^4,
     strip energy eps = sum |v|^2/2 and eps^2) plus one float per frame for ``keep``.
@@ -144,12 +146,14 @@ class LayerAnalysis(AnalysisBase):
     (d(d+2)/d^2) <eps>^2/<eps^2>_c / <N> (the paper's effective density over the true
     one; 1 for uncorrelated Gaussian velocities, eq. localcumulant), each with ``_err``.
     eps_keep, x_keep : time series and position of the kept strip.  n_frames.
+    eps_strip, N_strip : energy and number of disks of ``strip`` per frame (if given).
     Errors: leave-one-block-out jackknife over the blocks.
     """
 
     NSUM = 7
 
-    def __init__(self, atomgroup, H, L, nbins=100, xlo=0.0, keep=None, n_blocks=20, **kwargs):
+    def __init__(self, atomgroup, H, L, nbins=100, xlo=0.0, keep=None, n_blocks=20, strip=None,
+                 **kwargs):
         super().__init__(atomgroup.universe.trajectory, **kwargs)
         if not (H > 0 and L > 0):
             raise ValueError(f"H={H}, L={L}: valid are H > 0 and L > 0")
@@ -158,13 +162,17 @@ class LayerAnalysis(AnalysisBase):
         self.ag, self.H, self.L, self.nbins = atomgroup, float(H), float(L), int(nbins)
         self.xlo, self.n_blocks = float(xlo), int(n_blocks)
         self.keep = self.nbins // 2 if keep is None else int(keep)
+        if strip is not None and not (0 < strip[1] <= H and 0 <= strip[0] <= H):
+            raise ValueError(f"strip={strip!r} is invalid: valid is (centre, width) with "
+                             f"0 <= centre <= H and 0 < width <= H = {H}")
+        self.strip = strip
 
     def _prepare(self):
         self.edges = np.linspace(0.0, self.H, self.nbins + 1)
         self._nb = max(2, min(self.n_blocks, self.n_frames))
         self._sums = np.zeros((self._nb, self.NSUM, self.nbins))
         self._frames_in = np.zeros(self._nb)
-        self._keep = []
+        self._keep, self._strip_eps, self._strip_n = [], [], []
 
     def _single_frame(self):
         x = self.ag.positions[:, 0].astype(float) + self.xlo
@@ -176,6 +184,10 @@ class LayerAnalysis(AnalysisBase):
         self._sums[block] += np.array(h + [h[5] * h[5]])
         self._frames_in[block] += 1
         self._keep.append(h[5][self.keep])
+        if self.strip is not None:
+            inside = np.abs(x - self.strip[0]) < 0.5 * self.strip[1]
+            self._strip_eps.append(0.5 * float(np.sum(vx2[inside] + vy2[inside])))
+            self._strip_n.append(int(inside.sum()))
 
     @staticmethod
     def _stats(S, frames, d=2):
@@ -203,6 +215,7 @@ class LayerAnalysis(AnalysisBase):
         for i, k in enumerate(names, start=1):
             r[k], r[k + "_err"] = full[i], err[i]
         r.eps_keep = np.array(self._keep)
+        r.eps_strip, r.N_strip = np.array(self._strip_eps), np.array(self._strip_n)
         r.x_keep = float(r.x[self.keep])
         r.n_frames = int(F.sum())
         r.units = {"x": "sigma", "n": "sigma^-2", "T": "energy (m = k_B = 1)",
@@ -229,8 +242,12 @@ def strip_pdf(eps, mean_N: float, T: float, tau: float = 1.0, bins: int = 40) ->
             "empty_theory": float(theory.strip_empty_probability(mean_N)), "mean_N": mean_N, "T": T}
 
 
+# Fig. localenergypdf: a strip of width 1.66 sigma at x = H/2
+PAPER_STRIP_WIDTH = 1.66
+
+
 def profiles(h5md: Path, topology: Path, H: float, L: float, nbins: int, xlo: float,
-             start: int = 0, keep=None):
+             start: int = 0, keep=None, strip=None):
     """Run :class:`LayerAnalysis` over the frames of an H5MD file from frame ``start``."""
     import MDAnalysis as mda
 
@@ -238,7 +255,8 @@ def profiles(h5md: Path, topology: Path, H: float, L: float, nbins: int, xlo: fl
         warnings.simplefilter("ignore")
         u = mda.Universe(str(topology), str(h5md), topology_format="LAMMPSDUMP", format="H5MD",
                          convert_units=False)
-        return LayerAnalysis(u.atoms, H, L, nbins=nbins, xlo=xlo, keep=keep).run(start=start).results
+        return LayerAnalysis(u.atoms, H, L, nbins=nbins, xlo=xlo, keep=keep,
+                             strip=strip).run(start=start).results
 
 
 # ---------------------------------------------------------------------------
@@ -389,14 +407,17 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
     first = int(np.ceil(derived["equilibrate_steps"] / (derived["dump_dt"] / derived["dt"])))
     nbins = max(10, int(round(run.H / max(1.0, 0.5 * run.mean_free_path))))
     prof = profiles(h5, dump, run.H, run.L, nbins, 0.0 if run.wall != "sine" else -run.A,
-                    start=first)
+                    start=first, strip=(0.5 * run.H, PAPER_STRIP_WIDTH))
     ell, ell_m_meas = ell_transform(prof.x, prof.n, run.H / nbins)
     st = prof
     summary["strips"] = {"x": st.x.tolist(), "n_f_over_n": st.n_f_over_n.tolist(),
                          "n_f_over_n_err": st.n_f_over_n_err.tolist(),
                          "mean_N": st.mean_N.tolist(), "dx": run.H / nbins,
-                         "pdf_mid": strip_pdf(st.eps_keep, float(st.mean_N[nbins // 2]),
-                                              float(prof.T[nbins // 2]))}
+                         # the paper's strip (width 1.66 at H/2), with its own mean occupation
+                         # and the temperature profile interpolated at H/2
+                         "pdf_mid": dict(strip_pdf(st.eps_strip, float(np.mean(st.N_strip)),
+                                                   float(np.interp(0.5 * run.H, prof.x, prof.T))),
+                                         dx=PAPER_STRIP_WIDTH, x=0.5 * run.H)}
     ell_m = theory.ell_max(N, run.L, d)
     fit = fit_T0(ell, prof.T, prof.T_err, run.alpha, ell_m)
     fit_free_a = fit_T0_a(ell, prof.T, prof.T_err, ell_m, float(theory.a_profile(run.alpha, d)))

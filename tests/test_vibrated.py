@@ -257,3 +257,20 @@ def test_resumed_vibrated_run_keeps_every_frame_once(tmp_path):
     ref_summary = run_system(run, ref)
     assert resumed["sigma_E2"] == ref_summary["sigma_E2"]
     assert resumed["fit"]["T0"] == ref_summary["fit"]["T0"]
+
+
+def test_fixed_strip_equals_the_bins_it_spans(short_vibrated_run):
+    """A strip given by (centre, width) that coincides with bins 4-5 of 10 holds, frame by
+    frame, exactly the disks and energy of those bins; a bad strip is rejected."""
+    out, run, derived = short_vibrated_run
+    h5 = out / "traj.h5md"
+    if not h5.exists():
+        ingest_h5md(out / "dump.lammpstrj.gz", h5, {})
+    dx = run.H / 10
+    st = profiles(h5, out / "dump.lammpstrj.gz", run.H, run.L, 10, 0.0, keep=4,
+                  strip=(5 * dx, 2 * dx - 1e-9))
+    st5 = profiles(h5, out / "dump.lammpstrj.gz", run.H, run.L, 10, 0.0, keep=5)
+    np.testing.assert_allclose(st.eps_strip, st.eps_keep + st5.eps_keep, rtol=1e-9)
+    assert np.mean(st.N_strip) == pytest.approx(st.mean_N[4] + st.mean_N[5], rel=1e-12)
+    with pytest.raises(ValueError, match="strip="):
+        profiles(h5, out / "dump.lammpstrj.gz", run.H, run.L, 10, 0.0, strip=(run.H / 2, 0.0))
