@@ -29,10 +29,15 @@ def _profiles(s: dict, out_dir: Path):
     grid = np.linspace(0, th["ell_m"], 300)
     ax.plot(grid, theory.temperature_profile(grid, 1.0, alpha, th["ell_m"], 2), "r-",
             label=rf"eq. (tempprofile), $a(\alpha)={th['a']:.3g}$, fitted $T_0={T0:.3f}$")
+    if "fit_T0_and_a" in s:
+        fa = s["fit_T0_and_a"]
+        ax.plot(grid, theory.temperature_profile_a(grid, fa["T0"], fa["a"], th["ell_m"]) / T0,
+                "b--", lw=1, label=rf"T0 and $a$ fitted: $a={fa['a']:.3g}$")
     ax.set_xlabel(r"$\ell$ (eq. lscale)")
     ax.set_ylabel(r"$T(\ell)/T_0$")
-    ax.legend(fontsize=8, frameon=False, loc="upper right")
-    ins = fig.add_axes((0.22, 0.2, 0.33, 0.3))
+    # the profile falls from upper left to lower right: legend lower left, inset upper right
+    ax.legend(fontsize=8, frameon=False, loc="lower left")
+    ins = fig.add_axes((0.55, 0.55, 0.32, 0.28))
     x = np.asarray(p["x"])
     ins.plot(x, np.asarray(p["T_x"]) / T0, "b-", lw=1, label=r"$T_x$")
     ins.plot(x, np.asarray(p["T_y"]) / T0, "g--", lw=1, label=r"$T_y$")

@@ -43,6 +43,7 @@ __all__ = [
     "a2_gaussian",
     "a2_hcs",
     "sigma2_uncorrelated",
+    "temperature_profile_a",
     "b_brey",
     "sigma2_brey",
     "solid_angle",
@@ -717,11 +718,26 @@ def temperature_profile(ell: ArrayLike, T0: float, alpha: float, ell_m: float, d
     if np.ndim(alpha) != 0:
         raise ValueError(f"alpha={_fmt(alpha)} outside scalars in (0, 1]")
     d = _check_d(d)
-    sa = math.sqrt(float(a_profile(alpha, d)))
+    return temperature_profile_a(ell, T0, float(a_profile(alpha, d)), ell_m)
+
+
+def temperature_profile_a(ell: ArrayLike, T0: float, a: float, ell_m: float) -> ArrayLike:
+    r"""Eq. (tempprofile) for a given coefficient a (>= 0) instead of a(alpha).
+
+    T(ell) = T0 [cosh(sqrt(a) (ell_m - ell))/cosh(sqrt(a) ell_m)]^2: the form fitted with a
+    free (``analysis.vibrated.fit_T0_a``).  Domain: ell finite (any real: the fit's model),
+    T0 real, a >= 0, ell_m > 0.  Returns T(ell) in the units of T0.
+    """
+    ell = np.asarray(ell, dtype=float)
+    if not (a >= 0.0):
+        raise ValueError(f"a={_fmt(a)} is invalid: valid range is a >= 0")
+    sa = math.sqrt(a)
     # ratio of cosh written with exponentials to avoid overflow at large ell_m
     u = sa * (ell_m - ell)
     X = sa * ell_m
-    ratio = np.exp(u - X) * (1.0 + np.exp(-2.0 * u)) / (1.0 + math.exp(-2.0 * X))
+    ratio = np.exp(u - X) * (1.0 + np.exp(-2.0 * np.abs(u))) / (1.0 + math.exp(-2.0 * X))
+    ratio = np.where(u < 0, np.exp(-u - X) * (1.0 + np.exp(2.0 * u)) / (1.0 + math.exp(-2.0 * X)),
+                     ratio)
     return _scalar_or_array(T0 * ratio**2)
 
 

@@ -315,8 +315,7 @@ def fit_T0_a(ell, T, T_err, ell_m: float, a_guess: float, ell_min: float = 3.0) 
         raise ValueError(f"only {int(use.sum())} usable bins with l >= {ell_min}; need >= 4")
 
     def model(l, T0, a):
-        a = abs(a)
-        return T0 * (np.cosh(np.sqrt(a) * (ell_m - l)) / np.cosh(np.sqrt(a) * ell_m)) ** 2
+        return theory.temperature_profile_a(l, T0, abs(a), ell_m)
 
     popt, pcov = curve_fit(model, ell[use], T[use], p0=(T[use][0], a_guess), sigma=T_err[use],
                            absolute_sigma=True)

@@ -611,3 +611,18 @@ def test_sigma2_stochastic_elastic_limit_generalised_gamma_sampling():
     # standard error of the variance ratio for iid samples (delta method, generous 5 sigma)
     err = s2 * np.sqrt(2.0 / E.size) * 2
     assert abs(s2 - lim(d, N)) < 5 * err
+
+
+def test_temperature_profile_a_is_the_closed_form():
+    """eq. (tempprofile) with a given a: the alpha form at a(alpha), cosh^2 ratio elsewhere
+    (also beyond ell_m, where the fit's model may be evaluated), a = 0 flat."""
+    ell = np.linspace(0.0, 28.0, 15)
+    a = th.a_profile(0.95, 2)
+    np.testing.assert_allclose(th.temperature_profile_a(ell, 2.0, a, 28.0),
+                               th.temperature_profile(ell, 2.0, 0.95, 28.0, 2), rtol=1e-13)
+    x = np.array([-3.0, 10.0, 40.0])
+    np.testing.assert_allclose(th.temperature_profile_a(x, 1.5, 0.01, 30.0),
+                               1.5 * (np.cosh(0.1 * (30.0 - x)) / np.cosh(3.0)) ** 2, rtol=1e-13)
+    np.testing.assert_allclose(th.temperature_profile_a(ell, 1.0, 0.0, 28.0), 1.0)
+    with pytest.raises(ValueError, match="a="):
+        th.temperature_profile_a(ell, 1.0, -1e-3, 28.0)
