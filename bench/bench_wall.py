@@ -61,10 +61,13 @@ def main() -> int:
         logs = [lmp(script(wall, args.steps, pair=False)) for _ in range(args.repeat)]
         res[f"{wall}_ideal_gas_ns_per_atom_step"] = 1e9 * min(loop_time(g) for g in logs) / (
             1000 * args.steps)
-    res["wall_cost_ratio_ideal_gas"] = (
-        (res["wallgran_ideal_gas_ns_per_atom_step"] - res["ceiling_ideal_gas_ns_per_atom_step"])
-        / max(res["vibrating_ideal_gas_ns_per_atom_step"] - res["ceiling_ideal_gas_ns_per_atom_step"],
-              1e-3))
+    # each driving wall's cost beyond the static reflecting wall (ours can be below it: then
+    # the ratio is not defined and only the differences are reported)
+    extra = {w: res[f"{w}_ideal_gas_ns_per_atom_step"] - res["ceiling_ideal_gas_ns_per_atom_step"]
+             for w in ("vibrating", "wallgran")}
+    res["ideal_gas_extra_ns_per_atom_step"] = extra
+    res["wall_cost_ratio_ideal_gas"] = (extra["wallgran"] / extra["vibrating"]
+                                        if extra["vibrating"] > 0 else None)
     print("ideal gas between the walls, ns per atom-step: " + ", ".join(
         f"{w} {res[f'{w}_ideal_gas_ns_per_atom_step']:.2f}" for w in ("vibrating", "wallgran",
                                                                     "ceiling")), flush=True)
@@ -79,8 +82,8 @@ def main() -> int:
     # the driving wall's own cost: the fixes' time beyond the run with a static reflecting wall
     for wall in ("vibrating", "wallgran"):
         res[f"{wall}_wall_ns_per_atom_step"] = 1e9 * (modify[wall] - modify["ceiling"])
-    res["fix_cost_ratio"] = (res["wallgran_wall_ns_per_atom_step"]
-                             / max(res["vibrating_wall_ns_per_atom_step"], 1e-3))
+    res["fix_cost_ratio"] = (res["wallgran_wall_ns_per_atom_step"] / res["vibrating_wall_ns_per_atom_step"]
+                             if res["vibrating_wall_ns_per_atom_step"] > 0 else None)
     print(f"wall fix cost beyond a static reflecting wall: wall/vibrating "
           f"{res['vibrating_wall_ns_per_atom_step']:.2f} ns, wall/gran wiggle "
           f"{res['wallgran_wall_ns_per_atom_step']:.2f} ns per atom-step")
