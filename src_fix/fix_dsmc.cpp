@@ -276,7 +276,8 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
     return loss * gs2;
   };
 
-  double t = 0.0, s2_prev = 1.0;
+  double t = 0.0;
+  const double eu0 = eu, dissipated0 = tally.dissipated;
   if (THERMO == STOCHASTIC || (THERMO == NONE && n < SMALL_CELL)) {
     const double npairs_rate = 0.5 * n * (n - 1) * pair_rate;
     // stochastic: never below the typical kick of one step, so that a gas at rest
@@ -446,9 +447,7 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
       const double dl = collide(vi, vj, g, g2);
       if (THERMO == GAUSSIAN) {
         const double sc = 1.0 + gamma * t;    // velocity scale at internal time t
-        tally.injected += eu * (sc * sc - s2_prev);
-        s2_prev = sc * sc;
-        tally.dissipated += sc * sc * dl;
+        tally.dissipated += sc * sc * dl;     // the injection follows from the balance below
         eu -= dl;
       } else
         tally.dissipated += dl;
@@ -458,7 +457,8 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
     tally.wmax = std::max(tally.wmax, 2.0 * std::sqrt(top2) * growth);
   }
   if (THERMO == GAUSSIAN) {
-    tally.injected += eu * (growth * growth - s2_prev);
+    // energy balance of the step: growth^2 eu(end) - eu(start) = injected - dissipated
+    tally.injected += growth * growth * eu - eu0 + (tally.dissipated - dissipated0);
     for (int k = 0; k < DIM * n; k++) v[k] *= growth;
   }
   out.add(tally);
