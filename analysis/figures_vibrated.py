@@ -17,6 +17,17 @@ from . import theory
 from .figures import _new_axes, _save, _write_json_atomic
 
 
+def _inset(fig, rect, x, curves):
+    """An inset against x/sigma: curves = [(y, style, label), ...]; returns its axes."""
+    ins = fig.add_axes(rect)
+    for y, style, label in curves:
+        ins.plot(np.asarray(x), np.asarray(y), style, lw=1, label=label)
+    ins.set_xlabel(r"$x/\sigma$", fontsize=7)
+    ins.tick_params(labelsize=6)
+    ins.legend(fontsize=6, frameon=False)
+    return ins
+
+
 def _profiles(s: dict, out_dir: Path):
     p, fit, th = s["profile"], s["fit"], s["theory"]
     alpha = s["params"]["alpha"]
@@ -37,13 +48,8 @@ def _profiles(s: dict, out_dir: Path):
     ax.set_ylabel(r"$T(\ell)/T_0$")
     # the profile falls from upper left to lower right: legend lower left, inset upper right
     ax.legend(fontsize=8, frameon=False, loc="lower left")
-    ins = fig.add_axes((0.55, 0.55, 0.32, 0.28))
-    x = np.asarray(p["x"])
-    ins.plot(x, np.asarray(p["T_x"]) / T0, "b-", lw=1, label=r"$T_x$")
-    ins.plot(x, np.asarray(p["T_y"]) / T0, "g--", lw=1, label=r"$T_y$")
-    ins.set_xlabel(r"$x/\sigma$", fontsize=7)
-    ins.tick_params(labelsize=6)
-    ins.legend(fontsize=6, frameon=False)
+    _inset(fig, (0.55, 0.55, 0.32, 0.28), p["x"],
+           [(np.asarray(p["T_x"]) / T0, "b-", r"$T_x$"), (np.asarray(p["T_y"]) / T0, "g--", r"$T_y$")])
     png, pdf = _save(fig, out_dir, "profiles")
     caption = (f"Temperature on the l scale (eq. lscale), {p['n_frames']} frames; line: eq. "
                f"(tempprofile) with a(alpha) of NOTES.md and T0 = {T0:.4f} +- {fit['T0_err']:.4f} "
@@ -64,14 +70,9 @@ def _figenpdf(s: dict, out_dir: Path):
     ax.set_xlabel(r"$E_y/T_0$")
     ax.set_ylabel(r"$P(E_y/T_0)$")
     ax.legend(fontsize=8, frameon=False, loc="upper right")
-    ins = fig.add_axes((0.2, 0.55, 0.28, 0.3))
-    x = np.asarray(p["x"])
-    ins.plot(x, p["kappa_x"], "b-", lw=1, label=r"$\kappa_x$")
-    ins.plot(x, p["kappa_y"], "g--", lw=1, label=r"$\kappa_y$")
+    ins = _inset(fig, (0.2, 0.55, 0.28, 0.3), p["x"],
+                 [(p["kappa_x"], "b-", r"$\kappa_x$"), (p["kappa_y"], "g--", r"$\kappa_y$")])
     ins.axhline(0, color="0.5", lw=0.5)
-    ins.set_xlabel(r"$x/\sigma$", fontsize=7)
-    ins.tick_params(labelsize=6)
-    ins.legend(fontsize=6, frameon=False)
     png, pdf = _save(fig, out_dir, "figenpdf")
     caption = ("pdf of E_y = sum v_y^2 in units of the fitted T0; solid: numerical inverse "
                "Fourier transform of eq. (charfunen) on the fitted hydrodynamic profile (d = 1 per "

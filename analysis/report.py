@@ -17,6 +17,8 @@ import shutil
 from datetime import datetime, timezone
 from pathlib import Path
 
+import numpy as np
+
 from . import theory
 from .io import atomic_write_json, atomic_write_text
 
@@ -162,18 +164,17 @@ def _scan_rows(kind, view_root: Path) -> list[dict]:
                          f"T_E/T0 = {r['TE_T0']:.3f} +- {r['TE_T0_err']:.3f} (theory "
                          f"{r['theory_TE_T0']:.3f})"))
     if len(rows) >= 2:
-        import numpy as np
-
         N = np.array([r["N"] for r in rows], float)
         fit = fit_power_law(N, [r["N_f"] for r in rows], [r["N_f_err"] for r in rows])
-        th = fit_power_law(N, [r["theory_Nf_Nd"] * 2 * r["N"] for r in rows],
-                           [1e-6 * r["theory_Nf_Nd"] * 2 * r["N"] for r in rows])
+        # the theory's exponent over the same N: the least-squares log-log slope of exact values
+        beta_th = float(np.polyfit(np.log(N), np.log([r["theory_Nf_Nd"] * 2 * r["N"] for r in rows]),
+                                   1)[0])
         # the paper's exponents are large-size limits: no z against them at finite N
         paper = {"square": ("1/2 for large N (sqrt N); Aumaitre et al. 0.4", None),
                  "L": ("1 (extensive)", None), "H": ("0 for large H (N_f constant)", None)}[kind]
         out.append(_row("II", f"exponent beta of N_f ~ N^beta, {kind} scan, N = "
                         f"{int(N.min())}..{int(N.max())}", fit["beta"], fit["beta_err"],
-                        th["beta"], paper[0], paper[1],
+                        beta_th, paper[0], paper[1],
                         f"theory: the same fit to the uncorrelated-profile N_f at these N; "
                         f"chi2/dof {fit['chi2_dof']:.2f}"))
     return out

@@ -735,9 +735,9 @@ def temperature_profile_a(ell: ArrayLike, T0: float, a: float, ell_m: float) -> 
     # ratio of cosh written with exponentials to avoid overflow at large ell_m
     u = sa * (ell_m - ell)
     X = sa * ell_m
-    ratio = np.exp(u - X) * (1.0 + np.exp(-2.0 * np.abs(u))) / (1.0 + math.exp(-2.0 * X))
-    ratio = np.where(u < 0, np.exp(-u - X) * (1.0 + np.exp(2.0 * u)) / (1.0 + math.exp(-2.0 * X)),
-                     ratio)
+    # (cosh is even: cosh u = e^|u| (1 + e^-2|u|)/2)
+    au = np.abs(u)
+    ratio = np.exp(au - X) * (1.0 + np.exp(-2.0 * au)) / (1.0 + math.exp(-2.0 * X))
     return _scalar_or_array(T0 * ratio**2)
 
 

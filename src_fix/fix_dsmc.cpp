@@ -194,8 +194,9 @@ void FixDSMC::reset_dt()
 
 /* ----------------------------------------------------------------------
    advance the velocities v[DIM*n] of one cell of n atoms (peculiar, zero
-   mean; tl[n] their thermostat clocks, stochastic only) by one step; pair_rate = beta_d sigma^(d-1)/V_cell is the
-   collision rate of a pair per unit relative speed
+   mean; tl[n] their thermostat clocks, stochastic only) by one step;
+   pair_rate = beta_d sigma^(d-1)/V_cell is the collision rate of a pair per
+   unit relative speed
 
    Majorants of |v_ij| (thinning is exact whenever the majorant bounds the
    current relative speed of every pair):

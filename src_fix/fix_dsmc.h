@@ -23,7 +23,8 @@
          3D) at the cell's density (default no: the Boltzmann limit)
        wmax_factor value = f >= 1 (stochastic only): the majorant of the
          relative speed of candidate pairs is f * 2 max|v - V| (default 1.1);
-         none/gaussian use exact speed-class bounds (see fix_dsmc.cpp)
+         none/gaussian use exact bounds: speed classes, or 2 max|v| in a cell of
+         fewer than 64 atoms (see fix_dsmc.cpp)
 
    Direct simulation Monte Carlo of inelastic smooth hard spheres (d = 3)
    or disks (d = 2) in a homogeneous state (Visco et al. 2006, sec. III).

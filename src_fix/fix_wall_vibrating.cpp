@@ -149,7 +149,7 @@ template <int MODE> void FixWallVibrating::reflect(double dt)
   const int nlocal = atom->nlocal;
   const int dim = domain->dimension;
   const double t0 = clock, t1 = clock + dt;
-  const double xw1 = wall_position(t1);
+  const double xw0 = wall_position(t0), xw1 = wall_position(t1);
   const double rdef = 0.5 * diameter;
   const uint64_t step = (uint64_t) update->ntimestep;
 
@@ -162,7 +162,7 @@ template <int MODE> void FixWallVibrating::reflect(double dt)
 
     // gap along the straight path: D(tau) = side (x1 - v (dt - tau) - x_w(t0 + tau)) - r
     const double vx = v[i][0];
-    const double D0 = D1 - side * vx * dt + side * (xw1 - wall_position(t0));
+    const double D0 = D1 - side * vx * dt + side * (xw1 - xw0);
     double tau;
     if (D0 <= 0.0)
       tau = 0.0;    // already in contact when the step began
@@ -181,18 +181,17 @@ template <int MODE> void FixWallVibrating::reflect(double dt)
     const double m = rmass ? rmass[i] : mass[type[i]];
     double vnew[3] = {v[i][0], v[i][1], v[i][2]};
     if (MODE == THERMAL) {
+      // three uniforms from two keyed words (the high half of h1 is spare)
       const uint64_t h0 = GranFluct::counter_hash(key, (uint64_t) tag[i], 2 * step);
       const uint64_t h1 = GranFluct::counter_hash(key, (uint64_t) tag[i], 2 * step + 1);
       const double s = std::sqrt(twall / m);
       const double u1 = 1.0 - GranFluct::to_unit32((uint32_t) h0);    // (0, 1]
-      const double u2 = GranFluct::to_unit32((uint32_t) (h0 >> 32));
       const double u3 = 1.0 - GranFluct::to_unit32((uint32_t) h1);
-      const double u4 = GranFluct::to_unit32((uint32_t) (h1 >> 32));
+      const double u4 = GranFluct::to_unit32((uint32_t) (h0 >> 32));
       vnew[0] = side * s * std::sqrt(-2.0 * std::log(u1));    // flux-weighted: v exp(-v^2/2T)
       const double rho = s * std::sqrt(-2.0 * std::log(u3));
       vnew[1] = rho * std::cos(2.0 * M_PI * u4);
       vnew[2] = (dim == 3) ? rho * std::sin(2.0 * M_PI * u4) : v[i][2];
-      (void) u2;
     } else {
       const double u = (MODE == SINE) ? wall_velocity(t0 + tau) : side * vwall;
       vnew[0] = (1.0 + alpha_w) * u - alpha_w * vx;
