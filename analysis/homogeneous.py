@@ -16,7 +16,8 @@ import numpy as np
 
 from . import estimators, theory
 
-DSMC_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "dissipated", "collisions")
+DSMC_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "dissipated", "collisions",
+                "candidates", "majorant_violations")
 MD_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "E_x", "E_y")
 
 
@@ -112,6 +113,10 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
     if run.method == "dsmc":
         last = dict(zip(DSMC_COLUMNS, data[-1]))
         summary["collisions"] = int(last["collisions"])
+        summary["candidates"] = int(last["candidates"])
+        # candidates above the majorant they were drawn with (white noise only): the
+        # thinning lacked at most (|v_ij|/w - 1) of a collision for each
+        summary["majorant_violations"] = int(last["majorant_violations"])
         summary["energy_injected"] = float(last["injected"])
         summary["energy_dissipated"] = float(last["dissipated"])
     else:

@@ -231,7 +231,9 @@ def _provenance(by_group) -> tuple[dict, list[dict]]:
                          "mpi_ranks": pv.get("mpi_ranks"), "wall_seconds": s.get("wall_seconds"),
                          "git_commit": pv.get("git_commit"), "lammps_version": pv.get("lammps_version"),
                          "plugin_sha256": pv.get("plugin_sha256"),
-                         "granfluct_version": pv.get("granfluct_version")})
+                         "granfluct_version": pv.get("granfluct_version"),
+                         "candidates": s.get("candidates"),
+                         "majorant_violations": s.get("majorant_violations")})
     keys = ("git_commit", "lammps_version", "plugin_sha256", "granfluct_version")
     common = {k: sorted({str(r[k]) for r in runs}) for k in keys}
     return common, runs
@@ -293,6 +295,11 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
         f"<td>{html.escape(str(r['git_commit'])[:12])}</td><td>{html.escape(r['dir'])}</td></tr>"
         for r in runs)
     missing = [t for n, t, _ in PAPER_FIGURES if n not in figures]
+    dsmc = [r for r in runs if r["candidates"] is not None]
+    thinning = (f"<p>DSMC thinning: {sum(r['majorant_violations'] for r in dsmc)} of "
+                f"{sum(r['candidates'] for r in dsmc):.4g} candidate pairs of the homogeneous "
+                "runs exceeded the majorant they were drawn with (possible with white noise "
+                "only; each lacks less than one collision).</p>" if dsmc else "")
     now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
@@ -337,6 +344,7 @@ Each run directory holds its exact LAMMPS input, log, series, <code>run.json</co
 {"<p>Not in this preset: " + html.escape(", ".join(missing)) + ".</p>" if missing else ""}
 
 <h2>Runs</h2>
+{thinning}
 <table><tr><th>group</th><th>run</th><th>seed</th><th>MPI ranks</th><th>wall [s]</th>
 <th>git commit</th><th>directory</th></tr>
 {provrows}

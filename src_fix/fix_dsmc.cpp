@@ -22,6 +22,39 @@ using namespace FixConst;
 
 static constexpr int NRESTART = 10;
 
+/* ----------------------------------------------------------------------
+   speed classes of the none/gaussian kernel (see collide_cell): the bound of
+   class k in units of sqrt(top2) 2^-BITS is the integer
+     B_k = ceil(2^(BITS - k/2)) >= 2^(BITS - k/2),
+   so that the weights count_k B_k and their prefix sums are exact integers
+------------------------------------------------------------------------- */
+
+namespace {
+struct ClassTables {
+  static constexpr int BITS = 20;
+  uint64_t bound[FixDSMC::NCLASS];
+  double boundf[FixDSMC::NCLASS];    // the same, as doubles
+  ClassTables()
+  {
+    for (int k = 0; k < FixDSMC::NCLASS; k++) {
+      // B_k = ceil(sqrt(2^(2 BITS - k))) in integers
+      const uint64_t sq = 1ULL << (2 * BITS - k);
+      uint64_t b = (uint64_t) std::sqrt((double) sq);
+      while (b * b < sq) ++b;
+      while (b > 0 && (b - 1) * (b - 1) >= sq) --b;
+      bound[k] = b;
+      boundf[k] = (double) b;
+    }
+  }
+};
+
+const ClassTables &class_tables()
+{
+  static const ClassTables tables;
+  return tables;
+}
+}    // namespace
+
 /* ---------------------------------------------------------------------- */
 
 FixDSMC::FixDSMC(LAMMPS *lmp, int narg, char **arg) :
@@ -201,8 +234,9 @@ void FixDSMC::reset_dt()
    Majorants of |v_ij| (thinning is exact whenever the majorant bounds the
    current relative speed of every pair):
    - none/gaussian: speed classes.  Class k holds the atoms with
-     |v|^2 in (top2 2^-(k+1), top2 2^-k] and has the bound b_k = sqrt(top2 2^-k)
-     (the last class takes every slower atom); w_ij = b_i + b_j >= |v_i| + |v_j|
+     |v|^2 in (top2 2^-(k+1), top2 2^-k] and has a bound b_k >= sqrt(top2 2^-k)
+     (the last class takes every slower atom; b_k = B_k sqrt(top2) 2^-20 with
+     integer B_k, see ClassTables); w_ij = b_i + b_j >= |v_i| + |v_j|
      >= |v_ij|.  A candidate is a "lead" atom drawn with probability b_i/W,
      W = sum_i b_i, and a partner drawn uniformly: the unordered pair then has
      probability w_ij/((n-1) W), and the candidate rate is pair_rate (n-1) W.
@@ -294,21 +328,16 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
         rate = npairs_rate * wmax;
       }
     };
-    // apply the pending Wiener increment of atom i up to time t
+    // apply the pending Wiener increment of atom i up to time tk (the energy it
+    // injects follows from the energy balance of the step, below)
     auto kick = [&](int i, double tk) {
-      if (THERMO != STOCHASTIC) return;
-      const double h = tk - tl[i];
-      if (h <= 0.0) return;
-      const double amp = std::sqrt(xi2 * h);
+      const double amp = std::sqrt(xi2 * (tk - tl[i]));
       double *vi = v + DIM * i;
-      double e = 0.0, s2 = 0.0;
+      double s2 = 0.0;
       for (int a = 0; a < DIM; a++) {
-        const double dv = amp * rng.normal();
-        e += dv * (2.0 * vi[a] + dv);
-        vi[a] += dv;
+        vi[a] += amp * rng.normal();
         s2 += vi[a] * vi[a];
       }
-      tally.injected += 0.5 * e;
       tl[i] = tk;
       raise_bound(s2);
     };
@@ -320,16 +349,19 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
       const int i = (int) (((r >> 32) * (uint64_t) n) >> 32);
       int j = (int) (((r & 0xffffffffULL) * (uint64_t) (n - 1)) >> 32);
       j += (j >= i);
-      kick(i, t);
-      kick(j, t);
+      const double wcand = wmax;    // the majorant this candidate was drawn with
+      if (THERMO == STOCHASTIC) {
+        kick(i, t);
+        kick(j, t);
+      }
       double *vi = v + DIM * i, *vj = v + DIM * j;
       double g[DIM], g2 = 0.0;
       for (int a = 0; a < DIM; a++) {
         g[a] = vi[a] - vj[a];
         g2 += g[a] * g[a];
       }
-      const double w = rng.uniform() * wmax;
-      if (g2 > wmax * wmax)
+      const double w = rng.uniform() * wcand;
+      if (g2 > wcand * wcand)
         tally.nviol += 1.0;    // majorant exceeded: accept; the bound grows below
       else if (w * w >= g2)
         continue;
@@ -337,17 +369,20 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
       raise_bound(std::max(speed2(i), speed2(j)));
     }
     if (THERMO == STOCHASTIC) {
-      for (int i = 0; i < n; i++) kick(i, tend);
-      double mean[DIM] = {0.0}, m2 = 0.0;
+      for (int i = 0; i < n; i++)
+        if (tl[i] < tend) kick(i, tend);
+      double mean[DIM] = {0.0};
       for (int i = 0; i < n; i++)
         for (int a = 0; a < DIM; a++) mean[a] += v[DIM * i + a];
-      for (int a = 0; a < DIM; a++) {
-        mean[a] /= n;
-        m2 += mean[a] * mean[a];
-      }
-      for (int i = 0; i < n; i++)
+      for (int a = 0; a < DIM; a++) mean[a] /= n;
+      double eu1 = 0.0;
+      for (int i = 0; i < n; i++) {
         for (int a = 0; a < DIM; a++) v[DIM * i + a] -= mean[a];
-      tally.injected -= 0.5 * n * m2;    // energy of the centre of mass is not the gas's
+        eu1 += 0.5 * speed2(i);
+      }
+      // energy balance of the step in the centre-of-mass frame (the kicks' mean,
+      // removed above, moves the centre of mass and is not the gas's energy)
+      tally.injected += eu1 - eu0 + (tally.dissipated - dissipated0);
     }
     tally.wmax = wmax;
     out.add(tally);
@@ -358,8 +393,14 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
   // ---- none / gaussian: speed classes --------------------------------------
   if (vmax2 > 0.0) {
     constexpr int NC = NCLASS;
-    double top2 = 0.0, bound[NC], weight[NC], W = 0.0;    // weight_k = count_k bound_k, W = sum
+    const ClassTables &tab = class_tables();
+    double top2 = 0.0, unit = 0.0;
     int count[NC];
+    uint64_t cum[NC];    // cum[m] = sum_{l <= m} count_l B_l (exact below 2^64 / n > 2^40)
+    auto sum_weights = [&]() {
+      uint64_t c = 0;
+      for (int m = 0; m < NC; m++) cum[m] = (c += (uint64_t) count[m] * tab.bound[m]);
+    };
     // class of a speed^2: floor(log2(top2/s2)), exactly, from the exponents and mantissas
     // (x = m 2^E, 1 <= m < 2: log2(top2/s2) = E_t - E_s + log2(m_t/m_s), |log2(m_t/m_s)| < 1)
     uint64_t top_bits = 0;
@@ -381,22 +422,16 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
         m2 = std::max(m2, s2buf[i]);
       }
       top2 = 2.0 * m2;
+      unit = std::ldexp(std::sqrt(top2), -ClassTables::BITS);
       std::memcpy(&top_bits, &top2, sizeof(top_bits));
-      for (int k = 0; k < NC; k++) {
-        bound[k] = std::sqrt(std::ldexp(top2, -k));
-        count[k] = 0;
-      }
+      for (int k = 0; k < NC; k++) count[k] = 0;
       for (int i = 0; i < n; i++) {
         const int k = class_of(s2buf[i]);
         cls[i] = k;
         pos[i] = count[k];
         members[k * n + count[k]++] = i;
       }
-      W = 0.0;
-      for (int k = 0; k < NC; k++) {
-        weight[k] = count[k] * bound[k];
-        W += weight[k];
-      }
+      sum_weights();
     };
     cls.resize(n);
     pos.resize(n);
@@ -404,35 +439,33 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
     members.resize((size_t) NC * n);
     rebuild();
     const double rate_per_w = (n - 1) * pair_rate;
-    double inv_rate = 1.0 / (rate_per_w * W);    // updated whenever W changes
-    // move atom i to the class of its new speed; false if it left the top class
+    double inv_rate = 1.0 / (rate_per_w * unit * (double) cum[NC - 1]);    // kept up to date
+    // move atom i to the class of its new speed (also when it is the same one: no
+    // branch); false if it left the top class; the caller updates the weights
     auto reclass = [&](int i) {
       const double s2 = speed2(i);
       if (s2 > top2) return false;
       const int k = class_of(s2), k0 = cls[i];
-      if (k == k0) return true;
       const int last = members[k0 * n + --count[k0]];    // swap-remove from k0
       members[k0 * n + pos[i]] = last;
       pos[last] = pos[i];
       cls[i] = k;
       pos[i] = count[k];
       members[k * n + count[k]++] = i;
-      weight[k0] = count[k0] * bound[k0];
-      weight[k] = count[k] * bound[k];
-      W += bound[k] - bound[k0];
       return true;
     };
     while (true) {
       t += rng.exponential() * inv_rate;
       if (t >= tend) break;
       tally.ncand += 1.0;
-      // lead atom: class with probability weight_k / W, then a member uniformly
-      // one word: its high half picks the class, its low half decides acceptance below
+      // lead atom: class k with probability count_k B_k / cum[NC-1] (u uniform in
+      // [0, cum[NC-1]) falls in [cum[k-1], cum[k]), so class k is not empty), then a
+      // member uniformly; one word: its high half picks the class, its low half decides
+      // acceptance below
       const uint64_t ru = rng.next();
-      double u = GranFluct::to_unit32((uint32_t) (ru >> 32)) * W;
+      const uint64_t u = ((ru >> 32) * (unsigned __int128) cum[NC - 1]) >> 32;
       int k = 0;
-      while (k < NC - 1 && (u -= weight[k]) >= 0.0) ++k;
-      while (count[k] == 0) --k;    // round-off at the end of the scan
+      for (int m = 0; m < NC - 1; m++) k += (u >= cum[m]);
       const uint64_t r = rng.next();
       const int i = members[k * n + (int) (((r >> 32) * (uint64_t) count[k]) >> 32)];
       int j = (int) (((r & 0xffffffffULL) * (uint64_t) (n - 1)) >> 32);
@@ -443,7 +476,8 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
         g[a] = vi[a] - vj[a];
         g2 += g[a] * g[a];
       }
-      const double w = GranFluct::to_unit32((uint32_t) ru) * (bound[cls[i]] + bound[cls[j]]);
+      const double w = GranFluct::to_unit32((uint32_t) ru) * unit *
+          (tab.boundf[cls[i]] + tab.boundf[cls[j]]);
       if (w * w >= g2) continue;
       const double dl = collide(vi, vj, g, g2);
       if (THERMO == GAUSSIAN) {
@@ -452,8 +486,11 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
         eu -= dl;
       } else
         tally.dissipated += dl;
-      if (!reclass(i) || !reclass(j) || 16 * count[NC - 1] > n) rebuild();
-      inv_rate = 1.0 / (rate_per_w * W);
+      if (!reclass(i) || !reclass(j) || 16 * count[NC - 1] > n)
+        rebuild();
+      else
+        sum_weights();
+      inv_rate = 1.0 / (rate_per_w * unit * (double) cum[NC - 1]);
     }
     tally.wmax = std::max(tally.wmax, 2.0 * std::sqrt(top2) * growth);
   }

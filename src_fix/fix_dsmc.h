@@ -54,8 +54,9 @@
      1 = cumulative energy dissipated in collisions (energy units)
      2 = accepted collisions (cumulative)
      3 = candidate pairs (cumulative)
-     4 = candidates whose |v_ij| exceeded the majorant (cumulative; must
-         stay 0 for an exact run, nonzero only possible for stochastic)
+     4 = candidates whose |v_ij| exceeded the majorant they were drawn
+         with (cumulative; 0 for an exact run; possible with the stochastic
+         thermostat only, about 2e-6 of the candidates at wmax_factor 1.1)
      5 = largest majorant of the last step (velocity units)
    All of these, and the generator state, are saved in restart files.
 ------------------------------------------------------------------------- */
@@ -80,6 +81,7 @@ namespace LAMMPS_NS {
 class FixDSMC : public Fix {
  public:
   enum Thermostat { NONE = 0, STOCHASTIC = 1, GAUSSIAN = 2 };
+  static constexpr int NCLASS = 16;    // speed classes (none, gaussian): bounds top * 2^(-k/2)
 
   FixDSMC(class LAMMPS *, int, char **);
   int setmask() override;
@@ -124,7 +126,6 @@ class FixDSMC : public Fix {
   std::vector<int> index;       // local indices of the group's atoms
   std::vector<double> vel;      // their peculiar velocities, packed dim by dim
   std::vector<double> tlast;    // time of each atom's last thermostat update (stochastic)
-  static constexpr int NCLASS = 16;    // speed classes (none, gaussian): bounds top * 2^(-k/2)
   static constexpr int SMALL_CELL = 64;    // none: a cell of fewer atoms uses uniform pairs
   std::vector<int> cls, pos, members;    // class of each atom, its slot, class member lists
   std::vector<double> s2buf;             // speeds^2 while the classes are rebuilt

@@ -125,12 +125,17 @@ def test_dsmc_gaussian_growth_exact(lammps, d):
     assert out[-1, 4] > 1000  # it did collide
 
 
-def test_dsmc_majorant_never_violated(lammps):
-    """The candidate-pair majorant bounds every relative speed (column 4 of the fix vector)."""
+def test_dsmc_stochastic_majorant_rarely_exceeded(lammps):
+    """White noise: the majorant 2 wmax_factor max|v| over the up-to-date speeds bounds the
+    kicked velocities only in probability.  A candidate above the majorant it was drawn
+    with is counted (fix vector 4): about 2e-6 of the candidates at the default factor 1.1
+    (1 in 5.5e5 here), none with factor 1.2, many if the bound stopped following the
+    speeds."""
     res = lammps(dsmc_script(N=300, thermo="stochastic 1.0", dt=5.0, nsteps=400) +
                  "print 'VIOL $(f_gas[4]) CAND $(f_gas[3])'\n")
-    viol = [line for line in res.log.splitlines() if line.startswith("VIOL")][-1].split()
-    assert float(viol[1]) == 0 and float(viol[3]) > 1e5
+    viol, cand = (float(x) for x in
+                  [line for line in res.log.splitlines() if line.startswith("VIOL")][-1].split()[1::2])
+    assert cand > 1e5 and viol / cand < 2e-5
 
 
 def test_dsmc_same_seed_same_numbers(lammps):

@@ -65,6 +65,7 @@ def test_run_directory_contents_and_reuse(tmp_path):
               "n_samples", "collisions", "wall_seconds"):
         assert k in s, k
     assert s["collisions"] > 0.9 * run.N * (run.collisions_per_particle + run.equilibrate_cpp) / 2
+    assert s["candidates"] > s["collisions"] and 0 <= s["majorant_violations"] <= 1e-4 * s["candidates"]
     meta = json.loads((out / "run.json").read_text())
     assert meta["provenance"]["lammps_version"].startswith("22 Jul 2025")
     assert meta["params"]["seed"] == 3
