@@ -5,6 +5,7 @@
 #include "compute_peculiar_moments.h"
 
 #include "atom.h"
+#include "domain.h"
 #include "error.h"
 #include "group.h"
 #include "update.h"
@@ -50,31 +51,58 @@ void ComputePeculiarMoments::init()
 void ComputePeculiarMoments::compute_vector()
 {
   invoked_vector = update->ntimestep;
-  double **v = atom->v;
+  double s[NMOMENTS] = {0.0};
+  if (domain->dimension == 2) sums<2>(s);
+  else sums<3>(s);
+  MPI_Allreduce(s, vector, NMOMENTS, MPI_DOUBLE, MPI_SUM, world);
+}
+
+/* ----------------------------------------------------------------------
+   the local sums (DIM components; the z ones stay 0 in 2D): the centre-of-mass
+   velocity first (frame com), then the moments of c = v - V
+------------------------------------------------------------------------- */
+
+template <int DIM> void ComputePeculiarMoments::sums(double *s)
+{
+  const double *const v = atom->v[0];    // contiguous nmax x 3
   const int *mask = atom->mask;
   const double *rmass = atom->rmass;
   const double *mass = atom->mass;
   const int *type = atom->type;
   const int nlocal = atom->nlocal;
+  auto m_of = [&](int i) { return rmass ? rmass[i] : mass[type[i]]; };
 
   double vcm[3] = {0.0, 0.0, 0.0};
-  if (com && masstotal > 0.0) group->vcm(igroup, masstotal, vcm);
-
-  double s[NMOMENTS] = {0.0};
+  if (com && masstotal > 0.0) {
+    double p[3] = {0.0, 0.0, 0.0};
+    for (int i = 0; i < nlocal; i++)
+      if (mask[i] & groupbit) {
+        const double m = m_of(i);
+        for (int a = 0; a < DIM; a++) p[a] += m * v[3 * i + a];
+      }
+    MPI_Allreduce(p, vcm, 3, MPI_DOUBLE, MPI_SUM, world);
+    for (int a = 0; a < DIM; a++) vcm[a] /= masstotal;
+  }
+  double e[3] = {0.0, 0.0, 0.0}, q[3] = {0.0, 0.0, 0.0}, s2 = 0.0, s4 = 0.0;
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
-    const double m = rmass ? rmass[i] : mass[type[i]];
+    const double m = m_of(i);
     double c2 = 0.0;
-    for (int a = 0; a < 3; a++) {
-      const double c = v[i][a] - vcm[a];
+    for (int a = 0; a < DIM; a++) {
+      const double c = v[3 * i + a] - vcm[a];
       const double ca2 = c * c;
       c2 += ca2;
-      s[1 + a] += 0.5 * m * ca2;
-      s[6 + a] += ca2 * ca2;
+      e[a] += m * ca2;
+      q[a] += ca2 * ca2;
     }
-    s[0] += 0.5 * m * c2;
-    s[4] += c2;
-    s[5] += c2 * c2;
+    s2 += c2;
+    s4 += c2 * c2;
   }
-  MPI_Allreduce(s, vector, NMOMENTS, MPI_DOUBLE, MPI_SUM, world);
+  for (int a = 0; a < 3; a++) {
+    s[1 + a] = 0.5 * e[a];
+    s[6 + a] = q[a];
+  }
+  s[0] = s[1] + s[2] + s[3];
+  s[4] = s2;
+  s[5] = s4;
 }

@@ -15,8 +15,9 @@
      2 = E_x = sum m c_x^2 / 2, 3 = E_y, 4 = E_z
      5 = sum |c|^2, 6 = sum |c|^4  (for a2 = d/(d+2) N sum|c|^4/(sum|c|^2)^2 - 1)
      7 = sum c_x^4, 8 = sum c_y^4, 9 = sum c_z^4  (per-component kurtosis)
-   Moments 5-9 carry no mass (velocity units).  One pass over the atoms and
-   one MPI reduction, so a time series can be sampled often at O(N) cost.
+   Moments 5-9 carry no mass (velocity units).  Two passes over the atoms
+   (one for frame lab) and as many MPI reductions, so a time series can be
+   sampled often at O(N) cost.
 ------------------------------------------------------------------------- */
 
 #ifdef COMPUTE_CLASS
@@ -43,6 +44,7 @@ class ComputePeculiarMoments : public Compute {
  private:
   int com;             // 1 = subtract the centre-of-mass velocity
   double masstotal;    // group mass, set in init()
+  template <int DIM> void sums(double *);
 };
 
 }    // namespace LAMMPS_NS
