@@ -4,7 +4,10 @@
 
 1. DSMC (fix dsmc), N = 100 and 1000, d = 2 (and 3 at N = 1000), alpha = 0.5,
    both thermostats at T ~ 1, 5 collisions per particle per step: accepted
-   collisions per second of LAMMPS loop time, candidates per collision.
+   collisions per second of LAMMPS loop time, candidates per collision (the engine).
+   And as `granfluct run dsmc` runs it (N = 1000, d = 2: one step and one sample of
+   the time series per 0.5 collisions per particle, restart files): collisions per
+   second of loop time, where the per-step work (series, restarts) counts too.
 2. MD (pair_style granular, 2D, n sigma^2 = 0.04, N = 1000): atom-steps per second
    with fix nve/sphere only, and with each thermostat fix (every 200 steps as the
    workflow uses them, and every step); the fix's overhead.
@@ -25,6 +28,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from analysis import theory  # noqa: E402
 from workflow import paths, provenance  # noqa: E402
+from workflow.runner import run_system  # noqa: E402
+from workflow.schema import HomogeneousRun  # noqa: E402
 from workflow.io import atomic_write_json  # noqa: E402
 
 
@@ -95,6 +100,24 @@ print "END $(f_gas[2]) $(f_gas[3])"
     return best
 
 
+def dsmc_workflow(N: int, thermostat: str, cpp: float, repeat: int) -> dict:
+    """Collisions per second of LAMMPS loop time of a `granfluct run dsmc` run (defaults:
+    alpha = 0.5, d = 2, a sample every 0.5 collisions per particle)."""
+    best = None
+    for r in range(repeat):
+        run = HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat=thermostat, seed=r + 1,
+                             collisions_per_particle=cpp)
+        with tempfile.TemporaryDirectory() as tmp:
+            s = run_system(run, Path(tmp) / "run")
+            loop = loop_time((Path(tmp) / "run" / "log.lammps").read_text())
+        rate = s["collisions"] / loop
+        if best is None or rate > best["collisions_per_second"]:
+            best = {"N": N, "d": 2, "thermostat": thermostat, "collisions_per_second": rate,
+                    "collisions": s["collisions"], "loop_seconds": loop,
+                    "sample_every_cpp": run.sample_every, "workflow": True}
+    return best
+
+
 def md_disks(N: int, box: str, boundary: str, alpha: float, place: str = "box") -> tuple[str, float]:
     """The MD gas of the workflow (diameter 1, mass 1, hooke + coeff_restitution contact of
     1.5 % overlap at 4 sqrt(T), t_c/dt = 35, T = 1), up to fix nve/sphere; and dt.
@@ -147,17 +170,22 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="bench/results")
     ap.add_argument("--quick", action="store_true", help="shorter runs")
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
     f = 0.2 if args.quick else 1.0
     results = {"provenance": provenance.collect(1, "dsmc_homogeneous.in"), "dsmc": [], "md": []}
     for N, d in ((1000, 2), (100, 2), (1000, 3)):
         for th in ("stochastic", "gaussian"):
-            steps = int(f * (400 if N == 1000 else 4000))
+            steps = int(f * (2000 if N == 1000 else 20000))
             r = dsmc(N, d, th, steps, args.repeat)
             results["dsmc"].append(r)
             print(f"DSMC N={N} d={d} {th:10s}: {r['collisions_per_second']:.3g} collisions/s, "
                   f"{r['candidates_per_collision']:.2f} candidates/collision", flush=True)
+    for th in ("stochastic", "gaussian"):
+        r = dsmc_workflow(1000, th, f * 4000, args.repeat)
+        results["dsmc"].append(r)
+        print(f"DSMC N=1000 d=2 {th:10s} as granfluct run: {r['collisions_per_second']:.3g} "
+              "collisions/s", flush=True)
     base = None
     # the thermostats as the workflow runs them (every M steps, M dt = 1 % of the mean free
     # time: M = 200 here) and every step

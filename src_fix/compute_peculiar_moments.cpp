@@ -64,20 +64,25 @@ void ComputePeculiarMoments::compute_vector()
 
 template <int DIM> void ComputePeculiarMoments::sums(double *s)
 {
+  if (atom->rmass) sums<DIM, 1>(s);
+  else sums<DIM, 0>(s);
+}
+
+template <int DIM, int RMASS> void ComputePeculiarMoments::sums(double *s)
+{
   const double *const v = atom->v[0];    // contiguous nmax x 3
   const int *mask = atom->mask;
   const double *rmass = atom->rmass;
   const double *mass = atom->mass;
   const int *type = atom->type;
   const int nlocal = atom->nlocal;
-  auto m_of = [&](int i) { return rmass ? rmass[i] : mass[type[i]]; };
 
   double vcm[3] = {0.0, 0.0, 0.0};
   if (com && masstotal > 0.0) {
     double p[3] = {0.0, 0.0, 0.0};
     for (int i = 0; i < nlocal; i++)
       if (mask[i] & groupbit) {
-        const double m = m_of(i);
+        const double m = RMASS ? rmass[i] : mass[type[i]];
         for (int a = 0; a < DIM; a++) p[a] += m * v[3 * i + a];
       }
     MPI_Allreduce(p, vcm, 3, MPI_DOUBLE, MPI_SUM, world);
@@ -86,7 +91,7 @@ template <int DIM> void ComputePeculiarMoments::sums(double *s)
   double e[3] = {0.0, 0.0, 0.0}, q[3] = {0.0, 0.0, 0.0}, s2 = 0.0, s4 = 0.0;
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
-    const double m = m_of(i);
+    const double m = RMASS ? rmass[i] : mass[type[i]];
     double c2 = 0.0;
     for (int a = 0; a < DIM; a++) {
       const double c = v[3 * i + a] - vcm[a];

@@ -45,6 +45,7 @@ class ComputePeculiarMoments : public Compute {
   int com;             // 1 = subtract the centre-of-mass velocity
   double masstotal;    // group mass, set in init()
   template <int DIM> void sums(double *);
+  template <int DIM, int RMASS> void sums(double *);
 };
 
 }    // namespace LAMMPS_NS

@@ -265,9 +265,12 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
     for (int a = 0; a < DIM; a++) s2 += v[DIM * i + a] * v[DIM * i + a];
     return s2;
   };
+  // the speeds^2 are kept for the speed classes (none, gaussian)
+  if (THERMO != STOCHASTIC) s2buf.resize(n);
   double vmax2 = 0.0, eu = 0.0;
   for (int i = 0; i < n; i++) {
     const double s2 = speed2(i);
+    if (THERMO != STOCHASTIC) s2buf[i] = s2;
     vmax2 = std::max(vmax2, s2);
     eu += 0.5 * s2;
   }
@@ -415,12 +418,8 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
     // classes from the current speeds, top2 = 2 max|v|^2; redone when an atom outgrows
     // the top class, or when dissipation (and, for the Gaussian thermostat, the internal
     // time) has shrunk so many speeds that 1/16 of the atoms sit in the lowest class
-    auto rebuild = [&]() {
-      double m2 = 0.0;
-      for (int i = 0; i < n; i++) {
-        s2buf[i] = speed2(i);
-        m2 = std::max(m2, s2buf[i]);
-      }
+    // (classify: from s2buf and its maximum m2)
+    auto classify = [&](double m2) {
       top2 = 2.0 * m2;
       unit = std::ldexp(std::sqrt(top2), -ClassTables::BITS);
       std::memcpy(&top_bits, &top2, sizeof(top_bits));
@@ -433,11 +432,18 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
       }
       sum_weights();
     };
+    auto rebuild = [&]() {
+      double m2 = 0.0;
+      for (int i = 0; i < n; i++) {
+        s2buf[i] = speed2(i);
+        m2 = std::max(m2, s2buf[i]);
+      }
+      classify(m2);
+    };
     cls.resize(n);
     pos.resize(n);
-    s2buf.resize(n);
     members.resize((size_t) NC * n);
-    rebuild();
+    classify(vmax2);
     const double rate_per_w = (n - 1) * pair_rate;
     double inv_rate = 1.0 / (rate_per_w * unit * (double) cum[NC - 1]);    // kept up to date
     // move atom i to the class of its new speed (also when it is the same one: no
@@ -544,10 +550,12 @@ void FixDSMC::step_cells(Tally &tally)
 
   const int ncell = std::max(ncells, 1);
   cell_start.assign(ncell + 1, 0);
-  index.clear();
-  for (int i = 0; i < nlocal; i++)
-    if (mask[i] & groupbit) index.push_back(i);
-  const int n = (int) index.size();
+  index.resize(nlocal);
+  int n = 0;
+  for (int i = 0; i < nlocal; i++) {
+    index[n] = i;
+    n += (mask[i] & groupbit) ? 1 : 0;
+  }
   // order[p] = local index of the p-th atom in cell order, vel[DIM p + a] its velocity
   order.resize(n);
   vel.resize((size_t) DIM * n);
