@@ -15,6 +15,8 @@ STAMP   := $(VENV)/.granfluct-installed
 # the wheel's package directory (lmp, liblammps.so.0, include/lammps); found without importing it
 LMPDIR   = $(shell $(PY) -c 'import importlib.util as u, os; print(os.path.dirname(u.find_spec("lammps").origin))')
 GRANFLUCT_VERSION := $(shell sed -n 's/^version *= *"\(.*\)"/\1/p' pyproject.toml)
+# portable default (-march=native or x86-64-v3 measured within the 5-10 % noise of the
+# development VM for fix dsmc, and they break on older nodes of a cluster)
 CXXFLAGS ?= -O3
 PLUGIN_SRC := $(wildcard src_fix/*.cpp)
 PLUGIN_HDR := $(wildcard src_fix/*.h)
@@ -41,7 +43,7 @@ $(PLUGIN): $(PLUGIN_SRC) $(PLUGIN_HDR) $(STAMP)
 	$(eval LMPDIR_ := $(LMPDIR))
 	$(eval LMPVER := $(shell LD_LIBRARY_PATH=$(abspath $(VENV)/lib) $(LMPDIR_)/lmp -h | sed -n 's/.*Simulator - \([0-9]* [A-Za-z]* [0-9]*\).*/\1/p'))
 	@test -n "$(LMPVER)" || { echo "cannot read the LAMMPS version from $(LMPDIR_)/lmp -h"; exit 1; }
-	$(VENV)/bin/mpicxx -std=c++17 $(CXXFLAGS) -fPIC -shared -DLAMMPS_SMALLBIG \
+	$(VENV)/bin/mpicxx -std=c++17 $(CXXFLAGS) -fno-math-errno -fPIC -shared -DLAMMPS_SMALLBIG \
 	  -DGRANFLUCT_LAMMPS_VERSION='"$(LMPVER)"' -DGRANFLUCT_VERSION='"$(GRANFLUCT_VERSION)"' \
 	  -I$(LMPDIR_)/include/lammps -I$(VENV)/include -Isrc_fix \
 	  $(PLUGIN_SRC) -o $@.tmp $(LMPDIR_)/liblammps.so.0 -Wl,-rpath,'$$ORIGIN'

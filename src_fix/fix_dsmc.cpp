@@ -399,7 +399,7 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
     const ClassTables &tab = class_tables();
     double top2 = 0.0, unit = 0.0;
     int count[NC];
-    uint64_t cum[NC];    // cum[m] = sum_{l <= m} count_l B_l (exact below 2^64 / n > 2^40)
+    uint64_t cum[NC];    // cum[m] = sum_{l <= m} count_l B_l <= n 2^20 (exact integers)
     auto sum_weights = [&]() {
       uint64_t c = 0;
       for (int m = 0; m < NC; m++) cum[m] = (c += (uint64_t) count[m] * tab.bound[m]);
