@@ -142,6 +142,23 @@ def test_dsmc_gaussian_sigma2_against_brey(tmp_path, d, cpp):
     assert abs(s["a2"] - theory.a2_gaussian(0.5, d)) < 0.05 * s["a2"] + 3 * s["a2_err"]
 
 
+def test_dsmc_stochastic_a2_against_van_noije_ernst(tmp_path):
+    """DSMC, white noise, alpha = 0.5, N = 100: a2 against van Noije & Ernst (first Sonine
+    approximation) within 3 % of it (the approximation's accuracy here: the mean of 24 seeds,
+    bench/dsmc_replicas.py, lies 1.0 +- 0.4 % below it) plus 3 standard errors.
+
+    This catches the bias of the thinning fixed at stop 3 (a candidate tested against the
+    majorant raised by its own kicks): the fast atoms collided too rarely and a2 came out
+    6.5 % high (0.0384 +- 0.0003 in this run), which exceeds the tolerance by 2 errors.
+    """
+    run = HomogeneousRun(method="dsmc", N=100, alpha=0.5, thermostat="stochastic", seed=7,
+                         collisions_per_particle=200000)
+    s = run_system(run, tmp_path / "a2")
+    expected = theory.a2_stochastic(0.5, 2)
+    assert s["a2_err"] < 0.0004
+    assert abs(s["a2"] - expected) < 0.03 * expected + 3 * s["a2_err"], (s["a2"], expected)
+
+
 def test_run_from_toml_config_with_override(tmp_path):
     cfg = tmp_path / "run.toml"
     cfg.write_text('[run]\nmethod = "dsmc"\nN = 40\nalpha = 0.6\nthermostat = "gaussian"\n'
