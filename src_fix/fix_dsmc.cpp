@@ -265,12 +265,14 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
     for (int a = 0; a < DIM; a++) s2 += v[DIM * i + a] * v[DIM * i + a];
     return s2;
   };
-  // the speeds^2 are kept for the speed classes (none, gaussian)
-  if (THERMO != STOCHASTIC) s2buf.resize(n);
+  // uniform pairs (white noise, small cells) or speed classes, whose set-up reuses the
+  // speeds^2 of this first pass
+  const bool uniform_pairs = THERMO == STOCHASTIC || (THERMO == NONE && n < SMALL_CELL);
+  if (!uniform_pairs) s2buf.resize(n);
   double vmax2 = 0.0, eu = 0.0;
   for (int i = 0; i < n; i++) {
     const double s2 = speed2(i);
-    if (THERMO != STOCHASTIC) s2buf[i] = s2;
+    if (!uniform_pairs) s2buf[i] = s2;
     vmax2 = std::max(vmax2, s2);
     eu += 0.5 * s2;
   }
@@ -316,7 +318,7 @@ void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict 
 
   double t = 0.0;
   const double eu0 = eu, dissipated0 = tally.dissipated;
-  if (THERMO == STOCHASTIC || (THERMO == NONE && n < SMALL_CELL)) {
+  if (uniform_pairs) {
     const double npairs_rate = 0.5 * n * (n - 1) * pair_rate;
     // stochastic: never below the typical kick of one step, so that a gas at rest
     // starts colliding; none: the bound is exact

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +42,23 @@ def run_lammps(cwd: Path, script: str, np_ranks: int = 1, variables: dict | None
     if check and proc.returncode != 0:
         raise AssertionError(f"LAMMPS failed (exit {proc.returncode}):\n{log[-3000:]}\n{proc.stderr[-2000:]}")
     return res
+
+
+def run_cli_on_two_ranks(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
+    """``mpirun -np 2 python -m workflow.cli ARGS``; asserts success and that both ranks took
+    part (each names itself on stderr)."""
+    proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, "-m", "workflow.cli",
+                           *args], capture_output=True, text=True,
+                          env=paths.lammps_environment(), timeout=timeout)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "rank 0" in proc.stderr and "rank 1" in proc.stderr
+    return proc
+
+
+@pytest.fixture
+def cli_on_two_ranks():
+    """:func:`run_cli_on_two_ranks` for tests that run the command line under mpirun."""
+    return run_cli_on_two_ranks
 
 
 @pytest.fixture

@@ -119,20 +119,10 @@ def test_cache_reuses_finished_runs_and_reruns_a_changed_one(mini, tmp_path):
     shutil.rmtree(out / "view")
 
 
-def test_reproduce_under_mpirun_reports_once(mini):
+def test_reproduce_under_mpirun_reports_once(mini, cli_on_two_ranks):
     """mpirun -np 2 granfluct reproduce: the ranks share the (here cached) runs, rank 0 alone
     draws the figures and writes the report."""
-    import subprocess
-    import sys
-
-    from workflow import paths
-
     out, report = mini
     report.unlink()
-    proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, "-m", "workflow.cli",
-                           "reproduce", "--preset", str(MINI), "--out", str(out)],
-                          capture_output=True, text=True, env=paths.lammps_environment(),
-                          timeout=600)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    assert "rank 0" in proc.stderr and "rank 1" in proc.stderr
+    proc = cli_on_two_ranks("reproduce", "--preset", str(MINI), "--out", str(out))
     assert proc.stderr.count("report: ") == 1 and report.is_file()

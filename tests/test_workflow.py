@@ -188,21 +188,14 @@ def test_finished_simulation_is_not_rerun_for_a_missing_summary(tmp_path):
     assert again["sigma_E2"] == first["sigma_E2"]
 
 
-def test_sweep_under_mpirun_splits_runs_over_ranks(tmp_path):
+def test_sweep_under_mpirun_splits_runs_over_ranks(tmp_path, cli_on_two_ranks):
     """mpirun -np 2 granfluct sweep: each rank runs its share; every run directory is complete."""
-    from workflow import paths
-
     cfg = tmp_path / "sweep.toml"
     cfg.write_text('[base]\nmethod = "dsmc"\nthermostat = "gaussian"\nN = 40\nseed = 1\n'
                    'collisions_per_particle = 4000.0\nsample_every = 1.0\n'
                    '[grid]\nalpha = [0.5, 0.8]\nseed = [1, 2]\n')
     out = tmp_path / "sweep"
-    proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, "-m", "workflow.cli",
-                           "sweep", "--config", str(cfg), "--out", str(out)],
-                          capture_output=True, text=True, env=paths.lammps_environment(),
-                          timeout=300)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    assert "rank 0" in proc.stderr and "rank 1" in proc.stderr
+    cli_on_two_ranks("sweep", "--config", str(cfg), "--out", str(out), timeout=300)
     assert len(list(out.glob("*/summary.json"))) == 4
     assert json.loads((out / "sweep.json").read_text())["runs"][0]["params"]["N"] == 40
 
