@@ -124,5 +124,7 @@ def test_reproduce_under_mpirun_reports_once(mini, cli_on_two_ranks):
     draws the figures and writes the report."""
     out, report = mini
     report.unlink()
-    proc = cli_on_two_ranks("reproduce", "--preset", str(MINI), "--out", str(out))
+    proc = cli_on_two_ranks("reproduce", "--preset", str(MINI), "--out", str(out), timeout=240)
     assert proc.stderr.count("report: ") == 1 and report.is_file()
+    assert proc.stderr.count("reproduce, preset") == 1
+    assert sorted(p.name for p in out.iterdir() if "preset" in p.name) == ["preset.toml"]

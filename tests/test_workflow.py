@@ -200,6 +200,33 @@ def test_sweep_under_mpirun_splits_runs_over_ranks(tmp_path, cli_on_two_ranks):
     assert json.loads((out / "sweep.json").read_text())["runs"][0]["params"]["N"] == 40
 
 
+def test_exception_on_one_rank_aborts_every_rank(tmp_path):
+    """Under mpirun an unexpected exception on one rank must not leave the other waiting in a
+    collective forever: main() prints it and aborts the job (this hung CI once, when two ranks
+    raced on one temporary file)."""
+    from workflow import paths
+
+    script = tmp_path / "fail_on_rank1.py"
+    script.write_text(
+        "import sys\n"
+        "from mpi4py import MPI\n"
+        "from workflow import cli, sweep\n"
+        "def boom(args):\n"
+        "    if MPI.COMM_WORLD.Get_rank() == 1:\n"
+        "        raise OSError('injected failure on rank 1')\n"
+        "    MPI.COMM_WORLD.barrier()\n"
+        "    return 0\n"
+        "cli.cmd_demo = boom\n"
+        "sys.exit(cli.main(['demo', '--out', sys.argv[1]]))\n")
+    env = paths.lammps_environment()
+    env["PYTHONPATH"] = str(paths.REPO_ROOT) + ":" + env.get("PYTHONPATH", "")
+    proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, str(script),
+                           str(tmp_path / "out")], capture_output=True, text=True, env=env,
+                          timeout=90)
+    assert proc.returncode != 0
+    assert "injected failure on rank 1" in proc.stderr
+
+
 def test_too_short_run_is_extended_from_its_final_restart(tmp_path):
     """A production too short for 20 blocks of 10 tau_int is continued from restart.final
     (at most 4x the requested length): the series is the prefix-continuation of one

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import traceback
 from pathlib import Path
 
 from .schema import HomogeneousRun, ParameterError, load_toml
@@ -108,7 +109,7 @@ def cmd_sweep(args) -> int:
 
 def cmd_study(args) -> int:
     from .studies import section2_size_scan, section3_runs
-    from .sweep import run_sweep
+    from .sweep import is_root, run_sweep
 
     if args.name == "section2-scan":
         extra = {}
@@ -127,7 +128,7 @@ def cmd_study(args) -> int:
         runs = section2_size_scan(args.scan, seed=args.seed, **extra)
         print(f"section II, {args.scan} scan: {len(runs)} runs in {args.out}", file=sys.stderr)
         run_sweep(runs, Path(args.out), jobs=args.jobs)
-        if not args.no_figures:
+        if not args.no_figures and is_root():
             from analysis.figures_vibrated import scan_figures
 
             for f in scan_figures(Path(args.out), Path(args.out) / "figures", args.scan):
@@ -136,7 +137,7 @@ def cmd_study(args) -> int:
     runs = section3_runs(args.preset, seed=args.seed)
     print(f"section III, preset {args.preset}: {len(runs)} runs in {args.out}", file=sys.stderr)
     run_sweep(runs, Path(args.out), jobs=args.jobs)
-    if not args.no_figures:
+    if not args.no_figures and is_root():
         from analysis.figures import homogeneous_figures
 
         for f in homogeneous_figures(Path(args.out), Path(args.out) / "figures"):
@@ -280,6 +281,18 @@ def main(argv=None) -> int:
     except ValueError as exc:  # domain errors of the theory functions
         print(f"granfluct: error: {exc}", file=sys.stderr)
         return 2
+    except Exception:
+        # Under mpirun an exception on one rank would leave the others waiting forever in a
+        # collective: print it and abort every rank.
+        from .sweep import _mpi_comm
+
+        comm = _mpi_comm()
+        if comm is None:
+            raise
+        traceback.print_exc()
+        sys.stderr.flush()
+        comm.Abort(1)
+        raise
 
 
 if __name__ == "__main__":

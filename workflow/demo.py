@@ -12,7 +12,7 @@ from pathlib import Path
 from .io import atomic_write_json, atomic_write_text
 from .schema import HomogeneousRun
 from .studies import section3_runs
-from .sweep import run_sweep
+from .sweep import is_root, run_sweep
 
 
 def demo_runs() -> list[HomogeneousRun]:
@@ -45,6 +45,8 @@ def demo(out: Path, jobs: int | None = None) -> None:
 
     out = Path(out)
     summaries = run_sweep(demo_runs(), out / "runs", jobs=jobs)
+    if not is_root():
+        return
     figures = homogeneous_figures(out / "runs", out / "figures")
     text = ("# granfluct demo: homogeneously driven granular gas (paper sec. III)\n\n"
             "Short runs (reduced statistics). Theory: eq. sigmauncorr (stochastic, uncorrelated "

@@ -25,8 +25,9 @@ import sys
 import time
 from pathlib import Path
 
+from .io import atomic_write_text
 from .preset import load_preset
-from .sweep import run_dir, run_sweep
+from .sweep import is_root, run_dir, run_sweep
 
 PRESET_DIR = Path(__file__).resolve().parents[1] / "presets"
 
@@ -112,16 +113,12 @@ def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> 
         dirs[g] = [run_dir(out / "runs" / g, r) for r in runs]
         flat += list(zip(runs, dirs[g]))
     out.mkdir(parents=True, exist_ok=True)
-    tmp = out / "preset.toml.tmp"
-    tmp.write_text(path.read_text())
-    os.replace(tmp, out / "preset.toml")
-    print(f"reproduce, preset {p.name} ({path}): {len(flat)} runs in {out / 'runs'}",
-          file=sys.stderr, flush=True)
+    if is_root():
+        atomic_write_text(out / "preset.toml", path.read_text())
+        print(f"reproduce, preset {p.name} ({path}): {len(flat)} runs in {out / 'runs'}",
+              file=sys.stderr, flush=True)
     summaries = run_sweep([r for r, _ in flat], out / "runs", jobs=jobs, dirs=[d for _, d in flat])
-    from .sweep import _mpi_comm
-
-    comm = _mpi_comm()
-    if comm is not None and comm.Get_rank() != 0:
+    if not is_root():
         return out / "report" / "index.html"
     by_group, i = {}, 0
     for g, runs in groups.items():

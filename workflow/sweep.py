@@ -70,6 +70,13 @@ def _mpi_comm():
     return MPI.COMM_WORLD if MPI.COMM_WORLD.Get_size() > 1 else None
 
 
+def is_root() -> bool:
+    """True on rank 0 under mpirun (and always without it): the rank that writes shared files
+    (figures, reports, copies of inputs) once the ranks have shared out the runs."""
+    comm = _mpi_comm()
+    return comm is None or comm.Get_rank() == 0
+
+
 def run_sweep(runs: list, root: Path, jobs: int | None = None,
               progress=sys.stderr, dirs: list | None = None) -> list[dict]:
     """Run every parameter set (reusing finished ones); return their summaries in order.
