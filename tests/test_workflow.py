@@ -200,6 +200,32 @@ def test_sweep_under_mpirun_splits_runs_over_ranks(tmp_path, cli_on_two_ranks):
     assert json.loads((out / "sweep.json").read_text())["runs"][0]["params"]["N"] == 40
 
 
+def test_busy_run_directory_is_refused_and_left_intact(tmp_path):
+    """Two processes given one run directory: the second gets a RunError naming the holder and
+    writes nothing; once the first is done the directory runs and is then reused."""
+    from workflow import paths
+    from workflow.runner import run_lock
+
+    run, out = small(), tmp_path / "busy"
+    holder = subprocess.Popen([sys.executable, "-c",
+                               "import sys, time; from pathlib import Path\n"
+                               "from workflow.runner import run_lock\n"
+                               "with run_lock(Path(sys.argv[1])):\n"
+                               "    print('locked', flush=True); time.sleep(60)\n", str(out)],
+                              stdout=subprocess.PIPE, text=True, cwd=paths.REPO_ROOT)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        with pytest.raises(RunError, match=f"in use by another granfluct process \\(pid {holder.pid} "):
+            run_system(run, out)
+        assert sorted(p.name for p in out.iterdir()) == [".lock"]
+    finally:
+        holder.kill()
+        holder.wait()
+    first = run_system(run, out)
+    with run_lock(out):  # a finished run is read without the lock
+        assert run_system(run, out)["sigma_E2"] == first["sigma_E2"]
+
+
 def test_exception_on_one_rank_aborts_every_rank(tmp_path):
     """Under mpirun an unexpected exception on one rank must not leave the other waiting in a
     collective forever: main() prints it and aborts the job (this hung CI once, when two ranks

@@ -17,8 +17,12 @@ itself; rerunning any step is safe.
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import math
+import os
 import shutil
+import socket
 import subprocess
 import time
 from pathlib import Path
@@ -218,25 +222,75 @@ def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | Non
 def run_system(run, out: Path, force: bool = False) -> dict:
     """Run one system (HomogeneousRun or VibratedRun) in ``out`` (created); return its summary.
 
-    A finished run with the same key is returned as is unless ``force``.
+    A finished run with the same key is returned as is unless ``force``.  Anything that writes
+    holds the directory's lock (:func:`run_lock`): a second process given the same directory
+    gets a RunError naming the holder instead of corrupting the run.
     """
     out = Path(out)
     key = run.key(provenance.code_version(run.template))
+    if not force:
+        summary = _current_summary(out, key)
+        if summary is not None:
+            return summary
+    with run_lock(out):
+        return _run_locked(run, out, key, force)
+
+
+def _current_summary(out: Path, key: str) -> dict | None:
+    """The summary of ``out`` if it belongs to ``key`` and to the current analysis code."""
     summary_file = out / "summary.json"
-    if summary_file.exists() and not force:
+    if summary_file.exists():
+        summary = read_json(summary_file)
+        if (summary.get("key") == key
+                and summary.get("analysis_code_hash") == provenance.analysis_code_hash()):
+            return summary
+    return None
+
+
+@contextlib.contextmanager
+def run_lock(out: Path):
+    """Hold the exclusive lock of run directory ``out`` (file ``out/.lock``, ``flock``).
+
+    Raises RunError at once, naming the holder (pid, host, start time), when another process or
+    thread holds it.  The lock goes with the process, so a killed run never leaves it stale.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    fh = open(out / ".lock", "a+")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        fh.seek(0)
+        holder = fh.read().strip() or "unknown holder"
+        fh.close()
+        raise RunError(f"{out} is in use by another granfluct process ({holder}): wait for it to "
+                       "finish, or choose another --out") from None
+    try:
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"pid {os.getpid()} on {socket.gethostname()} since "
+                 f"{time.strftime('%Y-%m-%dT%H:%M:%S')}\n")
+        fh.flush()
+        yield
+    finally:
+        fh.close()
+
+
+def _run_locked(run, out: Path, key: str, force: bool) -> dict:
+    """:func:`run_system` once the lock of ``out`` is held."""
+    summary_file = out / "summary.json"
+    if not force and summary_file.exists():
+        done = _current_summary(out, key)  # another process may have finished it meanwhile
+        if done is not None:
+            return done
         summary = read_json(summary_file)
         if summary.get("key") == key:
-            if summary.get("analysis_code_hash") == provenance.analysis_code_hash():
-                return summary
             # same simulation, newer analysis: recompute the summary from the stored series
-            meta = read_json(out / "run.json")
-            return _write_summary(out, run, meta, summary["wall_seconds"])
+            return _write_summary(out, run, read_json(out / "run.json"), summary["wall_seconds"])
     if (out / "run.json").exists():
         previous = read_json(out / "run.json")
         if previous.get("key") != key:
             raise RunError(f"{out} holds a different run (key {previous.get('key')}, this one {key}); "
                            "choose another --out or delete it")
-    out.mkdir(parents=True, exist_ok=True)
     variables, derived = lammps_variables(run)
     if force:
         for f in list(out.glob("restart.*")) + list(out.glob("dump.resume.*")) + [
