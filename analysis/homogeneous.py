@@ -1,7 +1,7 @@
 """Analysis of one homogeneously driven gas: its energy time series -> summary.
 
 The LAMMPS inputs (lammps_inputs/dsmc_homogeneous.in, md_homogeneous.in) write a
-``fix ave/time`` file whose first four columns are
+``fix sample/series`` file (the rows of ``fix ave/time``) whose first four columns are
 
     step, E (centre-of-mass-frame kinetic energy), sum |c|^2, sum |c|^4
 

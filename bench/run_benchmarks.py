@@ -181,11 +181,12 @@ def main() -> int:
             results["dsmc"].append(r)
             print(f"DSMC N={N} d={d} {th:10s}: {r['collisions_per_second']:.3g} collisions/s, "
                   f"{r['candidates_per_collision']:.2f} candidates/collision", flush=True)
-    for th in ("stochastic", "gaussian"):
-        r = dsmc_workflow(1000, th, f * 4000, args.repeat)
-        results["dsmc"].append(r)
-        print(f"DSMC N=1000 d=2 {th:10s} as granfluct run: {r['collisions_per_second']:.3g} "
-              "collisions/s", flush=True)
+    for N in (1000, 100):
+        for th in ("stochastic", "gaussian"):
+            r = dsmc_workflow(N, th, f * 4000 * 1000 / N, args.repeat)  # 2e6 collisions
+            results["dsmc"].append(r)
+            print(f"DSMC N={N} d=2 {th:10s} as granfluct run: {r['collisions_per_second']:.3g} "
+                  "collisions/s", flush=True)
     base = None
     # the thermostats as the workflow runs them (every M steps, M dt = 1 % of the mean free
     # time: M = 200 here) and every step

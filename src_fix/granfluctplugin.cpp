@@ -8,6 +8,7 @@
 #include "compute.h"
 #include "compute_peculiar_moments.h"
 #include "fix_dsmc.h"
+#include "fix_sample_series.h"
 #include "fix_thermostat_gaussian.h"
 #include "fix_thermostat_stochastic.h"
 #include "fix_wall_vibrating.h"
@@ -60,6 +61,10 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   register_style(reg, lmp, handle, "fix", "wall/vibrating",
                  "vibrating, sawtooth or thermal hard wall (granfluct) v" GRANFLUCT_VERSION,
                  (lammpsplugin_factory2 *) &create_fix<FixWallVibrating>);
+  register_style(reg, lmp, handle, "fix", "sample/series",
+                 "time series of global values, unaveraged and buffered (granfluct) v"
+                 GRANFLUCT_VERSION,
+                 (lammpsplugin_factory2 *) &create_fix<FixSampleSeries>);
   register_style(reg, lmp, handle, "compute", "peculiar/moments",
                  "velocity moments in the centre-of-mass frame (granfluct) v" GRANFLUCT_VERSION,
                  (lammpsplugin_factory2 *) &create_compute<ComputePeculiarMoments>);

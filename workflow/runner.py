@@ -6,7 +6,7 @@ Layout of a run directory ``DIR``::
     in.lammps       the exact LAMMPS input (copy of the template in lammps_inputs/)
     command.txt     the exact command line
     log.lammps      LAMMPS log
-    series.dat      raw time series (fix ave/time), one row per sample
+    series.dat      raw time series (fix sample/series), one row per sample
     restart.1/.2    rolling restart files; restart.final at the end
     summary.json    results with error bars (written last, atomically)
 

@@ -1,0 +1,257 @@
+/* ----------------------------------------------------------------------
+   granfluct LAMMPS plugin: fix sample/series (doc in the header)
+------------------------------------------------------------------------- */
+
+#include "fix_sample_series.h"
+
+#include "comm.h"
+#include "compute.h"
+#include "error.h"
+#include "modify.h"
+#include "update.h"
+#include "utils.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cstring>
+#include <unistd.h>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+static const char *USAGE = "fix ID group sample/series N file value1 value2 ... "
+                           "[mode file|append] [flush M]";
+
+/* ---------------------------------------------------------------------- */
+
+FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), fp(nullptr), flush_every(1000), nsamples(0), nbuffered(0), row_max(0), last_sampled(-1)
+{
+  if (narg < 6)
+    error->all(FLERR, "Fix sample/series: expected at least N, a file and one value, got {} "
+                      "arguments; usage: {}", narg - 3, USAGE);
+  nevery = utils::inumeric(FLERR, arg[3], false, lmp);
+  if (nevery < 1)
+    error->all(FLERR, "Fix sample/series: N = {} is invalid, valid range is N >= 1", arg[3]);
+  filename = arg[4];
+
+  bool append = false;
+  int iarg = 5;
+  while (iarg < narg) {
+    const std::string a = arg[iarg];
+    if (a == "mode") {
+      if (iarg + 1 >= narg) error->all(FLERR, "Fix sample/series: keyword mode needs a value");
+      const std::string m = arg[iarg + 1];
+      if (m != "file" && m != "append")
+        error->all(FLERR, "Fix sample/series: mode = {} is invalid, valid: file, append", m);
+      append = (m == "append");
+      iarg += 2;
+    } else if (a == "flush") {
+      if (iarg + 1 >= narg) error->all(FLERR, "Fix sample/series: keyword flush needs a value");
+      flush_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (flush_every < 1)
+        error->all(FLERR, "Fix sample/series: flush = {} is invalid, valid range is flush >= 1",
+                   arg[iarg + 1]);
+      iarg += 2;
+    } else if (a.size() > 2 && (a.compare(0, 2, "c_") == 0 || a.compare(0, 2, "f_") == 0)) {
+      Value v{a, a[0] == 'c', a.substr(2), 0, nullptr, nullptr};
+      const auto open = v.id.find('[');
+      if (open != std::string::npos) {
+        const auto close = v.id.find(']', open);
+        if (close != v.id.size() - 1 || close == open + 1)
+          error->all(FLERR, "Fix sample/series: value {} is invalid, valid: c_ID, c_ID[I], f_ID, "
+                            "f_ID[I]", a);
+        v.index = utils::inumeric(FLERR, v.id.substr(open + 1, close - open - 1), false, lmp);
+        if (v.index < 1)
+          error->all(FLERR, "Fix sample/series: index of {} is invalid, valid range is I >= 1", a);
+        v.id.resize(open);
+      }
+      if (v.id.empty())
+        error->all(FLERR, "Fix sample/series: value {} names no compute or fix", a);
+      values.push_back(v);
+      iarg += 1;
+    } else
+      error->all(FLERR, "Fix sample/series: argument '{}' is unknown (valid: c_ID, c_ID[I], "
+                        "f_ID, f_ID[I], mode, flush); usage: {}", a, USAGE);
+  }
+  if (values.empty())
+    error->all(FLERR, "Fix sample/series: no value to sample; usage: {}", USAGE);
+
+  restart_global = 1;
+  if (comm->me == 0) {
+    if (append) drop_partial_row(filename);
+    fp = fopen(filename.c_str(), append ? "a" : "w");
+    if (!fp)
+      error->one(FLERR, "Fix sample/series: cannot open file {}: {}", filename,
+                 utils::getsyserror());
+    std::string head = fmt::format("# Time series of fix {} (sample/series every {} steps)\n"
+                                   "# TimeStep", id, nevery);
+    for (const auto &v : values) head += " " + v.name;
+    head += "\n";
+    fputs(head.c_str(), fp);
+    fflush(fp);
+  }
+  row_max = 32 * (values.size() + 1) + 2;
+  buf.reserve(row_max * std::min(flush_every, 4096));
+}
+
+/* ----------------------------------------------------------------------
+   a run killed while its rows were being written may leave a last row cut
+   short: before appending to the file, cut it back to its last full row
+------------------------------------------------------------------------- */
+
+void FixSampleSeries::drop_partial_row(const std::string &name)
+{
+  FILE *f = fopen(name.c_str(), "r+");
+  if (!f) return;    // no file yet: appending creates it
+  fseek(f, 0, SEEK_END);
+  long end = ftell(f), keep = end;
+  while (keep > 0) {
+    fseek(f, keep - 1, SEEK_SET);
+    if (fgetc(f) == '\n') break;
+    keep--;
+  }
+  fclose(f);
+  if (keep < end && truncate(name.c_str(), keep) != 0)
+    error->one(FLERR, "Fix sample/series: cannot cut the partial last row of {}: {}", name,
+               utils::getsyserror());
+}
+
+FixSampleSeries::~FixSampleSeries()
+{
+  if (fp) {
+    if (!buf.empty()) fwrite(buf.data(), 1, buf.size(), fp);
+    fclose(fp);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixSampleSeries::setmask()
+{
+  return END_OF_STEP | POST_RUN;
+}
+
+void FixSampleSeries::init()
+{
+  for (auto &v : values) {
+    const std::string name = (v.is_compute ? "c_" : "f_") + v.id;    // without the index
+    int scalar_flag, vector_flag, size_vector;
+    if (v.is_compute) {
+      v.compute = modify->get_compute_by_id(v.id);
+      if (!v.compute) error->all(FLERR, "Fix sample/series: compute {} does not exist", v.id);
+      scalar_flag = v.compute->scalar_flag;
+      vector_flag = v.compute->vector_flag;
+      size_vector = v.compute->size_vector;
+    } else {
+      v.fix = modify->get_fix_by_id(v.id);
+      if (!v.fix) error->all(FLERR, "Fix sample/series: fix {} does not exist", v.id);
+      if (nevery % v.fix->global_freq)
+        error->all(FLERR, "Fix sample/series: fix {} gives global values every {} steps, not at "
+                          "every sample (N = {})", v.id, v.fix->global_freq, nevery);
+      scalar_flag = v.fix->scalar_flag;
+      vector_flag = v.fix->vector_flag;
+      size_vector = v.fix->size_vector;
+    }
+    if (v.index == 0 && !scalar_flag)
+      error->all(FLERR, "Fix sample/series: {} has no global scalar", name);
+    if (v.index > 0 && !vector_flag)
+      error->all(FLERR, "Fix sample/series: {}[{}]: it has no global vector", name, v.index);
+    if (v.index > size_vector)
+      error->all(FLERR, "Fix sample/series: {}[{}] is invalid, valid range is 1 to {}", name,
+                 v.index, size_vector);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+// the first step of a run is sampled unless the previous run of this input sampled it
+// (as fix ave/time does; a run resumed from a restart file samples it again, and the
+// analysis keeps the row of the continuation)
+void FixSampleSeries::setup(int)
+{
+  if (update->ntimestep % nevery == 0 && update->ntimestep != last_sampled) sample();
+}
+
+void FixSampleSeries::end_of_step()
+{
+  sample();
+}
+
+void FixSampleSeries::sample()
+{
+  // every rank evaluates (computes reduce over ranks), rank 0 writes
+  modify->clearstep_compute();
+  const size_t start = buf.size();
+  buf.resize(start + row_max);
+  char *p = buf.data() + start, *const end = buf.data() + buf.size();
+  p = std::to_chars(p, end, (long long) update->ntimestep).ptr;
+  for (auto &v : values) {
+    double x;
+    if (v.is_compute) {
+      Compute *c = v.compute;
+      if (v.index == 0) {
+        if (!(c->invoked_flag & Compute::INVOKED_SCALAR)) {
+          c->compute_scalar();
+          c->invoked_flag |= Compute::INVOKED_SCALAR;
+        }
+        x = c->scalar;
+      } else {
+        if (!(c->invoked_flag & Compute::INVOKED_VECTOR)) {
+          c->compute_vector();
+          c->invoked_flag |= Compute::INVOKED_VECTOR;
+        }
+        x = c->vector[v.index - 1];
+      }
+    } else
+      x = (v.index == 0) ? v.fix->compute_scalar() : v.fix->compute_vector(v.index - 1);
+    *p++ = ' ';
+    p = std::to_chars(p, end, x).ptr;    // shortest form that reads back as x
+  }
+  *p++ = '\n';
+  buf.resize(p - buf.data());
+  last_sampled = update->ntimestep;
+  modify->addstep_compute(update->ntimestep + nevery);
+  nsamples++;
+  if (++nbuffered >= flush_every) flush();
+}
+
+// whole rows only, so that the file never ends inside a row unless a write is cut
+void FixSampleSeries::flush()
+{
+  if (fp && !buf.empty()) {
+    if (fwrite(buf.data(), 1, buf.size(), fp) != buf.size() || fflush(fp) != 0)
+      error->one(FLERR, "Fix sample/series: cannot write to file {}: {}", filename,
+                 utils::getsyserror());
+  }
+  buf.clear();
+  nbuffered = 0;
+}
+
+void FixSampleSeries::post_run()
+{
+  flush();
+}
+
+/* ----------------------------------------------------------------------
+   restart files: the series is flushed first, so that every row up to the
+   restart step is on disk when a run can be resumed from it
+------------------------------------------------------------------------- */
+
+void FixSampleSeries::write_restart(FILE *rfp)
+{
+  flush();
+  if (comm->me == 0) {
+    const double list[1] = {(double) nsamples};
+    int size = sizeof(list);
+    fwrite(&size, sizeof(int), 1, rfp);
+    fwrite(list, sizeof(list), 1, rfp);
+  }
+}
+
+void FixSampleSeries::restart(char *rbuf)
+{
+  double list[1];
+  memcpy(list, rbuf, sizeof(list));
+  nsamples = (bigint) list[0];
+}

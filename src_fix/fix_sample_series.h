@@ -1,0 +1,88 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   granfluct LAMMPS plugin
+
+   fix ID group-ID sample/series N file value1 value2 ... keyword value ...
+
+     N = sample every N steps (>= 1), at the steps that are multiples of N
+         (and at the first step of a run, if a multiple of N)
+     file = the text file the samples go to
+     value = c_ID, c_ID[I], f_ID or f_ID[I]: a global scalar, or element I
+             (1-based) of a global vector, of a compute or a fix
+     keyword = mode or flush
+       mode value = file | append   (default file: truncate; append: add to
+                    the end, as after a restart)
+       flush value = M >= 1         (default 1000): rows are written (whole
+                    rows, flushed) every M samples, at the end of each run,
+                    and whenever a restart file is written, so that a run
+                    resumed from its restart file never misses a row; in
+                    append mode a partial last row (a killed run) is cut first
+
+   A time series without averaging: what "fix ave/time N 1 N ... file F
+   format ' %.17g'" writes (the same two comment lines, then one row per
+   sample: the step and the values), at a fraction of its cost.  Each value
+   is written with the shortest decimal form that reads back as the same
+   double (std::to_chars), and rows go through a buffer instead of one
+   flushed write per row: for a DSMC system sampled at every step the series
+   of fix ave/time cost as much as the collisions.
+
+   Output: none (the file).  Restart: the number of samples written so far
+   (global, restart files flush the series first).
+------------------------------------------------------------------------- */
+
+#ifdef FIX_CLASS
+// clang-format off
+FixStyle(sample/series,FixSampleSeries);
+// clang-format on
+#else
+
+#ifndef GRANFLUCT_FIX_SAMPLE_SERIES_H
+#define GRANFLUCT_FIX_SAMPLE_SERIES_H
+
+#include "fix.h"
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class FixSampleSeries : public Fix {
+ public:
+  FixSampleSeries(class LAMMPS *, int, char **);
+  ~FixSampleSeries() override;
+  int setmask() override;
+  void init() override;
+  void setup(int) override;
+  void end_of_step() override;
+  void post_run() override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+
+ private:
+  struct Value {
+    std::string name;    // as given: c_ID, c_ID[I], f_ID, f_ID[I]
+    bool is_compute;     // else a fix
+    std::string id;
+    int index;          // 0: the global scalar, I >= 1: element I of the global vector
+    class Compute *compute;
+    class Fix *fix;
+  };
+  std::vector<Value> values;
+  std::string filename;
+  FILE *fp;
+  int flush_every;
+  bigint nsamples;        // rows written since the fix was created (restored from restarts)
+  bigint nbuffered;       // rows in buf
+  size_t row_max;         // the longest row a sample can write
+  bigint last_sampled;    // step of the last row (-1: none yet)
+  std::vector<char> buf;  // rows not yet written (rank 0 writes them)
+
+  void sample();
+  void flush();
+  void drop_partial_row(const std::string &);
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif

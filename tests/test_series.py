@@ -1,0 +1,96 @@
+"""fix sample/series, the time-series writer of every LAMMPS input, in small real runs.
+
+It replaces ``fix ave/time N 1 N ... format " %.17g"`` (one flushed fprintf per value and
+row) by buffered rows in the shortest exact decimal form: the numbers read back must be
+the same doubles, and buffering must never lose a row that a resumed run needs.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis.homogeneous import load_series
+
+HEAD = """
+units lj
+dimension 2
+atom_style atomic
+atom_modify map array sort 0 0.0
+boundary p p p
+region box block 0 1 0 1 -0.5 0.5
+create_box 1 box
+create_atoms 1 random 60 4321 box
+mass 1 1.0
+velocity all create 1.0 987 dist gaussian mom yes
+neighbor 0.0 nsq
+neigh_modify every 1000000000 delay 0 check no
+comm_modify cutoff 0.0
+timestep 0.5
+"""
+GAS = "fix gas all dsmc alpha 0.6 density 0.04 seed 5 thermostat stochastic 0.4\n"
+VALUES = "c_ke c_mom[1] c_mom[5] f_gas f_gas[1] f_gas[3]"
+COMPUTES = "compute ke all ke\ncompute mom all peculiar/moments frame com\n"
+
+
+def test_same_doubles_as_fix_ave_time(lammps):
+    """Every value (compute scalar and vector element, fix scalar and vector element) reads
+    back bit for bit as fix ave/time's %.17g; two consecutive runs do not repeat a row."""
+    res = lammps(HEAD + GAS + COMPUTES
+                 + f"fix a all ave/time 3 1 3 {VALUES} file ave.dat format \" %.17g\"\n"
+                 + f"fix s all sample/series 3 ser.dat {VALUES} flush 7\n"
+                 + "run 30\nrun 30\n")
+    ave, ser = res.table("ave.dat"), res.table("ser.dat")
+    assert ser.shape == (21, 7)
+    np.testing.assert_array_equal(ser[:, 0], np.arange(0, 61, 3))
+    np.testing.assert_array_equal(ser, ave)
+    assert (res.cwd / "ser.dat").read_text().splitlines()[1] == "# TimeStep " + VALUES
+
+
+def test_rows_up_to_the_last_restart_file_survive_a_crash_and_the_resume_is_exact(lammps):
+    """A run that dies between restart files (fix halt ... error hard: no clean-up) keeps
+    every row up to its last restart file, although rows are buffered (flush 100000); a
+    resume from that file, appending after a cut-short last row, gives the series of the
+    uninterrupted run."""
+    series = f"fix s all sample/series 1 ser.dat c_mom[1] f_gas f_gas[1] flush 100000 mode {{mode}}\n"
+    comp = "compute mom all peculiar/moments frame com\n"
+    ref = lammps(HEAD + GAS + comp + series.format(mode="file") + "run 300\n", name="ref")
+    crash = lammps(HEAD + GAS + comp + series.format(mode="file")
+                   + "restart 50 r.1 r.2\nvariable s equal step\n"
+                   + "fix stop all halt 1 v_s >= 170 error hard\nrun 300\n", name="crash",
+                   check=False)
+    assert crash.returncode != 0
+    kept = crash.table("ser.dat")
+    np.testing.assert_array_equal(kept[:, 0], np.arange(0, 151))  # the restart at step 150
+    np.testing.assert_array_equal(kept, ref.table("ser.dat")[:151])
+    # a killed writer may leave half a row: the resume cuts it before appending
+    with open(crash.cwd / "ser.dat", "a") as fh:
+        fh.write("151 1.2345")
+    lammps("read_restart ../crash/r.1\natom_modify sort 0 0.0\n"  # r.1: step 150
+           + HEAD[HEAD.index("neighbor"):] + comp + GAS
+           + series.format(mode="append").replace("ser.dat", "../crash/ser.dat")
+           + "run 300 upto\n", name="resume")
+    np.testing.assert_array_equal(load_series(crash.cwd / "ser.dat"), ref.table("ser.dat"))
+
+
+BAD = [
+    ("fix s all sample/series 0 f.dat c_x", "N = 0"),
+    ("fix s all sample/series 5 f.dat", "expected at least N, a file and one value"),
+    ("fix s all sample/series 5 f.dat c_x mode sideways", "mode = sideways"),
+    ("fix s all sample/series 5 f.dat c_x flush 0", "flush = 0"),
+    ("fix s all sample/series 5 f.dat c_x v_y", "argument 'v_y' is unknown"),
+    ("fix s all sample/series 5 f.dat c_x[0]", "index of c_x[0]"),
+    ("fix s all sample/series 5 f.dat c_x[2", "value c_x[2 is invalid"),
+    ("fix s all sample/series 5 f.dat c_nope\nrun 0", "compute nope does not exist"),
+    ("compute mom all peculiar/moments\nfix s all sample/series 5 f.dat c_mom[99]\nrun 0",
+     "c_mom[99] is invalid, valid range is 1 to"),
+    ("compute mom all peculiar/moments\nfix s all sample/series 5 f.dat c_mom\nrun 0",
+     "c_mom has no global scalar"),
+    ("fix s all sample/series 5 f.dat f_nope\nrun 0", "fix nope does not exist"),
+]
+
+
+@pytest.mark.parametrize("command, message", BAD)
+def test_bad_arguments_rejected(lammps, command, message):
+    res = lammps(HEAD + command + "\n", check=False)
+    assert res.returncode != 0
+    assert message in res.log + res.stdout, (res.log + res.stdout)[-800:]
