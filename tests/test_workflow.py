@@ -226,6 +226,22 @@ def test_busy_run_directory_is_refused_and_left_intact(tmp_path):
         assert run_system(run, out)["sigma_E2"] == first["sigma_E2"]
 
 
+def test_run_under_mpirun_is_refused_before_anything_runs(tmp_path):
+    """mpirun -np 2 granfluct run would start one system twice into one directory: every rank
+    stops with the same error, pointing to --np and to sweeps."""
+    from workflow import paths
+
+    out = tmp_path / "twice"
+    proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, "-m", "workflow.cli",
+                           "run", "dsmc", "--N", "50", "--alpha", "0.5", "--thermostat",
+                           "gaussian", "--seed", "1", "--collisions-per-particle", "100",
+                           "--out", str(out)], capture_output=True, text=True,
+                          env=paths.lammps_environment(), cwd=paths.REPO_ROOT, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.count("started on 2 MPI ranks") == 2 and "--np P" in proc.stderr
+    assert not out.exists()
+
+
 def test_exception_on_one_rank_aborts_every_rank(tmp_path):
     """Under mpirun an unexpected exception on one rank must not leave the other waiting in a
     collective forever: main() prints it and aborts the job (this hung CI once, when two ranks

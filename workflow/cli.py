@@ -80,6 +80,14 @@ def cmd_run(args) -> int:
     from .runner import run_system
     from .schema import VIBRATED_METHODS, VibratedRun
 
+    from .sweep import _mpi_comm
+
+    comm = _mpi_comm()
+    if comm is not None:
+        raise ParameterError(
+            f"granfluct run is one system, but it was started on {comm.Get_size()} MPI ranks: "
+            "run it without mpirun and give --np P for the ranks of an MD system, or put many "
+            "systems in a sweep (mpirun -np P granfluct sweep ...)")
     params = _run_params(args, args.method)
     cls = VibratedRun if params.get("method") in VIBRATED_METHODS else HomogeneousRun
     run = cls.from_mapping(params)
