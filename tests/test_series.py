@@ -94,3 +94,32 @@ def test_bad_arguments_rejected(lammps, command, message):
     res = lammps(HEAD + command + "\n", check=False)
     assert res.returncode != 0
     assert message in res.log + res.stdout, (res.log + res.stdout)[-800:]
+
+
+def test_two_ranks_write_one_series(lammps):
+    """On 2 MPI ranks every rank evaluates the (reduced) values and rank 0 alone writes: one
+    header, one row per sample, the numbers of the 1-rank run (to round-off of the sums)."""
+    script = """
+units lj
+dimension 2
+atom_style atomic
+boundary p p p
+region box block 0 40 0 40 -0.5 0.5
+create_box 1 box
+create_atoms 1 random 400 4321 box
+mass 1 1.0
+velocity all create 1.0 987 dist gaussian mom yes
+fix move all nve
+fix heat all thermostat/stochastic 0.2 77
+fix twod all enforce2d
+compute ke all ke
+compute mom all peculiar/moments frame com
+fix s all sample/series 10 ser.dat c_ke c_mom[1] c_mom[5] f_heat
+run 200
+"""
+    one = lammps(script, name="np1").table("ser.dat")
+    two = lammps(script, name="np2", np_ranks=2)
+    text = (two.cwd / "ser.dat").read_text()
+    assert text.count("# TimeStep") == 1
+    np.testing.assert_array_equal(two.table("ser.dat")[:, 0], np.arange(0, 201, 10))
+    np.testing.assert_allclose(two.table("ser.dat"), one, rtol=1e-12)
