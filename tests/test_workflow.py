@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -224,6 +225,35 @@ def test_busy_run_directory_is_refused_and_left_intact(tmp_path):
     first = run_system(run, out)
     with run_lock(out):  # a finished run is read without the lock
         assert run_system(run, out)["sigma_E2"] == first["sigma_E2"]
+
+
+def test_status_reports_every_state(tmp_path, capsys):
+    """granfluct status: finished, running (lock held, holder named), simulated (analysis
+    pending) and interrupted (with its progress and the restart it resumes from)."""
+    from workflow.cli import main
+    from workflow.runner import run_lock
+    from workflow.status import run_states
+
+    root = tmp_path / "runs"
+    for name, seed in (("done", 1), ("busy", 2), ("simulated", 3), ("cut", 4)):
+        run_system(small(seed=seed, restart_every=100), root / name)
+    for name in ("busy", "simulated", "cut"):
+        (root / name / "summary.json").unlink()
+    for f in ("lammps.done.json", "restart.final"):
+        (root / "cut" / f).unlink()
+    rows = (root / "cut" / "series.dat").read_text().splitlines()
+    (root / "cut" / "series.dat").write_text("\n".join(rows[:len(rows) // 2]) + "\n")
+    with run_lock(root / "busy"):
+        states = {Path(s["dir"]).name: s for s in run_states(root)}
+        assert main(["status", str(root)]) == 0
+    assert {k: s["state"] for k, s in states.items()} == {
+        "done": "finished", "busy": "running", "simulated": "simulated", "cut": "interrupted"}
+    assert states["busy"]["detail"].startswith("pid ")
+    assert 0.3 < states["cut"]["progress"] < 0.7
+    assert states["cut"]["detail"].startswith("resumes from restart.")
+    out = capsys.readouterr().out
+    assert "4 run(s) under" in out and "1 finished, 1 interrupted, 1 running, 1 simulated" in out
+    assert main(["status", str(tmp_path / "nowhere")]) == 2
 
 
 def test_run_under_mpirun_is_refused_before_anything_runs(tmp_path):

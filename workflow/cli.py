@@ -207,6 +207,17 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def cmd_status(args) -> int:
+    from .status import format_states, run_states
+
+    root = Path(args.dir)
+    if not root.is_dir():
+        raise ParameterError(f"DIR={args.dir!r} is not a directory: valid is a directory of "
+                             "run directories (e.g. results/ or results/paper/runs)")
+    print(format_states(run_states(root), root), end="")
+    return 0
+
+
 def cmd_demo(args) -> int:
     from .demo import demo
 
@@ -276,6 +287,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output directory (default results/<preset name>)")
     p.add_argument("--jobs", type=int, help="simultaneous runs (default: number of cores)")
     p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("status", help="the state of every run directory below DIR (finished, "
+                                      "running, simulated, interrupted) and its progress")
+    p.add_argument("dir", nargs="?", default="results", metavar="DIR")
+    p.set_defaults(func=cmd_status)
     return parser
 
 

@@ -247,23 +247,31 @@ def _current_summary(out: Path, key: str) -> dict | None:
     return None
 
 
+LOCK_ATTEMPTS = 10  # tries 50 ms apart before a held run lock is an error
+
+
 @contextlib.contextmanager
 def run_lock(out: Path):
     """Hold the exclusive lock of run directory ``out`` (file ``out/.lock``, ``flock``).
 
-    Raises RunError at once, naming the holder (pid, host, start time), when another process or
-    thread holds it.  The lock goes with the process, so a killed run never leaves it stale.
+    Raises RunError within half a second, naming the holder (pid, host, start time), when
+    another process or thread holds it.  The lock goes with the process, so a killed run never leaves it stale.
     """
     out.mkdir(parents=True, exist_ok=True)
     fh = open(out / ".lock", "a+")
-    try:
-        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
+    for attempt in range(LOCK_ATTEMPTS):  # a `granfluct status` probe holds it for microseconds
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            break
+        except BlockingIOError:
+            if attempt + 1 < LOCK_ATTEMPTS:
+                time.sleep(0.05)
+    else:
         fh.seek(0)
         holder = fh.read().strip() or "unknown holder"
         fh.close()
         raise RunError(f"{out} is in use by another granfluct process ({holder}): wait for it to "
-                       "finish, or choose another --out") from None
+                       "finish, or choose another --out")
     try:
         fh.seek(0)
         fh.truncate()
