@@ -25,7 +25,8 @@ static const char *USAGE = "fix ID group sample/series N file value1 value2 ... 
 /* ---------------------------------------------------------------------- */
 
 FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), fp(nullptr), flush_every(1000), nsamples(0), nbuffered(0), row_max(0), last_sampled(-1)
+    Fix(lmp, narg, arg), fp(nullptr), flush_every(1000), nsamples(0), nbuffered(0), row_max(0),
+    last_sampled(-1)
 {
   if (narg < 6)
     error->all(FLERR, "Fix sample/series: expected at least N, a file and one value, got {} "
