@@ -2,9 +2,8 @@
 
 Parallelism is the operating system's and MPI's, nothing home-made:
 
-* on one machine, up to ``jobs`` runs at once, each in a worker process that starts
-  LAMMPS and then analyses the run (processes, so that the Python analyses of two runs
-  do not share one core through the GIL);
+* on one machine, up to ``jobs`` LAMMPS processes run at once (a thread pool
+  whose threads only wait for their LAMMPS child process);
 * under ``mpirun -np P granfluct sweep ...`` (mpi4py), rank r takes the runs
   r, r+P, r+2P, ... of the sorted list and rank 0 gathers the summaries.
 
@@ -14,11 +13,10 @@ interrupted one started again, reuses finished runs and resumes the others.
 from __future__ import annotations
 
 import itertools
-import multiprocessing
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor, as_completed
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 from . import provenance
@@ -79,15 +77,6 @@ def is_root() -> bool:
     return comm is None or comm.Get_rank() == 0
 
 
-def _pool(jobs: int, comm):
-    """Where the runs of one rank go: ``jobs`` worker processes (each runs LAMMPS, then the
-    run's Python analysis, which in threads would share one core through the GIL); threads
-    under mpirun (no fork of an MPI process) or for a single job."""
-    if comm is None and jobs > 1:
-        return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
-    return ThreadPoolExecutor(max_workers=jobs)
-
-
 def run_sweep(runs: list, root: Path, jobs: int | None = None,
               progress=sys.stderr, dirs: list | None = None) -> list[dict]:
     """Run every parameter set (reusing finished ones); return their summaries in order.
@@ -106,14 +95,17 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     results, failures = {}, {}
     t0 = time.perf_counter()
 
+    def one(i):
+        return i, run_system(runs[i], dirs[i])
+
     done = 0
-    with _pool(jobs, comm) as pool:
-        futures = {pool.submit(run_system, runs[i], dirs[i]): i for i in mine}
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        futures = {pool.submit(one, i): i for i in mine}
         for fut in as_completed(futures):
             i = futures[fut]
             done += 1
             try:
-                summary = fut.result()
+                _, summary = fut.result()
                 results[i] = summary
                 msg = (f"sigma_E2 = {summary['sigma_E2']:.4f} +- {summary['sigma_E2_err']:.4f}, "
                        f"N_f = {summary['N_f']:.1f} +- {summary['N_f_err']:.1f}, "
