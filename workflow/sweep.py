@@ -2,8 +2,8 @@
 
 Parallelism is the operating system's and MPI's, nothing home-made:
 
-* on one machine, up to ``jobs`` LAMMPS processes run at once (a thread pool
-  whose threads only wait for their LAMMPS child process);
+* on one machine, up to ``jobs`` runs at once (a thread pool whose threads wait for
+  their LAMMPS child process, then analyse the run);
 * under ``mpirun -np P granfluct sweep ...`` (mpi4py), rank r takes the runs
   r, r+P, r+2P, ... of the sorted list and rank 0 gathers the summaries.
 
