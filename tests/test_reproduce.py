@@ -119,6 +119,33 @@ def test_cache_reuses_finished_runs_and_reruns_a_changed_one(mini, tmp_path):
     shutil.rmtree(out / "view")
 
 
+def test_failed_run_still_gives_a_report_marked_incomplete(mini, monkeypatch):
+    """One run fails: the report of the others is written, headed INCOMPLETE and naming the
+    failure, and reproduce still raises (the command fails)."""
+    import workflow.sweep
+    from workflow.runner import RunError
+
+    out, report = mini
+    real = workflow.sweep.run_system
+
+    def failing(run, d, **kw):
+        if getattr(run, "wall", None) == "sawtooth":
+            raise RunError("LAMMPS failed in the test: injected")
+        return real(run, d, **kw)
+
+    monkeypatch.setattr(workflow.sweep, "run_system", failing)
+    with pytest.raises(RunError, match=r"1 of 8 runs failed; the report .* shows the others"):
+        reproduce(str(MINI), out, jobs=2)
+    data = json.loads((out / "report" / "report.json").read_text())
+    assert [f["group"] for f in data["failed"]] == ["profiles"]
+    assert "sawtooth" in data["failed"][0]["run"] and "injected" in data["failed"][0]["error"]
+    assert "INCOMPLETE: 1 run(s) failed" in report.read_text()
+    quantities = [r["quantity"] for r in data["rows"]]
+    assert not any("sawtooth" in q for q in quantities)
+    assert any("thermal wall" in q for q in quantities) and len(data["runs"]) == 7
+    assert "profiles:dsmc-vibrated:thermal" in {f["name"] for f in data["figures"]}
+
+
 def test_reproduce_under_mpirun_reports_once(mini, cli_on_two_ranks):
     """mpirun -np 2 granfluct reproduce: the ranks share the (here cached) runs, rank 0 alone
     draws the figures and writes the report."""

@@ -305,9 +305,14 @@ def main(argv=None) -> int:
     except ValueError as exc:  # domain errors of the theory functions
         print(f"granfluct: error: {exc}", file=sys.stderr)
         return 2
-    except Exception:
-        # Under mpirun an exception on one rank would leave the others waiting forever in a
-        # collective: print it and abort every rank.
+    except Exception as exc:
+        from .runner import RunError
+
+        if isinstance(exc, RunError):  # failed runs (raised on every rank alike): no traceback
+            print(f"granfluct: error: {exc}", file=sys.stderr)
+            return 1
+        # Under mpirun an unexpected exception on one rank would leave the others waiting
+        # forever in a collective: print it and abort every rank.
         from .sweep import _mpi_comm
 
         comm = _mpi_comm()

@@ -27,6 +27,7 @@ from pathlib import Path
 
 from .io import atomic_write_text
 from .preset import load_preset
+from .runner import RunError
 from .sweep import is_root, run_dir, run_sweep
 
 PRESET_DIR = Path(__file__).resolve().parents[1] / "presets"
@@ -99,7 +100,8 @@ def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> 
     """Run (or reuse) every run of the preset, draw the figures, write the report.
 
     Returns the path of ``report/index.html``.  Raises ParameterError (bad preset) before
-    anything runs, RunError when runs fail (the finished ones stay cached).
+    anything runs; RunError when runs fail, after writing the report of the runs that
+    finished (marked incomplete, naming the failures; the finished runs stay cached).
     """
     from analysis.report import write_report
 
@@ -117,15 +119,32 @@ def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> 
         atomic_write_text(out / "preset.toml", path.read_text())
         print(f"reproduce, preset {p.name} ({path}): {len(flat)} runs in {out / 'runs'}",
               file=sys.stderr, flush=True)
-    summaries = run_sweep([r for r, _ in flat], out / "runs", jobs=jobs, dirs=[d for _, d in flat])
+    failed = {}
+    summaries = run_sweep([r for r, _ in flat], out / "runs", jobs=jobs,
+                          dirs=[d for _, d in flat], failed=failed)
     if not is_root():
+        if failed:
+            raise RunError(f"{len(failed)} of {len(flat)} runs failed (see rank 0's report)")
         return out / "report" / "index.html"
-    by_group, i = {}, 0
+    # the report shows what finished, and names what failed; the command still fails
+    by_group, failures, i = {}, [], 0
     for g, runs in groups.items():
-        by_group[g] = [(r, d, summaries[i + k]) for k, (r, d) in enumerate(zip(runs, dirs[g]))]
+        by_group[g] = []
+        for k, (r, d) in enumerate(zip(runs, dirs[g])):
+            if i + k in failed:
+                failures.append({"group": g, "run": r.label(), "dir": str(d),
+                                 "error": failed[i + k]})
+            else:
+                by_group[g].append((r, d, summaries[i + k]))
         i += len(runs)
+    by_group = {g: v for g, v in by_group.items() if v}
     view = _make_view(out, groups, dirs)
     made = figures(view, out / "figures", {g: [(r, d) for r, d, _ in v] for g, v in by_group.items()})
-    report = write_report(out / "report", p, by_group, made, wall_seconds=time.perf_counter() - t0)
+    report = write_report(out / "report", p, by_group, made, wall_seconds=time.perf_counter() - t0,
+                          failed=failures)
     print(f"report: {report}", file=sys.stderr)
+    if failures:
+        raise RunError(f"{len(failures)} of {len(flat)} runs failed; the report ({report}) shows "
+                       "the others and names these:\n" + "\n".join(
+                           f"- [{f['group']}] {f['run']}: {f['error']}" for f in failures))
     return report

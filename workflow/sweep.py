@@ -78,11 +78,13 @@ def is_root() -> bool:
 
 
 def run_sweep(runs: list, root: Path, jobs: int | None = None,
-              progress=sys.stderr, dirs: list | None = None) -> list[dict]:
+              progress=sys.stderr, dirs: list | None = None,
+              failed: dict | None = None) -> list[dict]:
     """Run every parameter set (reusing finished ones); return their summaries in order.
 
     Run i goes to ``dirs[i]`` if given, else to :func:`run_dir` (root, run).  A failed run
-    does not stop the others; the failures are raised together at the end.
+    does not stop the others; the failures are raised together at the end (RunError), or,
+    when ``failed`` is a dict, put there ({index: message}) with None as their summaries.
     """
     root = Path(root)
     dirs = [Path(d) for d in dirs] if dirs is not None else [run_dir(root, r) for r in runs]
@@ -123,10 +125,12 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
         for r, f in gathered:
             results.update(r)
             failures.update(f)
-    if failures:
+    if failures and failed is None:
         raise RunError(f"{len(failures)} of {len(runs)} runs failed:\n" + "\n".join(
             f"- {runs[i].label()}: {msg}" for i, msg in sorted(failures.items())))
-    summaries = [results[i] for i in range(len(runs))]
+    if failed is not None:
+        failed.update(failures)
+    summaries = [results.get(i) for i in range(len(runs))]
     if rank == 0:
         atomic_write_json(root / "sweep.json", {"runs": [
             {"dir": os.path.relpath(d, root), "params": r.as_dict()} for r, d in zip(runs, dirs)]})
