@@ -25,7 +25,7 @@ static const char *USAGE = "fix ID group sample/series N file value1 value2 ... 
 /* ---------------------------------------------------------------------- */
 
 FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), fp(nullptr), flush_every(1000), nsamples(0), nbuffered(0), row_max(0),
+    Fix(lmp, narg, arg), fp(nullptr), flush_every(1000), nbuffered(0), row_max(0),
     last_sampled(-1)
 {
   if (narg < 6)
@@ -92,8 +92,9 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
     fputs(head.c_str(), fp);
     fflush(fp);
   }
+  sampled.resize(values.size());
   row_max = 32 * (values.size() + 1) + 2;
-  buf.reserve(row_max * std::min(flush_every, 4096));
+  if (fp) buf.reserve(row_max * std::min(flush_every, 4096));
 }
 
 /* ----------------------------------------------------------------------
@@ -136,7 +137,6 @@ int FixSampleSeries::setmask()
 void FixSampleSeries::init()
 {
   for (auto &v : values) {
-    const std::string name = (v.is_compute ? "c_" : "f_") + v.id;    // without the index
     int scalar_flag, vector_flag, size_vector;
     if (v.is_compute) {
       v.compute = modify->get_compute_by_id(v.id);
@@ -155,20 +155,19 @@ void FixSampleSeries::init()
       size_vector = v.fix->size_vector;
     }
     if (v.index == 0 && !scalar_flag)
-      error->all(FLERR, "Fix sample/series: {} has no global scalar", name);
+      error->all(FLERR, "Fix sample/series: {} has no global scalar", v.name);
     if (v.index > 0 && !vector_flag)
-      error->all(FLERR, "Fix sample/series: {}[{}]: it has no global vector", name, v.index);
+      error->all(FLERR, "Fix sample/series: {}: it has no global vector", v.name);
     if (v.index > size_vector)
-      error->all(FLERR, "Fix sample/series: {}[{}] is invalid, valid range is 1 to {}", name,
-                 v.index, size_vector);
+      error->all(FLERR, "Fix sample/series: {} is invalid, valid range is 1 to {}", v.name,
+                 size_vector);
   }
 }
 
 /* ---------------------------------------------------------------------- */
 
-// the first step of a run is sampled unless the previous run of this input sampled it
-// (as fix ave/time does; a run resumed from a restart file samples it again, and the
-// analysis keeps the row of the continuation)
+// the first step of a run is sampled unless it already was: by the previous run of this
+// input, or (restored from the restart file) by the run this one resumes
 void FixSampleSeries::setup(int)
 {
   if (update->ntimestep % nevery == 0 && update->ntimestep != last_sampled) sample();
@@ -181,14 +180,10 @@ void FixSampleSeries::end_of_step()
 
 void FixSampleSeries::sample()
 {
-  // every rank evaluates (computes reduce over ranks), rank 0 writes
+  // every rank evaluates (computes reduce over ranks), rank 0 formats and writes
   modify->clearstep_compute();
-  const size_t start = buf.size();
-  buf.resize(start + row_max);
-  char *p = buf.data() + start, *const end = buf.data() + buf.size();
-  p = std::to_chars(p, end, (long long) update->ntimestep).ptr;
-  for (auto &v : values) {
-    double x;
+  for (size_t k = 0; k < values.size(); k++) {
+    Value &v = values[k];
     if (v.is_compute) {
       Compute *c = v.compute;
       if (v.index == 0) {
@@ -196,24 +191,31 @@ void FixSampleSeries::sample()
           c->compute_scalar();
           c->invoked_flag |= Compute::INVOKED_SCALAR;
         }
-        x = c->scalar;
+        sampled[k] = c->scalar;
       } else {
         if (!(c->invoked_flag & Compute::INVOKED_VECTOR)) {
           c->compute_vector();
           c->invoked_flag |= Compute::INVOKED_VECTOR;
         }
-        x = c->vector[v.index - 1];
+        sampled[k] = c->vector[v.index - 1];
       }
     } else
-      x = (v.index == 0) ? v.fix->compute_scalar() : v.fix->compute_vector(v.index - 1);
+      sampled[k] = (v.index == 0) ? v.fix->compute_scalar() : v.fix->compute_vector(v.index - 1);
+  }
+  last_sampled = update->ntimestep;
+  modify->addstep_compute(update->ntimestep + nevery);
+  if (!fp) return;
+
+  const size_t start = buf.size();
+  buf.resize(start + row_max);
+  char *p = buf.data() + start, *const end = buf.data() + buf.size();
+  p = std::to_chars(p, end, (long long) update->ntimestep).ptr;
+  for (const double x : sampled) {
     *p++ = ' ';
     p = std::to_chars(p, end, x).ptr;    // shortest form that reads back as x
   }
   *p++ = '\n';
   buf.resize(p - buf.data());
-  last_sampled = update->ntimestep;
-  modify->addstep_compute(update->ntimestep + nevery);
-  nsamples++;
   if (++nbuffered >= flush_every) flush();
 }
 
@@ -236,14 +238,15 @@ void FixSampleSeries::post_run()
 
 /* ----------------------------------------------------------------------
    restart files: the series is flushed first, so that every row up to the
-   restart step is on disk when a run can be resumed from it
+   restart step is on disk when a run can be resumed from it; the step of
+   the last row is kept, so that the resumed run does not write it again
 ------------------------------------------------------------------------- */
 
 void FixSampleSeries::write_restart(FILE *rfp)
 {
   flush();
   if (comm->me == 0) {
-    const double list[1] = {(double) nsamples};
+    const double list[1] = {(double) last_sampled};
     int size = sizeof(list);
     fwrite(&size, sizeof(int), 1, rfp);
     fwrite(list, sizeof(list), 1, rfp);
@@ -254,5 +257,5 @@ void FixSampleSeries::restart(char *rbuf)
 {
   double list[1];
   memcpy(list, rbuf, sizeof(list));
-  nsamples = (bigint) list[0];
+  last_sampled = (bigint) list[0];
 }

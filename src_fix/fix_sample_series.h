@@ -4,7 +4,7 @@
    fix ID group-ID sample/series N file value1 value2 ... keyword value ...
 
      N = sample every N steps (>= 1), at the steps that are multiples of N
-         (and at the first step of a run, if a multiple of N)
+         (and at the first step of a run, if a multiple of N not sampled yet)
      file = the text file the samples go to
      value = c_ID, c_ID[I], f_ID or f_ID[I]: a global scalar, or element I
              (1-based) of a global vector, of a compute or a fix
@@ -25,8 +25,8 @@
    flushed write per row: for a DSMC system sampled at every step the series
    of fix ave/time cost as much as the collisions.
 
-   Output: none (the file).  Restart: the number of samples written so far
-   (global, restart files flush the series first).
+   Output: none (the file).  Restart: the step of the last row (restart files
+   flush the series first; a run resumed from one does not repeat its row).
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -71,11 +71,11 @@ class FixSampleSeries : public Fix {
   std::string filename;
   FILE *fp;
   int flush_every;
-  bigint nsamples;        // rows written since the fix was created (restored from restarts)
   bigint nbuffered;       // rows in buf
   size_t row_max;         // the longest row a sample can write
-  bigint last_sampled;    // step of the last row (-1: none yet)
-  std::vector<char> buf;  // rows not yet written (rank 0 writes them)
+  bigint last_sampled;    // step of the last row (-1: none yet; kept in restart files)
+  std::vector<double> sampled;    // the values of the current sample
+  std::vector<char> buf;          // rank 0: rows not yet written
 
   void sample();
   void flush();

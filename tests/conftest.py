@@ -55,6 +55,23 @@ def run_cli_on_two_ranks(*args: str, timeout: float = 600) -> subprocess.Complet
     return proc
 
 
+def run_script_on_two_ranks(script: str, path: Path, *args: str,
+                            timeout: float) -> subprocess.CompletedProcess:
+    """Write the Python ``script`` to ``path`` and run it as ``mpirun -np 2 python path ARGS``
+    with the repository importable; the exit status is the caller's to check."""
+    path.write_text(script)
+    env = paths.lammps_environment()
+    env["PYTHONPATH"] = str(paths.REPO_ROOT) + ":" + env.get("PYTHONPATH", "")
+    return subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, str(path), *args],
+                          capture_output=True, text=True, env=env, timeout=timeout)
+
+
+@pytest.fixture
+def script_on_two_ranks():
+    """:func:`run_script_on_two_ranks` for tests of failures under mpirun."""
+    return run_script_on_two_ranks
+
+
 @pytest.fixture
 def cli_on_two_ranks():
     """:func:`run_cli_on_two_ranks` for tests that run the command line under mpirun."""

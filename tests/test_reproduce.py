@@ -157,18 +157,13 @@ def test_reproduce_under_mpirun_reports_once(mini, cli_on_two_ranks):
     assert sorted(p.name for p in out.iterdir() if "preset" in p.name) == ["preset.toml"]
 
 
-def test_failed_run_under_mpirun_ends_with_an_incomplete_report(mini, tmp_path):
+def test_failed_run_under_mpirun_ends_with_an_incomplete_report(mini, tmp_path,
+                                                                 script_on_two_ranks):
     """Under mpirun a failed run is an error on every rank, not an abort: rank 0 still writes
     the report (INCOMPLETE), and the job ends with a non-zero exit instead of hanging."""
-    import subprocess
-    import sys
-
-    from workflow import paths
-
     out, report = mini
     report.unlink()
-    script = tmp_path / "fail_sawtooth.py"
-    script.write_text(
+    proc = script_on_two_ranks(
         "import sys\n"
         "import workflow.sweep\n"
         "from workflow import cli\n"
@@ -179,11 +174,8 @@ def test_failed_run_under_mpirun_ends_with_an_incomplete_report(mini, tmp_path):
         "        raise RunError('injected failure')\n"
         "    return real(run, d, **kw)\n"
         "workflow.sweep.run_system = failing\n"
-        "sys.exit(cli.main(['reproduce', '--preset', sys.argv[1], '--out', sys.argv[2]]))\n")
-    env = paths.lammps_environment()
-    env["PYTHONPATH"] = str(paths.REPO_ROOT) + ":" + env.get("PYTHONPATH", "")
-    proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, str(script), str(MINI),
-                           str(out)], capture_output=True, text=True, env=env, timeout=240)
+        "sys.exit(cli.main(['reproduce', '--preset', sys.argv[1], '--out', sys.argv[2]]))\n",
+        tmp_path / "fail_sawtooth.py", str(MINI), str(out), timeout=240)
     assert proc.returncode == 1, proc.stderr[-2000:]
     assert "Traceback" not in proc.stderr and "injected failure" in proc.stderr
     assert "INCOMPLETE: 1 run(s) failed" in report.read_text()

@@ -50,7 +50,7 @@ def test_rows_up_to_the_last_restart_file_survive_a_crash_and_the_resume_is_exac
     """A run that dies between restart files (fix halt ... error hard: no clean-up) keeps
     every row up to its last restart file, although rows are buffered (flush 100000); a
     resume from that file, appending after a cut-short last row, gives the series of the
-    uninterrupted run."""
+    uninterrupted run, without repeating the row of the restart step."""
     series = f"fix s all sample/series 1 ser.dat c_mom[1] f_gas f_gas[1] flush 100000 mode {{mode}}\n"
     comp = "compute mom all peculiar/moments frame com\n"
     ref = lammps(HEAD + GAS + comp + series.format(mode="file") + "run 300\n", name="ref")
@@ -69,6 +69,8 @@ def test_rows_up_to_the_last_restart_file_survive_a_crash_and_the_resume_is_exac
            + HEAD[HEAD.index("neighbor"):] + comp + GAS
            + series.format(mode="append").replace("ser.dat", "../crash/ser.dat")
            + "run 300 upto\n", name="resume")
+    resumed = crash.table("ser.dat")
+    assert np.all(np.diff(resumed[:, 0]) == 1)  # step 150 not written twice
     np.testing.assert_array_equal(load_series(crash.cwd / "ser.dat"), ref.table("ser.dat"))
 
 
@@ -99,24 +101,8 @@ def test_bad_arguments_rejected(lammps, command, message):
 def test_two_ranks_write_one_series(lammps):
     """On 2 MPI ranks every rank evaluates the (reduced) values and rank 0 alone writes: one
     header, one row per sample, the numbers of the 1-rank run (to round-off of the sums)."""
-    script = """
-units lj
-dimension 2
-atom_style atomic
-boundary p p p
-region box block 0 40 0 40 -0.5 0.5
-create_box 1 box
-create_atoms 1 random 400 4321 box
-mass 1 1.0
-velocity all create 1.0 987 dist gaussian mom yes
-fix move all nve
-fix heat all thermostat/stochastic 0.2 77
-fix twod all enforce2d
-compute ke all ke
-compute mom all peculiar/moments frame com
-fix s all sample/series 10 ser.dat c_ke c_mom[1] c_mom[5] f_heat
-run 200
-"""
+    script = (HEAD + "fix heat all thermostat/stochastic 0.2 77\n" + COMPUTES
+              + "fix s all sample/series 10 ser.dat c_ke c_mom[1] c_mom[5] f_heat\nrun 200\n")
     one = lammps(script, name="np1").table("ser.dat")
     two = lammps(script, name="np2", np_ranks=2)
     text = (two.cwd / "ser.dat").read_text()

@@ -272,14 +272,11 @@ def test_run_under_mpirun_is_refused_before_anything_runs(tmp_path):
     assert not out.exists()
 
 
-def test_exception_on_one_rank_aborts_every_rank(tmp_path):
+def test_exception_on_one_rank_aborts_every_rank(tmp_path, script_on_two_ranks):
     """Under mpirun an unexpected exception on one rank must not leave the other waiting in a
     collective forever: main() prints it and aborts the job (this hung CI once, when two ranks
     raced on one temporary file)."""
-    from workflow import paths
-
-    script = tmp_path / "fail_on_rank1.py"
-    script.write_text(
+    proc = script_on_two_ranks(
         "import sys\n"
         "from mpi4py import MPI\n"
         "from workflow import cli, sweep\n"
@@ -289,12 +286,8 @@ def test_exception_on_one_rank_aborts_every_rank(tmp_path):
         "    MPI.COMM_WORLD.barrier()\n"
         "    return 0\n"
         "cli.cmd_demo = boom\n"
-        "sys.exit(cli.main(['demo', '--out', sys.argv[1]]))\n")
-    env = paths.lammps_environment()
-    env["PYTHONPATH"] = str(paths.REPO_ROOT) + ":" + env.get("PYTHONPATH", "")
-    proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, str(script),
-                           str(tmp_path / "out")], capture_output=True, text=True, env=env,
-                          timeout=90)
+        "sys.exit(cli.main(['demo', '--out', sys.argv[1]]))\n",
+        tmp_path / "fail_on_rank1.py", str(tmp_path / "out"), timeout=90)
     assert proc.returncode != 0
     assert "injected failure on rank 1" in proc.stderr
 

@@ -22,7 +22,7 @@ import sys
 import traceback
 from pathlib import Path
 
-from .schema import HomogeneousRun, ParameterError, load_toml
+from .schema import ParameterError, load_toml
 
 RUN_OPTIONS = {
     # option: (type, help)
@@ -78,24 +78,22 @@ def _run_params(args, method: str | None) -> dict:
 
 def cmd_run(args) -> int:
     from .runner import run_system
-    from .schema import VIBRATED_METHODS, VibratedRun
+    from .schema import VibratedRun, run_from_mapping
+    from .sweep import mpi_comm
 
-    from .sweep import _mpi_comm
-
-    comm = _mpi_comm()
+    comm = mpi_comm()
     if comm is not None:
         raise ParameterError(
             f"granfluct run is one system, but it was started on {comm.Get_size()} MPI ranks: "
             "run it without mpirun and give --np P for the ranks of an MD system, or put many "
             "systems in a sweep (mpirun -np P granfluct sweep ...)")
-    params = _run_params(args, args.method)
-    cls = VibratedRun if params.get("method") in VIBRATED_METHODS else HomogeneousRun
-    run = cls.from_mapping(params)
+    run = run_from_mapping(_run_params(args, args.method))
     summary = run_system(run, Path(args.out), force=args.force)
-    keys = ("sigma_E2", "N_f", "T_E", "mean_E") + (("a2", "tau_int") if cls is HomogeneousRun else ())
+    vibrated = isinstance(run, VibratedRun)
+    keys = ("sigma_E2", "N_f", "T_E", "mean_E") + (() if vibrated else ("a2", "tau_int"))
     for k in keys:
         print(f"{k:10s} = {summary[k]:.6g} +- {summary.get(k + '_err', float('nan')):.2g}")
-    if cls is VibratedRun:
+    if vibrated:
         print(f"fit: {json.dumps(summary['fit'])}")
         print(f"measured/theory: {json.dumps(summary['measured_over_theory'], default=float)}")
     print(f"theory: {json.dumps(summary['theory'], default=float)}")
@@ -211,9 +209,6 @@ def cmd_status(args) -> int:
     from .status import format_states, run_states
 
     root = Path(args.dir)
-    if not root.is_dir():
-        raise ParameterError(f"DIR={args.dir!r} is not a directory: valid is a directory of "
-                             "run directories (e.g. results/ or results/paper/runs)")
     print(format_states(run_states(root), root), end="")
     return 0
 
@@ -313,9 +308,9 @@ def main(argv=None) -> int:
             return 1
         # Under mpirun an unexpected exception on one rank would leave the others waiting
         # forever in a collective: print it and abort every rank.
-        from .sweep import _mpi_comm
+        from .sweep import mpi_comm
 
-        comm = _mpi_comm()
+        comm = mpi_comm()
         if comm is None:
             raise
         traceback.print_exc()

@@ -229,15 +229,16 @@ def run_system(run, out: Path, force: bool = False) -> dict:
     out = Path(out)
     key = run.key(provenance.code_version(run.template))
     if not force:
-        summary = _current_summary(out, key)
+        summary = current_summary(out, key)
         if summary is not None:
             return summary
     with run_lock(out):
         return _run_locked(run, out, key, force)
 
 
-def _current_summary(out: Path, key: str) -> dict | None:
-    """The summary of ``out`` if it belongs to ``key`` and to the current analysis code."""
+def current_summary(out: Path, key: str) -> dict | None:
+    """The summary of ``out`` if it belongs to ``key`` and to the current analysis code
+    (else the next run_system recomputes or reruns it)."""
     summary_file = out / "summary.json"
     if summary_file.exists():
         summary = read_json(summary_file)
@@ -247,6 +248,7 @@ def _current_summary(out: Path, key: str) -> dict | None:
     return None
 
 
+LOCK_FILE = ".lock"
 LOCK_ATTEMPTS = 10  # tries 50 ms apart before a held run lock is an error
 
 
@@ -255,11 +257,12 @@ def run_lock(out: Path):
     """Hold the exclusive lock of run directory ``out`` (file ``out/.lock``, ``flock``).
 
     Raises RunError within half a second, naming the holder (pid, host, start time), when
-    another process or thread holds it.  The lock goes with the process, so a killed run never leaves it stale.
+    another process or thread holds it.  The lock goes with the process, so a killed run
+    never leaves it stale.
     """
     out.mkdir(parents=True, exist_ok=True)
-    fh = open(out / ".lock", "a+")
-    for attempt in range(LOCK_ATTEMPTS):  # a `granfluct status` probe holds it for microseconds
+    fh = open(out / LOCK_FILE, "a+")
+    for attempt in range(LOCK_ATTEMPTS):  # a lock_holder() probe holds it for microseconds
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
             break
@@ -283,11 +286,25 @@ def run_lock(out: Path):
         fh.close()
 
 
+def lock_holder(out: Path) -> str | None:
+    """Who holds the lock of run directory ``out`` (pid, host, start time), or None."""
+    lock = Path(out) / LOCK_FILE
+    if not lock.exists():
+        return None
+    with open(lock) as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return fh.read().strip() or "unknown holder"
+        fcntl.flock(fh, fcntl.LOCK_UN)
+    return None
+
+
 def _run_locked(run, out: Path, key: str, force: bool) -> dict:
     """:func:`run_system` once the lock of ``out`` is held."""
     summary_file = out / "summary.json"
     if not force and summary_file.exists():
-        done = _current_summary(out, key)  # another process may have finished it meanwhile
+        done = current_summary(out, key)  # another process may have finished it meanwhile
         if done is not None:
             return done
         summary = read_json(summary_file)

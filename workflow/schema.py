@@ -400,3 +400,9 @@ class VibratedRun:
     def label(self) -> str:
         return (f"{self.method} N={self.N} H={self.H:g} rho={self.density:g} alpha={self.alpha:g} "
                 f"{self.wall} seed={self.seed}")
+
+
+def run_from_mapping(params: dict):
+    """A HomogeneousRun or, for the methods of VIBRATED_METHODS, a VibratedRun, validated."""
+    cls = VibratedRun if params.get("method") in VIBRATED_METHODS else HomogeneousRun
+    return cls.from_mapping(params)

@@ -2,23 +2,26 @@
 
 A run directory (one with a ``run.json``, see :mod:`workflow.runner`) is in one of four states:
 
-``finished``     its ``summary.json`` belongs to its parameters (``key``);
+``finished``     its ``summary.json`` belongs to its parameters (``key``) and to the current
+                 analysis code (:func:`workflow.runner.current_summary`);
 ``running``      another process holds its lock (``.lock``, :func:`workflow.runner.run_lock`);
                  the holder (pid, host, start time) is shown;
 ``simulated``    LAMMPS has finished (``lammps.done.json``) but the summary is missing or
-                 stale: the next ``run``/``sweep``/``reproduce`` analyses it without LAMMPS;
+                 from older analysis code: the next ``run``/``sweep``/``reproduce`` analyses
+                 it without LAMMPS;
 ``interrupted``  none of these: the next command resumes it from its newest restart file.
 
-Progress is the last step of ``series.dat`` over the run's last step.  Reading is all this
-does: nothing is written, no lock is taken for longer than a probe.
+Progress is the last step of ``series.dat`` over the run's last step.  Nothing is written;
+each lock is tested for an instant (:func:`workflow.runner.lock_holder`).
 """
 from __future__ import annotations
 
-import fcntl
 import os
 from pathlib import Path
 
 from .io import read_json
+from .runner import current_summary, lock_holder
+from .schema import ParameterError, run_from_mapping
 
 
 def _last_step(series: Path) -> int | None:
@@ -34,36 +37,18 @@ def _last_step(series: Path) -> int | None:
     return int(float(rows[-1].split()[0])) if rows else None
 
 
-def _holder(run_dir: Path) -> str | None:
-    """Who holds the run's lock, or None when nobody does (a non-blocking probe)."""
-    lock = run_dir / ".lock"
-    if not lock.exists():
-        return None
-    with open(lock) as fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            return fh.read().strip() or "unknown holder"
-        fcntl.flock(fh, fcntl.LOCK_UN)
-    return None
-
-
-def _label(params: dict) -> str:
-    p = params
-    what = p.get("thermostat") or (f"{p['wall']} wall" if "wall" in p else "")
-    size = f"N={p['N']}" + (f" H={p['H']:g}" if "H" in p else "")
-    return f"{p['method']} {size} alpha={p['alpha']:g} {what} seed={p['seed']}"
-
-
 def run_states(root: Path) -> list[dict]:
     """One entry per run directory below ``root`` (links, e.g. ``view/``, are not followed).
 
     Returns dicts with ``dir``, ``label``, ``state`` (see the module docstring), ``progress``
     (0..1 or None), ``detail`` (headline numbers, the lock holder or the restart to resume).
+    Raises ParameterError if ``root`` is not a directory, or names a run directory whose
+    ``run.json`` this version cannot read.
     """
     root = Path(root)
     if not root.is_dir():
-        raise FileNotFoundError(f"DIR={str(root)!r} is not a directory")
+        raise ParameterError(f"DIR={str(root)!r} is not a directory: valid is a directory of "
+                             "run directories (e.g. results/ or results/paper/runs)")
     out = []
     for here, dirs, files in os.walk(root):
         dirs.sort()
@@ -71,15 +56,19 @@ def run_states(root: Path) -> list[dict]:
             continue
         d = Path(here)
         meta = read_json(d / "run.json")
+        try:
+            label = run_from_mapping(meta["params"]).label()
+        except ParameterError as exc:
+            raise ParameterError(f"{d / 'run.json'}: {exc}") from None
         v = meta.get("lammps_variables", {})
         target = int(v.get("nsteps_extended", v.get("nsteps", 0))) or None
         last = _last_step(d / "series.dat")
-        entry = {"dir": str(d), "label": _label(meta["params"]), "state": "interrupted",
+        entry = {"dir": str(d), "label": label, "state": "interrupted",
                  "progress": (min(1.0, last / target) if last is not None and target else None),
                  "detail": ""}
-        summary = read_json(d / "summary.json") if (d / "summary.json").exists() else None
-        holder = _holder(d)
-        if summary is not None and summary.get("key") == meta["key"]:
+        summary = current_summary(d, meta["key"])
+        holder = lock_holder(d)
+        if summary is not None:
             entry.update(state="finished", progress=1.0,
                          detail=f"sigma_E2 = {summary['sigma_E2']:.4g} +- "
                                 f"{summary['sigma_E2_err']:.2g}, N_f = {summary['N_f']:.4g} +- "

@@ -61,7 +61,7 @@ def run_dir(root: Path, run) -> Path:
     return Path(root) / f"{slug}_{run.key(provenance.code_version(run.template))}"
 
 
-def _mpi_comm():
+def mpi_comm():
     """The MPI world communicator when launched under mpirun with several ranks, else None."""
     if not any(k in os.environ for k in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMI_SIZE")):
         return None
@@ -73,7 +73,7 @@ def _mpi_comm():
 def is_root() -> bool:
     """True on rank 0 under mpirun (and always without it): the rank that writes shared files
     (figures, reports, copies of inputs) once the ranks have shared out the runs."""
-    comm = _mpi_comm()
+    comm = mpi_comm()
     return comm is None or comm.Get_rank() == 0
 
 
@@ -90,7 +90,7 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     dirs = [Path(d) for d in dirs] if dirs is not None else [run_dir(root, r) for r in runs]
     if len(dirs) != len(runs):
         raise ValueError(f"dirs has {len(dirs)} entries for {len(runs)} runs")
-    comm = _mpi_comm()
+    comm = mpi_comm()
     rank, size = (comm.Get_rank(), comm.Get_size()) if comm else (0, 1)
     mine = [i for i in range(len(runs)) if i % size == rank]
     jobs = max(1, jobs or (1 if comm else (os.cpu_count() or 1)))
