@@ -48,7 +48,6 @@ from typing import Callable, NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
 from scipy import fft as _fft
-from scipy import stats as _stats
 
 __all__ = [
     "TauIntResult",
@@ -367,6 +366,8 @@ def blocking(x) -> BlockingResult:
     with np.errstate(divide="ignore", invalid="ignore"):
         terms = np.where(s2_k > 0, n_k * (g_k / s2_k) ** 2, 0.0)
     M = np.cumsum(terms[::-1])[::-1]
+    from scipy import stats as _stats  # lazily: 2 s to import
+
     thresh = _stats.chi2.ppf(0.99, L - levels)
     passing = M < thresh
     level = int(np.argmax(passing)) if passing.any() else L - 1
@@ -1048,6 +1049,8 @@ def gamma_same_moments(mean, var):
     """
     mean = _check_positive_float(mean, "mean")
     var = _check_positive_float(var, "var")
+    from scipy import stats as _stats  # lazily: 2 s to import
+
     return _stats.gamma(a=mean * mean / var, scale=var / mean)
 
 
@@ -1087,6 +1090,8 @@ def rescaled_gamma_pdf(y, n_f):
         raise ValueError(f"y must be real numbers; got {y!r}") from None
     k = 0.5 * n_f
     sk = math.sqrt(k)
+    from scipy import stats as _stats  # lazily: 2 s to import
+
     out = sk * _stats.gamma.pdf(k + sk * y, a=k)
     return float(out) if out.ndim == 0 else out
 
@@ -1108,5 +1113,7 @@ def unit_gaussian_pdf(y):
         y = np.asarray(y, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(f"y must be real numbers; got {y!r}") from None
+    from scipy import stats as _stats  # lazily: 2 s to import
+
     out = _stats.norm.pdf(y)
     return float(out) if np.ndim(out) == 0 else out

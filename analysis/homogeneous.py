@@ -10,28 +10,41 @@ restart file append to it; :func:`load_series` keeps one consistent trajectory.
 """
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import estimators, theory
+from .io import DamagedFileError
 
 DSMC_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "dissipated", "collisions",
                 "candidates", "majorant_violations")
 MD_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "E_x", "E_y")
 
 
-def load_series(path: Path) -> np.ndarray:
+def load_series(path: Path, last_step: int | None = None) -> np.ndarray:
     """Read a time-series file; after a resume, rows superseded by the continuation are dropped.
 
     A resumed run restarts at the step of its restart file, which is not later
     than the last row already written: the earlier rows with step >= the first
-    step of the continuation are removed, so the steps increase strictly.  A
-    series whose steps are then not equally spaced has lost rows: ValueError.
+    step of the continuation are removed, so the steps increase strictly.  Rows after
+    ``last_step`` (the run's planned end, when given) are left out.  A file that is
+    missing, empty, not rows of numbers, or whose steps are then not equally spaced (rows
+    were lost) is a DamagedFileError naming it.
     """
-    data = np.loadtxt(path, comments="#", ndmin=2)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "empty input file": reported below
+            data = np.loadtxt(path, comments="#", ndmin=2)
+    except FileNotFoundError:
+        raise DamagedFileError(path, "is missing") from None
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise DamagedFileError(path, f"holds a row that is not numbers ({str(exc)[:80]})") from None
     if data.size == 0:
-        raise ValueError(f"time series {path} is empty")
+        raise DamagedFileError(path, "holds no row")
+    if last_step is not None:
+        data = data[data[:, 0] <= last_step]
     step = data[:, 0]
     keep = np.ones(len(step), dtype=bool)
     # walk backwards: a row is kept only if its step is below every later kept step
@@ -45,8 +58,8 @@ def load_series(path: Path) -> np.ndarray:
     gaps = np.diff(data[:, 0])
     if len(gaps) and np.any(gaps != gaps[0]):
         where = data[1:, 0][gaps != gaps[0]][0]
-        raise ValueError(f"time series {path} has a gap before step {int(where)} "
-                         f"(sampling interval {int(gaps[0])} steps): rows were lost")
+        raise DamagedFileError(path, f"has a gap before step {int(where)} (sampling interval "
+                               f"{int(gaps[0])} steps): rows were lost")
     return data
 
 
@@ -106,8 +119,11 @@ def summarize_series(data: np.ndarray, run, derived: dict) -> dict:
 
 
 def summarize_run(out: Path, run, derived: dict) -> dict:
-    """Summary of a finished run directory (series.dat), with theory beside measurement."""
-    data = load_series(Path(out) / "series.dat")
+    """Summary of a finished run directory (series.dat), with theory beside measurement.
+
+    ``derived`` as for :func:`summarize_series`, with the run's planned ``last_step`` when the
+    workflow gives it."""
+    data = load_series(Path(out) / "series.dat", derived.get("last_step"))
     summary = {"params": run.as_dict(), "derived": derived}
     summary.update(summarize_series(data, run, derived))
     if run.method == "dsmc":

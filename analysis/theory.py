@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from typing import Callable, Optional, Union
 
 import numpy as np
-from scipy import special, stats
+from scipy import special
 
 __all__ = [
     # section III
@@ -1044,6 +1044,8 @@ def _strip_pdf_poisson(eps, n, T, d, tol):
     imax = max(2, int(math.ceil(n + 10.0 * math.sqrt(n) + 20.0)))
     while True:
         i = np.arange(1, imax + 1)
+        from scipy import stats  # imported here: scipy.stats costs 2 s at start-up
+
         logp = stats.poisson.logpmf(i, n)
         with np.errstate(divide="ignore", invalid="ignore"):
             logt = logp[None, :] + stats.gamma.logpdf(eps[:, None], a=0.5 * d * i[None, :], scale=T)

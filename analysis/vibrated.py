@@ -29,8 +29,10 @@ from pathlib import Path
 import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase, Results
 
-from . import estimators, theory
+from . import dumps, estimators, theory
+from .dumps import dump_parts
 from .homogeneous import load_series
+from .io import FILE_MODE, DamagedFileError
 
 SERIES_COLUMNS = ("step", "E", "E_x", "E_y", "injected", "power", "wall_collisions")
 
@@ -46,37 +48,59 @@ def _universe(path: Path):
         return mda.Universe(str(path), topology_format="LAMMPSDUMP", format="LAMMPSDUMP")
 
 
-def dump_parts(out: Path) -> list[Path]:
-    """The dump files of a run directory in the order they were written: ``dump.lammpstrj.gz``,
-    then the ``dump.resume.<ns>.lammpstrj.gz`` written by each resume (by time stamp)."""
-    out = Path(out)
-    resumed = sorted(out.glob("dump.resume.*.lammpstrj.gz"), key=lambda p: int(p.name.split(".")[2]))
-    return [out / "dump.lammpstrj.gz"] + resumed
-
-
-def ingest_h5md(dump, h5md: Path, attrs: dict) -> Path:
-    """Stream a LAMMPS dump into H5MD with bounded memory; parameters as attributes.
+def ingest_h5md(dump, h5md: Path, attrs: dict, every: int | None = None,
+                last_step: int | None = None) -> Path:
+    """Stream LAMMPS dump parts into H5MD with bounded memory; parameters as attributes.
 
     Parameters
     ----------
-    dump : path of a ``dump custom`` file with ``id type x y z vx vy vz`` (text or .gz), or
-        a list of such files, read in order (the parts of a resumed run, :func:`dump_parts`).
+    dump : path of a ``dump custom`` file with ``id type x y z vx vy vz`` (.gz), or a list of
+        such files, read in order (the parts of a resumed run, :func:`analysis.dumps.dump_parts`).
     h5md : output path; written to a temporary file in the same directory, then renamed.
     attrs : JSON-serialisable dict (run parameters, provenance) stored as JSON strings
         in the attributes of ``/parameters/granfluct``.
+    every, last_step : when given, the frames must cover every multiple of ``every`` from 0
+        to ``last_step`` (frames after ``last_step`` are left out).
 
     Returns
     -------
-    Path of the H5MD file.  Memory use is one frame (MDAnalysis reads and writes frame
-    by frame).  Frames whose step does not exceed the last one written (a resumed run's
-    dump repeats the steps after its restart file) are skipped.
+    Path of the H5MD file.  Memory use is one frame.  Every part is checked first
+    (:func:`analysis.dumps.scan_dump`): a part cut off by a kill is sealed at its last
+    complete frame (:func:`analysis.dumps.seal_dump`); what was dropped is recorded in the
+    attribute ``dump_repairs`` (a list).  Frames whose step does not exceed the last one
+    written (a resumed run's dump repeats the steps after its restart file) are skipped.
+
+    Raises
+    ------
+    DamagedFileError
+        naming a part that is not a dump, or the parts and the steps they miss.
     """
     import h5py
     import MDAnalysis as mda
 
     parts = [Path(p) for p in (dump if isinstance(dump, (list, tuple)) else [dump])]
     h5md = Path(h5md)
-    u = _universe(parts[0])
+    repairs, plan, last = [], [], None
+    for part in parts:  # which frames of which part, checked before anything is written
+        scan = dumps.scan_dump(part)
+        if not scan.sealed:
+            repairs.append(dumps.seal_dump(part, scan))
+        take = [s for s in scan.steps if (last is None or s > last)
+                and (last_step is None or s <= last_step)]
+        if take:
+            plan.append((part, set(take)))
+            last = take[-1]
+    have = sorted(set().union(*(t for _, t in plan)))
+    if every is not None and last_step is not None:
+        missing = dumps.missing_steps(have, every, last_step)
+        if missing:
+            held = "; ".join(f"{p.name}: steps {min(t)}-{max(t)}" for p, t in plan) or "no frames"
+            raise DamagedFileError(parts[0].parent, f"holds dump parts ({held}) that miss "
+                                   f"{dumps.describe_steps(missing, every)}: a dump part is "
+                                   "missing or damaged; `--force` simulates the run again")
+    if not plan:
+        raise DamagedFileError(parts[0], "holds no frame")
+    u = _universe(plan[0][0])
     fd, tmp = tempfile.mkstemp(dir=h5md.parent, prefix=f".{h5md.name}.", suffix=".tmp")
     os.close(fd)
     try:
@@ -85,21 +109,19 @@ def ingest_h5md(dump, h5md: Path, attrs: dict) -> Path:
             with mda.Writer(tmp, n_atoms=u.atoms.n_atoms, format="H5MD", positions=True,
                             velocities=True, forces=False, creator="granfluct",
                             convert_units=False) as w:  # LAMMPS lj units: no conversion
-                last = None
-                for part in parts:
-                    up = u if part == parts[0] else _universe(part)
+                for part, take in plan:
+                    up = u if part == plan[0][0] else _universe(part)
                     for ts in up.trajectory:
                         # a resume re-dumps the steps between its restart file and the
                         # interruption: keep each step once (the first copy; they are equal)
-                        step = ts.data.get("step", ts.frame)
-                        if last is not None and step <= last:
-                            continue
-                        last = step
-                        w.write(up.atoms)
+                        if ts.data.get("step", ts.frame) in take:
+                            w.write(up.atoms)
         with h5py.File(tmp, "a") as f:
             g = f.require_group("parameters").require_group("granfluct")
-            for k, v in attrs.items():
+            for k, v in dict(attrs, dump_repairs=repairs, dump_topology=plan[0][0].name,
+                             dump_steps=[have[0], have[-1], len(have)]).items():
                 g.attrs[k] = json.dumps(v, sort_keys=True, default=str)
+        os.chmod(tmp, FILE_MODE)
         os.replace(tmp, h5md)
     except BaseException:
         if os.path.exists(tmp):
@@ -109,11 +131,16 @@ def ingest_h5md(dump, h5md: Path, attrs: dict) -> Path:
 
 
 def read_h5md_attrs(h5md: Path) -> dict:
+    """The ``/parameters/granfluct`` attributes of an H5MD file written by :func:`ingest_h5md`;
+    DamagedFileError naming the file when it cannot be read."""
     import h5py
 
-    with h5py.File(h5md, "r") as f:
-        g = f["parameters/granfluct"]
-        return {k: json.loads(v) for k, v in g.attrs.items()}
+    try:
+        with h5py.File(h5md, "r") as f:
+            g = f["parameters/granfluct"]
+            return {k: json.loads(v) for k, v in g.attrs.items()}
+    except (OSError, KeyError, ValueError) as exc:
+        raise DamagedFileError(h5md, f"is not a readable granfluct H5MD file ({exc})") from None
 
 
 # ---------------------------------------------------------------------------
@@ -377,10 +404,40 @@ def energy_cumulants(E, T0: float, alpha: float, ell_m: float, N: int, d: int,
 # ---------------------------------------------------------------------------
 # 5. one run
 
+def _h5md_copy(out: Path, run, derived: dict) -> tuple[Path, Path, list[str]]:
+    """``traj.h5md`` of the run, (re)built from the dump parts unless it covers them up to
+    ``derived["last_step"]``; returns it, the dump part that serves as its topology, and
+    what was repaired (the cut dump parts, a damaged copy) in words."""
+    h5, notes = out / "traj.h5md", []
+    every = int(round(derived["dump_dt"] / derived["dt"]))
+    last = int(derived.get("last_step", 0)) or None
+    attrs = None
+    if h5.exists():
+        try:
+            attrs = read_h5md_attrs(h5)
+            if last is not None and attrs.get("dump_steps", [None] * 2)[1] != last:
+                attrs = None
+        except DamagedFileError as exc:
+            notes.append(f"{exc}: rebuilt from the dump parts")
+    if attrs is None:
+        ingest_h5md(dump_parts(out), h5, {"params": run.as_dict(), "derived": derived},
+                    every=every if last else None, last_step=last)
+        attrs = read_h5md_attrs(h5)
+    for r in attrs["dump_repairs"]:
+        notes.append(f"{out / r['file']} was {r['problem']}: kept its {r['frames_kept']} complete "
+                     f"frame(s), up to step {r['last_step']}, and dropped the "
+                     f"{r['dropped_bytes']} bytes of a cut frame")
+    return h5, out / attrs["dump_topology"], notes
+
+
 def summarize_run(out: Path, run, derived: dict) -> dict:
-    """Energy statistics, profiles, l-scale fit and theory for one vibrated-gas run."""
+    """Energy statistics, profiles, l-scale fit and theory for one vibrated-gas run.
+
+    ``derived`` holds the run's derived values (time step, dump interval, equilibration)
+    and, from the workflow, ``last_step``: the series and the dumps must reach it.
+    """
     out = Path(out)
-    data = load_series(out / "series.dat")
+    data = load_series(out / "series.dat", derived.get("last_step"))
     prod = data[:, 0] >= data[0, 0] + derived["equilibrate_steps"]
     if prod.sum() < 200:
         raise estimators.SeriesTooShortError(
@@ -398,11 +455,7 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
     summary["power_mean"] = float(np.mean(data[prod, 5]))
 
     # profiles from the dumps (after equilibration)
-    parts = dump_parts(out)
-    dump = parts[0]
-    h5 = out / "traj.h5md"
-    if not h5.exists():
-        ingest_h5md(parts, h5, {"params": run.as_dict(), "derived": derived})
+    h5, dump, summary["repairs"] = _h5md_copy(out, run, derived)
     first = int(np.ceil(derived["equilibrate_steps"] / (derived["dump_dt"] / derived["dt"])))
     nbins = max(10, int(round(run.H / max(1.0, 0.5 * run.mean_free_path))))
     prof = profiles(h5, dump, run.H, run.L, nbins, 0.0 if run.wall != "sine" else -run.A,
@@ -419,7 +472,11 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
                                          dx=PAPER_STRIP_WIDTH, x=0.5 * run.H)}
     ell_m = theory.ell_max(N, run.L, d)
     fit = fit_T0(ell, prof.T, prof.T_err, run.alpha, ell_m)
-    fit_free_a = fit_T0_a(ell, prof.T, prof.T_err, ell_m, float(theory.a_profile(run.alpha, d)))
+    try:  # a system of a few mean free paths has too few bins beyond l = 3 for a
+        fit_free_a = fit_T0_a(ell, prof.T, prof.T_err, ell_m, float(theory.a_profile(run.alpha, d)))
+    except ValueError as exc:
+        fit_free_a = None
+        summary["fit_T0_and_a_unavailable"] = str(exc)
     X = float(np.sqrt(theory.a_profile(run.alpha, d)) * ell_m)
     summary["profile"] = {k: np.asarray(prof[k]).tolist() for k in
                           ("x", "n", "n_err", "T", "T_err", "T_x", "T_x_err", "T_y", "T_y_err",
@@ -427,7 +484,8 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
     summary["profile"]["ell"] = ell.tolist()
     summary["profile"]["n_frames"] = int(prof.n_frames)
     summary["fit"] = fit
-    summary["fit_T0_and_a"] = fit_free_a
+    if fit_free_a is not None:
+        summary["fit_T0_and_a"] = fit_free_a
     summary["theory"] = {
         "ell_m": ell_m, "ell_m_measured": ell_m_meas, "a": float(theory.a_profile(run.alpha, d)),
         "X": X, "N_f_over_Nd": float(theory.nf_over_Nd(X)),

@@ -10,6 +10,8 @@
 #include "group.h"
 #include "update.h"
 
+#include "granfluct_checks.h"
+
 #include <cstring>
 #include <mpi.h>
 
@@ -45,6 +47,7 @@ ComputePeculiarMoments::~ComputePeculiarMoments()
 
 void ComputePeculiarMoments::init()
 {
+  GranFluct::require_units_lj(lmp, "Compute", style);
   masstotal = group->mass(igroup);
 }
 

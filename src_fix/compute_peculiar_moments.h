@@ -17,7 +17,7 @@
      7 = sum c_x^4, 8 = sum c_y^4, 9 = sum c_z^4  (per-component kurtosis)
    Moments 5-9 carry no mass (velocity units).  Two passes over the atoms
    (one for frame lab) and as many MPI reductions, so a time series can be
-   sampled often at O(N) cost.
+   sampled often at O(N) cost.  Units lj only.
 ------------------------------------------------------------------------- */
 
 #ifdef COMPUTE_CLASS

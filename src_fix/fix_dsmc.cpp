@@ -12,6 +12,8 @@
 #include "update.h"
 #include "utils.h"
 
+#include "granfluct_checks.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -174,6 +176,11 @@ FixDSMC::FixDSMC(LAMMPS *lmp, int narg, char **arg) :
   dynamic_group_allow = 0;
 }
 
+FixDSMC::~FixDSMC()
+{
+  delete[] extlist;
+}
+
 /* ---------------------------------------------------------------------- */
 
 int FixDSMC::setmask()
@@ -185,6 +192,7 @@ int FixDSMC::setmask()
 
 void FixDSMC::init()
 {
+  GranFluct::require_units_lj(lmp, "Fix", style);
   if (comm->nprocs > 1)
     error->all(FLERR, "Fix dsmc runs on one MPI rank, found {} ranks: run independent systems "
                       "in parallel (granfluct sweep) instead", comm->nprocs);
@@ -654,17 +662,13 @@ void FixDSMC::write_restart(FILE *fp)
   list[4] = total.nviol;
   list[5] = wmax_last;
   memcpy(&list[6], rng.s, sizeof(rng.s));
-  if (comm->me == 0) {
-    int size = sizeof(list);
-    fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(list), 1, fp);
-  }
+  GranFluct::write_record(lmp, fp, RESTART_LAYOUT, list, NRESTART);
 }
 
 void FixDSMC::restart(char *buf)
 {
   double list[NRESTART];
-  memcpy(list, buf, sizeof(list));
+  GranFluct::read_record(lmp, buf, style, RESTART_LAYOUT, list, NRESTART);
   total.injected = list[0];
   total.dissipated = list[1];
   total.ncoll = list[2];

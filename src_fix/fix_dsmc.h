@@ -59,6 +59,8 @@
          thermostat only, about 2e-6 of the candidates at wmax_factor 1.1)
      5 = largest majorant of the last step (velocity units)
    All of these, and the generator state, are saved in restart files.
+   Restart record: layout 1, the header of granfluct_checks.h, 10 doubles
+   (scalar, vector 1-5, the generator's 4 words).  Units lj only.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -81,9 +83,11 @@ namespace LAMMPS_NS {
 class FixDSMC : public Fix {
  public:
   enum Thermostat { NONE = 0, STOCHASTIC = 1, GAUSSIAN = 2 };
+  static constexpr int RESTART_LAYOUT = 1;    // bump when the restart record changes
   static constexpr int NCLASS = 16;    // speed classes (none, gaussian): bounds top * 2^(-k/2)
 
   FixDSMC(class LAMMPS *, int, char **);
+  ~FixDSMC() override;
   int setmask() override;
   void init() override;
   void reset_dt() override;

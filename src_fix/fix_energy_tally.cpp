@@ -8,13 +8,15 @@
 #include "error.h"
 #include "utils.h"
 
+#include "granfluct_checks.h"
+
 #include <cstring>
 #include <mpi.h>
 
 using namespace LAMMPS_NS;
 
-FixEnergyTally::FixEnergyTally(LAMMPS *lmp, int narg, char **arg, int ntally) :
-    Fix(lmp, narg, arg), t_local(ntally, 0.0), t_restart(ntally, 0.0)
+FixEnergyTally::FixEnergyTally(LAMMPS *lmp, int narg, char **arg, int ntally, int layout) :
+    Fix(lmp, narg, arg), t_local(ntally, 0.0), t_restart(ntally, 0.0), layout(layout)
 {
   scalar_flag = 1;
   extscalar = 1;
@@ -51,21 +53,18 @@ void FixEnergyTally::write_restart(FILE *fp)
   std::vector<double> list;
   for (int k = 0; k < (int) t_local.size(); k++) list.push_back(tally(k));
   pack_state(list);
-  if (comm->me == 0) {
-    int size = (int) (list.size() * sizeof(double));
-    fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list.data(), sizeof(double), list.size(), fp);
-  }
+  GranFluct::write_record(lmp, fp, layout, list.data(), (int) list.size());
 }
 
 void FixEnergyTally::restart(char *buf)
 {
   const int n = (int) t_local.size();
   std::vector<double> list(n);
-  memcpy(list.data(), buf, n * sizeof(double));
+  pack_state(list);    // the current state: the length the record must have
+  GranFluct::read_record(lmp, buf, style, layout, list.data(), (int) list.size());
   for (int k = 0; k < n; k++) {
     t_local[k] = 0.0;
     t_restart[k] = (comm->me == 0) ? list[k] : 0.0;
   }
-  unpack_state(buf + n * sizeof(double));
+  unpack_state(list.data() + n);
 }

@@ -11,9 +11,10 @@
 #include "update.h"
 #include "utils.h"
 
+#include "granfluct_checks.h"
+
 #include <algorithm>
 #include <charconv>
-#include <cstring>
 #include <unistd.h>
 
 using namespace LAMMPS_NS;
@@ -136,6 +137,7 @@ int FixSampleSeries::setmask()
 
 void FixSampleSeries::init()
 {
+  GranFluct::require_units_lj(lmp, "Fix", style);
   for (auto &v : values) {
     int scalar_flag, vector_flag, size_vector;
     if (v.is_compute) {
@@ -158,7 +160,7 @@ void FixSampleSeries::init()
       error->all(FLERR, "Fix sample/series: {} has no global scalar", v.name);
     if (v.index > 0 && !vector_flag)
       error->all(FLERR, "Fix sample/series: {}: it has no global vector", v.name);
-    if (v.index > size_vector)
+    if (v.index > 0 && v.index > size_vector)    // size_vector is unset without a vector
       error->all(FLERR, "Fix sample/series: {} is invalid, valid range is 1 to {}", v.name,
                  size_vector);
   }
@@ -245,17 +247,13 @@ void FixSampleSeries::post_run()
 void FixSampleSeries::write_restart(FILE *rfp)
 {
   flush();
-  if (comm->me == 0) {
-    const double list[1] = {(double) last_sampled};
-    int size = sizeof(list);
-    fwrite(&size, sizeof(int), 1, rfp);
-    fwrite(list, sizeof(list), 1, rfp);
-  }
+  const double list[1] = {(double) last_sampled};
+  GranFluct::write_record(lmp, rfp, RESTART_LAYOUT, list, 1);
 }
 
 void FixSampleSeries::restart(char *rbuf)
 {
   double list[1];
-  memcpy(list, rbuf, sizeof(list));
+  GranFluct::read_record(lmp, rbuf, style, RESTART_LAYOUT, list, 1);
   last_sampled = (bigint) list[0];
 }

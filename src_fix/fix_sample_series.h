@@ -26,7 +26,9 @@
    of fix ave/time cost as much as the collisions.
 
    Output: none (the file).  Restart: the step of the last row (restart files
-   flush the series first; a run resumed from one does not repeat its row).
+   flush the series first; a run resumed from one does not repeat its row);
+   record: layout 1, the header of granfluct_checks.h, 1 double (that step).
+   Units lj only.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -48,6 +50,7 @@ namespace LAMMPS_NS {
 
 class FixSampleSeries : public Fix {
  public:
+  static constexpr int RESTART_LAYOUT = 1;    // bump when the restart record changes
   FixSampleSeries(class LAMMPS *, int, char **);
   ~FixSampleSeries() override;
   int setmask() override;

@@ -11,6 +11,8 @@
 #include "update.h"
 #include "utils.h"
 
+#include "granfluct_checks.h"
+
 #include <cmath>
 #include <cstring>
 #include <mpi.h>
@@ -21,7 +23,7 @@ using namespace FixConst;
 /* ---------------------------------------------------------------------- */
 
 FixThermostatGaussian::FixThermostatGaussian(LAMMPS *lmp, int narg, char **arg) :
-    FixEnergyTally(lmp, narg, arg), gamma(0.0), growth(1.0), masstotal(0.0)
+    FixEnergyTally(lmp, narg, arg, 1, RESTART_LAYOUT), gamma(0.0), growth(1.0), masstotal(0.0)
 {
   if (narg < 4)
     error->all(FLERR, "Fix thermostat/gaussian: expected 'fix ID group thermostat/gaussian gamma "
@@ -48,6 +50,7 @@ int FixThermostatGaussian::setmask()
 
 void FixThermostatGaussian::init()
 {
+  GranFluct::require_units_lj(lmp, "Fix", style);
   masstotal = group->mass(igroup);
   reset_dt();
 }

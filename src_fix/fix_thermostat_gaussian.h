@@ -18,7 +18,8 @@
    collisionless gas grows as exp(2 gamma t).
 
    Output: global scalar = cumulative kinetic energy injected (energy
-   units, extensive), saved in restart files.
+   units, extensive), saved in restart files.  Restart record: layout 1,
+   the header of granfluct_checks.h, 1 double (the scalar).  Units lj only.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -36,6 +37,7 @@ namespace LAMMPS_NS {
 
 class FixThermostatGaussian : public FixEnergyTally {
  public:
+  static constexpr int RESTART_LAYOUT = 1;    // bump when the restart record changes
   FixThermostatGaussian(class LAMMPS *, int, char **);
   int setmask() override;
   void init() override;

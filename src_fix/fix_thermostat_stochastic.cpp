@@ -11,6 +11,7 @@
 #include "update.h"
 #include "utils.h"
 
+#include "granfluct_checks.h"
 #include "granfluct_random.h"
 
 #include <cmath>
@@ -23,7 +24,8 @@ using namespace FixConst;
 /* ---------------------------------------------------------------------- */
 
 FixThermostatStochastic::FixThermostatStochastic(LAMMPS *lmp, int narg, char **arg) :
-    FixEnergyTally(lmp, narg, arg), xi2(0.0), key(0), momentum(1), amplitude(0.0)
+    FixEnergyTally(lmp, narg, arg, 1, RESTART_LAYOUT), xi2(0.0), key(0), momentum(1),
+    amplitude(0.0)
 {
   if (narg < 5)
     error->all(FLERR, "Fix thermostat/stochastic: expected 'fix ID group thermostat/stochastic "
@@ -66,6 +68,7 @@ int FixThermostatStochastic::setmask()
 
 void FixThermostatStochastic::init()
 {
+  GranFluct::require_units_lj(lmp, "Fix", style);
   reset_dt();
 }
 

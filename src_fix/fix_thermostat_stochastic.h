@@ -24,7 +24,9 @@
    mean, i.e. the group's total momentum is unchanged by the thermostat.
 
    Output: global scalar = cumulative kinetic energy injected by the kicks
-   (energy units, extensive), saved in restart files.
+   (energy units, extensive), saved in restart files.  Restart record:
+   layout 1, the header of granfluct_checks.h, 1 double (the scalar).
+   Units lj only.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -45,6 +47,7 @@ namespace LAMMPS_NS {
 
 class FixThermostatStochastic : public FixEnergyTally {
  public:
+  static constexpr int RESTART_LAYOUT = 1;    // bump when the restart record changes
   FixThermostatStochastic(class LAMMPS *, int, char **);
   int setmask() override;
   void init() override;

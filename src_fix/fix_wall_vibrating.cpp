@@ -11,6 +11,7 @@
 #include "update.h"
 #include "utils.h"
 
+#include "granfluct_checks.h"
 #include "granfluct_random.h"
 
 #include <algorithm>
@@ -24,8 +25,9 @@ using namespace FixConst;
 /* ---------------------------------------------------------------------- */
 
 FixWallVibrating::FixWallVibrating(LAMMPS *lmp, int narg, char **arg) :
-    FixEnergyTally(lmp, narg, arg, 2), mode(SINE), side(1), amplitude(0.0), omega(0.0), vwall(0.0), twall(0.0),
-    alpha_w(1.0), diameter(1.0), x0(0.0), x0_set(0), key(0), clock(0.0), e_step(0.0)
+    FixEnergyTally(lmp, narg, arg, 2, RESTART_LAYOUT), mode(SINE), side(1), amplitude(0.0),
+    omega(0.0), vwall(0.0), twall(0.0), alpha_w(1.0), diameter(1.0), x0(0.0), x0_set(0), key(0),
+    clock(0.0), e_step(0.0)
 {
   const char *usage = "fix ID group wall/vibrating xlo|xhi sine A omega|sawtooth V|thermal T0 "
                       "[alpha_w a] [diameter sigma] [position x0] [seed S]";
@@ -101,6 +103,11 @@ FixWallVibrating::FixWallVibrating(LAMMPS *lmp, int narg, char **arg) :
   time_integrate = 0;
 }
 
+FixWallVibrating::~FixWallVibrating()
+{
+  delete[] extlist;
+}
+
 /* ---------------------------------------------------------------------- */
 
 int FixWallVibrating::setmask()
@@ -110,6 +117,7 @@ int FixWallVibrating::setmask()
 
 void FixWallVibrating::init()
 {
+  GranFluct::require_units_lj(lmp, "Fix", style);
   if (domain->xperiodic)
     error->all(FLERR, "Fix wall/vibrating: the x direction must be non-periodic (boundary f ...)");
   const double face = (side > 0) ? domain->boxlo[0] : domain->boxhi[0];
@@ -243,7 +251,7 @@ void FixWallVibrating::pack_state(std::vector<double> &list)
   list.push_back(clock);
 }
 
-void FixWallVibrating::unpack_state(const char *buf)
+void FixWallVibrating::unpack_state(const double *state)
 {
-  memcpy(&clock, buf, sizeof(double));
+  clock = state[0];
 }

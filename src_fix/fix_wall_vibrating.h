@@ -36,6 +36,8 @@
      1 = power injected during the last step (energy/time)
      2 = number of wall collisions (cumulative)
      3 = current wall position (distance)
+   Restart record: layout 1, the header of granfluct_checks.h, 3 doubles
+   (scalar, vector 2, the wall's clock).  Units lj only.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -57,7 +59,10 @@ class FixWallVibrating : public FixEnergyTally {
  public:
   enum Mode { SINE = 0, SAWTOOTH = 1, THERMAL = 2 };
 
+  static constexpr int RESTART_LAYOUT = 1;    // bump when the restart record changes
+
   FixWallVibrating(class LAMMPS *, int, char **);
+  ~FixWallVibrating() override;
   int setmask() override;
   void init() override;
   void post_integrate() override;
@@ -72,7 +77,7 @@ class FixWallVibrating : public FixEnergyTally {
   double e_step;              // injected by this rank during the last step
   // tallies (FixEnergyTally): 0 = injected energy, 1 = wall collisions
   void pack_state(std::vector<double> &) override;
-  void unpack_state(const char *) override;
+  void unpack_state(const double *) override;
 
   double wall_position(double t) const;
   double wall_velocity(double t) const;

@@ -205,12 +205,12 @@ def test_busy_run_directory_is_refused_and_left_intact(tmp_path):
     """Two processes given one run directory: the second gets a RunError naming the holder and
     writes nothing; once the first is done the directory runs and is then reused."""
     from workflow import paths
-    from workflow.runner import run_lock
+    from workflow.rundir import RunLock as run_lock
 
     run, out = small(), tmp_path / "busy"
     holder = subprocess.Popen([sys.executable, "-c",
                                "import sys, time; from pathlib import Path\n"
-                               "from workflow.runner import run_lock\n"
+                               "from workflow.rundir import RunLock as run_lock\n"
                                "with run_lock(Path(sys.argv[1])):\n"
                                "    print('locked', flush=True); time.sleep(60)\n", str(out)],
                               stdout=subprocess.PIPE, text=True, cwd=paths.REPO_ROOT)
@@ -231,7 +231,7 @@ def test_status_reports_every_state(tmp_path, capsys):
     """granfluct status: finished, running (lock held, holder named), simulated (analysis
     pending) and interrupted (with its progress and the restart it resumes from)."""
     from workflow.cli import main
-    from workflow.runner import run_lock
+    from workflow.rundir import RunLock as run_lock
     from workflow.status import run_states
 
     root = tmp_path / "runs"

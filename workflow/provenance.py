@@ -1,9 +1,10 @@
 """Provenance of a run: code and LAMMPS versions, plugin hash, host, time.
 
-The *simulation code hash* (plugin sources and the run's LAMMPS input template) enters
-the run-cache key: changing the C++ or an input script reruns the simulations,
-changing only the Python analysis does not (summaries are recomputed from the
-stored time series).
+The *simulation code hash* (plugin sources and the run's LAMMPS input template), the hash
+of the plugin binary actually loaded and the LAMMPS version enter the run-cache key:
+changing the C++, an input script, the build or ``GRANFLUCT_PLUGIN`` / ``GRANFLUCT_LMP``
+reruns the simulations (a run is never reused or resumed with another binary); changing
+only the Python analysis does not (summaries are recomputed from the stored data).
 """
 from __future__ import annotations
 
@@ -42,15 +43,33 @@ def analysis_code_hash() -> str:
     return _sha256(list((paths.REPO_ROOT / "analysis").glob("*.py")))[:16]
 
 
+@functools.lru_cache(maxsize=None)
+def _file_hash(path: str, mtime_ns: int, size: int) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+
+
+def plugin_binary_hash() -> str:
+    """sha256 (16 hex digits) of the plugin binary the runs load (``paths.plugin_path``)."""
+    p = paths.plugin_path()
+    st = p.stat()
+    return _file_hash(str(p), st.st_mtime_ns, st.st_size)
+
+
 def code_version(template: str) -> str:
-    """Version string entering the cache key: package version + simulation code hash."""
-    return f"{GRANFLUCT_VERSION}+{simulation_code_hash(template)}"
+    """Version string entering the cache key: package version, simulation code hash, the
+    hash of the plugin binary and the LAMMPS version."""
+    return (f"{GRANFLUCT_VERSION}+{simulation_code_hash(template)}+plugin:{plugin_binary_hash()}"
+            f"+lammps:{lammps_version()}")
 
 
-@functools.lru_cache(maxsize=1)
 def lammps_version() -> str:
     """Version line of the LAMMPS executable (e.g. '22 Jul 2025 - Update 4')."""
-    out = subprocess.run([str(paths.lmp_executable()), "-h"], capture_output=True, text=True,
+    return _lammps_version(str(paths.lmp_executable()))
+
+
+@functools.lru_cache(maxsize=None)
+def _lammps_version(exe: str) -> str:
+    out = subprocess.run([exe, "-h"], capture_output=True, text=True,
                          env=paths.lammps_environment(), check=True).stdout
     m = re.search(r"Simulator - (.+)", out)
     return m.group(1).strip() if m else "unknown"
@@ -80,7 +99,7 @@ def collect(np_ranks: int, template: str) -> dict:
         "lammps_version": lammps_version(),
         "lammps_executable": str(paths.lmp_executable()),
         "plugin": str(plugin),
-        "plugin_sha256": _sha256([plugin])[:16],
+        "plugin_sha256": plugin_binary_hash(),
         "python": sys.version.split()[0],
         "numpy": metadata.version("numpy"),
         "scipy": metadata.version("scipy"),

@@ -1,35 +1,31 @@
-"""Run one parameter set in its own directory: LAMMPS input, log, time series, summary.
+"""Run one parameter set in its own directory: the plan, LAMMPS, the summary.
 
-Layout of a run directory ``DIR``::
-
-    run.json        parameters, derived LAMMPS variables, provenance (written first)
-    in.lammps       the exact LAMMPS input (copy of the template in lammps_inputs/)
-    command.txt     the exact command line
-    log.lammps      LAMMPS log
-    series.dat      raw time series (fix sample/series), one row per sample
-    restart.1/.2    rolling restart files; restart.final at the end
-    summary.json    results with error bars (written last, atomically)
-
-A directory with a ``summary.json`` whose ``key`` matches is finished and is
-reused.  A directory with ``run.json`` but no summary is resumed from its
-newest readable restart file.  Every file is written atomically or by LAMMPS
-itself; rerunning any step is safe.
+The directory's layout, lock and completeness checks are :mod:`workflow.rundir`'s; the
+LAMMPS children and clean stops are :mod:`workflow.launch`'s.  A directory whose
+``summary.json`` belongs to the run (its ``key``, the current analysis code) and whose data
+cover the plan is finished and is reused.  Otherwise LAMMPS runs or resumes (from the
+newest readable restart file) up to the planned last step, then the analysis writes the
+summary; a production too short for its error bars is extended first (the new last step
+is recorded before LAMMPS starts).  Every file is written atomically or by LAMMPS itself,
+so a kill at any instant leaves a run the same command finishes with the same numbers.
 """
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import math
 import os
 import shutil
+import signal
 import socket
 import subprocess
+import sys
 import time
 from pathlib import Path
 
-from . import paths, provenance
+from . import launch, paths, provenance, rundir
 from .calibration import measure_restitution
-from .io import atomic_write_json, atomic_write_text, read_json
+from .errors import RunError
+from .io import DamagedFileError, atomic_write_json, atomic_write_text, read_json
+from .rundir import lock_holder  # noqa: F401  (re-exported: status, tests)
 from .schema import HomogeneousRun, VibratedRun
 
 from analysis import theory
@@ -38,10 +34,6 @@ from analysis.estimators import SeriesTooShortError
 
 #: MD thermostat interval in mean free times (fix thermostat/* keyword every)
 THERMOSTAT_INTERVAL = 0.01
-
-
-class RunError(RuntimeError):
-    """LAMMPS failed; the message carries the end of its log."""
 
 
 # ---------------------------------------------------------------------------
@@ -171,11 +163,6 @@ def _vibrated_variables(run: VibratedRun) -> tuple[dict, dict]:
 # ---------------------------------------------------------------------------
 # executing LAMMPS
 
-def _restart_candidates(out: Path) -> list[Path]:
-    files = [f for f in (out / "restart.1", out / "restart.2") if f.exists()]
-    return sorted(files, key=lambda f: f.stat().st_mtime, reverse=True)
-
-
 def lammps_command(np_ranks: int, input_file: Path, variables: dict, log: Path) -> list[str]:
     cmd = [] if np_ranks == 1 else [str(paths.mpirun()), "-np", str(np_ranks)]
     cmd += [str(paths.lmp_executable()), "-in", str(input_file), "-log", str(log), "-screen", "none",
@@ -185,46 +172,95 @@ def lammps_command(np_ranks: int, input_file: Path, variables: dict, log: Path) 
     return cmd
 
 
-def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | None = None) -> float:
+def _failure_lines(log: Path, stderr: str, n: int = 15) -> str:
+    """The ERROR lines of a LAMMPS log and stderr (else the log's last ``n`` lines)."""
+    text = log.read_text(errors="replace") if log.exists() else ""
+    errors = [ln.strip() for ln in (text + "\n" + stderr).splitlines()
+              if ln.lstrip().startswith("ERROR")]
+    if errors:
+        return "\n".join(dict.fromkeys(errors))
+    return "\n".join(text.splitlines()[-n:] + stderr.splitlines()[-n:])
+
+
+def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | None = None,
+               lock: rundir.RunLock | None = None, meta: dict | None = None) -> float:
     """Run (or resume) LAMMPS in ``out``; returns the wall time in seconds.
 
-    Resumes from ``restart_in`` if given, else from the newest readable rolling restart
-    file; a fresh start only when there is none.
+    Resumes from ``restart_in`` if given, else from the newest readable restart file
+    (:func:`workflow.rundir.restart_candidates`; an unreadable one falls back to the
+    next); a fresh start only when there is none.  LAMMPS is a child that dies with this
+    process and holds ``lock`` while it lives (:mod:`workflow.launch`).  With ``meta``
+    (the run's ``run.json``), each launch is appended to its ``launches`` and the file
+    rewritten before and after the launch.  RunError when LAMMPS fails or is killed;
+    :class:`workflow.launch.Stopped` when the command is being stopped.
     """
-    base = dict(variables, plugin=paths.plugin_path(), series="series.dat", restart="restart")
-    attempts = [Path(restart_in)] if restart_in is not None else (_restart_candidates(out) or [None])
+    out = Path(out)
+    base = {k: v for k, v in variables.items() if k != "nsteps_extended"}
+    base.update(plugin=paths.plugin_path(), series=rundir.SERIES, restart=rundir.RESTART_STEM)
+    attempts = ([Path(restart_in)] if restart_in is not None
+                else (rundir.restart_candidates(out) or [None]))
     t0 = time.perf_counter()
     errors = []
-    for restart_in in attempts:
+    for restart in attempts:
         stamp = time.time_ns()
-        v = dict(base, resume=0 if restart_in is None else 1,
-                 restart_in="none" if restart_in is None else restart_in.name,
-                 series_mode="file" if restart_in is None else "append",
-                 dumpfile=("dump.lammpstrj.gz" if restart_in is None
-                           else f"dump.resume.{stamp}.lammpstrj.gz"))
-        log = "log.lammps" if restart_in is None else f"log.resume.{stamp}.lammps"
-        cmd = lammps_command(np_ranks, Path("in.lammps"), v, Path(log))
-        atomic_write_text(out / "command.txt", " ".join(cmd) + "\n")
-        proc = subprocess.run(cmd, cwd=out, env=paths.lammps_environment(), capture_output=True,
-                              text=True)
-        if proc.returncode == 0:
+        fresh = restart is None
+        if fresh:  # parts of an earlier trajectory must not be read after this one
+            for p in out.glob("dump.resume.*.lammpstrj.gz"):
+                p.unlink()
+        dumpfile = rundir.DUMP if fresh else rundir.resume_dump_name(stamp)
+        log = rundir.LOG if fresh else rundir.resume_log_name(stamp)
+        v = dict(base, resume=int(not fresh), restart_in="none" if fresh else restart.name,
+                 series_mode="file" if fresh else "append", dumpfile=dumpfile)
+        cmd = lammps_command(np_ranks, Path(rundir.INPUT), v, Path(log))
+        atomic_write_text(out / rundir.COMMAND, " ".join(cmd) + "\n")
+        (out / rundir.H5MD).unlink(missing_ok=True)  # no longer a copy of every dump part
+        record = {"started": time.strftime("%Y-%m-%dT%H:%M:%S"), "host": socket.gethostname(),
+                  "pid": os.getpid(), "plugin_sha256": provenance.plugin_binary_hash(),
+                  "granfluct_version": provenance.GRANFLUCT_VERSION, "mpi_ranks": np_ranks,
+                  "restart_in": None if fresh else restart.name, "log": log,
+                  "target_step": int(v["nsteps"])}
+        if meta is not None:
+            meta.setdefault("launches", []).append(record)
+            atomic_write_json(out / rundir.RUN_JSON, meta)
+        t_launch = time.perf_counter()
+        proc = launch.start(cmd, out, paths.lammps_environment(),
+                            keep_fds=lock.child_fds() if lock else (),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        if lock:
+            lock.set_child(proc.pid)
+        try:
+            rc, _, stderr = launch.wait(proc)
+        finally:  # also when the command is interrupted while it waits
+            if lock:
+                lock.set_child(None)
+            record.update(seconds=time.perf_counter() - t_launch, exit=proc.poll(),
+                          dump=dumpfile if (out / dumpfile).exists() else None)
+            if meta is not None:
+                atomic_write_json(out / rundir.RUN_JSON, meta)
+        if rc == 0:
             return time.perf_counter() - t0
-        tail = ""
-        if (out / log).exists():
-            tail = "\n".join((out / log).read_text(errors="replace").splitlines()[-15:])
-        errors.append(f"[{'fresh start' if restart_in is None else restart_in.name}] exit "
-                      f"{proc.returncode}\n{tail}\n{proc.stderr[-2000:]}")
+        if launch.stopping():
+            raise launch.Stopped(f"{out}: LAMMPS stopped because the command was interrupted; "
+                                 "the same command resumes it")
+        if rc < 0:  # killed by a signal: the restart files are not at fault
+            raise RunError(f"{out}: LAMMPS was killed by {signal.Signals(-rc).name}; the same "
+                           "command resumes the run from its newest restart file")
+        errors.append(f"[{'fresh start' if fresh else 'from ' + restart.name}] exit {rc}: "
+                      + _failure_lines(out / log, stderr))
     raise RunError(f"LAMMPS failed in {out}:\n" + "\n".join(errors))
 
 
 # ---------------------------------------------------------------------------
+# one run
 
 def run_system(run, out: Path, force: bool = False) -> dict:
-    """Run one system (HomogeneousRun or VibratedRun) in ``out`` (created); return its summary.
+    """Run one system (HomogeneousRun or VibratedRun) in ``out``; return its summary.
 
-    A finished run with the same key is returned as is unless ``force``.  Anything that writes
-    holds the directory's lock (:func:`run_lock`): a second process given the same directory
-    gets a RunError naming the holder instead of corrupting the run.
+    A finished run with the same key is returned as is unless ``force``.  Before anything
+    is written, ``out`` must be new, empty or this run's directory
+    (:func:`workflow.rundir.check_directory`) and the plan must be sane.  Anything that
+    writes holds the directory's lock (:class:`workflow.rundir.RunLock`): a second process
+    given the same directory gets a RunError naming the holder.
     """
     out = Path(out)
     key = run.key(provenance.code_version(run.template))
@@ -232,110 +268,72 @@ def run_system(run, out: Path, force: bool = False) -> dict:
         summary = current_summary(out, key)
         if summary is not None:
             return summary
-    with run_lock(out):
-        return _run_locked(run, out, key, force)
+    rundir.check_directory(out, key, run.as_dict(), force)
+    variables, derived = lammps_variables(run)
+    with rundir.RunLock(out) as lock:
+        return _run_locked(run, out, key, force, variables, derived, lock)
 
 
 def current_summary(out: Path, key: str) -> dict | None:
-    """The summary of ``out`` if it belongs to ``key`` and to the current analysis code
-    (else the next run_system recomputes or reruns it)."""
-    summary_file = out / "summary.json"
-    if summary_file.exists():
-        summary = read_json(summary_file)
-        if (summary.get("key") == key
-                and summary.get("analysis_code_hash") == provenance.analysis_code_hash()):
-            return summary
-    return None
-
-
-LOCK_FILE = ".lock"
-LOCK_ATTEMPTS = 10  # tries 50 ms apart before a held run lock is an error
-
-
-@contextlib.contextmanager
-def run_lock(out: Path):
-    """Hold the exclusive lock of run directory ``out`` (file ``out/.lock``, ``flock``).
-
-    Raises RunError within half a second, naming the holder (pid, host, start time), when
-    another process or thread holds it.  The lock goes with the process, so a killed run
-    never leaves it stale.
-    """
-    out.mkdir(parents=True, exist_ok=True)
-    fh = open(out / LOCK_FILE, "a+")
-    for attempt in range(LOCK_ATTEMPTS):  # a lock_holder() probe holds it for microseconds
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            break
-        except BlockingIOError:
-            if attempt + 1 < LOCK_ATTEMPTS:
-                time.sleep(0.05)
-    else:
-        fh.seek(0)
-        holder = fh.read().strip() or "unknown holder"
-        fh.close()
-        raise RunError(f"{out} is in use by another granfluct process ({holder}): wait for it to "
-                       "finish, or choose another --out")
+    """The summary of ``out`` if it belongs to ``key`` and to the current analysis code, and
+    the stored data still cover the run (else the next run_system recomputes or reruns it).
+    A missing or damaged file gives None."""
+    out = Path(out)
     try:
-        fh.seek(0)
-        fh.truncate()
-        fh.write(f"pid {os.getpid()} on {socket.gethostname()} since "
-                 f"{time.strftime('%Y-%m-%dT%H:%M:%S')}\n")
-        fh.flush()
-        yield
-    finally:
-        fh.close()
-
-
-def lock_holder(out: Path) -> str | None:
-    """Who holds the lock of run directory ``out`` (pid, host, start time), or None."""
-    lock = Path(out) / LOCK_FILE
-    if not lock.exists():
+        summary = read_json(out / rundir.SUMMARY)
+        if (summary.get("key") != key
+                or summary.get("analysis_code_hash") != provenance.analysis_code_hash()):
+            return None
+        if rundir.missing_data(out, rundir.read_meta(out)) is not None:
+            return None
+    except DamagedFileError:
         return None
-    with open(lock) as fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            return fh.read().strip() or "unknown holder"
-        fcntl.flock(fh, fcntl.LOCK_UN)
-    return None
+    return summary
 
 
-def _run_locked(run, out: Path, key: str, force: bool) -> dict:
+def _run_locked(run, out: Path, key: str, force: bool, variables: dict, derived: dict,
+                lock: rundir.RunLock) -> dict:
     """:func:`run_system` once the lock of ``out`` is held."""
-    summary_file = out / "summary.json"
-    if not force and summary_file.exists():
+    rundir.remove_temporaries(out)
+    meta = rundir.check_directory(out, key, run.as_dict(), force)  # again, under the lock
+    if not force:
         done = current_summary(out, key)  # another process may have finished it meanwhile
         if done is not None:
             return done
-        summary = read_json(summary_file)
-        if summary.get("key") == key:
-            # same simulation, newer analysis: recompute the summary from the stored series
-            return _write_summary(out, run, read_json(out / "run.json"), summary["wall_seconds"])
-    if (out / "run.json").exists():
-        previous = read_json(out / "run.json")
-        if previous.get("key") != key:
-            raise RunError(f"{out} holds a different run (key {previous.get('key')}, this one {key}); "
-                           "choose another --out or delete it")
-    variables, derived = lammps_variables(run)
-    if force:
-        for f in list(out.glob("restart.*")) + list(out.glob("dump.resume.*")) + [
-                                                out / "series.dat", summary_file,
-                                                out / "dump.lammpstrj.gz", out / "traj.h5md",
-                                                out / "lammps.done.json"]:
-            f.unlink(missing_ok=True)
-    meta = {"key": key, "params": run.as_dict(), "lammps_variables": variables, "derived": derived,
-            "provenance": provenance.collect(run.np, run.template),
-            "created": time.strftime("%Y-%m-%dT%H:%M:%S")}
-    finished = out / "lammps.done.json"
-    if finished.exists() and not force:
-        # the simulation finished, only its analysis is missing: do not run LAMMPS again
-        return _write_summary(out, run, read_json(out / "run.json"),
-                              read_json(finished)["wall_seconds"])
-    atomic_write_json(out / "run.json", meta)
-    shutil.copyfile(paths.INPUTS_DIR / derived["template"], out / "in.lammps")
-    wall = run_lammps(out, run.np, variables)
-    atomic_write_json(finished, {"wall_seconds": wall})
-    return _write_summary(out, run, meta, wall)
+    notes = []
+    if meta is None or force:
+        for f in rundir.simulation_files(out):
+            f.unlink()
+        meta = {"key": key, "params": run.as_dict(), "lammps_variables": variables,
+                "derived": derived, "provenance": provenance.collect(run.np, run.template),
+                "created": time.strftime("%Y-%m-%dT%H:%M:%S"), "launches": []}
+        atomic_write_json(out / rundir.RUN_JSON, meta)
+    elif (out / rundir.SUMMARY).exists():
+        try:
+            read_json(out / rundir.SUMMARY)
+        except DamagedFileError as exc:
+            notes.append(f"{exc}: recomputed from the stored data")
+    shutil.copyfile(paths.INPUTS_DIR / meta["derived"]["template"], out / rundir.INPUT)
+    _simulate(out, run, meta, lock)
+    return _write_summary(out, run, meta, lock, notes)
+
+
+def _simulate(out: Path, run, meta: dict, lock: rundir.RunLock) -> None:
+    """Run LAMMPS until the run's last step, unless ``lammps.done.json`` says it is there."""
+    target = rundir.target_step(meta)
+    try:
+        if rundir.simulated_step(out) == target:
+            return
+    except DamagedFileError:
+        pass  # resumed from the newest restart file (restart.final: no step to run)
+    run_lammps(out, run.np, dict(meta["lammps_variables"], nsteps=target), lock=lock, meta=meta)
+    atomic_write_json(out / rundir.DONE, {"last_step": target,
+                                          "wall_seconds": _lammps_seconds(meta)})
+
+
+def _lammps_seconds(meta: dict) -> float:
+    """Wall time of the run's LAMMPS launches (killed ones included)."""
+    return float(sum(rec.get("seconds", 0.0) for rec in meta.get("launches", [])))
 
 
 # a production too short for a reliable error bar (20 blocks of 10 tau_int) is extended,
@@ -344,47 +342,58 @@ EXTEND_MAX_FACTOR = 4.0
 EXTEND_MARGIN = 1.25
 
 
-def _extend(out: Path, run, meta: dict, wall: float, exc: SeriesTooShortError) -> float:
+def _extend(out: Path, run, meta: dict, lock: rundir.RunLock, exc: SeriesTooShortError) -> None:
     """Continue a finished run until its production holds ``EXTEND_MARGIN`` times the samples
-    ``exc`` asks for (at most ``EXTEND_MAX_FACTOR`` times the requested production)."""
-    v, der = dict(meta["lammps_variables"]), meta["derived"]
+    ``exc`` asks for (at most ``EXTEND_MAX_FACTOR`` times the requested production).
+
+    The new last step is written to ``run.json`` before LAMMPS starts, so that a run killed
+    during its extension resumes the extension (and ends where an uninterrupted run ends).
+    """
+    v, der = meta["lammps_variables"], meta["derived"]
     nsample, eq = int(v["nsample"]), int(der["equilibrate_steps"])
-    last = int(v.get("nsteps_extended", v["nsteps"]))
+    last = rundir.target_step(meta)
     requested = int(v["nsteps"]) - eq
     want = eq + math.ceil(EXTEND_MARGIN * exc.n_needed) * nsample
+    # the last step is a sample (and, for the vibrated gas, a dump) like every planned one
+    unit = int(v.get("ndump", nsample)) or nsample
     limit = eq + int(EXTEND_MAX_FACTOR * requested)
+    limit -= limit % unit
     if last >= limit:
         raise RunError(f"{out}: {exc}; the production was already extended to "
                        f"{EXTEND_MAX_FACTOR:g} times the requested one: raise "
                        "collisions_per_particle") from exc
-    target = min(max(want, last + nsample), limit)
-    v["nsteps"] = target
-    wall += run_lammps(out, run.np, v, restart_in=out / "restart.final")
-    (out / "traj.h5md").unlink(missing_ok=True)  # rebuilt from every dump part
-    meta["lammps_variables"]["nsteps_extended"] = target
-    meta["derived"]["production_extended_cpp"] = (target - eq) / der["steps_per_collision_per_particle"]
-    atomic_write_json(out / "run.json", meta)
-    atomic_write_json(out / "lammps.done.json", {"wall_seconds": wall})
-    return wall
+    target = min(unit * math.ceil(max(want, last + nsample) / unit), limit)
+    v["nsteps_extended"] = target
+    der["production_extended_cpp"] = (target - eq) / der["steps_per_collision_per_particle"]
+    atomic_write_json(out / rundir.RUN_JSON, meta)
+    _simulate(out, run, meta, lock)
 
 
-def _write_summary(out: Path, run, meta: dict, wall: float) -> dict:
+def _write_summary(out: Path, run, meta: dict, lock: rundir.RunLock, notes: list) -> dict:
     """Analyse the run (extending it when it is too short for its error bars); write summary."""
     while True:
         try:
-            return _summary(out, run, meta, wall)
+            return _summary(out, run, meta, notes)
         except SeriesTooShortError as exc:
-            wall = _extend(out, run, meta, wall, exc)
+            _extend(out, run, meta, lock, exc)
 
 
-def _summary(out: Path, run, meta: dict, wall: float) -> dict:
+def _summary(out: Path, run, meta: dict, notes: list) -> dict:
     if isinstance(run, VibratedRun):
         from analysis.vibrated import summarize_run
     else:
         from analysis.homogeneous import summarize_run
 
-    summary = summarize_run(out, run, meta["derived"])
-    summary.update(key=meta["key"], wall_seconds=wall, provenance=meta["provenance"],
+    problem = rundir.missing_data(out, meta)
+    if problem:
+        raise RunError(f"{problem}; `--force` simulates the run again")
+    derived = dict(meta["derived"], last_step=rundir.target_step(meta))
+    summary = summarize_run(out, run, derived)
+    notes = notes + summary.get("repairs", [])
+    summary.update(key=meta["key"], wall_seconds=_lammps_seconds(meta),
+                   provenance=meta["provenance"], launches=len(meta.get("launches", [])),
                    analysis_code_hash=provenance.analysis_code_hash())
-    atomic_write_json(out / "summary.json", summary)
+    atomic_write_json(out / rundir.SUMMARY, summary)
+    for note in notes:
+        print(f"granfluct: note: {note}", file=sys.stderr)
     return summary

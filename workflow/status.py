@@ -1,49 +1,89 @@
 """``granfluct status [DIR]``: what every run directory below DIR is doing.
 
-A run directory (one with a ``run.json``, see :mod:`workflow.runner`) is in one of four states:
+A run directory (one with a ``run.json``, see :mod:`workflow.rundir`) is in one of these
+states:
 
 ``finished``     its ``summary.json`` belongs to its parameters (``key``) and to the current
-                 analysis code (:func:`workflow.runner.current_summary`);
-``running``      another process holds its lock (``.lock``, :func:`workflow.runner.run_lock`);
-                 the holder (pid, host, start time) is shown;
-``simulated``    LAMMPS has finished (``lammps.done.json``) but the summary is missing or
-                 from older analysis code: the next ``run``/``sweep``/``reproduce`` analyses
-                 it without LAMMPS;
+                 analysis code, and its data cover the plan
+                 (:func:`workflow.runner.current_summary`);
+``running``      a process holds its lock (``.lock``, :class:`workflow.rundir.RunLock`):
+                 a granfluct command or the LAMMPS it started; the holder is shown;
+``simulated``    LAMMPS reached the last step (``lammps.done.json``) but the summary is
+                 missing or from older analysis code: the next ``run``/``sweep``/``reproduce``
+                 analyses it without LAMMPS;
+``incomplete``   LAMMPS finished but data are missing (rows of ``series.dat``, a dump part):
+                 the detail names the file and the steps; ``--force`` reruns it;
+``damaged``      a file of the run cannot be read (named in the detail);
 ``interrupted``  none of these: the next command resumes it from its newest restart file.
 
 Progress is the last step of ``series.dat`` over the run's last step.  Nothing is written;
-each lock is tested for an instant (:func:`workflow.runner.lock_holder`).
+each lock is tested for an instant (:func:`workflow.rundir.lock_holder`).  A damaged
+directory does not stop the listing: it is reported and ``granfluct status`` exits 1.
 """
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
-from .io import read_json
-from .runner import current_summary, lock_holder
+from . import rundir
+from .io import DamagedFileError
+from .runner import current_summary
 from .schema import ParameterError, run_from_mapping
 
+#: states that make ``granfluct status`` exit non-zero
+BAD_STATES = ("damaged", "incomplete")
 
-def _last_step(series: Path) -> int | None:
-    """The step of the last complete row of a time-series file (None: no row yet)."""
-    if not series.exists():
-        return None
-    with open(series, "rb") as fh:
-        fh.seek(0, os.SEEK_END)
-        size = fh.tell()
-        fh.seek(max(0, size - 65536))
-        tail = fh.read().decode(errors="replace")
-    rows = [r for r in tail.split("\n")[:-1] if r.strip() and not r.startswith("#")]
-    return int(float(rows[-1].split()[0])) if rows else None
+
+def _state(d: Path) -> dict:
+    """The entry of one run directory (see :func:`run_states`)."""
+    entry = {"dir": str(d), "label": "?", "state": "interrupted", "progress": None, "detail": ""}
+    try:
+        meta = rundir.read_meta(d)
+        try:
+            entry["label"] = run_from_mapping(meta["params"]).label()
+        except ParameterError as exc:
+            raise DamagedFileError(d / rundir.RUN_JSON, f"holds parameters this version cannot "
+                                   f"read ({exc})") from None
+        target = rundir.target_step(meta)
+        holder = rundir.lock_holder(d)
+        last = rundir.series_last_step(d / rundir.SERIES)
+        entry["progress"] = min(1.0, last / target) if last is not None and target else None
+        summary = current_summary(d, meta["key"])
+        if summary is not None:
+            entry.update(state="finished", progress=1.0,
+                         detail=f"sigma_E2 = {summary['sigma_E2']:.4g} +- "
+                                f"{summary['sigma_E2_err']:.2g}, N_f = {summary['N_f']:.4g} +- "
+                                f"{summary['N_f_err']:.2g}")
+        elif holder is not None:
+            entry.update(state="running", detail=holder)
+        elif _simulated(d, target):
+            missing = rundir.missing_data(d, meta)
+            if missing:
+                entry.update(state="incomplete", detail=missing)
+            else:
+                entry.update(state="simulated", progress=1.0, detail="analysis pending")
+        else:
+            restarts = rundir.restart_candidates(d)
+            entry["detail"] = (f"resumes from {restarts[0].name}" if restarts
+                               else "no restart file: starts again")
+    except DamagedFileError as exc:
+        entry.update(state="damaged", detail=str(exc))
+    return entry
+
+
+def _simulated(d: Path, target: int) -> bool:
+    try:
+        return rundir.simulated_step(d) == target
+    except DamagedFileError:
+        return False  # the next command resumes from restart.final
 
 
 def run_states(root: Path) -> list[dict]:
     """One entry per run directory below ``root`` (links, e.g. ``view/``, are not followed).
 
     Returns dicts with ``dir``, ``label``, ``state`` (see the module docstring), ``progress``
-    (0..1 or None), ``detail`` (headline numbers, the lock holder or the restart to resume).
-    Raises ParameterError if ``root`` is not a directory, or names a run directory whose
-    ``run.json`` this version cannot read.
+    (0..1 or None), ``detail`` (headline numbers, the lock holder, the restart to resume or
+    what is missing or damaged).  Raises ParameterError if ``root`` is not a directory.
     """
     root = Path(root)
     if not root.is_dir():
@@ -52,36 +92,8 @@ def run_states(root: Path) -> list[dict]:
     out = []
     for here, dirs, files in os.walk(root):
         dirs.sort()
-        if "run.json" not in files:
-            continue
-        d = Path(here)
-        meta = read_json(d / "run.json")
-        try:
-            label = run_from_mapping(meta["params"]).label()
-        except ParameterError as exc:
-            raise ParameterError(f"{d / 'run.json'}: {exc}") from None
-        v = meta.get("lammps_variables", {})
-        target = int(v.get("nsteps_extended", v.get("nsteps", 0))) or None
-        last = _last_step(d / "series.dat")
-        entry = {"dir": str(d), "label": label, "state": "interrupted",
-                 "progress": (min(1.0, last / target) if last is not None and target else None),
-                 "detail": ""}
-        summary = current_summary(d, meta["key"])
-        holder = lock_holder(d)
-        if summary is not None:
-            entry.update(state="finished", progress=1.0,
-                         detail=f"sigma_E2 = {summary['sigma_E2']:.4g} +- "
-                                f"{summary['sigma_E2_err']:.2g}, N_f = {summary['N_f']:.4g} +- "
-                                f"{summary['N_f_err']:.2g}")
-        elif holder is not None:
-            entry.update(state="running", detail=holder)
-        elif (d / "lammps.done.json").exists():
-            entry.update(state="simulated", progress=1.0, detail="analysis pending")
-        else:
-            restarts = sorted(d.glob("restart.*"), key=lambda f: f.stat().st_mtime)
-            entry["detail"] = (f"resumes from {restarts[-1].name}" if restarts
-                               else "no restart file: starts again")
-        out.append(entry)
+        if rundir.RUN_JSON in files:
+            out.append(_state(Path(here)))
     return out
 
 

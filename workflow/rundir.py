@@ -1,0 +1,294 @@
+"""The run directory: its files, its lock, whether it is ours, and whether its data are whole.
+
+Layout of a run directory ``DIR`` (every name is spelled here)::
+
+    run.json          parameters, derived LAMMPS variables, the provenance of the first
+                      part and one record per LAMMPS launch (``launches``: host, plugin
+                      hash, time, the restart it resumed from, its dump part and log, its
+                      exit status); written first, appended at every resume
+    in.lammps         the exact LAMMPS input;  command.txt  the last command line
+    log.lammps        the first LAMMPS log;  log.resume.<ns>.lammps  those of resumes
+    series.dat        the time series (fix sample/series), appended by resumes
+    restart.1/.2      rolling restart files;  restart.final  at the last step
+    dump.lammpstrj.gz, dump.resume.<ns>.lammpstrj.gz   vibrated gas: the dump parts
+    traj.h5md         vibrated gas: the H5MD copy of the dumps (a cache, rebuilt at will)
+    lammps.done.json  LAMMPS reached the run's last step (``last_step``, wall time)
+    summary.json      results with error bars (written last, atomically)
+    .lock             held (flock) by whatever writes into the directory, and by its LAMMPS
+
+A directory is ours when it holds a ``run.json``; an empty directory (or one holding only
+``.lock``) may become one.  Anything else is the user's and is never written into.
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import socket
+import time
+from pathlib import Path
+
+from analysis.dumps import dump_parts  # noqa: F401  (the layout of the dump parts)
+
+from .errors import RunError
+from .io import DamagedFileError, read_json
+from .schema import ParameterError
+
+RUN_JSON = "run.json"
+SUMMARY = "summary.json"
+DONE = "lammps.done.json"
+SERIES = "series.dat"
+INPUT = "in.lammps"
+COMMAND = "command.txt"
+LOG = "log.lammps"
+H5MD = "traj.h5md"
+DUMP = "dump.lammpstrj.gz"
+LOCK = ".lock"
+RESTART_STEM = "restart"
+RESTART_FINAL = "restart.final"
+ROLLING_RESTARTS = ("restart.1", "restart.2")
+
+
+def resume_dump_name(stamp: int) -> str:
+    return f"dump.resume.{stamp}.lammpstrj.gz"
+
+
+def resume_log_name(stamp: int) -> str:
+    return f"log.resume.{stamp}.lammps"
+
+
+def simulation_files(out: Path) -> list[Path]:
+    """Every file a simulation of ``out`` wrote (what ``--force`` deletes before it reruns)."""
+    out = Path(out)
+    fixed = [out / n for n in (SERIES, SUMMARY, DONE, H5MD, DUMP, RESTART_FINAL, COMMAND)]
+    globbed = [p for pat in ("restart.[12]", "dump.resume.*.lammpstrj.gz", "log.resume.*.lammps")
+               for p in out.glob(pat)]
+    return [p for p in fixed + globbed if p.exists()]
+
+
+def remove_temporaries(out: Path) -> None:
+    """Delete the temporary files (``.NAME.XXXX.tmp``) a killed writer left (under the lock)."""
+    for p in Path(out).glob(".*.tmp"):
+        p.unlink(missing_ok=True)
+
+
+def restart_candidates(out: Path) -> list[Path]:
+    """Restart files to resume from, newest first (a cut newest file falls back to the next)."""
+    files = [f for f in (Path(out) / n for n in ROLLING_RESTARTS + (RESTART_FINAL,)) if f.exists()]
+    return sorted(files, key=lambda f: f.stat().st_mtime_ns, reverse=True)
+
+
+# ---------------------------------------------------------------------------
+# is it ours, is it this run's
+
+def read_meta(out: Path) -> dict:
+    """``run.json`` of ``out``; DamagedFileError naming it when it cannot be used."""
+    return read_json(Path(out) / RUN_JSON, required=("key", "params", "lammps_variables",
+                                                    "derived", "provenance"))
+
+
+def check_directory(out: Path, key: str, params: dict, force: bool = False) -> dict | None:
+    """Refuse, before anything is written, a ``--out`` that is not this run's directory.
+
+    Returns the directory's ``run.json`` (None for a new or empty directory).  Raises
+    ParameterError for a file, or a directory holding files that are not a run's;
+    :class:`ForeignRun` for another run's directory; DamagedFileError for a damaged
+    ``run.json`` (with ``force``: treated as no record, and the run starts again).
+    Nothing in ``out`` is touched.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"out={str(out)!r} is invalid: it is a file; valid is a new, empty "
+                             "or granfluct run directory")
+    if not out.exists():
+        return None
+    names = sorted(p.name for p in out.iterdir())
+    if RUN_JSON not in names:
+        if [n for n in names if n != LOCK]:
+            shown = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
+            raise ParameterError(f"out={str(out)!r} is invalid: it holds files that are not a "
+                                 f"granfluct run's ({shown}); valid is a new, empty or granfluct "
+                                 "run directory")
+        return None
+    try:
+        meta = read_meta(out)
+    except DamagedFileError:
+        if force:
+            return None
+        raise
+    if meta["key"] != key:
+        raise ForeignRun(out, meta, key, params)
+    return meta
+
+
+class ForeignRun(RunError):
+    """``out`` holds another run (other parameters, other code or another plugin binary)."""
+
+    def __init__(self, out: Path, meta: dict, key: str, params: dict):
+        theirs = meta.get("params", {})
+        diff = [k for k in sorted(set(theirs) | set(params)) if theirs.get(k) != params.get(k)]
+        if diff:
+            why = "other parameters: " + ", ".join(
+                f"{k} = {theirs.get(k)!r} there, {params.get(k)!r} here" for k in diff[:4])
+        else:
+            prov = meta.get("provenance", {})
+            from . import provenance
+
+            now = {"plugin_sha256": provenance.plugin_binary_hash(),
+                   "simulation_code_hash": provenance.simulation_code_hash(
+                       meta.get("derived", {}).get("template", "")) if meta.get("derived") else "",
+                   "lammps_version": provenance.lammps_version()}
+            changed = [f"{k} {prov.get(k)} there, {v} here" for k, v in now.items()
+                       if prov.get(k) not in (None, v)]
+            why = ("other code: " + "; ".join(changed)) if changed else "another code version"
+        super().__init__(f"{out} holds a different run (key {meta['key']}, this one {key}; {why}): "
+                         "choose another --out, or delete that directory to rerun it")
+
+
+# ---------------------------------------------------------------------------
+# the lock
+
+LOCK_ATTEMPTS = 10  # tries 50 ms apart before a held run lock is an error
+
+
+class DirectoryInUse(RunError):
+    """Another process (a granfluct command or its LAMMPS) holds the directory's lock."""
+
+
+class RunLock:
+    """The exclusive lock of a run directory (``flock`` on ``DIR/.lock``).
+
+    Used as a context manager.  :meth:`set_child` records the pid of the LAMMPS launched
+    under the lock, and :meth:`child_fds` gives the descriptor a LAMMPS child inherits, so
+    that the lock is held for as long as any process of the run lives, even if the
+    granfluct process is killed: a second command refuses the directory and names it.
+    """
+
+    def __init__(self, out: Path):
+        self.out = Path(out)
+        self.fh = None
+        self.owner = ""
+
+    def __enter__(self):
+        self.out.mkdir(parents=True, exist_ok=True)
+        fh = open(self.out / LOCK, "a+")
+        for attempt in range(LOCK_ATTEMPTS):  # a lock_holder() probe holds it for microseconds
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if attempt + 1 < LOCK_ATTEMPTS:
+                    time.sleep(0.05)
+        else:
+            fh.seek(0)
+            holder = fh.read().strip() or "unknown holder"
+            fh.close()
+            raise DirectoryInUse(f"{self.out} is in use by another granfluct process ({holder}): "
+                                 "wait for it to finish, or choose another --out")
+        self.fh = fh
+        self.owner = (f"pid {os.getpid()} on {socket.gethostname()} since "
+                      f"{time.strftime('%Y-%m-%dT%H:%M:%S')}")
+        self._write(self.owner)
+        return self
+
+    def _write(self, text: str) -> None:
+        self.fh.seek(0)
+        self.fh.truncate()
+        self.fh.write(text + "\n")
+        self.fh.flush()
+
+    def set_child(self, pid: int | None) -> None:
+        """Name the LAMMPS process now running under this lock (None: none any more)."""
+        self._write(self.owner + ("" if pid is None else f", LAMMPS pid {pid}"))
+
+    def child_fds(self) -> tuple[int, ...]:
+        return (self.fh.fileno(),)
+
+    def __exit__(self, *exc):
+        self.fh.close()
+        self.fh = None
+        return False
+
+
+def lock_holder(out: Path) -> str | None:
+    """Who holds the lock of run directory ``out`` (pid, host, start time), or None."""
+    lock = Path(out) / LOCK
+    if not lock.exists():
+        return None
+    with open(lock) as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return fh.read().strip() or "unknown holder"
+        fcntl.flock(fh, fcntl.LOCK_UN)
+    return None
+
+
+# ---------------------------------------------------------------------------
+# are the data whole
+
+def target_step(meta: dict) -> int:
+    """The last step of the run as planned (after any automatic extension)."""
+    v = meta["lammps_variables"]
+    return int(v.get("nsteps_extended", v["nsteps"]))
+
+
+def series_last_step(series: Path) -> int | None:
+    """The step of the last complete row of a time-series file (None: no row yet).
+
+    DamagedFileError when its end is not text rows of numbers.
+    """
+    series = Path(series)
+    if not series.exists():
+        return None
+    with open(series, "rb") as fh:
+        fh.seek(0, os.SEEK_END)
+        size = fh.tell()
+        fh.seek(max(0, size - 65536))
+        tail = fh.read()
+    try:
+        text = tail.decode("ascii")
+    except UnicodeDecodeError:
+        raise DamagedFileError(series, "ends in binary data, not rows of numbers") from None
+    rows = [r for r in text.split("\n")[:-1] if r.strip() and not r.startswith("#")]
+    if size > 65536 and rows:
+        rows = rows[1:]  # the first line of the tail may be a part of a row
+    if not rows:
+        return None
+    try:
+        return int(float(rows[-1].split()[0]))
+    except ValueError:
+        raise DamagedFileError(series, f"ends in a row that is not numbers ({rows[-1][:40]!r})") \
+            from None
+
+
+def simulated_step(out: Path) -> int | None:
+    """The step ``lammps.done.json`` says LAMMPS reached (None: not finished)."""
+    done = Path(out) / DONE
+    if not done.exists():
+        return None
+    return int(read_json(done, required=("last_step",))["last_step"])
+
+
+def missing_data(out: Path, meta: dict) -> str | None:
+    """Why the stored simulation of ``out`` does not cover its plan (None when it does).
+
+    Checks that ``series.dat`` reaches the run's last step and that every dump part a
+    launch wrote (``run.json`` ``launches``) is there.  The cheap checks only: the frames
+    inside the dump parts are checked when they are read (:mod:`analysis.dumps`).
+    """
+    out = Path(out)
+    nsample = int(meta["lammps_variables"]["nsample"])
+    target = target_step(meta) // nsample * nsample  # the last sampled step
+    last = series_last_step(out / SERIES)
+    if last is None:
+        return f"{out / SERIES} is missing or empty (steps 0-{target} are missing)"
+    if last < target:
+        return (f"{out / SERIES} ends at step {last}, the run's last step is {target}: the rows "
+                f"of steps {last + nsample}-{target} are missing")
+    for launch in meta.get("launches", []):
+        part = launch.get("dump")
+        if part and not (out / part).exists():
+            return (f"{out / part} is missing: it held the frames of the LAMMPS launch of "
+                    f"{launch.get('started', '?')} (resumed from "
+                    f"{launch.get('restart_in') or 'the start'})")
+    return None
