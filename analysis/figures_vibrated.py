@@ -15,6 +15,7 @@ import numpy as np
 
 from . import theory
 from .figures import _new_axes, _save, _write_json_atomic
+from .io import summaries_below
 
 
 def _inset(fig, rect, x, curves):
@@ -172,8 +173,10 @@ def effectivedensity_scan(root: Path, out_dir: Path) -> list[Path]:
     """Fig. effectivedensity as in the paper: n_f(x)/n(x) against x/H for every run of a
     square-box scan under ``root`` (one curve per N, with its N_f/(N d) in the legend)."""
     runs = []
-    for f in sorted(Path(root).glob("*/summary.json")):
-        s = json.loads(f.read_text())
+    good, bad = summaries_below(root)
+    for exc in bad:
+        print(f"[granfluct figures] skipped: {exc}")
+    for _, s in good:
         if "strips" in s and "fit" in s:
             runs.append(s)
     if not runs:

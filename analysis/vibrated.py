@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import tempfile
 import warnings
 from pathlib import Path
@@ -32,7 +33,7 @@ from MDAnalysis.analysis.base import AnalysisBase, Results
 from . import dumps, estimators, theory
 from .dumps import dump_parts
 from .homogeneous import load_series
-from .io import FILE_MODE, DamagedFileError
+from .io import FILE_MODE, DamagedFileError, summaries_below
 
 SERIES_COLUMNS = ("step", "E", "E_x", "E_y", "injected", "power", "wall_collisions")
 
@@ -523,8 +524,10 @@ def fit_power_law(N, y, y_err) -> dict:
 def scan_table(root: Path) -> list[dict]:
     """One row per vibrated run under ``root``: N, H, L, N_f/(Nd), T_E/T0 and theory."""
     rows = []
-    for f in sorted(Path(root).glob("*/summary.json")):
-        s = json.loads(f.read_text())
+    good, bad = summaries_below(root)
+    for exc in bad:
+        print(f"[granfluct] scan table: skipped {exc}", file=sys.stderr)
+    for _, s in good:
         if "fit" not in s:
             continue
         p, mt, th = s["params"], s["measured_over_theory"], s["theory"]

@@ -208,9 +208,12 @@ def cmd_reproduce(args) -> int:
 def cmd_status(args) -> int:
     from .status import format_states, run_states
 
+    from .status import BAD_STATES
+
     root = Path(args.dir)
-    print(format_states(run_states(root), root), end="")
-    return 0
+    states = run_states(root)
+    print(format_states(states, root), end="")
+    return 1 if any(s["state"] in BAD_STATES for s in states) else 0
 
 
 def cmd_demo(args) -> int:
@@ -291,21 +294,27 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run the command; expected failures are one line and an exit code
+    (:mod:`workflow.errors`), SIGTERM and SIGINT stop the runs cleanly (resumable)."""
+    from .errors import exit_code
+    from .launch import Interrupted, install_signal_handlers
+
     args = build_parser().parse_args(argv)
+    install_signal_handlers()
     try:
         return args.func(args)
-    except ParameterError as exc:
+    except Interrupted as exc:
+        print(f"granfluct: interrupted by {exc}: LAMMPS was stopped; the runs keep their restart "
+              "files, and the same command resumes them", file=sys.stderr)
+        return exit_code(exc)
+    except ValueError as exc:  # domain errors of the theory functions (ParameterError too)
         print(f"granfluct: error: {exc}", file=sys.stderr)
-        return 2
-    except ValueError as exc:  # domain errors of the theory functions
-        print(f"granfluct: error: {exc}", file=sys.stderr)
-        return 2
+        return exit_code(exc) or 2
     except Exception as exc:
-        from .runner import RunError
-
-        if isinstance(exc, RunError):  # failed runs (raised on every rank alike): no traceback
+        code = exit_code(exc)
+        if code is not None:  # failed runs (raised on every rank alike): no traceback
             print(f"granfluct: error: {exc}", file=sys.stderr)
-            return 1
+            return code
         # Under mpirun an unexpected exception on one rank would leave the others waiting
         # forever in a collective: print it and abort every rank.
         from .sweep import mpi_comm

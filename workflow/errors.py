@@ -8,6 +8,7 @@ ParameterError             2     a bad input (parameter, file, option): nothing 
 DamagedFileError           1     a file of a run cannot be used; the message names it
 RunError                   1     a run failed or cannot go on (LAMMPS failed, a directory in
                                  use or holding another run, data missing)
+OSError                    1     the system refused (no space left on device, permissions)
 Interrupted                128+s SIGTERM/SIGINT: runs stopped at their restart files
 =========================  ====  ==========================================================
 
@@ -31,7 +32,7 @@ def exit_code(exc: BaseException) -> int | None:
     """The exit code of an expected failure (None: a bug, to be shown with its traceback)."""
     if isinstance(exc, ParameterError):
         return 2
-    if isinstance(exc, (DamagedFileError, RunError)):
+    if isinstance(exc, (DamagedFileError, RunError, OSError)):
         return 1
     if isinstance(exc, Interrupted):
         return 128 + exc.signum

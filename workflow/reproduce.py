@@ -28,6 +28,7 @@ from pathlib import Path
 from .io import atomic_write_text
 from .preset import load_preset
 from .runner import RunError
+from .schema import ParameterError
 from .sweep import is_root, run_dir, run_sweep
 
 PRESET_DIR = Path(__file__).resolve().parents[1] / "presets"
@@ -41,14 +42,45 @@ def resolve_preset(name_or_path: str) -> Path:
     return PRESET_DIR / f"{name_or_path}.toml"
 
 
+VIEW_MARK = ".granfluct-view"
+
+
+def _own_view(view: Path, out: Path) -> bool:
+    """Is ``view`` one that :func:`_make_view` made (its mark, or, from older versions,
+    only directories of links into ``OUT/runs``)?"""
+    if (view / VIEW_MARK).exists():
+        return True
+    runs = os.path.realpath(out / "runs")
+    for g in view.iterdir():
+        if g.is_symlink() or not g.is_dir():
+            return False
+        for link in g.iterdir():
+            target = os.path.realpath(link)
+            if not link.is_symlink() or os.path.commonpath([runs, target]) != runs:
+                return False
+    return True
+
+
+def check_view(out: Path) -> None:
+    """Refuse, before anything runs, an ``OUT/view`` that is not granfluct's (it is rebuilt)."""
+    view = Path(out) / "view"
+    if view.is_symlink() or (view.exists() and not (view.is_dir() and _own_view(view, Path(out)))):
+        raise ParameterError(f"out={str(out)!r} is invalid: {view} exists and was not made by "
+                             "granfluct reproduce (it would be replaced); valid is a new "
+                             "directory or an earlier reproduce output")
+
+
 def _make_view(out: Path, groups: dict, dirs: dict) -> Path:
     """OUT/view/<group>/<run> -> OUT/runs/<group>/<run>, rebuilt from scratch (write, rename)."""
     view, tmp = out / "view", out / "view.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    (tmp / VIEW_MARK).write_text("made by granfluct reproduce: rebuilt at every run\n")
     for g in groups:
         (tmp / g).mkdir(parents=True)
         for d in dirs[g]:
             os.symlink(os.path.relpath(d, tmp / g), tmp / g / d.name)
+    check_view(out)  # still ours (checked before the runs, again before it is replaced)
     shutil.rmtree(view, ignore_errors=True)
     os.rename(tmp, view)
     return view
@@ -108,6 +140,7 @@ def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> 
     path = resolve_preset(preset)
     p = load_preset(path)
     out = Path(out or f"results/{p.name}")
+    check_view(out)
     t0 = time.perf_counter()
     groups = p.groups()
     flat, dirs = [], {}

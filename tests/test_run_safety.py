@@ -1,0 +1,298 @@
+"""A run is complete or says why not; what the user owns is never overwritten; damaged files
+are named in one line; provenance tells the truth (issue 9, items 3, 5, 6, 7 and 8)."""
+from __future__ import annotations
+
+import gzip
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analysis import dumps
+from analysis.io import DamagedFileError
+from analysis.vibrated import ingest_h5md
+from workflow import paths, rundir
+from workflow.cli import main
+from workflow.runner import RunError, run_system
+from workflow.schema import HomogeneousRun, VibratedRun
+from workflow.status import run_states
+
+
+def small(**kw):
+    base = dict(method="dsmc", N=50, alpha=0.5, thermostat="stochastic", seed=3,
+                collisions_per_particle=400, sample_every=0.5, restart_every=50)
+    base.update(kw)
+    return HomogeneousRun(**base)
+
+
+def small_vibrated(**kw):
+    base = dict(method="dsmc-vibrated", N=200, H=30.0, alpha=0.9, wall="thermal", seed=2,
+                collisions_per_particle=2000.0, equilibrate=400.0, sample_every=0.5,
+                dump_every=20.0, restart_every=200.0)
+    base.update(kw)
+    return VibratedRun(**base)
+
+
+CLI_SMALL = ["run", "dsmc", "--N", "50", "--alpha", "0.5", "--thermostat", "stochastic",
+             "--seed", "3", "--collisions-per-particle", "400", "--restart-every", "50"]
+
+
+def fingerprint(d: Path) -> dict:
+    """Every file of ``d`` with its bytes' hash and its mtime."""
+    return {p.name: (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns)
+            for p in sorted(Path(d).iterdir()) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A finished small run: its directory (copy it before damaging it) and its summary."""
+    out = tmp_path_factory.mktemp("finished") / "run"
+    return out, run_system(small(), out)
+
+
+def copy_of(finished, tmp_path) -> Path:
+    out = tmp_path / "run"
+    shutil.copytree(finished[0], out)
+    return out
+
+
+# ---------------------------------------------------------------------------
+# 3. complete, or it says why not
+
+def test_series_that_lost_its_last_rows_is_named_and_not_finished(finished, tmp_path, capsys):
+    out = copy_of(finished, tmp_path)
+    rows = (out / "series.dat").read_text().splitlines(keepends=True)
+    (out / "series.dat").write_text("".join(rows[:-10]))
+    last = int(float(rows[-11].split()[0]))
+    [state] = run_states(out)
+    assert state["state"] == "incomplete"
+    assert f"series.dat ends at step {last}" in state["detail"]
+    assert main(["status", str(out)]) == 1
+    with pytest.raises(RunError, match=rf"series.dat ends at step {last}, the run's last step is "
+                                       rf"\d+: the rows of steps {last + 1}-\d+ are missing"):
+        run_system(small(), out)
+    assert run_system(small(), out, force=True)["sigma_E2"] == finished[1]["sigma_E2"]
+
+
+@pytest.fixture(scope="module")
+def resumed_vibrated(tmp_path_factory):
+    """A vibrated run interrupted (by hand) after a restart file and resumed: two dump parts."""
+    out = tmp_path_factory.mktemp("vib") / "run"
+    run = small_vibrated()
+    run_system(run, out)
+    for f in ("summary.json", "restart.final", "lammps.done.json", "traj.h5md"):
+        (out / f).unlink()
+    summary = run_system(run, out)
+    assert len(dumps.dump_parts(out)) == 2
+    return out, run, summary
+
+
+def test_missing_dump_part_is_named(resumed_vibrated, tmp_path):
+    out = tmp_path / "run"
+    shutil.copytree(resumed_vibrated[0], out)
+    part = dumps.dump_parts(out)[1]
+    part.unlink()
+    (out / "summary.json").unlink()
+    [state] = run_states(out)
+    assert state["state"] == "incomplete" and f"{part.name} is missing" in state["detail"]
+    with pytest.raises(RunError, match=f"{part.name} is missing: it held the frames of the LAMMPS "
+                                       "launch of .* \\(resumed from restart.[12]\\)"):
+        run_system(resumed_vibrated[1], out)
+
+
+def test_dump_parts_with_a_gap_name_the_missing_steps(resumed_vibrated, tmp_path):
+    out, run, _ = resumed_vibrated
+    meta = rundir.read_meta(out)
+    every, last = int(meta["lammps_variables"]["ndump"]), rundir.target_step(meta)
+    with pytest.raises(DamagedFileError, match=r"holds dump parts \(dump.resume.\d+.lammpstrj.gz: "
+                                               r"steps \d+-\d+\) that miss steps 0-\d+ \(\d+ "
+                                               r"frame\(s\) every"):
+        ingest_h5md(dumps.dump_parts(out)[1:], tmp_path / "t.h5md", {}, every=every,
+                    last_step=last)
+    assert not (tmp_path / "t.h5md").exists()
+
+
+# ---------------------------------------------------------------------------
+# a dump cut at any byte keeps exactly its complete frames
+
+def test_a_dump_cut_anywhere_is_sealed_at_its_last_complete_frame(resumed_vibrated, tmp_path):
+    part = dumps.dump_parts(resumed_vibrated[0])[0]
+    whole = gzip.decompress(part.read_bytes())
+    starts = [i for i in range(len(whole)) if whole.startswith(dumps.FRAME_HEAD, i)]
+    ends = starts[1:] + [len(whole)]
+    # the stream as dump custom/gz writes it: one sync flush per frame
+    comp = __import__("zlib").compressobj(6, wbits=31)
+    raw, flushed = b"", []
+    for a, b in zip(starts, ends):
+        raw += comp.compress(whole[a:b]) + comp.flush(__import__("zlib").Z_SYNC_FLUSH)
+        flushed.append(len(raw))
+    rng = np.random.default_rng(1)
+    for cut in sorted(set(rng.integers(1, len(raw), 25)) | {flushed[0], flushed[3] + 1}):
+        f = tmp_path / "cut.lammpstrj.gz"
+        f.write_bytes(raw[:cut])
+        complete = sum(1 for n in flushed if n <= cut)  # frames flushed before the cut
+        rec = dumps.seal_dump(f)
+        assert rec is not None and rec["frames_kept"] >= complete
+        k = rec["frames_kept"]  # a frame decoded whole before its flush point is kept too
+        scan = dumps.scan_dump(f)
+        assert scan.sealed and len(scan.steps) == k and dumps.seal_dump(f) is None
+        assert gzip.decompress(f.read_bytes()) == whole[:ends[k - 1] if k else 0]
+    garbage = tmp_path / "garbage.lammpstrj.gz"
+    garbage.write_bytes(os.urandom(5000))
+    with pytest.raises(DamagedFileError, match="garbage.lammpstrj.gz holds no complete frame"):
+        dumps.scan_dump(garbage)
+
+
+# ---------------------------------------------------------------------------
+# 5. never overwrite what the user owns
+
+def test_a_directory_of_the_users_own_files_is_refused_untouched(tmp_path, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "series.dat").write_text("my data\n")
+    (mine / "summary.json").write_text('{"mine": 1}\n')
+    before = fingerprint(mine)
+    assert main(CLI_SMALL + ["--out", str(mine)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "holds files that are not a granfluct run's" in err
+    assert fingerprint(mine) == before and not (mine / ".lock").exists()
+
+
+def test_another_runs_directory_is_refused_untouched(finished, tmp_path, capsys):
+    out = copy_of(finished, tmp_path)
+    before = fingerprint(out)
+    assert main([a if a != "3" else "4" for a in CLI_SMALL] + ["--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert "holds a different run" in err and "seed = 3 there, 4 here" in err
+    assert fingerprint(out) == before
+    for force in (["--force"],):  # not even with --force
+        assert main([a if a != "3" else "4" for a in CLI_SMALL] + ["--out", str(out)] + force) == 1
+    assert fingerprint(out) == before
+
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o027, 0o640)])
+def test_files_follow_the_users_umask(tmp_path, umask, mode):
+    out = tmp_path / "run"
+    code = ("import os, sys; os.umask(%d); from workflow.cli import main; sys.exit(main(sys.argv[1:]))"
+            % umask)
+    subprocess.run([sys.executable, "-c", code, *CLI_SMALL, "--out", str(out)], check=True,
+                   env=paths.lammps_environment(), capture_output=True)
+    modes = {p.name: p.stat().st_mode & 0o777 for p in out.iterdir()}
+    assert modes["summary.json"] == mode and modes["run.json"] == mode
+    assert modes["series.dat"] == mode and modes["restart.final"] == mode
+
+
+# ---------------------------------------------------------------------------
+# 6. damaged files are named
+
+def test_damaged_summary_is_recomputed_with_a_note(finished, tmp_path, capsys):
+    out = copy_of(finished, tmp_path)
+    (out / "summary.json").write_text("{ not json")
+    assert run_system(small(), out)["sigma_E2"] == finished[1]["sigma_E2"]
+    err = capsys.readouterr().err
+    assert "summary.json is not valid JSON" in err and "recomputed from the stored data" in err
+
+
+@pytest.mark.parametrize("damage, expect", [
+    ("garbage", "run.json is not valid JSON"),
+    ("list", "run.json holds a JSON list, not an object"),
+    ("no key", "run.json lacks the key(s) key"),
+])
+def test_damaged_run_json_is_one_line_naming_it(finished, tmp_path, capsys, damage, expect):
+    out = copy_of(finished, tmp_path)
+    (out / "summary.json").unlink()
+    meta = json.loads((out / "run.json").read_text())
+    text = {"garbage": "\x00\x01 garbage", "list": "[1, 2]",
+            "no key": json.dumps({k: v for k, v in meta.items() if k != "key"})}[damage]
+    (out / "run.json").write_text(text)
+    assert main(CLI_SMALL + ["--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and expect in err and str(out / "run.json") in err
+    [state] = run_states(out)
+    assert state["state"] == "damaged" and expect in state["detail"]
+
+
+def test_binary_tail_on_series_is_named(finished, tmp_path, capsys):
+    out = copy_of(finished, tmp_path)
+    (out / "summary.json").unlink()
+    with open(out / "series.dat", "ab") as fh:
+        fh.write(os.urandom(300))
+    assert main(CLI_SMALL + ["--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and f"{out / 'series.dat'} ends in binary data" in err
+
+
+def test_damaged_h5md_is_rebuilt_and_a_damaged_dump_named(resumed_vibrated, tmp_path, capsys):
+    out = tmp_path / "run"
+    shutil.copytree(resumed_vibrated[0], out)
+    (out / "summary.json").unlink()
+    (out / "traj.h5md").write_bytes(b"garbage" * 100)
+    assert run_system(resumed_vibrated[1], out)["fit"] == resumed_vibrated[2]["fit"]
+    assert "traj.h5md is not a readable granfluct H5MD file" in capsys.readouterr().err
+    (out / "summary.json").unlink()
+    (out / "traj.h5md").unlink()
+    (out / "dump.lammpstrj.gz").write_bytes(os.urandom(2000))
+    with pytest.raises(DamagedFileError, match="dump.lammpstrj.gz holds no complete frame: not a "
+                                               "readable gzip stream"):
+        run_system(resumed_vibrated[1], out)
+
+
+def test_one_damaged_directory_does_not_stop_status(finished, tmp_path, capsys):
+    root = tmp_path / "runs"
+    for name in ("a", "b", "c"):
+        shutil.copytree(finished[0], root / name)
+    (root / "b" / "run.json").write_text("garbage")
+    states = {Path(s["dir"]).name: s["state"] for s in run_states(root)}
+    assert states == {"a": "finished", "b": "damaged", "c": "finished"}
+    assert main(["status", str(root)]) == 1
+    assert "3 run(s) under" in capsys.readouterr().out
+
+
+# ---------------------------------------------------------------------------
+# 7. a restart file of another system is refused
+
+def test_restart_files_of_another_system_are_refused(tmp_path):
+    other = tmp_path / "n50"
+    run_system(small(), other)
+    out = tmp_path / "n80"
+    run_system(small(N=80), out)
+    for f in ("summary.json", "lammps.done.json", "restart.final"):
+        (out / f).unlink()
+    for f in rundir.ROLLING_RESTARTS:
+        shutil.copyfile(other / f, out / f)
+    with pytest.raises(RunError, match="holds 50 atoms, this run has N = 80: it belongs to "
+                                       "another run"):
+        run_system(small(N=80), out)
+
+
+# ---------------------------------------------------------------------------
+# 8. provenance tells the truth
+
+def test_another_plugin_binary_is_another_run(finished, tmp_path, monkeypatch):
+    out = copy_of(finished, tmp_path)
+    other = tmp_path / "granfluctplugin.so"
+    other.write_bytes(paths.plugin_path().read_bytes() + b"\0")  # another build, same sources
+    monkeypatch.setenv("GRANFLUCT_PLUGIN", str(other))
+    with pytest.raises(RunError, match=r"holds a different run .*other code: plugin_sha256 "
+                                       r"[0-9a-f]{16} there, [0-9a-f]{16} here"):
+        run_system(small(), out)
+
+
+def test_a_resume_appends_its_launch_to_run_json(finished, tmp_path):
+    out = copy_of(finished, tmp_path)
+    first = json.loads((out / "run.json").read_text())
+    for f in ("summary.json", "lammps.done.json", "restart.final"):
+        (out / f).unlink()
+    assert run_system(small(), out)["sigma_E2"] == finished[1]["sigma_E2"]
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["created"] == first["created"] and meta["provenance"] == first["provenance"]
+    assert meta["launches"][0] == first["launches"][0] and len(meta["launches"]) == 2
+    resume = meta["launches"][1]
+    assert resume["restart_in"] in rundir.ROLLING_RESTARTS and resume["exit"] == 0
+    assert {"host", "plugin_sha256", "started", "log"} <= set(resume)
