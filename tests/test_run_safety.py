@@ -296,3 +296,25 @@ def test_a_resume_appends_its_launch_to_run_json(finished, tmp_path):
     resume = meta["launches"][1]
     assert resume["restart_in"] in rundir.ROLLING_RESTARTS and resume["exit"] == 0
     assert {"host", "plugin_sha256", "started", "log"} <= set(resume)
+
+
+def test_reproduce_never_replaces_a_view_it_did_not_make(tmp_path, capsys):
+    """OUT/view of the user's own (here a file in it) stops reproduce before any run."""
+    out = tmp_path / "out"
+    (out / "view").mkdir(parents=True)
+    (out / "view" / "notes.txt").write_text("mine\n")
+    mini = Path(__file__).parent / "data" / "mini.toml"
+    assert main(["reproduce", "--preset", str(mini), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "view exists and was not made by granfluct reproduce" in err
+    assert sorted(p.name for p in out.rglob("*")) == ["notes.txt", "view"]
+
+
+def test_one_damaged_run_does_not_stop_the_figures(finished, tmp_path, capsys):
+    root = tmp_path / "runs"
+    for name in ("a", "b"):
+        shutil.copytree(finished[0], root / name)
+    (root / "b" / "summary.json").write_text("{ garbage")
+    assert main(["figures", "--runs", str(root), "--out", str(tmp_path / "fig")]) == 1
+    err = capsys.readouterr().err
+    assert f"{root / 'b' / 'summary.json'} is not valid JSON" in err and "Traceback" not in err

@@ -6,6 +6,7 @@ finite ``dt`` realises a slightly different value (about 1 % at t_c/dt = 35).
 """
 from __future__ import annotations
 
+import functools
 import subprocess
 import tempfile
 from pathlib import Path
@@ -13,6 +14,7 @@ from pathlib import Path
 from . import paths
 
 
+@functools.lru_cache(maxsize=256)  # a pure function of its arguments (one LAMMPS run)
 def measure_restitution(alpha: float, kn: float, dt: float, v: float = 1.0) -> float:
     """Realised restitution of a head-on two-disk collision at relative speed 2 v.
 

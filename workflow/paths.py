@@ -13,6 +13,8 @@ import os
 import sys
 from pathlib import Path
 
+from .errors import RunError
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
 INPUTS_DIR = REPO_ROOT / "lammps_inputs"
 
@@ -21,7 +23,7 @@ def lammps_package_dir() -> Path:
     """Directory of the ``lammps`` wheel (holds ``lmp``, ``liblammps.so.0``, headers)."""
     spec = importlib.util.find_spec("lammps")
     if spec is None or spec.origin is None:
-        raise RuntimeError("the lammps package is not installed in this interpreter; run `make setup`")
+        raise RunError("the lammps package is not installed in this interpreter; run `make setup`")
     return Path(spec.origin).parent
 
 
@@ -29,7 +31,7 @@ def lmp_executable() -> Path:
     """The LAMMPS executable (``GRANFLUCT_LMP`` or the wheel's ``lmp``)."""
     exe = Path(os.environ.get("GRANFLUCT_LMP", lammps_package_dir() / "lmp")).resolve()
     if not exe.exists():
-        raise RuntimeError(f"LAMMPS executable {exe} not found; run `make setup`")
+        raise RunError(f"LAMMPS executable {exe} not found; run `make setup`")
     return exe
 
 
@@ -37,7 +39,7 @@ def plugin_path() -> Path:
     """The granfluct LAMMPS plugin (``GRANFLUCT_PLUGIN`` or ``build/granfluctplugin.so``)."""
     path = Path(os.environ.get("GRANFLUCT_PLUGIN", REPO_ROOT / "build" / "granfluctplugin.so")).resolve()
     if not path.exists():
-        raise RuntimeError(f"plugin {path} not found; build it with `make plugin`")
+        raise RunError(f"plugin {path} not found; build it with `make plugin`")
     return path
 
 

@@ -13,7 +13,10 @@ import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-from .schema import HomogeneousRun, ParameterError, VibratedRun, WALLS, _float, _int, load_toml
+import contextlib
+
+from .schema import (CPP_MAX, DENSITY_MIN, N_MAX, NP_MAX, HomogeneousRun, ParameterError,
+                     VibratedRun, WALLS, _float, _int, load_toml)
 
 
 @dataclass(frozen=True)
@@ -125,54 +128,72 @@ class Preset:
         from .studies import section2_size_scan, section3_runs
 
         h = self.homogeneous
-        spec = {"cpp": h.cpp, "sizes": h.sizes, "alphas": h.alphas, "xi2_factors": h.xi2_factors,
-                "elastic": ({"cpp": h.elastic_cpp, "sizes": h.elastic_sizes,
-                             "alphas": h.elastic_alphas} if h.elastic_sizes else {})}
-        out = {"section3": list(dict.fromkeys(section3_runs(spec, seed=self.seed)))}
+        with _gives("[homogeneous]"):
+            spec = {"cpp": h.cpp, "sizes": h.sizes, "alphas": h.alphas,
+                    "xi2_factors": h.xi2_factors,
+                    "elastic": ({"cpp": h.elastic_cpp, "sizes": h.elastic_sizes,
+                                 "alphas": h.elastic_alphas} if h.elastic_sizes else {})}
+            out = {"section3": list(dict.fromkeys(section3_runs(spec, seed=self.seed)))}
         m = self.md_homogeneous
         if m.cpp > 0:
-            out["section3"].append(HomogeneousRun(
-                method="md-homogeneous", N=m.N, alpha=m.alpha, thermostat="stochastic",
-                seed=self.seed, collisions_per_particle=m.cpp, sample_every=0.25, np=m.np))
+            with _gives("[md_homogeneous]"):
+                out["section3"].append(HomogeneousRun(
+                    method="md-homogeneous", N=m.N, alpha=m.alpha, thermostat="stochastic",
+                    seed=self.seed, collisions_per_particle=m.cpp, sample_every=0.25, np=m.np))
         v = self.vibrated
         wall_args = {"thermal": {"T0": 1.0}, "sawtooth": {"V": 1.0},
                      "sine": {"A": 0.5, "omega": 2.0}}
-        prof = [VibratedRun(method="dsmc-vibrated", N=v.N, H=v.H, density=v.density,
-                            alpha=v.alpha, wall=w, seed=self.seed,
-                            collisions_per_particle=v.dsmc_cpp, sample_every=0.5,
-                            dump_every=v.dsmc_cpp / 2000, **wall_args[w]) for w in v.walls]
-        if v.md_cpp > 0:
-            prof.append(VibratedRun(method="md-vibrated", N=v.N, H=v.H, density=v.density,
-                                    alpha=v.alpha, wall="thermal", T0=1.0, seed=self.seed,
-                                    collisions_per_particle=v.md_cpp, sample_every=0.5,
-                                    dump_every=v.md_cpp / 300, overlap=v.md_overlap, np=v.md_np))
+        with _gives("[vibrated]"):
+            prof = [VibratedRun(method="dsmc-vibrated", N=v.N, H=v.H, density=v.density,
+                                alpha=v.alpha, wall=w, seed=self.seed,
+                                collisions_per_particle=v.dsmc_cpp, sample_every=0.5,
+                                dump_every=v.dsmc_cpp / 2000, **wall_args[w]) for w in v.walls]
+            if v.md_cpp > 0:
+                prof.append(VibratedRun(method="md-vibrated", N=v.N, H=v.H, density=v.density,
+                                        alpha=v.alpha, wall="thermal", T0=1.0, seed=self.seed,
+                                        collisions_per_particle=v.md_cpp, sample_every=0.5,
+                                        dump_every=v.md_cpp / 300, overlap=v.md_overlap,
+                                        np=v.md_np))
         if prof:
             out["profiles"] = prof
         s = self.scans
         for kind in ("square", "L", "H"):
             sizes = getattr(s, kind)
             if sizes:
-                out[f"scan_{kind}"] = section2_size_scan(
-                    kind, sizes=sizes, seed=self.seed, base_side=s.base_side,
-                    relax_factor=s.relax_factor, cpp_floor=s.cpp_floor)
+                with _gives(f"[scans] {kind}"):
+                    out[f"scan_{kind}"] = section2_size_scan(
+                        kind, sizes=sizes, seed=self.seed, base_side=s.base_side,
+                        relax_factor=s.relax_factor, cpp_floor=s.cpp_floor)
         e = self.localenergy
         if e.cpp > 0:
             H = math.sqrt(e.N / e.density)
-            out["localenergy"] = [VibratedRun(
-                method="dsmc-vibrated", N=e.N, H=H, density=e.density, alpha=e.alpha,
-                wall="thermal", T0=1.0, seed=self.seed, collisions_per_particle=e.cpp,
-                sample_every=0.5, dump_every=e.cpp / 2000)]
+            with _gives("[localenergy]"):
+                out["localenergy"] = [VibratedRun(
+                    method="dsmc-vibrated", N=e.N, H=H, density=e.density, alpha=e.alpha,
+                    wall="thermal", T0=1.0, seed=self.seed, collisions_per_particle=e.cpp,
+                    sample_every=0.5, dump_every=e.cpp / 2000)]
         return out
+
+
+@contextlib.contextmanager
+def _gives(section: str):
+    """A run the section makes is invalid: say which section made it."""
+    try:
+        yield
+    except ParameterError as exc:
+        raise ParameterError(f"{section} gives an invalid run: {exc}") from None
 
 
 def _check_section(path: str, name: str, cls, table) -> object:
     if not isinstance(table, dict):
-        raise ParameterError(f"preset {path}: [{name}] must be a table, found {table!r}")
+        raise ParameterError(f"preset {path}: {name}={table!r} is invalid: valid range is a "
+                             f"table [{name}]")
     known = {f.name: f for f in fields(cls)}
     unknown = sorted(set(table) - set(known))
     if unknown:
-        raise ParameterError(f"preset {path}: [{name}] has unknown key(s) {unknown}; valid keys "
-                             f"are {sorted(known)}")
+        raise ParameterError(f"preset {path}: [{name}] {unknown[0]}={table[unknown[0]]!r} is "
+                             f"invalid: valid range is unset: [{name}] has unknown key(s) "
+                             f"{unknown}; valid keys are {sorted(known)}")
     values = {}
     for key, value in table.items():
         default = known[key].default
@@ -180,7 +201,7 @@ def _check_section(path: str, name: str, cls, table) -> object:
         try:
             if isinstance(default, tuple):
                 if not isinstance(value, list):
-                    raise ParameterError(f"{q}={value!r} is invalid: valid is a list")
+                    raise ParameterError(f"{q}={value!r} is invalid: valid range is a list")
                 proto = default[0] if default else 0.0
                 values[key] = tuple(_item(q, proto, x) for x in value)
             else:
@@ -196,11 +217,12 @@ def _item(q: str, proto, x):
     """x converted to the type of the default value proto (str: a wall mode)."""
     if isinstance(proto, str):
         if x not in WALLS:
-            raise ParameterError(f"{q} entry {x!r} is invalid: valid are {list(WALLS)}")
+            raise ParameterError(f"{q} entry {x!r} is invalid: valid range is "
+                                 f"{' | '.join(WALLS)}")
         return x
     if isinstance(proto, int):
-        return _int(q, x, 1)
-    return _float(q, x, 0.0, lo_open=False)
+        return _int(q, x, 1, N_MAX)
+    return _float(q, x, 0.0, CPP_MAX, lo_open=False)
 
 
 def _check_ranges(path: str, name: str, obj) -> None:
@@ -220,14 +242,19 @@ def _check_ranges(path: str, name: str, obj) -> None:
                 bad(f.name, value, "N >= 10")
         if f.name in ("cpp", "elastic_cpp") and name == "homogeneous" and value <= 0:
             bad(f.name, value, "> 0")
-        if f.name in ("dsmc_cpp", "H") and name == "vibrated" and value <= 0:
+        if f.name == "dsmc_cpp" and name == "vibrated" and value <= 0:
             bad(f.name, value, "> 0")
-        if f.name == "relax_factor" and value < 20:
-            bad(f.name, value, ">= 20 (about 200 tau_int per run)")
+        if f.name in ("H", "base_side") and name in ("vibrated", "scans") and isinstance(
+                value, float) and value <= 2:
+            bad(f.name, value, f"{f.name} > 2 (sigma)")
+        if f.name in ("np", "md_np") and value > NP_MAX:
+            bad(f.name, value, f"1 <= {f.name} <= {NP_MAX}")
+        if f.name == "relax_factor" and not 20 <= value <= 1e6:
+            bad(f.name, value, ">= 20 (about 200 tau_int per run) and <= 1e6")
         if f.name == "md_overlap" and not 0 < value <= 0.05:
             bad(f.name, value, "0 < md_overlap <= 0.05")
-        if f.name in ("density",) and not 0 < value <= 0.3:
-            bad(f.name, value, "0 < density <= 0.3")
+        if f.name in ("density",) and not DENSITY_MIN <= value <= 0.3:
+            bad(f.name, value, f"0 < density <= 0.3 (and >= {DENSITY_MIN:g})")
         if f.name in ("xi2_factors",) and any(x <= 0 for x in items):
             bad(f.name, value, "every factor > 0")
 
@@ -235,23 +262,29 @@ def _check_ranges(path: str, name: str, obj) -> None:
 def load_preset(path) -> Preset:
     """Read and validate a preset file (see the module docstring); nothing runs here."""
     path = Path(path)
-    data = load_toml(path)
+    data = load_toml(path, name="preset")
     top = {"name", "note", "seed"} | set(SECTIONS)
     unknown = sorted(set(data) - top)
     if unknown:
-        raise ParameterError(f"preset {path}: unknown key(s) or table(s) {unknown}; valid are "
+        raise ParameterError(f"preset {path}: {unknown[0]}={data[unknown[0]]!r} is invalid: valid "
+                             f"range is unset: unknown key(s) or table(s) {unknown}; valid are "
                              f"{sorted(top)}")
     name = data.get("name", path.stem)
-    if not isinstance(name, str) or not name:
-        raise ParameterError(f"preset {path}: name={name!r} is invalid: valid is a non-empty string")
+    if not isinstance(name, str) or not name or "/" in name or "\0" in name or name in (".", ".."):
+        raise ParameterError(f"preset {path}: name={name!r} is invalid: valid range is a non-empty "
+                             "string usable as a directory name (the default output is "
+                             "results/<name>)")
     note = data.get("note", "")
     if not isinstance(note, str):
-        raise ParameterError(f"preset {path}: note={note!r} is invalid: valid is a string")
+        raise ParameterError(f"preset {path}: note={note!r} is invalid: valid range is a string")
     try:
-        seed = _int("seed", data.get("seed", 1), 1)
+        seed = _int("seed", data.get("seed", 1), 1, 2**31 - 1)
     except ParameterError as exc:
         raise ParameterError(f"preset {path}: {exc}") from None
     sections = {k: _check_section(str(path), k, cls, data.get(k, {})) for k, cls in SECTIONS.items()}
     preset = Preset(name=name, note=note, seed=seed, source=str(path), **sections)
-    preset.groups()  # every run validated (HomogeneousRun / VibratedRun) before anything runs
+    try:
+        preset.groups()  # every run validated (HomogeneousRun / VibratedRun) before anything runs
+    except ParameterError as exc:
+        raise ParameterError(f"preset {path}: {exc}") from None
     return preset

@@ -286,7 +286,7 @@ def missing_data(out: Path, meta: dict) -> str | None:
         return (f"{out / SERIES} ends at step {last}, the run's last step is {target}: the rows "
                 f"of steps {last + nsample}-{target} are missing")
     for launch in meta.get("launches", []):
-        part = launch.get("dump")
+        part = None if launch.get("superseded") else launch.get("dump")
         if part and not (out / part).exists():
             return (f"{out / part} is missing: it held the frames of the LAMMPS launch of "
                     f"{launch.get('started', '?')} (resumed from "

@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import launch, paths, provenance, rundir
+from . import launch, paths, plan, provenance, rundir
 from .calibration import measure_restitution
 from .errors import RunError
 from .io import DamagedFileError, atomic_write_json, atomic_write_text, read_json
@@ -207,6 +207,8 @@ def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | Non
         if fresh:  # parts of an earlier trajectory must not be read after this one
             for p in out.glob("dump.resume.*.lammpstrj.gz"):
                 p.unlink()
+            for rec in (meta or {}).get("launches", []):
+                rec["superseded"] = True
         dumpfile = rundir.DUMP if fresh else rundir.resume_dump_name(stamp)
         log = rundir.LOG if fresh else rundir.resume_log_name(stamp)
         v = dict(base, resume=int(not fresh), restart_in="none" if fresh else restart.name,
@@ -270,6 +272,7 @@ def run_system(run, out: Path, force: bool = False) -> dict:
             return summary
     rundir.check_directory(out, key, run.as_dict(), force)
     variables, derived = lammps_variables(run)
+    plan.check_plan(run, variables, derived)
     with rundir.RunLock(out) as lock:
         return _run_locked(run, out, key, force, variables, derived, lock)
 
@@ -340,6 +343,7 @@ def _lammps_seconds(meta: dict) -> float:
 # from the final restart file, up to this factor times the requested production
 EXTEND_MAX_FACTOR = 4.0
 EXTEND_MARGIN = 1.25
+LAMMPS_MAX_STEP = 2**31 - 1  # "run N upto" refuses a larger N
 
 
 def _extend(out: Path, run, meta: dict, lock: rundir.RunLock, exc: SeriesTooShortError) -> None:
@@ -356,7 +360,7 @@ def _extend(out: Path, run, meta: dict, lock: rundir.RunLock, exc: SeriesTooShor
     want = eq + math.ceil(EXTEND_MARGIN * exc.n_needed) * nsample
     # the last step is a sample (and, for the vibrated gas, a dump) like every planned one
     unit = int(v.get("ndump", nsample)) or nsample
-    limit = eq + int(EXTEND_MAX_FACTOR * requested)
+    limit = min(eq + int(EXTEND_MAX_FACTOR * requested), LAMMPS_MAX_STEP)
     limit -= limit % unit
     if last >= limit:
         raise RunError(f"{out}: {exc}; the production was already extended to "

@@ -1,11 +1,17 @@
 """Typed, validated parameter sets of the runs.
 
 Every parameter is checked once, here, at the boundary: a bad value raises
-:class:`ParameterError` naming the parameter, its value and the valid range
-before any file is written or any LAMMPS process starts.  A validated
-:class:`HomogeneousRun` is immutable; its :meth:`~HomogeneousRun.key` (a hash of
-every parameter that changes the numbers, with the code version) names its run
-directory, so a sweep reuses finished runs.
+:class:`ParameterError` naming the parameter, its value as the user typed it and the valid
+range (one line, ``<name>=<value> is invalid: valid range is ...``, made by :func:`_fail`)
+before any file is written or any LAMMPS process starts.  The checks are strict about types:
+a string or a bool where a number belongs is an error, never a coercion; an integer
+parameter takes an integer or an integral float (TOML ``N = 1e3``, ``--N 1e3``).  A
+parameter that the run would ignore (``xi2`` under the Gaussian thermostat, ``overlap`` of
+a DSMC run, ``T0`` of a sawtooth wall, ...) is an error too.  The bounds keep every derived
+quantity finite and sane (see docs/bad_inputs.md); :mod:`workflow.plan` then bounds what a
+run costs (LAMMPS steps, disk).  A validated :class:`HomogeneousRun` is immutable; its
+:meth:`~HomogeneousRun.key` (a hash of every parameter that changes the numbers, with the
+code version) names its run directory, so a sweep reuses finished runs.
 
 Units: LAMMPS ``lj`` with m = sigma = k_B = 1 (see ARCHITECTURE.md).
 """
@@ -23,51 +29,225 @@ from typing import Optional
 METHODS = ("dsmc", "md-homogeneous")
 THERMOSTATS = ("stochastic", "gaussian")
 
+#: temperature scale of a run (predicted T of the homogeneous gas, T_ref of the wall):
+#: 40 decades around the unit temperature of the lj units.  Beyond, sums of |c|^4 over
+#: 1e7 particles and the MD spring constant leave the double range, and the value is a typo.
+T_MIN, T_MAX = 1e-20, 1e20
+#: number densities below this are a typo (mean free path > 3.5e8 sigma); in DSMC the
+#: density only sets the unit of time, so a larger one gives the same physics
+DENSITY_MIN = 1e-9
+#: longest run length, collisions per particle (plan.py refuses long runs much earlier)
+CPP_MAX = 1e12
+#: finest sampling, dump and DSMC step intervals (collisions per particle, mean free times)
+INTERVAL_MIN = 1e-4
+N_MAX = 10_000_000
+SEED_MAX = 2**31 - 1
+NP_MAX = 100_000
+
+
+def close_packing_density(d: int) -> float:
+    """Number density (sigma = 1) of close-packed disks (d = 2: 2/sqrt 3, packing fraction
+    n pi/4 = pi/(2 sqrt 3) = 0.9069) or spheres (d = 3: sqrt 2, n pi/6 = pi/(3 sqrt 2) = 0.7405)."""
+    return 2.0 / math.sqrt(3.0) if d == 2 else math.sqrt(2.0)
+
+
+def _close_packing_text(d: int) -> str:
+    if d == 2:
+        return ("below close packing of disks, n < 2/sqrt(3): packing fraction "
+                "pi n/4 < pi/(2 sqrt 3) = 0.9069")
+    return ("below close packing of spheres, n < sqrt(2): packing fraction "
+            "pi n/6 < pi/(3 sqrt 2) = 0.7405")
+
 
 class ParameterError(ValueError):
     """A parameter is outside its valid range (the message names it, its value and the range)."""
 
 
+class _Missing:
+    def __repr__(self):
+        return "(missing)"
+
+
+#: the value of a required parameter that was not given
+MISSING = _Missing()
+
+
+class TypedFloat(float):
+    """A float that remembers the text it was parsed from (for error messages)."""
+    typed: str
+
+
+class TypedInt(int):
+    """An int that remembers the text it was parsed from (for error messages)."""
+    typed: str
+
+
+def cli_number(text: str):
+    """argparse ``type`` of every numeric option: the number, remembering the text as typed,
+    or the text itself when it is no number (then the validators reject it, with the valid
+    range, instead of argparse)."""
+    s = text.strip()
+    for cls, parse in ((TypedInt, int), (TypedFloat, float)):
+        try:
+            value = cls(parse(s))
+        except (ValueError, OverflowError):
+            continue
+        value.typed = text
+        return value
+    return text
+
+
+def shown(value) -> str:
+    """A value as the user typed it (command line) or as the file held it (repr)."""
+    typed = getattr(value, "typed", None)
+    return typed if typed is not None else repr(value)
+
+
+def _remember_typed(run) -> None:
+    """Keep the text of the values typed on the command line (not a field: no effect on the
+    key or on equality), for messages about derived quantities (:func:`typed`)."""
+    object.__setattr__(run, "_typed", {f.name: getattr(run, f.name)
+                                       for f in dataclasses.fields(run)
+                                       if getattr(getattr(run, f.name), "typed", None)})
+
+
+def typed(run, name: str):
+    """The value of ``run.name`` as the user typed it (for messages), else the value."""
+    return getattr(run, "_typed", {}).get(name, getattr(run, name))
+
+
 def _fail(name: str, value, valid: str):
-    raise ParameterError(f"{name}={value!r} is invalid: valid range is {valid}")
+    """Raise the one-line error of a bad input: ``name=value is invalid: valid range is ...``."""
+    if value is MISSING:
+        raise ParameterError(f"{name} is required: valid range is {valid}")
+    raise ParameterError(f"{name}={shown(value)} is invalid: valid range is {valid}")
 
 
-def _int(name, value, lo, hi=None):
-    integral = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
-    if isinstance(value, bool) or not integral:
-        _fail(name, value, f"an integer >= {lo}" + (f" and <= {hi}" if hi else ""))
-    value = int(value)
-    if value < lo or (hi is not None and value > hi):
-        _fail(name, value, f"{lo} <= {name}" + (f" <= {hi}" if hi is not None else ""))
-    return value
+def _g(x) -> str:
+    """A bound for a message: short, never rounded into the other side (4 digits)."""
+    return f"{x:.4g}"
 
 
-def _float(name, value, lo=None, hi=None, lo_open=True, hi_open=False):
+def _bound(x) -> str:
+    """A literal bound for a message: as written (0.0, 0.05), big or tiny ones as 1e+12."""
+    return f"{x:g}" if x and not 1e-3 <= abs(x) < 1e6 else str(x)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _int(name, value, lo, hi=None, why=""):
+    valid = (f"an integer {lo} <= {name}" + (f" <= {hi}" if hi is not None else "")
+             + (f" ({why})" if why else ""))
+    if not _is_number(value):
+        _fail(name, value, valid)
+    if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
+        _fail(name, value, valid)
+    n = int(value)
+    if n < lo or (hi is not None and n > hi):
+        _fail(name, value, valid)
+    return n
+
+
+def _float(name, value, lo=None, hi=None, lo_open=True, hi_open=False, why="", valid=None):
+    """A finite real number within the bounds (ints accepted; bools, strings, ... not).
+
+    Returns a plain float (-0.0 becomes 0.0).  ``valid`` replaces the range in the message.
+    """
+    if valid is None:
+        lb = "" if lo is None else f"{_bound(lo)} {'<' if lo_open else '<='} "
+        hb = "" if hi is None else f" {'<' if hi_open else '<='} {_bound(hi)}"
+        valid = (f"{lb}{name}{hb}" if lb or hb else f"a finite real number {name}")
+        valid += f" ({why})" if why else ""
+    if not _is_number(value):
+        _fail(name, value, valid)
     try:
-        value = float(value)
-    except (TypeError, ValueError):
-        _fail(name, value, "a real number")
-    bad = not math.isfinite(value)
+        x = float(value)
+    except OverflowError:
+        _fail(name, value, valid)
+    bad = not math.isfinite(x)
     if lo is not None:
-        bad |= value <= lo if lo_open else value < lo
+        bad |= x <= lo if lo_open else x < lo
     if hi is not None:
-        bad |= value >= hi if hi_open else value > hi
+        bad |= x >= hi if hi_open else x > hi
     if bad:
-        lb = "" if lo is None else f"{lo} {'<' if lo_open else '<='} "
-        hb = "" if hi is None else f" {'<' if hi_open else '<='} {hi}"
-        _fail(name, value, f"{lb}{name}{hb}")
+        _fail(name, value, valid)
+    return x + 0.0
+
+
+def _choice(name, value, choices):
+    if not isinstance(value, str) or value not in choices:
+        _fail(name, value, " | ".join(choices))
     return value
 
 
-def _validate_run_control(run, set_) -> None:
-    """Checks shared by every kind of run: equilibration, restarts, the MD contact model."""
+def _unused(run, name: str, why: str) -> None:
+    """``name`` must keep its default: the run does not use it (``why`` says when it does)."""
+    default = {f.name: f.default for f in dataclasses.fields(run)}[name]
+    value = getattr(run, name)
+    if not (value is default or (_is_number(value) and _is_number(default) and value == default)
+            or (isinstance(value, bool) and value == default)):
+        _fail(name, value, f"unset ({why}; this run would ignore it)")
+
+
+def thermostat_range(thermostat: str, alpha: float, d: int, density: float) -> tuple:
+    """(lo, hi, T1): the xi2 (stochastic) or gamma (gaussian) values whose predicted
+    temperature lies in [T_MIN, T_MAX], and T1, the temperature at xi2 or gamma = 1.
+
+    T = T1 xi2^(2/3) (analysis.theory.temperature_stochastic), T = T1 gamma^2
+    (analysis.theory.temperature_gaussian).
+    """
+    from analysis import theory
+
+    if thermostat == "stochastic":
+        T1 = float(theory.temperature_stochastic(1.0, alpha, d, density))
+        return (T_MIN / T1) ** 1.5, (T_MAX / T1) ** 1.5, T1
+    T1 = float(theory.temperature_gaussian(1.0, alpha, d, density))
+    return math.sqrt(T_MIN / T1), math.sqrt(T_MAX / T1), T1
+
+
+def check_thermostat_parameter(name: str, value, thermostat: str, alpha: float, d: int,
+                               density: float) -> float:
+    """xi2 or gamma (under ``name``): > 0 and a predicted temperature in [T_MIN, T_MAX]."""
+    x = _float(name, value, 0.0)
+    lo, hi, T1 = thermostat_range(thermostat, alpha, d, density)
+    if not lo <= x <= hi:
+        power = 2.0 / 3.0 if thermostat == "stochastic" else 2.0
+        log_T = math.log10(T1) + power * math.log10(x)
+        law = "xi2^(2/3)" if thermostat == "stochastic" else "gamma^2"
+        _fail(name, value, f"{_g(lo)} <= {name} <= {_g(hi)} at alpha={alpha:g}, d={d}, "
+                           f"density={density:g} (the predicted temperature T = {_g(T1)} {law} = "
+                           f"1e{log_T:.0f} must lie within [{T_MIN:g}, {T_MAX:g}])")
+    return x
+
+
+def _validate_run_control(run, set_, md: bool) -> None:
+    """Checks shared by every kind of run: lengths, equilibration, restarts, the MD contact."""
+    set_("collisions_per_particle", _float(
+        "collisions_per_particle", run.collisions_per_particle, 1.0, CPP_MAX, lo_open=False,
+        why="the production, in collisions per particle"))
+    cpp = run.collisions_per_particle
+    set_("sample_every", _float(
+        "sample_every", run.sample_every, INTERVAL_MIN, cpp / 20, lo_open=False,
+        valid=f"{INTERVAL_MIN:g} <= sample_every <= collisions_per_particle/20 = {_g(cpp / 20)} "
+              "(at least 20 samples)"))
     if run.equilibrate is not None:
-        set_("equilibrate", _float("equilibrate", run.equilibrate, 0.0, lo_open=False))
+        set_("equilibrate", _float("equilibrate", run.equilibrate, 0.0, CPP_MAX, lo_open=False))
     if run.restart_every is not None:
-        set_("restart_every", _float("restart_every", run.restart_every, 0.0, lo_open=False))
-    set_("overlap", _float("overlap", run.overlap, 0.0, 0.05))
-    set_("steps_per_contact", _float("steps_per_contact", run.steps_per_contact, 20.0,
-                                     lo_open=False))
+        total = run.equilibrate_cpp + cpp
+        set_("restart_every", _float(
+            "restart_every", run.restart_every, 0.0, total, lo_open=False,
+            valid=f"0 (no restart files) or 0 < restart_every <= equilibration + production = "
+                  f"{_g(total)} collisions per particle"))
+    if md:
+        set_("overlap", _float("overlap", run.overlap, 1e-3, 0.05, lo_open=False,
+                               why="sigma; a stiffer contact only costs time steps"))
+        set_("steps_per_contact", _float("steps_per_contact", run.steps_per_contact, 20.0,
+                                         200.0, lo_open=False))
+    else:
+        _unused(run, "overlap", "overlap is a parameter of the MD contact")
+        _unused(run, "steps_per_contact", "steps_per_contact is a parameter of the MD contact")
 
 
 @dataclass(frozen=True)
@@ -78,40 +258,43 @@ class HomogeneousRun:
     ----------
     method : {"dsmc", "md-homogeneous"}
     N : int
-        Number of particles, >= 2 (MD: >= 4).
+        Number of particles, 2 <= N <= 1e7 (MD: >= 4).
     alpha : float
         Normal restitution coefficient, 0 < alpha < 1 (a steady state needs
         dissipation; the elastic limit is studied as alpha -> 1).
     thermostat : {"stochastic", "gaussian"}
     xi2 : float, optional
         White-noise strength xi0^2 (velocity^2/time), > 0; default: the value
-        whose stationary temperature (paper, stochastic T_g) is 1.
+        whose stationary temperature (paper, stochastic T_g) is 1.  Its predicted
+        temperature must lie within [T_MIN, T_MAX].
     gamma : float, optional
         Anti-drag rate (1/time), > 0; default: the value giving T = 1
-        (paper eq. temperaturegauss).
+        (paper eq. temperaturegauss); predicted temperature within [T_MIN, T_MAX].
     d : {2, 3}
         Space dimension (MD: 2 only).
     density : float
-        Number density n (sigma^-d), > 0 (MD: <= 0.3, a dilute gas).
+        Number density n (sigma^-d), DENSITY_MIN <= n below close packing (2/sqrt 3 for
+        disks, sqrt 2 for spheres; MD: <= 0.3, a dilute gas).
     seed : int
-        >= 1.
+        1 <= seed <= 2^31 - 1.
     collisions_per_particle : float
-        Length of the production part of the run, in collisions per particle, > 0.
+        Length of the production part of the run, in collisions per particle, 1 <= . <= 1e12.
     equilibrate : float, optional
         Collisions per particle discarded at the start; default
         max(20, 2/(1 - alpha^2)) (a few energy relaxation times).
     sample_every : float
-        Collisions per particle between samples of the energy, > 0 (default 0.5).
+        Collisions per particle between samples of the energy, 1e-4 <= . <=
+        collisions_per_particle/20 (default 0.5).
     np : int
         MPI ranks for LAMMPS; DSMC runs on 1.
     restart_every : float
         Collisions per particle between restart files (0: none; default: about
-        20 files per run).
+        20 files per run); at most the whole run.
     overlap : float
         MD only: maximal overlap, in sigma, of a head-on collision at relative
-        speed 4 sqrt(T) (sets the spring stiffness), 0 < overlap <= 0.05.
+        speed 4 sqrt(T) (sets the spring stiffness), 1e-3 <= overlap <= 0.05.
     steps_per_contact : float
-        MD only: contact time over time step, >= 20 (default 35).
+        MD only: contact time over time step, 20 <= . <= 200 (default 35).
     """
 
     method: str
@@ -133,38 +316,42 @@ class HomogeneousRun:
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
-        if self.method not in METHODS:
-            _fail("method", self.method, " | ".join(METHODS))
-        if self.thermostat not in THERMOSTATS:
-            _fail("thermostat", self.thermostat, " | ".join(THERMOSTATS))
+        _remember_typed(self)
+        _choice("method", self.method, METHODS)
+        _choice("thermostat", self.thermostat, THERMOSTATS)
         md = self.method == "md-homogeneous"
-        set_("N", _int("N", self.N, 4 if md else 2, 10_000_000))
+        set_("N", _int("N", self.N, 4 if md else 2, N_MAX))
         set_("alpha", _float("alpha", self.alpha, 0.0, 1.0, hi_open=True))
         set_("d", _int("d", self.d, 2, 3))
         if md and self.d != 2:
-            _fail("d", self.d, "2 for md-homogeneous (the MD input is a 2D box)")
-        set_("density", _float("density", self.density, 0.0, 0.3 if md else None))
-        set_("seed", _int("seed", self.seed, 1, 2**31 - 1))
-        set_("collisions_per_particle", _float("collisions_per_particle",
-                                               self.collisions_per_particle, 0.0))
-        set_("sample_every", _float("sample_every", self.sample_every, 0.0))
-        if self.sample_every > self.collisions_per_particle / 20:
-            _fail("sample_every", self.sample_every,
-                  f"0 < sample_every <= collisions_per_particle/20 = {self.collisions_per_particle / 20:g}")
-        set_("np", _int("np", self.np, 1, 100_000))
+            _fail("d", typed(self, "d"), "2 for md-homogeneous (the MD input is a 2D box)")
+        if md:
+            set_("density", _float("density", self.density, DENSITY_MIN, 0.3, lo_open=False,
+                                   why="the MD of a dilute gas"))
+        else:
+            ncp = close_packing_density(self.d)
+            set_("density", _float(
+                "density", self.density, DENSITY_MIN, ncp, lo_open=False, hi_open=True,
+                valid=f"{DENSITY_MIN:g} <= density < {ncp:.6g} for d={self.d} "
+                      f"({_close_packing_text(self.d)})"))
+        set_("seed", _int("seed", self.seed, 1, SEED_MAX))
+        set_("np", _int("np", self.np, 1, NP_MAX))
         if not md and self.np != 1:
-            _fail("np", self.np, "1 for dsmc (run independent systems in parallel with `granfluct sweep`)")
+            _fail("np", typed(self, "np"), "1 for dsmc (run independent systems in parallel with `granfluct sweep`)")
         if self.thermostat == "stochastic":
             if self.gamma is not None:
-                _fail("gamma", self.gamma, "unset for the stochastic thermostat (give xi2)")
+                _fail("gamma", typed(self, "gamma"),
+                      "unset for the stochastic thermostat (give xi2)")
             if self.xi2 is not None:
-                set_("xi2", _float("xi2", self.xi2, 0.0))
+                set_("xi2", check_thermostat_parameter("xi2", self.xi2, "stochastic", self.alpha,
+                                                       self.d, self.density))
         else:
             if self.xi2 is not None:
-                _fail("xi2", self.xi2, "unset for the gaussian thermostat (give gamma)")
+                _fail("xi2", typed(self, "xi2"), "unset for the gaussian thermostat (give gamma)")
             if self.gamma is not None:
-                set_("gamma", _float("gamma", self.gamma, 0.0))
-        _validate_run_control(self, set_)
+                set_("gamma", check_thermostat_parameter("gamma", self.gamma, "gaussian",
+                                                         self.alpha, self.d, self.density))
+        _validate_run_control(self, set_, md)
 
     # -- derived quantities -------------------------------------------------
     @property
@@ -201,37 +388,69 @@ class HomogeneousRun:
     def label(self) -> str:
         th = f"xi2={self.xi2:g}" if self.xi2 is not None else (
             f"gamma={self.gamma:g}" if self.gamma is not None else "T=1")
-        return (f"{self.method} d={self.d} N={self.N} alpha={self.alpha:g} "
+        return (f"{self.method} d={self.d} N={self.N} alpha={self.alpha!r} "
                 f"{self.thermostat} {th} seed={self.seed}")
 
     @classmethod
     def from_mapping(cls, data: dict) -> "HomogeneousRun":
-        """Build from a dict (e.g. a TOML table); unknown keys are an error."""
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - names)
+        """Build from a dict (e.g. a TOML table): an unknown key or a missing required
+        parameter is an error, named like any other bad input."""
+        if not isinstance(data, dict):
+            _fail("run", data, "a table of run parameters")
+        names = [f.name for f in dataclasses.fields(cls)]
+        unknown = sorted(set(data) - set(names), key=str)
         if unknown:
-            raise ParameterError(f"unknown parameter(s) {unknown}; valid: {sorted(names)}")
-        missing = sorted(f.name for f in dataclasses.fields(cls)
-                         if f.default is dataclasses.MISSING and f.name not in data)
-        if missing:
-            raise ParameterError(f"missing required parameter(s) {missing}")
-        return cls(**data)
+            k = unknown[0]
+            _fail(str(k), data[k], f"unset: {k} is not a parameter of method "
+                  f"{data.get('method', '?')} (its parameters: {', '.join(names)})")
+        required = {f.name: MISSING for f in dataclasses.fields(cls)
+                    if f.default is dataclasses.MISSING}
+        return cls(**dict(required, **data))
 
 
-def load_toml(path: Path) -> dict:
-    """Read a TOML file, with a clear error for a missing or malformed file."""
+def load_toml(path, name: str = "config") -> dict:
+    """Read a TOML file, with a one-line error (naming the option ``name``) for a missing,
+    unreadable or malformed file."""
     path = Path(path)
+    if path.is_dir():
+        _fail(name, str(path), "a TOML file (this is a directory)")
     if not path.is_file():
-        raise ParameterError(f"config={str(path)!r} is invalid: no such file")
+        _fail(name, str(path), "a TOML file (no such file)")
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"config={str(path)!r} is not valid TOML: {exc}") from exc
+        _fail(name, str(path), f"a TOML file (not valid TOML: {exc})")
+    except UnicodeDecodeError:
+        _fail(name, str(path), "a TOML file (not UTF-8 text)")
+    except OSError as exc:
+        _fail(name, str(path), f"a readable TOML file ({exc.strerror})")
+
+
+def run_table(data: dict) -> dict:
+    """The run parameters of a ``--config`` file: its ``[run]`` table, or its top-level keys
+    when it has none.  Keys beside ``[run]`` (they would be ignored) are errors."""
+    if "run" not in data:
+        return dict(data)
+    extra = sorted(k for k in data if k != "run")
+    if extra:
+        k = extra[0]
+        _fail(k, data[k], "unset: a config file with a [run] table holds nothing else (this "
+              "key would be ignored; put it inside [run])")
+    if not isinstance(data["run"], dict):
+        _fail("run", data["run"], "a table [run] of run parameters")
+    return dict(data["run"])
 
 
 WALLS = ("thermal", "sawtooth", "sine")
 VIBRATED_METHODS = ("md-vibrated", "dsmc-vibrated")
+#: the sine wall's stroke 2A may take at most this fraction of H (the gas keeps >= 3H/4)
+SINE_STROKE_MAX = 0.5
+#: smallest sine-wall amplitude (sigma): below, (A omega)^2 needs omega beyond any time step
+A_MIN = 1e-6
+#: packing fraction of the random insertion of the MD disks (create_atoms ... overlap 1.0)
+#: in 0.6 < x < H - 0.6; random sequential adsorption of disks jams at 0.547
+MD_INSERT_PACKING_MAX = 0.4
 
 
 @dataclass(frozen=True)
@@ -242,22 +461,26 @@ class VibratedRun:
     ----------
     method : {"md-vibrated", "dsmc-vibrated"}
     N : int
-        Number of disks (diameter 1, mass 1), >= 10.
+        Number of disks (diameter 1, mass 1), 10 <= N <= 1e7.
     H : float
-        Distance between the walls (sigma), > 2.
+        Distance between the walls (sigma), 2 < H <= N/(2 density) (a width L >= 2).
     density : float
-        Mean number density rho = N/(L H) (sigma^-2), 0 < rho <= 0.3; sets the width L.
+        Mean number density rho = N/(L H) (sigma^-2), DENSITY_MIN <= rho <= 0.3; sets the
+        width L.  MD: the disks must also fit, without overlap, in 0.6 < x < H - 0.6 at a
+        packing fraction <= MD_INSERT_PACKING_MAX.
     alpha : float
         Disk-disk restitution, 0 < alpha < 1.
     wall : {"thermal", "sawtooth", "sine"}
         Driving wall (fix wall/vibrating): a thermal wall at T0, a sawtooth wall of speed V,
         or a sine wall of amplitude A and angular frequency omega.
     T0, V, A, omega : float
-        Wall parameters (T0 for thermal, default 1; V for sawtooth; A and omega for sine).
+        Wall parameters (T0 for thermal, default 1; V for sawtooth; A and omega for sine);
+        the wall's temperature scale T_ref (T0, V^2 or (A omega)^2) lies within
+        [T_MIN, T_MAX]; the sine wall's stroke 2A is at most H/2 (the box is [-A, H]).
     alpha_w : float
         Restitution of the moving wall (sawtooth, sine), 0 < alpha_w <= 1.
     seed : int
-        >= 1.
+        1 <= seed <= 2^31 - 1.
     collisions_per_particle : float
         Production length, in collisions per particle at the mean density and the wall's
         temperature scale T_ref (T0, V^2 or (A omega)^2).
@@ -267,13 +490,14 @@ class VibratedRun:
     sample_every : float
         Collisions per particle between samples of E, E_x, E_y and the injected power.
     dump_every : float
-        Collisions per particle between dumps (positions and velocities) for the profiles.
+        Collisions per particle between dumps (positions and velocities) for the profiles,
+        1e-4 <= . <= collisions_per_particle/10 (at least 10 frames).
     np : int
         MPI ranks for LAMMPS (MD); DSMC runs on 1.
     dsmc_step : float
-        DSMC time step in mean free times (at the mean density and T_ref), 0 < . <= 0.5.
+        DSMC time step in mean free times (at the mean density and T_ref), 1e-4 <= . <= 0.5.
     cell_width : float
-        DSMC cell width in mean free paths at the mean density, 0 < . <= 1/3.
+        DSMC cell width in mean free paths at the mean density, 1e-3 <= . <= 1/3.
     enskog : bool
         DSMC: multiply the collision rate by the contact value chi(n) of the cell density.
     overlap, steps_per_contact : float
@@ -310,47 +534,80 @@ class VibratedRun:
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
-        if self.method not in VIBRATED_METHODS:
-            _fail("method", self.method, " | ".join(VIBRATED_METHODS))
-        if self.wall not in WALLS:
-            _fail("wall", self.wall, " | ".join(WALLS))
-        set_("N", _int("N", self.N, 10, 10_000_000))
-        set_("H", _float("H", self.H, 2.0))
-        set_("density", _float("density", self.density, 0.0, 0.3))
+        _remember_typed(self)
+        _choice("method", self.method, VIBRATED_METHODS)
+        _choice("wall", self.wall, WALLS)
+        md = self.method == "md-vibrated"
+        set_("N", _int("N", self.N, 10, N_MAX))
+        set_("density", _float("density", self.density, DENSITY_MIN, 0.3, lo_open=False))
+        set_("H", _float("H", self.H, 2.0, self.N / (2.0 * self.density), valid=(
+            f"2 < H <= N/(2 density) = {_g(self.N / (2.0 * self.density))} (a width "
+            "L = N/(H density) >= 2)")))
+        if md:
+            free = self.H - 1.2  # create_atoms ... inner: 0.6 < x < H - 0.6
+            phi = self.N * math.pi / 4.0 / (free * self.L)
+            if phi > MD_INSERT_PACKING_MAX:
+                n_max = MD_INSERT_PACKING_MAX * free / (self.H * math.pi / 4.0)
+                _fail("density", typed(self, "density"), f"density <= {_g(n_max)} for "
+                      f"md-vibrated at H={self.H:g} (the disks are inserted without overlap in 0.6 < x < H-0.6, "
+                      f"at a packing fraction <= {MD_INSERT_PACKING_MAX:g}; here {phi:.3g})")
         set_("alpha", _float("alpha", self.alpha, 0.0, 1.0, hi_open=True))
-        set_("alpha_w", _float("alpha_w", self.alpha_w, 0.0, 1.0))
-        set_("seed", _int("seed", self.seed, 1, 2**31 - 1))
-        set_("T0", _float("T0", self.T0, 0.0))
+        set_("seed", _int("seed", self.seed, 1, SEED_MAX))
+        t_range = f"[{T_MIN:g}, {T_MAX:g}]"
+        if self.wall == "thermal":
+            set_("T0", _float("T0", self.T0, T_MIN, T_MAX, lo_open=False,
+                              why="the wall temperature"))
+            _unused(self, "alpha_w", "the thermal wall re-emits disks at T0: alpha_w is the "
+                    "restitution of the sawtooth and sine walls")
+        else:
+            _unused(self, "T0", f"T0 is the thermal wall's temperature; the {self.wall} wall's "
+                    "scale is " + ("V^2" if self.wall == "sawtooth" else "(A omega)^2"))
+            set_("alpha_w", _float("alpha_w", self.alpha_w, 0.0, 1.0))
         if self.wall == "sawtooth":
             if self.V is None:
                 _fail("V", None, "V > 0 (required for the sawtooth wall)")
-            set_("V", _float("V", self.V, 0.0))
+            v_lo, v_hi = math.sqrt(T_MIN), math.sqrt(T_MAX)
+            set_("V", _float("V", self.V, v_lo, v_hi, lo_open=False,
+                             why=f"the temperature scale V^2 within {t_range}"))
         elif self.V is not None:
-            _fail("V", self.V, "unset unless wall = sawtooth")
+            _fail("V", typed(self, "V"), "unset unless wall = sawtooth")
         if self.wall == "sine":
             if self.A is None or self.omega is None:
                 _fail("A" if self.A is None else "omega", None,
                       "A > 0 and omega > 0 (required for the sine wall)")
-            set_("A", _float("A", self.A, 0.0))
+            a_max = SINE_STROKE_MAX * self.H / 2.0
+            set_("A", _float("A", self.A, A_MIN, a_max, lo_open=False, valid=(
+                f"{A_MIN:g} <= A <= H/4 = {_g(a_max)} (the wall moves between x = -A and "
+                f"x = A: its stroke 2A may take at most half of H={self.H:g})")))
             set_("omega", _float("omega", self.omega, 0.0))
+            v_lo, v_hi = math.sqrt(T_MIN) / self.A, math.sqrt(T_MAX) / self.A
+            if not v_lo <= self.omega <= v_hi:
+                _fail("omega", typed(self, "omega"), f"{_g(v_lo)} <= omega <= {_g(v_hi)} at "
+                      f"A={self.A:g} (the temperature scale (A omega)^2 within {t_range})")
         elif self.A is not None or self.omega is not None:
             _fail("A" if self.A is not None else "omega", self.A if self.A is not None else self.omega,
                   "unset unless wall = sine")
-        for name in ("collisions_per_particle", "sample_every", "dump_every"):
-            set_(name, _float(name, getattr(self, name), 0.0))
-        if self.sample_every > self.collisions_per_particle / 20:
-            _fail("sample_every", self.sample_every,
-                  f"0 < sample_every <= collisions_per_particle/20 = {self.collisions_per_particle / 20:g}")
-        set_("np", _int("np", self.np, 1, 100_000))
-        if self.method == "dsmc-vibrated" and self.np != 1:
-            _fail("np", self.np, "1 for dsmc-vibrated")
-        set_("dsmc_step", _float("dsmc_step", self.dsmc_step, 0.0, 0.5))
-        set_("cell_width", _float("cell_width", self.cell_width, 0.0, 1.0 / 3.0))
-        if not isinstance(self.enskog, bool):
-            _fail("enskog", self.enskog, "true | false")
-        _validate_run_control(self, set_)
-        if self.L < 2.0:
-            _fail("density", self.density, f"a width L = N/(H density) >= 2 (here {self.L:g})")
+        set_("np", _int("np", self.np, 1, NP_MAX))
+        if not md and self.np != 1:
+            _fail("np", typed(self, "np"), "1 for dsmc-vibrated")
+        if md:
+            _unused(self, "dsmc_step", "dsmc_step is the DSMC time step")
+            _unused(self, "cell_width", "cell_width is the width of the DSMC cells")
+            _unused(self, "enskog", "enskog is an option of the DSMC")
+        else:
+            set_("dsmc_step", _float("dsmc_step", self.dsmc_step, INTERVAL_MIN, 0.5,
+                                     lo_open=False, why="mean free times"))
+            set_("cell_width", _float("cell_width", self.cell_width, 1e-3, 1.0 / 3.0,
+                                      lo_open=False, valid="0.001 <= cell_width <= 1/3 (mean "
+                                      "free paths)"))
+            if not isinstance(self.enskog, bool):
+                _fail("enskog", typed(self, "enskog"), "true | false (command line: yes | no)")
+        _validate_run_control(self, set_, md)
+        cpp = self.collisions_per_particle
+        set_("dump_every", _float(
+            "dump_every", self.dump_every, INTERVAL_MIN, cpp / 10, lo_open=False,
+            valid=f"{INTERVAL_MIN:g} <= dump_every <= collisions_per_particle/10 = {_g(cpp / 10)} "
+                  "(at least 10 frames for the profiles)"))
 
     # -- derived ----------------------------------------------------------------
     @property
@@ -398,11 +655,14 @@ class VibratedRun:
     from_mapping = classmethod(HomogeneousRun.from_mapping.__func__)
 
     def label(self) -> str:
-        return (f"{self.method} N={self.N} H={self.H:g} rho={self.density:g} alpha={self.alpha:g} "
+        return (f"{self.method} N={self.N} H={self.H:g} rho={self.density:g} alpha={self.alpha!r} "
                 f"{self.wall} seed={self.seed}")
 
 
 def run_from_mapping(params: dict):
     """A HomogeneousRun or, for the methods of VIBRATED_METHODS, a VibratedRun, validated."""
-    cls = VibratedRun if params.get("method") in VIBRATED_METHODS else HomogeneousRun
+    if not isinstance(params, dict):
+        _fail("run", params, "a table of run parameters")
+    _choice("method", params.get("method", MISSING), METHODS + VIBRATED_METHODS)
+    cls = VibratedRun if params["method"] in VIBRATED_METHODS else HomogeneousRun
     return cls.from_mapping(params)

@@ -38,7 +38,8 @@ def section3_runs(preset="demo", seed: int = 1) -> list[HomogeneousRun]:
     """
     if isinstance(preset, str):
         if preset not in PRESETS:
-            raise ParameterError(f"preset={preset!r} is invalid: valid are {sorted(PRESETS)}")
+            raise ParameterError(f"preset={preset!r} is invalid: valid range is "
+                                 f"{' | '.join(sorted(PRESETS))}")
         p = PRESETS[preset]
     else:
         p = preset
@@ -92,18 +93,23 @@ def section2_size_scan(kind: str = "square", sizes=(100, 300, 1000, 3000), densi
     a comparable number of independent samples; dumps ~1000 frames per run (300 for MD).
     run_options : further VibratedRun parameters (e.g. overlap, np for MD).
     """
-    if kind not in SCANS:
-        raise ParameterError(f"kind={kind!r} is invalid: valid are {SCANS}")
-    from .schema import VibratedRun
+    from .schema import VibratedRun, _choice
+
+    _choice("scan", kind, SCANS)
 
     runs = []
     lam = 1.0 / (2.0 * 2.0**0.5 * density)
     for N in sizes:
         H = {"square": (N / density) ** 0.5, "L": base_side, "H": N / (density * base_side)}[kind]
         cpp = max(cpp_floor, relax_factor * (H / lam) ** 2)
-        runs.append(VibratedRun(method=method, N=int(N), H=float(H), density=density, alpha=alpha,
-                                wall="thermal", T0=1.0, seed=seed, collisions_per_particle=cpp,
-                                sample_every=max(0.5, cpp / 40000),
-                                dump_every=cpp / (300 if method == "md-vibrated" else 1000),
-                                **run_options))
+        try:
+            runs.append(VibratedRun(method=method, N=int(N), H=float(H), density=density,
+                                    alpha=alpha, wall="thermal", T0=1.0, seed=seed,
+                                    collisions_per_particle=cpp, sample_every=max(0.5, cpp / 40000),
+                                    dump_every=cpp / (300 if method == "md-vibrated" else 1000),
+                                    **run_options))
+        except ParameterError as exc:
+            raise ParameterError(f"the {kind} scan's run N={N} (H={H:g}, production "
+                                 f"max({cpp_floor:g}, {relax_factor:g} (H/lambda)^2) = {cpp:.4g} "
+                                 f"collisions per particle): {exc}") from None
     return runs

@@ -22,32 +22,54 @@ from pathlib import Path
 from . import provenance
 from .io import atomic_write_json
 from .runner import RunError, run_system
-from .schema import HomogeneousRun, ParameterError
+from .plan import check_jobs
+from .schema import THERMOSTATS, HomogeneousRun, _fail
 
-GRID_KEYS = ("alpha", "N", "xi2", "gamma", "seed")
+GRID_KEYS = ("alpha", "N", "xi2", "gamma", "seed", "thermostat", "method", "d", "density")
+#: most runs one sweep file may expand to
+MAX_SWEEP_RUNS = 100_000
+#: grid keys that apply only under one thermostat
+_THERMOSTAT_OF = {"xi2": "stochastic", "gamma": "gaussian"}
 
 
 def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
-    """Cartesian product of ``grid`` (lists) over ``base``; every point validated first."""
-    unknown = sorted(set(grid) - set(GRID_KEYS) - {"thermostat", "method", "d", "density"})
+    """Cartesian product of ``grid`` (lists) over ``base``; every point validated first.
+
+    A grid key overrides the same key of ``base``.  Errors (ParameterError, one line): a grid
+    key that is not sweepable, or not a non-empty list; a grid key that does not
+    apply to some run (``xi2`` beside the Gaussian thermostat, ``gamma`` beside the
+    stochastic one: sweep the thermostats in separate files); more than MAX_SWEEP_RUNS runs.
+    """
+    if not isinstance(base, dict):
+        _fail("base", base, "a table [base] of run parameters")
+    if not isinstance(grid, dict):
+        _fail("grid", grid, "a table [grid] of lists of parameter values")
+    unknown = sorted(k for k in grid if k not in GRID_KEYS)
     if unknown:
-        raise ParameterError(f"sweep over {unknown} is not supported; sweepable: "
-                             f"{sorted(GRID_KEYS + ('thermostat', 'method', 'd', 'density'))}")
+        k = unknown[0]
+        _fail(f"[grid] {k}", grid[k], f"a list over one of {', '.join(GRID_KEYS)} (a sweep over "
+              f"{k} is not supported)")
     names = sorted(grid)
-    values = []
+    values, size = [], 1
     for k in names:
         v = grid[k]
-        if not isinstance(v, (list, tuple)) or len(v) == 0:
-            raise ParameterError(f"sweep {k}={v!r} is invalid: valid is a non-empty list")
+        if not isinstance(v, list) or len(v) == 0:
+            _fail(f"[grid] {k}", v, f"a non-empty list of {k} values")
         values.append(list(v))
+        size *= len(v)
+    if size > MAX_SWEEP_RUNS:
+        _fail("[grid]", {k: len(v) for k, v in zip(names, values)},
+              f"at most {MAX_SWEEP_RUNS} runs (the lists give {size})")
     runs = []
     for combo in itertools.product(*values):
         params = dict(base, **dict(zip(names, combo)))
-        # a thermostat parameter only applies to its own thermostat
-        if params.get("thermostat") == "stochastic":
-            params.pop("gamma", None)
-        if params.get("thermostat") == "gaussian":
-            params.pop("xi2", None)
+        # a thermostat parameter only applies to its own thermostat: never drop it silently
+        for k, thermostat in _THERMOSTAT_OF.items():
+            if k in grid and params.get("thermostat") in THERMOSTATS and (
+                    params["thermostat"] != thermostat):
+                _fail(f"[grid] {k}", grid[k], f"unset when thermostat = "
+                      f"{params.get('thermostat')!r} ({k} applies to the {thermostat} thermostat "
+                      "only; sweep each thermostat in its own file)")
         runs.append(HomogeneousRun.from_mapping(params))
     return list(dict.fromkeys(runs))  # drop duplicates, keep order
 
@@ -93,7 +115,7 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     comm = mpi_comm()
     rank, size = (comm.Get_rank(), comm.Get_size()) if comm else (0, 1)
     mine = [i for i in range(len(runs)) if i % size == rank]
-    jobs = max(1, jobs or (1 if comm else (os.cpu_count() or 1)))
+    jobs = check_jobs(jobs) or (1 if comm else (os.cpu_count() or 1))
     results, failures = {}, {}
     t0 = time.perf_counter()
 

@@ -1,0 +1,670 @@
+"""Bad inputs of every command (issue 9, item 4): one line ``granfluct: error: <name>=<value
+as typed> is invalid: valid range is ...``, exit code 2, nothing written, no LAMMPS.
+
+Each case is an argv (with files written first: run configs, sweep files, presets) and the
+text the error line must hold.  The commands' workers are replaced by stubs that raise
+``Accepted`` (a bad input that reaches them was accepted silently), and the MD restitution
+calibration by the identity, so no case starts LAMMPS.  A few good inputs at the edges must
+reach the stubs.  ``python tests/test_validation.py`` prints how each case fares (used for
+docs/bad_inputs.md, also against an older tree put first on PYTHONPATH).
+"""
+from __future__ import annotations
+
+import contextlib
+import importlib
+import io
+import os
+import subprocess
+import sys
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from unittest import mock
+
+import pytest
+
+
+class Accepted(BaseException):
+    """A worker stub was reached: the input passed validation."""
+
+
+def _accept(*args, **kwargs):
+    raise Accepted()
+
+
+STUBS = [("workflow.runner", "run_system", _accept), ("workflow.sweep", "run_sweep", _accept),
+         ("workflow.reproduce", "reproduce", _accept), ("workflow.demo", "demo", _accept),
+         ("analysis.figures", "homogeneous_figures", _accept),
+         ("analysis.figures_vibrated", "vibrated_figures", _accept),
+         ("workflow.runner", "measure_restitution", lambda alpha, *a, **k: alpha)]
+
+
+@dataclass
+class Case:
+    id: str
+    argv: list
+    expect: str = ""           # substring of the error line (the parameter and its value)
+    name: str = ""             # the parameter the message must name (looser check)
+    files: dict = field(default_factory=dict)  # name -> text (or bytes), under the tmp dir
+    good: bool = False         # a valid input at an edge: must reach the worker stub
+    argparse: bool = False     # left to argparse (usage + one line, exit 2)
+    pre: str = ""              # "outfile": --out exists as a file; "runs": a tree of runs
+
+    def __post_init__(self):
+        if not self.name and self.expect:
+            self.name = self.expect.split("=")[0].split(" is required")[0].split(" entry")[0]
+
+
+CASES: list[Case] = []
+
+
+def add(*cases):
+    CASES.extend(cases)
+
+
+# ---------------------------------------------------------------------------- run
+BASE = {"dsmc": ["--N", "100", "--alpha", "0.5", "--thermostat", "stochastic", "--seed", "1",
+                 "--collisions-per-particle", "1000"],
+        "md-homogeneous": ["--N", "100", "--alpha", "0.5", "--thermostat", "stochastic",
+                           "--seed", "1", "--collisions-per-particle", "100"],
+        "dsmc-vibrated": ["--N", "1000", "--H", "200", "--density", "0.05", "--alpha", "0.99",
+                          "--wall", "thermal", "--seed", "1", "--collisions-per-particle", "1000"],
+        "md-vibrated": ["--N", "100", "--H", "20", "--density", "0.05", "--alpha", "0.9",
+                        "--wall", "thermal", "--seed", "1", "--collisions-per-particle", "100"]}
+
+
+def run(method, *opts, out="{out}"):
+    """argv of `granfluct run METHOD` with the base options, overridden by opts (an option
+    followed by None is removed)."""
+    base = list(BASE[method])
+    opts = list(opts)
+    while opts:
+        k, v = opts.pop(0), opts.pop(0)
+        if k in base:
+            i = base.index(k)
+            del base[i:i + 2]
+        if v is not None:
+            base += [k, v]
+    return ["run", method] + base + ["--out", out]
+
+
+def bad_run(method, opt, value, expect=None, *more, **kw):
+    name = opt.lstrip("-").replace("-", "_")
+    try:
+        shown = (float(value), value)[1]  # a number: as typed
+    except ValueError:
+        shown = repr(value)  # text given for a number: quoted
+    if value == "-inf":  # argparse takes it for an option: its own error, naming --alpha
+        kw.update(argparse=True, name=opt)
+    return Case(f"run-{method}-{name}={value}" + "".join(f"_{m}" for m in more),
+                run(method, opt, value, *more), expect or f"{name}={shown}", **kw)
+
+
+for method in ("dsmc", "md-homogeneous", "dsmc-vibrated", "md-vibrated"):
+    for value in ("1e308", "-0.0", "1", "nan", "inf", "-inf", "0.99999999999999999", "abc", "1.5",
+                  "0"):
+        add(bad_run(method, "--alpha", value))
+    for value in ("1", "0", "-5", "1.5", "1e8", "9223372036854775808", "1e308", "nan", "true"):
+        add(bad_run(method, "--N", value))
+    for value in ("0", "-1", "2147483648", "1.5", "1e10"):
+        add(bad_run(method, "--seed", value))
+    for value in ("1e308", "0", "-0.0", "5e-324", "1e15", "nan"):
+        add(bad_run(method, "--collisions-per-particle", value))
+    for value in ("-1", "1e308"):
+        add(bad_run(method, "--equilibrate", value))
+    for value in ("5e-324", "0", "1e308"):
+        add(bad_run(method, "--sample-every", value))
+    for value in ("-1", "1e308"):
+        add(bad_run(method, "--restart-every", value))
+    add(bad_run(method, "--np", "0"))
+    add(Case(f"run-{method}-seed-missing", run(method, "--seed", None), "seed is required"))
+    add(bad_run(method, "--density", "1e308"), bad_run(method, "--density", "5e-324"),
+        bad_run(method, "--density", "-0.0"))
+
+for method in ("dsmc", "md-homogeneous"):
+    add(bad_run(method, "--xi2", "1e308"), bad_run(method, "--xi2", "5e-324"),
+        bad_run(method, "--xi2", "-1"), bad_run(method, "--xi2", "nan"),
+        bad_run(method, "--gamma", "1.0"),
+        bad_run(method, "--gamma", "1e308", None, "--thermostat", "gaussian"),
+        bad_run(method, "--gamma", "5e-324", None, "--thermostat", "gaussian"),
+        bad_run(method, "--gamma", "1e200", None, "--thermostat", "gaussian"),
+        bad_run(method, "--xi2", "1.0", None, "--thermostat", "gaussian"),
+        bad_run(method, "--d", "4"), bad_run(method, "--d", "2.5"),
+        bad_run(method, "--thermostat", "andersen", "thermostat='andersen'"),
+        bad_run(method, "--H", "5", "H=5"), bad_run(method, "--wall", "sine", "wall='sine'"),
+        bad_run(method, "--enskog", "yes", "enskog=True"))
+
+add(bad_run("dsmc", "--density", "1.2"),
+    bad_run("dsmc", "--density", "1.42", None, "--d", "3"),
+    bad_run("dsmc", "--density", "1.1548"),
+    bad_run("dsmc", "--np", "2"),
+    bad_run("dsmc", "--overlap", "0.02"),
+    bad_run("dsmc", "--steps-per-contact", "40"),
+    bad_run("dsmc", "--alpha", "0.99999999"),                 # default equilibration: 45 GB
+    bad_run("dsmc", "--collisions-per-particle", "1e11"),     # plan: steps
+    bad_run("dsmc", "--equilibrate", "1e11"),
+    bad_run("dsmc", "--sample-every", "1e-05"),
+    bad_run("dsmc", "--restart-every", "1e300"),
+    Case("run-dsmc-N-1e7-long", run("dsmc", "--N", "1e7", "--collisions-per-particle", "1e8",
+                                    "--sample-every", "1000"), "collisions_per_particle=1e8"),
+    Case("run-no-method", ["run"] + BASE["dsmc"] + ["--out", "{out}"], "method is required"),
+    Case("run-out-missing", ["run", "dsmc"] + BASE["dsmc"], argparse=True, name="--out"),
+    Case("run-out-empty", run("dsmc", out=""), "out=''"),
+    Case("run-out-file", run("dsmc"), "out=", pre="outfile"),
+    Case("run-out-under-file", run("dsmc", out="{out}/sub"), "out=", pre="outfile"),
+    )
+
+add(bad_run("md-homogeneous", "--d", "3"), bad_run("md-homogeneous", "--density", "0.5"),
+    bad_run("md-homogeneous", "--density", "1e-09"),       # plan: 1e12 steps per collision
+    bad_run("md-homogeneous", "--overlap", "1e-09"), bad_run("md-homogeneous", "--overlap", "0.1"),
+    bad_run("md-homogeneous", "--steps-per-contact", "1e308"),
+    bad_run("md-homogeneous", "--steps-per-contact", "5"),
+    bad_run("md-homogeneous", "--np", "1e6"), bad_run("md-homogeneous", "--N", "3"),
+    bad_run("md-homogeneous", "--alpha", "0.9999999"),      # default equilibration: 2e11 steps
+    bad_run("md-homogeneous", "--collisions-per-particle", "1e6"),
+    Case("run-md-N-1e7", run("md-homogeneous", "--N", "1e7", "--collisions-per-particle", "1000"),
+         "collisions_per_particle=1000"),                  # 2e14 atom-steps
+    )
+
+for method in ("dsmc-vibrated", "md-vibrated"):
+    add(bad_run(method, "--H", "2"), bad_run(method, "--H", "1"), bad_run(method, "--H", "1e308"),
+        bad_run(method, "--H", "1e5"), bad_run(method, "--H", "nan"),
+        bad_run(method, "--density", "0.31"), bad_run(method, "--density", "0"),
+        bad_run(method, "--T0", "0"), bad_run(method, "--T0", "1e308"),
+        bad_run(method, "--T0", "5e-324"), bad_run(method, "--T0", "1e21"),
+        bad_run(method, "--wall", "sawtooth", "V=None"),
+        bad_run(method, "--V", "1", "V=1"),
+        bad_run(method, "--V", "1e308", None, "--wall", "sawtooth"),
+        bad_run(method, "--V", "5e-324", None, "--wall", "sawtooth"),
+        bad_run(method, "--A", "60" if method == "dsmc-vibrated" else "6", None, "--wall", "sine",
+                "--omega", "2"),
+        bad_run(method, "--omega", "1e308", None, "--wall", "sine", "--A", "0.5"),
+        bad_run(method, "--A", "5e-324", None, "--wall", "sine", "--omega", "2"),
+        bad_run(method, "--wall", "sine", "omega=None", "--A", "0.5"),
+        bad_run(method, "--A", "0.5", "A=0.5"),
+        bad_run(method, "--alpha-w", "0", None, "--wall", "sawtooth", "--V", "1"),
+        bad_run(method, "--alpha-w", "1.5", None, "--wall", "sawtooth", "--V", "1"),
+        bad_run(method, "--alpha-w", "0.5"),
+        bad_run(method, "--T0", "2", None, "--wall", "sawtooth", "--V", "1"),
+        bad_run(method, "--dump-every", "1e308"), bad_run(method, "--dump-every", "5e-324"),
+        bad_run(method, "--wall", "piston", "wall='piston'"),
+        bad_run(method, "--xi2", "1", "xi2=1"),
+        bad_run(method, "--alpha", "0.9999999999"),        # default equilibration: plan
+        bad_run(method, "--collisions-per-particle", "1e11"))
+
+add(bad_run("dsmc-vibrated", "--cell-width", "0.5"),
+    bad_run("dsmc-vibrated", "--cell-width", "5e-324"),
+    bad_run("dsmc-vibrated", "--dsmc-step", "1"), bad_run("dsmc-vibrated", "--dsmc-step", "5e-324"),
+    bad_run("dsmc-vibrated", "--dsmc-step", "0"),
+    bad_run("dsmc-vibrated", "--enskog", "maybe", "enskog='maybe'"),
+    bad_run("dsmc-vibrated", "--np", "2"),
+    bad_run("dsmc-vibrated", "--overlap", "0.02"),
+    Case("run-dsmc-vibrated-dumps", run("dsmc-vibrated", "--N", "1e7"), "dump_every=2"),
+    Case("run-dsmc-vibrated-diffusion", run("dsmc-vibrated", "--N", "1e6", "--density", "0.3",
+                                            "--H", "3000", "--dump-every", "100"), "H=3000"),
+    Case("run-dsmc-vibrated-cells", run("dsmc-vibrated", "--N", "1e7", "--H", "1e6",
+                                        "--equilibrate", "0", "--dump-every", "100"),
+         "cell_width=0.1"),
+    bad_run("md-vibrated", "--density", "0.3", None, "--H", "2.5"),
+    bad_run("md-vibrated", "--enskog", "yes", "enskog=True"),
+    bad_run("md-vibrated", "--cell-width", "0.2"), bad_run("md-vibrated", "--dsmc-step", "0.1"),
+    bad_run("md-vibrated", "--overlap", "1e-09"))
+
+# good inputs at the edges: validation must let them through
+add(Case("good-dsmc-alpha-5e-324", run("dsmc", "--alpha", "5e-324"), good=True),
+    Case("good-dsmc-alpha-0.999-equilibrate", run("dsmc", "--alpha", "0.999999",
+                                                  "--equilibrate", "100"), good=True),
+    Case("good-dsmc-N-1e3", run("dsmc", "--N", "1e3"), good=True),
+    Case("good-dsmc-seed-max", run("dsmc", "--seed", "2147483647"), good=True),
+    Case("good-dsmc-density-2d", run("dsmc", "--density", "1.1547"), good=True),
+    Case("good-dsmc-density-3d", run("dsmc", "--density", "1.414", "--d", "3"), good=True),
+    Case("good-dsmc-xi2", run("dsmc", "--xi2", "1e-20"), good=True),
+    Case("good-dsmc-equilibrate--0", run("dsmc", "--equilibrate", "-0.0"), good=True),
+    Case("good-md-alpha-0.999", run("md-homogeneous", "--alpha", "0.999",
+                                    "--equilibrate", "20"), good=True),
+    Case("good-md-overlap", run("md-homogeneous", "--overlap", "0.001"), good=True),
+    Case("good-md-density", run("md-homogeneous", "--density", "0.3"), good=True),
+    Case("good-vib-sine", run("dsmc-vibrated", "--wall", "sine", "--A", "50", "--omega", "0.02"),
+         good=True),
+    Case("good-vib-sawtooth", run("dsmc-vibrated", "--wall", "sawtooth", "--V", "1e-10",
+                                  "--alpha-w", "5e-324"), good=True),
+    Case("good-vib-density", run("dsmc-vibrated", "--density", "0.3", "--H", "50"), good=True),
+    Case("good-md-vib-density", run("md-vibrated", "--density", "0.2", "--H", "4"), good=True),
+    Case("good-md-vib-thermal", run("md-vibrated", "--T0", "1e20"), good=True))
+
+# ---------------------------------------------------------------------------- run --config
+RUN_TOML = ('method = "dsmc"\nN = 100\nalpha = 0.5\nthermostat = "stochastic"\nseed = 1\n'
+            'collisions_per_particle = 1000.0\n')
+RUN_TABLE = "[run]\n" + RUN_TOML
+
+
+def config_case(id, text, expect, good=False, binary=False):
+    return Case(f"config-{id}", ["run", "--config", "{tmp}/run.toml", "--out", "{out}"], expect,
+                files={"run.toml": text.encode("latin-1") if binary else text}, good=good)
+
+
+add(config_case("key-beside-run", "seed = 2\n" + RUN_TABLE, "seed=2"),
+    config_case("table-beside-run", RUN_TABLE + "[extra]\nx = 1\n", "extra={'x': 1}"),
+    config_case("run-not-table", "run = 5\n", "run=5"),
+    config_case("N-string", RUN_TOML.replace("N = 100", 'N = "100"'), "N='100'"),
+    config_case("N-bool", RUN_TOML.replace("N = 100", "N = true"), "N=True"),
+    config_case("alpha-string", RUN_TOML.replace("alpha = 0.5", 'alpha = "0.5"'), "alpha='0.5'"),
+    config_case("alpha-bool", RUN_TOML.replace("alpha = 0.5", "alpha = false"), "alpha=False"),
+    config_case("alpha-list", RUN_TOML.replace("alpha = 0.5", "alpha = [0.5]"), "alpha=[0.5]"),
+    config_case("seed-float", RUN_TOML.replace("seed = 1", "seed = 1.5"), "seed=1.5"),
+    config_case("cpp-string", RUN_TOML.replace("1000.0", '"1000"'),
+                "collisions_per_particle='1000'"),
+    config_case("cpp-inf", RUN_TOML.replace("1000.0", "inf"), "collisions_per_particle=inf"),
+    config_case("unknown-key", RUN_TABLE + "colour = 3\n", "colour=3"),
+    config_case("nested-table", RUN_TABLE + "[run.sub]\nx = 1\n", "sub={'x': 1}"),
+    config_case("flat-table", RUN_TOML + "[foo]\nx = 1\n", "foo={'x': 1}"),
+    config_case("density-1e308", RUN_TOML + "density = 1e308\n", "density=1e+308"),
+    config_case("thermostat-int", RUN_TOML.replace('"stochastic"', "1"), "thermostat=1"),
+    config_case("method-missing", RUN_TOML.replace('method = "dsmc"\n', ""), "method is required"),
+    config_case("enskog-int", 'method = "dsmc-vibrated"\nN = 1000\nH = 200.0\nalpha = 0.9\n'
+                'wall = "thermal"\nseed = 1\ncollisions_per_particle = 1000.0\nenskog = 1\n',
+                "enskog=1"),
+    config_case("invalid-toml", "N = = 3\n", "config="),
+    config_case("not-utf8", "N = '\xe9'\n", "config=", binary=True),
+    config_case("good-N-float", RUN_TOML.replace("N = 100", "N = 100.0"), "", good=True),
+    config_case("good-table", RUN_TABLE, "", good=True),
+    Case("config-missing", ["run", "--config", "{tmp}/nope.toml", "--out", "{out}"], "config="),
+    Case("config-dir", ["run", "--config", "{tmp}", "--out", "{out}"], "config="))
+
+# ---------------------------------------------------------------------------- sweep
+SWEEP_BASE = ('[base]\nmethod = "dsmc"\nthermostat = "gaussian"\nseed = 1\nN = 100\n'
+              'collisions_per_particle = 1000.0\n')
+
+
+def sweep_case(id, text, expect, *extra, good=False):
+    return Case(f"sweep-{id}", ["sweep", "--config", "{tmp}/sweep.toml", "--out", "{out}",
+                                *extra], expect, files={"sweep.toml": text}, good=good)
+
+
+add(sweep_case("xi2-under-gaussian", SWEEP_BASE + "[grid]\nalpha = [0.5]\nxi2 = [1.0, 2.0]\n",
+               "[grid] xi2=[1.0, 2.0]"),
+    sweep_case("gamma-under-stochastic", SWEEP_BASE.replace("gaussian", "stochastic")
+               + "[grid]\ngamma = [1.0]\nalpha = [0.5]\n", "[grid] gamma=[1.0]"),
+    sweep_case("xi2-both-thermostats", SWEEP_BASE.replace('thermostat = "gaussian"\n', "")
+               + "[grid]\nthermostat = ['stochastic', 'gaussian']\nxi2 = [1.0]\nalpha = [0.5]\n",
+               "[grid] xi2=[1.0]"),
+    sweep_case("unknown-key", SWEEP_BASE + "[grid]\ncolour = [1]\n", "[grid] colour=[1]"),
+    sweep_case("not-list", SWEEP_BASE + "[grid]\nalpha = 0.5\n", "[grid] alpha=0.5"),
+    sweep_case("empty-list", SWEEP_BASE + "[grid]\nalpha = []\n", "[grid] alpha=[]"),
+    sweep_case("top-level-key", "jobs = 2\n" + SWEEP_BASE + "[grid]\nalpha = [0.5]\n", "jobs=2"),
+    sweep_case("extra-table", SWEEP_BASE + "[grid]\nalpha = [0.5]\n[extra]\nx = 1\n",
+               "extra={'x': 1}"),
+    sweep_case("no-grid", SWEEP_BASE, "grid is required"),
+    sweep_case("base-not-table", "base = 3\n[grid]\nalpha = [0.5]\n", "base=3"),
+    sweep_case("alpha-1.5", SWEEP_BASE + "[grid]\nalpha = [0.5, 1.5]\n", "alpha=1.5"),
+    sweep_case("alpha-string", SWEEP_BASE + "[grid]\nalpha = ['0.5']\n", "alpha='0.5'"),
+    sweep_case("N-bool", SWEEP_BASE.replace("N = 100\n", "") + "[grid]\nN = [true]\nalpha = [0.5]\n",
+               "N=True"),
+    sweep_case("N-fraction", SWEEP_BASE.replace("N = 100\n", "")
+               + "[grid]\nN = [100.5]\nalpha = [0.5]\n", "N=100.5"),
+    sweep_case("cpp-string", SWEEP_BASE.replace("1000.0", '"1000"') + "[grid]\nalpha = [0.5]\n",
+               "collisions_per_particle='1000'"),
+    sweep_case("seed-2^31", SWEEP_BASE.replace("seed = 1", "seed = 2147483648")
+               + "[grid]\nalpha = [0.5]\n", "seed=2147483648"),
+    sweep_case("vibrated-method", SWEEP_BASE.replace('"dsmc"', '"dsmc-vibrated"')
+               + "[grid]\nalpha = [0.5]\n", "method='dsmc-vibrated'"),
+    sweep_case("gamma-1e308", SWEEP_BASE + "gamma = 1e308\n[grid]\nalpha = [0.5]\n",
+               "gamma=1e+308"),
+    sweep_case("density-1.2", SWEEP_BASE + "[grid]\nalpha = [0.5]\ndensity = [0.1, 1.2]\n",
+               "density=1.2"),
+    sweep_case("too-many-runs", SWEEP_BASE.replace("seed = 1\n", "").replace("N = 100\n", "")
+               + "[grid]\nalpha = [%s]\nseed = [%s]\nN = [%s]\n" % (
+                   ", ".join(f"0.{i + 1:03d}" for i in range(100)),
+                   ", ".join(str(i + 1) for i in range(100)),
+                   ", ".join(str(i + 10) for i in range(100))), "[grid]="),
+    sweep_case("plan-alpha", SWEEP_BASE + "[grid]\nalpha = [0.5, 0.99999999]\n",
+               "alpha=0.99999999"),
+    sweep_case("jobs-0", SWEEP_BASE + "[grid]\nalpha = [0.5]\n", "jobs=0", "--jobs", "0"),
+    sweep_case("jobs--1", SWEEP_BASE + "[grid]\nalpha = [0.5]\n", "jobs=-1", "--jobs", "-1"),
+    sweep_case("jobs-1.5", SWEEP_BASE + "[grid]\nalpha = [0.5]\n", "jobs=1.5", "--jobs", "1.5"),
+    sweep_case("jobs-1e9", SWEEP_BASE + "[grid]\nalpha = [0.5]\n", "jobs=1e9", "--jobs", "1e9"),
+    sweep_case("good", SWEEP_BASE + "equilibrate = 30.0\n[grid]\nalpha = [0.5, 0.999]\n", "",
+               good=True),
+    sweep_case("good-jobs-1", SWEEP_BASE + "[grid]\nalpha = [0.5]\n", "", "--jobs", "1", good=True),
+    sweep_case("good-grid-overrides-base", SWEEP_BASE + "alpha = 0.3\n[grid]\nalpha = [0.5]\n",
+               "", good=True),
+    Case("sweep-out-file", ["sweep", "--config", "{tmp}/sweep.toml", "--out", "{out}"], "out=",
+         files={"sweep.toml": SWEEP_BASE + "[grid]\nalpha = [0.5]\n"}, pre="outfile"),
+    Case("sweep-config-missing", ["sweep", "--config", "{tmp}/nope.toml", "--out", "{out}"],
+         "config="))
+
+# ---------------------------------------------------------------------------- study
+S3 = ["study", "section3", "--out", "{out}"]
+S2 = ["study", "section2-scan", "--out", "{out}"]
+add(Case("study-jobs-0", S3 + ["--jobs", "0"], "jobs=0"),
+    Case("study-seed-0", S3 + ["--seed", "0"], "seed=0"),
+    Case("study-seed-2^31", S3 + ["--seed", "2147483648"], "seed=2147483648"),
+    Case("study-seed-abc", S3 + ["--seed", "abc"], "seed='abc'"),
+    Case("study-preset", S3 + ["--preset", "huge"], "preset='huge'"),
+    Case("study-s3-scan", S3 + ["--scan", "L"], "scan='L'"),
+    Case("study-s3-sizes", S3 + ["--sizes", "100"], "sizes='100'"),
+    Case("study-s3-relax", S3 + ["--relax-factor", "30"], "relax_factor=30"),
+    Case("study-s3-overlap", S3 + ["--overlap", "0.02"], "overlap=0.02"),
+    Case("study-out-file", S3, "out=", pre="outfile"),
+    Case("study-s2-scan", S2 + ["--scan", "X"], "scan='X'"),
+    Case("study-s2-sizes-5", S2 + ["--sizes", "5"], "sizes='5'"),
+    Case("study-s2-sizes-abc", S2 + ["--sizes", "100,abc"], "sizes='100,abc'"),
+    Case("study-s2-sizes-1e8", S2 + ["--sizes", "1e8"], "sizes='1e8'"),
+    Case("study-s2-sizes-frac", S2 + ["--sizes", "100.5"], "sizes='100.5'"),
+    Case("study-s2-relax-1", S2 + ["--relax-factor", "1"], "relax_factor=1"),
+    Case("study-s2-relax-1e308", S2 + ["--relax-factor", "1e308"], "relax_factor=1e308"),
+    Case("study-s2-relax-nan", S2 + ["--relax-factor", "nan"], "relax_factor=nan"),
+    Case("study-s2-relax-plan", S2 + ["--relax-factor", "1e6"], "collisions_per_particle="),
+    Case("study-s2-preset", S2 + ["--preset", "full"], "preset='full'"),
+    Case("study-s2-overlap-dsmc", S2 + ["--overlap", "0.02"], "overlap=0.02"),
+    Case("study-s2-overlap-md", S2 + ["--method", "md-vibrated", "--overlap", "1e-9"],
+         "overlap=1e-9"),
+    Case("study-s2-md-long", S2 + ["--method", "md-vibrated"], "collisions_per_particle="),
+    Case("study-s2-jobs", S2 + ["--jobs", "-3"], "jobs=-3"),
+    Case("good-study-s3", S3 + ["--seed", "1e3"], good=True),
+    Case("good-study-s2", S2 + ["--sizes", "100,300", "--relax-factor", "20"], good=True),
+    Case("good-study-s2-md", S2 + ["--method", "md-vibrated", "--sizes", "100,300"], good=True))
+
+# ---------------------------------------------------------------------------- reproduce
+def preset_case(id, text, expect, *extra, good=False):
+    return Case(f"reproduce-{id}", ["reproduce", "--preset", "{tmp}/p.toml", "--out", "{out}",
+                                    *extra], expect, files={"p.toml": text}, good=good)
+
+
+add(Case("reproduce-missing", ["reproduce", "--preset", "nonexistent", "--out", "{out}"],
+         "preset='nonexistent'"),
+    Case("reproduce-dir", ["reproduce", "--preset", "{tmp}", "--out", "{out}"], "preset="),
+    preset_case("invalid-toml", "[homogeneous\n", "preset="),
+    preset_case("cpp-string", "[homogeneous]\ncpp = 'lots'\n", "[homogeneous] cpp='lots'"),
+    preset_case("cpp-bool", "[homogeneous]\ncpp = true\n", "[homogeneous] cpp=True"),
+    preset_case("cpp-1e308", "[homogeneous]\ncpp = 1e308\n", "[homogeneous] cpp=1e+308"),
+    preset_case("cpp-run", "[homogeneous]\ncpp = 1e11\n", "collisions_per_particle="),
+    preset_case("cpp-plan", "[homogeneous]\ncpp = 1e8\n", "collisions_per_particle="),
+    preset_case("sizes-frac", "[homogeneous]\nsizes = [100.5]\n", "[homogeneous] sizes=100.5"),
+    preset_case("sizes-1e9", "[homogeneous]\nsizes = [1000000000]\n", "[homogeneous] sizes="),
+    preset_case("alphas", "[homogeneous]\nalphas = [0.5, 1.2]\n", "[homogeneous] alphas="),
+    preset_case("alphas-plan", "[homogeneous]\nalphas = [0.99999999]\n",
+                "collisions_per_particle="),
+    preset_case("xi2-factors", "[homogeneous]\nxi2_factors = [1e-40]\n", "xi2="),
+    preset_case("seed-2^31", "seed = 2147483648\n", "seed=2147483648"),
+    preset_case("seed-bool", "seed = true\n", "seed=True"),
+    preset_case("name-path", "name = '../x'\n", "name='../x'"),
+    preset_case("name-int", "name = 5\n", "name=5"),
+    preset_case("section-not-table", "homogeneous = 5\n", "homogeneous=5"),
+    preset_case("unknown-table", "[md]\ncpp = 1.0\n", "md={'cpp': 1.0}"),
+    preset_case("unknown-top-key", "foo = 1\n", "foo=1"),
+    preset_case("unknown-key", "[homogeneous]\nsize = [100]\n", "[homogeneous] size=[100]"),
+    preset_case("vib-N-string", "[vibrated]\nN = '1000'\n", "[vibrated] N='1000'"),
+    preset_case("vib-density", "[vibrated]\ndensity = 0.5\n", "[vibrated] density=0.5"),
+    preset_case("vib-H-1e308", "[vibrated]\nH = 1e308\n", "[vibrated] H=1e+308"),
+    preset_case("vib-H-run", "[vibrated]\nH = 1e9\n", "H=1000000000.0"),
+    preset_case("vib-walls", "[vibrated]\nwalls = ['thermal', 'piston']\n", "walls entry 'piston'"),
+    preset_case("vib-md-overlap", "[vibrated]\nmd_overlap = 0.2\n", "md_overlap=0.2"),
+    preset_case("md-np-0", "[md_homogeneous]\nnp = 0\n", "[md_homogeneous] np=0"),
+    preset_case("md-np-1e6", "[md_homogeneous]\nnp = 1000000\n", "np=1000000"),
+    preset_case("relax-5", "[scans]\nrelax_factor = 5.0\n", "relax_factor=5.0"),
+    preset_case("relax-1e308", "[scans]\nrelax_factor = 1e308\n", "relax_factor=1e+308"),
+    preset_case("local-density", "[localenergy]\ndensity = 1e-12\n", "density=1e-12"),
+    preset_case("jobs-0", "", "jobs=0", "--jobs", "0"),
+    preset_case("good-mini", (Path(__file__).parent / "data" / "mini.toml").read_text(), "",
+                good=True),
+    Case("reproduce-out-file", ["reproduce", "--preset", "{tmp}/p.toml", "--out", "{out}"],
+         "out=", files={"p.toml": ""}, pre="outfile"),
+    Case("reproduce-out-under-file", ["reproduce", "--preset", "{tmp}/p.toml", "--out",
+                                      "{out}/x"], "out=", files={"p.toml": ""}, pre="outfile"))
+
+# ---------------------------------------------------------------------------- theory
+T = ["theory"]
+add(Case("theory-alpha-1e308", T + ["sigma2", "--thermostat", "gaussian", "--alpha", "1e308"],
+         "alpha=1e308"),
+    Case("theory-alpha--0", T + ["a2", "--thermostat", "gaussian", "--alpha", "-0.0"],
+         "alpha=-0.0"),
+    Case("theory-alpha-nan", T + ["sigma2", "--thermostat", "stochastic", "--alpha", "nan"],
+         "alpha=nan"),
+    Case("theory-alpha-abc", T + ["sigma2", "--thermostat", "stochastic", "--alpha", "abc"],
+         "alpha='abc'"),
+    Case("theory-alpha-1-temperature", T + ["temperature", "--thermostat", "gaussian",
+                                            "--alpha", "1"], "alpha=1"),
+    Case("theory-d-4", T + ["sigma2", "--thermostat", "gaussian", "--alpha", "0.5", "--d", "4"],
+         "d=4"),
+    Case("theory-d-2.5", T + ["a2", "--thermostat", "gaussian", "--alpha", "0.5", "--d", "2.5"],
+         "d=2.5"),
+    Case("theory-density-1.2", T + ["temperature", "--thermostat", "gaussian", "--alpha", "0.5",
+                                    "--density", "1.2"], "density=1.2"),
+    Case("theory-density-1e-308", T + ["temperature", "--thermostat", "stochastic", "--alpha",
+                                       "0.5", "--density", "1e-308"], "density=1e-308"),
+    Case("theory-density-sigma2", T + ["sigma2", "--thermostat", "gaussian", "--alpha", "0.5",
+                                       "--density", "0.1"], "density=0.1"),
+    Case("theory-param-1e308", T + ["temperature", "--thermostat", "gaussian", "--alpha", "0.5",
+                                    "--param", "1e308"], "param=1e308"),
+    Case("theory-param-5e-324", T + ["temperature", "--thermostat", "stochastic", "--alpha", "0.5",
+                                     "--param", "5e-324"], "param=5e-324"),
+    Case("theory-param-0", T + ["temperature", "--thermostat", "stochastic", "--alpha", "0.5",
+                                "--param", "0"], "param=0"),
+    Case("theory-param-a2", T + ["a2", "--thermostat", "stochastic", "--alpha", "0.5",
+                                 "--param", "2"], "param=2"),
+    Case("theory-thermostat", T + ["a2", "--thermostat", "andersen", "--alpha", "0.5"],
+         argparse=True, name="--thermostat"),
+    Case("theory-quantity", T + ["nonsense", "--thermostat", "gaussian", "--alpha", "0.5"],
+         argparse=True, name="quantity"))
+
+# ---------------------------------------------------------------------------- figures, demo
+add(Case("figures-runs-missing", ["figures", "--runs", "{tmp}/nope", "--out", "{out}"], "runs="),
+    Case("figures-runs-empty", ["figures", "--runs", "{tmp}/empty", "--out", "{out}"], "runs=",
+         files={"empty/README": "no runs"}),
+    Case("figures-runs-file", ["figures", "--runs", "{tmp}/f.txt", "--out", "{out}"], "runs=",
+         files={"f.txt": "x"}),
+    Case("figures-out-file", ["figures", "--runs", "{tmp}/runs", "--out", "{out}"], "out=",
+         pre="outfile runs"),
+    Case("good-figures", ["figures", "--runs", "{tmp}/runs", "--out", "{out}"], pre="runs",
+         good=True),
+    Case("demo-jobs-0", ["demo", "--out", "{out}", "--jobs", "0"], "jobs=0"),
+    Case("demo-jobs-abc", ["demo", "--out", "{out}", "--jobs", "abc"], "jobs='abc'"),
+    Case("demo-out-file", ["demo", "--out", "{out}"], "out=", pre="outfile"),
+    Case("demo-out-under-file", ["demo", "--out", "{out}/x/y"], "out=", pre="outfile"),
+    Case("demo-out-empty", ["demo", "--out", ""], "out=''"))
+
+
+# ---------------------------------------------------------------------------- the harness
+def _prepare(case: Case, tmp: Path) -> list:
+    for name, text in case.files.items():
+        f = tmp / name
+        f.parent.mkdir(parents=True, exist_ok=True)
+        (f.write_bytes if isinstance(text, bytes) else f.write_text)(text)
+    out = tmp / "out"
+    if "outfile" in case.pre:
+        out.write_text("not a directory\n")
+    if "runs" in case.pre:
+        (tmp / "runs" / "r1").mkdir(parents=True)
+        (tmp / "runs" / "r1" / "summary.json").write_text("{}")
+    return [a.format(out=out, tmp=tmp) for a in case.argv]
+
+
+def execute(case: Case, tmp: Path, stubs=STUBS) -> dict:
+    """Run the case in-process; the outcome, exit code, stderr and whether --out was written."""
+    from workflow.cli import main
+
+    argv = _prepare(case, tmp)
+    out = tmp / "out"
+    before = out.read_text() if out.is_file() else None
+    err = io.StringIO()
+    result = {"outcome": None, "rc": None, "argparse": False, "tb": ""}
+    with contextlib.ExitStack() as stack:
+        for mod, attr, new in stubs:
+            stack.enter_context(mock.patch.object(importlib.import_module(mod), attr, new))
+        stack.enter_context(contextlib.redirect_stderr(err))
+        stack.enter_context(contextlib.redirect_stdout(io.StringIO()))
+        try:
+            result["rc"] = main(argv)
+        except Accepted as exc:
+            result["outcome"], result["then"] = "accepted", str(exc)
+        except SystemExit as exc:
+            result["rc"], result["argparse"] = exc.code, True
+        except Exception:
+            result["outcome"], result["tb"] = "traceback", traceback.format_exc()
+    result["err"] = err.getvalue()
+    result["wrote"] = (out.read_text() != before) if before is not None else out.exists()
+    return result
+
+
+def classify(case: Case, r: dict) -> str:
+    """ok | silent | traceback | wrong message | late (for the table of docs/bad_inputs.md)."""
+    if case.good:
+        return "ok" if r["outcome"] == "accepted" else "rejected"
+    if r["outcome"] == "accepted":
+        return "silent"
+    if r["outcome"] == "traceback":
+        return "traceback"
+    if r["wrote"]:
+        return "late"
+    if r["rc"] == 0:
+        return "silent"
+    if r["argparse"] and not case.argparse:  # argparse's own error (type=int, float)
+        option = "--" + case.name.replace("_", "-")
+        return "argparse" if option in r["err"] else "wrong message"
+    named = (f"{case.name}=" in r["err"] or f"{case.name} is required" in r["err"]
+             or (case.expect and case.expect in r["err"]) or (case.argparse and case.name in r["err"]))
+    return "ok" if named else "wrong message"
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_input(case, tmp_path):
+    r = execute(case, tmp_path)
+    if case.good:
+        assert r["outcome"] == "accepted", (r["rc"], r["err"], r["tb"])
+        return
+    assert r["outcome"] is None, (r["outcome"], r["tb"] or "reached the worker: accepted")
+    assert r["rc"] == 2, r["err"]
+    assert not r["wrote"], "--out was written"
+    lines = [ln for ln in r["err"].splitlines() if ln.strip()]
+    if case.argparse:
+        assert lines[-1].startswith("granfluct") and case.name in lines[-1], r["err"]
+        return
+    assert len(lines) == 1, r["err"]
+    line = lines[0]
+    assert line.startswith("granfluct: error: "), line
+    assert case.expect in line, line
+    assert "is invalid: valid range is" in line or "is required: valid range is" in line, line
+
+
+def test_enough_cases():
+    assert sum(not c.good for c in CASES) >= 150
+    assert len({c.id for c in CASES}) == len(CASES)
+
+
+def test_output_dir_not_writable(tmp_path, monkeypatch):
+    from workflow import plan
+
+    target = tmp_path / "ro"
+    target.mkdir()
+    monkeypatch.setattr(plan.os, "access", lambda p, mode: Path(p) != target.resolve())
+    with pytest.raises(plan.ParameterError, match=r"out='.*ro/new' is invalid: valid range is a "
+                                                  r"writable directory"):
+        plan.check_output_dir("out", target / "new")
+    assert not (target / "new").exists()
+    plan.check_output_dir("out", tmp_path / "fine" / "deeper")  # a new path is fine
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
+def test_output_dir_read_only_for_real(tmp_path):
+    from workflow.cli import main
+
+    ro = tmp_path / "ro"
+    ro.mkdir(mode=0o500)
+    assert main(["demo", "--out", str(ro / "demo"), "--jobs", "1"]) == 2
+    assert not (ro / "demo").exists()
+
+
+def test_plan_numbers_name_the_users_parameter():
+    """The default equilibration of alpha -> 1 is refused naming alpha, with the numbers."""
+    from workflow.plan import check_plan
+    from workflow.runner import lammps_variables
+    from workflow.schema import HomogeneousRun, ParameterError
+
+    run = HomogeneousRun(method="dsmc", N=100, alpha=0.99999999, thermostat="stochastic",
+                         seed=1, collisions_per_particle=1000.0)
+    with pytest.raises(ParameterError) as exc:
+        check_plan(run, *lammps_variables(run))
+    msg = str(exc.value)
+    assert msg.startswith("alpha=0.99999999 is invalid: valid range is alpha <= 0.99999")
+    assert "1e+08 collisions per particle" in msg and "of series.dat (> 10 GB)" in msg
+    assert "give --equilibrate" in msg
+    ok = HomogeneousRun(method="dsmc", N=100, alpha=0.99999999, thermostat="stochastic", seed=1,
+                        collisions_per_particle=1000.0, equilibrate=1000.0)
+    check_plan(ok, *lammps_variables(ok))
+
+
+def test_every_shipped_configuration_passes_the_plan(monkeypatch):
+    """The presets, studies and the demo stay well inside the limits."""
+    import workflow.runner as runner
+    from workflow.demo import demo_runs
+    from workflow.plan import check_runs
+    from workflow.preset import load_preset
+    from workflow.reproduce import resolve_preset
+    from workflow.studies import section2_size_scan, section3_runs
+
+    monkeypatch.setattr(runner, "measure_restitution", lambda alpha, *a, **k: alpha)
+    runs = section3_runs("demo") + section3_runs("full") + demo_runs()
+    for name in ("quick", "paper", str(Path(__file__).parent / "data" / "mini.toml")):
+        for group in load_preset(resolve_preset(name)).groups().values():
+            runs += group
+    for kind in ("square", "L", "H"):
+        runs += section2_size_scan(kind)
+    assert len(check_runs(runs)) == len(runs)
+
+
+@pytest.mark.parametrize("argv, expect", [
+    (["run", "dsmc", "--N", "100", "--alpha", "1e308", "--thermostat", "stochastic", "--seed", "1",
+      "--collisions-per-particle", "100", "--out", "{out}"], "alpha=1e308"),
+    (["run", "dsmc", "--N", "100", "--alpha", "0.99999999", "--thermostat", "gaussian",
+      "--seed", "1", "--collisions-per-particle", "100", "--out", "{out}"], "alpha=0.99999999"),
+    (["theory", "temperature", "--thermostat", "gaussian", "--alpha", "0.5", "--param", "1e308"],
+     "param=1e308"),
+    (["figures", "--runs", "{out}/none", "--out", "{out}"], "runs="),
+    (["reproduce", "--preset", "nonexistent", "--out", "{out}"], "preset='nonexistent'"),
+])
+def test_end_to_end_no_traceback(argv, expect, tmp_path):
+    """As a user runs it: a separate process, one line, exit 2, nothing written."""
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "workflow.cli"] + [a.format(out=out) for a in argv],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("granfluct: error: ") and expect in lines[0]
+    assert not out.exists()
+
+
+if __name__ == "__main__":  # the table of docs/bad_inputs.md: how each case fares
+    import collections
+    import tempfile
+
+    def _then(runs, *args, **kwargs):
+        """What the runner would have made of the accepted runs (LAMMPS variables)."""
+        from workflow.runner import lammps_variables
+
+        notes = []
+        for run in (runs[:50] if isinstance(runs, list) else [runs]):
+            try:
+                v, _ = lammps_variables(run)
+                notes.append(f"{v['nsteps']:.2g} steps")
+            except Exception as exc:
+                raise Accepted(f"then {type(exc).__name__}: {str(exc)[:80]}") from None
+        raise Accepted(f"then {max(notes, key=lambda n: float(n.split()[0]))}" if notes else "")
+
+    # reproduce() and demo() run for real up to run_sweep (stubbed): what they validate counts
+    deep = [s for s in STUBS if s[1] not in ("reproduce", "demo", "run_system", "run_sweep")]
+    deep += [("workflow.runner", "run_system", _then), ("workflow.sweep", "run_sweep", _then)]
+    counts = collections.Counter()
+    for c in CASES:
+        with tempfile.TemporaryDirectory() as tmp:
+            r = execute(c, Path(tmp), deep)
+        verdict = classify(c, r)
+        counts[verdict, c.good] += 1
+        line = (r["err"].strip().splitlines() or [r["tb"].strip().splitlines()[-1]
+                                                   if r["tb"] else ""])[-1]
+        if r["outcome"] == "accepted":
+            line = r.get("then", "")
+        print(f"{verdict:14s} | {c.id} | {line[:200]}")
+    for (verdict, good), n in sorted(counts.items()):
+        print(f"{'good' if good else 'bad'} inputs {verdict}: {n}", file=sys.stderr)

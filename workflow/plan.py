@@ -1,0 +1,310 @@
+"""What a run will cost, and the checks that refuse an absurd plan or output path before
+anything is written.
+
+:func:`check_plan` takes a validated run and the output of
+:func:`workflow.runner.lammps_variables` and refuses (:class:`ParameterError`, one line naming
+the user's parameter, its value and its valid range) a run that LAMMPS could not do in
+reasonable time and disk: more than ``MAX_STEPS`` LAMMPS steps, a ``series.dat`` above
+``MAX_SERIES_BYTES``, dumps (the gzipped text and their H5MD copy) above ``MAX_DUMP_BYTES``,
+more than ``MAX_COLLISIONS`` DSMC collisions or ``MAX_ATOM_STEPS`` MD atom-steps, more than
+``MAX_RESTART_FILES`` restart writes or ``MAX_CELLS`` DSMC cells.  The parameter it names is
+the one that makes the run long: the default equilibration (then ``alpha``, or ``H`` for the
+vibrated gas's heat-diffusion time), ``equilibrate``, ``collisions_per_particle``, or, when
+not even ``MIN_RUN_CPP`` collisions per particle would fit, the interval or time step that
+makes each collision expensive.  :func:`check_runs` applies it to a list of runs (the
+commands call it before anything runs); :func:`check_output_dir` checks an output directory
+for every command.  The limits and their reasons are in docs/bad_inputs.md.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import re
+from pathlib import Path
+
+from . import paths
+from .schema import ParameterError, VibratedRun, _fail, _g, shown, typed
+
+#: LAMMPS steps of one run (LAMMPS's own limit for one `run` is 2^31 - 1 steps); 1e9 steps
+#: is days of one core even for the smallest systems
+MAX_STEPS = 10**9
+#: series.dat of one run: the analysis holds it in memory (8/25 of the text size)
+MAX_SERIES_BYTES = 10e9
+#: bytes of series.dat per value (shortest exact decimals of doubles, with the separator)
+BYTES_PER_VALUE = 25
+#: dumps of one vibrated run: dump*.lammpstrj.gz plus its H5MD copy traj.h5md
+MAX_DUMP_BYTES = 20e9
+#: bytes per disk and frame: measured 23 (gzipped dump text) + 26 (H5MD copy)
+DUMP_BYTES_PER_DISK = 50
+#: DSMC collisions of one run: about a core-year at the measured 4-10e6 collisions/s
+MAX_COLLISIONS = 1e14
+#: MD atom-steps of one run: months of a 64-rank job
+MAX_ATOM_STEPS = 1e14
+#: restart files written during one run (each rewrites the whole system)
+MAX_RESTART_FILES = 10_000
+#: DSMC cells along x (fix dsmc keeps per-cell arrays)
+MAX_CELLS = 10**6
+#: shortest run worth the name: if the limits leave less, blame what makes a collision costly
+MIN_RUN_CPP = 100.0
+#: LAMMPS integer arguments (run N, every N, cells N) are 32-bit
+INT_MAX = 2**31 - 1
+
+
+def series_columns(template: str) -> int:
+    """Values per row of series.dat (the step and every input of fix sample/series)."""
+    text = (paths.INPUTS_DIR / template).read_text()
+    text = re.sub(r"&\s*\n", " ", text)
+    for line in text.splitlines():
+        words = line.split("#")[0].split()
+        if len(words) > 3 and words[3] == "sample/series":
+            values = [w for w in words[6:] if re.match(r"^[cfv]_", w)]
+            return 1 + len(values)
+    raise RuntimeError(f"{template}: no fix sample/series")
+
+
+def _size(nbytes: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.3g} {unit}"
+    return f"{nbytes:.3g} bytes"
+
+
+def _count(x: float) -> str:
+    return f"{x:.3g}"
+
+
+def plan(run, variables: dict, derived: dict) -> dict:
+    """The cost of a run: LAMMPS steps, series rows and bytes, dump frames and bytes,
+    collisions (DSMC) or atom-steps (MD), restart writes, cells; each resource as
+    (amount, limit, amount per collision per particle of the run)."""
+    spc = float(derived["steps_per_collision_per_particle"])
+    total = run.equilibrate_cpp + run.collisions_per_particle
+    nsteps, nsample = int(variables["nsteps"]), int(variables["nsample"])
+    cols = series_columns(run.template)
+    rows = nsteps // nsample + 1
+    res = {"steps": (nsteps, MAX_STEPS, nsteps / total),
+           "series": (rows * cols * BYTES_PER_VALUE, MAX_SERIES_BYTES,
+                      rows * cols * BYTES_PER_VALUE / total)}
+    if isinstance(run, VibratedRun):
+        frames = nsteps // int(variables["ndump"]) + 1
+        b = frames * run.N * DUMP_BYTES_PER_DISK
+        res["dumps"] = (b, MAX_DUMP_BYTES, b / total)
+    if run.method.startswith("dsmc"):
+        res["collisions"] = (run.N * total / 2.0, MAX_COLLISIONS, run.N / 2.0)
+    else:
+        res["atom_steps"] = (run.N * nsteps, MAX_ATOM_STEPS, run.N * nsteps / total)
+    return {"resources": res, "total_cpp": total, "steps_per_cpp": spc, "series_columns": cols,
+            "rows": rows}
+
+
+_LABELS = {"steps": lambda a, m: f"{_count(a)} LAMMPS steps (> {_count(m)})",
+           "series": lambda a, m: f"{_size(a)} of series.dat (> {_size(m)})",
+           "dumps": lambda a, m: f"{_size(a)} of dumps (> {_size(m)})",
+           "collisions": lambda a, m: f"{_count(a)} DSMC collisions (> {_count(m)})",
+           "atom_steps": lambda a, m: f"{_count(a)} MD atom-steps (> {_count(m)})"}
+
+
+def _alpha_max(coefficient: float, eq_max: float) -> float:
+    """Largest alpha whose default equilibration coefficient/(1 - alpha^2) is <= eq_max."""
+    return math.sqrt(1.0 - coefficient / eq_max)
+
+
+def _alpha_text(a: float) -> str:
+    digits = max(3, math.ceil(-math.log10(max(1.0 - a, 1e-17))) + 2)
+    return f"{a:.{digits}f}".rstrip("0")
+
+
+def _md_rate_blame(run, p: dict, exceeded: list, needs: str) -> None:
+    """Blame the MD parameter that makes a collision cost most steps (steps per collision per
+    particle ~ steps_per_contact/(density overlap)), against its default, when a value
+    within its range would fit the run; else return."""
+    res, spc = p["resources"], p["steps_per_cpp"]
+    factor = max(res[k][0] / res[k][1] for k in exceeded if k in ("steps", "atom_steps"))
+    default = {f.name: f.default for f in dataclasses.fields(run)}
+    deviation = {"density": default["density"] / run.density,
+                 "overlap": default["overlap"] / run.overlap,
+                 "steps_per_contact": run.steps_per_contact / default["steps_per_contact"]}
+    name = max(deviation, key=deviation.get)
+    if deviation[name] <= 1.0:
+        return
+    value = getattr(run, name)
+    if name == "steps_per_contact":
+        bound, ok = value / factor, value / factor >= 20.0
+        valid = f"20 <= steps_per_contact <= {_g(bound)}"
+    else:
+        bound = value * factor
+        ok = bound <= (0.05 if name == "overlap" else 0.3)
+        valid = f"{name} >= {_g(bound)}"
+    if ok:
+        _fail(name, typed(run, name), f"{valid} for this run: with density={run.density:g}, "
+              f"overlap={run.overlap:g}, steps_per_contact={run.steps_per_contact:g} one "
+              f"collision per particle costs {_count(spc)} MD steps, so the run ({_count(p['total_cpp'])} "
+              f"collisions per particle) needs {needs}")
+
+
+def _join(parts: list) -> str:
+    return parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
+
+
+def _refuse(run, p: dict, exceeded: list) -> None:
+    res, total, spc = p["resources"], p["total_cpp"], p["steps_per_cpp"]
+    needs = _join([_LABELS[k](res[k][0], res[k][1]) for k in exceeded])
+    total_max = min(res[k][1] / res[k][2] for k in exceeded)
+    eq, prod = run.equilibrate_cpp, run.collisions_per_particle
+    binding = min(exceeded, key=lambda k: res[k][1] / res[k][2])
+    if total_max < MIN_RUN_CPP:
+        if binding in ("steps", "atom_steps") and not run.method.startswith("dsmc"):
+            _md_rate_blame(run, p, exceeded, needs)
+        if binding == "steps" and run.method == "dsmc-vibrated":
+            lo = run.dsmc_step * res["steps"][0] / MAX_STEPS
+            if lo <= 0.5:
+                _fail("dsmc_step", typed(run, "dsmc_step"), f"dsmc_step >= {_g(lo)} for this "
+                      f"run ({_count(total)} collisions per particle need {needs})")
+        if binding in ("steps", "series"):
+            lo = run.sample_every * res[binding][0] / res[binding][1]
+            if lo <= prod / 20:
+                _fail("sample_every", typed(run, "sample_every"), f"sample_every >= {_g(lo)} "
+                      f"for this run ({_count(total)} collisions per particle sampled every "
+                      f"{run.sample_every:g} need {needs})")
+        if binding == "dumps":
+            lo = run.dump_every * res["dumps"][0] / res["dumps"][1]
+            if lo <= prod / 10:
+                _fail("dump_every", typed(run, "dump_every"), f"dump_every >= {_g(lo)} for "
+                      f"this run ({run.N} disks, {_count(total)} collisions per particle dumped "
+                      f"every {run.dump_every:g} need {needs})")
+    how = (f"{_count(spc)} LAMMPS steps per collision per particle"
+           + (f", {p['series_columns']} values per sample" if "series" in exceeded else ""))
+    if eq >= prod:
+        eq_max = total_max - prod
+        if run.equilibrate is not None:
+            valid = (f"equilibrate <= {_g(eq_max)} here" if eq_max > 0 else
+                     f"equilibrate + collisions_per_particle <= {_g(total_max)} here")
+            _fail("equilibrate", typed(run, "equilibrate"), f"{valid}: the run ({_g(eq)} + "
+                  f"{_g(prod)} collisions per particle, {how}) needs {needs}")
+        if isinstance(run, VibratedRun):
+            coefficient = 5.0
+            diffusion = 2.0 * (run.H / run.mean_free_path) ** 2
+            if diffusion >= coefficient / (1.0 - run.alpha**2):
+                valid = (f"H <= {_g(run.mean_free_path * math.sqrt(eq_max / 2.0))}"
+                         if eq_max > 0 else "a smaller H")
+                _fail("H", typed(run, "H"), f"{valid} with the default equilibration "
+                      f"2 (H/lambda)^2 = {_g(eq)} collisions per particle (the heat-diffusion "
+                      f"time across H), which with the production needs {needs}: give --equilibrate or a "
+                      "smaller H")
+            law = "max(5/(1-alpha^2), 2 (H/lambda)^2)"
+        else:
+            coefficient, law = 2.0, "max(20, 2/(1-alpha^2))"
+        valid = (f"alpha <= {_alpha_text(_alpha_max(coefficient, eq_max))}"
+                 if eq_max > coefficient else "a smaller alpha")
+        _fail("alpha", typed(run, "alpha"), f"{valid} with the default equilibration {law} = "
+              f"{_g(eq)} collisions per particle (the energy relaxation time), which with the "
+              f"production needs {needs}: give --equilibrate or a smaller alpha")
+    valid = (f"collisions_per_particle <= {_g(total_max - eq)} here" if total_max - eq >= 1 else
+             f"equilibrate + collisions_per_particle <= {_g(total_max)} here")
+    _fail("collisions_per_particle", typed(run, "collisions_per_particle"), f"{valid}: the run "
+          f"({_g(eq)} + {_g(prod)} collisions per particle, {how}) needs {needs}")
+
+
+def _check_finite(run, variables: dict, derived: dict, ints: bool) -> None:
+    """Every derived number finite, every LAMMPS integer within 32 bits, dt > 0 (a safety net:
+    the bounds of workflow.schema make these hold)."""
+    for source in (variables, derived):
+        for k, v in source.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                continue
+            bad = (not math.isfinite(v)) if isinstance(v, float) else ints and abs(v) > INT_MAX
+            if bad or (k == "dt" and not v > 0):
+                raise ParameterError(f"{run.label()}: the derived LAMMPS value {k}={v!r} is "
+                                     "invalid: valid range is a finite number (32-bit for "
+                                     "integers); please report this input")
+
+
+def check_plan(run, variables: dict, derived: dict) -> dict:
+    """Refuse a run whose plan exceeds the limits of this module; returns :func:`plan`.
+
+    ``variables, derived = workflow.runner.lammps_variables(run)``.  Call it before anything
+    of the run is written.
+    """
+    _check_finite(run, variables, derived, ints=False)
+    p = plan(run, variables, derived)
+    exceeded = [k for k, (amount, limit, _) in p["resources"].items() if amount > limit]
+    if exceeded:
+        _refuse(run, p, exceeded)
+    nsteps, nrestart = int(variables["nsteps"]), int(variables["nrestart"])
+    if nrestart and nsteps / nrestart > MAX_RESTART_FILES:
+        lo = p["total_cpp"] / MAX_RESTART_FILES
+        _fail("restart_every", typed(run, "restart_every") if run.restart_every is not None
+              else run.restart_every_cpp, f"0 (none) or restart_every >= {_g(lo)} "
+              f"for this run (it would write {_count(nsteps / nrestart)} restart files, > "
+              f"{MAX_RESTART_FILES})")
+    cells = variables.get("cells")
+    if cells is not None and cells > MAX_CELLS:
+        lo = run.H / (MAX_CELLS * run.mean_free_path)
+        if lo <= 1.0 / 3.0:
+            _fail("cell_width", typed(run, "cell_width"), f"{_g(lo)} <= cell_width <= 1/3 at "
+                  f"H={run.H:g} (it gives {_count(cells)} DSMC cells along x, > {MAX_CELLS:g})")
+        _fail("H", typed(run, "H"), f"H <= {_g(MAX_CELLS * run.mean_free_path / 3.0)} at density="
+              f"{run.density:g} (H/lambda = {_count(run.H / run.mean_free_path)} needs more than "
+              f"{MAX_CELLS:g} DSMC cells along x)")
+    _check_finite(run, variables, derived, ints=True)
+    return p
+
+
+def check_runs(runs, context=None) -> list:
+    """:func:`check_plan` of every run (``lammps_variables`` of an MD run measures its
+    realised restitution with a two-disk LAMMPS run, about a second).  ``context(run)``, if
+    given, prefixes the error message (which study or preset entry made the run)."""
+    from .runner import lammps_variables
+
+    plans = []
+    for run in runs:
+        try:
+            plans.append(check_plan(run, *lammps_variables(run)))
+        except ParameterError as exc:
+            if context is None:
+                raise
+            raise ParameterError(f"{context(run)}: {exc}") from None
+    return plans
+
+
+def check_output_dir(name: str, path) -> None:
+    """An output directory (option ``name``): a directory or a new path that could be made,
+    not under a file, writable.  Nothing is created."""
+    if path is None:
+        return
+    text = str(path)
+    if not text.strip():
+        _fail(name, path, "a directory path (it is empty)")
+    p = Path(text)
+    try:
+        if p.exists():
+            if not p.is_dir():
+                _fail(name, text, f"a directory ({text} is a file)")
+            target = p
+        else:
+            target = p.parent
+            while not target.exists() and target != target.parent:
+                target = target.parent
+            if not target.is_dir():
+                _fail(name, text, f"a directory path ({text} lies under the file {target})")
+    except OSError as exc:
+        _fail(name, text, f"a directory path ({exc.strerror})")
+    target = target.resolve()
+    writable = os.access(target, os.W_OK | os.X_OK)
+    try:
+        writable &= not os.statvfs(target).f_flag & os.ST_RDONLY
+    except OSError:
+        pass
+    if not writable:
+        _fail(name, text, f"a writable directory ({target} is not writable)")
+
+
+def check_jobs(value) -> int | None:
+    """--jobs: None (default: the number of cores) or 1 <= jobs <= 10000."""
+    from .schema import _int
+
+    return None if value is None else _int("jobs", value, 1, 10_000)
+
+
+__all__ = ["check_jobs", "check_output_dir", "check_plan", "check_runs", "plan", "shown"]
