@@ -40,6 +40,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from . import estimators, theory
+from .corrections import cite
 from .io import atomic_write_json
 from .homogeneous import load_series
 
@@ -412,7 +413,7 @@ def _fig_ealphadriven(table, out_dir, d):
                f"times N/(N-1) for N = {N0}, the energy being measured in the centre-of-mass "
                f"frame with (N-1)d degrees of freedom. Star: the elastic limit 4/(3d) of the "
                f"energy's Langevin equation (analysis.theory.sigma2_stochastic_elastic_limit); "
-               f"cross: the paper's stated limit d/sqrt(2), which the data exclude.")
+               f"cross: the paper's stated limit d/sqrt(2), which the data exclude ({cite('C5')}).")
     return png, pdf, caption, _sigma_data(series)
 
 
@@ -431,7 +432,7 @@ def _fig_ealphacooling(table, out_dir, d):
                              series, curves)
     caption = (_sigma_caption(series, f"Gaussian thermostat (d = {d})", "thermostat rates gamma")
                + " Solid line: Brey et al., eq. (eq:sigmaegauss), with a2 of eq. (a2gauss) "
-               "corrected to 16(1-alpha)(1-2alpha^2) (NOTES correction 4); dashed line: the same "
+               f"corrected to 16(1-alpha)(1-2alpha^2) ({cite('C4')}); dashed line: the same "
                "with a2 as printed, 16(1-alpha^2)(1-2alpha^2).")
     return png, pdf, caption, _sigma_data(series)
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from . import theory
+from .corrections import cite
 from .figures import _new_axes, _save, _write_json_atomic
 from .io import summaries_below
 
@@ -53,7 +54,8 @@ def _profiles(s: dict, out_dir: Path):
            [(np.asarray(p["T_x"]) / T0, "b-", r"$T_x$"), (np.asarray(p["T_y"]) / T0, "g--", r"$T_y$")])
     png, pdf = _save(fig, out_dir, "profiles")
     caption = (f"Temperature on the l scale (eq. lscale), {p['n_frames']} frames; line: eq. "
-               f"(tempprofile) with a(alpha) of NOTES.md and T0 = {T0:.4f} +- {fit['T0_err']:.4f} "
+               f"(tempprofile) with a(alpha) of docs/theory.md §V3 and T0 = {T0:.4f} +- "
+               f"{fit['T0_err']:.4f} "
                f"fitted on l >= {fit['ell_min']:g} (chi2/dof {fit['chi2_dof']:.2f}, rms relative "
                f"deviation {100 * fit['rms_relative_deviation']:.1f} %). Inset: T_x and T_y against x.")
     return png, pdf, caption
@@ -115,7 +117,7 @@ def _localenergypdf(s: dict, out_dir: Path):
     caption = (f"pdf of the energy of the strip of width {q.get('dx', float('nan')):.3g} sigma at "
                f"x = H/2 against eq. (pdfstripe2) with the local T and <N>; empty strip: measured "
                f"{q['empty_fraction']:.4f}, theory e^(-<N>) = "
-               f"{q['empty_theory']:.4f} (NOTES correction 3: weight 1, not 2).")
+               f"{q['empty_theory']:.4f} ({cite('C3')}: weight 1, not 2).")
     return png, pdf, caption
 
 
@@ -136,7 +138,7 @@ def vibrated_figures(run_dir: Path, out_dir: Path) -> list[Path]:
 
 
 def scan_figures(root: Path, out_dir: Path, kind: str) -> list[Path]:
-    """N_f/(N d) and T_E/T0 against N for a size scan, beside the closed forms of NOTES.md.
+    """N_f/(N d) and T_E/T0 against N for a size scan, beside the closed forms (docs/theory.md §V5).
 
     The theory is evaluated at each run's X = sqrt(a) l_m (eq. lscale with the run's
     N/L); T_E is divided by each run's fitted T0.  Also fits N_f ~ N^beta.
@@ -161,7 +163,7 @@ def scan_figures(root: Path, out_dir: Path, kind: str) -> list[Path]:
     ax.legend(fontsize=8, frameon=False)
     png, pdf = _save(fig, Path(out_dir), f"scan_{kind}")
     caption = (f"{kind} scan at fixed density: N_f/(N d) and T_E/T0 (T0 fitted per run) against "
-               f"N, with the closed forms of NOTES.md at each run's X = sqrt(a) l_m. Fit "
+               f"N, with the closed forms of docs/theory.md §V5 at each run's X = sqrt(a) l_m. Fit "
                f"N_f ~ N^beta: beta = {fit['beta']:.3f} +- {fit['beta_err']:.3f} "
                f"(chi2/dof {fit['chi2_dof']:.2f}).")
     _write_json_atomic(Path(out_dir) / f"scan_{kind}.json",
@@ -197,7 +199,7 @@ def effectivedensity_scan(root: Path, out_dir: Path) -> list[Path]:
     png, pdf = _save(fig, Path(out_dir), "effectivedensity")
     caption = ("Effective density n_f(x)/n(x) of strips across square boxes at rho sigma^2 = 0.04, "
                "alpha = 0.99, for several N; legend: the measured N_f/(N d) of each box with the "
-               "uncorrelated-profile theory (NOTES closed form). The paper quotes 0.99, 0.77, 0.63, "
+               "uncorrelated-profile theory (docs/theory.md §V5). The paper quotes 0.99, 0.77, 0.63, "
                "0.47 for its (unstated) sizes.")
     _write_json_atomic(Path(out_dir) / "effectivedensity.json", {"caption": caption})
     return [png, pdf]

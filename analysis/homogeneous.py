@@ -40,7 +40,8 @@ def load_series(path: Path, last_step: int | None = None) -> np.ndarray:
     except FileNotFoundError:
         raise DamagedFileError(path, "is missing") from None
     except (ValueError, UnicodeDecodeError) as exc:
-        raise DamagedFileError(path, f"holds a row that is not numbers ({str(exc)[:80]})") from None
+        why = str(exc).split(";")[0][:100]  # numpy's reason, without its advice
+        raise DamagedFileError(path, f"holds a damaged row ({why})") from None
     if data.size == 0:
         raise DamagedFileError(path, "holds no row")
     if last_step is not None:

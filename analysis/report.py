@@ -5,8 +5,9 @@ The comparison table has one row per quantity: the paper's value (where it print
 draws a curve from a formula), the theory of this project (the corrected formula,
 ``analysis.theory``), the measurement with its error bar (blocked jackknife over blocks of
 10 tau_int, see ``analysis.estimators``), and the agreement z = (measured - reference)/error
-for both references.  The corrections of the paper that the project makes (NOTES.md) are
-listed with what each one changes, computed from the same functions.
+for both references.  The corrections of the paper that the project makes are listed with
+what each one changes, from the one list in ``analysis.corrections`` (derived in
+docs/theory.md §C, which the report copies beside the page as ``theory.md``).
 """
 from __future__ import annotations
 
@@ -19,8 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
+from . import corrections as paper_corrections
 from . import theory
 from .io import atomic_write_json, atomic_write_text
+
+# the project's theory document (derivations and corrections), copied beside the report
+THEORY_MD = Path(__file__).resolve().parent.parent / paper_corrections.THEORY_DOC
 
 # the paper's captions (abridged) of the figures it shows, by our figure names
 PAPER_FIGURES = [
@@ -46,13 +51,15 @@ PAPER_FIGURES = [
     ("scan_L", "N_f, T_E against N (L grows)", "Sec. II.C: extensive N_f when only L grows."),
     ("scan_H", "N_f, T_E against N (H grows)", "Sec. II.C: N_f constant when only H grows."),
     ("figenpdfdriv", "Fig. figenpdfdriv",
-     "pdf of the energy, N = 1000, alpha = 0.5, white noise, against the rescaled chi^2 law with "
-     "N_f = 2N/sigma_E^2 ~ 1759."),
+     "pdf of the energy, DSMC, N = 100, alpha = 0.5, white noise, against the gamma law of the "
+     "same mean and variance."),
     ("ealphadriven", "Fig. ealphadriven",
      "sigma_E^2 against alpha, white noise, N = 100 and 1000, against eq. (sigmauncorr)."),
     ("allrescaled", "Fig. allrescaled",
      "Rescaled energy pdfs, N = 100, alpha = 0.5, several xi0^2, DSMC and MD, against the Gaussian."),
-    ("allrescalebis", "Fig. allrescalebis", "The same at N = 1000."),
+    ("allrescalebis", "Fig. allrescalebis",
+     "The same at N = 1000, against the rescaled chi^2 law with N_f = 2N/sigma_E^2 ~ 1759 and "
+     "the Gaussian."),
     ("ealphacooling", "Fig. ealphacooling",
      "sigma_E^2 against alpha, Gaussian thermostat, N = 100 and 1000, against Brey et al. eq. "
      "(sigmaegauss)."),
@@ -86,7 +93,8 @@ def _homogeneous_rows(items) -> list[dict]:
                              s["sigma_E2"], s["sigma_E2_err"], th["sigma_E2_brey_finiteN"],
                              f"{th['sigma_E2_brey_printed_finiteN']:.4f} (eq. sigmaegauss, a2 as "
                              "printed)", th["sigma_E2_brey_printed_finiteN"],
-                             "theory: eq. sigmaegauss with the corrected a2, x N/(N-1)"))
+                             "theory: eq. sigmaegauss with the corrected a2 "
+                             f"({paper_corrections.cite('C4')}), x N/(N-1)"))
         else:
             rows.append(_row("III", f"sigma_E^2, white noise, N={r.N}, alpha={r.alpha:g}",
                              s["sigma_E2"], s["sigma_E2_err"], th["sigma_E2_uncorrelated_finiteN"],
@@ -96,7 +104,7 @@ def _homogeneous_rows(items) -> list[dict]:
         if r.thermostat == "stochastic" and r.alpha == 0.5 and r.N == 1000:
             nf_th = 2 * r.N / s["theory"]["sigma_E2_uncorrelated_finiteN"]
             rows.append(_row("III", "N_f = 2N/sigma_E^2, white noise, N=1000, alpha=0.5",
-                             s["N_f"], s["N_f_err"], nf_th, "1759 (text, Fig. figenpdfdriv)", 1759.0,
+                             s["N_f"], s["N_f_err"], nf_th, "1759 (Fig. allrescalebis)", 1759.0,
                              "theory: uncorrelated, eq. sigmauncorr"))
             rows.append(_row("III", "a2 (kurtosis), white noise, N=1000, alpha=0.5", s["a2"],
                              s["a2_err"], s["theory"]["a2"], None, None, "van Noije-Ernst a2"))
@@ -105,8 +113,9 @@ def _homogeneous_rows(items) -> list[dict]:
         rows.append(_row("III", f"sigma_E^2 as alpha -> 1, white noise, N={r.N}, alpha={r.alpha:g}",
                          s["sigma_E2"], s["sigma_E2_err"],
                          theory.sigma2_stochastic_elastic_limit(2, r.N),
-                         f"~ d/sqrt(2) = {2 / math.sqrt(2):.3f} (text)", 2 / math.sqrt(2),
-                         "theory: elastic limit 4/(3d) with its finite-N form (NOTES correction 5)"))
+                         f"~ d/sqrt(2) = {2 / math.sqrt(2):.3f} (sec. IV)", 2 / math.sqrt(2),
+                         "theory: elastic limit 4/(3d) with its finite-N form "
+                         f"({paper_corrections.cite('C5')})"))
     md = [(r, s) for r, _, s in items if r.method == "md-homogeneous"]
     for r, s in md:
         ref = [t for t in default if t[0].N == r.N and t[0].alpha == r.alpha
@@ -147,7 +156,8 @@ def _vibrated_rows(group, items) -> list[dict]:
                              q["empty_fraction"], err, q["empty_theory"],
                              f"{2 * q['empty_theory']:.4f} (eq. pdfstripe2, weight 2)",
                              2 * q["empty_theory"], f"<N> = {n:.3f}; binomial error over frames "
-                             "at the predicted probability (frames correlated: a lower bound); NOTES correction 3"))
+                             "at the predicted probability (frames correlated: a lower bound); "
+                             + paper_corrections.cite("C3")))
     return rows
 
 
@@ -181,35 +191,8 @@ def _scan_rows(kind, view_root: Path) -> list[dict]:
 
 
 def corrections() -> list[dict]:
-    """The paper's typos that the project corrects (NOTES.md), each with what it changes."""
-    b_c, b_p = theory.sigma2_brey(0.5, 2), theory.sigma2_brey(0.5, 2, variant="printed")
-    s3 = theory.sigma2_brey(0.5, 3)
-    s3p = theory.sigma2_brey(0.5, 3, normalisation="printed")
-    return [
-        {"where": "eq. (energymom)", "printed": "<E^p>_c = (N d/(2 l_m)) int T^p dl",
-         "corrected": "<E^p>_c = (p-1)! (N d/(2 l_m)) int T^p dl",
-         "changes": "only p >= 3: the third cumulant is twice the printed one "
-                    "(analysis.theory.cumulant_energy)."},
-        {"where": "eq. (boltz)", "printed": "Fokker-Planck term with a single derivative",
-         "corrected": "(xi0^2/2) nabla_v^2 f",
-         "changes": "none numerically: the thermostat fix realises it (heating rate d xi0^2/2 per "
-                    "particle, a fast test)."},
-        {"where": "eq. (pdfstripe2)", "printed": "point mass at eps = 0 with weight 2 e^{-n dx}",
-         "corrected": "weight e^{-n dx}, the probability of an empty strip",
-         "changes": "the pdf integrates to 1; the measured empty-strip fraction is in the table."},
-        {"where": "eq. (a2gauss)", "printed": "numerator 16(1-alpha^2)(1-2alpha^2)",
-         "corrected": "16(1-alpha)(1-2alpha^2)",
-         "changes": f"Brey's sigma_E^2 at d = 2, alpha = 0.5: {b_c:.4f} instead of {b_p:.4f}; the "
-                    "DSMC rows of the table say which one holds."},
-        {"where": "text, sec. III.B", "printed": "white noise: sigma_E^2 -> ~ d/sqrt(2) as alpha -> 1",
-         "corrected": "sigma_E^2 -> 4/(3d) (2/3 in 2D), with the finite-N generalised-gamma form",
-         "changes": "1.414 against 0.667 in 2D; measured rows in the table."},
-        {"where": "eq. (boltzpos), local Maxwellian", "printed": "mixes v and v_1; one Cartesian "
-         "component written", "corrected": "consistent notation", "changes": "none numerically."},
-        {"where": "eq. (sigmaegauss) in d = 3 (found here)", "printed": "the expression is "
-         "Var(E)/(N T^2)", "corrected": "sigma_E^2 of eq. (sigmae) is (2/d)^2 times it",
-         "changes": f"d = 3, alpha = 0.5: sigma_E^2 = {s3:.4f}, not {s3p:.4f}; identical in 2D."},
-    ]
+    """The paper's corrections (``analysis.corrections.CORRECTIONS``) as report rows."""
+    return [c.as_dict() for c in paper_corrections.CORRECTIONS]
 
 
 def _fmt(x, digits=4):
@@ -289,9 +272,17 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
         f'<figure><h3>{html.escape(f["title"])}</h3><img src="{f["png"]}" alt="{f["name"]}">'
         f'<figcaption><b>Paper:</b> {html.escape(f["paper_caption"])}<br><b>Here:</b> '
         f'{html.escape(f["caption"])}</figcaption></figure>' for f in shown)
+    # the theory document beside the page, so that its link works offline
+    doc = paper_corrections.THEORY_DOC
+    if THEORY_MD.is_file():
+        shutil.copyfile(THEORY_MD, out / "theory.md")
+        doc_link = f'<a href="theory.md">{doc}</a>'
+    else:
+        doc_link = f"<code>{doc}</code> of the granfluct repository"
     fixrows = "\n".join(
-        f"<tr><td>{html.escape(c['where'])}</td><td>{html.escape(c['printed'])}</td>"
-        f"<td>{html.escape(c['corrected'])}</td><td>{html.escape(c['changes'])}</td></tr>"
+        f'<tr><td id="{c["id"]}">{c["id"]}</td><td>{html.escape(c["where"])}</td>'
+        f'<td>{html.escape(c["printed"])}</td><td>{html.escape(c["corrected"])}</td>'
+        f'<td>{html.escape(c["changes"])}</td><td>{html.escape(c["section"])}</td></tr>'
         for c in fixes)
     provrows = "\n".join(
         f"<tr><td>{html.escape(r['group'])}</td><td>{html.escape(r['run'])}</td><td>{r['seed']}</td>"
@@ -350,8 +341,10 @@ Each run directory holds its exact LAMMPS input, log, series, <code>run.json</co
 {table}
 </table>
 
-<h2>Corrections to the printed paper (../shared/theory/NOTES.md)</h2>
-<table><tr><th>where</th><th>printed</th><th>corrected</th><th>what it changes</th></tr>
+<h2>Corrections to the printed paper</h2>
+<p>Each one is derived, with why the printed form cannot hold, in {doc_link} &sect;C.</p>
+<table><tr><th>id</th><th>where</th><th>printed</th><th>corrected</th><th>what it changes</th>
+<th>derivation</th></tr>
 {fixrows}
 </table>
 

@@ -1,9 +1,9 @@
 r"""Closed-form theory of Visco et al., EPJ B 51, 377 (2006) ("granfluct").
 
-Every formula of the paper (``/work/shared/paper/visco2006_energy_fluctuations.tex``)
-and of the project notes (``/work/shared/theory/NOTES.md``) that the project uses
-lives in exactly one function of this module; higher-level functions call the
-lower-level ones. Equation names are the paper's ``\label``s.
+Every formula of the paper and of the project's theory document (``docs/theory.md``,
+where each one is derived) that the project uses lives in exactly one function of this
+module; higher-level functions call the lower-level ones. Equation names are the paper's
+``\label``s; "docs/theory.md §V3" names a section of the theory document.
 
 Units
 -----
@@ -12,19 +12,16 @@ m = sigma = k_B = 1 unless a parameter says otherwise. Temperatures are energies
 d-volume), ``sigma`` is the particle diameter. The single-particle energy is
 e = |v|^2 / 2.
 
-Corrections to the printed paper (NOTES.md, "Corrections to the printed paper")
------------------------------------------------------------------------------
-* eq. (energymom): cumulants carry a factor (p-1)!  -> :func:`cumulant_energy`
-  (``variant="printed"`` drops it; both agree for p = 1, 2).
-* eq. (eq:pdfstripe2): the point mass at eps = 0 has weight exp(-n dx), not
-  2 exp(-n dx) -> :func:`strip_empty_probability` (``variant="printed"``).
-* eq. (a2gauss): numerator 16(1-alpha)(1-2 alpha^2), printed 16(1-alpha^2)(1-2 alpha^2)
-  -> :func:`a2_gaussian` (``variant="printed"``), propagated to
-  :func:`sigma2_brey`, :func:`sigma2_uncorrelated`, :func:`temperature_gaussian`.
+Corrections to the printed paper
+--------------------------------
+The list is held once, in :mod:`analysis.corrections` (ids C1, C2, ...), and derived in
+docs/theory.md §C. A function that implements a correction cites its id and, where the
+printed form is a possible modelling choice, evaluates it with ``variant="printed"``
+(``normalisation="printed"`` for correction C7).
 
 The stationary temperatures of section III (unlabelled T_g after pdfsonine and
-eq. temperaturegauss) were re-derived here from the energy balance with the
-Boltzmann cooling rate; the derivation agrees with the printed formulas (see
+eq. temperaturegauss) were re-derived from the energy balance with the Boltzmann
+cooling rate (docs/theory.md §H4); the derivation agrees with the printed formulas (see
 :func:`temperature_stochastic`), so they have no variant.
 """
 
@@ -144,7 +141,8 @@ _THERMOSTATS = ("stochastic", "gaussian", "hcs")
 def a2_stochastic(alpha: ArrayLike, d: int) -> ArrayLike:
     r"""Sonine coefficient a2 of the white-noise (stochastic) thermostat.
 
-    van Noije & Ernst closure, paper unlabeled equation after eq. (pdfsonine)::
+    van Noije & Ernst closure, paper unlabeled equation after eq. (pdfsonine)
+    (docs/theory.md §H2)::
 
         a2 = 16 (1-alpha)(1-2 alpha^2) / (73 + 56 d - 24 alpha d - 105 alpha + 30 (1-alpha) alpha^2)
 
@@ -168,7 +166,7 @@ def a2_stochastic(alpha: ArrayLike, d: int) -> ArrayLike:
 def a2_gaussian(alpha: ArrayLike, d: int, variant: str = "corrected") -> ArrayLike:
     r"""Sonine coefficient a2 of the Gaussian (anti-drag) thermostat, Montanero & Santos.
 
-    Paper eq. (a2gauss), corrected by NOTES.md correction 4::
+    Paper eq. (a2gauss), corrected (correction C4, docs/theory.md §C4)::
 
         a2 = 16 (1-alpha)(1-2 alpha^2) / (25 + 24 d - alpha (57 - 8 d) - 2 (1-alpha) alpha^2)
 
@@ -199,7 +197,7 @@ def a2_gaussian(alpha: ArrayLike, d: int, variant: str = "corrected") -> ArrayLi
 def a2_hcs(alpha: ArrayLike, d: int) -> ArrayLike:
     r"""Sonine coefficient a2 of the homogeneous cooling state (van Noije & Ernst).
 
-    NOTES.md section "The hydrodynamic temperature profile: a(alpha)"::
+    docs/theory.md §H2 (used for a(alpha), §V3)::
 
         a2 = 16 (1-alpha)(1-2 alpha^2) / (9 + 24 d - alpha (41 - 8 d) + 30 (1-alpha) alpha^2)
 
@@ -234,7 +232,7 @@ def sigma2_uncorrelated(alpha: ArrayLike, d: int, thermostat: str = "stochastic"
                         variant: str = "corrected") -> ArrayLike:
     r"""Relative energy fluctuations of an uncorrelated Sonine gas.
 
-    Paper eq. (sigmauncorr) (correct as printed, NOTES.md "Checks")::
+    Paper eq. (sigmauncorr) (correct as printed, docs/theory.md §H5)::
 
         sigma_E^2 = N Var(E) / <E>^2 = (2/d) (1 + (d+2) a2 / 2)
 
@@ -259,7 +257,7 @@ def sigma2_uncorrelated(alpha: ArrayLike, d: int, thermostat: str = "stochastic"
 
 
 def b_brey(alpha: ArrayLike, d: int) -> ArrayLike:
-    r"""Brey et al. coefficient b(alpha) of the HCS energy fluctuations.
+    r"""Brey et al. coefficient b(alpha) of the HCS energy fluctuations (docs/theory.md §H6).
 
     Paper eq. (eq:b)::
 
@@ -290,14 +288,16 @@ def sigma2_brey(alpha: ArrayLike, d: int, variant: str = "corrected",
                 normalisation: str = "sigmae") -> ArrayLike:
     r"""Brey et al. relative energy fluctuations of the HCS / Gaussian thermostat.
 
+    Derivation and normalisation: docs/theory.md §H6.
+
     Paper eq. (eq:sigmaegauss), as printed::
 
         S(alpha) = d(d+1)/2 + d(d+2)/4 a2(alpha) + d^2 b(alpha)
 
-    with a2 = :func:`a2_gaussian` (``variant``; NOTES correction 4) and
+    with a2 = :func:`a2_gaussian` (``variant``; correction C4, docs/theory.md §C4) and
     b = :func:`b_brey`.  S -> 0 as alpha -> 1 and S = d/2 at alpha = 1/sqrt 2.
 
-    Normalisation (found here, not in NOTES.md): S is the energy variance in units
+    Normalisation (correction C7, docs/theory.md §C7): S is the energy variance in units
     of the temperature, Var(E)/(N T^2) -- its uncorrelated Maxwellian value is d/2,
     which is why S(1/sqrt 2) = d/2 -- whereas eq. (eq:sigmae) defines
     sigma_E^2 = N Var(E)/<E>^2 with <E> = N d T/2, i.e. sigma_E^2 = (2/d)^2 S.  The two
@@ -331,7 +331,7 @@ def sigma2_brey(alpha: ArrayLike, d: int, variant: str = "corrected",
 
 
 def solid_angle(d: int) -> float:
-    r"""Total solid angle of the unit sphere in d dimensions.
+    r"""Total solid angle of the unit sphere in d dimensions (docs/theory.md §H3).
 
     Omega_d = 2 pi^{d/2} / Gamma(d/2)  (2 pi in 2D, 4 pi in 3D); used in the
     stationary temperatures of section III.
@@ -350,7 +350,7 @@ def _hemisphere_moment(k: float, d: int) -> float:
 
 
 def collision_kernel_beta(d: int) -> float:
-    r"""Hemisphere integral of the collision kernel.
+    r"""Hemisphere integral of the collision kernel (docs/theory.md §H3).
 
     beta_d = int_{g.s>0} (g_hat . s_hat) d s_hat = pi^{(d-1)/2} / Gamma((d+1)/2)
     (= 2 in 2D, pi in 3D).
@@ -373,6 +373,8 @@ def _mean_relative_speed_moment(k: float, T, d: int):
 
 def collision_frequency(T: ArrayLike, density: ArrayLike, d: int, sigma: float = 1.0) -> ArrayLike:
     r"""Per-particle Boltzmann (no Enskog factor) collision frequency of a Maxwellian gas.
+
+    docs/theory.md §H3.
 
     nu = density sigma^{d-1} beta_d <|g|>,  <|g|> = 2 sqrt(T) Gamma((d+1)/2)/Gamma(d/2)
     (m = 1). 2D: nu = 2 n sigma sqrt(pi T); 3D: nu = 4 sqrt(pi) n sigma^2 sqrt(T).
@@ -398,12 +400,12 @@ def collision_frequency(T: ArrayLike, density: ArrayLike, d: int, sigma: float =
 
 
 def _zeta_star(alpha, d, a2):
-    r"""Reduced cooling rate zeta* = (d+2)/(4d) (1-alpha^2)(1 + 3 a2/16) (NOTES "a(alpha)")."""
+    r"""Reduced cooling rate zeta* = (d+2)/(4d) (1-alpha^2)(1 + 3 a2/16) (docs/theory.md §H3)."""
     return (d + 2) / (4.0 * d) * (1.0 - alpha**2) * (1.0 + 3.0 * a2 / 16.0)
 
 
 def _nu0_over_nu(d):
-    r"""nu0/nu with nu0 = n T/eta0 (NOTES "a(alpha)") and nu = :func:`collision_frequency`: 4/(d+2)."""
+    r"""nu0/nu = 4/(d+2), nu0 = n T/eta0, nu = :func:`collision_frequency` (docs/theory.md §V3)."""
     return 4.0 / (d + 2.0)
 
 
@@ -411,7 +413,7 @@ def cooling_rate(T: ArrayLike, alpha: ArrayLike, d: int, density: ArrayLike, sig
                  a2: ArrayLike = 0.0) -> ArrayLike:
     r"""Boltzmann cooling rate zeta of a Sonine gas (first Sonine approximation).
 
-    zeta = nu0 zeta*, nu0 = n T / eta0 (NOTES.md "a(alpha)"). Since
+    zeta = nu0 zeta*, nu0 = n T / eta0 (docs/theory.md §H3). Since
     nu0 = 4 nu/(d+2) with nu = :func:`collision_frequency`, this is
     zeta = (1-alpha^2) nu (1 + 3 a2/16) / d. The energy loss per particle and
     unit time is (d/2) zeta T. For a2 = 0 this equals the direct evaluation
@@ -443,7 +445,7 @@ def temperature_stochastic(xi2: ArrayLike, alpha: ArrayLike, d: int, density: Ar
     r"""Stationary granular temperature under the white-noise thermostat.
 
     Paper, unlabeled equation after eq. (pdfsonine), with the exact Sonine factor
-    of NOTES.md "Checks that hold exactly"::
+    of docs/theory.md §H4::
 
         T_g = ( d xi0^2 sqrt(pi) / ((1-alpha^2) Omega_d n sigma^{d-1}) )^{2/3} (1 + 3 a2/16)^{-2/3}
 
@@ -490,7 +492,7 @@ def temperature_gaussian(gamma: ArrayLike, alpha: ArrayLike, d: int, density: Ar
                          variant: str = "corrected") -> ArrayLike:
     r"""Stationary temperature under the Gaussian (anti-drag) thermostat dv/dt = gamma v.
 
-    Paper eq. (temperaturegauss) with the exact Sonine factor of NOTES.md::
+    Paper eq. (temperaturegauss) with the exact Sonine factor of docs/theory.md §H4::
 
         T = ( 2 sqrt(pi) gamma d / ((1-alpha^2) Omega_d n sigma^{d-1}) )^2 (1 + 3 a2/16)^{-2}
 
@@ -529,6 +531,8 @@ def characteristic_function_uncorrelated(k: ArrayLike, N: int, T: float, alpha: 
                                          thermostat: str = "stochastic",
                                          variant: str = "corrected") -> ArrayLike:
     r"""Characteristic function of E = sum_i |v_i|^2/2 for N uncorrelated Sonine particles.
+
+    Derived in docs/theory.md §H5.
 
     Paper, unlabeled equation just before eq. (sigmauncorr)::
 
@@ -575,7 +579,7 @@ def characteristic_function_uncorrelated(k: ArrayLike, N: int, T: float, alpha: 
 
 @dataclass(frozen=True)
 class TransportCoefficients:
-    """Reduced Navier-Stokes coefficients (first Sonine approximation, NOTES "a(alpha)").
+    """Reduced Navier-Stokes coefficients (first Sonine approximation, docs/theory.md §V3).
 
     All fields dimensionless (float or array, same shape as alpha).
     """
@@ -590,8 +594,7 @@ class TransportCoefficients:
 def transport_coefficients(alpha: ArrayLike, d: int) -> TransportCoefficients:
     r"""Reduced cooling rate and heat-flux coefficients of the dilute IHS gas.
 
-    NOTES.md "The hydrodynamic temperature profile: a(alpha)" (Brey, Dufty, Kim,
-    Santos 1998), with a2 = :func:`a2_hcs`::
+    docs/theory.md §V3 (Brey, Dufty, Kim, Santos 1998), with a2 = :func:`a2_hcs`::
 
         zeta*   = (d+2)/(4d) (1-alpha^2)(1 + 3 a2/16)
         nu_k*   = (1+alpha)/d [ (d-1)/2 + 3(d+8)(1-alpha)/16 + (4 + 5d - 3(4-d) alpha) a2/512 ]
@@ -629,7 +632,7 @@ def transport_coefficients(alpha: ArrayLike, d: int) -> TransportCoefficients:
 def a_profile(alpha: ArrayLike, d: int) -> ArrayLike:
     r"""Coefficient a(alpha) of the temperature profile, eq. (tempprofile).
 
-    NOTES.md "a(alpha)": d^2 sqrt(T)/d ell^2 = a sqrt(T) with::
+    Derived in docs/theory.md §V2-§V3: d^2 sqrt(T)/d ell^2 = a sqrt(T) with::
 
         a = 16 (d-1) Gamma((d+1)/2)^2 / ((d+2)^3 Gamma(d/2)^2) * zeta* / (kappa* - mu*)
 
@@ -658,6 +661,8 @@ def a_profile(alpha: ArrayLike, d: int) -> ArrayLike:
 def ell_scale_constant(d: int) -> float:
     r"""Constant c_d of the ell scale, eq. (lscale): lambda^{-1} = c_d sigma^{d-1} n.
 
+    docs/theory.md §V1.
+
     c_d = sqrt(2) pi^{(d-1)/2} / Gamma((d+1)/2)  (c_2 = 2 sqrt 2, c_3 = sqrt(2) pi);
     the paper's C.
 
@@ -670,7 +675,7 @@ def ell_scale_constant(d: int) -> float:
 
 
 def ell_max(N: ArrayLike, L: ArrayLike, d: int, sigma: float = 1.0) -> ArrayLike:
-    r"""Maximal ell value, ell_m = c_d sigma^{d-1} N_x, N_x = N / L^{d-1}.
+    r"""Maximal ell value, ell_m = c_d sigma^{d-1} N_x, N_x = N / L^{d-1} (docs/theory.md §V1).
 
     Paper equation after eq. (lscale); c_d = :func:`ell_scale_constant`.
 
@@ -693,6 +698,8 @@ def ell_max(N: ArrayLike, L: ArrayLike, d: int, sigma: float = 1.0) -> ArrayLike
 
 def temperature_profile(ell: ArrayLike, T0: float, alpha: float, ell_m: float, d: int) -> ArrayLike:
     r"""Hydrodynamic temperature profile of the vibrated gas, eq. (tempprofile).
+
+    Derived in docs/theory.md §V2.
 
     T(ell) = T0 [ cosh(sqrt(a) (ell_m - ell)) / cosh(sqrt(a) ell_m) ]^2,
     a = :func:`a_profile`; T(0) = T0, dT/dell(ell_m) = 0.
@@ -781,7 +788,7 @@ def _profile_nodes_weights(T_of_ell, ell, n_nodes: int = 256):
 
 
 def _cumulant_prefactor(p: int, variant: str) -> float:
-    """(p-1)! of NOTES correction 1 ("corrected") or 1 as printed in eq. (energymom)."""
+    """(p-1)! of correction C1 ("corrected") or 1 as printed in eq. (energymom)."""
     return float(math.factorial(p - 1)) if variant == "corrected" else 1.0
 
 
@@ -789,7 +796,7 @@ def cumulant_energy(p: int, T_of_ell: ProfileLike, ell, N: float, d: int,
                     variant: str = "corrected", n_nodes: int = 256) -> float:
     r"""p-th cumulant of the total kinetic energy for an arbitrary profile T(ell).
 
-    From eq. (charfunen), with NOTES correction 1 of eq. (energymom)::
+    From eq. (charfunen), with correction C1 of eq. (energymom) (docs/theory.md §V4, §C1)::
 
         <E^p>_c = (p-1)! (N d / (2 ell_m)) int_0^{ell_m} T(ell)^p d ell
 
@@ -820,7 +827,7 @@ def cumulant_energy(p: int, T_of_ell: ProfileLike, ell, N: float, d: int,
 
 
 def effective_parameters(T_of_ell: ProfileLike, ell, N: float, d: int, n_nodes: int = 256) -> dict:
-    r"""Aumaitre et al. effective parameters from the first two cumulants.
+    r"""Aumaitre et al. effective parameters from the first two cumulants (docs/theory.md §V4).
 
     Paper equations after eq. (energymom): N_f = 2 <E>_c^2/<E^2>_c,
     T_E = <E^2>_c/<E>_c, and the granular temperature T_g = <E>/(N d/2)
@@ -836,7 +843,7 @@ def effective_parameters(T_of_ell: ProfileLike, ell, N: float, d: int, n_nodes: 
 
 
 def _scaled_profile_integrals(X: np.ndarray):
-    r"""Integrals of the cosh^2 profile, scaled to avoid overflow (NOTES closed forms).
+    r"""Integrals of the cosh^2 profile, scaled to avoid overflow (docs/theory.md §V5).
 
     I1 = X/2 + sinh(2X)/4 = e^{2X} J1,  I2 = 3X/8 + sinh(2X)/4 + sinh(4X)/32 = e^{4X} J2,
     cosh^2 X = e^{2X} C.  Returns (J1, J2, C).
@@ -855,7 +862,7 @@ def _check_X(X):
 def nf_over_Nd(X: ArrayLike) -> ArrayLike:
     r"""N_f/(N d) for the profile (tempprofile): I1^2 / (X I2), X = sqrt(a) ell_m.
 
-    NOTES.md closed forms. Domain X >= 0 (value 1 at X = 0).
+    docs/theory.md §V5. Domain X >= 0 (value 1 at X = 0).
     """
     X = _check_X(X)
     J1, J2, _ = _scaled_profile_integrals(X)
@@ -867,8 +874,8 @@ def nf_over_Nd(X: ArrayLike) -> ArrayLike:
 def te_over_t0(X: ArrayLike) -> ArrayLike:
     r"""T_E/T0 for the profile (tempprofile): I2 / (cosh^2 X I1), X = sqrt(a) ell_m.
 
-    NOTES.md closed forms. Domain X >= 0 (value 1 at X = 0); minimum ~0.488 near
-    X ~ 2.5, limit 1/2.
+    docs/theory.md §V5. Domain X >= 0 (value 1 at X = 0); minimum 0.4871 at
+    X = 2.239, limit 1/2.
     """
     X = _check_X(X)
     J1, J2, C = _scaled_profile_integrals(X)
@@ -879,7 +886,7 @@ def te_over_t0(X: ArrayLike) -> ArrayLike:
 def tg_over_t0(X: ArrayLike) -> ArrayLike:
     r"""T_g/T0 for the profile (tempprofile): I1 / (X cosh^2 X), X = sqrt(a) ell_m.
 
-    NOTES.md closed forms, eq. (tgran). Domain X >= 0 (value 1 at X = 0).
+    docs/theory.md §V5, eq. (tgran). Domain X >= 0 (value 1 at X = 0).
     """
     X = _check_X(X)
     J1, _, C = _scaled_profile_integrals(X)
@@ -888,7 +895,7 @@ def tg_over_t0(X: ArrayLike) -> ArrayLike:
 
 
 def integral_tp_asymptote(p: int, T0: float, a: ArrayLike) -> ArrayLike:
-    r"""Large-ell_m limit of int_0^{ell_m} T^p d ell = T0^p / (2 p sqrt(a)).
+    r"""Large-ell_m limit of int_0^{ell_m} T^p d ell = T0^p / (2 p sqrt(a)) (docs/theory.md §V6).
 
     Paper equation before eq. (asympt). Domain: p int >= 1, T0 > 0, a > 0.
     """
@@ -924,6 +931,8 @@ def pdf_energy_charfun(E: ArrayLike, T_of_ell: ProfileLike, ell, N: float, d: in
                        max_k_points: int = 2**21) -> ArrayLike:
     r"""Total-energy pdf: numerical inverse Fourier transform of eq. (charfunen).
 
+    docs/theory.md §V4.
+
     P~(k) = exp( -(N d/(2 ell_m)) int_0^{ell_m} log(1 - i k T(ell)) d ell ),
     P(E) = (1/pi) Re int_0^inf e^{-i k E} P~(k) dk.
 
@@ -937,7 +946,7 @@ def pdf_energy_charfun(E: ArrayLike, T_of_ell: ProfileLike, ell, N: float, d: in
     |P~(k)| <= (k T_geo)^{-N d/2}, T_geo the geometric mean temperature, so that
     the truncation error is <= rtol/(sqrt(2 pi) std) (rtol times a Gaussian peak
     density). A flat profile T = T0 reproduces the gamma law of shape N d/2 and
-    scale T0 (NOTES "Checks").
+    scale T0 (docs/theory.md §V4, §K).
 
     Parameters
     ----------
@@ -1006,7 +1015,7 @@ def pdf_energy_charfun(E: ArrayLike, T_of_ell: ProfileLike, ell, N: float, d: in
 def strip_empty_probability(n_dx: ArrayLike, variant: str = "corrected") -> ArrayLike:
     r"""Weight of the point mass delta(eps) of the strip-energy pdf.
 
-    NOTES correction 3 of eq. (eq:pdfstripe2): the probability of an empty
+    Correction C3 (docs/theory.md §C3) of eq. (eq:pdfstripe2): the probability of an empty
     strip, P_d(0) = exp(-n dx) (eq. pdfstripe1 with Poisson occupation).
     ``variant="printed"`` returns the printed 2 exp(-n dx), which
     over-normalises the pdf.
@@ -1064,6 +1073,8 @@ def strip_energy_pdf(eps: ArrayLike, n_dx: float, T: float, d: int = 2, method: 
                      tol: float = 1e-15) -> ArrayLike:
     r"""Continuous part of the pdf of the energy in a strip of mean occupation n dx.
 
+    Derived in docs/theory.md §V8.
+
     Paper eq. (eq:pdfstripe1) with Poisson occupation: the continuous part is
     sum_{i>=1} e^{-n dx} (n dx)^i/i! f_{1/T, i d/2}(eps); the point mass
     :func:`strip_empty_probability` delta(eps) is excluded, so the continuous
@@ -1111,6 +1122,8 @@ def strip_energy_pdf(eps: ArrayLike, n_dx: float, T: float, d: int = 2, method: 
 def strip_energy_cumulant(p: int, n_dx: ArrayLike, T: ArrayLike, d: int) -> ArrayLike:
     r"""Cumulants of the strip energy, eq. (eq:localcumulant) (correct as printed).
 
+    docs/theory.md §V8.
+
     <eps^p>_c = n dx T^p d(d+2)...(d+2p-2) / 2^p = n dx T^p Gamma(d/2+p)/Gamma(d/2)
     (compound Poisson: n dx times the p-th moment of one particle's energy).
 
@@ -1134,7 +1147,7 @@ def cm_frame_factor(N: int) -> float:
     r"""Finite-N factor N/(N-1) of sigma_E^2 measured in the centre-of-mass frame.
 
     A momentum-conserving gas of N particles has (N-1) d kinetic degrees of
-    freedom (NOTES.md "Conventions"). For uncorrelated velocities the
+    freedom (docs/theory.md §M3, §H7). For uncorrelated velocities the
     centre-of-mass-frame energy is a sum of (N-1) d/2 independent gamma
     variables, so eq. (eq:sigmae), which normalises by N, gives
     sigma_E^2 = (2/d) N/(N-1) instead of 2/d. The analytic sigma_E^2 of the paper
@@ -1158,7 +1171,7 @@ def cm_frame_factor(N: int) -> float:
 def sigma2_stochastic_elastic_limit(d: int, N: Optional[int] = None) -> float:
     r"""sigma_E^2 of the white-noise-driven gas in the elastic limit alpha -> 1.
 
-    Derived here (NOTES.md correction 5: the paper's "~ d/sqrt(2)" cannot be
+    Derived in docs/theory.md §H8 (correction C5, §C5: the paper's "~ d/sqrt(2)" cannot be
     right). As alpha -> 1 at fixed T the collisions relax the velocity
     distribution at fixed energy much faster than the energy itself relaxes
     (rate ~ (1 - alpha^2) nu), so the centre-of-mass-frame energy E obeys the

@@ -13,7 +13,7 @@ Pipeline of one run directory:
 3. :func:`ell_transform` maps x to the l scale of eq. (lscale) and :func:`fit_T0`
    fits eq. (tempprofile) with T0 the only free parameter;
 4. :func:`summarize_run` adds the statistics of the total energy (N_f, T_E) beside
-   the closed forms of NOTES.md.
+   the closed forms of docs/theory.md §V5.
 
 Units: m = sigma = k_B = 1.  MDAnalysis shifts positions by the box's lower corner:
 the true x is the stored x plus ``xlo``.
@@ -172,7 +172,8 @@ class LayerAnalysis(AnalysisBase):
     kappa_x, kappa_y : kurtosis excesses <v^4>/<v^2>^2 - 3, with ``_err``.
     mean_N (disks per strip, n(x) dx L), mean_eps, var_eps, and n_f_over_n =
     (d(d+2)/d^2) <eps>^2/<eps^2>_c / <N> (the paper's effective density over the true
-    one; 1 for uncorrelated Gaussian velocities, eq. localcumulant), each with ``_err``.
+    one, correction C8, docs/theory.md §V9; 1 for uncorrelated Gaussian velocities, eq.
+    localcumulant), each with ``_err``.
     eps_keep, x_keep : time series and position of the kept strip.  n_frames.
     eps_strip, N_strip : energy and number of disks of ``strip`` per frame (if given).
     Errors: leave-one-block-out jackknife over the blocks.
@@ -252,7 +253,7 @@ class LayerAnalysis(AnalysisBase):
 
 
 def strip_pdf(eps, mean_N: float, T: float, tau: float = 1.0, bins: int = 40) -> dict:
-    """pdf of a strip's energy against eqs. (eq:pdfstripe1/2) (NOTES correction 3).
+    """pdf of a strip's energy against eqs. (eq:pdfstripe1/2) (correction C3, docs/theory.md §C3).
 
     The continuous part is theory.strip_energy_pdf; the empty strip has probability
     theory.strip_empty_probability (e^{-<N>}), compared with the measured fraction of
@@ -329,7 +330,7 @@ def fit_T0(ell, T, T_err, alpha: float, ell_m: float, ell_min: float = 1.0, d: i
 
 
 def fit_T0_a(ell, T, T_err, ell_m: float, a_guess: float, ell_min: float = 3.0) -> dict:
-    """Fit eq. (tempprofile) with T0 and a both free (a test of a(alpha) of NOTES.md).
+    """Fit eq. (tempprofile) with T0 and a both free (a test of a(alpha), docs/theory.md §V3).
 
     Weighted least squares (scipy.optimize.curve_fit, absolute errors) over the bins
     with l >= ell_min (default 3: outside the Knudsen layer of the wall, l being
@@ -391,7 +392,8 @@ def energy_y_pdf(Ey, T0: float, alpha: float, ell_m: float, N: int, stats_y: dic
 
 def energy_cumulants(E, T0: float, alpha: float, ell_m: float, N: int, d: int,
                      stats: dict) -> dict:
-    """Cumulants of E (p = 1, 2, 3) against eq. (energymom) with the (p-1)! of NOTES.md."""
+    """Cumulants of E (p = 1, 2, 3) against eq. (energymom) with the (p-1)! of correction C1
+    (docs/theory.md §C1)."""
     T = profile_function(T0, alpha, ell_m, d)
     th = {p: float(theory.cumulant_energy(p, T, ell_m, N, d)) for p in (1, 2, 3)}
     E = np.asarray(E, dtype=float)

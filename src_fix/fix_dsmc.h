@@ -39,7 +39,7 @@
                  lazily when the atom is next a candidate; at the end of the
                  step the mean kick is removed (momentum-conserving kicks,
                  equal in law to independent kicks measured in the
-                 centre-of-mass frame, NOTES.md);
+                 centre-of-mass frame, docs/theory.md §M3);
      gaussian:   a global scale s(t) = exp(gamma t) of peculiar velocities,
                  with candidate times drawn in the internal time
                  tau = (exp(gamma t) - 1)/gamma, in which the rate is constant.

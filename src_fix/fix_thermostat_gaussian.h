@@ -9,7 +9,7 @@
                      (default 1); M dt must stay small against the mean free time
 
    "Gaussian" (anti-drag) thermostat of Visco et al. (2006), sec. III B,
-   eq. (eqmotgauss), acting on peculiar velocities (NOTES.md):
+   eq. (eqmotgauss), acting on peculiar velocities (docs/theory.md §H1):
      dv_i/dt = F_i/m + gamma (v_i - V),   V = group centre-of-mass velocity.
    At the end of every M-th step the thermostat part is integrated exactly
    over the M steps,

@@ -75,7 +75,7 @@ def test_mini_preset_runs_end_to_end(mini):
     # Brey's formula with the printed a2 is the paper column of the Gaussian rows
     g = next(r for r in data["rows"] if r["quantity"].startswith("sigma_E^2, Gaussian"))
     assert g["paper_value"] is not None and g["z_paper"] is not None
-    # the corrections of NOTES.md are listed, with numbers
+    # the corrections of docs/theory.md §C are listed (analysis.corrections), with numbers
     assert any("1.5116" in c["changes"] and "1.5882" in c["changes"] for c in data["corrections"])
     # figures copied beside the page, and referenced by it
     html = report.read_text()

@@ -20,7 +20,7 @@ from analysis.vibrated import ingest_h5md
 from workflow import paths, rundir
 from workflow.cli import main
 from workflow.runner import RunError, run_system
-from workflow.schema import HomogeneousRun, VibratedRun
+from workflow.schema import HomogeneousRun, ParameterError, VibratedRun
 from workflow.status import run_states
 
 
@@ -167,12 +167,12 @@ def test_a_directory_of_the_users_own_files_is_refused_untouched(tmp_path, capsy
 def test_another_runs_directory_is_refused_untouched(finished, tmp_path, capsys):
     out = copy_of(finished, tmp_path)
     before = fingerprint(out)
-    assert main([a if a != "3" else "4" for a in CLI_SMALL] + ["--out", str(out)]) == 1
+    assert main([a if a != "3" else "4" for a in CLI_SMALL] + ["--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert "holds a different run" in err and "seed = 3 there, 4 here" in err
     assert fingerprint(out) == before
     for force in (["--force"],):  # not even with --force
-        assert main([a if a != "3" else "4" for a in CLI_SMALL] + ["--out", str(out)] + force) == 1
+        assert main([a if a != "3" else "4" for a in CLI_SMALL] + ["--out", str(out)] + force) == 2
     assert fingerprint(out) == before
 
 
@@ -279,7 +279,7 @@ def test_another_plugin_binary_is_another_run(finished, tmp_path, monkeypatch):
     other = tmp_path / "granfluctplugin.so"
     other.write_bytes(paths.plugin_path().read_bytes() + b"\0")  # another build, same sources
     monkeypatch.setenv("GRANFLUCT_PLUGIN", str(other))
-    with pytest.raises(RunError, match=r"holds a different run .*other code: plugin_sha256 "
+    with pytest.raises(ParameterError, match=r"holds a different run .*other code: plugin_sha256 "
                                        r"[0-9a-f]{16} there, [0-9a-f]{16} here"):
         run_system(small(), out)
 
@@ -318,3 +318,74 @@ def test_one_damaged_run_does_not_stop_the_figures(finished, tmp_path, capsys):
     assert main(["figures", "--runs", str(root), "--out", str(tmp_path / "fig")]) == 1
     err = capsys.readouterr().err
     assert f"{root / 'b' / 'summary.json'} is not valid JSON" in err and "Traceback" not in err
+
+
+# ---------------------------------------------------------------------------
+# a summary is finished only while it is the summary of the stored data
+
+def test_data_cut_in_the_middle_is_not_finished(finished, tmp_path, capsys):
+    out = copy_of(finished, tmp_path)
+    text = (out / "series.dat").read_bytes()
+    mid = len(text) // 2
+    (out / "series.dat").write_bytes(text[:mid] + text[mid + 50:])
+    [state] = run_states(out)
+    assert state["state"] == "modified" and "series.dat changed after the summary" in state["detail"]
+    assert main(["status", str(out)]) == 1
+    assert main(CLI_SMALL + ["--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert f"{out / 'series.dat'} holds a damaged row" in err or "has a gap" in err, err
+
+
+def test_an_edited_summary_or_a_removed_record_is_recomputed(finished, tmp_path, capsys):
+    out = copy_of(finished, tmp_path)
+    s = json.loads((out / "summary.json").read_text())
+    s["n_samples"] = 5
+    (out / "summary.json").write_text(json.dumps(s))
+    [state] = run_states(out)
+    assert state["state"] == "modified" and "summary.json was edited" in state["detail"]
+    again = run_system(small(), out)
+    assert again["n_samples"] == finished[1]["n_samples"]
+    assert "summary.json was edited after it was written: recomputed" in capsys.readouterr().err
+    (out / "lammps.done.json").unlink()
+    assert run_states(out)[0]["state"] == "modified"
+    assert run_system(small(), out)["sigma_E2"] == finished[1]["sigma_E2"]
+    assert run_states(out)[0]["state"] == "finished"
+
+
+def test_a_removed_h5md_copy_is_rebuilt(resumed_vibrated, tmp_path):
+    out = tmp_path / "run"
+    shutil.copytree(resumed_vibrated[0], out)
+    (out / "traj.h5md").unlink()
+    assert run_states(out)[0]["state"] == "modified"
+    assert run_system(resumed_vibrated[1], out)["profile"] == resumed_vibrated[2]["profile"]
+    assert (out / "traj.h5md").exists() and run_states(out)[0]["state"] == "finished"
+
+
+def test_status_counts_the_runs_a_sweep_has_not_started(finished, tmp_path, capsys):
+    from workflow.sweep import SWEEP_PLAN
+
+    root = tmp_path / "sweep"
+    shutil.copytree(finished[0], root / "a")
+    (root / SWEEP_PLAN).write_text(json.dumps({"runs": [
+        {"dir": "a", "params": small().as_dict()}, {"dir": "b", "params": small(seed=9).as_dict()}]}))
+    states = sorted((Path(s["dir"]).name, s["state"]) for s in run_states(root))
+    assert states == [("a", "finished"), ("b", "not started")]
+    assert main(["status", str(root)]) == 0
+    assert "1 finished, 1 not started" in capsys.readouterr().out
+
+
+def test_repeated_grid_values_and_too_many_ranks_are_refused(tmp_path, capsys):
+    cfg = tmp_path / "s.toml"
+    cfg.write_text('[base]\nmethod = "dsmc"\nN = 50\nthermostat = "gaussian"\nseed = 1\n'
+                   'collisions_per_particle = 400.0\n[grid]\nalpha = [0.5, 0.5]\n')
+    assert main(["sweep", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    assert "a list of distinct alpha values" in capsys.readouterr().err
+    from workflow.plan import usable_cores
+
+    n = usable_cores() + 1
+    assert main(["run", "md-homogeneous", "--N", "100", "--alpha", "0.5", "--thermostat",
+                 "gaussian", "--seed", "1", "--collisions-per-particle", "100", "--np", str(n),
+                 "--out", str(tmp_path / "md")]) == 2
+    err = capsys.readouterr().err
+    assert f"np={n} is invalid: valid range is 1 <= np <= {n - 1}" in err
+    assert not (tmp_path / "o").exists() and not (tmp_path / "md").exists()

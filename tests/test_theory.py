@@ -1,4 +1,4 @@
-"""Tests of analysis/theory.py (Visco et al. 2006 closed forms and NOTES.md).
+"""Tests of analysis/theory.py (Visco et al. 2006 closed forms and docs/theory.md).
 
 Independent checks (energy balances, cumulants) are computed here by direct
 quadrature, without calling the library formula under test.
@@ -43,7 +43,7 @@ def test_sigma2_brey_limits(d, variant):
     # continuous approach to 0
     s = th.sigma2_brey(np.array([1 - 1e-3, 1 - 1e-5]), d, variant=variant)
     assert abs(s[1]) < abs(s[0]) < 1e-1
-    # printed normalisation S = Var(E)/(N T^2): d/2 at 1/sqrt 2 (NOTES "Checks");
+    # printed normalisation S = Var(E)/(N T^2): d/2 at 1/sqrt 2 (docs/theory.md §H6, §C7);
     # eq. (eq:sigmae) normalisation: (2/d)^2 S = 2/d, the uncorrelated Maxwellian value
     assert th.sigma2_brey(INV_SQRT2, d, variant=variant, normalisation="printed") == \
         pytest.approx(d / 2, rel=1e-13)
@@ -277,7 +277,7 @@ def test_a_profile_check_values():
 
 
 def test_a_profile_quasi_elastic():
-    # NOTES: pi(1-alpha^2)/32 is "1.6 % low at 0.99, 16 % at 0.9" (rounded), i.e. a/approx - 1
+    # docs/theory.md §V3: a/[pi(1-alpha^2)/32] - 1 is 1.6 % at 0.99, 16 % at 0.9 (rounded)
     for alpha, digits, value in ((0.99, 1, 1.6), (0.9, 0, 16.0)):
         approx = math.pi * (1 - alpha**2) / 32
         assert round(100 * (th.a_profile(alpha, 2) / approx - 1), digits) == value
@@ -310,7 +310,7 @@ def test_ell_constants():
     assert th.ell_max(500, 10.0, 3, sigma=1.2) == pytest.approx(math.sqrt(2) * math.pi * 1.44 * 5.0, rel=1e-14)
 
 
-def test_notes_example_profiles_figure():
+def test_theory_md_example_profiles_figure():
     lm = th.ell_max(1000, 100.0, 2)
     X = math.sqrt(th.a_profile(0.99, 2)) * lm
     assert round(lm, 2) == 28.28
@@ -406,8 +406,8 @@ def test_integral_asymptote_vs_quadrature():
 
 def test_te_minimum():
     res = optimize.minimize_scalar(th.te_over_t0, bounds=(0.5, 10.0), method="bounded", options={"xatol": 1e-9})
-    # NOTES: "minimum ~0.488 near X ~ 2.5"; the exact minimum (checked against quadrature) is
-    # 0.48714 at X = 2.239 (T_E(2.5) = 0.48838).
+    # docs/theory.md §V5: the minimum (checked against quadrature) is 0.48714 at X = 2.239
+    # (T_E(2.5) = 0.48838: an earlier, rounded statement was "~0.488 near X ~ 2.5").
     assert round(res.fun, 4) == 0.4871
     assert round(res.x, 2) == 2.24
     assert abs(res.fun - 0.488) < 1e-3
@@ -584,7 +584,7 @@ def test_domain_message_format():
 
 
 # ---------------------------------------------------------------------------
-# elastic limit of the white-noise-driven gas (NOTES correction 5)
+# elastic limit of the white-noise-driven gas (correction C5, docs/theory.md §H8, §C5)
 
 def test_sigma2_stochastic_elastic_limit_values():
     from analysis.theory import sigma2_stochastic_elastic_limit as lim

@@ -181,7 +181,7 @@ def test_strips_on_the_short_run(short_vibrated_run):
 def test_strip_statistics_of_an_uncorrelated_gas():
     """Uniform, uncorrelated disks with Maxwellian velocities (in-memory MDAnalysis trajectory):
     LayerAnalysis gives n_f/n = 1 (eq. localcumulant) within its errors, and the strip pdf
-    follows eq. (pdfstripe2) with the empty weight e^{-<N>} (NOTES correction 3)."""
+    follows eq. (pdfstripe2) with the empty weight e^{-<N>} (correction C3, docs/theory.md)."""
     import MDAnalysis as mda
     from MDAnalysis.coordinates.memory import MemoryReader
 

@@ -75,7 +75,7 @@ def test_run_directory_contents_and_reuse(tmp_path):
     s2 = run_system(run, out)
     assert s2["sigma_E2"] == s["sigma_E2"] and (out / "series.dat").stat().st_mtime_ns == mtime
     # another parameter set may not overwrite this directory
-    with pytest.raises(RuntimeError, match="different run"):
+    with pytest.raises(ParameterError, match="different run"):
         run_system(small(seed=4), out)
 
 
@@ -125,7 +125,7 @@ def test_sweep_parallel_and_cached(tmp_path):
 def test_dsmc_gaussian_sigma2_against_brey(tmp_path, d, cpp):
     """DSMC, Gaussian thermostat, alpha = 0.5, N = 100: sigma_E^2 against Brey et al.
 
-    Theory: eq. (eq:sigmaegauss) with the corrected a2 (NOTES correction 4), in the
+    Theory: eq. (eq:sigmaegauss) with the corrected a2 (correction C4, docs/theory.md), in the
     normalisation of eq. (eq:sigmae) ((2/d)^2 times the printed expression, which
     matters for d = 3), times N/(N-1) (centre-of-mass frame); tolerance three standard
     errors of the run.  In d = 3 the printed normalisation (2.28) is excluded.
@@ -318,5 +318,6 @@ def test_too_short_run_is_extended_from_its_final_restart(tmp_path):
     assert abs(ref["sigma_E2"] - s["sigma_E2"]) < 3 * s["sigma_E2_err"]
     # reused as is on a second call
     assert run_system(run, out)["sigma_E2"] == s["sigma_E2"]
-    with pytest.raises(RunError, match="already extended to 4 times"):
+    with pytest.raises(RunError, match="more than 4 times the requested 10: raise "
+                                       "collisions_per_particle to at least"):
         run_system(small(collisions_per_particle=10, equilibrate=20), tmp_path / "hopeless")

@@ -220,6 +220,14 @@ def _check_finite(run, variables: dict, derived: dict, ints: bool) -> None:
                                      "integers); please report this input")
 
 
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity: a batch job's allocation)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
 def check_plan(run, variables: dict, derived: dict) -> dict:
     """Refuse a run whose plan exceeds the limits of this module; returns :func:`plan`.
 
@@ -227,6 +235,10 @@ def check_plan(run, variables: dict, derived: dict) -> dict:
     of the run is written.
     """
     _check_finite(run, variables, derived, ints=False)
+    cores = usable_cores()
+    if run.np > cores:
+        _fail("np", typed(run, "np"), f"1 <= np <= {cores} (the cores this process may use: "
+              "LAMMPS's mpirun starts every rank on this machine)")
     p = plan(run, variables, derived)
     exceeded = [k for k, (amount, limit, _) in p["resources"].items() if amount > limit]
     if exceeded:

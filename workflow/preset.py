@@ -27,7 +27,7 @@ class Homogeneous:
         > 0.  sizes : N values (>= 10).  alphas : restitutions in (0, 1).
     xi2_factors : white-noise strengths at alpha = 0.5 as multiples of the T = 1 value.
     elastic_cpp, elastic_sizes, elastic_alphas : white-noise runs towards alpha -> 1
-        (NOTES correction 5); empty sizes for none.
+        (correction C5, docs/theory.md §C5); empty sizes for none.
     """
     cpp: float = 8000.0
     sizes: tuple = (100, 1000)

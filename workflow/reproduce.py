@@ -12,6 +12,7 @@ Layout of ``OUT`` (default ``results/<preset>``)::
     OUT/figures/...          PNG + PDF of every figure, with JSON indices of their data
     OUT/report/index.html    the report (PNG figures copied beside it: readable offline)
     OUT/report/report.json   the comparison table as data
+    OUT/report/theory.md     the theory document (docs/theory.md) the report cites
 
 Groups: ``section3`` (homogeneous DSMC + MD), ``profiles`` (the Fig. profiles system, every
 wall mode, DSMC and MD), ``scan_square`` / ``scan_L`` / ``scan_H``, ``localenergy``.

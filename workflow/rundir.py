@@ -22,6 +22,8 @@ A directory is ours when it holds a ``run.json``; an empty directory (or one hol
 from __future__ import annotations
 
 import fcntl
+import hashlib
+import json
 import os
 import socket
 import time
@@ -120,8 +122,9 @@ def check_directory(out: Path, key: str, params: dict, force: bool = False) -> d
     return meta
 
 
-class ForeignRun(RunError):
-    """``out`` holds another run (other parameters, other code or another plugin binary)."""
+class ForeignRun(ParameterError):
+    """``out`` holds another run (other parameters, other code or another plugin binary): a
+    bad ``--out``, like the other refusals of :func:`check_directory` (exit 2)."""
 
     def __init__(self, out: Path, meta: dict, key: str, params: dict):
         theirs = meta.get("params", {})
@@ -291,4 +294,56 @@ def missing_data(out: Path, meta: dict) -> str | None:
             return (f"{out / part} is missing: it held the frames of the LAMMPS launch of "
                     f"{launch.get('started', '?')} (resumed from "
                     f"{launch.get('restart_in') or 'the start'})")
+    return None
+
+
+# ---------------------------------------------------------------------------
+# is the summary still the summary of these data
+
+EDGE = 65536  # bytes of a file's head and of its tail that its fingerprint hashes
+
+
+def _file_print(path: Path) -> str:
+    """Size and a hash of the first and last 64 KiB: a cut, a lost or an appended part, or
+    an edit near either end shows; copies (cp, rsync) of the run keep it."""
+    size = path.stat().st_size
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        h.update(fh.read(EDGE))
+        if size > EDGE:
+            fh.seek(max(EDGE, size - EDGE))
+            h.update(fh.read())
+    return f"{size}:{h.hexdigest()[:16]}"
+
+
+def data_fingerprint(out: Path) -> dict:
+    """Fingerprints of the stored data a summary was computed from (series, done record,
+    dump parts, the H5MD copy)."""
+    out = Path(out)
+    files = [out / SERIES, out / DONE, out / H5MD] + dump_parts(out)
+    return {p.name: _file_print(p) for p in files if p.exists()}
+
+
+def _digest(summary: dict) -> str:
+    body = {k: v for k, v in summary.items() if k != "integrity"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def seal_summary(out: Path, summary: dict) -> dict:
+    """``summary`` (JSON-clean) with its ``integrity``: its own digest and the data's
+    fingerprints, so that :func:`summary_problem` notices later changes to either."""
+    return dict(summary, integrity={"digest": _digest(summary), "data": data_fingerprint(out)})
+
+
+def summary_problem(out: Path, summary: dict) -> str | None:
+    """What changed since ``summary`` was written (None: nothing): the summary itself
+    edited, or data files cut, replaced or removed."""
+    integrity = summary.get("integrity")
+    if not isinstance(integrity, dict) or _digest(summary) != integrity.get("digest"):
+        return f"{Path(out) / SUMMARY} was edited after it was written"
+    now, then = data_fingerprint(out), integrity.get("data", {})
+    changed = sorted(n for n in set(now) | set(then) if now.get(n) != then.get(n))
+    if changed:
+        return (f"{', '.join(str(Path(out) / n) for n in changed)} changed after the summary "
+                "was written")
     return None

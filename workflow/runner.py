@@ -11,6 +11,7 @@ so a kill at any instant leaves a run the same command finishes with the same nu
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 import shutil
@@ -24,7 +25,7 @@ from pathlib import Path
 from . import launch, paths, plan, provenance, rundir
 from .calibration import measure_restitution
 from .errors import RunError
-from .io import DamagedFileError, atomic_write_json, atomic_write_text, read_json
+from .io import DamagedFileError, _clean, atomic_write_json, atomic_write_text, read_json
 from .rundir import lock_holder  # noqa: F401  (re-exported: status, tests)
 from .schema import HomogeneousRun, VibratedRun
 
@@ -289,6 +290,8 @@ def current_summary(out: Path, key: str) -> dict | None:
             return None
         if rundir.missing_data(out, rundir.read_meta(out)) is not None:
             return None
+        if rundir.summary_problem(out, summary) is not None:
+            return None
     except DamagedFileError:
         return None
     return summary
@@ -313,9 +316,11 @@ def _run_locked(run, out: Path, key: str, force: bool, variables: dict, derived:
         atomic_write_json(out / rundir.RUN_JSON, meta)
     elif (out / rundir.SUMMARY).exists():
         try:
-            read_json(out / rundir.SUMMARY)
+            problem = rundir.summary_problem(out, read_json(out / rundir.SUMMARY))
         except DamagedFileError as exc:
-            notes.append(f"{exc}: recomputed from the stored data")
+            problem = str(exc)
+        if problem:
+            notes.append(f"{problem}: recomputed from the stored data")
     shutil.copyfile(paths.INPUTS_DIR / meta["derived"]["template"], out / rundir.INPUT)
     _simulate(out, run, meta, lock)
     return _write_summary(out, run, meta, lock, notes)
@@ -362,13 +367,18 @@ def _extend(out: Path, run, meta: dict, lock: rundir.RunLock, exc: SeriesTooShor
     unit = int(v.get("ndump", nsample)) or nsample
     limit = min(eq + int(EXTEND_MAX_FACTOR * requested), LAMMPS_MAX_STEP)
     limit -= limit % unit
-    if last >= limit:
-        raise RunError(f"{out}: {exc}; the production was already extended to "
-                       f"{EXTEND_MAX_FACTOR:g} times the requested one: raise "
-                       "collisions_per_particle") from exc
+    spc = der["steps_per_collision_per_particle"]
+    if last >= limit or want > limit + (limit - last):
+        # already at the limit, or so far from enough that even the limit would not do (an
+        # estimate from this production): stop now rather than simulate it for nothing
+        need = (want - eq) / spc / EXTEND_MARGIN
+        raise RunError(f"{out}: {exc}; the production needs about {need:.3g} collisions per "
+                       f"particle, more than {EXTEND_MAX_FACTOR:g} times the requested "
+                       f"{requested / spc:.3g}: raise collisions_per_particle to at least "
+                       f"{need:.2g}") from exc
     target = min(unit * math.ceil(max(want, last + nsample) / unit), limit)
     v["nsteps_extended"] = target
-    der["production_extended_cpp"] = (target - eq) / der["steps_per_collision_per_particle"]
+    der["production_extended_cpp"] = (target - eq) / spc
     atomic_write_json(out / rundir.RUN_JSON, meta)
     _simulate(out, run, meta, lock)
 
@@ -397,6 +407,7 @@ def _summary(out: Path, run, meta: dict, notes: list) -> dict:
     summary.update(key=meta["key"], wall_seconds=_lammps_seconds(meta),
                    provenance=meta["provenance"], launches=len(meta.get("launches", [])),
                    analysis_code_hash=provenance.analysis_code_hash())
+    summary = rundir.seal_summary(out, json.loads(json.dumps(_clean(summary), default=str)))
     atomic_write_json(out / rundir.SUMMARY, summary)
     for note in notes:
         print(f"granfluct: note: {note}", file=sys.stderr)

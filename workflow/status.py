@@ -14,7 +14,12 @@ states:
 ``incomplete``   LAMMPS finished but data are missing (rows of ``series.dat``, a dump part):
                  the detail names the file and the steps; ``--force`` reruns it;
 ``damaged``      a file of the run cannot be read (named in the detail);
-``interrupted``  none of these: the next command resumes it from its newest restart file.
+``modified``     the summary or the data it was computed from (series, dump parts, the
+                 H5MD copy, ``lammps.done.json``) changed after it was written: the next
+                 command checks the data and analyses them again (or names the damage);
+``interrupted``  none of these: the next command resumes it from its newest restart file;
+``not started``  listed in a sweep's ``sweep.json`` (a sweep, a study, ``reproduce``) but
+                 without a directory yet.
 
 Progress is the last step of ``series.dat`` over the run's last step.  Nothing is written;
 each lock is tested for an instant (:func:`workflow.rundir.lock_holder`).  A damaged
@@ -25,13 +30,14 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from . import rundir
-from .io import DamagedFileError
+from . import provenance, rundir
+from .io import DamagedFileError, read_json
 from .runner import current_summary
 from .schema import ParameterError, run_from_mapping
+from .sweep import SWEEP_PLAN
 
 #: states that make ``granfluct status`` exit non-zero
-BAD_STATES = ("damaged", "incomplete")
+BAD_STATES = ("damaged", "incomplete", "modified")
 
 
 def _state(d: Path) -> dict:
@@ -56,12 +62,13 @@ def _state(d: Path) -> dict:
                                 f"{summary['N_f_err']:.2g}")
         elif holder is not None:
             entry.update(state="running", detail=holder)
+        elif _simulated(d, target) and (missing := rundir.missing_data(d, meta)):
+            entry.update(state="incomplete", detail=missing)
+        elif (problem := _modified(d, meta)) is not None:
+            entry.update(state="modified", detail=problem + ": the next command checks the data "
+                                                              "and analyses them again")
         elif _simulated(d, target):
-            missing = rundir.missing_data(d, meta)
-            if missing:
-                entry.update(state="incomplete", detail=missing)
-            else:
-                entry.update(state="simulated", progress=1.0, detail="analysis pending")
+            entry.update(state="simulated", progress=1.0, detail="analysis pending")
         else:
             restarts = rundir.restart_candidates(d)
             entry["detail"] = (f"resumes from {restarts[0].name}" if restarts
@@ -69,6 +76,18 @@ def _state(d: Path) -> dict:
     except DamagedFileError as exc:
         entry.update(state="damaged", detail=str(exc))
     return entry
+
+
+def _modified(d: Path, meta: dict) -> str | None:
+    """What changed in a run whose summary is otherwise current (None: no summary of it)."""
+    try:
+        summary = read_json(d / rundir.SUMMARY)
+    except DamagedFileError:
+        return None
+    if summary.get("key") != meta["key"] or summary.get("analysis_code_hash") != \
+            provenance.analysis_code_hash():
+        return None
+    return rundir.summary_problem(d, summary)
 
 
 def _simulated(d: Path, target: int) -> bool:
@@ -89,11 +108,29 @@ def run_states(root: Path) -> list[dict]:
     if not root.is_dir():
         raise ParameterError(f"DIR={str(root)!r} is not a directory: valid is a directory of "
                              "run directories (e.g. results/ or results/paper/runs)")
-    out = []
+    out, planned = [], []
     for here, dirs, files in os.walk(root):
         dirs.sort()
         if rundir.RUN_JSON in files:
             out.append(_state(Path(here)))
+        if SWEEP_PLAN in files:
+            planned.append(Path(here) / SWEEP_PLAN)
+    for plan in planned:  # runs of an interrupted sweep or reproduce that never started
+        try:
+            runs = read_json(plan, required=("runs",))["runs"]
+        except DamagedFileError as exc:
+            out.append({"dir": str(plan.parent), "label": "?", "state": "damaged",
+                        "progress": None, "detail": str(exc)})
+            continue
+        for r in runs:
+            d = plan.parent / r["dir"]
+            if not (d / rundir.RUN_JSON).exists():
+                try:
+                    label = run_from_mapping(r["params"]).label()
+                except (ParameterError, KeyError, TypeError):
+                    label = "?"
+                out.append({"dir": str(d), "label": label, "state": "not started",
+                            "progress": 0.0, "detail": f"in {plan}"})
     return out
 
 

@@ -14,7 +14,7 @@ ALPHAS = (0.3, 0.5, 0.7, 0.9, 0.99)
 PRESETS = {
     # cpp: production collisions per particle at alpha = 0.5, scaled by (1-0.25)/(1-alpha^2)
     #      (the Gaussian thermostat, whose energy decorrelates ~3x slower, gets 1.5x more);
-    # elastic: white-noise runs approaching alpha -> 1 (NOTES correction 5)
+    # elastic: white-noise runs approaching alpha -> 1 (correction C5, docs/theory.md §C5)
     "demo": {"cpp": 20000.0, "sizes": (100,), "alphas": (0.5, 0.9), "xi2_factors": (1.0, 4.0),
              "elastic": {}},
     "full": {"cpp": 40000.0, "sizes": (100, 1000), "alphas": ALPHAS, "xi2_factors": (0.25, 1.0, 4.0),

@@ -55,6 +55,9 @@ def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
         v = grid[k]
         if not isinstance(v, list) or len(v) == 0:
             _fail(f"[grid] {k}", v, f"a non-empty list of {k} values")
+        if len({repr(x) for x in v}) != len(v):
+            _fail(f"[grid] {k}", v, f"a list of distinct {k} values (a repeated value would "
+                  "be one run, not two)")
         values.append(list(v))
         size *= len(v)
     if size > MAX_SWEEP_RUNS:
@@ -99,6 +102,10 @@ def is_root() -> bool:
     return comm is None or comm.Get_rank() == 0
 
 
+#: the list of a sweep's runs, written in its root before the first run starts
+SWEEP_PLAN = "sweep.json"
+
+
 def run_sweep(runs: list, root: Path, jobs: int | None = None,
               progress=sys.stderr, dirs: list | None = None,
               failed: dict | None = None) -> list[dict]:
@@ -118,6 +125,9 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     jobs = check_jobs(jobs) or (1 if comm else (os.cpu_count() or 1))
     results, failures = {}, {}
     t0 = time.perf_counter()
+    if rank == 0:  # the plan first: `granfluct status` counts the runs not started yet
+        atomic_write_json(root / SWEEP_PLAN, {"runs": [
+            {"dir": os.path.relpath(d, root), "params": r.as_dict()} for r, d in zip(runs, dirs)]})
 
     def one(i):
         return i, run_system(runs[i], dirs[i])
@@ -153,7 +163,4 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     if failed is not None:
         failed.update(failures)
     summaries = [results.get(i) for i in range(len(runs))]
-    if rank == 0:
-        atomic_write_json(root / "sweep.json", {"runs": [
-            {"dir": os.path.relpath(d, root), "params": r.as_dict()} for r, d in zip(runs, dirs)]})
     return summaries
