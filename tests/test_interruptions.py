@@ -40,7 +40,7 @@ RUNS = {
                       "400", "--sample-every", "0.5", "--dump-every", "20", "--restart-every", "20"],
     "md-homogeneous": ["md-homogeneous", "--N", "40", "--alpha", "0.5", "--thermostat", "gaussian",
                        "--density", "0.2", "--overlap", "0.05", "--steps-per-contact", "20",
-                       "--seed", "1", "--collisions-per-particle", "400", "--equilibrate", "60",
+                       "--seed", "1", "--collisions-per-particle", "600", "--equilibrate", "60",
                        "--restart-every", "6"],
 }
 SIGNALS = ("group-kill", "parent-kill", "parent-term", "lammps-kill")
