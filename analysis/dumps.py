@@ -97,8 +97,7 @@ def scan_dump(path) -> DumpScan:
     def frames_in_buffer(final: bool):
         nonlocal buf, consumed
         while buf:
-            if not buf.startswith(FRAME_HEAD[:len(buf)]) or (len(buf) >= len(FRAME_HEAD) and
-                                                              not buf.startswith(FRAME_HEAD)):
+            if not buf.startswith(FRAME_HEAD[:len(buf)]):  # (a short buffer: its prefix)
                 return f"no LAMMPS dump frame at byte {consumed} of the uncompressed text"
             nxt = buf.find(FRAME_HEAD, len(FRAME_HEAD))
             if nxt < 0 and not final:

@@ -29,7 +29,7 @@ import socket
 import time
 from pathlib import Path
 
-from analysis.dumps import dump_parts  # noqa: F401  (the layout of the dump parts)
+from analysis.dumps import dump_parts
 
 from .errors import RunError
 from .io import DamagedFileError, read_json

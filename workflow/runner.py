@@ -26,7 +26,6 @@ from . import launch, paths, plan, provenance, rundir
 from .calibration import measure_restitution
 from .errors import RunError
 from .io import DamagedFileError, _clean, atomic_write_json, atomic_write_text, read_json
-from .rundir import lock_holder  # noqa: F401  (re-exported: status, tests)
 from .schema import HomogeneousRun, VibratedRun
 
 from analysis import theory
