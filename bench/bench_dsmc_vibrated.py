@@ -20,10 +20,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.run_benchmarks import loop_time  # noqa: E402
-from workflow import paths  # noqa: E402
-from workflow.io import atomic_write_json  # noqa: E402
-from workflow.runner import lammps_variables, run_lammps  # noqa: E402
-from workflow.studies import section2_size_scan  # noqa: E402
+from granfluct.workflow import paths  # noqa: E402
+from granfluct.workflow.io import atomic_write_json  # noqa: E402
+from granfluct.workflow.runner import lammps_variables, run_lammps  # noqa: E402
+from granfluct.workflow.studies import section2_size_scan  # noqa: E402
 
 
 def bench(N: int, steps: int, repeat: int) -> dict:

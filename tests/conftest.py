@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workflow import paths
+from granfluct.workflow import paths
 
 
 class LammpsResult:
@@ -45,9 +45,9 @@ def run_lammps(cwd: Path, script: str, np_ranks: int = 1, variables: dict | None
 
 
 def run_cli_on_two_ranks(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
-    """``mpirun -np 2 python -m workflow.cli ARGS``; asserts success and that both ranks took
+    """``mpirun -np 2 python -m granfluct ARGS``; asserts success and that both ranks took
     part (each names itself on stderr)."""
-    proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, "-m", "workflow.cli",
+    proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, "-m", "granfluct",
                            *args], capture_output=True, text=True,
                           env=paths.lammps_environment(), timeout=timeout)
     assert proc.returncode == 0, proc.stderr[-2000:]

@@ -12,7 +12,7 @@ import pytest
 from scipy import integrate, stats
 from scipy.signal import lfilter
 
-from analysis.estimators import (
+from granfluct.analysis.estimators import (
     a2_from_moments,
     blocked_jackknife,
     blocking,

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.figures import FIGURES, homogeneous_figures
+from granfluct.analysis.figures import FIGURES, homogeneous_figures
 
 N_PROD = 400  # production samples per run
 N_EQ = 25     # equilibration rows (steps 0 .. N_EQ-1)
@@ -134,7 +134,7 @@ def test_vibrated_figures_from_a_summary(tmp_path):
     """profiles and figenpdf are drawn from a vibrated run's summary.json."""
     import json
 
-    from analysis.figures_vibrated import vibrated_figures
+    from granfluct.analysis.figures_vibrated import vibrated_figures
 
     x = np.linspace(1, 79, 20)
     prof = {k: list(np.full(20, 0.5)) for k in ("n", "n_err", "T", "T_err", "T_x", "T_x_err",
@@ -169,7 +169,7 @@ def test_vibrated_figures_from_a_summary(tmp_path):
 def test_scan_figure_from_summaries(tmp_path):
     import json
 
-    from analysis.figures_vibrated import scan_figures
+    from granfluct.analysis.figures_vibrated import scan_figures
 
     for i, N in enumerate((100, 300, 1000)):
         d = tmp_path / f"run{i}"

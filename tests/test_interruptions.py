@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workflow import paths, rundir
+from granfluct.workflow import paths, rundir
 
 RUNS = {
     # each: the command line, and the numbers of its summary that must agree
@@ -49,7 +49,7 @@ POLL = 0.002
 
 
 def granfluct(args, out: Path, **kw) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "workflow.cli", "run", *args, "--out", str(out)],
+    return subprocess.Popen([sys.executable, "-m", "granfluct", "run", *args, "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=paths.lammps_environment(), start_new_session=True, **kw)
 
@@ -206,7 +206,7 @@ def test_sigterm_stops_every_run_of_a_sweep_and_the_sweep_resumes(tmp_path):
                    'collisions_per_particle = 2500.0\nequilibrate = 1500.0\nrestart_every = 100.0\n'
                    '[grid]\nseed = [1, 2]\n')
     out = tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "workflow.cli", "sweep", "--config", str(cfg), "--out", str(out),
+    cmd = [sys.executable, "-m", "granfluct", "sweep", "--config", str(cfg), "--out", str(out),
            "--jobs", "2"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=paths.lammps_environment(), start_new_session=True)

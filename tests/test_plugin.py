@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from workflow.calibration import measure_restitution
+from granfluct.workflow.calibration import measure_restitution
 
 # ---------------------------------------------------------------------------
 # scripts
@@ -328,7 +328,7 @@ def test_dsmc_cells_elastic_gas_equilibrates_with_thermal_wall(lammps):
     The gas starts at T0; a wall emitting any other law than the flux-weighted
     Maxwellian (e.g. a half-Maxwellian) would drive it to another temperature.
     """
-    from analysis.estimators import tau_int
+    from granfluct.analysis.estimators import tau_int
 
     T0, N = 2.0, 1000
     out = lammps(dsmc_cells_script(alpha=1.0, wall=f"thermal {T0} seed 4", N=N, nsteps=40000,
@@ -346,7 +346,7 @@ def test_dsmc_cells_collision_rate_is_boltzmann(lammps, cells):
     Boltzmann rate N(N-1) sqrt(pi T0)/V (2D, sigma = 1), whatever the cell count, within 5
     errors (blocked over samples).  50 cells hold ~20 atoms each (uniform pairs under the
     exact bound 2 max|v|), 4 cells ~250 (speed classes): both paths are checked."""
-    from analysis.estimators import blocked_jackknife
+    from granfluct.analysis.estimators import blocked_jackknife
 
     T0, N, H, L, dt, nevery = 1.0, 1000, 100.0, 100.0, 0.1, 20
     out = lammps(dsmc_cells_script(alpha=1.0, wall=f"thermal {T0} seed 4", N=N, H=H, L=L,

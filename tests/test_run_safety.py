@@ -14,14 +14,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis import dumps
-from analysis.io import DamagedFileError
-from analysis.vibrated import ingest_h5md
-from workflow import paths, rundir
-from workflow.cli import main
-from workflow.runner import RunError, run_system
-from workflow.schema import HomogeneousRun, ParameterError, VibratedRun
-from workflow.status import run_states
+from granfluct.analysis import dumps
+from granfluct.analysis.io import DamagedFileError
+from granfluct.analysis.vibrated import ingest_h5md
+from granfluct.workflow import paths, rundir
+from granfluct.workflow.cli import main
+from granfluct.workflow.runner import RunError, run_system
+from granfluct.workflow.schema import HomogeneousRun, ParameterError, VibratedRun
+from granfluct.workflow.status import run_states
 
 
 def small(**kw):
@@ -179,7 +179,7 @@ def test_another_runs_directory_is_refused_untouched(finished, tmp_path, capsys)
 @pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o027, 0o640)])
 def test_files_follow_the_users_umask(tmp_path, umask, mode):
     out = tmp_path / "run"
-    code = ("import os, sys; os.umask(%d); from workflow.cli import main; sys.exit(main(sys.argv[1:]))"
+    code = ("import os, sys; os.umask(%d); from granfluct.workflow.cli import main; sys.exit(main(sys.argv[1:]))"
             % umask)
     subprocess.run([sys.executable, "-c", code, *CLI_SMALL, "--out", str(out)], check=True,
                    env=paths.lammps_environment(), capture_output=True)
@@ -362,7 +362,7 @@ def test_a_removed_h5md_copy_is_rebuilt(resumed_vibrated, tmp_path):
 
 
 def test_status_counts_the_runs_a_sweep_has_not_started(finished, tmp_path, capsys):
-    from workflow.sweep import SWEEP_PLAN
+    from granfluct.workflow.sweep import SWEEP_PLAN
 
     root = tmp_path / "sweep"
     shutil.copytree(finished[0], root / "a")
@@ -380,7 +380,7 @@ def test_repeated_grid_values_and_too_many_ranks_are_refused(tmp_path, capsys):
                    'collisions_per_particle = 400.0\n[grid]\nalpha = [0.5, 0.5]\n')
     assert main(["sweep", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
     assert "a list of distinct alpha values" in capsys.readouterr().err
-    from workflow.plan import usable_cores
+    from granfluct.workflow.plan import usable_cores
 
     n = usable_cores() + 1
     assert main(["run", "md-homogeneous", "--N", "100", "--alpha", "0.5", "--thermostat",

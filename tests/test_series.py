@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from analysis.homogeneous import load_series
+from granfluct.analysis.homogeneous import load_series
 
 HEAD = """
 units lj

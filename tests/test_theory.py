@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy import integrate, optimize, special, stats
 
-from analysis import theory as th
+from granfluct.analysis import theory as th
 
 DIMS = (2, 3)
 INV_SQRT2 = 1.0 / math.sqrt(2.0)
@@ -587,7 +587,7 @@ def test_domain_message_format():
 # elastic limit of the white-noise-driven gas (correction C5, docs/theory.md §H8, §C5)
 
 def test_sigma2_stochastic_elastic_limit_values():
-    from analysis.theory import sigma2_stochastic_elastic_limit as lim
+    from granfluct.analysis.theory import sigma2_stochastic_elastic_limit as lim
     assert lim(2) == pytest.approx(2.0 / 3.0, rel=1e-15)
     assert lim(3) == pytest.approx(4.0 / 9.0, rel=1e-15)
     for d in (2, 3):
@@ -603,7 +603,7 @@ def test_sigma2_stochastic_elastic_limit_values():
 
 def test_sigma2_stochastic_elastic_limit_generalised_gamma_sampling():
     """The closed form equals N Var(E)/<E>^2 of E = Y^(2/3), Y ~ Gamma((N-1)d/3), sampled."""
-    from analysis.theory import sigma2_stochastic_elastic_limit as lim
+    from granfluct.analysis.theory import sigma2_stochastic_elastic_limit as lim
     rng = np.random.default_rng(5)
     N, d = 50, 2
     E = rng.gamma((N - 1) * d / 3.0, size=2_000_000) ** (2.0 / 3.0)

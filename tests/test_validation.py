@@ -32,11 +32,11 @@ def _accept(*args, **kwargs):
     raise Accepted()
 
 
-STUBS = [("workflow.runner", "run_system", _accept), ("workflow.sweep", "run_sweep", _accept),
-         ("workflow.reproduce", "reproduce", _accept), ("workflow.demo", "demo", _accept),
-         ("analysis.figures", "homogeneous_figures", _accept),
-         ("analysis.figures_vibrated", "vibrated_figures", _accept),
-         ("workflow.runner", "measure_restitution", lambda alpha, *a, **k: alpha)]
+STUBS = [("granfluct.workflow.runner", "run_system", _accept), ("granfluct.workflow.sweep", "run_sweep", _accept),
+         ("granfluct.workflow.reproduce", "reproduce", _accept), ("granfluct.workflow.demo", "demo", _accept),
+         ("granfluct.analysis.figures", "homogeneous_figures", _accept),
+         ("granfluct.analysis.figures_vibrated", "vibrated_figures", _accept),
+         ("granfluct.workflow.runner", "measure_restitution", lambda alpha, *a, **k: alpha)]
 
 
 @dataclass
@@ -482,7 +482,7 @@ def _prepare(case: Case, tmp: Path) -> list:
 
 def execute(case: Case, tmp: Path, stubs=STUBS) -> dict:
     """Run the case in-process; the outcome, exit code, stderr and whether --out was written."""
-    from workflow.cli import main
+    from granfluct.workflow.cli import main
 
     argv = _prepare(case, tmp)
     out = tmp / "out"
@@ -553,7 +553,7 @@ def test_enough_cases():
 
 
 def test_output_dir_not_writable(tmp_path, monkeypatch):
-    from workflow import plan
+    from granfluct.workflow import plan
 
     target = tmp_path / "ro"
     target.mkdir()
@@ -567,7 +567,7 @@ def test_output_dir_not_writable(tmp_path, monkeypatch):
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
 def test_output_dir_read_only_for_real(tmp_path):
-    from workflow.cli import main
+    from granfluct.workflow.cli import main
 
     ro = tmp_path / "ro"
     ro.mkdir(mode=0o500)
@@ -577,9 +577,9 @@ def test_output_dir_read_only_for_real(tmp_path):
 
 def test_plan_numbers_name_the_users_parameter():
     """The default equilibration of alpha -> 1 is refused naming alpha, with the numbers."""
-    from workflow.plan import check_plan
-    from workflow.runner import lammps_variables
-    from workflow.schema import HomogeneousRun, ParameterError
+    from granfluct.workflow.plan import check_plan
+    from granfluct.workflow.runner import lammps_variables
+    from granfluct.workflow.schema import HomogeneousRun, ParameterError
 
     run = HomogeneousRun(method="dsmc", N=100, alpha=0.99999999, thermostat="stochastic",
                          seed=1, collisions_per_particle=1000.0)
@@ -596,12 +596,12 @@ def test_plan_numbers_name_the_users_parameter():
 
 def test_every_shipped_configuration_passes_the_plan(monkeypatch):
     """The presets, studies and the demo stay well inside the limits."""
-    import workflow.runner as runner
-    from workflow.demo import demo_runs
-    from workflow.plan import check_runs
-    from workflow.preset import load_preset
-    from workflow.reproduce import resolve_preset
-    from workflow.studies import section2_size_scan, section3_runs
+    import granfluct.workflow.runner as runner
+    from granfluct.workflow.demo import demo_runs
+    from granfluct.workflow.plan import check_runs
+    from granfluct.workflow.preset import load_preset
+    from granfluct.workflow.reproduce import resolve_preset
+    from granfluct.workflow.studies import section2_size_scan, section3_runs
 
     monkeypatch.setattr(runner, "measure_restitution", lambda alpha, *a, **k: alpha)
     runs = section3_runs("demo") + section3_runs("full") + demo_runs()
@@ -626,7 +626,7 @@ def test_every_shipped_configuration_passes_the_plan(monkeypatch):
 def test_end_to_end_no_traceback(argv, expect, tmp_path):
     """As a user runs it: a separate process, one line, exit 2, nothing written."""
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "workflow.cli"] + [a.format(out=out) for a in argv],
+    proc = subprocess.run([sys.executable, "-m", "granfluct"] + [a.format(out=out) for a in argv],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2, proc.stderr
     assert "Traceback" not in proc.stderr
@@ -641,7 +641,7 @@ if __name__ == "__main__":  # the table of docs/bad_inputs.md: how each case far
 
     def _then(runs, *args, **kwargs):
         """What the runner would have made of the accepted runs (LAMMPS variables)."""
-        from workflow.runner import lammps_variables
+        from granfluct.workflow.runner import lammps_variables
 
         notes = []
         for run in (runs[:50] if isinstance(runs, list) else [runs]):
@@ -654,7 +654,7 @@ if __name__ == "__main__":  # the table of docs/bad_inputs.md: how each case far
 
     # reproduce() and demo() run for real up to run_sweep (stubbed): what they validate counts
     deep = [s for s in STUBS if s[1] not in ("reproduce", "demo", "run_system", "run_sweep")]
-    deep += [("workflow.runner", "run_system", _then), ("workflow.sweep", "run_sweep", _then)]
+    deep += [("granfluct.workflow.runner", "run_system", _then), ("granfluct.workflow.sweep", "run_sweep", _then)]
     counts = collections.Counter()
     for c in CASES:
         with tempfile.TemporaryDirectory() as tmp:

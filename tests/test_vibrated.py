@@ -7,10 +7,10 @@ import h5py
 import numpy as np
 import pytest
 
-from analysis import theory
-from analysis.vibrated import ell_transform, fit_T0, ingest_h5md, profiles, read_h5md_attrs
-from workflow.runner import lammps_variables, run_lammps
-from workflow.schema import ParameterError, VibratedRun
+from granfluct.analysis import theory
+from granfluct.analysis.vibrated import ell_transform, fit_T0, ingest_h5md, profiles, read_h5md_attrs
+from granfluct.workflow.runner import lammps_variables, run_lammps
+from granfluct.workflow.schema import ParameterError, VibratedRun
 
 
 def small_run(**kw):
@@ -71,7 +71,7 @@ def short_vibrated_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("vib")
     run = small_run()
     variables, derived = lammps_variables(run)
-    from workflow import paths
+    from granfluct.workflow import paths
     import shutil
     shutil.copyfile(paths.INPUTS_DIR / run.template, out / "in.lammps")
     run_lammps(out, 1, variables)
@@ -119,8 +119,8 @@ def test_energy_y_pdf_flat_profile_is_the_chi2_law():
     Checks the plumbing of E_y = sum v_y^2 (no 1/2): P(E_y) = P_1(E_y/2)/2 with the
     d = 1 characteristic function, against the chi^2 law of T_g and N.
     """
-    from analysis import estimators
-    from analysis.vibrated import energy_y_pdf
+    from granfluct.analysis import estimators
+    from granfluct.analysis.vibrated import energy_y_pdf
 
     rng = np.random.default_rng(8)
     N, T0, alpha, ell_m = 50, 1.3, 0.99999, 0.05   # X = sqrt(a) l_m ~ 1e-4: T flat to 1e-8
@@ -138,7 +138,7 @@ def test_energy_y_pdf_flat_profile_is_the_chi2_law():
 
 def test_energy_cumulants_flat_profile():
     """eq. (energymom) with (p-1)!: a flat profile gives the gamma cumulants (p-1)! (N d/2) T0^p."""
-    from analysis.vibrated import energy_cumulants
+    from granfluct.analysis.vibrated import energy_cumulants
 
     N, d, T0 = 100, 2, 0.7
     E = np.random.default_rng(3).gamma(N * d / 2.0, T0, size=10)  # values unused by the theory
@@ -149,7 +149,7 @@ def test_energy_cumulants_flat_profile():
 
 
 def test_fit_T0_a_recovers_both_parameters():
-    from analysis.vibrated import fit_T0_a
+    from granfluct.analysis.vibrated import fit_T0_a
 
     rng = np.random.default_rng(11)
     ell_m, T0, a = 28.28, 0.9, 0.0017
@@ -165,7 +165,7 @@ def test_fit_T0_a_recovers_both_parameters():
 
 def test_strips_on_the_short_run(short_vibrated_run):
     """Strip statistics: <N_s> sums to N; the kept strip's pdf is normalised with its empty weight."""
-    from analysis.vibrated import strip_pdf
+    from granfluct.analysis.vibrated import strip_pdf
 
     out, run, derived = short_vibrated_run
     h5 = out / "traj.h5md"
@@ -185,7 +185,7 @@ def test_strip_statistics_of_an_uncorrelated_gas():
     import MDAnalysis as mda
     from MDAnalysis.coordinates.memory import MemoryReader
 
-    from analysis.vibrated import LayerAnalysis, strip_pdf
+    from granfluct.analysis.vibrated import LayerAnalysis, strip_pdf
 
     rng = np.random.default_rng(21)
     n_atoms, frames, H, T, nbins = 60, 4000, 20.0, 0.8, 20   # <N> = 3 per strip
@@ -212,7 +212,7 @@ def test_strip_statistics_of_an_uncorrelated_gas():
 
 
 def test_fit_power_law_recovers_exponent():
-    from analysis.vibrated import fit_power_law
+    from granfluct.analysis.vibrated import fit_power_law
 
     rng = np.random.default_rng(2)
     N = np.array([100, 300, 1000, 3000, 10000.0])
@@ -231,7 +231,7 @@ def test_resumed_vibrated_run_keeps_every_frame_once(tmp_path):
     """A vibrated run interrupted after a restart file and resumed: the first dump part, then
     the resume's part, which repeats the frames after the restart step; the H5MD copy has
     every dumped step once, equal to the uninterrupted run's, and so do the numbers."""
-    from workflow.runner import run_system
+    from granfluct.workflow.runner import run_system
 
     run = small_run(collisions_per_particle=4000.0, sample_every=0.5, dump_every=20.0,
                     restart_every=800.0)
@@ -245,7 +245,7 @@ def test_resumed_vibrated_run_keeps_every_frame_once(tmp_path):
     newer.unlink()  # resume from the older rolling restart: frames to drop
     resumed = run_system(run, cut)
     assert any(p.name.startswith("log.resume") for p in cut.iterdir())
-    from analysis.vibrated import dump_parts
+    from granfluct.analysis.vibrated import dump_parts
 
     parts = dump_parts(cut)
     assert len(parts) == 2 and parts[1].name.startswith("dump.resume.")

@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis import theory
-from analysis.homogeneous import load_series
-from workflow.runner import RunError, run_system
-from workflow.schema import HomogeneousRun, ParameterError
-from workflow.sweep import expand_grid, run_dir, run_sweep
+from granfluct.analysis import theory
+from granfluct.analysis.homogeneous import load_series
+from granfluct.workflow.runner import RunError, run_system
+from granfluct.workflow.schema import HomogeneousRun, ParameterError
+from granfluct.workflow.sweep import expand_grid, run_dir, run_sweep
 
 
 def small(**kw):
@@ -40,7 +40,7 @@ def test_bad_parameters_named(kw, name):
 
 def test_cli_rejects_bad_input_before_running(tmp_path):
     out = tmp_path / "never"
-    proc = subprocess.run([sys.executable, "-m", "workflow.cli", "run", "dsmc", "--N", "100",
+    proc = subprocess.run([sys.executable, "-m", "granfluct", "run", "dsmc", "--N", "100",
                            "--alpha", "1.5", "--thermostat", "stochastic", "--seed", "1",
                            "--collisions-per-particle", "100", "--out", str(out)],
                           capture_output=True, text=True)
@@ -50,7 +50,7 @@ def test_cli_rejects_bad_input_before_running(tmp_path):
 
 
 def test_cli_theory_prints_brey_variants():
-    proc = subprocess.run([sys.executable, "-m", "workflow.cli", "theory", "sigma2",
+    proc = subprocess.run([sys.executable, "-m", "granfluct", "theory", "sigma2",
                            "--thermostat", "gaussian", "--alpha", "0.5", "--d", "2"],
                           capture_output=True, text=True, check=True)
     assert "1.511601" in proc.stdout and "1.588156" in proc.stdout
@@ -165,14 +165,14 @@ def test_run_from_toml_config_with_override(tmp_path):
     cfg.write_text('[run]\nmethod = "dsmc"\nN = 40\nalpha = 0.6\nthermostat = "gaussian"\n'
                    'seed = 5\ncollisions_per_particle = 2000.0\n')
     out = tmp_path / "cfg"
-    proc = subprocess.run([sys.executable, "-m", "workflow.cli", "run", "--config", str(cfg),
+    proc = subprocess.run([sys.executable, "-m", "granfluct", "run", "--config", str(cfg),
                            "--seed", "6", "--out", str(out)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     meta = json.loads((out / "run.json").read_text())
     assert meta["params"]["alpha"] == 0.6 and meta["params"]["seed"] == 6
     bad = tmp_path / "bad.toml"
     bad.write_text('[run]\nmethod = "dsmc"\nN = 40\ncolour = 3\n')
-    proc = subprocess.run([sys.executable, "-m", "workflow.cli", "run", "--config", str(bad),
+    proc = subprocess.run([sys.executable, "-m", "granfluct", "run", "--config", str(bad),
                            "--out", str(tmp_path / "never")], capture_output=True, text=True)
     assert proc.returncode == 2 and "colour" in proc.stderr
 
@@ -204,13 +204,13 @@ def test_sweep_under_mpirun_splits_runs_over_ranks(tmp_path, cli_on_two_ranks):
 def test_busy_run_directory_is_refused_and_left_intact(tmp_path):
     """Two processes given one run directory: the second gets a RunError naming the holder and
     writes nothing; once the first is done the directory runs and is then reused."""
-    from workflow import paths
-    from workflow.rundir import RunLock as run_lock
+    from granfluct.workflow import paths
+    from granfluct.workflow.rundir import RunLock as run_lock
 
     run, out = small(), tmp_path / "busy"
     holder = subprocess.Popen([sys.executable, "-c",
                                "import sys, time; from pathlib import Path\n"
-                               "from workflow.rundir import RunLock as run_lock\n"
+                               "from granfluct.workflow.rundir import RunLock as run_lock\n"
                                "with run_lock(Path(sys.argv[1])):\n"
                                "    print('locked', flush=True); time.sleep(60)\n", str(out)],
                               stdout=subprocess.PIPE, text=True, cwd=paths.REPO_ROOT)
@@ -230,9 +230,9 @@ def test_busy_run_directory_is_refused_and_left_intact(tmp_path):
 def test_status_reports_every_state(tmp_path, capsys):
     """granfluct status: finished, running (lock held, holder named), simulated (analysis
     pending) and interrupted (with its progress and the restart it resumes from)."""
-    from workflow.cli import main
-    from workflow.rundir import RunLock as run_lock
-    from workflow.status import run_states
+    from granfluct.workflow.cli import main
+    from granfluct.workflow.rundir import RunLock as run_lock
+    from granfluct.workflow.status import run_states
 
     root = tmp_path / "runs"
     for name, seed in (("done", 1), ("busy", 2), ("simulated", 3), ("cut", 4)):
@@ -259,10 +259,10 @@ def test_status_reports_every_state(tmp_path, capsys):
 def test_run_under_mpirun_is_refused_before_anything_runs(tmp_path):
     """mpirun -np 2 granfluct run would start one system twice into one directory: every rank
     stops with the same error, pointing to --np and to sweeps."""
-    from workflow import paths
+    from granfluct.workflow import paths
 
     out = tmp_path / "twice"
-    proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, "-m", "workflow.cli",
+    proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, "-m", "granfluct",
                            "run", "dsmc", "--N", "50", "--alpha", "0.5", "--thermostat",
                            "gaussian", "--seed", "1", "--collisions-per-particle", "100",
                            "--out", str(out)], capture_output=True, text=True,
@@ -279,7 +279,7 @@ def test_exception_on_one_rank_aborts_every_rank(tmp_path, script_on_two_ranks):
     proc = script_on_two_ranks(
         "import sys\n"
         "from mpi4py import MPI\n"
-        "from workflow import cli, sweep\n"
+        "from granfluct.workflow import cli, sweep\n"
         "def boom(args):\n"
         "    if MPI.COMM_WORLD.Get_rank() == 1:\n"
         "        raise OSError('injected failure on rank 1')\n"
@@ -297,7 +297,7 @@ def test_too_short_run_is_extended_from_its_final_restart(tmp_path):
     (at most 4x the requested length): the series is the prefix-continuation of one
     uninterrupted trajectory, and the extension is recorded.  A run that 4x cannot save
     is an error naming the way out."""
-    from workflow.runner import EXTEND_MAX_FACTOR
+    from granfluct.workflow.runner import EXTEND_MAX_FACTOR
 
     run = small(collisions_per_particle=150)
     out = tmp_path / "short"

@@ -185,7 +185,7 @@ def cmd_study(args) -> int:
         print(f"section II, {scan} scan: {len(runs)} runs in {args.out}", file=sys.stderr)
         run_sweep(runs, Path(args.out), jobs=jobs)
         if not args.no_figures and is_root():
-            from analysis.figures_vibrated import scan_figures
+            from granfluct.analysis.figures_vibrated import scan_figures
 
             for f in scan_figures(Path(args.out), Path(args.out) / "figures", scan):
                 print(f)
@@ -199,7 +199,7 @@ def cmd_study(args) -> int:
     print(f"section III, preset {preset}: {len(runs)} runs in {args.out}", file=sys.stderr)
     run_sweep(runs, Path(args.out), jobs=jobs)
     if not args.no_figures and is_root():
-        from analysis.figures import homogeneous_figures
+        from granfluct.analysis.figures import homogeneous_figures
 
         for f in homogeneous_figures(Path(args.out), Path(args.out) / "figures"):
             print(f)
@@ -207,7 +207,7 @@ def cmd_study(args) -> int:
 
 
 def cmd_theory(args) -> int:
-    from analysis import theory
+    from granfluct.analysis import theory
 
     from .schema import (DENSITY_MIN, THERMOSTATS, _choice, _close_packing_text, _float, _int,
                          check_thermostat_parameter, close_packing_density)
@@ -271,12 +271,12 @@ def _check_runs_tree(runs: Path) -> None:
 def cmd_figures(args) -> int:
     """Section III figures from a tree of homogeneous runs, or section II figures of a
     vibrated run directory (one with a summary.json holding a profile fit)."""
-    from analysis.figures import homogeneous_figures
-    from analysis.figures_vibrated import vibrated_figures
+    from granfluct.analysis.figures import homogeneous_figures
+    from granfluct.analysis.figures_vibrated import vibrated_figures
 
     from .plan import check_output_dir
 
-    from analysis.io import read_json, summaries_below
+    from granfluct.analysis.io import read_json, summaries_below
 
     runs = Path(args.runs)
     _check_runs_tree(runs)

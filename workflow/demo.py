@@ -41,7 +41,7 @@ def table(summaries: list[dict]) -> str:
 
 
 def demo(out: Path, jobs: int | None = None) -> None:
-    from analysis.figures import homogeneous_figures
+    from granfluct.analysis.figures import homogeneous_figures
 
     out = Path(out)
     summaries = run_sweep(demo_runs(), out / "runs", jobs=jobs)

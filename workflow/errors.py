@@ -16,7 +16,7 @@ Anything else is a bug and keeps its traceback.
 """
 from __future__ import annotations
 
-from analysis.io import DamagedFileError
+from granfluct.analysis.io import DamagedFileError
 
 from .launch import Interrupted
 from .schema import ParameterError

@@ -1,4 +1,4 @@
 """Crash-safe file writing for the workflow: the one implementation lives in analysis.io
 (analysis/ does not import workflow/)."""
-from analysis.io import (  # noqa: F401
+from granfluct.analysis.io import (  # noqa: F401
     DamagedFileError, FILE_MODE, _clean, atomic_write_json, atomic_write_text, read_json)

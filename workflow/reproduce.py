@@ -91,8 +91,8 @@ def figures(view: Path, fig_root: Path, groups: dict) -> dict:
     """Draw every figure the runs of ``view`` allow; returns {figure name: (png, caption)}."""
     import json
 
-    from analysis.figures import homogeneous_figures
-    from analysis.figures_vibrated import effectivedensity_scan, scan_figures, vibrated_figures
+    from granfluct.analysis.figures import homogeneous_figures
+    from granfluct.analysis.figures_vibrated import effectivedensity_scan, scan_figures, vibrated_figures
 
     made = {}
     if "section3" in groups:
@@ -136,7 +136,7 @@ def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> 
     anything runs; RunError when runs fail, after writing the report of the runs that
     finished (marked incomplete, naming the failures; the finished runs stay cached).
     """
-    from analysis.report import write_report
+    from granfluct.analysis.report import write_report
 
     path = resolve_preset(preset)
     p = load_preset(path)

@@ -29,7 +29,7 @@ import socket
 import time
 from pathlib import Path
 
-from analysis.dumps import dump_parts
+from granfluct.analysis.dumps import dump_parts
 
 from .errors import RunError
 from .io import DamagedFileError, read_json

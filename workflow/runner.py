@@ -28,8 +28,8 @@ from .errors import RunError
 from .io import DamagedFileError, _clean, atomic_write_json, atomic_write_text, read_json
 from .schema import HomogeneousRun, VibratedRun
 
-from analysis import theory
-from analysis.estimators import SeriesTooShortError
+from granfluct.analysis import theory
+from granfluct.analysis.estimators import SeriesTooShortError
 
 
 #: MD thermostat interval in mean free times (fix thermostat/* keyword every)
@@ -393,9 +393,9 @@ def _write_summary(out: Path, run, meta: dict, lock: rundir.RunLock, notes: list
 
 def _summary(out: Path, run, meta: dict, notes: list) -> dict:
     if isinstance(run, VibratedRun):
-        from analysis.vibrated import summarize_run
+        from granfluct.analysis.vibrated import summarize_run
     else:
-        from analysis.homogeneous import summarize_run
+        from granfluct.analysis.homogeneous import summarize_run
 
     problem = rundir.missing_data(out, meta)
     if problem:

@@ -198,7 +198,7 @@ def thermostat_range(thermostat: str, alpha: float, d: int, density: float) -> t
     T = T1 xi2^(2/3) (analysis.theory.temperature_stochastic), T = T1 gamma^2
     (analysis.theory.temperature_gaussian).
     """
-    from analysis import theory
+    from granfluct.analysis import theory
 
     if thermostat == "stochastic":
         T1 = float(theory.temperature_stochastic(1.0, alpha, d, density))
