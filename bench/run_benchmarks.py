@@ -100,13 +100,13 @@ print "END $(f_gas[2]) $(f_gas[3])"
     return best
 
 
-def dsmc_workflow(N: int, thermostat: str, cpp: float, repeat: int) -> dict:
+def dsmc_workflow(N: int, thermostat: str, production: float, repeat: int) -> dict:
     """Collisions per second of LAMMPS loop time of a `granfluct run dsmc` run (defaults:
     alpha = 0.5, d = 2, a sample every 0.5 collisions per particle)."""
     best = None
     for r in range(repeat):
         run = HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat=thermostat, seed=r + 1,
-                             collisions_per_particle=cpp)
+                             collisions_per_particle=production)
         with tempfile.TemporaryDirectory() as tmp:
             s = run_system(run, Path(tmp) / "run")
             loop = loop_time((Path(tmp) / "run" / "log.lammps").read_text())
@@ -114,7 +114,7 @@ def dsmc_workflow(N: int, thermostat: str, cpp: float, repeat: int) -> dict:
         if best is None or rate > best["collisions_per_second"]:
             best = {"N": N, "d": 2, "thermostat": thermostat, "collisions_per_second": rate,
                     "collisions": s["collisions"], "loop_seconds": loop,
-                    "sample_every_cpp": run.sample_every, "workflow": True}
+                    "sample_every": run.sample_every, "workflow": True}
     return best
 
 

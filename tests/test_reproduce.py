@@ -14,6 +14,7 @@ from granfluct.workflow.reproduce import reproduce, resolve_preset
 from granfluct.workflow.schema import ParameterError
 
 MINI = Path(__file__).parent / "data" / "mini.toml"
+REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.parametrize("name", ["quick", "paper"])
@@ -32,7 +33,7 @@ def test_shipped_presets_load_and_cover_every_group(name):
     ("[vibrated]\nwalls = ['thermal', 'piston']\n", r"\[vibrated\] walls entry 'piston' is invalid"),
     ("[scans]\nrelax_factor = 5.0\n", r"\[scans\] relax_factor=5.0 is invalid: valid range is >= 20"),
     ("[scans]\nsquare = [5]\n", r"\[scans\] square=\(5,\) is invalid: valid range is N >= 10"),
-    ("[homogeneous]\ncpp = 'lots'\n", r"\[homogeneous\] cpp='lots' is invalid"),
+    ("[homogeneous]\ncollisions_per_particle = 'lots'\n", r"\[homogeneous\] collisions_per_particle='lots' is invalid"),
     ("[homogeneous]\nsize = [100]\n", r"\[homogeneous\] has unknown key\(s\) \['size'\]"),
     ("[md]\ncpp = 1.0\n", r"unknown key\(s\) or table\(s\) \['md'\]"),
     ("seed = 0\n", r"seed=0 is invalid"),
@@ -180,3 +181,28 @@ def test_failed_run_under_mpirun_ends_with_an_incomplete_report(mini, tmp_path,
     assert "Traceback" not in proc.stderr and "injected failure" in proc.stderr
     assert "INCOMPLETE: 1 run(s) failed" in report.read_text()
 
+
+
+def test_deprecated_preset_keys_read_with_a_message(tmp_path, capsys):
+    """A preset of granfluct 0.1 (``cpp`` keys) gives the same runs, with one message per
+    renamed key; the old and the new name together are an error naming both."""
+    from granfluct.workflow.preset import RENAMED_KEYS, load_preset
+    from granfluct.workflow.schema import ParameterError
+
+    new = (REPO / "presets" / "quick.toml").read_text()
+    old = new
+    for section, keys in RENAMED_KEYS.items():
+        for was, now in keys.items():
+            head, sep, tail = old.partition(f"[{section}]")
+            old = head + sep + tail.replace(f"\n{now} =", f"\n{was} =", 1)
+    assert old != new
+    (tmp_path / "old.toml").write_text(old)
+    (tmp_path / "new.toml").write_text(new)
+    assert load_preset(tmp_path / "old.toml").groups() == load_preset(tmp_path / "new.toml").groups()
+    err = capsys.readouterr().err
+    assert err.count("is deprecated, read as") == sum(len(k) for k in RENAMED_KEYS.values())
+    head, sep, tail = new.partition("[localenergy]")
+    (tmp_path / "both.toml").write_text(head + sep + tail.replace("\nN =", "\ncpp = 5.0\nN =", 1))
+    with pytest.raises(ParameterError, match=r"\[localenergy\] cpp=5.0 is invalid.*deprecated "
+                                             r"name of collisions_per_particle"):
+        load_preset(tmp_path / "both.toml")

@@ -65,7 +65,7 @@ def test_run_directory_contents_and_reuse(tmp_path):
     for k in ("sigma_E2", "sigma_E2_err", "N_f", "T_E", "mean_E", "a2", "a2_err", "tau_int",
               "n_samples", "collisions", "wall_seconds"):
         assert k in s, k
-    assert s["collisions"] > 0.9 * run.N * (run.collisions_per_particle + run.equilibrate_cpp) / 2
+    assert s["collisions"] > 0.9 * run.N * (run.collisions_per_particle + run.equilibrate_collisions) / 2
     assert s["candidates"] > s["collisions"] and 0 <= s["majorant_violations"] <= 1e-4 * s["candidates"]
     meta = json.loads((out / "run.json").read_text())
     assert meta["provenance"]["lammps_version"].startswith("22 Jul 2025")
@@ -121,8 +121,8 @@ def test_sweep_parallel_and_cached(tmp_path):
         expand_grid({}, {"colour": [1]})
 
 
-@pytest.mark.parametrize("d, cpp", [(2, 30000), (3, 30000)])
-def test_dsmc_gaussian_sigma2_against_brey(tmp_path, d, cpp):
+@pytest.mark.parametrize("d, production", [(2, 30000), (3, 30000)])
+def test_dsmc_gaussian_sigma2_against_brey(tmp_path, d, production):
     """DSMC, Gaussian thermostat, alpha = 0.5, N = 100: sigma_E^2 against Brey et al.
 
     Theory: eq. (eq:sigmaegauss) with the corrected a2 (correction C4, docs/theory.md), in the
@@ -131,7 +131,7 @@ def test_dsmc_gaussian_sigma2_against_brey(tmp_path, d, cpp):
     errors of the run.  In d = 3 the printed normalisation (2.28) is excluded.
     """
     run = HomogeneousRun(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=7, d=d,
-                         collisions_per_particle=cpp, sample_every=0.5)
+                         collisions_per_particle=production, sample_every=0.5)
     s = run_system(run, tmp_path / "brey")
     expected = theory.sigma2_brey(0.5, d) * theory.cm_frame_factor(100)
     assert s["sigma_E2_err"] < 0.03

@@ -180,7 +180,7 @@ def cmd_study(args) -> int:
         check_output_dir("out", args.out)
         runs = section2_size_scan(scan, seed=seed, **extra)
         check_runs(runs, context=lambda r: (
-            f"study section2-scan, scan {scan} (production max(cpp_floor, relax_factor "
+            f"study section2-scan, scan {scan} (production max(collisions_per_particle_floor, relax_factor "
             f"(H/lambda)^2): choose smaller --sizes or --relax-factor): the run {r.label()}"))
         print(f"section II, {scan} scan: {len(runs)} runs in {args.out}", file=sys.stderr)
         run_sweep(runs, Path(args.out), jobs=jobs)

@@ -79,7 +79,7 @@ def plan(run, variables: dict, derived: dict) -> dict:
     collisions (DSMC) or atom-steps (MD), restart writes, cells; each resource as
     (amount, limit, amount per collision per particle of the run)."""
     spc = float(derived["steps_per_collision_per_particle"])
-    total = run.equilibrate_cpp + run.collisions_per_particle
+    total = run.equilibrate_collisions + run.collisions_per_particle
     nsteps, nsample = int(variables["nsteps"]), int(variables["nsample"])
     cols = series_columns(run.template)
     rows = nsteps // nsample + 1
@@ -94,7 +94,7 @@ def plan(run, variables: dict, derived: dict) -> dict:
         res["collisions"] = (run.N * total / 2.0, MAX_COLLISIONS, run.N / 2.0)
     else:
         res["atom_steps"] = (run.N * nsteps, MAX_ATOM_STEPS, run.N * nsteps / total)
-    return {"resources": res, "total_cpp": total, "steps_per_cpp": spc, "series_columns": cols,
+    return {"resources": res, "total_collisions": total, "steps_per_collision": spc, "series_columns": cols,
             "rows": rows}
 
 
@@ -119,7 +119,7 @@ def _md_rate_blame(run, p: dict, exceeded: list, needs: str) -> None:
     """Blame the MD parameter that makes a collision cost most steps (steps per collision per
     particle ~ steps_per_contact/(density overlap)), against its default, when a value
     within its range would fit the run; else return."""
-    res, spc = p["resources"], p["steps_per_cpp"]
+    res, spc = p["resources"], p["steps_per_collision"]
     factor = max(res[k][0] / res[k][1] for k in exceeded if k in ("steps", "atom_steps"))
     default = {f.name: f.default for f in dataclasses.fields(run)}
     deviation = {"density": default["density"] / run.density,
@@ -139,7 +139,7 @@ def _md_rate_blame(run, p: dict, exceeded: list, needs: str) -> None:
     if ok:
         _fail(name, typed(run, name), f"{valid} for this run: with density={run.density:g}, "
               f"overlap={run.overlap:g}, steps_per_contact={run.steps_per_contact:g} one "
-              f"collision per particle costs {_count(spc)} MD steps, so the run ({_count(p['total_cpp'])} "
+              f"collision per particle costs {_count(spc)} MD steps, so the run ({_count(p['total_collisions'])} "
               f"collisions per particle) needs {needs}")
 
 
@@ -148,10 +148,10 @@ def _join(parts: list) -> str:
 
 
 def _refuse(run, p: dict, exceeded: list) -> None:
-    res, total, spc = p["resources"], p["total_cpp"], p["steps_per_cpp"]
+    res, total, spc = p["resources"], p["total_collisions"], p["steps_per_collision"]
     needs = _join([_LABELS[k](res[k][0], res[k][1]) for k in exceeded])
     total_max = min(res[k][1] / res[k][2] for k in exceeded)
-    eq, prod = run.equilibrate_cpp, run.collisions_per_particle
+    eq, prod = run.equilibrate_collisions, run.collisions_per_particle
     binding = min(exceeded, key=lambda k: res[k][1] / res[k][2])
     if total_max < MIN_RUN_CPP:
         if binding in ("steps", "atom_steps") and not run.method.startswith("dsmc"):
@@ -245,9 +245,9 @@ def check_plan(run, variables: dict, derived: dict) -> dict:
         _refuse(run, p, exceeded)
     nsteps, nrestart = int(variables["nsteps"]), int(variables["nrestart"])
     if nrestart and nsteps / nrestart > MAX_RESTART_FILES:
-        lo = p["total_cpp"] / MAX_RESTART_FILES
+        lo = p["total_collisions"] / MAX_RESTART_FILES
         _fail("restart_every", typed(run, "restart_every") if run.restart_every is not None
-              else run.restart_every_cpp, f"0 (none) or restart_every >= {_g(lo)} "
+              else run.restart_every_collisions, f"0 (none) or restart_every >= {_g(lo)} "
               f"for this run (it would write {_count(nsteps / nrestart)} restart files, > "
               f"{MAX_RESTART_FILES})")
     cells = variables.get("cells")

@@ -10,12 +10,13 @@ grouped by the figure or number they feed.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, fields
 from pathlib import Path
 
 import contextlib
 
-from .schema import (CPP_MAX, DENSITY_MIN, N_MAX, NP_MAX, HomogeneousRun, ParameterError,
+from .schema import (COLLISIONS_MAX, DENSITY_MIN, N_MAX, NP_MAX, HomogeneousRun, ParameterError,
                      VibratedRun, WALLS, _float, _int, load_toml)
 
 
@@ -23,17 +24,17 @@ from .schema import (CPP_MAX, DENSITY_MIN, N_MAX, NP_MAX, HomogeneousRun, Parame
 class Homogeneous:
     """[homogeneous]: DSMC of paper sec. III (Figs. ealphadriven ... figenpdfcool).
 
-    cpp : production collisions per particle at alpha = 0.5 (scaled by 1/(1-alpha^2)),
+    collisions_per_particle : production collisions per particle at alpha = 0.5 (scaled by 1/(1-alpha^2)),
         > 0.  sizes : N values (>= 10).  alphas : restitutions in (0, 1).
     xi2_factors : white-noise strengths at alpha = 0.5 as multiples of the T = 1 value.
-    elastic_cpp, elastic_sizes, elastic_alphas : white-noise runs towards alpha -> 1
+    elastic_collisions_per_particle, elastic_sizes, elastic_alphas : white-noise runs towards alpha -> 1
         (correction C5, docs/theory.md §C5); empty sizes for none.
     """
-    cpp: float = 8000.0
+    collisions_per_particle: float = 8000.0
     sizes: tuple = (100, 1000)
     alphas: tuple = (0.3, 0.5, 0.7, 0.9, 0.99)
     xi2_factors: tuple = (0.25, 1.0, 4.0)
-    elastic_cpp: float = 2000.0
+    elastic_collisions_per_particle: float = 2000.0
     elastic_sizes: tuple = (100,)
     elastic_alphas: tuple = (0.995, 0.999)
 
@@ -42,10 +43,10 @@ class Homogeneous:
 class MDHomogeneous:
     """[md_homogeneous]: LAMMPS MD beside the DSMC (stochastic thermostat).
 
-    cpp : production collisions per particle (0: no MD run).  N >= 10, alpha in (0, 1),
+    collisions_per_particle : production collisions per particle (0: no MD run).  N >= 10, alpha in (0, 1),
     np : MPI ranks of the LAMMPS run (>= 1).
     """
-    cpp: float = 500.0
+    collisions_per_particle: float = 500.0
     N: int = 100
     alpha: float = 0.5
     np: int = 1
@@ -57,8 +58,8 @@ class Vibrated:
 
     N, H, density, alpha : the system (1000, 200, 0.05, 0.99 in the paper).
     walls : wall modes run by DSMC (thermal T0 = 1; sawtooth V = 1; sine A = 0.5,
-        omega = 2).  dsmc_cpp : DSMC production, collisions per particle (> 0).
-    md_cpp : MD production of the thermal-wall system (0: no MD run); md_overlap :
+        omega = 2).  dsmc_collisions_per_particle : DSMC production, collisions per particle (> 0).
+    md_collisions_per_particle : MD production of the thermal-wall system (0: no MD run); md_overlap :
         the MD contact's overlap at 4 sqrt(T0) (0 < md_overlap <= 0.05); md_np : ranks.
     """
     N: int = 1000
@@ -66,8 +67,8 @@ class Vibrated:
     density: float = 0.05
     alpha: float = 0.99
     walls: tuple = WALLS
-    dsmc_cpp: float = 25000.0
-    md_cpp: float = 0.0
+    dsmc_collisions_per_particle: float = 25000.0
+    md_collisions_per_particle: float = 0.0
     md_overlap: float = 0.04
     md_np: int = 1
 
@@ -79,26 +80,26 @@ class Scans:
     square, L, H : the N of each scan (empty: skip it); base_side : the fixed side of the
     L and H scans; relax_factor : production in heat-diffusion times (H/lambda)^2
     (>= 20: the blocked jackknife needs about 200 tau_int, tau_int ~ 0.1 (H/lambda)^2);
-    cpp_floor : least production, collisions per particle.
+    collisions_per_particle_floor : least production, collisions per particle.
     """
     square: tuple = (100, 300, 1000, 3000)
     L: tuple = (100, 300, 1000, 3000)
     H: tuple = (100, 300, 1000)
     base_side: float = 50.0
     relax_factor: float = 30.0
-    cpp_floor: float = 4000.0
+    collisions_per_particle_floor: float = 4000.0
 
 
 @dataclass(frozen=True)
 class LocalEnergy:
     """[localenergy]: Fig. localenergypdf (N = 100 square box, rho = 0.04, alpha = 0.95).
 
-    cpp : DSMC production, collisions per particle (0: skip).
+    collisions_per_particle : DSMC production, collisions per particle (0: skip).
     """
     N: int = 100
     density: float = 0.04
     alpha: float = 0.95
-    cpp: float = 40000.0
+    collisions_per_particle: float = 40000.0
 
 
 SECTIONS = {"homogeneous": Homogeneous, "md_homogeneous": MDHomogeneous, "vibrated": Vibrated,
@@ -129,30 +130,30 @@ class Preset:
 
         h = self.homogeneous
         with _gives("[homogeneous]"):
-            spec = {"cpp": h.cpp, "sizes": h.sizes, "alphas": h.alphas,
+            spec = {"collisions_per_particle": h.collisions_per_particle, "sizes": h.sizes, "alphas": h.alphas,
                     "xi2_factors": h.xi2_factors,
-                    "elastic": ({"cpp": h.elastic_cpp, "sizes": h.elastic_sizes,
+                    "elastic": ({"collisions_per_particle": h.elastic_collisions_per_particle, "sizes": h.elastic_sizes,
                                  "alphas": h.elastic_alphas} if h.elastic_sizes else {})}
             out = {"section3": list(dict.fromkeys(section3_runs(spec, seed=self.seed)))}
         m = self.md_homogeneous
-        if m.cpp > 0:
+        if m.collisions_per_particle > 0:
             with _gives("[md_homogeneous]"):
                 out["section3"].append(HomogeneousRun(
                     method="md-homogeneous", N=m.N, alpha=m.alpha, thermostat="stochastic",
-                    seed=self.seed, collisions_per_particle=m.cpp, sample_every=0.25, np=m.np))
+                    seed=self.seed, collisions_per_particle=m.collisions_per_particle, sample_every=0.25, np=m.np))
         v = self.vibrated
         wall_args = {"thermal": {"T0": 1.0}, "sawtooth": {"V": 1.0},
                      "sine": {"A": 0.5, "omega": 2.0}}
         with _gives("[vibrated]"):
             prof = [VibratedRun(method="dsmc-vibrated", N=v.N, H=v.H, density=v.density,
                                 alpha=v.alpha, wall=w, seed=self.seed,
-                                collisions_per_particle=v.dsmc_cpp, sample_every=0.5,
-                                dump_every=v.dsmc_cpp / 2000, **wall_args[w]) for w in v.walls]
-            if v.md_cpp > 0:
+                                collisions_per_particle=v.dsmc_collisions_per_particle, sample_every=0.5,
+                                dump_every=v.dsmc_collisions_per_particle / 2000, **wall_args[w]) for w in v.walls]
+            if v.md_collisions_per_particle > 0:
                 prof.append(VibratedRun(method="md-vibrated", N=v.N, H=v.H, density=v.density,
                                         alpha=v.alpha, wall="thermal", T0=1.0, seed=self.seed,
-                                        collisions_per_particle=v.md_cpp, sample_every=0.5,
-                                        dump_every=v.md_cpp / 300, overlap=v.md_overlap,
+                                        collisions_per_particle=v.md_collisions_per_particle, sample_every=0.5,
+                                        dump_every=v.md_collisions_per_particle / 300, overlap=v.md_overlap,
                                         np=v.md_np))
         if prof:
             out["profiles"] = prof
@@ -163,15 +164,15 @@ class Preset:
                 with _gives(f"[scans] {kind}"):
                     out[f"scan_{kind}"] = section2_size_scan(
                         kind, sizes=sizes, seed=self.seed, base_side=s.base_side,
-                        relax_factor=s.relax_factor, cpp_floor=s.cpp_floor)
+                        relax_factor=s.relax_factor, collisions_per_particle_floor=s.collisions_per_particle_floor)
         e = self.localenergy
-        if e.cpp > 0:
+        if e.collisions_per_particle > 0:
             H = math.sqrt(e.N / e.density)
             with _gives("[localenergy]"):
                 out["localenergy"] = [VibratedRun(
                     method="dsmc-vibrated", N=e.N, H=H, density=e.density, alpha=e.alpha,
-                    wall="thermal", T0=1.0, seed=self.seed, collisions_per_particle=e.cpp,
-                    sample_every=0.5, dump_every=e.cpp / 2000)]
+                    wall="thermal", T0=1.0, seed=self.seed, collisions_per_particle=e.collisions_per_particle,
+                    sample_every=0.5, dump_every=e.collisions_per_particle / 2000)]
         return out
 
 
@@ -184,10 +185,39 @@ def _gives(section: str):
         raise ParameterError(f"{section} gives an invalid run: {exc}") from None
 
 
+#: preset keys of granfluct <= 0.1 ("cpp": collisions per particle), read under their new
+#: names with a deprecation message
+RENAMED_KEYS = {"homogeneous": {"cpp": "collisions_per_particle",
+                                "elastic_cpp": "elastic_collisions_per_particle"},
+                "md_homogeneous": {"cpp": "collisions_per_particle"},
+                "vibrated": {"dsmc_cpp": "dsmc_collisions_per_particle",
+                             "md_cpp": "md_collisions_per_particle"},
+                "scans": {"cpp_floor": "collisions_per_particle_floor"},
+                "localenergy": {"cpp": "collisions_per_particle"}}
+
+
+def _renamed(path: str, name: str, table: dict) -> dict:
+    """``table`` with its deprecated keys (:data:`RENAMED_KEYS`) under their new names; a
+    message on stderr for each, an error when both names are given."""
+    out = dict(table)
+    for old, new in RENAMED_KEYS.get(name, {}).items():
+        if old not in out:
+            continue
+        if new in out:
+            raise ParameterError(f"preset {path}: [{name}] {old}={out[old]!r} is invalid: valid "
+                                 f"range is unset: it is the deprecated name of {new}, also given")
+        print(f"granfluct: warning: preset {path}: [{name}] {old} is deprecated, read as {new}",
+              file=sys.stderr)
+        out[new] = out.pop(old)
+    return out
+
+
 def _check_section(path: str, name: str, cls, table) -> object:
     if not isinstance(table, dict):
         raise ParameterError(f"preset {path}: {name}={table!r} is invalid: valid range is a "
                              f"table [{name}]")
+    typed_as = {new: old for old, new in RENAMED_KEYS.get(name, {}).items() if old in table}
+    table = _renamed(path, name, table)
     known = {f.name: f for f in fields(cls)}
     unknown = sorted(set(table) - set(known))
     if unknown:
@@ -197,7 +227,7 @@ def _check_section(path: str, name: str, cls, table) -> object:
     values = {}
     for key, value in table.items():
         default = known[key].default
-        q = f"[{name}] {key}"
+        q = f"[{name}] {typed_as.get(key, key)}"
         try:
             if isinstance(default, tuple):
                 if not isinstance(value, list):
@@ -222,7 +252,7 @@ def _item(q: str, proto, x):
         return x
     if isinstance(proto, int):
         return _int(q, x, 1, N_MAX)
-    return _float(q, x, 0.0, CPP_MAX, lo_open=False)
+    return _float(q, x, 0.0, COLLISIONS_MAX, lo_open=False)
 
 
 def _check_ranges(path: str, name: str, obj) -> None:
@@ -240,9 +270,9 @@ def _check_ranges(path: str, name: str, obj) -> None:
                 f.name == "H" and name == "scans"):
             if any(n < 10 for n in items):
                 bad(f.name, value, "N >= 10")
-        if f.name in ("cpp", "elastic_cpp") and name == "homogeneous" and value <= 0:
+        if f.name in ("collisions_per_particle", "elastic_collisions_per_particle") and name == "homogeneous" and value <= 0:
             bad(f.name, value, "> 0")
-        if f.name == "dsmc_cpp" and name == "vibrated" and value <= 0:
+        if f.name == "dsmc_collisions_per_particle" and name == "vibrated" and value <= 0:
             bad(f.name, value, "> 0")
         if f.name in ("H", "base_side") and name in ("vibrated", "scans") and isinstance(
                 value, float) and value <= 2:

@@ -86,7 +86,7 @@ def lammps_variables(run) -> tuple[dict, dict]:
     T = expected_temperature(run)
     nu = theory.collision_frequency(T, run.density, run.d)
     p = thermostat_parameter(run)
-    total_cpp = run.equilibrate_cpp + run.collisions_per_particle
+    total_collisions = run.equilibrate_collisions + run.collisions_per_particle
     common = {"N": run.N, "alpha": run.alpha, "seed": run.seed}
     if run.method == "dsmc":
         dt = run.sample_every / nu          # one step = one sample
@@ -103,16 +103,16 @@ def lammps_variables(run) -> tuple[dict, dict]:
                if run.thermostat == "stochastic" else f"thermostat/gaussian {p:.17g} every {every}")
         L = math.sqrt(run.N / run.density)
         v = dict(common, L=L, kn=contact["kn"], thermo_fix=fix, T0=T, dt=dt)
-    steps_per_cpp = 1.0 / (nu * dt)
-    nsteps = nsample * math.ceil(total_cpp * steps_per_cpp / nsample)
-    nrestart = 0 if run.restart_every_cpp == 0 else max(
-        nsample, nsample * round(run.restart_every_cpp * steps_per_cpp / nsample))
+    steps_per_collision = 1.0 / (nu * dt)
+    nsteps = nsample * math.ceil(total_collisions * steps_per_collision / nsample)
+    nrestart = 0 if run.restart_every_collisions == 0 else max(
+        nsample, nsample * round(run.restart_every_collisions * steps_per_collision / nsample))
     v.update(nsteps=nsteps, nsample=nsample, nrestart=nrestart,
              nthermo=max(nsample, nsteps // 20))
     derived = {"template": run.template, "T_expected": T, "collision_frequency": nu,
                "thermostat_parameter": p, "dt": dt, "sample_dt": nsample * dt,
-               "steps_per_collision_per_particle": steps_per_cpp,
-               "equilibrate_steps": math.ceil(run.equilibrate_cpp * steps_per_cpp)}
+               "steps_per_collision_per_particle": steps_per_collision,
+               "equilibrate_steps": math.ceil(run.equilibrate_collisions * steps_per_collision)}
     if run.method == "md-homogeneous":
         derived.update(md_contact(run, T), thermostat_every=int(v["thermo_fix"].split()[-1]))
         derived["restitution_realised"] = measure_restitution(run.alpha, v["kn"], dt, math.sqrt(T))
@@ -129,7 +129,7 @@ def _vibrated_variables(run: VibratedRun) -> tuple[dict, dict]:
     """
     T = run.T_ref
     nu = theory.collision_frequency(T, run.density, 2)
-    total_cpp = run.equilibrate_cpp + run.collisions_per_particle
+    total_collisions = run.equilibrate_collisions + run.collisions_per_particle
     v = {"N": run.N, "H": run.H, "L": run.L, "alpha": run.alpha, "seed": run.seed, "T0": T,
          "wall": run.wall_arguments(), "xlo": -run.A if run.wall == "sine" else 0.0}
     derived = {"template": run.template, "T_ref": T, "collision_frequency": nu, "L": run.L,
@@ -146,17 +146,17 @@ def _vibrated_variables(run: VibratedRun) -> tuple[dict, dict]:
         derived.update(contact)
         derived["restitution_realised"] = measure_restitution(run.alpha, contact["kn"], dt,
                                                               math.sqrt(T))
-    steps_per_cpp = 1.0 / (nu * dt)
-    nsample = max(1, round(run.sample_every * steps_per_cpp))
-    ndump = max(nsample, nsample * round(run.dump_every * steps_per_cpp / nsample))
-    nsteps = ndump * math.ceil(total_cpp * steps_per_cpp / ndump)
-    nrestart = 0 if run.restart_every_cpp == 0 else max(
-        ndump, ndump * round(run.restart_every_cpp * steps_per_cpp / ndump))
+    steps_per_collision = 1.0 / (nu * dt)
+    nsample = max(1, round(run.sample_every * steps_per_collision))
+    ndump = max(nsample, nsample * round(run.dump_every * steps_per_collision / nsample))
+    nsteps = ndump * math.ceil(total_collisions * steps_per_collision / ndump)
+    nrestart = 0 if run.restart_every_collisions == 0 else max(
+        ndump, ndump * round(run.restart_every_collisions * steps_per_collision / ndump))
     v.update(dt=dt, nsteps=nsteps, nsample=nsample, ndump=ndump, nrestart=nrestart,
              nthermo=max(nsample, nsteps // 20))
     derived.update(dt=dt, sample_dt=nsample * dt, dump_dt=ndump * dt,
-                   steps_per_collision_per_particle=steps_per_cpp,
-                   equilibrate_steps=math.ceil(run.equilibrate_cpp * steps_per_cpp))
+                   steps_per_collision_per_particle=steps_per_collision,
+                   equilibrate_steps=math.ceil(run.equilibrate_collisions * steps_per_collision))
     return v, derived
 
 

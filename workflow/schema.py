@@ -37,7 +37,7 @@ T_MIN, T_MAX = 1e-20, 1e20
 #: density only sets the unit of time, so a larger one gives the same physics
 DENSITY_MIN = 1e-9
 #: longest run length, collisions per particle (plan.py refuses long runs much earlier)
-CPP_MAX = 1e12
+COLLISIONS_MAX = 1e12
 #: finest sampling, dump and DSMC step intervals (collisions per particle, mean free times)
 INTERVAL_MIN = 1e-4
 N_MAX = 10_000_000
@@ -225,17 +225,17 @@ def check_thermostat_parameter(name: str, value, thermostat: str, alpha: float, 
 def _validate_run_control(run, set_, md: bool) -> None:
     """Checks shared by every kind of run: lengths, equilibration, restarts, the MD contact."""
     set_("collisions_per_particle", _float(
-        "collisions_per_particle", run.collisions_per_particle, 1.0, CPP_MAX, lo_open=False,
+        "collisions_per_particle", run.collisions_per_particle, 1.0, COLLISIONS_MAX, lo_open=False,
         why="the production, in collisions per particle"))
-    cpp = run.collisions_per_particle
+    production = run.collisions_per_particle
     set_("sample_every", _float(
-        "sample_every", run.sample_every, INTERVAL_MIN, cpp / 20, lo_open=False,
-        valid=f"{INTERVAL_MIN:g} <= sample_every <= collisions_per_particle/20 = {_g(cpp / 20)} "
+        "sample_every", run.sample_every, INTERVAL_MIN, production / 20, lo_open=False,
+        valid=f"{INTERVAL_MIN:g} <= sample_every <= collisions_per_particle/20 = {_g(production / 20)} "
               "(at least 20 samples)"))
     if run.equilibrate is not None:
-        set_("equilibrate", _float("equilibrate", run.equilibrate, 0.0, CPP_MAX, lo_open=False))
+        set_("equilibrate", _float("equilibrate", run.equilibrate, 0.0, COLLISIONS_MAX, lo_open=False))
     if run.restart_every is not None:
-        total = run.equilibrate_cpp + cpp
+        total = run.equilibrate_collisions + production
         set_("restart_every", _float(
             "restart_every", run.restart_every, 0.0, total, lo_open=False,
             valid=f"0 (no restart files) or 0 < restart_every <= equilibration + production = "
@@ -360,17 +360,17 @@ class HomogeneousRun:
         return (self.N - 1) * self.d
 
     @property
-    def equilibrate_cpp(self) -> float:
+    def equilibrate_collisions(self) -> float:
         """Collisions per particle discarded as transient."""
         if self.equilibrate is not None:
             return self.equilibrate
         return max(20.0, 2.0 / (1.0 - self.alpha**2)) if self.alpha < 1 else 20.0
 
     @property
-    def restart_every_cpp(self) -> float:
+    def restart_every_collisions(self) -> float:
         if self.restart_every is not None:
             return self.restart_every
-        return (self.equilibrate_cpp + self.collisions_per_particle) / 20.0
+        return (self.equilibrate_collisions + self.collisions_per_particle) / 20.0
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -603,10 +603,10 @@ class VibratedRun:
             if not isinstance(self.enskog, bool):
                 _fail("enskog", typed(self, "enskog"), "true | false (command line: yes | no)")
         _validate_run_control(self, set_, md)
-        cpp = self.collisions_per_particle
+        production = self.collisions_per_particle
         set_("dump_every", _float(
-            "dump_every", self.dump_every, INTERVAL_MIN, cpp / 10, lo_open=False,
-            valid=f"{INTERVAL_MIN:g} <= dump_every <= collisions_per_particle/10 = {_g(cpp / 10)} "
+            "dump_every", self.dump_every, INTERVAL_MIN, production / 10, lo_open=False,
+            valid=f"{INTERVAL_MIN:g} <= dump_every <= collisions_per_particle/10 = {_g(production / 10)} "
                   "(at least 10 frames for the profiles)"))
 
     # -- derived ----------------------------------------------------------------
@@ -631,16 +631,16 @@ class VibratedRun:
         return 1.0 / (2.0 * math.sqrt(2.0) * self.density)
 
     @property
-    def equilibrate_cpp(self) -> float:
+    def equilibrate_collisions(self) -> float:
         if self.equilibrate is not None:
             return self.equilibrate
         return max(5.0 / (1.0 - self.alpha**2), 2.0 * (self.H / self.mean_free_path) ** 2)
 
     @property
-    def restart_every_cpp(self) -> float:
+    def restart_every_collisions(self) -> float:
         if self.restart_every is not None:
             return self.restart_every
-        return (self.equilibrate_cpp + self.collisions_per_particle) / 20.0
+        return (self.equilibrate_collisions + self.collisions_per_particle) / 20.0
 
     def wall_arguments(self) -> str:
         """Arguments of fix wall/vibrating after the face."""

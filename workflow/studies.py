@@ -12,29 +12,29 @@ from .schema import HomogeneousRun, ParameterError
 
 ALPHAS = (0.3, 0.5, 0.7, 0.9, 0.99)
 PRESETS = {
-    # cpp: production collisions per particle at alpha = 0.5, scaled by (1-0.25)/(1-alpha^2)
+    # production: production collisions per particle at alpha = 0.5, scaled by (1-0.25)/(1-alpha^2)
     #      (the Gaussian thermostat, whose energy decorrelates ~3x slower, gets 1.5x more);
     # elastic: white-noise runs approaching alpha -> 1 (correction C5, docs/theory.md §C5)
-    "demo": {"cpp": 20000.0, "sizes": (100,), "alphas": (0.5, 0.9), "xi2_factors": (1.0, 4.0),
+    "demo": {"collisions_per_particle": 20000.0, "sizes": (100,), "alphas": (0.5, 0.9), "xi2_factors": (1.0, 4.0),
              "elastic": {}},
-    "full": {"cpp": 40000.0, "sizes": (100, 1000), "alphas": ALPHAS, "xi2_factors": (0.25, 1.0, 4.0),
-             "elastic": {"cpp": 10000.0, "sizes": (100, 300), "alphas": (0.995, 0.999)}},
+    "full": {"collisions_per_particle": 40000.0, "sizes": (100, 1000), "alphas": ALPHAS, "xi2_factors": (0.25, 1.0, 4.0),
+             "elastic": {"collisions_per_particle": 10000.0, "sizes": (100, 300), "alphas": (0.995, 0.999)}},
 }
 GAUSSIAN_FACTOR = 1.5
 
 
-def _scaled(cpp_half: float, alpha: float) -> tuple[float, float]:
+def _scaled(production_half: float, alpha: float) -> tuple[float, float]:
     """(production collisions per particle, sample interval) for restitution alpha."""
     relax = (1 - 0.5**2) / (1 - alpha**2)
-    return cpp_half * relax, max(0.5, 0.1 / (1 - alpha**2))
+    return production_half * relax, max(0.5, 0.1 / (1 - alpha**2))
 
 
 def section3_runs(preset="demo", seed: int = 1) -> list[HomogeneousRun]:
     """DSMC runs of paper sec. III: sigma_E^2(alpha) for both thermostats and several N,
     plus alpha = 0.5 at several noise strengths (Figs. allrescaled, allrescalebis).
 
-    preset : a name of :data:`PRESETS`, or a mapping with the same keys ("cpp", "sizes",
-        "alphas", "xi2_factors", "elastic": {"cpp", "sizes", "alphas"} or {}).
+    preset : a name of :data:`PRESETS`, or a mapping with the same keys ("collisions_per_particle", "sizes",
+        "alphas", "xi2_factors", "elastic": {"collisions_per_particle", "sizes", "alphas"} or {}).
     """
     if isinstance(preset, str):
         if preset not in PRESETS:
@@ -47,30 +47,30 @@ def section3_runs(preset="demo", seed: int = 1) -> list[HomogeneousRun]:
     for thermostat in ("stochastic", "gaussian"):
         for N in p["sizes"]:
             for alpha in p["alphas"]:
-                cpp, every = _scaled(p["cpp"] * (GAUSSIAN_FACTOR if thermostat == "gaussian" else 1),
+                production, every = _scaled(p["collisions_per_particle"] * (GAUSSIAN_FACTOR if thermostat == "gaussian" else 1),
                                      alpha)
                 runs.append(HomogeneousRun(method="dsmc", N=N, alpha=alpha, thermostat=thermostat,
-                                           seed=seed, collisions_per_particle=cpp,
+                                           seed=seed, collisions_per_particle=production,
                                            sample_every=every))
     # noise strengths at alpha = 0.5: xi2 = factor * (the value giving T = 1)
     from .runner import thermostat_parameter
 
     for N in p["sizes"]:
-        cpp, every = _scaled(p["cpp"], 0.5)
+        production, every = _scaled(p["collisions_per_particle"], 0.5)
         for f in p["xi2_factors"]:
             if f == 1.0:
                 continue  # the default-xi2 run above
             base = HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat="stochastic",
-                                  seed=seed, collisions_per_particle=cpp, sample_every=every)
+                                  seed=seed, collisions_per_particle=production, sample_every=every)
             runs.append(HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat="stochastic",
                                        xi2=f * thermostat_parameter(base), seed=seed,
-                                       collisions_per_particle=cpp, sample_every=every))
+                                       collisions_per_particle=production, sample_every=every))
     el = p["elastic"]
     for N in el.get("sizes", ()):
         for alpha in el["alphas"]:
-            cpp, every = _scaled(el["cpp"], alpha)
+            production, every = _scaled(el["collisions_per_particle"], alpha)
             runs.append(HomogeneousRun(method="dsmc", N=N, alpha=alpha, thermostat="stochastic",
-                                       seed=seed, collisions_per_particle=cpp, sample_every=every))
+                                       seed=seed, collisions_per_particle=production, sample_every=every))
     return runs
 
 
@@ -83,13 +83,13 @@ SCANS = ("square", "L", "H")
 def section2_size_scan(kind: str = "square", sizes=(100, 300, 1000, 3000), density: float = 0.04,
                        alpha: float = 0.99, base_side: float = 50.0, seed: int = 1,
                        method: str = "dsmc-vibrated", relax_factor: float = 150.0,
-                       cpp_floor: float = 4000.0, **run_options):
+                       collisions_per_particle_floor: float = 4000.0, **run_options):
     """Runs of the vibrated gas (thermal wall, T0 = 1) at fixed density for N_f(N), T_E(N).
 
     kind : "square" (H = L = sqrt(N/density)), "L" (H = base_side fixed, L grows) or
         "H" (L = base_side fixed, H grows).
     The production length is relax_factor times the heat-diffusion time across H,
-    (H/lambda)^2 collisions per particle (at least cpp_floor), so that every size gets
+    (H/lambda)^2 collisions per particle (at least collisions_per_particle_floor), so that every size gets
     a comparable number of independent samples; dumps ~1000 frames per run (300 for MD).
     run_options : further VibratedRun parameters (e.g. overlap, np for MD).
     """
@@ -101,15 +101,15 @@ def section2_size_scan(kind: str = "square", sizes=(100, 300, 1000, 3000), densi
     lam = 1.0 / (2.0 * 2.0**0.5 * density)
     for N in sizes:
         H = {"square": (N / density) ** 0.5, "L": base_side, "H": N / (density * base_side)}[kind]
-        cpp = max(cpp_floor, relax_factor * (H / lam) ** 2)
+        production = max(collisions_per_particle_floor, relax_factor * (H / lam) ** 2)
         try:
             runs.append(VibratedRun(method=method, N=int(N), H=float(H), density=density,
                                     alpha=alpha, wall="thermal", T0=1.0, seed=seed,
-                                    collisions_per_particle=cpp, sample_every=max(0.5, cpp / 40000),
-                                    dump_every=cpp / (300 if method == "md-vibrated" else 1000),
+                                    collisions_per_particle=production, sample_every=max(0.5, production / 40000),
+                                    dump_every=production / (300 if method == "md-vibrated" else 1000),
                                     **run_options))
         except ParameterError as exc:
             raise ParameterError(f"the {kind} scan's run N={N} (H={H:g}, production "
-                                 f"max({cpp_floor:g}, {relax_factor:g} (H/lambda)^2) = {cpp:.4g} "
+                                 f"max({collisions_per_particle_floor:g}, {relax_factor:g} (H/lambda)^2) = {production:.4g} "
                                  f"collisions per particle): {exc}") from None
     return runs
