@@ -22,7 +22,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bench.run_benchmarks import loop_time  # noqa: E402
 from granfluct.workflow import paths  # noqa: E402
 from granfluct.workflow.io import atomic_write_json  # noqa: E402
-from granfluct.workflow.runner import lammps_variables, run_lammps  # noqa: E402
+from granfluct.workflow.runner import run_lammps
+from granfluct.workflow.runplan import lammps_variables  # noqa: E402
 from granfluct.workflow.studies import section2_size_scan  # noqa: E402
 
 

@@ -36,7 +36,7 @@ STUBS = [("granfluct.workflow.runner", "run_system", _accept), ("granfluct.workf
          ("granfluct.workflow.reproduce", "reproduce", _accept), ("granfluct.workflow.demo", "demo", _accept),
          ("granfluct.analysis.figures", "homogeneous_figures", _accept),
          ("granfluct.analysis.figures_vibrated", "vibrated_figures", _accept),
-         ("granfluct.workflow.runner", "measure_restitution", lambda alpha, *a, **k: alpha)]
+         ("granfluct.workflow.runplan", "measure_restitution", lambda alpha, *a, **k: alpha)]
 
 
 @dataclass
@@ -340,7 +340,7 @@ add(Case("study-jobs-0", S3 + ["--jobs", "0"], "jobs=0"),
     Case("study-seed-0", S3 + ["--seed", "0"], "seed=0"),
     Case("study-seed-2^31", S3 + ["--seed", "2147483648"], "seed=2147483648"),
     Case("study-seed-abc", S3 + ["--seed", "abc"], "seed='abc'"),
-    Case("study-preset", S3 + ["--preset", "huge"], "preset='huge'"),
+    Case("study-statistics", S3 + ["--statistics", "huge"], "statistics='huge'"),
     Case("study-s3-scan", S3 + ["--scan", "L"], "scan='L'"),
     Case("study-s3-sizes", S3 + ["--sizes", "100"], "sizes='100'"),
     Case("study-s3-relax", S3 + ["--relax-factor", "30"], "relax_factor=30"),
@@ -355,6 +355,7 @@ add(Case("study-jobs-0", S3 + ["--jobs", "0"], "jobs=0"),
     Case("study-s2-relax-1e308", S2 + ["--relax-factor", "1e308"], "relax_factor=1e308"),
     Case("study-s2-relax-nan", S2 + ["--relax-factor", "nan"], "relax_factor=nan"),
     Case("study-s2-relax-plan", S2 + ["--relax-factor", "1e6"], "collisions_per_particle="),
+    Case("study-s2-statistics", S2 + ["--statistics", "full"], "statistics='full'"),
     Case("study-s2-preset", S2 + ["--preset", "full"], "preset='full'"),
     Case("study-s2-overlap-dsmc", S2 + ["--overlap", "0.02"], "overlap=0.02"),
     Case("study-s2-overlap-md", S2 + ["--method", "md-vibrated", "--overlap", "1e-9"],
@@ -362,6 +363,7 @@ add(Case("study-jobs-0", S3 + ["--jobs", "0"], "jobs=0"),
     Case("study-s2-md-long", S2 + ["--method", "md-vibrated"], "collisions_per_particle="),
     Case("study-s2-jobs", S2 + ["--jobs", "-3"], "jobs=-3"),
     Case("good-study-s3", S3 + ["--seed", "1e3"], good=True),
+    Case("good-study-s3-full", S3 + ["--statistics", "full"], good=True),
     Case("good-study-s2", S2 + ["--sizes", "100,300", "--relax-factor", "20"], good=True),
     Case("good-study-s2-md", S2 + ["--method", "md-vibrated", "--sizes", "100,300"], good=True))
 
@@ -578,7 +580,7 @@ def test_output_dir_read_only_for_real(tmp_path):
 def test_plan_numbers_name_the_users_parameter():
     """The default equilibration of alpha -> 1 is refused naming alpha, with the numbers."""
     from granfluct.workflow.plan import check_plan
-    from granfluct.workflow.runner import lammps_variables
+    from granfluct.workflow.runplan import lammps_variables
     from granfluct.workflow.schema import HomogeneousRun, ParameterError
 
     run = HomogeneousRun(method="dsmc", N=100, alpha=0.99999999, thermostat="stochastic",
@@ -596,14 +598,14 @@ def test_plan_numbers_name_the_users_parameter():
 
 def test_every_shipped_configuration_passes_the_plan(monkeypatch):
     """The presets, studies and the demo stay well inside the limits."""
-    import granfluct.workflow.runner as runner
+    import granfluct.workflow.runplan as runplan
     from granfluct.workflow.demo import demo_runs
     from granfluct.workflow.plan import check_runs
     from granfluct.workflow.preset import load_preset
     from granfluct.workflow.reproduce import resolve_preset
     from granfluct.workflow.studies import section2_size_scan, section3_runs
 
-    monkeypatch.setattr(runner, "measure_restitution", lambda alpha, *a, **k: alpha)
+    monkeypatch.setattr(runplan, "measure_restitution", lambda alpha, *a, **k: alpha)
     runs = section3_runs("demo") + section3_runs("full") + demo_runs()
     for name in ("quick", "paper", str(Path(__file__).parent / "data" / "mini.toml")):
         for group in load_preset(resolve_preset(name)).groups().values():
@@ -635,13 +637,176 @@ def test_end_to_end_no_traceback(argv, expect, tmp_path):
     assert not out.exists()
 
 
+def test_study_preset_is_the_deprecated_name_of_statistics(tmp_path):
+    """study section3 --preset (granfluct <= 0.1) still works, with a warning; reproduce's
+    --preset (a preset file) is another option."""
+    warning = "granfluct: warning: study --preset is deprecated, read as --statistics full"
+    r = execute(Case("s3-preset-full", S3 + ["--preset", "full"], good=True), tmp_path / "a")
+    assert r["outcome"] == "accepted", r["err"]
+    assert r["err"].startswith(warning) and "section III, statistics full" in r["err"]
+    r = execute(Case("s3-preset-huge", S3 + ["--preset", "huge"]), tmp_path / "b")
+    lines = r["err"].splitlines()
+    assert r["rc"] == 2 and len(lines) == 2 and lines[0].startswith("granfluct: warning: ")
+    assert lines[1] == "granfluct: error: preset='huge' is invalid: valid range is demo | full"
+    r = execute(Case("s3-both", S3 + ["--preset", "full", "--statistics", "full"]), tmp_path / "c")
+    assert r["rc"] == 2 and r["err"].splitlines()[-1] == (
+        "granfluct: error: preset='full' is invalid: valid range is unset: it is the deprecated "
+        "name of --statistics, also given")
+
+
+RUN_OK = run("dsmc")
+
+
+@pytest.mark.parametrize("error", [ValueError, TypeError, KeyError, ZeroDivisionError])
+def test_a_bug_is_a_traceback_not_a_usage_error(error, tmp_path, monkeypatch):
+    """Only an InputError (ParameterError) is exit 2: the ValueError, TypeError, KeyError of a
+    bug inside a command propagates out of main() (Python prints it: exit 1, traceback)."""
+    from granfluct.workflow import runner
+    from granfluct.workflow.cli import main
+
+    def bug(*args, **kwargs):
+        raise error("injected bug")
+
+    monkeypatch.setattr(runner, "run_system", bug)
+    with pytest.raises(error, match="injected bug"):
+        main([a.format(out=tmp_path / "out") for a in RUN_OK])
+
+
+def test_a_bug_in_the_theory_is_not_a_usage_error(monkeypatch):
+    """The theory's ValueErrors were once taken for bad inputs (exit 2): inputs are validated
+    before, so a ValueError there is a bug."""
+    from granfluct.analysis import theory
+    from granfluct.workflow.cli import main
+
+    def bug(*args, **kwargs):
+        raise ValueError("injected bug")
+
+    monkeypatch.setattr(theory, "sigma2_brey", bug)
+    with pytest.raises(ValueError, match="injected bug"):
+        main(["theory", "sigma2", "--thermostat", "gaussian", "--alpha", "0.5"])
+
+
+def test_a_bug_exits_1_with_its_traceback(tmp_path):
+    """As a user meets it: a separate process, exit 1, the traceback, no usage error line."""
+    script = ("import sys\n"
+              "from granfluct.workflow import cli, runner\n"
+              "def bug(*a, **k):\n"
+              "    raise ValueError('injected bug')\n"
+              "runner.run_system = bug\n"
+              "sys.exit(cli.main(sys.argv[1:]))\n")
+    proc = subprocess.run([sys.executable, "-c", script] + [a.format(out=tmp_path / "out")
+                                                             for a in RUN_OK],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" in proc.stderr and "ValueError: injected bug" in proc.stderr
+    assert "granfluct: error" not in proc.stderr
+
+
+def test_input_errors_are_their_own_class():
+    """ParameterError (schema) is the InputError of workflow.errors, exit 2, and no ValueError:
+    an ``except ValueError`` does not take it, a ValueError is not taken for it."""
+    from granfluct.workflow import errors, schema
+
+    assert schema.ParameterError is errors.ParameterError
+    assert issubclass(errors.ParameterError, errors.InputError)
+    assert not issubclass(errors.InputError, ValueError)
+    assert errors.exit_code(schema.ParameterError("x=1 is invalid")) == 2
+    assert errors.exit_code(errors.InputError("bad")) == 2
+    for exc in (ValueError("v"), TypeError("t"), KeyError("k")):
+        assert errors.exit_code(exc) is None
+
+
+@pytest.mark.parametrize("argv, quiet", [(["--quiet", "status", "{tmp}"], True),
+                                         (["status", "{tmp}", "-q"], True),
+                                         (["-q", "status", "{tmp}", "--quiet"], True),
+                                         (["status", "{tmp}"], False)])
+def test_quiet_flag_configures_the_progress(argv, quiet, tmp_path, monkeypatch):
+    """--quiet (-q), before or after the command: workflow.progress.configure(quiet=True);
+    without it, quiet=False (main() called twice in one process does not stay quiet)."""
+    from granfluct.workflow import progress
+    from granfluct.workflow.cli import main
+
+    seen = []
+    monkeypatch.setattr(progress, "configure", lambda quiet=False: seen.append(quiet))
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main([a.format(tmp=tmp_path) for a in argv]) == 0
+    assert seen == [quiet]
+
+
+def test_quiet_flag_silences_the_notes(tmp_path):
+    """The command's notes ("N runs in DIR") go with --quiet; warnings stay."""
+    r = execute(Case("s3", S3, good=True), tmp_path / "a")
+    assert "section III, statistics demo" in r["err"]
+    r = execute(Case("s3-quiet", ["--quiet"] + S3, good=True), tmp_path / "b")
+    assert r["outcome"] == "accepted" and r["err"] == ""
+    r = execute(Case("s3-quiet-preset", S3 + ["--preset", "demo", "-q"], good=True), tmp_path / "c")
+    assert r["outcome"] == "accepted" and r["err"].startswith("granfluct: warning: study --preset")
+    from granfluct.workflow import progress
+    progress.configure(quiet=False)
+
+
+def _documented(cls) -> set:
+    """The names of the numpydoc Parameters section of cls ("a, b : float" lines)."""
+    import re
+
+    section = cls.__doc__.split("Parameters\n    ----------\n", 1)[1]
+    names = set()
+    for line in section.splitlines():
+        m = re.match(r"^    (\w+(?:, \w+)*) :", line)
+        if m:
+            names.update(n.strip() for n in m.group(1).split(","))
+    return names
+
+
+@pytest.mark.parametrize("cls_name", ["HomogeneousRun", "VibratedRun"])
+def test_every_run_parameter_is_described_once_and_documented(cls_name):
+    """Each field has its help in the metadata (the one place the command's help comes from),
+    is in the numpydoc Parameters section, and is an option of `granfluct run` with that help."""
+    import argparse
+    import dataclasses
+
+    from granfluct.workflow import cli, schema
+
+    cls = getattr(schema, cls_name)
+    fields = [f for f in dataclasses.fields(cls)]
+    assert fields and all(f.metadata.get("help") for f in fields), cls_name
+    assert {f.name for f in fields} - _documented(cls) == set()
+    assert _documented(cls) - {f.name for f in fields} == set()
+    run_parser = next(a for a in cli.build_parser()._actions
+                      if isinstance(a, argparse._SubParsersAction)).choices["run"]
+    options = {a.dest: a for a in run_parser._actions}
+    for f in fields:
+        if f.name == "method":
+            assert set(options["method"].choices) == set(schema.METHODS + schema.VIBRATED_METHODS)
+            continue
+        action = options[f.name]
+        assert action.option_strings == ["--" + f.name.replace("_", "-")]
+        assert schema.describe(cls, f.name, default=False) in action.help
+        assert action.type is cli.CLI_TYPES[{"int": int, "float": float, "str": str,
+                                             "bool": bool}[str(f.type).replace(
+                                                 "Optional[", "").rstrip("]")]]
+    assert set(options) >= set(cli.RUN_OPTIONS)
+
+
+def test_run_options_parse_as_before():
+    """The generated options: numbers through cli_number (text kept), --enskog yes|no."""
+    from granfluct.workflow.cli import build_parser
+
+    args = build_parser().parse_args(["run", "dsmc-vibrated", "--N", "1e3", "--alpha", "0.5",
+                                      "--wall", "sine", "--enskog", "yes", "--out", "x"])
+    assert args.N == 1000 and args.N.typed == "1e3" and args.wall == "sine"
+    assert args.enskog is True and args.thermostat is None
+    assert build_parser().parse_args(["run", "--enskog", "no", "--out", "x"]).enskog is False
+    assert build_parser().parse_args(["run", "--enskog", "maybe", "--out", "x"]).enskog == "maybe"
+
+
 if __name__ == "__main__":  # the table of docs/bad_inputs.md: how each case fares
     import collections
     import tempfile
 
     def _then(runs, *args, **kwargs):
         """What the runner would have made of the accepted runs (LAMMPS variables)."""
-        from granfluct.workflow.runner import lammps_variables
+        from granfluct.workflow.runplan import lammps_variables
 
         notes = []
         for run in (runs[:50] if isinstance(runs, list) else [runs]):

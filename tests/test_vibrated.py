@@ -9,7 +9,8 @@ import pytest
 
 from granfluct.analysis import theory
 from granfluct.analysis.vibrated import ell_transform, fit_T0, ingest_h5md, profiles, read_h5md_attrs
-from granfluct.workflow.runner import lammps_variables, run_lammps
+from granfluct.workflow.runner import run_lammps
+from granfluct.workflow.runplan import lammps_variables
 from granfluct.workflow.schema import ParameterError, VibratedRun
 
 

@@ -2,7 +2,7 @@
 anything is written.
 
 :func:`check_plan` takes a validated run and the output of
-:func:`workflow.runner.lammps_variables` and refuses (:class:`ParameterError`, one line naming
+:func:`workflow.runplan.make_plan` and refuses (:class:`ParameterError`, one line naming
 the user's parameter, its value and its valid range) a run that LAMMPS could not do in
 reasonable time and disk: more than ``MAX_STEPS`` LAMMPS steps, a ``series.dat`` above
 ``MAX_SERIES_BYTES``, dumps (the gzipped text and their H5MD copy) above ``MAX_DUMP_BYTES``,
@@ -24,7 +24,7 @@ import re
 from pathlib import Path
 
 from . import paths
-from .schema import ParameterError, VibratedRun, _fail, _g, shown, typed
+from .schema import ParameterError, VibratedRun, fail, short_number, shown, typed
 
 #: LAMMPS steps of one run (LAMMPS's own limit for one `run` is 2^31 - 1 steps); 1e9 steps
 #: is days of one core even for the smallest systems
@@ -131,13 +131,13 @@ def _md_rate_blame(run, p: dict, exceeded: list, needs: str) -> None:
     value = getattr(run, name)
     if name == "steps_per_contact":
         bound, ok = value / factor, value / factor >= 20.0
-        valid = f"20 <= steps_per_contact <= {_g(bound)}"
+        valid = f"20 <= steps_per_contact <= {short_number(bound)}"
     else:
         bound = value * factor
         ok = bound <= (0.05 if name == "overlap" else 0.3)
-        valid = f"{name} >= {_g(bound)}"
+        valid = f"{name} >= {short_number(bound)}"
     if ok:
-        _fail(name, typed(run, name), f"{valid} for this run: with density={run.density:g}, "
+        fail(name, typed(run, name), f"{valid} for this run: with density={run.density:g}, "
               f"overlap={run.overlap:g}, steps_per_contact={run.steps_per_contact:g} one "
               f"collision per particle costs {_count(spc)} MD steps, so the run ({_count(p['total_collisions'])} "
               f"collisions per particle) needs {needs}")
@@ -159,18 +159,18 @@ def _refuse(run, p: dict, exceeded: list) -> None:
         if binding == "steps" and run.method == "dsmc-vibrated":
             lo = run.dsmc_step * res["steps"][0] / MAX_STEPS
             if lo <= 0.5:
-                _fail("dsmc_step", typed(run, "dsmc_step"), f"dsmc_step >= {_g(lo)} for this "
+                fail("dsmc_step", typed(run, "dsmc_step"), f"dsmc_step >= {short_number(lo)} for this "
                       f"run ({_count(total)} collisions per particle need {needs})")
         if binding in ("steps", "series"):
             lo = run.sample_every * res[binding][0] / res[binding][1]
             if lo <= prod / 20:
-                _fail("sample_every", typed(run, "sample_every"), f"sample_every >= {_g(lo)} "
+                fail("sample_every", typed(run, "sample_every"), f"sample_every >= {short_number(lo)} "
                       f"for this run ({_count(total)} collisions per particle sampled every "
                       f"{run.sample_every:g} need {needs})")
         if binding == "dumps":
             lo = run.dump_every * res["dumps"][0] / res["dumps"][1]
             if lo <= prod / 10:
-                _fail("dump_every", typed(run, "dump_every"), f"dump_every >= {_g(lo)} for "
+                fail("dump_every", typed(run, "dump_every"), f"dump_every >= {short_number(lo)} for "
                       f"this run ({run.N} disks, {_count(total)} collisions per particle dumped "
                       f"every {run.dump_every:g} need {needs})")
     how = (f"{_count(spc)} LAMMPS steps per collision per particle"
@@ -178,18 +178,18 @@ def _refuse(run, p: dict, exceeded: list) -> None:
     if eq >= prod:
         eq_max = total_max - prod
         if run.equilibrate is not None:
-            valid = (f"equilibrate <= {_g(eq_max)} here" if eq_max > 0 else
-                     f"equilibrate + collisions_per_particle <= {_g(total_max)} here")
-            _fail("equilibrate", typed(run, "equilibrate"), f"{valid}: the run ({_g(eq)} + "
-                  f"{_g(prod)} collisions per particle, {how}) needs {needs}")
+            valid = (f"equilibrate <= {short_number(eq_max)} here" if eq_max > 0 else
+                     f"equilibrate + collisions_per_particle <= {short_number(total_max)} here")
+            fail("equilibrate", typed(run, "equilibrate"), f"{valid}: the run ({short_number(eq)} + "
+                  f"{short_number(prod)} collisions per particle, {how}) needs {needs}")
         if isinstance(run, VibratedRun):
             coefficient = 5.0
             diffusion = 2.0 * (run.H / run.mean_free_path) ** 2
             if diffusion >= coefficient / (1.0 - run.alpha**2):
-                valid = (f"H <= {_g(run.mean_free_path * math.sqrt(eq_max / 2.0))}"
+                valid = (f"H <= {short_number(run.mean_free_path * math.sqrt(eq_max / 2.0))}"
                          if eq_max > 0 else "a smaller H")
-                _fail("H", typed(run, "H"), f"{valid} with the default equilibration "
-                      f"2 (H/lambda)^2 = {_g(eq)} collisions per particle (the heat-diffusion "
+                fail("H", typed(run, "H"), f"{valid} with the default equilibration "
+                      f"2 (H/lambda)^2 = {short_number(eq)} collisions per particle (the heat-diffusion "
                       f"time across H), which with the production needs {needs}: give --equilibrate or a "
                       "smaller H")
             law = "max(5/(1-alpha^2), 2 (H/lambda)^2)"
@@ -197,13 +197,13 @@ def _refuse(run, p: dict, exceeded: list) -> None:
             coefficient, law = 2.0, "max(20, 2/(1-alpha^2))"
         valid = (f"alpha <= {_alpha_text(_alpha_max(coefficient, eq_max))}"
                  if eq_max > coefficient else "a smaller alpha")
-        _fail("alpha", typed(run, "alpha"), f"{valid} with the default equilibration {law} = "
-              f"{_g(eq)} collisions per particle (the energy relaxation time), which with the "
+        fail("alpha", typed(run, "alpha"), f"{valid} with the default equilibration {law} = "
+              f"{short_number(eq)} collisions per particle (the energy relaxation time), which with the "
               f"production needs {needs}: give --equilibrate or a smaller alpha")
-    valid = (f"collisions_per_particle <= {_g(total_max - eq)} here" if total_max - eq >= 1 else
-             f"equilibrate + collisions_per_particle <= {_g(total_max)} here")
-    _fail("collisions_per_particle", typed(run, "collisions_per_particle"), f"{valid}: the run "
-          f"({_g(eq)} + {_g(prod)} collisions per particle, {how}) needs {needs}")
+    valid = (f"collisions_per_particle <= {short_number(total_max - eq)} here" if total_max - eq >= 1 else
+             f"equilibrate + collisions_per_particle <= {short_number(total_max)} here")
+    fail("collisions_per_particle", typed(run, "collisions_per_particle"), f"{valid}: the run "
+          f"({short_number(eq)} + {short_number(prod)} collisions per particle, {how}) needs {needs}")
 
 
 def _check_finite(run, variables: dict, derived: dict, ints: bool) -> None:
@@ -231,13 +231,13 @@ def usable_cores() -> int:
 def check_plan(run, variables: dict, derived: dict) -> dict:
     """Refuse a run whose plan exceeds the limits of this module; returns :func:`plan`.
 
-    ``variables, derived = workflow.runner.lammps_variables(run)``.  Call it before anything
+    ``variables, derived`` of :func:`workflow.runplan.make_plan`.  Call it before anything
     of the run is written.
     """
     _check_finite(run, variables, derived, ints=False)
     cores = usable_cores()
     if run.np > cores:
-        _fail("np", typed(run, "np"), f"1 <= np <= {cores} (the cores this process may use: "
+        fail("np", typed(run, "np"), f"1 <= np <= {cores} (the cores this process may use: "
               "LAMMPS's mpirun starts every rank on this machine)")
     p = plan(run, variables, derived)
     exceeded = [k for k, (amount, limit, _) in p["resources"].items() if amount > limit]
@@ -246,17 +246,17 @@ def check_plan(run, variables: dict, derived: dict) -> dict:
     nsteps, nrestart = int(variables["nsteps"]), int(variables["nrestart"])
     if nrestart and nsteps / nrestart > MAX_RESTART_FILES:
         lo = p["total_collisions"] / MAX_RESTART_FILES
-        _fail("restart_every", typed(run, "restart_every") if run.restart_every is not None
-              else run.restart_every_collisions, f"0 (none) or restart_every >= {_g(lo)} "
+        fail("restart_every", typed(run, "restart_every") if run.restart_every is not None
+              else run.restart_every_collisions, f"0 (none) or restart_every >= {short_number(lo)} "
               f"for this run (it would write {_count(nsteps / nrestart)} restart files, > "
               f"{MAX_RESTART_FILES})")
     cells = variables.get("cells")
     if cells is not None and cells > MAX_CELLS:
         lo = run.H / (MAX_CELLS * run.mean_free_path)
         if lo <= 1.0 / 3.0:
-            _fail("cell_width", typed(run, "cell_width"), f"{_g(lo)} <= cell_width <= 1/3 at "
+            fail("cell_width", typed(run, "cell_width"), f"{short_number(lo)} <= cell_width <= 1/3 at "
                   f"H={run.H:g} (it gives {_count(cells)} DSMC cells along x, > {MAX_CELLS:g})")
-        _fail("H", typed(run, "H"), f"H <= {_g(MAX_CELLS * run.mean_free_path / 3.0)} at density="
+        fail("H", typed(run, "H"), f"H <= {short_number(MAX_CELLS * run.mean_free_path / 3.0)} at density="
               f"{run.density:g} (H/lambda = {_count(run.H / run.mean_free_path)} needs more than "
               f"{MAX_CELLS:g} DSMC cells along x)")
     _check_finite(run, variables, derived, ints=True)
@@ -267,7 +267,7 @@ def check_runs(runs, context=None) -> list:
     """:func:`check_plan` of every run (``lammps_variables`` of an MD run measures its
     realised restitution with a two-disk LAMMPS run, about a second).  ``context(run)``, if
     given, prefixes the error message (which study or preset entry made the run)."""
-    from .runner import lammps_variables
+    from .runplan import lammps_variables
 
     plans = []
     for run in runs:
@@ -287,21 +287,21 @@ def check_output_dir(name: str, path) -> None:
         return
     text = str(path)
     if not text.strip():
-        _fail(name, path, "a directory path (it is empty)")
+        fail(name, path, "a directory path (it is empty)")
     p = Path(text)
     try:
         if p.exists():
             if not p.is_dir():
-                _fail(name, text, f"a directory ({text} is a file)")
+                fail(name, text, f"a directory ({text} is a file)")
             target = p
         else:
             target = p.parent
             while not target.exists() and target != target.parent:
                 target = target.parent
             if not target.is_dir():
-                _fail(name, text, f"a directory path ({text} lies under the file {target})")
+                fail(name, text, f"a directory path ({text} lies under the file {target})")
     except OSError as exc:
-        _fail(name, text, f"a directory path ({exc.strerror})")
+        fail(name, text, f"a directory path ({exc.strerror})")
     target = target.resolve()
     writable = os.access(target, os.W_OK | os.X_OK)
     try:
@@ -309,14 +309,14 @@ def check_output_dir(name: str, path) -> None:
     except OSError:
         pass
     if not writable:
-        _fail(name, text, f"a writable directory ({target} is not writable)")
+        fail(name, text, f"a writable directory ({target} is not writable)")
 
 
 def check_jobs(value) -> int | None:
     """--jobs: None (default: the number of cores) or 1 <= jobs <= 10000."""
-    from .schema import _int
+    from .schema import check_int
 
-    return None if value is None else _int("jobs", value, 1, 10_000)
+    return None if value is None else check_int("jobs", value, 1, 10_000)
 
 
 __all__ = ["check_jobs", "check_output_dir", "check_plan", "check_runs", "plan", "shown"]

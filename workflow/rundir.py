@@ -347,3 +347,234 @@ def summary_problem(out: Path, summary: dict) -> str | None:
         return (f"{', '.join(str(Path(out) / n) for n in changed)} changed after the summary "
                 "was written")
     return None
+
+
+# ---------------------------------------------------------------------------
+# the run directory as one object
+
+#: the states of a run directory (:meth:`RunDirectory.state`); see workflow/status.py
+STATES = ("finished", "running", "simulated", "incomplete", "damaged", "modified",
+          "interrupted", "not started")
+
+
+class RunDirectory:
+    """One run directory: its files, whose it is, its lock, its plan, its data and its state.
+
+    Every other module reaches a run's files through this type (or the module functions it
+    is made of), never by spelling a file name.
+
+    Parameters
+    ----------
+    path : path-like
+        The directory (it need not exist yet).
+    """
+
+    def __init__(self, path):
+        self.path = Path(path)
+
+    def __repr__(self) -> str:
+        return f"RunDirectory({str(self.path)!r})"
+
+    def __fspath__(self) -> str:
+        return str(self.path)
+
+    # -- files ---------------------------------------------------------------
+    @property
+    def meta_file(self) -> Path:
+        """``run.json``: parameters, plan, provenance, launches."""
+        return self.path / RUN_JSON
+
+    @property
+    def summary_file(self) -> Path:
+        """``summary.json``: the results (schema: granfluct.analysis.results)."""
+        return self.path / SUMMARY
+
+    @property
+    def series_file(self) -> Path:
+        """``series.dat``: the time series (rows: step, then the template's columns)."""
+        return self.path / SERIES
+
+    @property
+    def h5md_file(self) -> Path:
+        """``traj.h5md``: the H5MD copy of the dump parts (vibrated gas; a cache)."""
+        return self.path / H5MD
+
+    @property
+    def input_file(self) -> Path:
+        """``in.lammps``: the exact LAMMPS input."""
+        return self.path / INPUT
+
+    def dump_parts(self) -> list[Path]:
+        """The dump parts, in the order they were written (vibrated gas)."""
+        return dump_parts(self.path)
+
+    def exists(self) -> bool:
+        """Whether the directory holds a run (a ``run.json``)."""
+        return self.meta_file.exists()
+
+    # -- records ---------------------------------------------------------------
+    def meta(self) -> dict:
+        """``run.json``; DamagedFileError naming it when it cannot be used."""
+        return read_meta(self.path)
+
+    def summary_dict(self) -> dict:
+        """``summary.json`` as stored; DamagedFileError naming it when it cannot be used."""
+        return read_json(self.summary_file)
+
+    def check(self, key: str, params: dict, force: bool = False) -> dict | None:
+        """:func:`check_directory`: refuse a directory that is not this run's."""
+        return check_directory(self.path, key, params, force)
+
+    def lock(self) -> "RunLock":
+        """The directory's exclusive lock (a context manager)."""
+        return RunLock(self.path)
+
+    def holder(self) -> str | None:
+        """Who holds the lock now (None: nobody)."""
+        return lock_holder(self.path)
+
+    # -- the cache-key test ----------------------------------------------------
+    def current_summary(self, key: str) -> dict | None:
+        """The summary if it belongs to ``key`` and to the current analysis code and the
+        stored data still cover the run and are those it was computed from (else None: the
+        next run recomputes or reruns it).  A missing or damaged file gives None."""
+        from . import provenance
+
+        try:
+            summary = self.summary_dict()
+            if (summary.get("key") != key
+                    or summary.get("analysis_code_hash") != provenance.analysis_code_hash()):
+                return None
+            if missing_data(self.path, self.meta()) is not None:
+                return None
+            if summary_problem(self.path, summary) is not None:
+                return None
+        except DamagedFileError:
+            return None
+        return summary
+
+    # -- resume ------------------------------------------------------------------
+    def restart_files(self) -> list[Path]:
+        """Restart files to resume from, newest first."""
+        return restart_candidates(self.path)
+
+    def simulated(self, meta: dict) -> bool:
+        """Whether LAMMPS reached the run's last step (``lammps.done.json``)."""
+        try:
+            return simulated_step(self.path) == target_step(meta)
+        except DamagedFileError:
+            return False  # the next command resumes from restart.final
+
+    def progress(self, meta: dict) -> float | None:
+        """The last step of the series over the run's last step (None: no row yet)."""
+        last, target = series_last_step(self.series_file), target_step(meta)
+        return min(1.0, last / target) if last is not None and target else None
+
+    # -- status ------------------------------------------------------------------
+    def state(self, label=None) -> dict:
+        """What the run is doing: ``{"dir", "label", "state", "progress", "detail"}``.
+
+        ``state`` is one of :data:`STATES` (see workflow/status.py); ``label(params)``, if
+        given, names the run (a ParameterError from it: ``run.json`` is damaged).  Nothing is written; the lock is tested for an instant.
+        """
+        entry = {"dir": str(self.path), "label": "?", "state": "interrupted", "progress": None,
+                 "detail": ""}
+        try:
+            meta = self.meta()
+            if label is not None:
+                try:
+                    entry["label"] = label(meta["params"])
+                except ParameterError as exc:
+                    raise DamagedFileError(self.meta_file, "holds parameters this version "
+                                           f"cannot read ({exc})") from None
+            holder = self.holder()
+            entry["progress"] = self.progress(meta)
+            summary = self.current_summary(meta["key"])
+            if summary is not None:
+                entry.update(state="finished", progress=1.0, detail=_headline(summary))
+            elif holder is not None:
+                entry.update(state="running", detail=holder)
+            elif self.simulated(meta) and (missing := missing_data(self.path, meta)):
+                entry.update(state="incomplete", detail=missing)
+            elif (problem := self._modified(meta)) is not None:
+                entry.update(state="modified", detail=problem + ": the next command checks the "
+                             "data and analyses them again")
+            elif self.simulated(meta):
+                entry.update(state="simulated", progress=1.0, detail="analysis pending")
+            else:
+                restarts = self.restart_files()
+                entry["detail"] = (f"resumes from {restarts[0].name}" if restarts
+                                   else "no restart file: starts again")
+        except DamagedFileError as exc:
+            entry.update(state="damaged", detail=str(exc))
+        return entry
+
+    def _modified(self, meta: dict) -> str | None:
+        """What changed in a run whose summary is otherwise current (None: no summary)."""
+        from . import provenance
+
+        try:
+            summary = self.summary_dict()
+        except DamagedFileError:
+            return None
+        if summary.get("key") != meta["key"] or summary.get("analysis_code_hash") != \
+                provenance.analysis_code_hash():
+            return None
+        return summary_problem(self.path, summary)
+
+
+def _headline(summary: dict) -> str:
+    """The numbers ``granfluct status`` shows for a finished run."""
+    from granfluct.analysis.results import Measurement
+
+    def m(key):
+        return str(Measurement(summary[key], summary.get(key + "_err", float("nan")), "1"))
+    return f"sigma_E2 = {m('sigma_E2')}, N_f = {m('N_f')}"
+
+
+# --- runs below a root (figures, report)
+
+def runs_below(root) -> tuple[list, list[tuple[Path, str]]]:
+    """The finished runs below ``root``, as the records the figures and the report take.
+
+    Every directory at or below ``root`` that holds a ``summary.json`` is one run; symbolic
+    links are followed, and a directory reached twice (linked from two places, or a link
+    cycle) counts once.  Directories are visited top-down in sorted order.
+
+    Returns ``(records, damaged)``: ``records`` a list of
+    :class:`granfluct.analysis.records.RunRecord` (``name`` the run directory as reached
+    below ``root``, ``summary`` the summary, ``series`` loading ``series.dat`` up to the
+    run's planned last step when called); ``damaged`` the ``(file, problem)`` of every
+    summary that cannot be read (missing ``params``, not JSON, unreadable), which the caller
+    reports (``granfluct figures`` exits 1) while the others are used.  A ``root`` that is
+    not a directory gives ``([], [])``.
+    """
+    import functools
+
+    from granfluct.analysis.homogeneous import load_series
+    from granfluct.analysis.records import RunRecord
+
+    root = Path(root)
+    records, damaged, seen = [], [], set()
+    if not root.is_dir():
+        return records, damaged
+    for top, dirs, files in os.walk(root, followlinks=True):
+        real = os.path.realpath(top)
+        if real in seen:  # a link cycle or a run linked twice
+            dirs[:] = []
+            continue
+        seen.add(real)
+        dirs.sort()
+        if SUMMARY not in files:
+            continue
+        out = Path(top)
+        try:
+            summary = read_json(out / SUMMARY, required=("params",))
+        except DamagedFileError as exc:
+            damaged.append((exc.path, exc.problem))
+            continue
+        derived = summary.get("derived")
+        last_step = derived.get("last_step") if isinstance(derived, dict) else None
+        records.append(RunRecord(name=str(out), summary=summary,
+                                 series=functools.partial(load_series, out / SERIES, last_step)))
+    return records, damaged

@@ -23,141 +23,13 @@ import time
 from pathlib import Path
 
 from . import launch, paths, plan, provenance, rundir
-from .calibration import measure_restitution
 from .errors import RunError
 from .io import DamagedFileError, _clean, atomic_write_json, atomic_write_text, read_json
-from .schema import HomogeneousRun, VibratedRun
+from .runplan import RunPlan, make_plan
+from .schema import VibratedRun
 
-from granfluct.analysis import theory
+from granfluct.analysis import results
 from granfluct.analysis.estimators import SeriesTooShortError
-
-
-#: MD thermostat interval in mean free times (fix thermostat/* keyword every)
-THERMOSTAT_INTERVAL = 0.01
-
-
-# ---------------------------------------------------------------------------
-# physical set-up of a homogeneous run
-
-def thermostat_parameter(run: HomogeneousRun) -> float:
-    """xi0^2 or gamma of the run; when unset, the value whose theoretical T is 1.
-
-    Uses :func:`analysis.theory.temperature_stochastic` (T ~ xi2^(2/3)) and
-    :func:`analysis.theory.temperature_gaussian` (T ~ gamma^2).
-    """
-    if run.thermostat == "stochastic":
-        if run.xi2 is not None:
-            return run.xi2
-        return theory.temperature_stochastic(1.0, run.alpha, run.d, run.density) ** -1.5
-    if run.gamma is not None:
-        return run.gamma
-    return theory.temperature_gaussian(1.0, run.alpha, run.d, run.density) ** -0.5
-
-
-def expected_temperature(run: HomogeneousRun) -> float:
-    """Stationary temperature predicted by the paper's formulas (with the Sonine factor)."""
-    p = thermostat_parameter(run)
-    if run.thermostat == "stochastic":
-        return theory.temperature_stochastic(p, run.alpha, run.d, run.density)
-    return theory.temperature_gaussian(p, run.alpha, run.d, run.density)
-
-
-def md_contact(run, T: float) -> dict:
-    """Spring stiffness, contact time and time step of the MD.
-
-    The stiffness makes the maximal overlap of a head-on collision at relative
-    normal speed v_ref = 4 sqrt(T) equal to ``run.overlap`` (sigma = 1): for the
-    linear spring with reduced mass m/2, delta_max = v_ref sqrt(m_eff/k_n).
-    The contact time of the undamped spring is t_c = pi sqrt(m_eff/k_n) and the
-    time step dt = t_c/steps_per_contact.  About 2 % of collisions are faster
-    than v_ref in a Maxwellian gas (their overlap is at most ~1.5 times larger).
-    """
-    m_eff = 0.5
-    v_ref = 4.0 * math.sqrt(T)
-    kn = m_eff * (v_ref / run.overlap) ** 2
-    t_c = math.pi * math.sqrt(m_eff / kn)
-    return {"kn": kn, "t_contact": t_c, "dt": t_c / run.steps_per_contact, "v_ref": v_ref}
-
-
-def lammps_variables(run) -> tuple[dict, dict]:
-    """All ``-var`` values of the run's LAMMPS input, with the derived times."""
-    if isinstance(run, VibratedRun):
-        return _vibrated_variables(run)
-    T = expected_temperature(run)
-    nu = theory.collision_frequency(T, run.density, run.d)
-    p = thermostat_parameter(run)
-    total_collisions = run.equilibrate_collisions + run.collisions_per_particle
-    common = {"N": run.N, "alpha": run.alpha, "seed": run.seed}
-    if run.method == "dsmc":
-        dt = run.sample_every / nu          # one step = one sample
-        nsample = 1
-        thermo = f"{run.thermostat} {p:.17g}"
-        v = dict(common, dim=run.d, density=run.density, thermo=thermo, dt=dt)
-    else:
-        contact = md_contact(run, T)
-        dt = contact["dt"]
-        nsample = max(1, round(run.sample_every / (nu * dt)))
-        # thermostat applied every M steps, M dt <= 1 % of the mean free time 1/nu
-        every = max(1, math.floor(THERMOSTAT_INTERVAL / (nu * dt)))
-        fix = (f"thermostat/stochastic {p:.17g} {run.seed} every {every}"
-               if run.thermostat == "stochastic" else f"thermostat/gaussian {p:.17g} every {every}")
-        L = math.sqrt(run.N / run.density)
-        v = dict(common, L=L, kn=contact["kn"], thermo_fix=fix, T0=T, dt=dt)
-    steps_per_collision = 1.0 / (nu * dt)
-    nsteps = nsample * math.ceil(total_collisions * steps_per_collision / nsample)
-    nrestart = 0 if run.restart_every_collisions == 0 else max(
-        nsample, nsample * round(run.restart_every_collisions * steps_per_collision / nsample))
-    v.update(nsteps=nsteps, nsample=nsample, nrestart=nrestart,
-             nthermo=max(nsample, nsteps // 20))
-    derived = {"template": run.template, "T_expected": T, "collision_frequency": nu,
-               "thermostat_parameter": p, "dt": dt, "sample_dt": nsample * dt,
-               "steps_per_collision_per_particle": steps_per_collision,
-               "equilibrate_steps": math.ceil(run.equilibrate_collisions * steps_per_collision)}
-    if run.method == "md-homogeneous":
-        derived.update(md_contact(run, T), thermostat_every=int(v["thermo_fix"].split()[-1]))
-        derived["restitution_realised"] = measure_restitution(run.alpha, v["kn"], dt, math.sqrt(T))
-    return v, derived
-
-
-def _vibrated_variables(run: VibratedRun) -> tuple[dict, dict]:
-    """-var values of md_vibrated.in / dsmc_vibrated.in.
-
-    Times are measured in collisions per particle at the mean density and the wall's
-    temperature scale T_ref (collision frequency of a Maxwellian gas,
-    analysis.theory.collision_frequency); the gas near the elastic wall is denser and
-    colder, so these are nominal rates.
-    """
-    T = run.T_ref
-    nu = theory.collision_frequency(T, run.density, 2)
-    total_collisions = run.equilibrate_collisions + run.collisions_per_particle
-    v = {"N": run.N, "H": run.H, "L": run.L, "alpha": run.alpha, "seed": run.seed, "T0": T,
-         "wall": run.wall_arguments(), "xlo": -run.A if run.wall == "sine" else 0.0}
-    derived = {"template": run.template, "T_ref": T, "collision_frequency": nu, "L": run.L,
-               "mean_free_path": run.mean_free_path}
-    if run.method == "dsmc-vibrated":
-        dt = run.dsmc_step / nu
-        cells = max(1, math.ceil(run.H / (run.cell_width * run.mean_free_path)))
-        v.update(cells=cells, enskog="yes" if run.enskog else "no")
-        derived["cells"] = cells
-    else:
-        contact = md_contact(run, T)
-        dt = contact["dt"]
-        v["kn"] = contact["kn"]
-        derived.update(contact)
-        derived["restitution_realised"] = measure_restitution(run.alpha, contact["kn"], dt,
-                                                              math.sqrt(T))
-    steps_per_collision = 1.0 / (nu * dt)
-    nsample = max(1, round(run.sample_every * steps_per_collision))
-    ndump = max(nsample, nsample * round(run.dump_every * steps_per_collision / nsample))
-    nsteps = ndump * math.ceil(total_collisions * steps_per_collision / ndump)
-    nrestart = 0 if run.restart_every_collisions == 0 else max(
-        ndump, ndump * round(run.restart_every_collisions * steps_per_collision / ndump))
-    v.update(dt=dt, nsteps=nsteps, nsample=nsample, ndump=ndump, nrestart=nrestart,
-             nthermo=max(nsample, nsteps // 20))
-    derived.update(dt=dt, sample_dt=nsample * dt, dump_dt=ndump * dt,
-                   steps_per_collision_per_particle=steps_per_collision,
-                   equilibrate_steps=math.ceil(run.equilibrate_collisions * steps_per_collision))
-    return v, derived
 
 
 # ---------------------------------------------------------------------------
@@ -191,9 +63,12 @@ def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | Non
     next); a fresh start only when there is none.  LAMMPS is a child that dies with this
     process and holds ``lock`` while it lives (:mod:`workflow.launch`).  With ``meta``
     (the run's ``run.json``), each launch is appended to its ``launches`` and the file
-    rewritten before and after the launch.  RunError when LAMMPS fails or is killed;
+    rewritten before and after the launch; its progress is shown on stderr while LAMMPS
+    runs (:mod:`workflow.progress`).  RunError when LAMMPS fails or is killed;
     :class:`workflow.launch.Stopped` when the command is being stopped.
     """
+    from . import progress
+
     out = Path(out)
     base = {k: v for k, v in variables.items() if k != "nsteps_extended"}
     base.update(plugin=paths.plugin_path(), series=rundir.SERIES, restart=rundir.RESTART_STEM)
@@ -225,14 +100,16 @@ def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | Non
             meta.setdefault("launches", []).append(record)
             atomic_write_json(out / rundir.RUN_JSON, meta)
         t_launch = time.perf_counter()
+        meter = progress.RunMeter(out / rundir.SERIES, v, meta)  # display only (stderr)
         proc = launch.start(cmd, out, paths.lammps_environment(),
                             keep_fds=lock.child_fds() if lock else (),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         if lock:
             lock.set_child(proc.pid)
         try:
-            rc, _, stderr = launch.wait(proc)
+            rc, _, stderr = launch.wait(proc, tick=meter.tick)
         finally:  # also when the command is interrupted while it waits
+            meter.close()
             if lock:
                 lock.set_child(None)
             record.update(seconds=time.perf_counter() - t_launch, exit=proc.poll(),
@@ -270,33 +147,20 @@ def run_system(run, out: Path, force: bool = False) -> dict:
         summary = current_summary(out, key)
         if summary is not None:
             return summary
-    rundir.check_directory(out, key, run.as_dict(), force)
-    variables, derived = lammps_variables(run)
-    plan.check_plan(run, variables, derived)
+    meta = rundir.check_directory(out, key, run.as_dict(), force)
+    # the plan is made once, before anything is written, and read back from run.json
+    the_plan = RunPlan.from_meta(meta) if meta is not None and not force else make_plan(run)
+    plan.check_plan(run, the_plan.variables, the_plan.derived)
     with rundir.RunLock(out) as lock:
-        return _run_locked(run, out, key, force, variables, derived, lock)
+        return _run_locked(run, out, key, force, the_plan, lock)
 
 
 def current_summary(out: Path, key: str) -> dict | None:
-    """The summary of ``out`` if it belongs to ``key`` and to the current analysis code, and
-    the stored data still cover the run (else the next run_system recomputes or reruns it).
-    A missing or damaged file gives None."""
-    out = Path(out)
-    try:
-        summary = read_json(out / rundir.SUMMARY)
-        if (summary.get("key") != key
-                or summary.get("analysis_code_hash") != provenance.analysis_code_hash()):
-            return None
-        if rundir.missing_data(out, rundir.read_meta(out)) is not None:
-            return None
-        if rundir.summary_problem(out, summary) is not None:
-            return None
-    except DamagedFileError:
-        return None
-    return summary
+    """:meth:`workflow.rundir.RunDirectory.current_summary` of ``out``."""
+    return rundir.RunDirectory(out).current_summary(key)
 
 
-def _run_locked(run, out: Path, key: str, force: bool, variables: dict, derived: dict,
+def _run_locked(run, out: Path, key: str, force: bool, the_plan: RunPlan,
                 lock: rundir.RunLock) -> dict:
     """:func:`run_system` once the lock of ``out`` is held."""
     rundir.remove_temporaries(out)
@@ -309,8 +173,8 @@ def _run_locked(run, out: Path, key: str, force: bool, variables: dict, derived:
     if meta is None or force:
         for f in rundir.simulation_files(out):
             f.unlink()
-        meta = {"key": key, "params": run.as_dict(), "lammps_variables": variables,
-                "derived": derived, "provenance": provenance.collect(run.np, run.template),
+        meta = {"key": key, "params": run.as_dict(), "lammps_variables": the_plan.variables,
+                "derived": the_plan.derived, "provenance": provenance.collect(run.np, run.template),
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S"), "launches": []}
         atomic_write_json(out / rundir.RUN_JSON, meta)
     elif (out / rundir.SUMMARY).exists():
@@ -403,8 +267,10 @@ def _summary(out: Path, run, meta: dict, notes: list) -> dict:
     derived = dict(meta["derived"], last_step=rundir.target_step(meta))
     summary = summarize_run(out, run, derived)
     notes = notes + summary.get("repairs", [])
-    summary.update(key=meta["key"], wall_seconds=_lammps_seconds(meta),
-                   provenance=meta["provenance"], launches=len(meta.get("launches", [])),
+    summary.update(kind=results.kind_of_method(run.method),
+                   schema_version=results.SCHEMA_VERSION, key=meta["key"],
+                   wall_seconds=_lammps_seconds(meta), provenance=meta["provenance"],
+                   launches=len(meta.get("launches", [])),
                    analysis_code_hash=provenance.analysis_code_hash())
     summary = rundir.seal_summary(out, json.loads(json.dumps(_clean(summary), default=str)))
     atomic_write_json(out / rundir.SUMMARY, summary)

@@ -1,11 +1,11 @@
 """``granfluct status [DIR]``: what every run directory below DIR is doing.
 
-A run directory (one with a ``run.json``, see :mod:`workflow.rundir`) is in one of these
-states:
+A run directory (one with a ``run.json``) is in one of these states
+(:meth:`workflow.rundir.RunDirectory.state`):
 
 ``finished``     its ``summary.json`` belongs to its parameters (``key``) and to the current
                  analysis code, and its data cover the plan
-                 (:func:`workflow.runner.current_summary`);
+                 (:meth:`workflow.rundir.RunDirectory.current_summary`);
 ``running``      a process holds its lock (``.lock``, :class:`workflow.rundir.RunLock`):
                  a granfluct command or the LAMMPS it started; the holder is shown;
 ``simulated``    LAMMPS reached the last step (``lammps.done.json``) but the summary is
@@ -30,9 +30,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from . import provenance, rundir
+from . import rundir
 from .io import DamagedFileError, read_json
-from .runner import current_summary
 from .schema import ParameterError, run_from_mapping
 from .sweep import SWEEP_PLAN
 
@@ -40,61 +39,8 @@ from .sweep import SWEEP_PLAN
 BAD_STATES = ("damaged", "incomplete", "modified")
 
 
-def _state(d: Path) -> dict:
-    """The entry of one run directory (see :func:`run_states`)."""
-    entry = {"dir": str(d), "label": "?", "state": "interrupted", "progress": None, "detail": ""}
-    try:
-        meta = rundir.read_meta(d)
-        try:
-            entry["label"] = run_from_mapping(meta["params"]).label()
-        except ParameterError as exc:
-            raise DamagedFileError(d / rundir.RUN_JSON, f"holds parameters this version cannot "
-                                   f"read ({exc})") from None
-        target = rundir.target_step(meta)
-        holder = rundir.lock_holder(d)
-        last = rundir.series_last_step(d / rundir.SERIES)
-        entry["progress"] = min(1.0, last / target) if last is not None and target else None
-        summary = current_summary(d, meta["key"])
-        if summary is not None:
-            entry.update(state="finished", progress=1.0,
-                         detail=f"sigma_E2 = {summary['sigma_E2']:.4g} +- "
-                                f"{summary['sigma_E2_err']:.2g}, N_f = {summary['N_f']:.4g} +- "
-                                f"{summary['N_f_err']:.2g}")
-        elif holder is not None:
-            entry.update(state="running", detail=holder)
-        elif _simulated(d, target) and (missing := rundir.missing_data(d, meta)):
-            entry.update(state="incomplete", detail=missing)
-        elif (problem := _modified(d, meta)) is not None:
-            entry.update(state="modified", detail=problem + ": the next command checks the data "
-                                                              "and analyses them again")
-        elif _simulated(d, target):
-            entry.update(state="simulated", progress=1.0, detail="analysis pending")
-        else:
-            restarts = rundir.restart_candidates(d)
-            entry["detail"] = (f"resumes from {restarts[0].name}" if restarts
-                               else "no restart file: starts again")
-    except DamagedFileError as exc:
-        entry.update(state="damaged", detail=str(exc))
-    return entry
-
-
-def _modified(d: Path, meta: dict) -> str | None:
-    """What changed in a run whose summary is otherwise current (None: no summary of it)."""
-    try:
-        summary = read_json(d / rundir.SUMMARY)
-    except DamagedFileError:
-        return None
-    if summary.get("key") != meta["key"] or summary.get("analysis_code_hash") != \
-            provenance.analysis_code_hash():
-        return None
-    return rundir.summary_problem(d, summary)
-
-
-def _simulated(d: Path, target: int) -> bool:
-    try:
-        return rundir.simulated_step(d) == target
-    except DamagedFileError:
-        return False  # the next command resumes from restart.final
+def _label(params: dict) -> str:
+    return run_from_mapping(params).label()
 
 
 def run_states(root: Path) -> list[dict]:
@@ -112,7 +58,7 @@ def run_states(root: Path) -> list[dict]:
     for here, dirs, files in os.walk(root):
         dirs.sort()
         if rundir.RUN_JSON in files:
-            out.append(_state(Path(here)))
+            out.append(rundir.RunDirectory(here).state(label=_label))
         if SWEEP_PLAN in files:
             planned.append(Path(here) / SWEEP_PLAN)
     for plan in planned:  # runs of an interrupted sweep or reproduce that never started

@@ -1,17 +1,18 @@
 """The parameter sets behind the paper's section III figures and numbers.
 
-A *preset* scales the statistics: ``demo`` (a couple of minutes on 2 cores),
-``full`` (error <= 2 % on sigma_E^2 for every alpha, N = 100 and 1000; about
-half an hour on 2 cores).  The production length grows with the energy
-relaxation time, ~ 1/(1 - alpha^2) collisions per particle, so that every alpha
-gets the same number of independent samples.
+A *statistics level* (:data:`STATISTICS`, ``granfluct study section3 --statistics``)
+scales the runs: ``demo`` (a couple of minutes on 2 cores), ``full`` (error <= 2 % on
+sigma_E^2 for every alpha, N = 100 and 1000; about half an hour on 2 cores); it is not a
+preset of ``granfluct reproduce`` (a TOML file, :mod:`workflow.preset`).  The production
+length grows with the energy relaxation time, ~ 1/(1 - alpha^2) collisions per particle,
+so that every alpha gets the same number of independent samples.
 """
 from __future__ import annotations
 
-from .schema import HomogeneousRun, ParameterError
+from .schema import HomogeneousRun, ParameterError, VibratedRun, check_choice
 
 ALPHAS = (0.3, 0.5, 0.7, 0.9, 0.99)
-PRESETS = {
+STATISTICS = {
     # production: production collisions per particle at alpha = 0.5, scaled by (1-0.25)/(1-alpha^2)
     #      (the Gaussian thermostat, whose energy decorrelates ~3x slower, gets 1.5x more);
     # elastic: white-noise runs approaching alpha -> 1 (correction C5, docs/theory.md §C5)
@@ -20,6 +21,8 @@ PRESETS = {
     "full": {"collisions_per_particle": 40000.0, "sizes": (100, 1000), "alphas": ALPHAS, "xi2_factors": (0.25, 1.0, 4.0),
              "elastic": {"collisions_per_particle": 10000.0, "sizes": (100, 300), "alphas": (0.995, 0.999)}},
 }
+#: the name of STATISTICS in granfluct <= 0.1 (study's --preset); removed in 0.3
+PRESETS = STATISTICS
 GAUSSIAN_FACTOR = 1.5
 
 
@@ -29,20 +32,18 @@ def _scaled(production_half: float, alpha: float) -> tuple[float, float]:
     return production_half * relax, max(0.5, 0.1 / (1 - alpha**2))
 
 
-def section3_runs(preset="demo", seed: int = 1) -> list[HomogeneousRun]:
+def section3_runs(statistics="demo", seed: int = 1) -> list[HomogeneousRun]:
     """DSMC runs of paper sec. III: sigma_E^2(alpha) for both thermostats and several N,
     plus alpha = 0.5 at several noise strengths (Figs. allrescaled, allrescalebis).
 
-    preset : a name of :data:`PRESETS`, or a mapping with the same keys ("collisions_per_particle", "sizes",
-        "alphas", "xi2_factors", "elastic": {"collisions_per_particle", "sizes", "alphas"} or {}).
+    statistics : a name of :data:`STATISTICS`, or a mapping with the same keys
+        ("collisions_per_particle", "sizes", "alphas", "xi2_factors", "elastic":
+        {"collisions_per_particle", "sizes", "alphas"} or {}; a preset's [homogeneous]).
     """
-    if isinstance(preset, str):
-        if preset not in PRESETS:
-            raise ParameterError(f"preset={preset!r} is invalid: valid range is "
-                                 f"{' | '.join(sorted(PRESETS))}")
-        p = PRESETS[preset]
+    if isinstance(statistics, str):
+        p = STATISTICS[check_choice("statistics", statistics, tuple(sorted(STATISTICS)))]
     else:
-        p = preset
+        p = statistics
     runs = []
     for thermostat in ("stochastic", "gaussian"):
         for N in p["sizes"]:
@@ -53,7 +54,7 @@ def section3_runs(preset="demo", seed: int = 1) -> list[HomogeneousRun]:
                                            seed=seed, collisions_per_particle=production,
                                            sample_every=every))
     # noise strengths at alpha = 0.5: xi2 = factor * (the value giving T = 1)
-    from .runner import thermostat_parameter
+    from .runplan import thermostat_parameter
 
     for N in p["sizes"]:
         production, every = _scaled(p["collisions_per_particle"], 0.5)
@@ -93,9 +94,7 @@ def section2_size_scan(kind: str = "square", sizes=(100, 300, 1000, 3000), densi
     a comparable number of independent samples; dumps ~1000 frames per run (300 for MD).
     run_options : further VibratedRun parameters (e.g. overlap, np for MD).
     """
-    from .schema import VibratedRun, _choice
-
-    _choice("scan", kind, SCANS)
+    check_choice("scan", kind, SCANS)
 
     runs = []
     lam = 1.0 / (2.0 * 2.0**0.5 * density)

@@ -1,0 +1,185 @@
+"""The Python API: run a system, open a run directory, sweep a grid.
+
+>>> import granfluct
+>>> r = granfluct.run("dsmc", out="runs/a", N=100, alpha=0.9, thermostat="gaussian",
+...                   seed=1, collisions_per_particle=2000)      # doctest: +SKIP
+>>> print(r.summary.sigma_E2, r.summary.theory["sigma_E2_brey_finiteN"])  # doctest: +SKIP
+>>> E = r.series()["E"]                                             # doctest: +SKIP
+
+The command line is made of these functions (``granfluct run`` is :func:`run`,
+``granfluct sweep`` is :func:`sweep`).  Parameters are those of
+:class:`granfluct.workflow.schema.HomogeneousRun` and
+:class:`granfluct.workflow.schema.VibratedRun`, validated before anything is written
+(a bad one raises :class:`granfluct.workflow.schema.ParameterError` naming it); a finished
+run with the same parameters is reused, an interrupted one resumed.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from granfluct.analysis import results
+
+from . import rundir
+from .errors import RunError
+from .io import DamagedFileError
+from .runplan import RunPlan
+from .schema import ParameterError, run_from_mapping
+
+__all__ = ["Run", "open_run", "run", "sweep"]
+
+
+class Run:
+    """A run directory and what it holds.
+
+    Use :func:`run` or :func:`open_run` to get one.
+
+    Attributes
+    ----------
+    path : Path
+        The run directory.
+    params : HomogeneousRun or VibratedRun
+        The validated parameters (:mod:`granfluct.workflow.schema`).
+    plan : RunPlan
+        LAMMPS variables and derived times (:mod:`granfluct.workflow.runplan`).
+    """
+
+    def __init__(self, path):
+        self.directory = rundir.RunDirectory(path)
+        self.path = self.directory.path
+        meta = self.directory.meta()
+        self._meta = meta
+        try:
+            self.params = run_from_mapping(meta["params"])
+        except ParameterError as exc:
+            raise DamagedFileError(self.directory.meta_file, "holds parameters this "
+                                          f"version cannot read ({exc})") from None
+        self.plan = RunPlan.from_meta(meta)
+
+    def __repr__(self) -> str:
+        return f"Run({str(self.path)!r}: {self.params.label()}, {self.status})"
+
+    @property
+    def kind(self) -> str:
+        """"homogeneous" or "vibrated"."""
+        return results.kind_of_method(self.params.method)
+
+    @property
+    def status(self) -> str:
+        """The state of the directory: one of :data:`granfluct.workflow.rundir.STATES`
+        (``finished`` when its summary is current)."""
+        return self.directory.state()["state"]
+
+    @property
+    def summary(self):
+        """The typed results (:class:`~granfluct.analysis.results.HomogeneousSummary` or
+        :class:`~granfluct.analysis.results.VibratedSummary`): values with errors and units.
+
+        RunError when the run has no current summary (see :attr:`status`; the same
+        :func:`run` call finishes it).
+        """
+        data = self.directory.current_summary(self._meta["key"])
+        if data is None:
+            state = self.directory.state()
+            raise RunError(f"{self.path} has no current summary (status {state['state']}: "
+                           f"{state['detail']}); granfluct.run with its parameters finishes it")
+        return results.summary_from_dict(data)
+
+    def series(self) -> results.Series:
+        """The time series (``series.dat``) as named columns; ``.production`` marks the rows
+        the statistics use."""
+        from granfluct.analysis.homogeneous import load_series
+
+        derived = self.plan.derived
+        last = rundir.target_step(self._meta)
+        data = load_series(self.directory.series_file, last)
+        step = data[:, 0]
+        production = step >= step[0] + int(derived["equilibrate_steps"])
+        return results.Series(data, results.series_columns(derived["template"]),
+                              derived["dt"], production)
+
+    def _vibrated(self, what: str):
+        if self.kind != "vibrated":
+            raise RunError(f"{self.path} is a homogeneous run ({self.params.method}): it has no "
+                           f"{what}; they belong to md-vibrated and dsmc-vibrated runs")
+        return self.summary
+
+    def profiles(self) -> results.Profile:
+        """Density and temperature profiles across the gap (vibrated gas)."""
+        return self._vibrated("profiles").profile
+
+    def strips(self) -> results.Strips:
+        """Strip numbers, N_f of the strip energies, the middle strip's pdf (vibrated gas)."""
+        return self._vibrated("strips").strips
+
+
+def run(method: str, out, *, force: bool = False, **params) -> Run:
+    """Run one system in ``out`` (reusing a finished run, resuming an interrupted one).
+
+    Parameters
+    ----------
+    method : {"dsmc", "md-homogeneous", "dsmc-vibrated", "md-vibrated"}
+    out : path-like
+        The run directory: new, empty, or this run's.
+    force : bool
+        Simulate again even if the run is finished.
+    **params
+        The run's parameters (N, alpha, thermostat, seed, collisions_per_particle, ...; see
+        :class:`~granfluct.workflow.schema.HomogeneousRun`,
+        :class:`~granfluct.workflow.schema.VibratedRun`).
+
+    Returns
+    -------
+    Run
+    """
+    from .plan import check_output_dir
+    from .runner import run_system
+
+    spec = run_from_mapping(dict(params, method=method))
+    check_output_dir("out", out)
+    run_system(spec, Path(out), force=force)
+    return Run(out)
+
+
+def open_run(path) -> Run:
+    """The run in the directory ``path`` (finished or not; see :attr:`Run.status`).
+
+    ParameterError when ``path`` is not a run directory; DamagedFileError naming the file
+    when its ``run.json`` cannot be read.
+    """
+    d = rundir.RunDirectory(path)
+    if not d.exists():
+        raise ParameterError(f"path={str(path)!r} is invalid: valid is a granfluct run "
+                             f"directory (one holding {rundir.RUN_JSON})")
+    return Run(path)
+
+
+def sweep(base: dict, grid: dict, out, *, jobs: int | None = None) -> list[Run]:
+    """Run the Cartesian product of ``grid`` over ``base`` (homogeneous gas) below ``out``.
+
+    Parameters
+    ----------
+    base : dict
+        Parameters shared by every run (as for :func:`run`, with ``method``).
+    grid : dict
+        Parameter name -> list of values (``alpha``, ``N``, ``xi2``, ``gamma``, ``seed``,
+        ``thermostat``, ``method``, ``d``, ``density``).
+    out : path-like
+        Root directory; each run goes to a subdirectory named by its parameters and key.
+    jobs : int, optional
+        Runs at once (default: the number of cores; under mpirun, one per rank).
+
+    Returns
+    -------
+    list of Run
+        In the order of the grid's expansion.  A failed run does not stop the others; they
+        are reported together (RunError) at the end.
+    """
+    from .plan import check_jobs, check_output_dir, check_runs
+    from .sweep import expand_grid, run_dir, run_sweep
+
+    jobs = check_jobs(jobs)
+    check_output_dir("out", out)
+    runs = expand_grid(base, grid)
+    check_runs(runs, context=lambda r: f"sweep run {r.label()}")
+    run_sweep(runs, Path(out), jobs=jobs)
+    return [Run(run_dir(out, r)) for r in runs]

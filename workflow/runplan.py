@@ -1,0 +1,184 @@
+"""A run's plan, made once: the LAMMPS variables and the derived times and lengths.
+
+:func:`make_plan` turns a validated run (:mod:`workflow.schema`) into a :class:`RunPlan`:
+the ``-var`` values of its LAMMPS input (time step, numbers of steps, sampling, dump and
+restart intervals, the MD spring or the DSMC cells) and the derived quantities the analysis
+needs (collision frequency, expected temperature, equilibration steps, the MD contact and
+its measured restitution).  It is computed before anything is written, checked
+(:func:`workflow.plan.check_plan`), stored in ``run.json`` (keys ``lammps_variables`` and
+``derived``) and read back from there by every later command (:meth:`RunPlan.from_meta`),
+never recomputed for an existing run.  Only an extension changes it (``nsteps_extended``,
+``production_extended_cpp``, written before LAMMPS continues).
+
+Times are measured in collisions per particle through the theory's collision frequency
+(:func:`granfluct.analysis.theory.collision_frequency`, docs/theory.md §H1).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from granfluct.analysis import theory
+
+from .calibration import measure_restitution
+from .schema import HomogeneousRun, VibratedRun
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """The plan of one run.
+
+    Attributes
+    ----------
+    variables : dict
+        ``-var`` name -> value of the run's LAMMPS input (``lammps_inputs/<template>``).
+    derived : dict
+        ``template``, ``dt`` (time), ``sample_dt`` (time), ``collision_frequency``
+        (1/time), ``steps_per_collision_per_particle``, ``equilibrate_steps`` and, by kind,
+        ``T_expected``, ``thermostat_parameter``, ``T_ref``, ``L``, ``mean_free_path``,
+        ``cells``, ``dump_dt``, the MD contact (``kn``, ``t_contact``, ``v_ref``) and
+        ``restitution_realised``.
+    """
+
+    variables: dict
+    derived: dict
+
+    @classmethod
+    def from_meta(cls, meta: dict) -> "RunPlan":
+        """The plan stored in a run's ``run.json``."""
+        return cls(meta["lammps_variables"], meta["derived"])
+
+
+def make_plan(run) -> RunPlan:
+    """The plan of ``run`` (a HomogeneousRun or a VibratedRun); an MD plan measures its
+    realised restitution with a two-disk LAMMPS run (cached, about a second)."""
+    return RunPlan(*lammps_variables(run))
+
+
+#: MD thermostat interval in mean free times (fix thermostat/* keyword every)
+THERMOSTAT_INTERVAL = 0.01
+
+
+# ---------------------------------------------------------------------------
+# physical set-up of a homogeneous run
+
+def thermostat_parameter(run: HomogeneousRun) -> float:
+    """xi0^2 or gamma of the run; when unset, the value whose theoretical T is 1.
+
+    Uses :func:`analysis.theory.temperature_stochastic` (T ~ xi2^(2/3)) and
+    :func:`analysis.theory.temperature_gaussian` (T ~ gamma^2).
+    """
+    if run.thermostat == "stochastic":
+        if run.xi2 is not None:
+            return run.xi2
+        return theory.temperature_stochastic(1.0, run.alpha, run.d, run.density) ** -1.5
+    if run.gamma is not None:
+        return run.gamma
+    return theory.temperature_gaussian(1.0, run.alpha, run.d, run.density) ** -0.5
+
+
+def expected_temperature(run: HomogeneousRun) -> float:
+    """Stationary temperature predicted by the paper's formulas (with the Sonine factor)."""
+    p = thermostat_parameter(run)
+    if run.thermostat == "stochastic":
+        return theory.temperature_stochastic(p, run.alpha, run.d, run.density)
+    return theory.temperature_gaussian(p, run.alpha, run.d, run.density)
+
+
+def md_contact(run, T: float) -> dict:
+    """Spring stiffness, contact time and time step of the MD.
+
+    The stiffness makes the maximal overlap of a head-on collision at relative
+    normal speed v_ref = 4 sqrt(T) equal to ``run.overlap`` (sigma = 1): for the
+    linear spring with reduced mass m/2, delta_max = v_ref sqrt(m_eff/k_n).
+    The contact time of the undamped spring is t_c = pi sqrt(m_eff/k_n) and the
+    time step dt = t_c/steps_per_contact.  About 2 % of collisions are faster
+    than v_ref in a Maxwellian gas (their overlap is at most ~1.5 times larger).
+    """
+    m_eff = 0.5
+    v_ref = 4.0 * math.sqrt(T)
+    kn = m_eff * (v_ref / run.overlap) ** 2
+    t_c = math.pi * math.sqrt(m_eff / kn)
+    return {"kn": kn, "t_contact": t_c, "dt": t_c / run.steps_per_contact, "v_ref": v_ref}
+
+
+def lammps_variables(run) -> tuple[dict, dict]:
+    """All ``-var`` values of the run's LAMMPS input, with the derived times (use
+    :func:`make_plan`)."""
+    if isinstance(run, VibratedRun):
+        return _vibrated_variables(run)
+    T = expected_temperature(run)
+    nu = theory.collision_frequency(T, run.density, run.d)
+    p = thermostat_parameter(run)
+    total_collisions = run.equilibrate_collisions + run.collisions_per_particle
+    common = {"N": run.N, "alpha": run.alpha, "seed": run.seed}
+    if run.method == "dsmc":
+        dt = run.sample_every / nu          # one step = one sample
+        nsample = 1
+        thermo = f"{run.thermostat} {p:.17g}"
+        v = dict(common, dim=run.d, density=run.density, thermo=thermo, dt=dt)
+    else:
+        contact = md_contact(run, T)
+        dt = contact["dt"]
+        nsample = max(1, round(run.sample_every / (nu * dt)))
+        # thermostat applied every M steps, M dt <= 1 % of the mean free time 1/nu
+        every = max(1, math.floor(THERMOSTAT_INTERVAL / (nu * dt)))
+        fix = (f"thermostat/stochastic {p:.17g} {run.seed} every {every}"
+               if run.thermostat == "stochastic" else f"thermostat/gaussian {p:.17g} every {every}")
+        L = math.sqrt(run.N / run.density)
+        v = dict(common, L=L, kn=contact["kn"], thermo_fix=fix, T0=T, dt=dt)
+    steps_per_collision = 1.0 / (nu * dt)
+    nsteps = nsample * math.ceil(total_collisions * steps_per_collision / nsample)
+    nrestart = 0 if run.restart_every_collisions == 0 else max(
+        nsample, nsample * round(run.restart_every_collisions * steps_per_collision / nsample))
+    v.update(nsteps=nsteps, nsample=nsample, nrestart=nrestart,
+             nthermo=max(nsample, nsteps // 20))
+    derived = {"template": run.template, "T_expected": T, "collision_frequency": nu,
+               "thermostat_parameter": p, "dt": dt, "sample_dt": nsample * dt,
+               "steps_per_collision_per_particle": steps_per_collision,
+               "equilibrate_steps": math.ceil(run.equilibrate_collisions * steps_per_collision)}
+    if run.method == "md-homogeneous":
+        derived.update(md_contact(run, T), thermostat_every=int(v["thermo_fix"].split()[-1]))
+        derived["restitution_realised"] = measure_restitution(run.alpha, v["kn"], dt, math.sqrt(T))
+    return v, derived
+
+
+def _vibrated_variables(run: VibratedRun) -> tuple[dict, dict]:
+    """-var values of md_vibrated.in / dsmc_vibrated.in.
+
+    Times are measured in collisions per particle at the mean density and the wall's
+    temperature scale T_ref (collision frequency of a Maxwellian gas,
+    analysis.theory.collision_frequency); the gas near the elastic wall is denser and
+    colder, so these are nominal rates.
+    """
+    T = run.T_ref
+    nu = theory.collision_frequency(T, run.density, 2)
+    total_collisions = run.equilibrate_collisions + run.collisions_per_particle
+    v = {"N": run.N, "H": run.H, "L": run.L, "alpha": run.alpha, "seed": run.seed, "T0": T,
+         "wall": run.wall_arguments(), "xlo": -run.A if run.wall == "sine" else 0.0}
+    derived = {"template": run.template, "T_ref": T, "collision_frequency": nu, "L": run.L,
+               "mean_free_path": run.mean_free_path}
+    if run.method == "dsmc-vibrated":
+        dt = run.dsmc_step / nu
+        cells = max(1, math.ceil(run.H / (run.cell_width * run.mean_free_path)))
+        v.update(cells=cells, enskog="yes" if run.enskog else "no")
+        derived["cells"] = cells
+    else:
+        contact = md_contact(run, T)
+        dt = contact["dt"]
+        v["kn"] = contact["kn"]
+        derived.update(contact)
+        derived["restitution_realised"] = measure_restitution(run.alpha, contact["kn"], dt,
+                                                              math.sqrt(T))
+    steps_per_collision = 1.0 / (nu * dt)
+    nsample = max(1, round(run.sample_every * steps_per_collision))
+    ndump = max(nsample, nsample * round(run.dump_every * steps_per_collision / nsample))
+    nsteps = ndump * math.ceil(total_collisions * steps_per_collision / ndump)
+    nrestart = 0 if run.restart_every_collisions == 0 else max(
+        ndump, ndump * round(run.restart_every_collisions * steps_per_collision / ndump))
+    v.update(dt=dt, nsteps=nsteps, nsample=nsample, ndump=ndump, nrestart=nrestart,
+             nthermo=max(nsample, nsteps // 20))
+    derived.update(dt=dt, sample_dt=nsample * dt, dump_dt=ndump * dt,
+                   steps_per_collision_per_particle=steps_per_collision,
+                   equilibrate_steps=math.ceil(run.equilibrate_collisions * steps_per_collision))
+    return v, derived
