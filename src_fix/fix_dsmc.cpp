@@ -25,8 +25,9 @@ using namespace FixConst;
 static constexpr int NRESTART = 10;
 
 /* ----------------------------------------------------------------------
-   speed classes of the none/gaussian kernel (see collide_cell): the bound of
-   class k in units of sqrt(top2) 2^-BITS is the integer
+   speed classes of the none/gaussian kernel (see collide_cell and
+   SpeedClasses): the bound of class k in units of sqrt(top2) 2^-BITS is the
+   integer
      B_k = ceil(2^(BITS - k/2)) >= 2^(BITS - k/2),
    so that the weights count_k B_k and their prefix sums are exact integers
 ------------------------------------------------------------------------- */
@@ -55,6 +56,283 @@ const ClassTables &class_tables()
   static const ClassTables tables;
   return tables;
 }
+
+/* ----------------------------------------------------------------------
+   pieces of the collision kernels, named as in SPARTA's collide_vss.cpp:
+   attempt (draw a candidate pair), test (thinning), perform (post-collision
+   velocities), scatter (the random direction).  Force-inlined (all but
+   SpeedClasses::setup), so that the kernels keep the generator, the tallies
+   and the bounds in registers.
+------------------------------------------------------------------------- */
+
+#define GF_INLINE inline __attribute__((always_inline))
+
+using GranFluct::Xoshiro256pp;
+
+// |v_i|^2 in the packed velocities v[DIM*n]
+template <int DIM> GF_INLINE double speed2(const double *v, int i)
+{
+  double s2 = 0.0;
+  for (int a = 0; a < DIM; a++) s2 += v[DIM * i + a] * v[DIM * i + a];
+  return s2;
+}
+
+// g = v_i - v_j; returns g^2
+template <int DIM> GF_INLINE double relative_velocity(const double *vi, const double *vj, double *g)
+{
+  double g2 = 0.0;
+  for (int a = 0; a < DIM; a++) {
+    g[a] = vi[a] - vj[a];
+    g2 += g[a] * g[a];
+  }
+  return g2;
+}
+
+// floor(h m 2^-32) for h < 2^32: an index uniform in [0, m)
+GF_INLINE int scale32(uint64_t h, uint64_t m)
+{
+  return (int) ((h * m) >> 32);
+}
+
+// attempt, second atom: uniform among the n-1 atoms other than i, from the low half of r
+GF_INLINE int partner(uint64_t r, int n, int i)
+{
+  const int j = scale32(r & 0xffffffffULL, (uint64_t) (n - 1));
+  return j + (j >= i);
+}
+
+// test of a uniform-pair candidate drawn with majorant wcand (w uniform in [0, wcand)):
+// accepted with probability |g|/wcand; one above its majorant is accepted and counted
+GF_INLINE bool test_uniform(double w, double wcand, double g2, double &nviol)
+{
+  if (g2 > wcand * wcand) {
+    nviol += 1.0;
+    return true;
+  }
+  return !(w * w >= g2);
+}
+
+// scatter: the random part of the direction s of a collision.
+// 2D: u[0] = sin of the angle (g, s), uniform in [-1, 1) (the cosine law in the plane).
+// 3D: u uniform on the unit sphere (Marsaglia 1972): s = (g_hat + u)/|g_hat + u| has the
+// cosine law
+template <int DIM> GF_INLINE void scatter(Xoshiro256pp &rng, double *u)
+{
+  if constexpr (DIM == 2) {
+    u[0] = 2.0 * rng.uniform() - 1.0;
+  } else {
+    double a, b, q;
+    do {
+      a = 2.0 * rng.uniform() - 1.0;
+      b = 2.0 * rng.uniform() - 1.0;
+      q = a * a + b * b;
+    } while (q >= 1.0);
+    const double f = 2.0 * std::sqrt(1.0 - q);
+    u[0] = a * f;
+    u[1] = b * f;
+    u[2] = 1.0 - 2.0 * q;
+  }
+}
+
+// restitution alpha: half1pa = (1+alpha)/2, loss = (1-alpha^2)/4
+struct Restitution {
+  double half1pa, loss;
+  explicit Restitution(double alpha) :
+      half1pa(0.5 * (1.0 + alpha)), loss(0.25 * (1.0 - alpha * alpha)) {}
+};
+
+// perform: post-collisional velocities of the pair i, j (g = v_i - v_j, g2 = g^2),
+// eq. (coll): dv = (1+alpha)/2 (g.s) s, with s drawn by scatter with density
+// proportional to (g.s) on the hemisphere g.s > 0; returns the energy lost per unit
+// mass, (1-alpha^2)/4 (g.s)^2
+template <int DIM>
+GF_INLINE double perform_collision(Xoshiro256pp &rng, const Restitution &e, double *vi,
+                                   double *vj, const double *g, double g2)
+{
+  double u[3], dv[DIM], gs2;
+  scatter<DIM>(rng, u);
+  if constexpr (DIM == 2) {
+    const double sn = u[0];
+    const double c2 = 1.0 - sn * sn;
+    const double cs = std::sqrt(c2) * sn;
+    dv[0] = e.half1pa * (c2 * g[0] - cs * g[1]);
+    dv[1] = e.half1pa * (c2 * g[1] + cs * g[0]);
+    gs2 = c2 * g2;
+  } else {
+    // (g.s) s = (g + |g| u)/2 and (g.s)^2 = (g^2 + |g| g.u)/2
+    const double gn = std::sqrt(g2);
+    double gu = 0.0;
+    for (int k = 0; k < DIM; k++) {
+      dv[k] = 0.5 * e.half1pa * (g[k] + gn * u[k]);
+      gu += g[k] * u[k];
+    }
+    gs2 = 0.5 * (g2 + gn * gu);
+  }
+  for (int a = 0; a < DIM; a++) {
+    vi[a] -= dv[a];
+    vj[a] += dv[a];
+  }
+  return e.loss * gs2;
+}
+
+// uniform pairs: majorant wmax = 2 factor sqrt(max(vmax2, vfloor2)) of |v_ij| and the
+// candidate rate npairs_rate wmax, raised with the largest speed^2 vmax2
+struct UniformBound {
+  double vmax2, vfloor2, factor, npairs_rate, wmax, rate;
+  GF_INLINE UniformBound(double vmax2_, double vfloor2_, double factor_, double npairs_rate_) :
+      vmax2(vmax2_), vfloor2(vfloor2_), factor(factor_), npairs_rate(npairs_rate_)
+  {
+    set();
+  }
+  GF_INLINE void set()
+  {
+    wmax = 2.0 * factor * std::sqrt(std::max(vmax2, vfloor2));
+    rate = npairs_rate * wmax;
+  }
+  GF_INLINE void raise(double s2)
+  {
+    if (s2 > vmax2) {
+      vmax2 = s2;
+      set();
+    }
+  }
+};
+
+// stochastic thermostat: apply the pending Wiener increment N(0, xi2 (tk - tl_i)) of
+// atom i up to time tk; returns its new speed^2
+template <int DIM>
+GF_INLINE double kick(Xoshiro256pp &rng, double xi2, double *v, double *tl, int i, double tk)
+{
+  const double amp = std::sqrt(xi2 * (tk - tl[i]));
+  double *vi = v + DIM * i;
+  double s2 = 0.0;
+  for (int a = 0; a < DIM; a++) {
+    vi[a] += amp * rng.normal();
+    s2 += vi[a] * vi[a];
+  }
+  tl[i] = tk;
+  return s2;
+}
+
+// speed classes of one cell (see collide_cell): cls, pos = each atom's class and slot in
+// it, members = the classes' member lists (n slots each), s2buf = speeds^2 for setup
+template <int DIM> struct SpeedClasses {
+  static constexpr int NC = FixDSMC::NCLASS;
+  const ClassTables &tab;
+  const double *v;
+  double *s2buf;
+  int *cls, *pos, *members;
+  const int n;
+  double top2 = 0.0, unit = 0.0;    // unit = sqrt(top2) 2^-BITS, bounds b_k = B_k unit
+  uint64_t top_bits = 0;            // the bits of top2
+  int count[NC];
+  uint64_t cum[NC];    // cum[m] = sum_{l <= m} count_l B_l <= n 2^20 (exact integers)
+
+  GF_INLINE SpeedClasses(const double *v_, double *s2buf_, int *cls_, int *pos_,
+                         int *members_, int n_) :
+      tab(class_tables()), v(v_), s2buf(s2buf_), cls(cls_), pos(pos_), members(members_), n(n_)
+  {
+  }
+
+  // W / unit, W = sum_i b_i
+  GF_INLINE uint64_t weight() const { return cum[NC - 1]; }
+
+  GF_INLINE void sum_weights()
+  {
+    uint64_t c = 0;
+    for (int m = 0; m < NC; m++) cum[m] = (c += (uint64_t) count[m] * tab.bound[m]);
+  }
+
+  // class of a speed^2: floor(log2(top2/s2)), exactly, from the exponents and mantissas
+  // (x = m 2^E, 1 <= m < 2: log2(top2/s2) = E_t - E_s + log2(m_t/m_s), |log2(m_t/m_s)| < 1)
+  GF_INLINE int class_of(double s2) const
+  {
+    if (!(s2 > 0.0)) return NC - 1;
+    uint64_t b;
+    std::memcpy(&b, &s2, sizeof(b));
+    const int e = (int) (top_bits >> 52) - (int) (b >> 52) -
+        ((top_bits & 0xfffffffffffffULL) < (b & 0xfffffffffffffULL) ? 1 : 0);
+    return std::min(NC - 1, std::max(0, e));
+  }
+
+  // setup: classes of the speeds^2 s2buf, top2 = 2 m2 (m2 = their maximum).  Called
+  // once a step and at rebuilds, and not inlined: then cum stays an array in memory,
+  // which lead() compares with directly (inlined, GCC 12 splits it into spilled scalars,
+  // +7 % instructions per collision)
+  __attribute__((noinline)) void setup(double m2)
+  {
+    top2 = 2.0 * m2;
+    unit = std::ldexp(std::sqrt(top2), -ClassTables::BITS);
+    std::memcpy(&top_bits, &top2, sizeof(top_bits));
+    for (int k = 0; k < NC; k++) count[k] = 0;
+    for (int i = 0; i < n; i++) {
+      const int k = class_of(s2buf[i]);
+      cls[i] = k;
+      pos[i] = count[k];
+      members[k * n + count[k]++] = i;
+    }
+    sum_weights();
+  }
+
+  // setup from the current speeds
+  GF_INLINE void rebuild()
+  {
+    double m2 = 0.0;
+    for (int i = 0; i < n; i++) {
+      s2buf[i] = speed2<DIM>(v, i);
+      m2 = std::max(m2, s2buf[i]);
+    }
+    setup(m2);
+  }
+
+  // move atom i to the class of its new speed (also when it is the same one: no
+  // branch); false if it left the top class; the caller updates the weights
+  GF_INLINE bool reclass(int i)
+  {
+    const double s2 = speed2<DIM>(v, i);
+    if (s2 > top2) return false;
+    const int k = class_of(s2), k0 = cls[i];
+    const int last = members[k0 * n + --count[k0]];    // swap-remove from k0
+    members[k0 * n + pos[i]] = last;
+    pos[last] = pos[i];
+    cls[i] = k;
+    pos[i] = count[k];
+    members[k * n + count[k]++] = i;
+    return true;
+  }
+
+  // after a collision of i and j: reclass both, or set up again when one outgrew the top
+  // class or dissipation (and, for the Gaussian thermostat, the internal time) has
+  // shrunk so many speeds that 1/16 of the atoms sit in the lowest class
+  GF_INLINE void update(int i, int j)
+  {
+    if (!reclass(i) || !reclass(j) || 16 * count[NC - 1] > n)
+      rebuild();
+    else
+      sum_weights();
+  }
+
+  // attempt, lead atom: class k with probability count_k B_k / W (u uniform in
+  // [0, W) from the high half of ru falls in [cum[k-1], cum[k]), so class k is not
+  // empty), then a member uniformly from the high half of r
+  GF_INLINE int lead(uint64_t ru, uint64_t r) const
+  {
+    const uint64_t u = ((ru >> 32) * (unsigned __int128) cum[NC - 1]) >> 32;
+    int k = 0;
+    for (int m = 0; m < NC - 1; m++) k += (u >= cum[m]);
+    return members[k * n + scale32(r >> 32, (uint64_t) count[k])];
+  }
+
+  // test: accept the candidate (i, j) with probability |g|/w_ij, w_ij = b_i + b_j, from
+  // the low half of ru
+  GF_INLINE bool test(uint64_t ru, int i, int j, double g2) const
+  {
+    const double w =
+        GranFluct::to_unit32((uint32_t) ru) * unit * (tab.boundf[cls[i]] + tab.boundf[cls[j]]);
+    return !(w * w >= g2);
+  }
+};
+
 }    // namespace
 
 /* ---------------------------------------------------------------------- */
@@ -241,16 +519,18 @@ void FixDSMC::reset_dt()
 
    Majorants of |v_ij| (thinning is exact whenever the majorant bounds the
    current relative speed of every pair):
-   - none/gaussian: speed classes.  Class k holds the atoms with
-     |v|^2 in (top2 2^-(k+1), top2 2^-k] and has a bound b_k >= sqrt(top2 2^-k)
-     (the last class takes every slower atom; b_k = B_k sqrt(top2) 2^-20 with
-     integer B_k, see ClassTables); w_ij = b_i + b_j >= |v_i| + |v_j|
-     >= |v_ij|.  A candidate is a "lead" atom drawn with probability b_i/W,
-     W = sum_i b_i, and a partner drawn uniformly: the unordered pair then has
-     probability w_ij/((n-1) W), and the candidate rate is pair_rate (n-1) W.
+   - none/gaussian: speed classes (collide_classes).  Class k holds the atoms
+     with |v|^2 in (top2 2^-(k+1), top2 2^-k] and has a bound
+     b_k >= sqrt(top2 2^-k) (the last class takes every slower atom;
+     b_k = B_k sqrt(top2) 2^-20 with integer B_k, see ClassTables);
+     w_ij = b_i + b_j >= |v_i| + |v_j| >= |v_ij|.  A candidate is a "lead"
+     atom drawn with probability b_i/W, W = sum_i b_i, and a partner drawn
+     uniformly: the unordered pair then has probability w_ij/((n-1) W), and
+     the candidate rate is pair_rate (n-1) W.
    - stochastic: the pending Wiener increments make speeds unbounded, so the
-     bound is 2 wmax_factor max|v| over the up-to-date speeds (uniform pairs),
-     raised whenever a speed grows; a candidate above it is counted.
+     bound is 2 wmax_factor max|v| over the up-to-date speeds (uniform pairs,
+     collide_uniform), raised whenever a speed grows; a candidate above it is
+     counted.
    - none in a cell of fewer than SMALL_CELL atoms (the inhomogeneous gas has
      ~10 per cell and ~0.1 collisions per cell and step, so setting up classes
      would cost more than it saves): uniform pairs with the exact bound
@@ -258,261 +538,156 @@ void FixDSMC::reset_dt()
 ------------------------------------------------------------------------- */
 
 template <int DIM, int THERMO>
-void FixDSMC::collide_cell(double *const __restrict v, double *const __restrict tl, int n,
-                           double pair_rate, Tally &out)
+void FixDSMC::collide_cell(double *v, double *tl, int n, double pair_rate, Tally &out)
 {
+  if constexpr (THERMO == STOCHASTIC)
+    collide_uniform<DIM, THERMO>(v, tl, n, pair_rate, out);
+  else if constexpr (THERMO == GAUSSIAN)
+    collide_classes<DIM, THERMO>(v, n, pair_rate, out);
+  else if (n < SMALL_CELL)
+    collide_uniform<DIM, THERMO>(v, tl, n, pair_rate, out);
+  else
+    collide_classes<DIM, THERMO>(v, n, pair_rate, out);
+}
+
+/* ----------------------------------------------------------------------
+   uniform pairs kernel (stochastic; none in a small cell): candidates at
+   rate n(n-1)/2 pair_rate wmax, a pair drawn uniformly, accepted with
+   probability |v_ij|/wmax
+------------------------------------------------------------------------- */
+
+template <int DIM, int THERMO>
+void FixDSMC::collide_uniform(double *const __restrict v, double *const __restrict tl, int n,
+                              double pair_rate, Tally &out)
+{
+  static_assert(THERMO != GAUSSIAN, "the Gaussian thermostat uses speed classes");
   // the tallies and the generator live in registers during the loop (v may not alias them)
   Tally tally;
-  GranFluct::Xoshiro256pp rng = this->rng;
-  const double half1pa = 0.5 * (1.0 + alpha);
-  const double loss = 0.25 * (1.0 - alpha * alpha);
-  const double tend = step_time;
+  Xoshiro256pp rng = this->rng;
+  const Restitution e(alpha);
+  const double tend = step_time, xi2_ = xi2;
 
-  auto speed2 = [&](int i) {
-    double s2 = 0.0;
-    for (int a = 0; a < DIM; a++) s2 += v[DIM * i + a] * v[DIM * i + a];
-    return s2;
-  };
-  // uniform pairs (white noise, small cells) or speed classes, whose set-up reuses the
-  // speeds^2 of this first pass
-  const bool uniform_pairs = THERMO == STOCHASTIC || (THERMO == NONE && n < SMALL_CELL);
-  if (!uniform_pairs) s2buf.resize(n);
   double vmax2 = 0.0, eu = 0.0;
   for (int i = 0; i < n; i++) {
-    const double s2 = speed2(i);
-    if (!uniform_pairs) s2buf[i] = s2;
+    const double s2 = speed2<DIM>(v, i);
     vmax2 = std::max(vmax2, s2);
     eu += 0.5 * s2;
   }
-
-  // post-collisional velocities, eq. (coll): dv = (1+alpha)/2 (g.s) s with s
-  // drawn with density proportional to (g.s) on the hemisphere g.s > 0;
-  // returns the energy lost per unit mass, (1-alpha^2)/4 (g.s)^2
-  auto collide = [&](double *vi, double *vj, const double *g, double g2) {
-    double dv[DIM], gs2;
-    if (DIM == 2) {
-      const double sn = 2.0 * rng.uniform() - 1.0;    // sin of the angle (g, s): uniform
-      const double c2 = 1.0 - sn * sn;
-      const double cs = std::sqrt(c2) * sn;
-      dv[0] = half1pa * (c2 * g[0] - cs * g[1]);
-      dv[1] = half1pa * (c2 * g[1] + cs * g[0]);
-      gs2 = c2 * g2;
-    } else {
-      // s = (g_hat + u)/|g_hat + u| with u uniform on the sphere has the cosine
-      // law, and then (g.s) s = (g + |g| u)/2 and (g.s)^2 = (g^2 + |g| g.u)/2
-      double a, b, q;
-      do {
-        a = 2.0 * rng.uniform() - 1.0;
-        b = 2.0 * rng.uniform() - 1.0;
-        q = a * a + b * b;
-      } while (q >= 1.0);
-      const double f = 2.0 * std::sqrt(1.0 - q);
-      const double u[3] = {a * f, b * f, 1.0 - 2.0 * q};
-      const double gn = std::sqrt(g2);
-      double gu = 0.0;
-      for (int k = 0; k < DIM; k++) {
-        dv[k] = 0.5 * half1pa * (g[k] + gn * u[k]);
-        gu += g[k] * u[k];
-      }
-      gs2 = 0.5 * (g2 + gn * gu);
-    }
-    for (int a = 0; a < DIM; a++) {
-      vi[a] -= dv[a];
-      vj[a] += dv[a];
-    }
-    tally.ncoll += 1.0;
-    return loss * gs2;
-  };
-
+  const double eu0 = eu;
+  // stochastic: never below the typical kick of one step, so that a gas at rest
+  // starts colliding; none: the bound is exact
+  UniformBound bound(vmax2, xi2_ * tend, (THERMO == STOCHASTIC) ? wmax_factor : 1.0,
+                     0.5 * n * (n - 1) * pair_rate);
   double t = 0.0;
-  const double eu0 = eu, dissipated0 = tally.dissipated;
-  if (uniform_pairs) {
-    const double npairs_rate = 0.5 * n * (n - 1) * pair_rate;
-    // stochastic: never below the typical kick of one step, so that a gas at rest
-    // starts colliding; none: the bound is exact
-    const double vfloor2 = xi2 * tend;
-    const double factor = (THERMO == STOCHASTIC) ? wmax_factor : 1.0;
-    double wmax = 2.0 * factor * std::sqrt(std::max(vmax2, vfloor2));
-    double rate = npairs_rate * wmax;
-    auto raise_bound = [&](double s2) {
-      if (s2 > vmax2) {
-        vmax2 = s2;
-        wmax = 2.0 * factor * std::sqrt(std::max(vmax2, vfloor2));
-        rate = npairs_rate * wmax;
-      }
-    };
-    // apply the pending Wiener increment of atom i up to time tk (the energy it
-    // injects follows from the energy balance of the step, below)
-    auto kick = [&](int i, double tk) {
-      const double amp = std::sqrt(xi2 * (tk - tl[i]));
-      double *vi = v + DIM * i;
-      double s2 = 0.0;
-      for (int a = 0; a < DIM; a++) {
-        vi[a] += amp * rng.normal();
-        s2 += vi[a] * vi[a];
-      }
-      tl[i] = tk;
-      raise_bound(s2);
-    };
-    while (rate > 0.0) {
-      t += rng.exponential() / rate;
-      if (t >= tend) break;
-      tally.ncand += 1.0;
-      const uint64_t r = rng.next();
-      const int i = (int) (((r >> 32) * (uint64_t) n) >> 32);
-      int j = (int) (((r & 0xffffffffULL) * (uint64_t) (n - 1)) >> 32);
-      j += (j >= i);
-      const double wcand = wmax;    // the majorant this candidate was drawn with
-      if (THERMO == STOCHASTIC) {
-        kick(i, t);
-        kick(j, t);
-      }
-      double *vi = v + DIM * i, *vj = v + DIM * j;
-      double g[DIM], g2 = 0.0;
-      for (int a = 0; a < DIM; a++) {
-        g[a] = vi[a] - vj[a];
-        g2 += g[a] * g[a];
-      }
-      const double w = rng.uniform() * wcand;
-      if (g2 > wcand * wcand)
-        tally.nviol += 1.0;    // majorant exceeded: accept; the bound grows below
-      else if (w * w >= g2)
-        continue;
-      tally.dissipated += collide(vi, vj, g, g2);
-      raise_bound(std::max(speed2(i), speed2(j)));
+  while (bound.rate > 0.0) {
+    t += rng.exponential() / bound.rate;
+    if (t >= tend) break;
+    tally.ncand += 1.0;
+    // attempt: i from the high half of one word, its partner from the low half
+    const uint64_t r = rng.next();
+    const int i = scale32(r >> 32, (uint64_t) n), j = partner(r, n, i);
+    const double wcand = bound.wmax;    // the majorant this candidate was drawn with
+    if constexpr (THERMO == STOCHASTIC) {
+      bound.raise(kick<DIM>(rng, xi2_, v, tl, i, t));
+      bound.raise(kick<DIM>(rng, xi2_, v, tl, j, t));
     }
-    if (THERMO == STOCHASTIC) {
-      for (int i = 0; i < n; i++)
-        if (tl[i] < tend) kick(i, tend);
-      double mean[DIM] = {0.0};
-      for (int i = 0; i < n; i++)
-        for (int a = 0; a < DIM; a++) mean[a] += v[DIM * i + a];
-      for (int a = 0; a < DIM; a++) mean[a] /= n;
-      double eu1 = 0.0;
-      for (int i = 0; i < n; i++) {
-        for (int a = 0; a < DIM; a++) v[DIM * i + a] -= mean[a];
-        eu1 += 0.5 * speed2(i);
-      }
-      // energy balance of the step in the centre-of-mass frame (the kicks' mean,
-      // removed above, moves the centre of mass and is not the gas's energy)
-      tally.injected += eu1 - eu0 + (tally.dissipated - dissipated0);
-    }
-    tally.wmax = wmax;
-    out.add(tally);
-    this->rng = rng;
-    return;
+    double *vi = v + DIM * i, *vj = v + DIM * j;
+    double g[DIM];
+    const double g2 = relative_velocity<DIM>(vi, vj, g);
+    const double w = rng.uniform() * wcand;
+    if (!test_uniform(w, wcand, g2, tally.nviol)) continue;
+    tally.dissipated += perform_collision<DIM>(rng, e, vi, vj, g, g2);
+    tally.ncoll += 1.0;
+    // the collision changed two speeds: the bound follows (exact for none)
+    bound.raise(std::max(speed2<DIM>(v, i), speed2<DIM>(v, j)));
   }
+  if constexpr (THERMO == STOCHASTIC) {
+    // the increments pending at the end of the step (the energy they inject follows
+    // from the energy balance, below), then the mean kick removed
+    for (int i = 0; i < n; i++)
+      if (tl[i] < tend) bound.raise(kick<DIM>(rng, xi2_, v, tl, i, tend));
+    double mean[DIM] = {0.0};
+    for (int i = 0; i < n; i++)
+      for (int a = 0; a < DIM; a++) mean[a] += v[DIM * i + a];
+    for (int a = 0; a < DIM; a++) mean[a] /= n;
+    double eu1 = 0.0;
+    for (int i = 0; i < n; i++) {
+      for (int a = 0; a < DIM; a++) v[DIM * i + a] -= mean[a];
+      eu1 += 0.5 * speed2<DIM>(v, i);
+    }
+    // energy balance of the step in the centre-of-mass frame (the kicks' mean,
+    // removed above, moves the centre of mass and is not the gas's energy)
+    tally.injected += eu1 - eu0 + tally.dissipated;
+  }
+  tally.wmax = bound.wmax;
+  out.add(tally);
+  this->rng = rng;
+}
 
-  // ---- none / gaussian: speed classes --------------------------------------
+/* ----------------------------------------------------------------------
+   speed classes kernel (none, gaussian): candidates at rate
+   (n-1) pair_rate W, a lead atom drawn with probability b_i/W and a partner
+   uniformly, accepted with probability |v_ij|/w_ij (see collide_cell);
+   gaussian: in the internal time, the scale applied at the end of the step
+------------------------------------------------------------------------- */
+
+template <int DIM, int THERMO>
+void FixDSMC::collide_classes(double *const __restrict v, int n, double pair_rate, Tally &out)
+{
+  static_assert(THERMO != STOCHASTIC, "the stochastic thermostat uses uniform pairs");
+  Tally tally;
+  Xoshiro256pp rng = this->rng;
+  const Restitution e(alpha);
+  const double tend = step_time, gamma_ = gamma;
+
+  // the speeds^2 of this first pass set up the classes
+  s2buf.resize(n);
+  double vmax2 = 0.0, eu = 0.0;
+  for (int i = 0; i < n; i++) {
+    const double s2 = speed2<DIM>(v, i);
+    s2buf[i] = s2;
+    vmax2 = std::max(vmax2, s2);
+    eu += 0.5 * s2;
+  }
+  const double eu0 = eu;
   if (vmax2 > 0.0) {
-    constexpr int NC = NCLASS;
-    const ClassTables &tab = class_tables();
-    double top2 = 0.0, unit = 0.0;
-    int count[NC];
-    uint64_t cum[NC];    // cum[m] = sum_{l <= m} count_l B_l <= n 2^20 (exact integers)
-    auto sum_weights = [&]() {
-      uint64_t c = 0;
-      for (int m = 0; m < NC; m++) cum[m] = (c += (uint64_t) count[m] * tab.bound[m]);
-    };
-    // class of a speed^2: floor(log2(top2/s2)), exactly, from the exponents and mantissas
-    // (x = m 2^E, 1 <= m < 2: log2(top2/s2) = E_t - E_s + log2(m_t/m_s), |log2(m_t/m_s)| < 1)
-    uint64_t top_bits = 0;
-    auto class_of = [&](double s2) {
-      if (!(s2 > 0.0)) return NC - 1;
-      uint64_t b;
-      std::memcpy(&b, &s2, sizeof(b));
-      const int e = (int) (top_bits >> 52) - (int) (b >> 52) -
-          ((top_bits & 0xfffffffffffffULL) < (b & 0xfffffffffffffULL) ? 1 : 0);
-      return std::min(NC - 1, std::max(0, e));
-    };
-    // classes from the current speeds, top2 = 2 max|v|^2; redone when an atom outgrows
-    // the top class, or when dissipation (and, for the Gaussian thermostat, the internal
-    // time) has shrunk so many speeds that 1/16 of the atoms sit in the lowest class
-    // (classify: from s2buf and its maximum m2)
-    auto classify = [&](double m2) {
-      top2 = 2.0 * m2;
-      unit = std::ldexp(std::sqrt(top2), -ClassTables::BITS);
-      std::memcpy(&top_bits, &top2, sizeof(top_bits));
-      for (int k = 0; k < NC; k++) count[k] = 0;
-      for (int i = 0; i < n; i++) {
-        const int k = class_of(s2buf[i]);
-        cls[i] = k;
-        pos[i] = count[k];
-        members[k * n + count[k]++] = i;
-      }
-      sum_weights();
-    };
-    auto rebuild = [&]() {
-      double m2 = 0.0;
-      for (int i = 0; i < n; i++) {
-        s2buf[i] = speed2(i);
-        m2 = std::max(m2, s2buf[i]);
-      }
-      classify(m2);
-    };
     cls.resize(n);
     pos.resize(n);
-    members.resize((size_t) NC * n);
-    classify(vmax2);
+    members.resize((size_t) NCLASS * n);
+    SpeedClasses<DIM> sc(v, s2buf.data(), cls.data(), pos.data(), members.data(), n);
+    sc.setup(vmax2);
     const double rate_per_w = (n - 1) * pair_rate;
-    double inv_rate = 1.0 / (rate_per_w * unit * (double) cum[NC - 1]);    // kept up to date
-    // move atom i to the class of its new speed (also when it is the same one: no
-    // branch); false if it left the top class; the caller updates the weights
-    auto reclass = [&](int i) {
-      const double s2 = speed2(i);
-      if (s2 > top2) return false;
-      const int k = class_of(s2), k0 = cls[i];
-      const int last = members[k0 * n + --count[k0]];    // swap-remove from k0
-      members[k0 * n + pos[i]] = last;
-      pos[last] = pos[i];
-      cls[i] = k;
-      pos[i] = count[k];
-      members[k * n + count[k]++] = i;
-      return true;
-    };
+    double inv_rate = 1.0 / (rate_per_w * sc.unit * (double) sc.weight());    // kept up to date
+    double t = 0.0;
     while (true) {
       t += rng.exponential() * inv_rate;
       if (t >= tend) break;
       tally.ncand += 1.0;
-      // lead atom: class k with probability count_k B_k / cum[NC-1] (u uniform in
-      // [0, cum[NC-1]) falls in [cum[k-1], cum[k]), so class k is not empty), then a
-      // member uniformly; one word: its high half picks the class, its low half decides
-      // acceptance below
+      // attempt: ru's high half picks the lead's class and its low half decides the
+      // test; r's high half picks the lead in its class and its low half the partner
       const uint64_t ru = rng.next();
-      const uint64_t u = ((ru >> 32) * (unsigned __int128) cum[NC - 1]) >> 32;
-      int k = 0;
-      for (int m = 0; m < NC - 1; m++) k += (u >= cum[m]);
       const uint64_t r = rng.next();
-      const int i = members[k * n + (int) (((r >> 32) * (uint64_t) count[k]) >> 32)];
-      int j = (int) (((r & 0xffffffffULL) * (uint64_t) (n - 1)) >> 32);
-      j += (j >= i);
+      const int i = sc.lead(ru, r), j = partner(r, n, i);
       double *vi = v + DIM * i, *vj = v + DIM * j;
-      double g[DIM], g2 = 0.0;
-      for (int a = 0; a < DIM; a++) {
-        g[a] = vi[a] - vj[a];
-        g2 += g[a] * g[a];
-      }
-      const double w = GranFluct::to_unit32((uint32_t) ru) * unit *
-          (tab.boundf[cls[i]] + tab.boundf[cls[j]]);
-      if (w * w >= g2) continue;
-      const double dl = collide(vi, vj, g, g2);
-      if (THERMO == GAUSSIAN) {
-        const double sc = 1.0 + gamma * t;    // velocity scale at internal time t
-        tally.dissipated += sc * sc * dl;     // the injection follows from the balance below
+      double g[DIM];
+      const double g2 = relative_velocity<DIM>(vi, vj, g);
+      if (!sc.test(ru, i, j, g2)) continue;
+      const double dl = perform_collision<DIM>(rng, e, vi, vj, g, g2);
+      tally.ncoll += 1.0;
+      if constexpr (THERMO == GAUSSIAN) {
+        const double scale = 1.0 + gamma_ * t;     // velocity scale at internal time t
+        tally.dissipated += scale * scale * dl;    // the injection follows from the balance below
         eu -= dl;
       } else
         tally.dissipated += dl;
-      if (!reclass(i) || !reclass(j) || 16 * count[NC - 1] > n)
-        rebuild();
-      else
-        sum_weights();
-      inv_rate = 1.0 / (rate_per_w * unit * (double) cum[NC - 1]);
+      sc.update(i, j);
+      inv_rate = 1.0 / (rate_per_w * sc.unit * (double) sc.weight());
     }
-    tally.wmax = std::max(tally.wmax, 2.0 * std::sqrt(top2) * growth);
+    tally.wmax = std::max(tally.wmax, 2.0 * std::sqrt(sc.top2) * growth);
   }
-  if (THERMO == GAUSSIAN) {
+  if constexpr (THERMO == GAUSSIAN) {
     // energy balance of the step: growth^2 eu(end) - eu(start) = injected - dissipated
-    tally.injected += growth * growth * eu - eu0 + (tally.dissipated - dissipated0);
+    tally.injected += growth * growth * eu - eu0 + tally.dissipated;
     for (int k = 0; k < DIM * n; k++) v[k] *= growth;
   }
   out.add(tally);

@@ -140,8 +140,13 @@ class FixDSMC : public Fix {
   std::vector<int> order, cell_of, cell_start, cell_fill;    // atoms sorted by cell
 
   template <int DIM, int THERMO> void step_cells(Tally &tally);
+  // one cell's step: collide_cell picks the kernel, uniform pairs or speed classes
   template <int DIM, int THERMO>
   void collide_cell(double *v, double *tl, int n, double pair_rate, Tally &tally);
+  template <int DIM, int THERMO>
+  void collide_uniform(double *v, double *tl, int n, double pair_rate, Tally &tally);
+  template <int DIM, int THERMO>
+  void collide_classes(double *v, int n, double pair_rate, Tally &tally);
   double enskog_chi(double n, int dim) const;
 };
 
