@@ -8,7 +8,8 @@ a gzip stream whose decompressible prefix ends at a frame boundary or inside the
 being written, without the gzip trailer.  :func:`scan_dump` reads such a part up to
 its last complete frame; :func:`seal_dump` rewrites a cut part as a valid gzip file of
 its complete frames and says what it dropped, so that every reader (MDAnalysis among
-them) sees whole frames only.
+them) sees whole frames only.  Which files are a run's dump parts is the run directory's
+business (workflow.rundir.dump_parts): this module is given their paths.
 
 A frame is::
 
@@ -141,14 +142,6 @@ def scan_dump(path) -> DumpScan:
     if not scan.steps and scan.problem and not scan.problem.startswith("cut off"):
         raise DamagedFileError(path, f"holds no complete frame: {scan.problem}")
     return scan
-
-
-def dump_parts(out: Path) -> list[Path]:
-    """The dump parts of run directory ``out`` in the order they were written:
-    ``dump.lammpstrj.gz``, then the ``dump.resume.<ns>.lammpstrj.gz`` of each resume."""
-    out = Path(out)
-    resumed = sorted(out.glob("dump.resume.*.lammpstrj.gz"), key=lambda p: int(p.name.split(".")[2]))
-    return [out / "dump.lammpstrj.gz"] + resumed
 
 
 def seal_dump(path, scan: DumpScan | None = None) -> dict | None:

@@ -15,6 +15,9 @@ blocking(x) -> BlockingResult
     Flyvbjerg-Petersen blocking with Jonsson's (2018) automatic level choice.
 blocked_jackknife(func, *series, block_len=None, mode="means", ...) -> JackknifeResult
     Leave-one-block-out jackknife for (nonlinear) functions of time averages.
+block_length(tau, n) -> int, series_tau(*series), default_block_len(*series)
+    The one block-length rule (blocks of 10 tau_int, at most 1000 blocks; an error
+    bar needs at least 20 blocks, else SeriesTooShortError) and the tau it is given.
 energy_statistics(E, N, d, dof=None, dt=1.0) -> dict
     Mean, variance, sigma_E^2 (paper eq. sigmae), N_f, T_E, T_g, skewness,
     excess kurtosis of a total-energy series, all with jackknife errors.
@@ -59,6 +62,8 @@ __all__ = [
     "blocking",
     "blocked_jackknife",
     "default_block_len",
+    "block_length",
+    "series_tau",
     "energy_statistics",
     "a2_from_moments",
     "histogram_pdf",
@@ -71,6 +76,7 @@ __all__ = [
     "BLOCKING_MIN_SAMPLES",
     "BLOCKING_MIN_BLOCKS",
     "SeriesTooShortError",
+    "block_count",
     "JACKKNIFE_MIN_BLOCKS",
     "JACKKNIFE_TAU_FACTOR",
     "JACKKNIFE_MAX_BLOCKS",
@@ -117,13 +123,19 @@ def _as_series(x, name: str, min_len: int = 2) -> np.ndarray:
         raise ValueError(
             f"{name} is too short: n={arr.size} samples; valid: n >= {min_len}"
         )
+    _check_finite(arr, name)
+    return arr
+
+
+def _check_finite(arr: np.ndarray, name: str) -> None:
+    """ValueError naming ``name``, the count and the first index of the NaN/inf in ``arr``."""
     bad = ~np.isfinite(arr)
     if bad.any():
+        first = tuple(int(i) for i in np.unravel_index(int(np.argmax(bad)), arr.shape))
         raise ValueError(
             f"{name} contains {int(bad.sum())} non-finite value(s) (NaN or inf), "
-            f"first at index {int(np.argmax(bad))}; valid: all samples finite"
+            f"first at index {first[0] if arr.ndim == 1 else first}; valid: all samples finite"
         )
-    return arr
 
 
 def _check_positive_int(value, name: str, minimum: int = 1) -> int:
@@ -428,32 +440,40 @@ class JackknifeResult(NamedTuple):
 
 
 def _tau_for_blocks(x: np.ndarray) -> float:
-    """tau_int of x for block-length purposes (>= 1/2; constant series -> 1/2)."""
+    """tau_int of a 1-D series for block-length purposes (>= 1/2; constant or shorter than
+    TAU_MIN_SAMPLES -> 1/2)."""
     if x.size < TAU_MIN_SAMPLES or np.ptp(x) == 0.0:
         return 0.5
     return max(tau_int(x).tau, 0.5)
 
 
-def default_block_len(*series, tau_factor: float = JACKKNIFE_TAU_FACTOR,
-                      max_blocks: int = JACKKNIFE_MAX_BLOCKS) -> int:
-    """Default jackknife block length, in samples.
+def block_length(tau: float, n: int, tau_factor: float = JACKKNIFE_TAU_FACTOR,
+                 max_blocks: int = JACKKNIFE_MAX_BLOCKS) -> int:
+    """The block-length rule of every blocked error bar of granfluct, in samples.
 
-    ``block_len = max(ceil(tau_factor * tau_max), ceil(n / max_blocks))``
-    where ``tau_max = max(1/2, max over series of tau_int)`` (constant series
-    count as tau = 1/2).  For exponentially decaying correlations the
-    leave-one-block-out estimate of the variance is biased low by roughly
-    ``tau / block_len`` (about 10 % on the variance, 5 % on the error bar,
-    for the default factor 10).
+    ``block_len = max(ceil(tau_factor * max(tau, 1/2)), ceil(n / max_blocks))``: blocks
+    of 10 tau_int (default factor), raised so that there are at most ``max_blocks``
+    (1000) blocks.  The error bar is then refused below ``JACKKNIFE_MIN_BLOCKS`` (20)
+    blocks (:class:`SeriesTooShortError`, whose ``n_needed`` is ``20 * block_len``).
+    For exponentially decaying correlations the leave-one-block-out estimate of the
+    variance is biased low by roughly ``tau / block_len`` (about 10 % on the variance,
+    5 % on the error bar, for the default factor 10).
+
+    Used by :func:`default_block_len` (hence :func:`blocked_jackknife`,
+    :func:`a2_from_moments`), :func:`energy_statistics`, :func:`histogram_pdf` (error
+    bars by blocks) and analysis.vibrated.LayerAnalysis.
 
     Parameters
     ----------
-    *series : array_like
-        One or more 1-D finite series of equal length n.
+    tau : float
+        Integrated autocorrelation time in samples (the largest of the series the
+        estimate is a function of: :func:`series_tau`); values below 1/2 count as 1/2.
+    n : int
+        Number of samples, >= 1.
     tau_factor : float, optional
-        Block length in units of tau_max (> 0; default 10).
+        Block length in units of tau (> 0; default 10).
     max_blocks : int, optional
-        Upper bound on the number of blocks (>= JACKKNIFE_MIN_BLOCKS;
-        default 1000).
+        Upper bound on the number of blocks (>= JACKKNIFE_MIN_BLOCKS; default 1000).
 
     Returns
     -------
@@ -463,26 +483,84 @@ def default_block_len(*series, tau_factor: float = JACKKNIFE_TAU_FACTOR,
     Raises
     ------
     ValueError
-        If no series is given, a series is not 1-D/finite, lengths differ,
-        or ``tau_factor``/``max_blocks`` are out of range.
+        If ``tau`` is not a finite real number, or ``n``, ``tau_factor`` or
+        ``max_blocks`` are out of range.
     """
-    arrs = _validate_series_list(series)
+    if isinstance(tau, (bool, np.bool_)) or not isinstance(tau, numbers.Real) \
+            or not math.isfinite(float(tau)):
+        raise ValueError(f"tau must be a finite real number (samples); got tau={tau!r}")
+    n = _check_positive_int(n, "n", 1)
     tau_factor = _check_positive_float(tau_factor, "tau_factor")
     max_blocks = _check_positive_int(max_blocks, "max_blocks", JACKKNIFE_MIN_BLOCKS)
-    n = arrs[0].size
-    tau_max = max(_tau_for_blocks(a) for a in arrs)
-    return int(max(math.ceil(tau_factor * tau_max), math.ceil(n / max_blocks), 1))
+    return int(max(math.ceil(tau_factor * max(float(tau), 0.5)), math.ceil(n / max_blocks), 1))
+
+
+def series_tau(*series) -> float:
+    """The tau_int (samples) that :func:`block_length` is given for these series.
+
+    The largest integrated autocorrelation time (:func:`tau_int`) over the series and,
+    for a series with several columns (shape ``(n, k, ...)``, time along axis 0), over
+    every column; at least 1/2 (a constant column, or a series shorter than
+    ``TAU_MIN_SAMPLES``, counts as 1/2).
+
+    Raises
+    ------
+    ValueError
+        As :func:`default_block_len`.
+    """
+    arrs = _validate_series_list(series)
+    return max(_tau_for_blocks(col) for a in arrs for col in a.reshape(a.shape[0], -1).T)
+
+
+def default_block_len(*series, tau_factor: float = JACKKNIFE_TAU_FACTOR,
+                      max_blocks: int = JACKKNIFE_MAX_BLOCKS) -> int:
+    """Default jackknife block length, in samples: ``block_length(series_tau(*series), n)``.
+
+    That is ``max(ceil(tau_factor * tau_max), ceil(n / max_blocks))`` where
+    ``tau_max = max(1/2, max over series (and their columns) of tau_int)`` (constant
+    series count as tau = 1/2); see :func:`block_length`.
+
+    Parameters
+    ----------
+    *series : array_like
+        One or more finite series of equal length n (shape ``(n,)``, or ``(n, k, ...)``
+        for several series of the same frames side by side).
+    tau_factor, max_blocks : as for :func:`block_length`.
+
+    Returns the block length in samples; ValueError if no series is given, a series is
+    not finite or has no time axis, lengths differ, or ``tau_factor``/``max_blocks`` are
+    out of range.
+    """
+    arrs = _validate_series_list(series)
+    return block_length(series_tau(*arrs), arrs[0].shape[0], tau_factor=tau_factor,
+                        max_blocks=max_blocks)
+
+
+def _as_frames(x, name: str) -> np.ndarray:
+    """``x`` as a finite float array with time along axis 0 and >= 2 samples: a 1-D series
+    (checked by :func:`_as_series`) or several series of the same frames side by side."""
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.ndim < 2:
+        return _as_series(x, name, 2)
+    if arr.shape[0] < 2:
+        raise ValueError(f"{name} is too short: n={arr.shape[0]} samples (axis 0); "
+                         "valid: n >= 2")
+    _check_finite(arr, name)
+    return arr
 
 
 def _validate_series_list(series) -> list:
     if len(series) == 0:
         raise ValueError("series: at least one time series is required; got none")
-    arrs = [_as_series(s, f"series[{i}]", 2) for i, s in enumerate(series)]
-    n0 = arrs[0].size
+    arrs = [_as_frames(s, f"series[{i}]") for i, s in enumerate(series)]
+    n0 = arrs[0].shape[0]
     for i, a in enumerate(arrs[1:], start=1):
-        if a.size != n0:
+        if a.shape[0] != n0:
             raise ValueError(
-                f"series[{i}] has length {a.size} but series[0] has length {n0}; "
+                f"series[{i}] has length {a.shape[0]} but series[0] has length {n0}; "
                 "valid: all series of equal length (same time frames)"
             )
     return arrs
@@ -496,7 +574,13 @@ class SeriesTooShortError(ValueError):
         self.n, self.n_needed = int(n), int(n_needed)
 
 
-def _check_enough_blocks(n: int, block_len: int, name: str) -> None:
+def block_count(n: int, block_len: int, name: str = "series") -> int:
+    """The number of jackknife blocks of ``block_len`` samples in ``n`` samples, ``n //
+    block_len`` (the first ``n mod block_len`` samples are left out).
+
+    Raises SeriesTooShortError (naming the series ``name``; ``n_needed = 20 * block_len``)
+    below ``JACKKNIFE_MIN_BLOCKS`` (20) blocks: no error bar is computed from fewer.
+    """
     nb = n // block_len
     if nb < JACKKNIFE_MIN_BLOCKS:
         raise SeriesTooShortError(
@@ -506,6 +590,7 @@ def _check_enough_blocks(n: int, block_len: int, name: str) -> None:
             f"(or a smaller block_len, at the cost of a biased error if "
             f"block_len is not >> tau_int)", n, JACKKNIFE_MIN_BLOCKS * block_len
         )
+    return nb
 
 
 def _scalar_or_array(a: np.ndarray):
@@ -543,8 +628,9 @@ def blocked_jackknife(func: Callable, *series, block_len: Optional[int] = None,
     ----------
     func : callable
         * ``mode="means"`` (default, fast): ``func(mean_0, mean_1, ...)``
-          receives the time averages (floats) of each series over the kept
-          data.  Example, the variance ratio N Var(E)/<E>^2:
+          receives the time averages of each series over the kept data (a
+          float for a 1-D series, an array of shape ``(k, ...)`` for a series
+          of shape ``(n, k, ...)``).  Example, the variance ratio N Var(E)/<E>^2:
           ``blocked_jackknife(lambda m1, m2: N*(m2 - m1**2)/m1**2, E, E**2)``.
         * ``mode="data"``: ``func(kept_0, kept_1, ...)`` receives the kept
           samples of each series as 1-D arrays (the remaining blocks
@@ -552,13 +638,15 @@ def blocked_jackknife(func: Callable, *series, block_len: Optional[int] = None,
           e.g. ``lambda e: N*np.var(e)/np.mean(e)**2``.  Cost O(B n).
         ``func`` may return a scalar or an array (all components are
         jackknifed).
-    *series : array_like, each shape (n,)
-        One or more 1-D finite series of equal length, sampled on the same
-        time frames.
+    *series : array_like, each shape (n,) or (n, k, ...)
+        One or more finite series of equal length n, sampled on the same
+        time frames (time along axis 0; a 2-D or higher array holds several
+        series side by side, e.g. one per bin).
     block_len : int, optional
         Block length in samples.  Default: :func:`default_block_len`, i.e.
-        ``max(ceil(10 * tau_max), ceil(n / 1000))`` with tau_max the largest
-        integrated autocorrelation time (samples) of the series.
+        :func:`block_length` ``max(ceil(10 * tau_max), ceil(n / 1000))`` with
+        tau_max the largest integrated autocorrelation time (samples) of the
+        series and of their columns (:func:`series_tau`).
     mode : {"means", "data"}
         What ``func`` receives (see above).
     tau_factor : float, optional
@@ -576,8 +664,8 @@ def blocked_jackknife(func: Callable, *series, block_len: Optional[int] = None,
     Raises
     ------
     ValueError
-        If ``func`` is not callable, no series is given, series are not 1-D,
-        contain NaN/inf or differ in length, ``mode`` is unknown,
+        If ``func`` is not callable, no series is given, series have no time
+        axis, contain NaN/inf or differ in length, ``mode`` is unknown,
         ``block_len`` is not a positive integer, or the series are too short
         for ``JACKKNIFE_MIN_BLOCKS`` (20) blocks of ``block_len`` samples.
     """
@@ -586,21 +674,21 @@ def blocked_jackknife(func: Callable, *series, block_len: Optional[int] = None,
     if mode not in ("means", "data"):
         raise ValueError(f"mode must be 'means' or 'data'; got mode={mode!r}")
     arrs = _validate_series_list(series)
-    n = arrs[0].size
+    n = arrs[0].shape[0]
     if block_len is None:
         block_len = default_block_len(*arrs, tau_factor=tau_factor, max_blocks=max_blocks)
     else:
         block_len = _check_positive_int(block_len, "block_len", 1)
-    _check_enough_blocks(n, block_len, "series")
-    B = n // block_len
+    B = block_count(n, block_len, "series")
     n_used = B * block_len
     start = n - n_used
     used = [a[start:] for a in arrs]
 
     if mode == "means":
-        value = np.asarray(func(*[float(a.mean()) for a in arrs]), dtype=float)
-        block_sums = [u.reshape(B, block_len).sum(axis=1) for u in used]
-        totals = [bs.sum() for bs in block_sums]
+        value = np.asarray(func(*[float(a.mean()) if a.ndim == 1 else a.mean(axis=0)
+                                  for a in arrs]), dtype=float)
+        block_sums = [u.reshape((B, block_len) + u.shape[1:]).sum(axis=1) for u in used]
+        totals = [bs.sum(axis=0) for bs in block_sums]
         theta_used = np.asarray(func(*[t / n_used for t in totals]), dtype=float)
         n_keep = n_used - block_len
         loo = [(t - bs) / n_keep for t, bs in zip(totals, block_sums)]
@@ -654,7 +742,7 @@ def energy_statistics(E, N, d, dof=None, dt: float = 1.0,
       (gamma law: 2 sqrt(2/N_f) and 12/N_f).
 
     All errors come from :func:`blocked_jackknife` (mode "means" on the
-    powers 1..4 of E - <E>), with block length
+    powers 1..4 of E - <E>), with the block length of :func:`block_length`,
     ``max(ceil(10 tau_max), ceil(n / 1000))``, tau_max the larger of the
     integrated autocorrelation times of E and of (E - <E>)^2.
 
@@ -717,11 +805,9 @@ def energy_statistics(E, N, d, dof=None, dt: float = 1.0,
     D = E - Ebar
     D2 = D * D
     tE = tau_int(E)
-    if block_len is None:
-        tau_max = max(tE.tau, _tau_for_blocks(D2), 0.5)
-        block_len = int(max(math.ceil(JACKKNIFE_TAU_FACTOR * tau_max),
-                            math.ceil(E.size / JACKKNIFE_MAX_BLOCKS), 1))
-    _check_enough_blocks(E.size, block_len, "E")
+    if block_len is None:  # = default_block_len(E, D2), without computing tau_int(E) again
+        block_len = block_length(max(tE.tau, _tau_for_blocks(D2)), E.size)
+    block_count(E.size, block_len, "E")
 
     def stats_from_moments(m1, m2, m3, m4):
         # m_k = <D^k>, D = E - Ebar (fixed shift); convert to central moments
@@ -841,7 +927,7 @@ def a2_from_moments(m2, m4, N, d, block_len: Optional[int] = None) -> A2Estimate
         block_len = default_block_len(m2, m4)
     else:
         block_len = _check_positive_int(block_len, "block_len", 1)
-    _check_enough_blocks(m2.size, block_len, "m2")
+    block_count(m2.size, block_len, "m2")
     pref = d / (d + 2.0)
 
     def a2_func(mm2, mm4):
@@ -905,7 +991,8 @@ def histogram_pdf(x, bins: Union[int, Sequence[float]] = 50,
       Empty bins get a zero error bar.
     * ``errors="blocks"``: batch means of the bin occupations over
       non-overlapping blocks of ``block_len`` samples (default
-      ``max(ceil(10 tau), ceil(n / 1000))``, at least 20 blocks),
+      :func:`block_length` of tau: ``max(ceil(10 tau), ceil(n / 1000))``,
+      at least 20 blocks),
       ``err_j = std_blocks(density_j) / sqrt(B)``.  This measures each bin's
       own autocorrelation (same as a blocked jackknife of the bin mean).
 
@@ -971,11 +1058,10 @@ def histogram_pdf(x, bins: Union[int, Sequence[float]] = 50,
     n = x.size
     if errors == "blocks":
         if block_len is None:
-            block_len = int(max(math.ceil(JACKKNIFE_TAU_FACTOR * max(tau, 0.5)),
-                                math.ceil(n / JACKKNIFE_MAX_BLOCKS), 1))
+            block_len = block_length(tau, n)
         else:
             block_len = _check_positive_int(block_len, "block_len", 1)
-        _check_enough_blocks(n, block_len, "x")
+        block_count(n, block_len, "x")
 
     counts, edges = np.histogram(x, bins=bins, range=range)
     widths = np.diff(edges)

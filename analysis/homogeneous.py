@@ -7,6 +7,10 @@ The LAMMPS inputs (lammps_inputs/dsmc_homogeneous.in, md_homogeneous.in) write a
 
 followed by method-specific columns (injected energy, ...).  Runs resumed from a
 restart file append to it; :func:`load_series` keeps one consistent trajectory.
+:func:`production_window` is the one definition of a run's production (the steps after the
+equilibration, up to the planned last step) and :data:`MIN_PRODUCTION_SAMPLES` the fewest
+production samples a summary is computed from; both serve the vibrated gas too
+(analysis.vibrated), for its series and its dump frames.
 """
 from __future__ import annotations
 
@@ -21,6 +25,46 @@ from .io import DamagedFileError
 DSMC_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "dissipated", "collisions",
                 "candidates", "majorant_violations")
 MD_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "E_x", "E_y")
+
+#: The fewest production samples (series rows) a run's summary is computed from; below,
+#: :func:`production` raises SeriesTooShortError and the runner extends the run.
+MIN_PRODUCTION_SAMPLES = 200
+
+
+def production_window(steps, equilibrate_steps: int | None = None,
+                      last_step: int | None = None) -> np.ndarray:
+    """Which of ``steps`` belong to the run's production (a boolean mask).
+
+    The production is every step ``>= steps[0] + equilibrate_steps`` (the equilibration
+    is discarded) and, when ``last_step`` is given, ``<= last_step`` (the run's planned
+    end: rows or frames beyond it are not the run's).  ``steps`` are those of the series
+    rows or of the dump frames, in increasing order; ``equilibrate_steps=None`` keeps the
+    lower end open.
+    """
+    steps = np.asarray(steps)
+    keep = np.ones(steps.shape, dtype=bool)
+    if equilibrate_steps is not None and steps.size:
+        keep &= steps >= steps[0] + equilibrate_steps
+    if last_step is not None:
+        keep &= steps <= last_step
+    return keep
+
+
+def production(data: np.ndarray, derived: dict) -> np.ndarray:
+    """The production rows of a series (:func:`production_window` of its steps, with
+    ``derived["equilibrate_steps"]`` and, when given, ``derived["last_step"]``).
+
+    Raises SeriesTooShortError (``n``, ``n_needed`` in samples) when they are fewer than
+    :data:`MIN_PRODUCTION_SAMPLES`.
+    """
+    eq = derived["equilibrate_steps"]
+    rows = data[production_window(data[:, 0], eq, derived.get("last_step"))]
+    if len(rows) < MIN_PRODUCTION_SAMPLES:
+        raise estimators.SeriesTooShortError(
+            f"only {len(rows)} samples after equilibration ({eq} steps); need >= "
+            f"{MIN_PRODUCTION_SAMPLES}: raise collisions_per_particle or lower sample_every",
+            len(rows), MIN_PRODUCTION_SAMPLES)
+    return rows
 
 
 def load_series(path: Path, last_step: int | None = None) -> np.ndarray:
@@ -44,8 +88,7 @@ def load_series(path: Path, last_step: int | None = None) -> np.ndarray:
         raise DamagedFileError(path, f"holds a damaged row ({why})") from None
     if data.size == 0:
         raise DamagedFileError(path, "holds no row")
-    if last_step is not None:
-        data = data[data[:, 0] <= last_step]
+    data = data[production_window(data[:, 0], last_step=last_step)]
     step = data[:, 0]
     keep = np.ones(len(step), dtype=bool)
     # walk backwards: a row is kept only if its step is below every later kept step
@@ -93,16 +136,11 @@ def summarize_series(data: np.ndarray, run, derived: dict) -> dict:
     ----------
     data : array (n_rows, >= 4): step, E, sum|c|^2, sum|c|^4, ...
     run : workflow.schema.HomogeneousRun
-    derived : dict from workflow.runner.lammps_variables (dt, sample_dt, equilibrate_steps, ...)
+    derived : the run's derived values (dt, sample_dt, equilibrate_steps, collision_frequency,
+        optionally last_step: :func:`production`)
     """
-    step = data[:, 0]
-    prod = step >= step[0] + derived["equilibrate_steps"]
-    if prod.sum() < 200:
-        raise estimators.SeriesTooShortError(
-            f"only {int(prod.sum())} samples after equilibration ({derived['equilibrate_steps']} "
-            "steps); need >= 200: raise collisions_per_particle or lower sample_every",
-            int(prod.sum()), 200)
-    E, m2, m4 = data[prod, 1], data[prod, 2], data[prod, 3]
+    prod = production(data, derived)
+    E, m2, m4 = prod[:, 1], prod[:, 2], prod[:, 3]
     stats = estimators.energy_statistics(E, run.N, run.d, dof=run.dof, dt=derived["sample_dt"])
     a2 = estimators.a2_from_moments(m2, m4, run.N, run.d)
     out = {k: stats[k] for k in ("sigma_E2", "sigma_E2_err", "N_f", "N_f_err", "T_E", "T_E_err",
@@ -119,12 +157,12 @@ def summarize_series(data: np.ndarray, run, derived: dict) -> dict:
     return out
 
 
-def summarize_run(out: Path, run, derived: dict) -> dict:
-    """Summary of a finished run directory (series.dat), with theory beside measurement.
+def summarize_run(data: np.ndarray, run, derived: dict) -> dict:
+    """Summary of a finished run from its series (:func:`load_series` of the run's
+    series file, up to its last step), with theory beside measurement.
 
     ``derived`` as for :func:`summarize_series`, with the run's planned ``last_step`` when the
-    workflow gives it."""
-    data = load_series(Path(out) / "series.dat", derived.get("last_step"))
+    workflow gives it.  The DSMC counters and the injected energy are those of the last row."""
     summary = {"params": run.as_dict(), "derived": derived}
     summary.update(summarize_series(data, run, derived))
     if run.method == "dsmc":

@@ -55,21 +55,22 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 def atomic_write_json(path: Path, data) -> None:
     """JSON version of :func:`atomic_write_text` (sorted keys, NaN written as null)."""
-    atomic_write_text(path, json.dumps(_clean(data), indent=2, sort_keys=True, default=str) + "\n")
+    text = json.dumps(json_ready(data), indent=2, sort_keys=True, default=str)
+    atomic_write_text(path, text + "\n")
 
 
-def _clean(obj):
+def json_ready(obj):
     """Make numpy scalars/arrays and non-finite floats JSON-safe."""
     import math
 
     import numpy as np
 
     if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
+        return {str(k): json_ready(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
+        return [json_ready(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return [_clean(v) for v in obj.tolist()]
+        return [json_ready(v) for v in obj.tolist()]
     if isinstance(obj, (np.integer,)):
         return int(obj)
     if isinstance(obj, (np.floating, float)):

@@ -17,7 +17,6 @@ Errors are blocked-jackknife errors with blocks of 10 tau_int (docs/theory.md §
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Mapping, Optional
 
@@ -36,7 +35,8 @@ class Measurement:
     """A measured value with its one-standard-error bar and its unit.
 
     ``error`` is NaN for a value without an error bar.  ``str()`` gives ``value ± error``
-    with the error to two significant digits.
+    with the error to two significant digits
+    (:func:`granfluct.analysis.formatting.format_measurement`).
     """
 
     value: float
@@ -44,11 +44,10 @@ class Measurement:
     unit: str
 
     def __str__(self) -> str:
+        from .formatting import format_measurement
+
         unit = "" if self.unit == "1" else " " + self.unit
-        if not math.isfinite(self.error) or self.error <= 0:
-            return f"{self.value:.6g}{unit}"
-        digits = max(0, 1 - math.floor(math.log10(self.error)))
-        return f"{self.value:.{digits}f} ± {self.error:.{digits}f}{unit}"
+        return format_measurement(self.value, self.error) + unit
 
     def __float__(self) -> float:
         return float(self.value)

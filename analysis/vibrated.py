@@ -1,15 +1,15 @@
 """Analysis of the vibrated gas (paper sec. II): dumps -> H5MD -> profiles on the l scale.
 
-Pipeline of one run directory:
+Pipeline of one run (the caller, workflow.runner, names its files: the series, the dump
+parts, the H5MD copy):
 
-1. :func:`ingest_h5md` streams the LAMMPS dump (``dump.lammpstrj.gz``, read by
-   MDAnalysis) into an H5MD file (``traj.h5md``, written by MDAnalysis's H5MDWriter),
-   one frame at a time, with the run's parameters and provenance as attributes of
-   the ``/parameters/granfluct`` group;
+1. :func:`ingest_h5md` streams the LAMMPS dump parts (read by MDAnalysis) into an H5MD
+   file (written by MDAnalysis's H5MDWriter), one frame at a time, with the run's
+   parameters and provenance as attributes of the ``/parameters/granfluct`` group;
 2. :class:`LayerAnalysis` (an MDAnalysis ``AnalysisBase``) bins every frame along
    x, in one pass: density n(x), temperatures T_x, T_y, T = (T_x + T_y)/2, kurtosis
-   excesses, and the energies of the strips (effective density); errors from a
-   jackknife over blocks of frames;
+   excesses, and the energies of the strips (effective density); errors from the
+   blocked jackknife of analysis.estimators over blocks of 10 tau_int frames;
 3. :func:`ell_transform` maps x to the l scale of eq. (lscale) and :func:`fit_T0`
    fits eq. (tempprofile) with T0 the only free parameter;
 4. :func:`summarize_run` adds the statistics of the total energy (N_f, T_E) beside
@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import json
 import os
-import sys
 import tempfile
 import warnings
 from pathlib import Path
@@ -31,9 +30,8 @@ import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase, Results
 
 from . import dumps, estimators, theory
-from .dumps import dump_parts
-from .homogeneous import load_series
-from .io import FILE_MODE, DamagedFileError, summaries_below
+from .homogeneous import production, production_window
+from .io import FILE_MODE, DamagedFileError
 
 SERIES_COLUMNS = ("step", "E", "E_x", "E_y", "injected", "power", "wall_collisions")
 
@@ -56,7 +54,7 @@ def ingest_h5md(dump, h5md: Path, attrs: dict, every: int | None = None,
     Parameters
     ----------
     dump : path of a ``dump custom`` file with ``id type x y z vx vy vz`` (.gz), or a list of
-        such files, read in order (the parts of a resumed run, :func:`analysis.dumps.dump_parts`).
+        such files, read in order (the parts of a resumed run, :func:`workflow.rundir.dump_parts`).
     h5md : output path; written to a temporary file in the same directory, then renamed.
     attrs : JSON-serialisable dict (run parameters, provenance) stored as JSON strings
         in the attributes of ``/parameters/granfluct``.
@@ -158,12 +156,34 @@ class LayerAnalysis(AnalysisBase):
     nbins : int, number of bins (strips) of equal width H/nbins.
     xlo : float, the box's lower x (added back to MDAnalysis positions).
     keep : int, the strip whose energy time series is kept (default: the middle one).
-    n_blocks : int, frames are grouped into this many consecutive blocks for the errors.
     strip : (centre, width) or None: also keep the energy and occupation time series of
         this strip (e.g. the paper's Fig. localenergypdf strip, width 1.66 at x = H/2).
+    block_len : int or None, the jackknife block length in frames; None (default): the
+        rule of every error bar, :func:`analysis.estimators.block_length` (see Errors).
 
-    Memory is bounded: per block and bin 7 sums (count, v_x^2, v_y^2, v_x^4, v_y^4,
-    strip energy eps = sum |v|^2/2 and eps^2) plus one float per frame for ``keep``.
+    Errors
+    ------
+    Every profile value is a function of the time averages of 7 per-frame sums of its
+    bin: the count, sum v_x^2, sum v_y^2, sum v_x^4, sum v_y^4, the strip energy
+    eps = sum |v|^2/2 and eps^2.  The errors are the blocked jackknife of
+    :func:`analysis.estimators.blocked_jackknife` (mode "means") over these per-frame
+    sums, with blocks of 10 tau_int (:func:`analysis.estimators.block_length`), tau_int
+    (in dump frames) being the largest integrated autocorrelation time of those sums over
+    every bin (:func:`analysis.estimators.series_tau`): the series the estimates are
+    functions of, as for every other error bar (estimators.default_block_len), and one
+    block length for the whole profile, so that every bin is blocked alike.  The total
+    energy is not an input of any bin's estimate and does not enter (its tau is that of
+    the slow global mode; it sets the errors of N_f and T_E, estimators.energy_statistics).
+
+    A production too short for that rule (fewer than 20 blocks) gets no error bar: the
+    values are computed, every ``_err`` is NaN, ``errors_problem`` says why and
+    ``n_frames_needed`` how many frames the rule needs (:func:`summarize_run` then raises
+    SeriesTooShortError, which the runner answers by extending the run, as it does for the
+    energy's).
+
+    Memory: the 7 sums of every bin and frame (56 bytes per bin and frame: 6 MB for the
+    paper's profile, 57 bins and 2000 frames), one float per frame for ``keep`` and two for
+    ``strip``.
 
     Results (``self.results``)
     --------------------------
@@ -176,20 +196,25 @@ class LayerAnalysis(AnalysisBase):
     localcumulant), each with ``_err``.
     eps_keep, x_keep : time series and position of the kept strip.  n_frames.
     eps_strip, N_strip : energy and number of disks of ``strip`` per frame (if given).
-    Errors: leave-one-block-out jackknife over the blocks.
+    tau_int (dump frames), block_len (frames), n_blocks : the blocking of the errors.
+    errors_problem : None, or why there is no error bar; n_frames_needed : 0, or the
+    frames the rule needs.
     """
 
     NSUM = 7
 
-    def __init__(self, atomgroup, H, L, nbins=100, xlo=0.0, keep=None, n_blocks=20, strip=None,
-                 **kwargs):
+    def __init__(self, atomgroup, H, L, nbins=100, xlo=0.0, keep=None, strip=None,
+                 block_len=None, **kwargs):
         super().__init__(atomgroup.universe.trajectory, **kwargs)
         if not (H > 0 and L > 0):
             raise ValueError(f"H={H}, L={L}: valid are H > 0 and L > 0")
         if int(nbins) < 1:
             raise ValueError(f"nbins={nbins} is invalid: valid range is nbins >= 1")
+        if block_len is not None and int(block_len) < 1:
+            raise ValueError(f"block_len={block_len} is invalid: valid is None or >= 1 frames")
         self.ag, self.H, self.L, self.nbins = atomgroup, float(H), float(L), int(nbins)
-        self.xlo, self.n_blocks = float(xlo), int(n_blocks)
+        self.xlo = float(xlo)
+        self.block_len = None if block_len is None else int(block_len)
         self.keep = self.nbins // 2 if keep is None else int(keep)
         if strip is not None and not (0 < strip[1] <= H and 0 <= strip[0] <= H):
             raise ValueError(f"strip={strip!r} is invalid: valid is (centre, width) with "
@@ -198,9 +223,7 @@ class LayerAnalysis(AnalysisBase):
 
     def _prepare(self):
         self.edges = np.linspace(0.0, self.H, self.nbins + 1)
-        self._nb = max(2, min(self.n_blocks, self.n_frames))
-        self._sums = np.zeros((self._nb, self.NSUM, self.nbins))
-        self._frames_in = np.zeros(self._nb)
+        self._sums = np.zeros((self.n_frames, self.NSUM, self.nbins))  # per frame, sum, bin
         self._keep, self._strip_eps, self._strip_n = [], [], []
 
     def _single_frame(self):
@@ -209,9 +232,7 @@ class LayerAnalysis(AnalysisBase):
         vx2, vy2 = v[:, 0] ** 2, v[:, 1] ** 2
         h = [np.histogram(x, self.edges, weights=w)[0]
              for w in (None, vx2, vy2, vx2 * vx2, vy2 * vy2, 0.5 * (vx2 + vy2))]
-        block = self._frame_index * self._nb // self.n_frames
-        self._sums[block] += np.array(h + [h[5] * h[5]])
-        self._frames_in[block] += 1
+        self._sums[self._frame_index] = np.array(h + [h[5] * h[5]])
         self._keep.append(h[5][self.keep])
         if self.strip is not None:
             inside = np.abs(x - self.strip[0]) < 0.5 * self.strip[1]
@@ -219,22 +240,31 @@ class LayerAnalysis(AnalysisBase):
             self._strip_n.append(int(inside.sum()))
 
     @staticmethod
-    def _stats(S, frames, d=2):
-        """Profile and strip statistics from summed block data S (7, nbins) over ``frames``."""
+    def _stats(S, d=2):
+        """Profile and strip statistics (10, nbins) from the time averages S (7, nbins) of the
+        per-frame sums (count, v_x^2, v_y^2, v_x^4, v_y^4, eps, eps^2)."""
         c, sx2, sy2, sx4, sy4, se, se2 = S
         with np.errstate(invalid="ignore", divide="ignore"):
             tx, ty = sx2 / c, sy2 / c
-            N, e1, e2 = c / frames, se / frames, se2 / frames
-            var = e2 - e1 * e1
-            return np.array([c / frames, tx, ty, 0.5 * (tx + ty), sx4 / c / tx**2 - 3.0,
-                             sy4 / c / ty**2 - 3.0, N, e1, var,
-                             (d * (d + 2) / d**2) * e1 * e1 / var / N])
+            var = se2 - se * se
+            return np.array([c, tx, ty, 0.5 * (tx + ty), sx4 / c / tx**2 - 3.0,
+                             sy4 / c / ty**2 - 3.0, c, se, var,
+                             (d * (d + 2) / d**2) * se * se / var / c])
 
     def _conclude(self):
-        nb, S, F = self._nb, self._sums, self._frames_in
-        full = self._stats(S.sum(axis=0), F.sum())
-        reps = np.array([self._stats(S.sum(axis=0) - S[k], F.sum() - F[k]) for k in range(nb)])
-        err = np.sqrt((nb - 1) / nb * np.sum((reps - reps.mean(axis=0)) ** 2, axis=0))
+        X = self._sums
+        F = X.shape[0]
+        with np.errstate(invalid="ignore"):
+            full = self._stats(X.mean(axis=0) if F else np.full(X.shape[1:], np.nan))
+        tau = estimators.series_tau(X) if F >= 2 else 0.5
+        block_len = self.block_len or estimators.block_length(tau, max(F, 1))
+        err = np.full_like(full, np.nan)
+        problem, needed, n_blocks = None, 0, F // block_len
+        try:
+            estimators.block_count(F, block_len, "the profile's production (dump frames)")
+            err = estimators.blocked_jackknife(self._stats, X, block_len=block_len).err
+        except estimators.SeriesTooShortError as exc:
+            problem, needed = str(exc), exc.n_needed
         dx = self.H / self.nbins
         r = Results()
         r.x = 0.5 * (self.edges[1:] + self.edges[:-1])
@@ -246,20 +276,27 @@ class LayerAnalysis(AnalysisBase):
         r.eps_keep = np.array(self._keep)
         r.eps_strip, r.N_strip = np.array(self._strip_eps), np.array(self._strip_n)
         r.x_keep = float(r.x[self.keep])
-        r.n_frames = int(F.sum())
+        r.n_frames = int(F)
+        r.tau_int, r.block_len, r.n_blocks = float(tau), int(block_len), int(n_blocks)
+        r.errors_problem, r.n_frames_needed = problem, int(needed)
         r.units = {"x": "sigma", "n": "sigma^-2", "T": "energy (m = k_B = 1)",
-                   "kappa": "dimensionless", "eps": "energy", "mean_N": "disks per strip"}
+                   "kappa": "dimensionless", "eps": "energy", "mean_N": "disks per strip",
+                   "tau_int": "dump frames", "block_len": "dump frames"}
         self.results = r
 
 
-def strip_pdf(eps, mean_N: float, T: float, tau: float = 1.0, bins: int = 40) -> dict:
+def strip_pdf(eps, mean_N: float, T: float, tau: float | None = None, bins: int = 40) -> dict:
     """pdf of a strip's energy against eqs. (eq:pdfstripe1/2) (correction C3, docs/theory.md §C3).
 
     The continuous part is theory.strip_energy_pdf; the empty strip has probability
     theory.strip_empty_probability (e^{-<N>}), compared with the measured fraction of
-    frames with eps = 0.
+    frames with eps = 0.  ``eps`` is the strip's energy frame by frame (in time order);
+    the histogram's errors (estimators.histogram_pdf) are inflated by its autocorrelation
+    time ``tau`` (frames; default: estimators.series_tau of ``eps``).
     """
     eps = np.asarray(eps, dtype=float)
+    if tau is None:
+        tau = estimators.series_tau(eps)
     empty = float(np.mean(eps == 0.0))
     pos = eps[eps > 0]
     hist = estimators.histogram_pdf(pos, bins=bins, tau=tau)
@@ -276,8 +313,9 @@ PAPER_STRIP_WIDTH = 1.66
 
 
 def profiles(h5md: Path, topology: Path, H: float, L: float, nbins: int, xlo: float,
-             start: int = 0, keep=None, strip=None):
-    """Run :class:`LayerAnalysis` over the frames of an H5MD file from frame ``start``."""
+             start: int = 0, keep=None, strip=None, stop: int | None = None):
+    """Run :class:`LayerAnalysis` over the frames ``start`` to ``stop`` (excluded; None: the
+    last) of an H5MD file."""
     import MDAnalysis as mda
 
     with warnings.catch_warnings():
@@ -285,7 +323,7 @@ def profiles(h5md: Path, topology: Path, H: float, L: float, nbins: int, xlo: fl
         u = mda.Universe(str(topology), str(h5md), topology_format="LAMMPSDUMP", format="H5MD",
                          convert_units=False)
         return LayerAnalysis(u.atoms, H, L, nbins=nbins, xlo=xlo, keep=keep,
-                             strip=strip).run(start=start).results
+                             strip=strip).run(start=start, stop=stop).results
 
 
 # ---------------------------------------------------------------------------
@@ -407,45 +445,70 @@ def energy_cumulants(E, T0: float, alpha: float, ell_m: float, N: int, d: int,
 # ---------------------------------------------------------------------------
 # 5. one run
 
-def _h5md_copy(out: Path, run, derived: dict) -> tuple[Path, Path, list[str]]:
-    """``traj.h5md`` of the run, (re)built from the dump parts unless it covers them up to
-    ``derived["last_step"]``; returns it, the dump part that serves as its topology, and
-    what was repaired (the cut dump parts, a damaged copy) in words."""
-    h5, notes = out / "traj.h5md", []
+def _h5md_copy(parts, h5: Path, run, derived: dict) -> tuple[Path, Path, list[str]]:
+    """The H5MD copy ``h5`` of the dump ``parts`` (in the order they were written),
+    (re)built from them unless it covers them up to ``derived["last_step"]``; returns it,
+    the dump part that serves as its topology, and what was repaired (the cut dump parts,
+    a damaged copy) in words."""
+    parts, h5, notes = [Path(p) for p in parts], Path(h5), []
+    by_name = {p.name: p for p in parts}
     every = int(round(derived["dump_dt"] / derived["dt"]))
     last = int(derived.get("last_step", 0)) or None
     attrs = None
     if h5.exists():
         try:
             attrs = read_h5md_attrs(h5)
-            if last is not None and attrs.get("dump_steps", [None] * 2)[1] != last:
+            if (last is not None and attrs.get("dump_steps", [None] * 2)[1] != last) \
+                    or attrs.get("dump_topology") not in by_name:
                 attrs = None
         except DamagedFileError as exc:
             notes.append(f"{exc}: rebuilt from the dump parts")
     if attrs is None:
-        ingest_h5md(dump_parts(out), h5, {"params": run.as_dict(), "derived": derived},
+        ingest_h5md(parts, h5, {"params": run.as_dict(), "derived": derived},
                     every=every if last else None, last_step=last)
         attrs = read_h5md_attrs(h5)
     for r in attrs["dump_repairs"]:
-        notes.append(f"{out / r['file']} was {r['problem']}: kept its {r['frames_kept']} complete "
-                     f"frame(s), up to step {r['last_step']}, and dropped the "
-                     f"{r['dropped_bytes']} bytes of a cut frame")
-    return h5, out / attrs["dump_topology"], notes
+        notes.append(f"{by_name.get(r['file'], r['file'])} was {r['problem']}: kept its "
+                     f"{r['frames_kept']} complete frame(s), up to step {r['last_step']}, and "
+                     f"dropped the {r['dropped_bytes']} bytes of a cut frame")
+    return h5, by_name[attrs["dump_topology"]], notes
 
 
-def summarize_run(out: Path, run, derived: dict) -> dict:
+def h5md_steps(h5md: Path) -> np.ndarray:
+    """The step of every frame of an H5MD file written by :func:`ingest_h5md`;
+    DamagedFileError naming the file when it cannot be read."""
+    import h5py
+
+    try:
+        with h5py.File(h5md, "r") as f:
+            return np.asarray(f["particles/trajectory/position/step"][:], dtype=np.int64)
+    except (OSError, KeyError, ValueError) as exc:
+        raise DamagedFileError(h5md, f"is not a readable granfluct H5MD file ({exc})") from None
+
+
+def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) -> dict:
     """Energy statistics, profiles, l-scale fit and theory for one vibrated-gas run.
 
-    ``derived`` holds the run's derived values (time step, dump interval, equilibration)
-    and, from the workflow, ``last_step``: the series and the dumps must reach it.
+    Parameters
+    ----------
+    data : the run's series (analysis.homogeneous.load_series, up to its last step), columns
+        :data:`SERIES_COLUMNS`.
+    run : workflow.schema.VibratedRun.
+    derived : the run's derived values (time step, sample and dump intervals,
+        equilibrate_steps) and, from the workflow, ``last_step``: the series and the dumps
+        must reach it.
+    parts : the dump parts, in the order they were written.
+    h5md : path of their H5MD copy (a cache: read if it covers the parts up to
+        ``last_step``, else (re)written).
+
+    The production is :func:`analysis.homogeneous.production_window` of the series rows and
+    of the dump frames alike.  SeriesTooShortError (in samples of the series) when the
+    series has fewer than MIN_PRODUCTION_SAMPLES production rows, when the energy is too
+    short for its error bars, or when the profiles' dump frames are too few for theirs
+    (:class:`LayerAnalysis`): the runner extends the run.
     """
-    out = Path(out)
-    data = load_series(out / "series.dat", derived.get("last_step"))
-    prod = data[:, 0] >= data[0, 0] + derived["equilibrate_steps"]
-    if prod.sum() < 200:
-        raise estimators.SeriesTooShortError(
-            f"only {int(prod.sum())} samples after equilibration; need >= 200", int(prod.sum()), 200)
-    E, Ey = data[prod, 1], 2.0 * data[prod, 3]   # E_y = sum v_y^2 (Fig. figenpdf, no 1/2)
+    prod = production(data, derived)
+    E, Ey = prod[:, 1], 2.0 * prod[:, 3]   # E_y = sum v_y^2 (Fig. figenpdf, no 1/2)
     N, d = run.N, 2
     stats = estimators.energy_statistics(E, N, d, dof=N * d, dt=derived["sample_dt"])
     stats_y = estimators.energy_statistics(Ey, N, 1, dof=N, dt=derived["sample_dt"])
@@ -455,14 +518,23 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
         summary[k] = stats[k]
     summary["E_y"] = {k: stats_y[k] for k in ("mean_E", "mean_E_err", "N_f", "N_f_err", "T_E",
                                              "T_E_err")}
-    summary["power_mean"] = float(np.mean(data[prod, 5]))
+    summary["power_mean"] = float(np.mean(prod[:, 5]))
 
-    # profiles from the dumps (after equilibration)
-    h5, dump, summary["repairs"] = _h5md_copy(out, run, derived)
-    first = int(np.ceil(derived["equilibrate_steps"] / (derived["dump_dt"] / derived["dt"])))
+    # profiles from the dumps (the production's frames)
+    h5, dump, summary["repairs"] = _h5md_copy(parts, h5md, run, derived)
+    frames = np.flatnonzero(production_window(h5md_steps(h5), derived["equilibrate_steps"],
+                                              derived.get("last_step")))
     nbins = max(10, int(round(run.H / max(1.0, 0.5 * run.mean_free_path))))
     prof = profiles(h5, dump, run.H, run.L, nbins, 0.0 if run.wall != "sine" else -run.A,
-                    start=first, strip=(0.5 * run.H, PAPER_STRIP_WIDTH))
+                    start=int(frames[0]) if frames.size else 0,
+                    stop=int(frames[-1]) + 1 if frames.size else 0,
+                    strip=(0.5 * run.H, PAPER_STRIP_WIDTH))
+    if prof.errors_problem is not None:
+        per_frame = max(1, int(round(derived["dump_dt"] / derived["sample_dt"])))
+        raise estimators.SeriesTooShortError(
+            f"{prof.errors_problem} (profiles of {prof.n_frames} dump frames after "
+            f"equilibration, tau_int = {prof.tau_int:.3g} frames)", len(prod),
+            prof.n_frames_needed * per_frame)
     ell, ell_m_meas = ell_transform(prof.x, prof.n, run.H / nbins)
     st = prof
     summary["strips"] = {"x": st.x.tolist(), "n_f_over_n": st.n_f_over_n.tolist(),
@@ -486,6 +558,9 @@ def summarize_run(out: Path, run, derived: dict) -> dict:
                            "kappa_x", "kappa_x_err", "kappa_y", "kappa_y_err")}
     summary["profile"]["ell"] = ell.tolist()
     summary["profile"]["n_frames"] = int(prof.n_frames)
+    # the blocking of the profile's errors (LayerAnalysis: blocks of 10 tau_int)
+    summary["profile"].update(tau_int_frames=float(prof.tau_int), block_len=int(prof.block_len),
+                              n_blocks=int(prof.n_blocks))
     summary["fit"] = fit
     if fit_free_a is not None:
         summary["fit_T0_and_a"] = fit_free_a
@@ -521,22 +596,3 @@ def fit_power_law(N, y, y_err) -> dict:
     dof = max(1, len(N) - 2)
     return {"beta": float(c[1]), "beta_err": float(np.sqrt(cov[1, 1])),
             "prefactor": float(np.exp(c[0])), "chi2_dof": chi2 / dof}
-
-
-def scan_table(root: Path) -> list[dict]:
-    """One row per vibrated run under ``root``: N, H, L, N_f/(Nd), T_E/T0 and theory."""
-    rows = []
-    good, bad = summaries_below(root)
-    for exc in bad:
-        print(f"[granfluct] scan table: skipped {exc}", file=sys.stderr)
-    for _, s in good:
-        if "fit" not in s:
-            continue
-        p, mt, th = s["params"], s["measured_over_theory"], s["theory"]
-        rows.append({"N": p["N"], "H": p["H"], "L": s["derived"]["L"], "N_f": s["N_f"],
-                     "N_f_err": s["N_f_err"], "Nf_Nd": mt["N_f_over_Nd"],
-                     "Nf_Nd_err": mt["N_f_over_Nd_err"], "TE_T0": mt["T_E_over_T0"],
-                     "TE_T0_err": mt["T_E_over_T0_err"], "theory_Nf_Nd": th["N_f_over_Nd"],
-                     "theory_TE_T0": th["T_E_over_T0"], "X": th["X"], "T0": s["fit"]["T0"],
-                     "a_fit": s.get("fit_T0_and_a", {}).get("a")})
-    return sorted(rows, key=lambda r: r["N"])

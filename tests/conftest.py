@@ -84,3 +84,14 @@ def lammps(tmp_path):
     def _run(script: str, name: str = "run", **kw) -> LammpsResult:
         return run_lammps(tmp_path / name, script, **kw)
     return _run
+
+
+@pytest.fixture(autouse=True)
+def _fresh_plans():
+    """Plans are cached per process (workflow.runplan.make_plan): a test that stubs the MD
+    restitution calibration must not hand its stubbed plan to the next test."""
+    from granfluct.workflow import runplan
+
+    runplan._plan.cache_clear()
+    yield
+    runplan._plan.cache_clear()

@@ -13,14 +13,19 @@ from scipy import integrate, stats
 from scipy.signal import lfilter
 
 from granfluct.analysis.estimators import (
+    SeriesTooShortError,
     a2_from_moments,
+    block_count,
+    block_length,
     blocked_jackknife,
     blocking,
+    default_block_len,
     energy_statistics,
     gamma_same_moments,
     histogram_pdf,
     rescaled,
     rescaled_gamma_pdf,
+    series_tau,
     tau_int,
     unit_gaussian_pdf,
 )
@@ -176,6 +181,71 @@ def test_jackknife_vector_valued_func():
     r0 = blocked_jackknife(lambda m1: m1, x, block_len=50)
     assert r.value.shape == (2,) and r.err.shape == (2,)
     assert r.err[0] == pytest.approx(r0.err)
+
+
+def test_jackknife_of_series_side_by_side_equals_column_by_column():
+    """A (n, k) series is k series of the same frames: the means mode gives func arrays of
+    the k time averages, the same numbers as k separate 1-D series, and the default block
+    length takes the largest tau_int over the columns."""
+    rng = np.random.default_rng(37)
+    X = np.column_stack([ar1(0.5, 4000, rng), ar1(0.9, 4000, rng), rng.normal(size=4000)])
+    r = blocked_jackknife(lambda m: m[1] / (1.0 + m[0] ** 2), X)
+    cols = blocked_jackknife(lambda a, b, c: b / (1.0 + a ** 2), X[:, 0], X[:, 1], X[:, 2])
+    assert r.block_len == cols.block_len == default_block_len(X[:, 1])  # phi = 0.9 dominates
+    assert r.value == pytest.approx(cols.value, rel=1e-14)
+    assert r.err == pytest.approx(cols.err, rel=1e-12)
+    d = blocked_jackknife(lambda k: np.mean(k[:, 1]), X, block_len=r.block_len, mode="data")
+    m = blocked_jackknife(lambda m: m[1], X, block_len=r.block_len)
+    assert d.err == pytest.approx(m.err, rel=1e-10)
+
+
+# ---------------------------------------------------------------------------
+# the one block-length rule
+
+@pytest.mark.parametrize("phi", [0.0, 0.8, 0.95])
+def test_every_error_bar_uses_the_one_block_rule(phi):
+    """Blocks of 10 tau_int (at most 1000 blocks): block_length decides it, and the
+    jackknife default, energy_statistics, a2_from_moments and histogram_pdf(errors="blocks")
+    all get the block length it gives for the tau of their inputs."""
+    rng = np.random.default_rng(40)
+    n = 20000
+    x = ar1(phi, n, rng)
+    tau = series_tau(x)
+    expected = max(math.ceil(10 * tau), math.ceil(n / 1000))
+    assert block_length(tau, n) == expected == default_block_len(x)
+    assert blocked_jackknife(lambda m: m, x).block_len == expected
+    # for a strongly correlated series the rule is 10 tau_int, near the exact AR(1) value
+    if phi > 0.5:
+        assert expected == math.ceil(10 * tau)
+        assert tau == pytest.approx((1 + phi) / (2 * (1 - phi)), rel=0.25)
+    E = 100.0 + 10.0 * x
+    D2 = (E - E.mean()) ** 2
+    tau_E = max(tau_int(E).tau, series_tau(D2))
+    assert energy_statistics(E, 50, 2)["block_len"] == block_length(tau_E, n)
+    m2, m4 = 50.0 + x, 300.0 + 3.0 * x * x
+    assert default_block_len(m2, m4) == block_length(max(series_tau(m2), series_tau(m4)), n)
+    h = histogram_pdf(x, bins=10, errors="blocks")
+    B = block_length(h.tau, n)
+    nb = n // B
+    occ = np.stack([np.histogram(x[n - nb * B:][i * B:(i + 1) * B], bins=h.edges)[0]
+                    for i in range(nb)]) / (B * np.diff(h.edges))
+    np.testing.assert_allclose(h.err, occ.std(axis=0, ddof=1) / math.sqrt(nb), rtol=1e-10)
+
+
+def test_block_rule_floor_and_too_few_blocks():
+    """tau below 1/2 counts as 1/2 (blocks of >= 5 samples); fewer than 20 blocks is a
+    SeriesTooShortError asking for 20 blocks."""
+    assert block_length(0.1, 100) == 5 and block_length(3.2, 100) == 32
+    assert block_length(1.0, 10**6) == 1000       # at most 1000 blocks
+    assert block_count(100, 5) == 20
+    with pytest.raises(SeriesTooShortError, match="only 19 blocks") as exc:
+        block_count(99, 5, "x")
+    assert exc.value.n == 99 and exc.value.n_needed == 100
+    with pytest.raises(SeriesTooShortError):
+        energy_statistics(np.random.default_rng(1).gamma(50, 1, size=60), 50, 2)
+    for bad in (float("nan"), "1", None):
+        with pytest.raises(ValueError, match="^tau must be"):
+            block_length(bad, 100)
 
 
 # ---------------------------------------------------------------------------

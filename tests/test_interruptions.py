@@ -37,7 +37,7 @@ RUNS = {
              "--collisions-per-particle", "2500", "--equilibrate", "1500", "--restart-every", "100"],
     "dsmc-vibrated": ["dsmc-vibrated", "--N", "200", "--H", "30", "--alpha", "0.9", "--wall",
                       "thermal", "--seed", "2", "--collisions-per-particle", "600", "--equilibrate",
-                      "400", "--sample-every", "0.5", "--dump-every", "20", "--restart-every", "20"],
+                      "400", "--sample-every", "0.5", "--dump-every", "5", "--restart-every", "20"],
     "md-homogeneous": ["md-homogeneous", "--N", "40", "--alpha", "0.5", "--thermostat", "gaussian",
                        "--density", "0.2", "--overlap", "0.05", "--steps-per-contact", "20",
                        "--seed", "1", "--collisions-per-particle", "600", "--equilibrate", "60",

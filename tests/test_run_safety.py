@@ -34,7 +34,7 @@ def small(**kw):
 def small_vibrated(**kw):
     base = dict(method="dsmc-vibrated", N=200, H=30.0, alpha=0.9, wall="thermal", seed=2,
                 collisions_per_particle=2000.0, equilibrate=400.0, sample_every=0.5,
-                dump_every=20.0, restart_every=200.0)
+                dump_every=10.0, restart_every=200.0)
     base.update(kw)
     return VibratedRun(**base)
 
@@ -89,14 +89,14 @@ def resumed_vibrated(tmp_path_factory):
     for f in ("summary.json", "restart.final", "lammps.done.json", "traj.h5md"):
         (out / f).unlink()
     summary = run_system(run, out)
-    assert len(dumps.dump_parts(out)) == 2
+    assert len(rundir.dump_parts(out)) == 2
     return out, run, summary
 
 
 def test_missing_dump_part_is_named(resumed_vibrated, tmp_path):
     out = tmp_path / "run"
     shutil.copytree(resumed_vibrated[0], out)
-    part = dumps.dump_parts(out)[1]
+    part = rundir.dump_parts(out)[1]
     part.unlink()
     (out / "summary.json").unlink()
     [state] = run_states(out)
@@ -113,7 +113,7 @@ def test_dump_parts_with_a_gap_name_the_missing_steps(resumed_vibrated, tmp_path
     with pytest.raises(DamagedFileError, match=r"holds dump parts \(dump.resume.\d+.lammpstrj.gz: "
                                                r"steps \d+-\d+\) that miss steps 0-\d+ \(\d+ "
                                                r"frame\(s\) every"):
-        ingest_h5md(dumps.dump_parts(out)[1:], tmp_path / "t.h5md", {}, every=every,
+        ingest_h5md(rundir.dump_parts(out)[1:], tmp_path / "t.h5md", {}, every=every,
                     last_step=last)
     assert not (tmp_path / "t.h5md").exists()
 
@@ -122,7 +122,7 @@ def test_dump_parts_with_a_gap_name_the_missing_steps(resumed_vibrated, tmp_path
 # a dump cut at any byte keeps exactly its complete frames
 
 def test_a_dump_cut_anywhere_is_sealed_at_its_last_complete_frame(resumed_vibrated, tmp_path):
-    part = dumps.dump_parts(resumed_vibrated[0])[0]
+    part = rundir.dump_parts(resumed_vibrated[0])[0]
     whole = gzip.decompress(part.read_bytes())
     starts = [i for i in range(len(whole)) if whole.startswith(dumps.FRAME_HEAD, i)]
     ends = starts[1:] + [len(whole)]

@@ -109,3 +109,31 @@ def test_two_ranks_write_one_series(lammps):
     assert text.count("# TimeStep") == 1
     np.testing.assert_array_equal(two.table("ser.dat")[:, 0], np.arange(0, 201, 10))
     np.testing.assert_allclose(two.table("ser.dat"), one, rtol=1e-12)
+
+
+def test_production_window_and_sample_floor_are_one_rule(tmp_path):
+    """The production is the steps >= first + equilibrate_steps and <= last_step, for the
+    reader (load_series cuts at last_step) and for the statistics (production); fewer than
+    MIN_PRODUCTION_SAMPLES rows is a SeriesTooShortError asking for that many."""
+    from granfluct.analysis.estimators import SeriesTooShortError
+    from granfluct.analysis.homogeneous import (MIN_PRODUCTION_SAMPLES, production,
+                                                production_window)
+
+    steps = np.arange(100, 1100, 10)
+    w = production_window(steps, 200, 900)
+    np.testing.assert_array_equal(steps[w], np.arange(300, 901, 10))
+    assert production_window(steps, last_step=500).sum() == 41   # lower end open
+    assert production_window(steps, 0).all()
+    # a resumed file (rows after the restart at step 60 written twice) and rows past the end
+    rows = [(s, float(s)) for s in range(0, 80, 10)] + [(s, s + 0.5) for s in range(60, 130, 10)]
+    f = tmp_path / "ser.dat"
+    f.write_text("# TimeStep v\n" + "".join(f"{s} {v!r}\n" for s, v in rows))
+    data = load_series(f, last_step=100)
+    np.testing.assert_array_equal(data[:, 0], np.arange(0, 101, 10))
+    assert data[-1, 1] == 100.5 and data[5, 1] == 50.0   # the continuation supersedes
+    n = MIN_PRODUCTION_SAMPLES
+    series = np.column_stack([np.arange(n + 10) * 5, np.ones(n + 10)])
+    assert len(production(series, {"equilibrate_steps": 50})) == n
+    with pytest.raises(SeriesTooShortError, match=f"need >= {n}") as exc:
+        production(series, {"equilibrate_steps": 55, "last_step": 5 * (n + 9)})
+    assert exc.value.n == n - 1 and exc.value.n_needed == n

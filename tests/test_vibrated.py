@@ -246,7 +246,7 @@ def test_resumed_vibrated_run_keeps_every_frame_once(tmp_path):
     newer.unlink()  # resume from the older rolling restart: frames to drop
     resumed = run_system(run, cut)
     assert any(p.name.startswith("log.resume") for p in cut.iterdir())
-    from granfluct.analysis.vibrated import dump_parts
+    from granfluct.workflow.rundir import dump_parts
 
     parts = dump_parts(cut)
     assert len(parts) == 2 and parts[1].name.startswith("dump.resume.")
@@ -275,3 +275,134 @@ def test_fixed_strip_equals_the_bins_it_spans(short_vibrated_run):
     assert np.mean(st.N_strip) == pytest.approx(st.mean_N[4] + st.mean_N[5], rel=1e-12)
     with pytest.raises(ValueError, match="strip="):
         profiles(h5, out / "dump.lammpstrj.gz", run.H, run.L, 10, 0.0, strip=(run.H / 2, 0.0))
+
+
+# ---------------------------------------------------------------------------
+# the error bars of the profiles: the one blocked jackknife, blocks of 10 tau_int
+
+def correlated_gas(frames, n_atoms=60, H=20.0, T=0.8, phi=0.9, seed=5):
+    """An in-memory 2D trajectory whose frames are correlated: every disk's x (uniform in
+    (0, H) through the normal cdf) and its velocity components follow Gaussian AR(1)
+    processes in the frame index with coefficient ``phi`` (stationary, Maxwellian at T).
+    v^2 then has tau_int = (1 + phi^2)/(2 (1 - phi^2)) frames (4.76 for phi = 0.9)."""
+    import MDAnalysis as mda
+    from MDAnalysis.coordinates.memory import MemoryReader
+    from scipy import stats as sst
+    from scipy.signal import lfilter
+
+    rng = np.random.default_rng(seed)
+
+    def ar1(shape):
+        e = rng.standard_normal((frames,) + shape) * np.sqrt(1.0 - phi * phi)
+        e[0] = rng.standard_normal(shape)
+        return lfilter([1.0], [1.0, -phi], e, axis=0)
+
+    pos = np.zeros((frames, n_atoms, 3), dtype=np.float32)
+    pos[:, :, 0] = H * sst.norm.cdf(ar1((n_atoms,)))
+    vel = np.zeros_like(pos)
+    vel[:, :, :2] = np.sqrt(T) * ar1((n_atoms, 2))
+    u = mda.Universe.empty(n_atoms, trajectory=False, velocities=True)
+    u.load_new(pos, format=MemoryReader, velocities=vel)
+    return u, H
+
+
+def per_frame_sums(u, H, nbins):
+    """The 7 per-frame sums of every bin (count, v_x^2, v_y^2, v_x^4, v_y^4, eps, eps^2),
+    shape (frames, 7, nbins), computed here independently of LayerAnalysis."""
+    edges = np.linspace(0.0, H, nbins + 1)
+    out = []
+    for _ in u.trajectory:
+        x = u.atoms.positions[:, 0].astype(float)
+        v = u.atoms.velocities.astype(float)
+        vx2, vy2 = v[:, 0] ** 2, v[:, 1] ** 2
+        h = [np.histogram(x, edges, weights=w)[0]
+             for w in (None, vx2, vy2, vx2**2, vy2**2, 0.5 * (vx2 + vy2))]
+        out.append(h + [h[5] ** 2])
+    return np.array(out, dtype=float)
+
+
+def test_layer_errors_are_the_estimators_jackknife_with_blocks_of_10_tau():
+    """LayerAnalysis's error bars are analysis.estimators.blocked_jackknife of the per-frame
+    sums, with its default block length: blocks of 10 tau_int (in frames) of those sums, the
+    same rule energy_statistics applies to a series (here the frames' total energy)."""
+    import math
+
+    from granfluct.analysis import estimators
+    from granfluct.analysis.vibrated import LayerAnalysis
+
+    u, H = correlated_gas(3000)
+    nbins, L = 8, 1.0
+    r = LayerAnalysis(u.atoms, H, L, nbins=nbins).run().results
+    X = per_frame_sums(u, H, nbins)
+    tau = estimators.series_tau(X)
+    assert 3.5 < tau < 7.0                       # v^2 of AR(1), phi = 0.9: 4.76 frames
+    assert r.tau_int == tau and r.errors_problem is None
+    assert r.block_len == math.ceil(10 * tau) == estimators.default_block_len(X)
+    assert r.n_blocks == 3000 // r.block_len >= 20
+
+    def n_and_T(c, sx2, sy2, sx4, sy4, se, se2):   # written independently of LayerAnalysis
+        return np.array([c / (L * H / nbins), (sx2 + sy2) / (2.0 * c), se * se / (se2 - se * se) / c])
+
+    jk = estimators.blocked_jackknife(n_and_T, *[X[:, k] for k in range(7)])
+    assert jk.block_len == r.block_len
+    np.testing.assert_allclose(r.n, jk.value[0], rtol=1e-12)
+    np.testing.assert_allclose(r.n_err, jk.err[0], rtol=1e-10)
+    np.testing.assert_allclose(r.T, jk.value[1], rtol=1e-12)
+    np.testing.assert_allclose(r.T_err, jk.err[1], rtol=1e-10)
+    np.testing.assert_allclose(r.n_f_over_n_err, 2.0 * jk.err[2], rtol=1e-10)  # (d(d+2)/d^2) = 2
+    # the same rule for a series: the frames' total energy through energy_statistics
+    E = X[:, 5].sum(axis=1)
+    st = estimators.energy_statistics(E, 60, 2)
+    D = E - E.mean()
+    tau_E = max(estimators.tau_int(E).tau, estimators.series_tau(D * D))
+    assert st["block_len"] == math.ceil(10 * tau_E) == estimators.block_length(tau_E, E.size)
+
+
+def test_too_short_profile_production_has_no_error_bar():
+    """A trajectory too short for 20 blocks of 10 tau_int: the profile values are there,
+    its error bars are NaN with the reason and the frames needed (never an error bar
+    from fewer blocks); a block length given explicitly is used as is."""
+    from granfluct.analysis import estimators
+    from granfluct.analysis.vibrated import LayerAnalysis
+
+    u, H = correlated_gas(400)
+    r = LayerAnalysis(u.atoms, H, 1.0, nbins=8).run().results
+    assert r.block_len * 20 > 400 and r.n_frames_needed == 20 * r.block_len
+    assert "too short for the blocked jackknife" in r.errors_problem
+    assert "dump frames" in r.errors_problem
+    for k in ("n_err", "T_err", "T_x_err", "kappa_y_err", "n_f_over_n_err"):
+        assert np.all(np.isnan(r[k])), k
+    X = per_frame_sums(u, H, 8)
+    np.testing.assert_allclose(r.T, (X[:, 1] + X[:, 2]).sum(0) / (2 * X[:, 0].sum(0)), rtol=1e-12)
+    r5 = LayerAnalysis(u.atoms, H, 1.0, nbins=8, block_len=5).run().results
+    assert r5.errors_problem is None and r5.n_blocks == 80 and np.all(r5.T_err > 0)
+    jk = estimators.blocked_jackknife(lambda c, sx2, sy2: (sx2 + sy2) / (2 * c),
+                                      X[:, 0], X[:, 1], X[:, 2], block_len=5)
+    np.testing.assert_allclose(r5.T_err, jk.err, rtol=1e-10)
+
+
+def test_summary_of_a_too_short_profile_asks_for_more_samples(short_vibrated_run):
+    """The vibrated summary does not use error bars the profile does not have: its
+    SeriesTooShortError asks (in series samples, what the runner's extension counts) for
+    the dump frames the profile needs; the run's files are given by the caller."""
+    from granfluct.analysis.estimators import SeriesTooShortError
+    from granfluct.analysis.vibrated import summarize_run
+    from granfluct.workflow.rundir import dump_parts
+
+    out, run, derived = short_vibrated_run
+    # a series long enough for the energy (synthetic), the run's own 31 dump frames
+    nsample = int(round(derived["sample_dt"] / derived["dt"]))
+    n = 4000
+    rng = np.random.default_rng(1)
+    data = np.zeros((n, 7))
+    data[:, 0] = np.arange(n) * nsample
+    data[:, 1] = rng.gamma(run.N, 1.0 / run.N * 80, size=n)
+    data[:, 3] = 0.5 * data[:, 1]
+    h5 = out / "traj_summary_test.h5md"
+    with pytest.raises(SeriesTooShortError, match="dump frames") as exc:
+        summarize_run(data, run, derived, parts=dump_parts(out), h5md=h5)
+    per_frame = round(derived["dump_dt"] / derived["sample_dt"])
+    assert exc.value.n_needed % per_frame == 0
+    frames_needed = exc.value.n_needed // per_frame
+    assert frames_needed > 31 and frames_needed % 20 == 0  # 20 blocks of the frames' rule
+    assert h5.exists()   # the H5MD copy is written where the caller said

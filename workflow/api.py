@@ -87,13 +87,12 @@ class Run:
     def series(self) -> results.Series:
         """The time series (``series.dat``) as named columns; ``.production`` marks the rows
         the statistics use."""
-        from granfluct.analysis.homogeneous import load_series
+        from granfluct.analysis.homogeneous import load_series, production_window
 
         derived = self.plan.derived
         last = rundir.target_step(self._meta)
         data = load_series(self.directory.series_file, last)
-        step = data[:, 0]
-        production = step >= step[0] + int(derived["equilibrate_steps"])
+        production = production_window(data[:, 0], int(derived["equilibrate_steps"]), last)
         return results.Series(data, results.series_columns(derived["template"]),
                               derived["dt"], production)
 

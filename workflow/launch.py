@@ -57,10 +57,32 @@ def start(cmd: list[str], cwd, env: dict, keep_fds=(), stdout=None, stderr=None)
     return proc
 
 
-def wait(proc: subprocess.Popen) -> tuple[int, str, str]:
-    """Wait for a child of :func:`start`; returns (exit code, stdout, stderr)."""
+#: seconds between two calls of the ``tick`` of :func:`wait`
+TICK_SECONDS = 1.0
+
+
+def wait(proc: subprocess.Popen, tick=None) -> tuple[int, str, str]:
+    """Wait for a child of :func:`start`; returns (exit code, stdout, stderr).
+
+    Parameters
+    ----------
+    proc : subprocess.Popen
+        A child of :func:`start`.
+    tick : callable, optional
+        Called without arguments about every ``TICK_SECONDS`` while the child runs (e.g.
+        :meth:`workflow.progress.RunMeter.tick`).  Display only: an ``Exception`` it raises
+        is ignored; :class:`Interrupted` (the signal handler's) goes through as before.
+    """
     try:
-        out, err = proc.communicate()
+        while True:
+            try:
+                out, err = proc.communicate(timeout=None if tick is None else TICK_SECONDS)
+                break
+            except subprocess.TimeoutExpired:  # retrying communicate loses no output
+                try:
+                    tick()
+                except Exception:
+                    pass
     finally:
         with _guard:
             _children.discard(proc)

@@ -267,12 +267,13 @@ def check_runs(runs, context=None) -> list:
     """:func:`check_plan` of every run (``lammps_variables`` of an MD run measures its
     realised restitution with a two-disk LAMMPS run, about a second).  ``context(run)``, if
     given, prefixes the error message (which study or preset entry made the run)."""
-    from .runplan import lammps_variables
+    from .runplan import make_plan
 
     plans = []
     for run in runs:
         try:
-            plans.append(check_plan(run, *lammps_variables(run)))
+            the_plan = make_plan(run)
+            plans.append(check_plan(run, the_plan.variables, the_plan.derived))
         except ParameterError as exc:
             if context is None:
                 raise

@@ -29,8 +29,6 @@ import socket
 import time
 from pathlib import Path
 
-from granfluct.analysis.dumps import dump_parts
-
 from .errors import RunError
 from .io import DamagedFileError, read_json
 from .schema import ParameterError
@@ -54,6 +52,18 @@ def resume_dump_name(stamp: int) -> str:
     return f"dump.resume.{stamp}.lammpstrj.gz"
 
 
+def resumed_dump_parts(out: Path) -> list[Path]:
+    """The dump parts written by resumes (``dump.resume.<ns>.lammpstrj.gz``), oldest first."""
+    return sorted(Path(out).glob(resume_dump_name("*")), key=lambda p: int(p.name.split(".")[2]))
+
+
+def dump_parts(out: Path) -> list[Path]:
+    """The dump parts of run directory ``out`` in the order they were written:
+    ``dump.lammpstrj.gz``, then the ``dump.resume.<ns>.lammpstrj.gz`` of each resume
+    (their frames are checked and sealed by :mod:`analysis.dumps`)."""
+    return [Path(out) / DUMP] + resumed_dump_parts(out)
+
+
 def resume_log_name(stamp: int) -> str:
     return f"log.resume.{stamp}.lammps"
 
@@ -62,7 +72,7 @@ def simulation_files(out: Path) -> list[Path]:
     """Every file a simulation of ``out`` wrote (what ``--force`` deletes before it reruns)."""
     out = Path(out)
     fixed = [out / n for n in (SERIES, SUMMARY, DONE, H5MD, DUMP, RESTART_FINAL, COMMAND)]
-    globbed = [p for pat in ("restart.[12]", "dump.resume.*.lammpstrj.gz", "log.resume.*.lammps")
+    globbed = [p for pat in ("restart.[12]", resume_dump_name("*"), resume_log_name("*"))
                for p in out.glob(pat)]
     return [p for p in fixed + globbed if p.exists()]
 

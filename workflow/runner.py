@@ -24,7 +24,7 @@ from pathlib import Path
 
 from . import launch, paths, plan, provenance, rundir
 from .errors import RunError
-from .io import DamagedFileError, _clean, atomic_write_json, atomic_write_text, read_json
+from .io import DamagedFileError, json_ready, atomic_write_json, atomic_write_text, read_json
 from .runplan import RunPlan, make_plan
 from .schema import VibratedRun
 
@@ -80,7 +80,7 @@ def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | Non
         stamp = time.time_ns()
         fresh = restart is None
         if fresh:  # parts of an earlier trajectory must not be read after this one
-            for p in out.glob("dump.resume.*.lammpstrj.gz"):
+            for p in rundir.resumed_dump_parts(out):
                 p.unlink()
             for rec in (meta or {}).get("launches", []):
                 rec["superseded"] = True
@@ -256,23 +256,28 @@ def _write_summary(out: Path, run, meta: dict, lock: rundir.RunLock, notes: list
 
 
 def _summary(out: Path, run, meta: dict, notes: list) -> dict:
-    if isinstance(run, VibratedRun):
-        from granfluct.analysis.vibrated import summarize_run
-    else:
-        from granfluct.analysis.homogeneous import summarize_run
+    from granfluct.analysis import homogeneous
 
     problem = rundir.missing_data(out, meta)
     if problem:
         raise RunError(f"{problem}; `--force` simulates the run again")
     derived = dict(meta["derived"], last_step=rundir.target_step(meta))
-    summary = summarize_run(out, run, derived)
+    # the analysis is given arrays and paths; the run directory's file names are rundir's
+    data = homogeneous.load_series(out / rundir.SERIES, derived["last_step"])
+    if isinstance(run, VibratedRun):
+        from granfluct.analysis import vibrated  # MDAnalysis: imported when needed
+
+        summary = vibrated.summarize_run(data, run, derived, parts=rundir.dump_parts(out),
+                                         h5md=out / rundir.H5MD)
+    else:
+        summary = homogeneous.summarize_run(data, run, derived)
     notes = notes + summary.get("repairs", [])
     summary.update(kind=results.kind_of_method(run.method),
                    schema_version=results.SCHEMA_VERSION, key=meta["key"],
                    wall_seconds=_lammps_seconds(meta), provenance=meta["provenance"],
                    launches=len(meta.get("launches", [])),
                    analysis_code_hash=provenance.analysis_code_hash())
-    summary = rundir.seal_summary(out, json.loads(json.dumps(_clean(summary), default=str)))
+    summary = rundir.seal_summary(out, json.loads(json.dumps(json_ready(summary), default=str)))
     atomic_write_json(out / rundir.SUMMARY, summary)
     for note in notes:
         print(f"granfluct: note: {note}", file=sys.stderr)

@@ -15,6 +15,8 @@ Times are measured in collisions per particle through the theory's collision fre
 """
 from __future__ import annotations
 
+import copy
+import functools
 import math
 from dataclasses import dataclass
 
@@ -51,8 +53,18 @@ class RunPlan:
 
 def make_plan(run) -> RunPlan:
     """The plan of ``run`` (a HomogeneousRun or a VibratedRun); an MD plan measures its
-    realised restitution with a two-disk LAMMPS run (cached, about a second)."""
-    return RunPlan(*lammps_variables(run))
+    realised restitution with a two-disk LAMMPS run (about a second).
+
+    Made once per run and process (the checks of a sweep and its runs share it); each call
+    returns its own copy, which the runner stores in ``run.json`` and may extend.
+    """
+    variables, derived = _plan(run)
+    return RunPlan(copy.deepcopy(variables), copy.deepcopy(derived))
+
+
+@functools.lru_cache(maxsize=4096)
+def _plan(run) -> tuple[dict, dict]:
+    return lammps_variables(run)
 
 
 #: MD thermostat interval in mean free times (fix thermostat/* keyword every)

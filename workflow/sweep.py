@@ -19,8 +19,11 @@ import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
+from . import progress as progress_line
+from .rundir import SUMMARY
 from . import provenance
 from .io import atomic_write_json
+from .errors import InputError
 from .runner import RunError, run_system
 from .plan import check_jobs
 from .schema import THERMOSTATS, HomogeneousRun, _fail
@@ -108,12 +111,14 @@ SWEEP_PLAN = "sweep.json"
 
 def run_sweep(runs: list, root: Path, jobs: int | None = None,
               progress=sys.stderr, dirs: list | None = None,
-              failed: dict | None = None) -> list[dict]:
+              failed: dict | None = None, name: str = "sweep") -> list[dict]:
     """Run every parameter set (reusing finished ones); return their summaries in order.
 
     Run i goes to ``dirs[i]`` if given, else to :func:`run_dir` (root, run).  A failed run
     does not stop the others; the failures are raised together at the end (RunError), or,
     when ``failed`` is a dict, put there ({index: message}) with None as their summaries.
+    A line per finished run goes to ``progress`` (None: none); the runs done and the ETA
+    are shown on stderr as ``granfluct: <name>: ...`` (:mod:`workflow.progress`).
     """
     root = Path(root)
     dirs = [Path(d) for d in dirs] if dirs is not None else [run_dir(root, r) for r in runs]
@@ -130,10 +135,17 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
             {"dir": os.path.relpath(d, root), "params": r.as_dict()} for r, d in zip(runs, dirs)]})
 
     def one(i):
-        return i, run_system(runs[i], dirs[i])
+        meter.start(i)
+        try:
+            return i, run_system(runs[i], dirs[i])
+        finally:
+            meter.finish(i)
 
     done = 0
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
+    label = name if size == 1 else f"{name} (rank 0's share, {size} ranks)"
+    found = [i for i in mine if (dirs[i] / SUMMARY).exists()]  # shown as done from the start
+    with progress_line.Sweep(label, len(mine), jobs, found) as meter, \
+            ThreadPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(one, i): i for i in mine}
         for fut in as_completed(futures):
             i = futures[fut]
@@ -144,13 +156,13 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
                 msg = (f"sigma_E2 = {summary['sigma_E2']:.4f} +- {summary['sigma_E2_err']:.4f}, "
                        f"N_f = {summary['N_f']:.1f} +- {summary['N_f_err']:.1f}, "
                        f"{summary['wall_seconds']:.1f} s")
-            except (RunError, ValueError) as exc:
+            except (RunError, InputError, ValueError) as exc:  # InputError: no ValueError
                 failures[i] = str(exc)
                 msg = f"FAILED: {str(exc).splitlines()[0]}"
             if progress:
-                print(f"[{done}/{len(mine)}{'' if size == 1 else f' rank {rank}'}] "
-                      f"{runs[i].label()}: {msg} (elapsed {time.perf_counter() - t0:.0f} s)",
-                      file=progress, flush=True)
+                progress_line.println(
+                    f"[{done}/{len(mine)}{'' if size == 1 else f' rank {rank}'}] "
+                    f"{runs[i].label()}: {msg} (elapsed {time.perf_counter() - t0:.0f} s)", progress)
     if comm:
         gathered = comm.allgather((results, failures))
         results, failures = {}, {}
