@@ -74,7 +74,7 @@ bench: setup
 
 # paper sec. III: sigma_E^2(alpha), pdfs, elastic limit (DSMC, ~11 min on 2 cores)
 section3: setup
-	$(VENV)/bin/granfluct study section3 --preset full --out results/section3
+	$(VENV)/bin/granfluct study section3 --statistics full --out results/section3
 
 # paper sec. II by DSMC: the Fig. profiles system, then the L and square size scans (~20 min)
 section2: setup

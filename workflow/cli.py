@@ -7,66 +7,70 @@
         --wall thermal|sawtooth|sine [--T0 | --V | --A --omega] --seed S \
         --collisions-per-particle C --out DIR
     granfluct sweep --config sweep.toml --out ROOT [--jobs J]
+    granfluct study section3 [--statistics demo|full] --out DIR
+    granfluct study section2-scan [--scan square|L|H] [--sizes N,N,...] --out DIR
     granfluct theory sigma2|a2|temperature --thermostat gaussian --alpha 0.5 --d 2
     granfluct figures --runs ROOT --out DIR
     granfluct demo --out DIR
     granfluct reproduce [--preset quick|paper|FILE.toml] [--out DIR] [--jobs J]
+    granfluct status [DIR]
+
+``--quiet`` (``-q``), before or after the command, silences the progress lines
+(:func:`workflow.progress.configure`) and the command's own notes on stderr; warnings and
+errors are still printed.
+
+The options of ``run`` are generated from the fields of the run classes
+(:func:`workflow.schema.cli_parameters`: name, type, help from the field metadata).
 
 Every input is validated before anything is written: the parameters (workflow.schema), the
 plan of every run (workflow.plan: LAMMPS steps, disk), the output directory.  A bad input is
 one line, ``granfluct: error: <name>=<value as typed> is invalid: valid range is ...``, and
-exit code 2.
+exit code 2 (an :class:`~workflow.errors.InputError`); the other exit codes are those of
+:mod:`workflow.errors`.  Any other exception is a bug and keeps its traceback.
 """
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import traceback
 from pathlib import Path
 
-from .schema import ParameterError, cli_number, load_toml
+from .errors import InputError
+from .schema import (METHODS, THERMOSTATS, VIBRATED_METHODS, HomogeneousRun, VibratedRun,
+                     cli_number, cli_parameters, describe, fail, load_toml)
 
 NUMBER = cli_number  # every numeric option: validated (with its range) by the schema
 
-RUN_OPTIONS = {
-    # option: (type, help)
-    "N": (NUMBER, "number of particles"),
-    "alpha": (NUMBER, "restitution coefficient, 0 < alpha < 1"),
-    "thermostat": (str, "stochastic | gaussian"),
-    "xi2": (NUMBER, "white-noise strength xi0^2 (default: the value giving T = 1)"),
-    "gamma": (NUMBER, "anti-drag rate (default: the value giving T = 1)"),
-    "d": (NUMBER, "dimension, 2 or 3 (MD: 2)"),
-    "density": (NUMBER, "number density n sigma^d (default 0.04)"),
-    "seed": (NUMBER, "random seed >= 1"),
-    "collisions_per_particle": (NUMBER, "production length in collisions per particle"),
-    "equilibrate": (NUMBER, "collisions per particle discarded first (default max(20, 2/(1-alpha^2)))"),
-    "sample_every": (NUMBER, "collisions per particle between samples (default 0.5)"),
-    "np": (NUMBER, "MPI ranks for LAMMPS (MD only)"),
-    "restart_every": (NUMBER, "collisions per particle between restart files"),
-    "overlap": (NUMBER, "MD: overlap of a head-on collision at 4 sqrt(T), sigma units "
-                        "(sets k_n; default 0.015, 0.001 to 0.05)"),
-    "steps_per_contact": (NUMBER, "MD: contact time over time step (default 35, 20 to 200)"),
-    # vibrated gas (md-vibrated, dsmc-vibrated)
-    "H": (NUMBER, "vibrated gas: distance between the walls"),
-    "wall": (str, "vibrated gas: thermal | sawtooth | sine"),
-    "T0": (NUMBER, "thermal wall temperature (default 1)"),
-    "V": (NUMBER, "sawtooth wall speed"),
-    "A": (NUMBER, "sine wall amplitude (at most H/4)"),
-    "omega": (NUMBER, "sine wall angular frequency"),
-    "alpha_w": (NUMBER, "restitution of the moving wall (default 1)"),
-    "dump_every": (NUMBER, "collisions per particle between dumps (profiles)"),
-    "cell_width": (NUMBER, "DSMC cell width in mean free paths (default 0.1)"),
-    "dsmc_step": (NUMBER, "DSMC step in mean free times (default 0.05)"),
-    "enskog": (lambda v: {"yes": True, "no": False}[v] if v in ("yes", "no") else v,
-               "DSMC of the vibrated gas: yes to multiply the collision rate by the contact "
-               "value chi(n) (default no)"),
-}
+
+def yes_no(text: str):
+    """argparse ``type`` of a bool option: True for yes, False for no, else the text itself
+    (then the schema rejects it, with the valid range, instead of argparse)."""
+    return {"yes": True, "no": False}.get(text, text)
+
+
+#: the argparse type of each kind of run parameter (schema.cli_parameters)
+CLI_TYPES = {int: NUMBER, float: NUMBER, str: str, bool: yes_no}
+
+#: the options of ``granfluct run``: option name -> (argparse type, help), one per parameter
+#: of HomogeneousRun and VibratedRun (method is the positional argument), from the schema
+RUN_OPTIONS = {name: (CLI_TYPES[typ], help_) for name, (typ, help_) in cli_parameters().items()}
+
+#: the notes of the command on stderr (not warnings, not errors) are silenced by --quiet
+_quiet = False
+
+
+def note(text: str) -> None:
+    """A note of the command on stderr (what it is about to do), unless --quiet."""
+    if not _quiet:
+        print(text, file=sys.stderr)
 
 
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     for name, (typ, help_) in RUN_OPTIONS.items():
-        p.add_argument("--" + name.replace("_", "-"), dest=name, type=typ, help=help_)
+        p.add_argument("--" + name.replace("_", "-"), dest=name, type=typ, help=help_,
+                       metavar="yes|no" if typ is yes_no else None)
 
 
 def _run_params(args, method: str | None) -> dict:
@@ -84,23 +88,21 @@ def _run_params(args, method: str | None) -> dict:
 
 def _unset(args, command: str, names, why: str) -> None:
     """Options given to a command that would ignore them are errors."""
-    from .schema import _fail
-
     for name in names:
         value = getattr(args, name)
         if value is not None and value is not False:
-            _fail(name, value, f"unset for {command} ({why})")
+            fail(name, value, f"unset for {command} ({why})")
 
 
 def cmd_run(args) -> int:
     from .plan import check_output_dir, check_runs
     from .runner import run_system
-    from .schema import VibratedRun, run_from_mapping
+    from .schema import run_from_mapping
     from .sweep import mpi_comm
 
     comm = mpi_comm()
     if comm is not None:
-        raise ParameterError(
+        raise InputError(
             f"granfluct run is one system, but it was started on {comm.Get_size()} MPI ranks: "
             "run it without mpirun and give --np P for the ranks of an MD system, or put many "
             "systems in a sweep (mpirun -np P granfluct sweep ...)")
@@ -122,28 +124,28 @@ def cmd_run(args) -> int:
 
 def cmd_sweep(args) -> int:
     from .plan import check_jobs, check_output_dir, check_runs
-    from .schema import MISSING, _fail
+    from .schema import MISSING
     from .sweep import expand_grid, run_sweep
 
     jobs = check_jobs(args.jobs)
     cfg = load_toml(args.config)
     extra = sorted(k for k in cfg if k not in ("base", "grid"))
     if extra:
-        _fail(extra[0], cfg[extra[0]], "unset: a sweep file holds the tables [base] and [grid] "
-              "only (this key would be ignored)")
+        fail(extra[0], cfg[extra[0]], "unset: a sweep file holds the tables [base] and [grid] "
+             "only (this key would be ignored)")
     for table in ("base", "grid"):
         if table not in cfg:
-            _fail(table, MISSING, f"a table [{table}] in {args.config}")
+            fail(table, MISSING, f"a table [{table}] in {args.config}")
     check_output_dir("out", args.out)
     runs = expand_grid(cfg["base"], cfg["grid"])
     check_runs(runs, context=lambda r: f"sweep run {r.label()}")
-    print(f"{len(runs)} runs in {args.out}", file=sys.stderr)
+    note(f"{len(runs)} runs in {args.out}")
     run_sweep(runs, Path(args.out), jobs=jobs)
     return 0
 
 
 def _sizes(text: str) -> tuple:
-    from .schema import N_MAX, _fail
+    from .schema import N_MAX
 
     valid = f"a comma-separated list of integers 10 <= N <= {N_MAX} (e.g. 100,300,1000)"
     out = []
@@ -151,28 +153,43 @@ def _sizes(text: str) -> tuple:
         value = cli_number(item)
         if not isinstance(value, (int, float)) or isinstance(value, bool) or (
                 isinstance(value, float) and not value.is_integer()) or not 10 <= value <= N_MAX:
-            _fail("sizes", text, valid)
+            fail("sizes", text, valid)
         out.append(int(value))
     return tuple(out)
 
 
+def _statistics(args) -> tuple:
+    """study section3's ``--statistics``, or its deprecated name ``--preset`` (with a warning):
+    (the option's name, its value or None)."""
+    if args.preset is None:
+        return "statistics", args.statistics
+    print(f"granfluct: warning: study --preset is deprecated, read as --statistics "
+          f"{args.preset} (reproduce's --preset is a preset file, this one never was)",
+          file=sys.stderr)
+    if args.statistics is not None:
+        fail("preset", args.preset, "unset: it is the deprecated name of --statistics, also "
+             "given")
+    return "preset", args.preset
+
+
 def cmd_study(args) -> int:
     from .plan import check_jobs, check_output_dir, check_runs
-    from .schema import SEED_MAX, _choice, _float, _int
-    from .studies import SCANS, section2_size_scan, section3_runs
+    from .schema import SEED_MAX, check_choice, check_float, check_int
+    from .studies import SCANS, STATISTICS, section2_size_scan, section3_runs
     from .sweep import is_root, run_sweep
 
     jobs = check_jobs(args.jobs)
-    seed = _int("seed", args.seed, 1, SEED_MAX)
+    seed = check_int("seed", args.seed, 1, SEED_MAX)
     if args.name == "section2-scan":
-        _unset(args, "study section2-scan", ["preset"], "--preset sets the statistics of section3")
-        scan = _choice("scan", args.scan or "square", SCANS)
+        _unset(args, "study section2-scan", ["statistics", "preset"],
+               "--statistics sets the statistics of section3")
+        scan = check_choice("scan", args.scan or "square", SCANS)
         extra = {}
         if args.sizes is not None:
             extra["sizes"] = _sizes(args.sizes)
         if args.relax_factor is not None:
-            extra["relax_factor"] = _float("relax_factor", args.relax_factor, 20.0, 1e6,
-                                           lo_open=False, why="heat-diffusion times per run")
+            extra["relax_factor"] = check_float("relax_factor", args.relax_factor, 20.0, 1e6,
+                                                lo_open=False, why="heat-diffusion times per run")
         if args.method:
             extra["method"] = args.method
         if args.overlap is not None:
@@ -182,7 +199,7 @@ def cmd_study(args) -> int:
         check_runs(runs, context=lambda r: (
             f"study section2-scan, scan {scan} (production max(collisions_per_particle_floor, relax_factor "
             f"(H/lambda)^2): choose smaller --sizes or --relax-factor): the run {r.label()}"))
-        print(f"section II, {scan} scan: {len(runs)} runs in {args.out}", file=sys.stderr)
+        note(f"section II, {scan} scan: {len(runs)} runs in {args.out}")
         run_sweep(runs, Path(args.out), jobs=jobs)
         if not args.no_figures and is_root():
             from granfluct.analysis.figures_vibrated import scan_figures
@@ -192,11 +209,13 @@ def cmd_study(args) -> int:
         return 0
     _unset(args, "study section3", ["scan", "sizes", "relax_factor", "method", "overlap"],
            "it is an option of study section2-scan")
-    preset = args.preset or "demo"
+    name, value = _statistics(args)
+    statistics = check_choice(name, "demo" if value is None else value, tuple(STATISTICS))
     check_output_dir("out", args.out)
-    runs = section3_runs(preset, seed=seed)
-    check_runs(runs, context=lambda r: f"study section3, preset {preset}: the run {r.label()}")
-    print(f"section III, preset {preset}: {len(runs)} runs in {args.out}", file=sys.stderr)
+    runs = section3_runs(statistics, seed=seed)
+    check_runs(runs, context=lambda r: f"study section3, statistics {statistics}: the run "
+                                       f"{r.label()}")
+    note(f"section III, statistics {statistics}: {len(runs)} runs in {args.out}")
     run_sweep(runs, Path(args.out), jobs=jobs)
     if not args.no_figures and is_root():
         from granfluct.analysis.figures import homogeneous_figures
@@ -209,24 +228,24 @@ def cmd_study(args) -> int:
 def cmd_theory(args) -> int:
     from granfluct.analysis import theory
 
-    from .schema import (DENSITY_MIN, THERMOSTATS, _choice, _close_packing_text, _float, _int,
-                         check_thermostat_parameter, close_packing_density)
+    from .schema import (DENSITY_MIN, check_choice, check_float, check_int,
+                         check_thermostat_parameter, close_packing_density, close_packing_text)
 
-    th = _choice("thermostat", args.thermostat, THERMOSTATS)
+    th = check_choice("thermostat", args.thermostat, THERMOSTATS)
     temperature = args.quantity == "temperature"
-    a = _float("alpha", args.alpha, 0.0, 1.0, hi_open=temperature,
-               why="a steady state needs alpha < 1" if temperature else "")
-    d = _int("d", 2 if args.d is None else args.d, 2, 3)
+    a = check_float("alpha", args.alpha, 0.0, 1.0, hi_open=temperature,
+                    why="a steady state needs alpha < 1" if temperature else "")
+    d = check_int("d", 2 if args.d is None else args.d, 2, 3)
     if not temperature:
         _unset(args, f"theory {args.quantity}", ["density", "param"],
                "only theory temperature depends on it")
         density = param = None
     else:
         ncp = close_packing_density(d)
-        density = _float("density", 0.04 if args.density is None else args.density, DENSITY_MIN,
-                         ncp, lo_open=False, hi_open=True,
-                         valid=f"{DENSITY_MIN:g} <= density < {ncp:.6g} for d={d} "
-                               f"({_close_packing_text(d)})")
+        density = check_float("density", 0.04 if args.density is None else args.density,
+                              DENSITY_MIN, ncp, lo_open=False, hi_open=True,
+                              valid=f"{DENSITY_MIN:g} <= density < {ncp:.6g} for d={d} "
+                                    f"({close_packing_text(d)})")
         param = check_thermostat_parameter("param", 1.0 if args.param is None else args.param,
                                            th, a, d, density)
     if args.quantity == "sigma2":
@@ -255,43 +274,43 @@ def cmd_theory(args) -> int:
     return 0
 
 
-def _check_runs_tree(runs: Path) -> None:
-    """figures --runs: an existing directory with at least one finished run below it."""
-    from .schema import _fail
+def _check_runs_tree(runs: Path) -> tuple[list, list]:
+    """figures --runs: an existing directory with at least one finished run below it;
+    returns its runs (:func:`rundir.runs_below`: the records and the damaged ones)."""
+    from . import rundir
 
     if not runs.exists():
-        _fail("runs", str(runs), "a directory of run directories (no such directory)")
+        fail("runs", str(runs), "a directory of run directories (no such directory)")
     if not runs.is_dir():
-        _fail("runs", str(runs), "a directory of run directories (it is a file)")
-    if not (runs / "summary.json").is_file() and next(runs.rglob("summary.json"), None) is None:
-        _fail("runs", str(runs), "a directory of run directories (no finished run, i.e. no "
-              "summary.json, below it)")
+        fail("runs", str(runs), "a directory of run directories (it is a file)")
+    records, damaged = rundir.runs_below(runs)
+    if not records and not damaged:
+        fail("runs", str(runs), "a directory of run directories (no finished run, i.e. no "
+             f"{rundir.SUMMARY}, below it)")
+    return records, damaged
 
 
 def cmd_figures(args) -> int:
     """Section III figures from a tree of homogeneous runs, or section II figures of a
-    vibrated run directory (one with a summary.json holding a profile fit)."""
+    vibrated run directory (one whose summary holds a profile fit)."""
     from granfluct.analysis.figures import homogeneous_figures
     from granfluct.analysis.figures_vibrated import vibrated_figures
 
     from .plan import check_output_dir
 
-    from granfluct.analysis.io import read_json, summaries_below
-
     runs = Path(args.runs)
-    _check_runs_tree(runs)
+    records, damaged = _check_runs_tree(runs)
     check_output_dir("out", args.out)
-    summary = runs / "summary.json"
-    if summary.is_file() and "fit" in read_json(summary):
-        files = vibrated_figures(runs, Path(args.out))
+    own = [r for r in records if Path(r.name) == runs]  # --runs is itself a run directory
+    if own and "fit" in own[0].summary:
+        files = vibrated_figures(own[0], Path(args.out))
     else:
-        files = homogeneous_figures(runs, Path(args.out))
+        files = homogeneous_figures(records, Path(args.out))
     for f in files:
         print(f)
     # a damaged run does not stop the figures of the others, but the command fails
-    _, damaged = summaries_below(runs, "**/summary.json")
-    for exc in damaged:
-        print(f"granfluct: error: {exc}: left out of the figures", file=sys.stderr)
+    for path, problem in damaged:
+        print(f"granfluct: error: {path} {problem}: left out of the figures", file=sys.stderr)
     return 1 if damaged else 0
 
 
@@ -305,13 +324,12 @@ def cmd_reproduce(args) -> int:
     from .plan import check_jobs, check_output_dir, check_runs
     from .preset import load_preset
     from .reproduce import reproduce, resolve_preset
-    from .schema import _fail
 
     jobs = check_jobs(args.jobs)
     path = resolve_preset(args.preset)
     if not path.exists():
-        _fail("preset", args.preset, f"quick | paper (presets/) or the path of a preset TOML "
-              f"file (there is no file {path})")
+        fail("preset", args.preset, f"quick | paper (presets/) or the path of a preset TOML "
+             f"file (there is no file {path})")
     preset = load_preset(path)
     check_output_dir("out", args.out or f"results/{preset.name}")
     for group, runs in preset.groups().items():
@@ -343,63 +361,78 @@ def cmd_demo(args) -> int:
     return 0
 
 
+QUIET_HELP = ("no progress lines and no notes on stderr (warnings and errors are still "
+              "printed); before or after the command")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="granfluct", description=__doc__.splitlines()[0])
+    parser.add_argument("-q", "--quiet", action="store_true", help=QUIET_HELP)
+    # --quiet after the command too: SUPPRESS keeps a command's parser from resetting it
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                        help=QUIET_HELP)
     sub = parser.add_subparsers(dest="command", required=True)
+    command = functools.partial(sub.add_parser, parents=[common])
 
-    p = sub.add_parser("run", help="run one system into its own directory")
-    p.add_argument("method", choices=["dsmc", "md-homogeneous", "md-vibrated", "dsmc-vibrated"],
-                   nargs="?")
+    p = command("run", help="run one system into its own directory")
+    p.add_argument("method", choices=METHODS + VIBRATED_METHODS, nargs="?",
+                   help=describe(HomogeneousRun, "method", choices=False))
     _add_run_options(p)
     p.add_argument("--config", help="TOML file with the parameters (options override it)")
     p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--force", action="store_true", help="rerun even if finished")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("sweep", help="run a grid of systems in parallel, reusing finished runs")
+    p = command("sweep", help="run a grid of systems in parallel, reusing finished runs")
     p.add_argument("--config", required=True, help="TOML with [base] parameters and [grid] lists")
     p.add_argument("--out", required=True, help="root directory of the run directories")
     p.add_argument("--jobs", type=NUMBER, help="simultaneous runs (default: number of cores)")
     p.set_defaults(func=cmd_sweep)
 
-    p = sub.add_parser("study", help="the runs behind the paper's section III, then its figures")
+    p = command("study", help="the runs behind the paper's section III (section3) or a "
+                                     "section II size scan (section2-scan), then the figures")
     p.add_argument("name", choices=["section3", "section2-scan"])
-    p.add_argument("--preset", help="section3: demo (default) | full")
+    p.add_argument("--statistics", help="section3: demo (default, minutes) | full (the paper's "
+                                        "error bars, about half an hour on 2 cores)")
+    p.add_argument("--preset", help="section3: the deprecated name of --statistics (not a "
+                                    "preset file like reproduce's --preset)")
     p.add_argument("--scan", help="section2-scan: square (default) | L | H")
     p.add_argument("--sizes", help="section2-scan: comma-separated N (default 100,300,1000,3000)")
     p.add_argument("--relax-factor", type=NUMBER,
                    help="section2-scan: production in heat-diffusion times (H/lambda)^2 (default 150)")
-    p.add_argument("--method", choices=["dsmc-vibrated", "md-vibrated"],
-                   help="section2-scan: simulation method (default dsmc-vibrated)")
+    p.add_argument("--method", choices=VIBRATED_METHODS, help="section2-scan: "
+                   + describe(VibratedRun, "method", choices=False) + " (default dsmc-vibrated)")
     p.add_argument("--overlap", type=NUMBER,
-                   help="section2-scan, MD: contact overlap at 4 sqrt(T0)")
-    p.add_argument("--seed", type=NUMBER, default=1)
+                   help="section2-scan, " + describe(VibratedRun, "overlap"))
+    p.add_argument("--seed", type=NUMBER, default=1,
+                   help=describe(HomogeneousRun, "seed") + " (default 1)")
     p.add_argument("--out", required=True)
     p.add_argument("--jobs", type=NUMBER)
     p.add_argument("--no-figures", action="store_true")
     p.set_defaults(func=cmd_study)
 
-    p = sub.add_parser("theory", help="print analytic values")
+    p = command("theory", help="print analytic values")
     p.add_argument("quantity", choices=["sigma2", "a2", "temperature"])
-    p.add_argument("--thermostat", choices=["stochastic", "gaussian"], required=True)
+    p.add_argument("--thermostat", choices=THERMOSTATS, required=True)
     p.add_argument("--alpha", type=NUMBER, required=True)
     p.add_argument("--d", type=NUMBER, help="dimension, 2 (default) or 3")
     p.add_argument("--density", type=NUMBER, help="temperature: number density (default 0.04)")
     p.add_argument("--param", type=NUMBER, help="temperature: xi2 or gamma (default 1)")
     p.set_defaults(func=cmd_theory)
 
-    p = sub.add_parser("figures", help="figures of paper sec. III (a tree of runs) or sec. II "
+    p = command("figures", help="figures of paper sec. III (a tree of runs) or sec. II "
                                       "(one vibrated run directory)")
     p.add_argument("--runs", required=True)
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_figures)
 
-    p = sub.add_parser("demo", help="short homogeneous-gas study: runs, figures, summary")
+    p = command("demo", help="short homogeneous-gas study: runs, figures, summary")
     p.add_argument("--out", default="results/demo")
     p.add_argument("--jobs", type=NUMBER)
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("reproduce", help="every run of the paper's figures and numbers (cached, "
+    p = command("reproduce", help="every run of the paper's figures and numbers (cached, "
                                          "resumable), the figures and an HTML report")
     p.add_argument("--preset", default="quick",
                    help="quick | paper (files in presets/) or the path of a preset TOML file")
@@ -407,7 +440,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=NUMBER, help="simultaneous runs (default: number of cores)")
     p.set_defaults(func=cmd_reproduce)
 
-    p = sub.add_parser("status", help="the state of every run directory below DIR (finished, "
+    p = command("status", help="the state of every run directory below DIR (finished, "
                                       "running, simulated, interrupted) and its progress")
     p.add_argument("dir", nargs="?", default="results", metavar="DIR")
     p.set_defaults(func=cmd_status)
@@ -427,7 +460,12 @@ def main(argv=None) -> int:
     from .launch import Interrupted, install_signal_handlers
     from .sweep import mpi_comm
 
+    global _quiet
     args = build_parser().parse_args(argv)
+    _quiet = args.quiet
+    from . import progress  # imported here: cli.py imports without it
+
+    progress.configure(quiet=args.quiet)
     install_signal_handlers()
     try:
         return args.func(args)
@@ -436,11 +474,9 @@ def main(argv=None) -> int:
               "files, and the same command resumes them", file=sys.stderr)
         return exit_code(exc)
     except Exception as exc:
-        code = exit_code(exc)
-        if code is None and isinstance(exc, ValueError):  # domain errors of the theory
-            code = 2
+        code = exit_code(exc)  # None: a bug (a plain ValueError too), with its traceback
         comm = mpi_comm()
-        if code is not None and (comm is None or isinstance(exc, (ParameterError, RunError))):
+        if code is not None and (comm is None or isinstance(exc, (InputError, RunError))):
             print(f"granfluct: error: {exc}", file=sys.stderr)
             return code
         if comm is None:

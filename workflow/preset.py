@@ -17,7 +17,7 @@ from pathlib import Path
 import contextlib
 
 from .schema import (COLLISIONS_MAX, DENSITY_MIN, N_MAX, NP_MAX, HomogeneousRun, ParameterError,
-                     VibratedRun, WALLS, _float, _int, load_toml)
+                     VibratedRun, WALLS, check_float, check_int, load_toml)
 
 
 @dataclass(frozen=True)
@@ -251,8 +251,8 @@ def _item(q: str, proto, x):
                                  f"{' | '.join(WALLS)}")
         return x
     if isinstance(proto, int):
-        return _int(q, x, 1, N_MAX)
-    return _float(q, x, 0.0, COLLISIONS_MAX, lo_open=False)
+        return check_int(q, x, 1, N_MAX)
+    return check_float(q, x, 0.0, COLLISIONS_MAX, lo_open=False)
 
 
 def _check_ranges(path: str, name: str, obj) -> None:
@@ -308,7 +308,7 @@ def load_preset(path) -> Preset:
     if not isinstance(note, str):
         raise ParameterError(f"preset {path}: note={note!r} is invalid: valid range is a string")
     try:
-        seed = _int("seed", data.get("seed", 1), 1, 2**31 - 1)
+        seed = check_int("seed", data.get("seed", 1), 1, 2**31 - 1)
     except ParameterError as exc:
         raise ParameterError(f"preset {path}: {exc}") from None
     sections = {k: _check_section(str(path), k, cls, data.get(k, {})) for k, cls in SECTIONS.items()}

@@ -2,7 +2,7 @@
 
 Every parameter is checked once, here, at the boundary: a bad value raises
 :class:`ParameterError` naming the parameter, its value as the user typed it and the valid
-range (one line, ``<name>=<value> is invalid: valid range is ...``, made by :func:`_fail`)
+range (one line, ``<name>=<value> is invalid: valid range is ...``, made by :func:`fail`)
 before any file is written or any LAMMPS process starts.  The checks are strict about types:
 a string or a bool where a number belongs is an error, never a coercion; an integer
 parameter takes an integer or an integral float (TOML ``N = 1e3``, ``--N 1e3``).  A
@@ -12,6 +12,15 @@ quantity finite and sane (see docs/bad_inputs.md); :mod:`workflow.plan` then bou
 run costs (LAMMPS steps, disk).  A validated :class:`HomogeneousRun` is immutable; its
 :meth:`~HomogeneousRun.key` (a hash of every parameter that changes the numbers, with the
 code version) names its run directory, so a sweep reuses finished runs.
+
+Each parameter is described once, in its field's metadata (:func:`parameter`: ``help``,
+``unit``, ``choices``, ``default`` for a computed default); the ``granfluct run`` options
+and their help are generated from it (:func:`cli_parameters`).  The numpydoc docstrings of
+the classes give the full ranges; tests/test_validation.py checks that every field has both.
+
+The validators :func:`fail`, :func:`check_int`, :func:`check_float`, :func:`check_choice`
+and the message helper :func:`short_number` are public: plan, preset, sweep, studies and the
+command use them for inputs of their own, with the same one-line messages.
 
 Units: LAMMPS ``lj`` with m = sigma = k_B = 1 (see ARCHITECTURE.md).
 """
@@ -24,7 +33,9 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Optional, get_type_hints
+
+from .errors import ParameterError  # raised here; defined (and exit 2) in workflow.errors
 
 METHODS = ("dsmc", "md-homogeneous")
 THERMOSTATS = ("stochastic", "gaussian")
@@ -51,16 +62,13 @@ def close_packing_density(d: int) -> float:
     return 2.0 / math.sqrt(3.0) if d == 2 else math.sqrt(2.0)
 
 
-def _close_packing_text(d: int) -> str:
+def close_packing_text(d: int) -> str:
+    """The close-packing bound of the density in dimension ``d``, for messages."""
     if d == 2:
         return ("below close packing of disks, n < 2/sqrt(3): packing fraction "
                 "pi n/4 < pi/(2 sqrt 3) = 0.9069")
     return ("below close packing of spheres, n < sqrt(2): packing fraction "
             "pi n/6 < pi/(3 sqrt 2) = 0.7405")
-
-
-class ParameterError(ValueError):
-    """A parameter is outside its valid range (the message names it, its value and the range)."""
 
 
 class _Missing:
@@ -116,15 +124,17 @@ def typed(run, name: str):
     return getattr(run, "_typed", {}).get(name, getattr(run, name))
 
 
-def _fail(name: str, value, valid: str):
-    """Raise the one-line error of a bad input: ``name=value is invalid: valid range is ...``."""
+def fail(name: str, value, valid: str):
+    """Raise the one-line error of a bad input, a :class:`ParameterError`:
+    ``name=value is invalid: valid range is <valid>`` (``value`` as typed, see :func:`shown`),
+    or ``name is required: valid range is <valid>`` for :data:`MISSING`."""
     if value is MISSING:
         raise ParameterError(f"{name} is required: valid range is {valid}")
     raise ParameterError(f"{name}={shown(value)} is invalid: valid range is {valid}")
 
 
-def _g(x) -> str:
-    """A bound for a message: short, never rounded into the other side (4 digits)."""
+def short_number(x) -> str:
+    """A computed bound for a message: 4 significant digits (``f"{x:.4g}"``)."""
     return f"{x:.4g}"
 
 
@@ -137,23 +147,31 @@ def _is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-def _int(name, value, lo, hi=None, why=""):
+def check_int(name, value, lo, hi=None, why=""):
+    """An integer ``lo <= value <= hi`` (``hi`` None: no upper bound), as an int.
+
+    Takes an int or an integral finite float (TOML ``N = 1e3``); a bool, a string, a
+    fraction or a non-finite float is a :class:`ParameterError` (via :func:`fail`) naming
+    ``name``, the value as typed and the range (with ``why`` in parentheses).
+    """
     valid = (f"an integer {lo} <= {name}" + (f" <= {hi}" if hi is not None else "")
              + (f" ({why})" if why else ""))
     if not _is_number(value):
-        _fail(name, value, valid)
+        fail(name, value, valid)
     if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
-        _fail(name, value, valid)
+        fail(name, value, valid)
     n = int(value)
     if n < lo or (hi is not None and n > hi):
-        _fail(name, value, valid)
+        fail(name, value, valid)
     return n
 
 
-def _float(name, value, lo=None, hi=None, lo_open=True, hi_open=False, why="", valid=None):
+def check_float(name, value, lo=None, hi=None, lo_open=True, hi_open=False, why="", valid=None):
     """A finite real number within the bounds (ints accepted; bools, strings, ... not).
 
-    Returns a plain float (-0.0 becomes 0.0).  ``valid`` replaces the range in the message.
+    ``lo``/``hi``: bounds (None: none), open or closed by ``lo_open``/``hi_open``; ``why``
+    is appended to the range in the message, ``valid`` replaces it.  Returns a plain float
+    (-0.0 becomes 0.0); raises :class:`ParameterError` via :func:`fail`.
     """
     if valid is None:
         lb = "" if lo is None else f"{_bound(lo)} {'<' if lo_open else '<='} "
@@ -161,25 +179,109 @@ def _float(name, value, lo=None, hi=None, lo_open=True, hi_open=False, why="", v
         valid = (f"{lb}{name}{hb}" if lb or hb else f"a finite real number {name}")
         valid += f" ({why})" if why else ""
     if not _is_number(value):
-        _fail(name, value, valid)
+        fail(name, value, valid)
     try:
         x = float(value)
     except OverflowError:
-        _fail(name, value, valid)
+        fail(name, value, valid)
     bad = not math.isfinite(x)
     if lo is not None:
         bad |= x <= lo if lo_open else x < lo
     if hi is not None:
         bad |= x >= hi if hi_open else x > hi
     if bad:
-        _fail(name, value, valid)
+        fail(name, value, valid)
     return x + 0.0
 
 
-def _choice(name, value, choices):
+def check_choice(name, value, choices):
+    """``value`` if it is one of the strings ``choices``, else a :class:`ParameterError`
+    listing them (``a | b | c``)."""
     if not isinstance(value, str) or value not in choices:
-        _fail(name, value, " | ".join(choices))
+        fail(name, value, " | ".join(choices))
     return value
+
+
+#: the former private names of the validators, kept until workflow/plan.py and
+#: workflow/sweep.py import the public ones (do not use them in new code)
+_fail, _g, _int, _float, _choice = fail, short_number, check_int, check_float, check_choice
+_close_packing_text = close_packing_text
+
+
+def parameter(default=dataclasses.MISSING, *, help: str, unit: str = "", choices=None,
+              default_text: str = ""):
+    """A run parameter: a dataclass field whose metadata describes it, once.
+
+    help : what it is (one line, lower case, no default: the command adds it).
+    unit : its unit ("collisions per particle", "sigma"), if any.
+    choices : the valid strings of a str parameter (validated by the class, listed in help).
+    default_text : the default of a parameter whose default (None) is computed.
+    """
+    meta = {"help": help, "unit": unit, "choices": tuple(choices or ()),
+            "default_text": default_text}
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def _default_text(f) -> str:
+    """The default of field ``f`` for a help text ("" if it is required or computed)."""
+    if f.metadata.get("default_text"):
+        return ": " + f.metadata["default_text"]
+    if f.default is dataclasses.MISSING or f.default is None:
+        return ""
+    if isinstance(f.default, bool):
+        return " yes" if f.default else " no"
+    return f" {f.default:g}" if _is_number(f.default) else f" {f.default}"
+
+
+def describe(cls, name: str, default: bool = True, choices: bool = True) -> str:
+    """One line for the parameter ``name`` of ``cls``, from its field metadata: the help, the
+    unit, the choices (a bool: yes | no) and the default, each unless turned off, e.g.
+    ``driving wall (thermal | sawtooth | sine)``, ``MD: overlap ... [sigma] (default 0.015)``."""
+    f = {f.name: f for f in dataclasses.fields(cls)}[name]
+    meta = f.metadata
+    text = meta["help"]
+    if meta["unit"]:
+        text += f" [{meta['unit']}]"
+    valid = ("yes", "no") if isinstance(f.default, bool) else meta["choices"]
+    if choices and valid:
+        text += f" ({' | '.join(valid)})"
+    if default and _default_text(f):
+        text += f" (default{_default_text(f)})"
+    return text
+
+
+def cli_parameters() -> dict:
+    """Every parameter of HomogeneousRun and VibratedRun but ``method``: name -> (type, help),
+    in field order (HomogeneousRun's first).  ``type`` is ``int``, ``float``, ``str`` or
+    ``bool`` (Optional removed).  The help is :func:`describe`'s; a parameter of one class
+    only, or one whose two descriptions differ, says which gas each is for ("homogeneous
+    gas: ...; vibrated gas: ..."), and one whose defaults only differ gives both.  The
+    ``granfluct run`` options are made from it."""
+    classes = ((HomogeneousRun, "homogeneous gas"), (VibratedRun, "vibrated gas"))
+    types, entries = {}, {}
+    for cls, who in classes:
+        hints = get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            if f.name == "method":
+                continue
+            typ = hints[f.name]
+            typ = next((t for t in getattr(typ, "__args__", ()) if t is not type(None)), typ)
+            if types.setdefault(f.name, typ) is not typ:
+                raise TypeError(f"{f.name} is {types[f.name]} and {typ} in the two run classes")
+            entries.setdefault(f.name, []).append((who, cls, f))
+    out = {}
+    for name, entry in entries.items():
+        full = [(who, describe(cls, name)) for who, cls, _ in entry]
+        bare = {describe(cls, name, default=False) for _, cls, _ in entry}
+        if len(entry) < len(classes) or len(bare) > 1:
+            text = "; ".join(f"{who}: {t}" for who, t in full)
+        elif len({t for _, t in full}) == 1:
+            text = full[0][1]
+        else:  # the same parameter, other defaults
+            text = bare.pop() + " (default" + ",".join(
+                f" {who}{_default_text(f)}" for who, _, f in entry) + ")"
+        out[name] = (types[name], text)
+    return out
 
 
 def _unused(run, name: str, why: str) -> None:
@@ -188,7 +290,7 @@ def _unused(run, name: str, why: str) -> None:
     value = getattr(run, name)
     if not (value is default or (_is_number(value) and _is_number(default) and value == default)
             or (isinstance(value, bool) and value == default)):
-        _fail(name, value, f"unset ({why}; this run would ignore it)")
+        fail(name, value, f"unset ({why}; this run would ignore it)")
 
 
 def thermostat_range(thermostat: str, alpha: float, d: int, density: float) -> tuple:
@@ -210,44 +312,53 @@ def thermostat_range(thermostat: str, alpha: float, d: int, density: float) -> t
 def check_thermostat_parameter(name: str, value, thermostat: str, alpha: float, d: int,
                                density: float) -> float:
     """xi2 or gamma (under ``name``): > 0 and a predicted temperature in [T_MIN, T_MAX]."""
-    x = _float(name, value, 0.0)
+    x = check_float(name, value, 0.0)
     lo, hi, T1 = thermostat_range(thermostat, alpha, d, density)
     if not lo <= x <= hi:
         power = 2.0 / 3.0 if thermostat == "stochastic" else 2.0
         log_T = math.log10(T1) + power * math.log10(x)
         law = "xi2^(2/3)" if thermostat == "stochastic" else "gamma^2"
-        _fail(name, value, f"{_g(lo)} <= {name} <= {_g(hi)} at alpha={alpha:g}, d={d}, "
-                           f"density={density:g} (the predicted temperature T = {_g(T1)} {law} = "
-                           f"1e{log_T:.0f} must lie within [{T_MIN:g}, {T_MAX:g}])")
+        fail(name, value, f"{short_number(lo)} <= {name} <= {short_number(hi)} at "
+                          f"alpha={alpha:g}, d={d}, density={density:g} (the predicted "
+                          f"temperature T = {short_number(T1)} {law} = 1e{log_T:.0f} must lie "
+                          f"within [{T_MIN:g}, {T_MAX:g}])")
     return x
 
 
 def _validate_run_control(run, set_, md: bool) -> None:
     """Checks shared by every kind of run: lengths, equilibration, restarts, the MD contact."""
-    set_("collisions_per_particle", _float(
+    set_("collisions_per_particle", check_float(
         "collisions_per_particle", run.collisions_per_particle, 1.0, COLLISIONS_MAX, lo_open=False,
         why="the production, in collisions per particle"))
     production = run.collisions_per_particle
-    set_("sample_every", _float(
+    set_("sample_every", check_float(
         "sample_every", run.sample_every, INTERVAL_MIN, production / 20, lo_open=False,
-        valid=f"{INTERVAL_MIN:g} <= sample_every <= collisions_per_particle/20 = {_g(production / 20)} "
+        valid=f"{INTERVAL_MIN:g} <= sample_every <= collisions_per_particle/20 = {short_number(production / 20)} "
               "(at least 20 samples)"))
     if run.equilibrate is not None:
-        set_("equilibrate", _float("equilibrate", run.equilibrate, 0.0, COLLISIONS_MAX, lo_open=False))
+        set_("equilibrate", check_float("equilibrate", run.equilibrate, 0.0, COLLISIONS_MAX, lo_open=False))
     if run.restart_every is not None:
         total = run.equilibrate_collisions + production
-        set_("restart_every", _float(
+        set_("restart_every", check_float(
             "restart_every", run.restart_every, 0.0, total, lo_open=False,
             valid=f"0 (no restart files) or 0 < restart_every <= equilibration + production = "
-                  f"{_g(total)} collisions per particle"))
+                  f"{short_number(total)} collisions per particle"))
     if md:
-        set_("overlap", _float("overlap", run.overlap, 1e-3, 0.05, lo_open=False,
+        set_("overlap", check_float("overlap", run.overlap, 1e-3, 0.05, lo_open=False,
                                why="sigma; a stiffer contact only costs time steps"))
-        set_("steps_per_contact", _float("steps_per_contact", run.steps_per_contact, 20.0,
+        set_("steps_per_contact", check_float("steps_per_contact", run.steps_per_contact, 20.0,
                                          200.0, lo_open=False))
     else:
         _unused(run, "overlap", "overlap is a parameter of the MD contact")
         _unused(run, "steps_per_contact", "steps_per_contact is a parameter of the MD contact")
+
+
+# descriptions shared by the two run classes (field metadata, see parameter())
+_CPP = "collisions per particle"
+_T1 = "the value whose predicted temperature is 1"
+_OVERLAP = ("MD: overlap of a head-on collision at relative speed 4 sqrt(T) (sets the "
+            "stiffness), 0.001 to 0.05")
+_STEPS_PER_CONTACT = "MD: contact time over time step, 20 to 200"
 
 
 @dataclass(frozen=True)
@@ -297,57 +408,63 @@ class HomogeneousRun:
         MD only: contact time over time step, 20 <= . <= 200 (default 35).
     """
 
-    method: str
-    N: int
-    alpha: float
-    thermostat: str
-    seed: int
-    collisions_per_particle: float
-    xi2: Optional[float] = None
-    gamma: Optional[float] = None
-    d: int = 2
-    density: float = 0.04
-    equilibrate: Optional[float] = None
-    sample_every: float = 0.5
-    np: int = 1
-    restart_every: Optional[float] = None
-    overlap: float = 0.015
-    steps_per_contact: float = 35.0
+    method: str = parameter(help="simulation method", choices=METHODS)
+    N: int = parameter(help="number of particles")
+    alpha: float = parameter(help="restitution coefficient, 0 < alpha < 1")
+    thermostat: str = parameter(help="driving by white-noise kicks or by an anti-drag force",
+                                choices=THERMOSTATS)
+    seed: int = parameter(help="random seed, 1 <= seed <= 2^31 - 1")
+    collisions_per_particle: float = parameter(help="production length", unit=_CPP)
+    xi2: Optional[float] = parameter(None, help="white-noise strength xi0^2",
+                                     unit="velocity^2/time", default_text=_T1)
+    gamma: Optional[float] = parameter(None, help="anti-drag rate", unit="1/time",
+                                       default_text=_T1)
+    d: int = parameter(2, help="dimension, 2 or 3 (MD: 2)")
+    density: float = parameter(0.04, help="number density n", unit="sigma^-d")
+    equilibrate: Optional[float] = parameter(None, help="equilibration (discarded)",
+                                             unit=_CPP, default_text="max(20, 2/(1-alpha^2))")
+    sample_every: float = parameter(0.5, help="interval between samples", unit=_CPP)
+    np: int = parameter(1, help="MPI ranks for LAMMPS (MD only)")
+    restart_every: Optional[float] = parameter(
+        None, help="interval between restart files (0: none)", unit=_CPP,
+        default_text="about 20 per run")
+    overlap: float = parameter(0.015, help=_OVERLAP, unit="sigma")
+    steps_per_contact: float = parameter(35.0, help=_STEPS_PER_CONTACT)
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
         _remember_typed(self)
-        _choice("method", self.method, METHODS)
-        _choice("thermostat", self.thermostat, THERMOSTATS)
+        check_choice("method", self.method, METHODS)
+        check_choice("thermostat", self.thermostat, THERMOSTATS)
         md = self.method == "md-homogeneous"
-        set_("N", _int("N", self.N, 4 if md else 2, N_MAX))
-        set_("alpha", _float("alpha", self.alpha, 0.0, 1.0, hi_open=True))
-        set_("d", _int("d", self.d, 2, 3))
+        set_("N", check_int("N", self.N, 4 if md else 2, N_MAX))
+        set_("alpha", check_float("alpha", self.alpha, 0.0, 1.0, hi_open=True))
+        set_("d", check_int("d", self.d, 2, 3))
         if md and self.d != 2:
-            _fail("d", typed(self, "d"), "2 for md-homogeneous (the MD input is a 2D box)")
+            fail("d", typed(self, "d"), "2 for md-homogeneous (the MD input is a 2D box)")
         if md:
-            set_("density", _float("density", self.density, DENSITY_MIN, 0.3, lo_open=False,
+            set_("density", check_float("density", self.density, DENSITY_MIN, 0.3, lo_open=False,
                                    why="the MD of a dilute gas"))
         else:
             ncp = close_packing_density(self.d)
-            set_("density", _float(
+            set_("density", check_float(
                 "density", self.density, DENSITY_MIN, ncp, lo_open=False, hi_open=True,
                 valid=f"{DENSITY_MIN:g} <= density < {ncp:.6g} for d={self.d} "
-                      f"({_close_packing_text(self.d)})"))
-        set_("seed", _int("seed", self.seed, 1, SEED_MAX))
-        set_("np", _int("np", self.np, 1, NP_MAX))
+                      f"({close_packing_text(self.d)})"))
+        set_("seed", check_int("seed", self.seed, 1, SEED_MAX))
+        set_("np", check_int("np", self.np, 1, NP_MAX))
         if not md and self.np != 1:
-            _fail("np", typed(self, "np"), "1 for dsmc (run independent systems in parallel with `granfluct sweep`)")
+            fail("np", typed(self, "np"), "1 for dsmc (run independent systems in parallel with `granfluct sweep`)")
         if self.thermostat == "stochastic":
             if self.gamma is not None:
-                _fail("gamma", typed(self, "gamma"),
+                fail("gamma", typed(self, "gamma"),
                       "unset for the stochastic thermostat (give xi2)")
             if self.xi2 is not None:
                 set_("xi2", check_thermostat_parameter("xi2", self.xi2, "stochastic", self.alpha,
                                                        self.d, self.density))
         else:
             if self.xi2 is not None:
-                _fail("xi2", typed(self, "xi2"), "unset for the gaussian thermostat (give gamma)")
+                fail("xi2", typed(self, "xi2"), "unset for the gaussian thermostat (give gamma)")
             if self.gamma is not None:
                 set_("gamma", check_thermostat_parameter("gamma", self.gamma, "gaussian",
                                                          self.alpha, self.d, self.density))
@@ -396,12 +513,12 @@ class HomogeneousRun:
         """Build from a dict (e.g. a TOML table): an unknown key or a missing required
         parameter is an error, named like any other bad input."""
         if not isinstance(data, dict):
-            _fail("run", data, "a table of run parameters")
+            fail("run", data, "a table of run parameters")
         names = [f.name for f in dataclasses.fields(cls)]
         unknown = sorted(set(data) - set(names), key=str)
         if unknown:
             k = unknown[0]
-            _fail(str(k), data[k], f"unset: {k} is not a parameter of method "
+            fail(str(k), data[k], f"unset: {k} is not a parameter of method "
                   f"{data.get('method', '?')} (its parameters: {', '.join(names)})")
         required = {f.name: MISSING for f in dataclasses.fields(cls)
                     if f.default is dataclasses.MISSING}
@@ -413,18 +530,18 @@ def load_toml(path, name: str = "config") -> dict:
     unreadable or malformed file."""
     path = Path(path)
     if path.is_dir():
-        _fail(name, str(path), "a TOML file (this is a directory)")
+        fail(name, str(path), "a TOML file (this is a directory)")
     if not path.is_file():
-        _fail(name, str(path), "a TOML file (no such file)")
+        fail(name, str(path), "a TOML file (no such file)")
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
-        _fail(name, str(path), f"a TOML file (not valid TOML: {exc})")
+        fail(name, str(path), f"a TOML file (not valid TOML: {exc})")
     except UnicodeDecodeError:
-        _fail(name, str(path), "a TOML file (not UTF-8 text)")
+        fail(name, str(path), "a TOML file (not UTF-8 text)")
     except OSError as exc:
-        _fail(name, str(path), f"a readable TOML file ({exc.strerror})")
+        fail(name, str(path), f"a readable TOML file ({exc.strerror})")
 
 
 def run_table(data: dict) -> dict:
@@ -435,10 +552,10 @@ def run_table(data: dict) -> dict:
     extra = sorted(k for k in data if k != "run")
     if extra:
         k = extra[0]
-        _fail(k, data[k], "unset: a config file with a [run] table holds nothing else (this "
+        fail(k, data[k], "unset: a config file with a [run] table holds nothing else (this "
               "key would be ignored; put it inside [run])")
     if not isinstance(data["run"], dict):
-        _fail("run", data["run"], "a table [run] of run parameters")
+        fail("run", data["run"], "a table [run] of run parameters")
     return dict(data["run"])
 
 
@@ -506,107 +623,116 @@ class VibratedRun:
         Collisions per particle between restart files (default: about 20 per run).
     """
 
-    method: str
-    N: int
-    H: float
-    alpha: float
-    wall: str
-    seed: int
-    collisions_per_particle: float
-    density: float = 0.05
-    T0: float = 1.0
-    V: Optional[float] = None
-    A: Optional[float] = None
-    omega: Optional[float] = None
-    alpha_w: float = 1.0
-    equilibrate: Optional[float] = None
-    sample_every: float = 0.1
-    dump_every: float = 2.0
-    np: int = 1
-    dsmc_step: float = 0.05
-    cell_width: float = 0.1
-    enskog: bool = False
-    overlap: float = 0.015
-    steps_per_contact: float = 35.0
-    restart_every: Optional[float] = None
+    method: str = parameter(help="simulation method", choices=VIBRATED_METHODS)
+    N: int = parameter(help="number of particles")
+    H: float = parameter(help="distance between the walls", unit="sigma")
+    alpha: float = parameter(help="restitution coefficient, 0 < alpha < 1")
+    wall: str = parameter(help="driving wall", choices=WALLS)
+    seed: int = parameter(help="random seed, 1 <= seed <= 2^31 - 1")
+    collisions_per_particle: float = parameter(help="production length", unit=_CPP)
+    density: float = parameter(0.05, help="mean number density N/(L H), sets the width L",
+                               unit="sigma^-2")
+    T0: float = parameter(1.0, help="thermal wall temperature")
+    V: Optional[float] = parameter(None, help="sawtooth wall speed")
+    A: Optional[float] = parameter(None, help="sine wall amplitude (at most H/4)",
+                                   unit="sigma")
+    omega: Optional[float] = parameter(None, help="sine wall angular frequency",
+                                       unit="1/time")
+    alpha_w: float = parameter(1.0, help="restitution of the moving (sawtooth, sine) wall")
+    equilibrate: Optional[float] = parameter(
+        None, help="equilibration (discarded)", unit=_CPP,
+        default_text="max(5/(1-alpha^2), 2 (H/lambda)^2)")
+    sample_every: float = parameter(0.1, help="interval between samples", unit=_CPP)
+    dump_every: float = parameter(2.0, help="interval between dumps (profiles)", unit=_CPP)
+    np: int = parameter(1, help="MPI ranks for LAMMPS (MD only)")
+    dsmc_step: float = parameter(0.05, help="DSMC time step", unit="mean free times")
+    cell_width: float = parameter(0.1, help="DSMC cell width", unit="mean free paths")
+    enskog: bool = parameter(False, help="DSMC: multiply the collision rate by the contact "
+                                         "value chi(n)")
+    overlap: float = parameter(0.015, help=_OVERLAP, unit="sigma")
+    steps_per_contact: float = parameter(35.0, help=_STEPS_PER_CONTACT)
+    restart_every: Optional[float] = parameter(
+        None, help="interval between restart files (0: none)", unit=_CPP,
+        default_text="about 20 per run")
 
     d = 2
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
         _remember_typed(self)
-        _choice("method", self.method, VIBRATED_METHODS)
-        _choice("wall", self.wall, WALLS)
+        check_choice("method", self.method, VIBRATED_METHODS)
+        check_choice("wall", self.wall, WALLS)
         md = self.method == "md-vibrated"
-        set_("N", _int("N", self.N, 10, N_MAX))
-        set_("density", _float("density", self.density, DENSITY_MIN, 0.3, lo_open=False))
-        set_("H", _float("H", self.H, 2.0, self.N / (2.0 * self.density), valid=(
-            f"2 < H <= N/(2 density) = {_g(self.N / (2.0 * self.density))} (a width "
+        set_("N", check_int("N", self.N, 10, N_MAX))
+        set_("density", check_float("density", self.density, DENSITY_MIN, 0.3, lo_open=False))
+        set_("H", check_float("H", self.H, 2.0, self.N / (2.0 * self.density), valid=(
+            f"2 < H <= N/(2 density) = {short_number(self.N / (2.0 * self.density))} (a width "
             "L = N/(H density) >= 2)")))
         if md:
             free = self.H - 1.2  # create_atoms ... inner: 0.6 < x < H - 0.6
             phi = self.N * math.pi / 4.0 / (free * self.L)
             if phi > MD_INSERT_PACKING_MAX:
                 n_max = MD_INSERT_PACKING_MAX * free / (self.H * math.pi / 4.0)
-                _fail("density", typed(self, "density"), f"density <= {_g(n_max)} for "
+                fail("density", typed(self, "density"), f"density <= {short_number(n_max)} for "
                       f"md-vibrated at H={self.H:g} (the disks are inserted without overlap in 0.6 < x < H-0.6, "
                       f"at a packing fraction <= {MD_INSERT_PACKING_MAX:g}; here {phi:.3g})")
-        set_("alpha", _float("alpha", self.alpha, 0.0, 1.0, hi_open=True))
-        set_("seed", _int("seed", self.seed, 1, SEED_MAX))
+        set_("alpha", check_float("alpha", self.alpha, 0.0, 1.0, hi_open=True))
+        set_("seed", check_int("seed", self.seed, 1, SEED_MAX))
         t_range = f"[{T_MIN:g}, {T_MAX:g}]"
         if self.wall == "thermal":
-            set_("T0", _float("T0", self.T0, T_MIN, T_MAX, lo_open=False,
+            set_("T0", check_float("T0", self.T0, T_MIN, T_MAX, lo_open=False,
                               why="the wall temperature"))
             _unused(self, "alpha_w", "the thermal wall re-emits disks at T0: alpha_w is the "
                     "restitution of the sawtooth and sine walls")
         else:
             _unused(self, "T0", f"T0 is the thermal wall's temperature; the {self.wall} wall's "
                     "scale is " + ("V^2" if self.wall == "sawtooth" else "(A omega)^2"))
-            set_("alpha_w", _float("alpha_w", self.alpha_w, 0.0, 1.0))
+            set_("alpha_w", check_float("alpha_w", self.alpha_w, 0.0, 1.0))
         if self.wall == "sawtooth":
             if self.V is None:
-                _fail("V", None, "V > 0 (required for the sawtooth wall)")
+                fail("V", None, "V > 0 (required for the sawtooth wall)")
             v_lo, v_hi = math.sqrt(T_MIN), math.sqrt(T_MAX)
-            set_("V", _float("V", self.V, v_lo, v_hi, lo_open=False,
+            set_("V", check_float("V", self.V, v_lo, v_hi, lo_open=False,
                              why=f"the temperature scale V^2 within {t_range}"))
         elif self.V is not None:
-            _fail("V", typed(self, "V"), "unset unless wall = sawtooth")
+            fail("V", typed(self, "V"), "unset unless wall = sawtooth")
         if self.wall == "sine":
             if self.A is None or self.omega is None:
-                _fail("A" if self.A is None else "omega", None,
+                fail("A" if self.A is None else "omega", None,
                       "A > 0 and omega > 0 (required for the sine wall)")
             a_max = SINE_STROKE_MAX * self.H / 2.0
-            set_("A", _float("A", self.A, A_MIN, a_max, lo_open=False, valid=(
-                f"{A_MIN:g} <= A <= H/4 = {_g(a_max)} (the wall moves between x = -A and "
+            set_("A", check_float("A", self.A, A_MIN, a_max, lo_open=False, valid=(
+                f"{A_MIN:g} <= A <= H/4 = {short_number(a_max)} (the wall moves between x = -A and "
                 f"x = A: its stroke 2A may take at most half of H={self.H:g})")))
-            set_("omega", _float("omega", self.omega, 0.0))
+            set_("omega", check_float("omega", self.omega, 0.0))
             v_lo, v_hi = math.sqrt(T_MIN) / self.A, math.sqrt(T_MAX) / self.A
             if not v_lo <= self.omega <= v_hi:
-                _fail("omega", typed(self, "omega"), f"{_g(v_lo)} <= omega <= {_g(v_hi)} at "
-                      f"A={self.A:g} (the temperature scale (A omega)^2 within {t_range})")
+                fail("omega", typed(self, "omega"), f"{short_number(v_lo)} <= omega <= "
+                     f"{short_number(v_hi)} at A={self.A:g} (the temperature scale "
+                     f"(A omega)^2 within {t_range})")
         elif self.A is not None or self.omega is not None:
-            _fail("A" if self.A is not None else "omega", self.A if self.A is not None else self.omega,
+            fail("A" if self.A is not None else "omega", self.A if self.A is not None else self.omega,
                   "unset unless wall = sine")
-        set_("np", _int("np", self.np, 1, NP_MAX))
+        set_("np", check_int("np", self.np, 1, NP_MAX))
         if not md and self.np != 1:
-            _fail("np", typed(self, "np"), "1 for dsmc-vibrated")
+            fail("np", typed(self, "np"), "1 for dsmc-vibrated")
         if md:
             _unused(self, "dsmc_step", "dsmc_step is the DSMC time step")
             _unused(self, "cell_width", "cell_width is the width of the DSMC cells")
             _unused(self, "enskog", "enskog is an option of the DSMC")
         else:
-            set_("dsmc_step", _float("dsmc_step", self.dsmc_step, INTERVAL_MIN, 0.5,
+            set_("dsmc_step", check_float("dsmc_step", self.dsmc_step, INTERVAL_MIN, 0.5,
                                      lo_open=False, why="mean free times"))
-            set_("cell_width", _float("cell_width", self.cell_width, 1e-3, 1.0 / 3.0,
+            set_("cell_width", check_float("cell_width", self.cell_width, 1e-3, 1.0 / 3.0,
                                       lo_open=False, valid="0.001 <= cell_width <= 1/3 (mean "
                                       "free paths)"))
             if not isinstance(self.enskog, bool):
-                _fail("enskog", typed(self, "enskog"), "true | false (command line: yes | no)")
+                fail("enskog", typed(self, "enskog"), "true | false (command line: yes | no)")
         _validate_run_control(self, set_, md)
         production = self.collisions_per_particle
-        set_("dump_every", _float(
+        set_("dump_every", check_float(
             "dump_every", self.dump_every, INTERVAL_MIN, production / 10, lo_open=False,
-            valid=f"{INTERVAL_MIN:g} <= dump_every <= collisions_per_particle/10 = {_g(production / 10)} "
+            valid=f"{INTERVAL_MIN:g} <= dump_every <= collisions_per_particle/10 = {short_number(production / 10)} "
                   "(at least 10 frames for the profiles)"))
 
     # -- derived ----------------------------------------------------------------
@@ -662,7 +788,7 @@ class VibratedRun:
 def run_from_mapping(params: dict):
     """A HomogeneousRun or, for the methods of VIBRATED_METHODS, a VibratedRun, validated."""
     if not isinstance(params, dict):
-        _fail("run", params, "a table of run parameters")
-    _choice("method", params.get("method", MISSING), METHODS + VIBRATED_METHODS)
+        fail("run", params, "a table of run parameters")
+    check_choice("method", params.get("method", MISSING), METHODS + VIBRATED_METHODS)
     cls = VibratedRun if params["method"] in VIBRATED_METHODS else HomogeneousRun
     return cls.from_mapping(params)

@@ -20,13 +20,13 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 from . import progress as progress_line
-from .rundir import SUMMARY
 from . import provenance
-from .io import atomic_write_json
-from .errors import InputError
-from .runner import RunError, run_system
+from .errors import InputError, RunError
+from .io import DamagedFileError, atomic_write_json
 from .plan import check_jobs
-from .schema import THERMOSTATS, HomogeneousRun, _fail
+from .rundir import SUMMARY
+from .runner import run_system
+from .schema import THERMOSTATS, HomogeneousRun, fail
 
 GRID_KEYS = ("alpha", "N", "xi2", "gamma", "seed", "thermostat", "method", "d", "density")
 #: most runs one sweep file may expand to
@@ -44,27 +44,27 @@ def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
     stochastic one: sweep the thermostats in separate files); more than MAX_SWEEP_RUNS runs.
     """
     if not isinstance(base, dict):
-        _fail("base", base, "a table [base] of run parameters")
+        fail("base", base, "a table [base] of run parameters")
     if not isinstance(grid, dict):
-        _fail("grid", grid, "a table [grid] of lists of parameter values")
+        fail("grid", grid, "a table [grid] of lists of parameter values")
     unknown = sorted(k for k in grid if k not in GRID_KEYS)
     if unknown:
         k = unknown[0]
-        _fail(f"[grid] {k}", grid[k], f"a list over one of {', '.join(GRID_KEYS)} (a sweep over "
+        fail(f"[grid] {k}", grid[k], f"a list over one of {', '.join(GRID_KEYS)} (a sweep over "
               f"{k} is not supported)")
     names = sorted(grid)
     values, size = [], 1
     for k in names:
         v = grid[k]
         if not isinstance(v, list) or len(v) == 0:
-            _fail(f"[grid] {k}", v, f"a non-empty list of {k} values")
+            fail(f"[grid] {k}", v, f"a non-empty list of {k} values")
         if len({repr(x) for x in v}) != len(v):
-            _fail(f"[grid] {k}", v, f"a list of distinct {k} values (a repeated value would "
+            fail(f"[grid] {k}", v, f"a list of distinct {k} values (a repeated value would "
                   "be one run, not two)")
         values.append(list(v))
         size *= len(v)
     if size > MAX_SWEEP_RUNS:
-        _fail("[grid]", {k: len(v) for k, v in zip(names, values)},
+        fail("[grid]", {k: len(v) for k, v in zip(names, values)},
               f"at most {MAX_SWEEP_RUNS} runs (the lists give {size})")
     runs = []
     for combo in itertools.product(*values):
@@ -73,7 +73,7 @@ def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
         for k, thermostat in _THERMOSTAT_OF.items():
             if k in grid and params.get("thermostat") in THERMOSTATS and (
                     params["thermostat"] != thermostat):
-                _fail(f"[grid] {k}", grid[k], f"unset when thermostat = "
+                fail(f"[grid] {k}", grid[k], f"unset when thermostat = "
                       f"{params.get('thermostat')!r} ({k} applies to the {thermostat} thermostat "
                       "only; sweep each thermostat in its own file)")
         runs.append(HomogeneousRun.from_mapping(params))
@@ -156,7 +156,7 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
                 msg = (f"sigma_E2 = {summary['sigma_E2']:.4f} +- {summary['sigma_E2_err']:.4f}, "
                        f"N_f = {summary['N_f']:.1f} +- {summary['N_f_err']:.1f}, "
                        f"{summary['wall_seconds']:.1f} s")
-            except (RunError, InputError, ValueError) as exc:  # InputError: no ValueError
+            except (RunError, InputError, DamagedFileError, OSError) as exc:  # not a bug
                 failures[i] = str(exc)
                 msg = f"FAILED: {str(exc).splitlines()[0]}"
             if progress:
