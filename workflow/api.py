@@ -130,11 +130,12 @@ def run(method: str, out, *, force: bool = False, **params) -> Run:
     -------
     Run
     """
-    from .plan import check_output_dir
+    from .plan import check_output_dir, check_runs
     from .runner import run_system
 
     spec = run_from_mapping(dict(params, method=method))
     check_output_dir("out", out)
+    check_runs([spec])  # the plan, made once (workflow.runplan), within its bounds
     run_system(spec, Path(out), force=force)
     return Run(out)
 
@@ -152,7 +153,7 @@ def open_run(path) -> Run:
     return Run(path)
 
 
-def sweep(base: dict, grid: dict, out, *, jobs: int | None = None) -> list[Run]:
+def sweep(base: dict, grid: dict, out, *, jobs: int | None = None, note=None) -> list[Run]:
     """Run the Cartesian product of ``grid`` over ``base`` (homogeneous gas) below ``out``.
 
     Parameters
@@ -166,6 +167,8 @@ def sweep(base: dict, grid: dict, out, *, jobs: int | None = None) -> list[Run]:
         Root directory; each run goes to a subdirectory named by its parameters and key.
     jobs : int, optional
         Runs at once (default: the number of cores; under mpirun, one per rank).
+    note : callable, optional
+        Called with a line saying how many runs the grid gave, before they start.
 
     Returns
     -------
@@ -180,5 +183,7 @@ def sweep(base: dict, grid: dict, out, *, jobs: int | None = None) -> list[Run]:
     check_output_dir("out", out)
     runs = expand_grid(base, grid)
     check_runs(runs, context=lambda r: f"sweep run {r.label()}")
+    if note is not None:
+        note(f"{len(runs)} runs in {out}")
     run_sweep(runs, Path(out), jobs=jobs)
     return [Run(run_dir(out, r)) for r in runs]

@@ -95,9 +95,8 @@ def _unset(args, command: str, names, why: str) -> None:
 
 
 def cmd_run(args) -> int:
-    from .plan import check_output_dir, check_runs
-    from .runner import run_system
-    from .schema import run_from_mapping
+    from . import api
+    from .schema import MISSING
     from .sweep import mpi_comm
 
     comm = mpi_comm()
@@ -106,28 +105,27 @@ def cmd_run(args) -> int:
             f"granfluct run is one system, but it was started on {comm.Get_size()} MPI ranks: "
             "run it without mpirun and give --np P for the ranks of an MD system, or put many "
             "systems in a sweep (mpirun -np P granfluct sweep ...)")
-    run = run_from_mapping(_run_params(args, args.method))
-    check_output_dir("out", args.out)
-    check_runs([run])
-    summary = run_system(run, Path(args.out), force=args.force)
-    vibrated = isinstance(run, VibratedRun)
-    keys = ("sigma_E2", "N_f", "T_E", "mean_E") + (() if vibrated else ("a2", "tau_int"))
-    for k in keys:
-        print(f"{k:10s} = {summary[k]:.6g} +- {summary.get(k + '_err', float('nan')):.2g}")
-    if vibrated:
-        print(f"fit: {json.dumps(summary['fit'])}")
-        print(f"measured/theory: {json.dumps(summary['measured_over_theory'], default=float)}")
-    print(f"theory: {json.dumps(summary['theory'], default=float)}")
-    print(f"summary: {Path(args.out) / 'summary.json'}")
+    params = _run_params(args, args.method)
+    run = api.run(params.pop("method", MISSING), args.out, force=args.force, **params)
+    s = run.summary
+    names = ("sigma_E2", "N_f", "T_E", "mean_E") + (("a2",) if run.kind == "homogeneous" else ())
+    for k in names:
+        print(f"{k:10s} = {getattr(s, k)}")
+    print(f"{'tau_int':10s} = {s.tau_int:.3g} samples ({s.tau_int_time:.3g} time units)")
+    if run.kind == "vibrated":
+        print(f"{'T0 (fit)':10s} = {s.fit.T0}")
+        print(f"measured/theory: {json.dumps(s.measured_over_theory, default=float)}")
+    print(f"theory: {json.dumps(s.theory, default=float)}")
+    print(f"summary: {run.directory.summary_file}")
     return 0
 
 
 def cmd_sweep(args) -> int:
-    from .plan import check_jobs, check_output_dir, check_runs
+    from . import api
+    from .plan import check_jobs
     from .schema import MISSING
-    from .sweep import expand_grid, run_sweep
 
-    jobs = check_jobs(args.jobs)
+    check_jobs(args.jobs)
     cfg = load_toml(args.config)
     extra = sorted(k for k in cfg if k not in ("base", "grid"))
     if extra:
@@ -136,11 +134,7 @@ def cmd_sweep(args) -> int:
     for table in ("base", "grid"):
         if table not in cfg:
             fail(table, MISSING, f"a table [{table}] in {args.config}")
-    check_output_dir("out", args.out)
-    runs = expand_grid(cfg["base"], cfg["grid"])
-    check_runs(runs, context=lambda r: f"sweep run {r.label()}")
-    note(f"{len(runs)} runs in {args.out}")
-    run_sweep(runs, Path(args.out), jobs=jobs)
+    api.sweep(cfg["base"], cfg["grid"], args.out, jobs=args.jobs, note=note)
     return 0
 
 
