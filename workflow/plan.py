@@ -23,6 +23,8 @@ import os
 import re
 from pathlib import Path
 
+from granfluct.analysis.homogeneous import MIN_PRODUCTION_SAMPLES
+
 from . import paths
 from .schema import ParameterError, VibratedRun, fail, short_number, shown, typed
 
@@ -163,7 +165,7 @@ def _refuse(run, p: dict, exceeded: list) -> None:
                       f"run ({_count(total)} collisions per particle need {needs})")
         if binding in ("steps", "series"):
             lo = run.sample_every * res[binding][0] / res[binding][1]
-            if lo <= prod / 20:
+            if lo <= prod / MIN_PRODUCTION_SAMPLES:
                 fail("sample_every", typed(run, "sample_every"), f"sample_every >= {short_number(lo)} "
                       f"for this run ({_count(total)} collisions per particle sampled every "
                       f"{run.sample_every:g} need {needs})")

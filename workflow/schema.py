@@ -331,10 +331,13 @@ def _validate_run_control(run, set_, md: bool) -> None:
         "collisions_per_particle", run.collisions_per_particle, 1.0, COLLISIONS_MAX, lo_open=False,
         why="the production, in collisions per particle"))
     production = run.collisions_per_particle
+    from granfluct.analysis.homogeneous import MIN_PRODUCTION_SAMPLES as least
+
     set_("sample_every", check_float(
-        "sample_every", run.sample_every, INTERVAL_MIN, production / 20, lo_open=False,
-        valid=f"{INTERVAL_MIN:g} <= sample_every <= collisions_per_particle/20 = {short_number(production / 20)} "
-              "(at least 20 samples)"))
+        "sample_every", run.sample_every, INTERVAL_MIN, production / least, lo_open=False,
+        valid=f"{INTERVAL_MIN:g} <= sample_every <= collisions_per_particle/{least} = "
+              f"{short_number(production / least)} (at least {least} samples, the least "
+              "production the statistics accept)"))
     if run.equilibrate is not None:
         set_("equilibrate", check_float("equilibrate", run.equilibrate, 0.0, COLLISIONS_MAX, lo_open=False))
     if run.restart_every is not None:
@@ -395,7 +398,7 @@ class HomogeneousRun:
         max(20, 2/(1 - alpha^2)) (a few energy relaxation times).
     sample_every : float
         Collisions per particle between samples of the energy, 1e-4 <= . <=
-        collisions_per_particle/20 (default 0.5).
+        collisions_per_particle/200 (default 0.5; at least 200 samples).
     np : int
         MPI ranks for LAMMPS; DSMC runs on 1.
     restart_every : float
