@@ -1,11 +1,12 @@
-r"""Figures of paper section III (homogeneously driven gases) from finished run directories.
+r"""Figures of paper section III (homogeneously driven gases) from the records of finished runs.
 
-:func:`homogeneous_figures` reads every run directory below ``runs_root`` (a
-directory holding ``summary.json`` and ``series.dat``, at any depth), pools the
-runs that share their parameters, and draws the paper's Figs. figenpdfdriv,
-ealphadriven, allrescaled, allrescalebis, ealphacooling and figenpdfcool
-(named by their ``\label``), each as PNG (dpi 150) and PDF, with a caption
-stored in ``out_dir/figures.json``.
+:func:`homogeneous_figures` is given the finished runs as
+:class:`analysis.records.RunRecord` (the workflow finds and reads the run directories:
+``workflow.rundir.runs_below``), pools the runs that share their parameters, and draws
+the paper's Figs. figenpdfdriv, ealphadriven, allrescaled, allrescalebis, ealphacooling
+and figenpdfcool (named by their ``\label``), each as PNG (dpi 150) and PDF, with a
+caption stored in ``out_dir/figures.json``.  The pooling (the runs table, :func:`_pool`)
+is computed apart from the drawing (:func:`_pdf_figure`, :func:`_sigma_figure`).
 
 Pooling
 -------
@@ -21,28 +22,30 @@ Pooling
   (paper sec. III), so sigma_E^2 does not depend on it.
 * Pdfs pool the production samples (rows with step >= first step +
   ``derived["equilibrate_steps"]``, as in :func:`analysis.homogeneous.summarize_series`)
-  of the runs of one parameter set; the histogram error bars use the
+  of the runs of one parameter set (``RunRecord.series``, read only for these figures);
+  the histogram error bars use the
   sample-weighted mean of the runs' ``tau_int`` when every summary has it.
 
 Units: m = sigma = k_B = 1 (energies in these units). All formulas and
-estimators come from :mod:`analysis.theory` and :mod:`analysis.estimators`.
+estimators come from :mod:`analysis.theory` and :mod:`analysis.estimators`; numbers with
+errors are printed by :func:`analysis.formatting.format_measurement`, legends and insets
+placed by :mod:`analysis.plotting`.
 """
 from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Iterable, Optional
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from . import estimators, theory
 from .corrections import cite
+from .formatting import format_measurement
 from .io import atomic_write_json
-from .homogeneous import load_series
+from .plotting import new_axes, place_legend, save_figure
+from .records import RunRecord, as_records
 
 __all__ = ["homogeneous_figures", "FIGURES"]
 
@@ -50,7 +53,6 @@ __all__ = ["homogeneous_figures", "FIGURES"]
 FIGURES = ("figenpdfdriv", "ealphadriven", "allrescaled", "allrescalebis",
            "ealphacooling", "figenpdfcool")
 
-DPI = 150
 PDF_BINS = 40
 ALPHA_PDF = 0.5  # restitution coefficient of the paper's pdf figures
 METHOD_LABEL = {"dsmc": "DSMC", "md-homogeneous": "MD"}
@@ -77,45 +79,24 @@ def _note(msg: str) -> None:
 # the runs table and pooling
 # ---------------------------------------------------------------------------
 
-def _summary_files(runs_root: Path) -> list[Path]:
-    """Every ``summary.json`` below ``runs_root``, following symbolic links, each run once."""
-    found, seen = [], set()
-    for top, dirs, files in os.walk(runs_root, followlinks=True):
-        real = os.path.realpath(top)
-        if real in seen:  # a link cycle or a run linked twice
-            dirs[:] = []
-            continue
-        seen.add(real)
-        dirs.sort()
-        if "summary.json" in files:
-            found.append(Path(top) / "summary.json")
-    return found
+def _gather_runs(runs: Iterable[RunRecord]) -> list[dict]:
+    """One row per homogeneous run of ``runs`` (the runs table the figures pool).
 
-
-def _gather_runs(runs_root: Path) -> list[dict]:
-    """One dict per homogeneous run directory below ``runs_root`` (found by ``summary.json``).
-
-    Directories are searched recursively, following symbolic links; a run
-    reached twice (e.g. linked from two places) is counted once.
-    Keys: ``dir``, the parameters of :data:`PARAM_KEYS` (``strength`` =
-    derived thermostat_parameter), ``seed``, ``equilibrate_steps``,
-    ``sigma_E2``, ``sigma_E2_err``, ``n_samples``, ``tau_int`` (the last two
-    None when absent). Unreadable or non-homogeneous summaries are skipped with
-    a note.
+    Keys: ``name`` (for messages), ``series`` (the record's loader), the parameters of
+    :data:`PARAM_KEYS` (``strength`` = derived thermostat_parameter), ``seed``,
+    ``equilibrate_steps``, ``sigma_E2``, ``sigma_E2_err``, ``n_samples``, ``tau_int`` (the
+    last two None when absent).  Summaries lacking a key, or not homogeneous, are skipped
+    (the former with a note).
     """
-    runs_root = Path(runs_root)
-    if not runs_root.is_dir():
-        _note(f"runs_root {runs_root} is not a directory: no runs")
-        return []
     table = []
-    for path in _summary_files(runs_root):
+    for run in runs:
+        s = run.summary
         try:
-            s = json.loads(path.read_text())
             p, der = s["params"], s["derived"]
             if p["method"] not in METHOD_LABEL:
                 continue
             table.append({
-                "dir": path.parent, "method": p["method"], "N": int(p["N"]),
+                "name": run.name, "series": run.series, "method": p["method"], "N": int(p["N"]),
                 "alpha": float(p["alpha"]), "thermostat": p["thermostat"], "d": int(p["d"]),
                 "density": float(p["density"]), "strength": float(der["thermostat_parameter"]),
                 "seed": p.get("seed"), "equilibrate_steps": int(der["equilibrate_steps"]),
@@ -123,8 +104,8 @@ def _gather_runs(runs_root: Path) -> list[dict]:
                 "n_samples": None if s.get("n_samples") is None else int(s["n_samples"]),
                 "tau_int": None if s.get("tau_int") is None else float(s["tau_int"]),
             })
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            _note(f"skipping {path}: {type(exc).__name__}: {exc}")
+        except (ValueError, KeyError, TypeError) as exc:
+            _note(f"skipping {run.name}: {type(exc).__name__}: {exc}")
     return table
 
 
@@ -151,9 +132,9 @@ def _groups(rows: list[dict], keys) -> list[list[dict]]:
 def _production_energy(row: dict) -> Optional[np.ndarray]:
     """E of the run's production samples, or None (with a note) if unreadable."""
     try:
-        data = load_series(row["dir"] / "series.dat")
-    except (OSError, ValueError) as exc:
-        _note(f"skipping series of {row['dir']}: {exc}")
+        data = np.asarray(row["series"]())
+    except (OSError, ValueError, LookupError) as exc:
+        _note(f"skipping series of {row['name']}: {exc}")
         return None
     step = data[:, 0]
     return data[step >= step[0] + row["equilibrate_steps"], 1]
@@ -173,7 +154,7 @@ def _pool(rows: list[dict], series: bool = False) -> Optional[dict]:
             and r["sigma_E2_err"] > 0]
     for r in rows:
         if r not in good:
-            _note(f"{r['dir']}: sigma_E2_err={r['sigma_E2_err']!r} not usable as a weight; "
+            _note(f"{r['name']}: sigma_E2_err={r['sigma_E2_err']!r} not usable as a weight; "
                   "run left out of the pooled sigma_E^2")
     out.update(sigma_E2=None, sigma_E2_err=None, chi2_dof=None)
     if good:
@@ -196,7 +177,7 @@ def _pool(rows: list[dict], series: bool = False) -> Optional[dict]:
             used.append(r)
     n = sum(e.size for e in parts)
     if n < estimators.TAU_MIN_SAMPLES:
-        _note(f"only {n} production samples in {[str(r['dir']) for r in rows]}: pdf skipped")
+        _note(f"only {n} production samples in {[r['name'] for r in rows]}: pdf skipped")
         return None
     taus = [r["tau_int"] for r in used]
     tau = (float(np.average(taus, weights=[e.size for e in parts]))
@@ -234,22 +215,6 @@ def _sigma_data(series: list[dict]) -> dict:
 # drawing (shared by all figures)
 # ---------------------------------------------------------------------------
 
-def _save(fig: Figure, out_dir: Path, name: str) -> tuple[Path, Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    png, pdf = out_dir / f"{name}.png", out_dir / f"{name}.pdf"
-    fig.savefig(png, dpi=DPI)
-    fig.savefig(pdf)
-    return png, pdf
-
-
-def _new_axes(title: str):
-    fig = Figure(figsize=(6.0, 4.5))
-    FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.13, 0.12, 0.83, 0.8))
-    ax.set_title(title, fontsize=11)
-    return fig, ax
-
-
 def _pdf_figure(out_dir: Path, name: str, title: str, xlabel: str, ylabel: str,
                 sets: list[dict], curves: list[dict], logy: bool) -> tuple[Path, Path]:
     """Histogram pdfs (points with error bars) of ``sets`` and analytic ``curves``.
@@ -258,7 +223,7 @@ def _pdf_figure(out_dir: Path, name: str, title: str, xlabel: str, ylabel: str,
         ``marker``, ``colour``, ``filled``.
     curves : dicts with ``f`` (callable of x), ``label``, ``ls``, ``colour``.
     """
-    fig, ax = _new_axes(title)
+    fig, ax = new_axes(title)
     lo, hi, ymin, ymax = np.inf, -np.inf, np.inf, 0.0
     for s in sets:
         h = estimators.histogram_pdf(s["x"], bins=PDF_BINS, tau=s["tau"])
@@ -281,8 +246,8 @@ def _pdf_figure(out_dir: Path, name: str, title: str, xlabel: str, ylabel: str,
     ax.set_xlim(lo, hi)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.legend(fontsize=8, frameon=False)
-    return _save(fig, out_dir, name)
+    place_legend(ax)
+    return save_figure(fig, out_dir, name)
 
 
 def _sigma_figure(out_dir: Path, name: str, title: str, series: list[dict],
@@ -294,7 +259,7 @@ def _sigma_figure(out_dir: Path, name: str, title: str, series: list[dict],
     curves : dicts with ``f`` (callable of alpha), ``label``, ``ls``, ``colour``.
     marks : dicts with ``x``, ``y``, ``marker``, ``colour``, ``label`` (single theory values).
     """
-    fig, ax = _new_axes(title)
+    fig, ax = new_axes(title)
     for s in series:
         pts = [p for p in s["points"] if p["sigma_E2"] is not None]
         ax.errorbar([p["alpha"] for p in pts], [p["sigma_E2"] for p in pts],
@@ -311,8 +276,8 @@ def _sigma_figure(out_dir: Path, name: str, title: str, series: list[dict],
     ax.set_xlim(grid[0], 1.0)
     ax.set_xlabel(r"restitution coefficient $\alpha$")
     ax.set_ylabel(SIGMA_LABEL)
-    ax.legend(fontsize=8, frameon=False)
-    return _save(fig, out_dir, name)
+    place_legend(ax)
+    return save_figure(fig, out_dir, name)
 
 
 def _style_by_N(N: int, method: str, colours: dict) -> dict:
@@ -398,7 +363,7 @@ def _fig_ealphadriven(table, out_dir, d):
          "colour": "0.3", "label": "uncorrelated velocities, eq. (sigmauncorr)"},
         {"f": lambda a: theory.sigma2_uncorrelated(a, d, thermostat="stochastic") * N0 / (N0 - 1),
          "ls": ":", "colour": "0.3",
-         "label": rf"eq. (sigmauncorr)$\times N/(N-1)$, $N={N0}$ (CM frame: $(N-1)d$ dof)"},
+         "label": rf"eq. (sigmauncorr)$\times N/(N-1)$, $N={N0}$ (CM frame)"},
     ]
     marks = [
         {"x": 1.0, "y": theory.sigma2_stochastic_elastic_limit(d), "marker": "*", "colour": "tab:green",
@@ -469,8 +434,9 @@ def _fig_allrescaled(table, out_dir, d, N, name):
                        "colour": "tab:red",
                        "label": rf"rescaled gamma, $N_f=2N/\sigma_E^2={n_f:.0f}$"})
         nf_text = (f"Solid line: rescaled gamma distribution with N_f = 2N/sigma_E^2 = "
-                   f"{n_f:.1f} degrees of freedom, sigma_E^2 = {ref['sigma_E2']:.4f} +- "
-                   f"{ref['sigma_E2_err']:.4f} the weighted mean of the "
+                   f"{n_f:.1f} degrees of freedom, sigma_E^2 = "
+                   f"{format_measurement(ref['sigma_E2'], ref['sigma_E2_err'])} the weighted "
+                   "mean of the "
                    f"{METHOD_LABEL[ref_rows[0]['method']]} runs; dashed")
     else:
         _note(f"{name}: no usable sigma_E2 errors, rescaled gamma line omitted")
@@ -533,18 +499,14 @@ def _fig_figenpdfcool(table, out_dir, d):
 # public entry point
 # ---------------------------------------------------------------------------
 
-def _write_json_atomic(path: Path, obj) -> None:
-    """figures.json and friends, written atomically (analysis.io)."""
-    atomic_write_json(path, obj)
-
-
-def homogeneous_figures(runs_root: Path, out_dir: Path, *, d: int = 2) -> list[Path]:
-    """Draw the figures of paper sec. III whose runs exist below ``runs_root``.
+def homogeneous_figures(runs: Iterable[RunRecord], out_dir: Path, *, d: int = 2) -> list[Path]:
+    """Draw the figures of paper sec. III whose runs are among ``runs``.
 
     Parameters
     ----------
-    runs_root : directory searched recursively for run directories (``summary.json``
-        + ``series.dat``, as written by ``granfluct run``).
+    runs : the finished runs (:class:`analysis.records.RunRecord`; the workflow gives
+        ``workflow.rundir.runs_below(root)[0]``); runs of other kinds are ignored, and the
+        time series are read (``RunRecord.series``) only by the pdf figures.
     out_dir : where ``<label>.png`` (dpi 150), ``<label>.pdf`` and ``figures.json``
         are written (created if needed).
     d : space dimension of the runs to use (the paper's figures are 2D).
@@ -562,9 +524,9 @@ def homogeneous_figures(runs_root: Path, out_dir: Path, *, d: int = 2) -> list[P
     are replaced by this call's. The file is replaced atomically.
     """
     out_dir = Path(out_dir)
-    table = [r for r in _gather_runs(Path(runs_root)) if r["d"] == d]
+    table = [r for r in _gather_runs(as_records(runs, "homogeneous_figures")) if r["d"] == d]
     if not table:
-        _note(f"no homogeneous d={d} runs below {runs_root}: no figures")
+        _note(f"no homogeneous d={d} runs: no figures")
         return []
     builders = {
         "figenpdfdriv": lambda: _fig_figenpdfdriv(table, out_dir, d),
@@ -578,7 +540,7 @@ def homogeneous_figures(runs_root: Path, out_dir: Path, *, d: int = 2) -> list[P
     for name in FIGURES:
         result = builders[name]()
         if result is None:
-            _note(f"{name}: no runs with its parameters below {runs_root}; skipped")
+            _note(f"{name}: no runs with its parameters; skipped")
             continue
         png, pdf, caption, data = result
         written += [png, pdf]
@@ -595,5 +557,5 @@ def homogeneous_figures(runs_root: Path, out_dir: Path, *, d: int = 2) -> list[P
         old = old if isinstance(old, dict) else {}
     merged = {k: v for k, v in old.items() if k not in FIGURES}
     merged.update(entries)
-    _write_json_atomic(index, merged)
+    atomic_write_json(index, merged)
     return written + [index]

@@ -1,39 +1,55 @@
-"""Figures of the vibrated gas (paper sec. II) from one run's summary.json.
+"""Figures of the vibrated gas (paper sec. II) from the summaries of its runs.
+
+The runs arrive as :class:`analysis.records.RunRecord` (the workflow reads the run
+directories: ``workflow.rundir.runs_below``); only the summaries are used.
 
 - ``profiles``: T(l)/T0 against eq. (tempprofile) with the fitted T0; inset T_x, T_y
   against x (Fig. profiles);
 - ``figenpdf``: pdf of E_y = sum v_y^2 (no factor 1/2) in units of T0 with the inverse
   Fourier transform of eq. (charfunen), the chi^2 law of the same mean and variance and
-  the chi^2 law with T_g and N degrees of freedom; inset kurtosis excess of v_x, v_y.
+  the chi^2 law with T_g and N degrees of freedom; inset kurtosis excess of v_x, v_y;
+- ``effectivedensity`` (one run, or every run of a square-box scan), ``localenergypdf``;
+- ``scan_<kind>``: N_f/(N d) and T_E/T0 against N for a size scan.
+
+Legends and insets are placed where they hide no data (:mod:`analysis.plotting`); numbers
+with errors are printed by :func:`analysis.formatting.format_measurement`.
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
+from matplotlib.ticker import NullLocator
 
 from . import theory
 from .corrections import cite
-from .figures import _new_axes, _save, _write_json_atomic
-from .io import summaries_below
+from .formatting import format_like, format_measurement, format_ratio, format_value
+from .io import atomic_write_json
+from .plotting import add_inset, new_axes, place_legend, save_figure
+from .records import RunRecord, as_records
+from .scans import scan_rows
 
 
-def _inset(fig, rect, x, curves):
-    """An inset against x/sigma: curves = [(y, style, label), ...]; returns its axes."""
-    ins = fig.add_axes(rect)
-    for y, style, label in curves:
-        ins.plot(np.asarray(x), np.asarray(y), style, lw=1, label=label)
-    ins.set_xlabel(r"$x/\sigma$", fontsize=7)
-    ins.tick_params(labelsize=6)
-    ins.legend(fontsize=6, frameon=False)
-    return ins
+def _inset(ax, x, curves, size=(0.34, 0.34), zero_line=False):
+    """An inset against x/sigma, placed where it hides no data of ``ax``:
+    curves = [(y, style, label), ...] (and a grey line at 0 with ``zero_line``); returns
+    its axes."""
+    def draw(ins):
+        if zero_line:
+            ins.axhline(0, color="0.5", lw=0.5)
+        for y, style, label in curves:
+            ins.plot(np.asarray(x), np.asarray(y), style, lw=1, label=label)
+        ins.set_xlabel(r"$x/\sigma$", fontsize=7, labelpad=1)
+        ins.tick_params(labelsize=6, pad=1.5)
+        ins.legend(fontsize=6, frameon=False, loc="best", handlelength=1.5)
+    return add_inset(ax, draw, size=size)
 
 
 def _profiles(s: dict, out_dir: Path):
     p, fit, th = s["profile"], s["fit"], s["theory"]
     alpha = s["params"]["alpha"]
-    fig, ax = _new_axes(rf"Temperature profile, $N={s['params']['N']}$, "
+    fig, ax = new_axes(rf"Temperature profile, $N={s['params']['N']}$, "
                         rf"$H={s['params']['H']:g}$, $\alpha={alpha:g}$")
     ell, T, Te = map(np.asarray, (p["ell"], p["T"], p["T_err"]))
     T0 = fit["T0"]
@@ -41,29 +57,31 @@ def _profiles(s: dict, out_dir: Path):
                 label=f"{s['params']['method']}")
     grid = np.linspace(0, th["ell_m"], 300)
     ax.plot(grid, theory.temperature_profile(grid, 1.0, alpha, th["ell_m"], 2), "r-",
-            label=rf"eq. (tempprofile), $a(\alpha)={th['a']:.3g}$, fitted $T_0={T0:.3f}$")
+            label=rf"eq. (tempprofile), $a(\alpha)={th['a']:.3g}$," "\n"
+                  rf"fitted $T_0={format_measurement(T0, fit['T0_err'], 'tex')}$")
     if "fit_T0_and_a" in s:
         fa = s["fit_T0_and_a"]
         ax.plot(grid, theory.temperature_profile_a(grid, fa["T0"], fa["a"], th["ell_m"]) / T0,
-                "b--", lw=1, label=rf"T0 and $a$ fitted: $a={fa['a']:.3g}$")
+                "b--", lw=1, label=rf"$T_0$ and $a$ fitted: "
+                                   rf"$a={format_measurement(fa['a'], fa.get('a_err'), 'tex')}$")
     ax.set_xlabel(r"$\ell$ (eq. lscale)")
     ax.set_ylabel(r"$T(\ell)/T_0$")
-    # the profile falls from upper left to lower right: legend lower left, inset upper right
-    ax.legend(fontsize=8, frameon=False, loc="lower left")
-    _inset(fig, (0.55, 0.55, 0.32, 0.28), p["x"],
-           [(np.asarray(p["T_x"]) / T0, "b-", r"$T_x$"), (np.asarray(p["T_y"]) / T0, "g--", r"$T_y$")])
-    png, pdf = _save(fig, out_dir, "profiles")
+    ins = _inset(ax, p["x"], [(np.asarray(p["T_x"]) / T0, "b-", r"$T_x/T_0$"),
+                              (np.asarray(p["T_y"]) / T0, "g--", r"$T_y/T_0$")])
+    place_legend(ax, avoid_axes=[ins])
+    png, pdf = save_figure(fig, out_dir, "profiles")
     caption = (f"Temperature on the l scale (eq. lscale), {p['n_frames']} frames; line: eq. "
-               f"(tempprofile) with a(alpha) of docs/theory.md §V3 and T0 = {T0:.4f} +- "
-               f"{fit['T0_err']:.4f} "
-               f"fitted on l >= {fit['ell_min']:g} (chi2/dof {fit['chi2_dof']:.2f}, rms relative "
-               f"deviation {100 * fit['rms_relative_deviation']:.1f} %). Inset: T_x and T_y against x.")
+               f"(tempprofile) with a(alpha) of docs/theory.md §V3 and T0 = "
+               f"{format_measurement(T0, fit['T0_err'])} "
+               f"fitted on l >= {fit['ell_min']:g} (chi2/dof {format_ratio(fit['chi2_dof'])}, "
+               f"rms relative deviation {100 * fit['rms_relative_deviation']:.1f} %). Inset: T_x "
+               "and T_y over T0 against x.")
     return png, pdf, caption
 
 
 def _figenpdf(s: dict, out_dir: Path):
     q, p = s["pdf_E_y"], s["profile"]
-    fig, ax = _new_axes(r"pdf of $E_y=\sum_i v_{y,i}^2$")
+    fig, ax = new_axes(r"pdf of $E_y=\sum_i v_{y,i}^2$")
     E = np.asarray(q["E_over_T0"])
     ax.errorbar(E, q["density_T0"], yerr=q["err_T0"], fmt="o", ms=3, color="k", capsize=1.5,
                 lw=0.7, label="simulation")
@@ -72,11 +90,10 @@ def _figenpdf(s: dict, out_dir: Path):
     ax.plot(E, q["gamma_Tg_T0"], "g:", label=r"$\chi^2$, $T_g$ and $N$ degrees of freedom")
     ax.set_xlabel(r"$E_y/T_0$")
     ax.set_ylabel(r"$P(E_y/T_0)$")
-    ax.legend(fontsize=8, frameon=False, loc="upper right")
-    ins = _inset(fig, (0.2, 0.55, 0.28, 0.3), p["x"],
-                 [(p["kappa_x"], "b-", r"$\kappa_x$"), (p["kappa_y"], "g--", r"$\kappa_y$")])
-    ins.axhline(0, color="0.5", lw=0.5)
-    png, pdf = _save(fig, out_dir, "figenpdf")
+    ins = _inset(ax, p["x"], [(p["kappa_x"], "b-", r"$\kappa_x$"),
+                              (p["kappa_y"], "g--", r"$\kappa_y$")], zero_line=True)
+    place_legend(ax, avoid_axes=[ins])
+    png, pdf = save_figure(fig, out_dir, "figenpdf")
     caption = ("pdf of E_y = sum v_y^2 in units of the fitted T0; solid: numerical inverse "
                "Fourier transform of eq. (charfunen) on the fitted hydrodynamic profile (d = 1 per "
                "component); dashed: chi^2 law with the measured mean and variance; dotted: chi^2 "
@@ -87,15 +104,15 @@ def _figenpdf(s: dict, out_dir: Path):
 
 def _effectivedensity(s: dict, out_dir: Path):
     st = s["strips"]
-    fig, ax = _new_axes(r"Effective density $n_f(x)/n(x)$")
+    fig, ax = new_axes(r"Effective density $n_f(x)/n(x)$")
     ax.errorbar(st["x"], st["n_f_over_n"], yerr=st["n_f_over_n_err"], fmt="o", ms=3, color="k",
                 capsize=1.5, lw=0.7, label=f"{s['params']['method']}, strips of width "
                                            f"{st['dx']:.2g}")
     ax.axhline(1.0, color="r", lw=1, label="uncorrelated Gaussian velocities, eq. (localcumulant)")
     ax.set_xlabel(r"$x/\sigma$")
     ax.set_ylabel(r"$n_f(x)/n(x)$")
-    ax.legend(fontsize=8, frameon=False)
-    png, pdf = _save(fig, out_dir, "effectivedensity")
+    place_legend(ax)
+    png, pdf = save_figure(fig, out_dir, "effectivedensity")
     caption = ("Effective density n_f(x) = (d(d+2)/d^2) <eps>^2/<eps^2>_c of strips across the "
                "width, over the true mean occupation; 1 for uncorrelated Gaussian velocities "
                "(eq. localcumulant). Errors: block jackknife over frames.")
@@ -104,7 +121,7 @@ def _effectivedensity(s: dict, out_dir: Path):
 
 def _localenergypdf(s: dict, out_dir: Path):
     q = s["strips"]["pdf_mid"]
-    fig, ax = _new_axes(r"Strip energy pdf at $x = H/2$")
+    fig, ax = new_axes(r"Strip energy pdf at $x = H/2$")
     ax.errorbar(q["eps"], q["density"], yerr=q["err"], fmt="o", ms=3, color="k", capsize=1.5,
                 lw=0.7, label="simulation (continuous part)")
     ax.plot(q["eps"], q["theory"], "r-", label=r"eq. (pdfstripe2), $\langle N\rangle = %.2f$"
@@ -112,18 +129,25 @@ def _localenergypdf(s: dict, out_dir: Path):
     ax.set_yscale("log")
     ax.set_xlabel(r"$\epsilon$")
     ax.set_ylabel(r"$P_l(\epsilon)$")
-    ax.legend(fontsize=8, frameon=False)
-    png, pdf = _save(fig, out_dir, "localenergypdf")
+    place_legend(ax)
+    png, pdf = save_figure(fig, out_dir, "localenergypdf")
     caption = (f"pdf of the energy of the strip of width {q.get('dx', float('nan')):.3g} sigma at "
                f"x = H/2 against eq. (pdfstripe2) with the local T and <N>; empty strip: measured "
-               f"{q['empty_fraction']:.4f}, theory e^(-<N>) = "
-               f"{q['empty_theory']:.4f} ({cite('C3')}: weight 1, not 2).")
+               f"{format_value(q['empty_fraction'])}, theory e^(-<N>) = "
+               f"{format_value(q['empty_theory'])} ({cite('C3')}: weight 1, not 2).")
     return png, pdf, caption
 
 
-def vibrated_figures(run_dir: Path, out_dir: Path) -> list[Path]:
-    """Figures profiles, figenpdf, effectivedensity, localenergypdf of one vibrated-gas run."""
-    s = json.loads((Path(run_dir) / "summary.json").read_text())
+def vibrated_figures(run: RunRecord, out_dir: Path) -> list[Path]:
+    """Figures profiles, figenpdf (and, when its summary has strips, effectivedensity and
+    localenergypdf) of one vibrated-gas run, into ``out_dir``, indexed by
+    ``out_dir/figures_vibrated.json`` ({name: {"png", "pdf", "caption"}}).
+
+    Returns the PNG and PDF of every figure, then the index."""
+    if not isinstance(run, RunRecord):
+        raise TypeError("vibrated_figures takes one run's RunRecord (granfluct.workflow.rundir."
+                        f"runs_below(run_dir)[0][0]), not {type(run).__name__}")
+    s = run.summary
     out_dir = Path(out_dir)
     written, index = [], {}
     makers = [("profiles", _profiles), ("figenpdf", _figenpdf)]
@@ -133,24 +157,27 @@ def vibrated_figures(run_dir: Path, out_dir: Path) -> list[Path]:
         png, pdf, caption = make(s, out_dir)
         written += [png, pdf]
         index[name] = {"png": png.name, "pdf": pdf.name, "caption": caption}
-    _write_json_atomic(out_dir / "figures_vibrated.json", index)
+    atomic_write_json(out_dir / "figures_vibrated.json", index)
     return written + [out_dir / "figures_vibrated.json"]
 
 
-def scan_figures(root: Path, out_dir: Path, kind: str) -> list[Path]:
+def scan_figures(runs: Sequence[RunRecord], out_dir: Path, kind: str) -> list[Path]:
     """N_f/(N d) and T_E/T0 against N for a size scan, beside the closed forms (docs/theory.md §V5).
 
-    The theory is evaluated at each run's X = sqrt(a) l_m (eq. lscale with the run's
-    N/L); T_E is divided by each run's fitted T0.  Also fits N_f ~ N^beta.
+    ``runs``: the scan's runs (those without a profile fit are ignored).  The theory is
+    evaluated at each run's X = sqrt(a) l_m (eq. lscale with the run's N/L); T_E is divided
+    by each run's fitted T0.  Also fits N_f ~ N^beta.  Writes ``out_dir/scan_<kind>.png``,
+    ``.pdf`` and ``.json`` (rows, power law, caption) and returns them; ``[]`` (nothing
+    written) with fewer than two runs.
     """
-    from .vibrated import fit_power_law, scan_table
+    from .vibrated import fit_power_law
 
-    rows = scan_table(root)
+    rows = scan_rows(as_records(runs, "scan_figures"))
     if len(rows) < 2:
         return []
     N = np.array([r["N"] for r in rows], dtype=float)
     fit = fit_power_law(N, [r["N_f"] for r in rows], [r["N_f_err"] for r in rows])
-    fig, ax = _new_axes(rf"Size scan ({kind}): effective degrees of freedom and temperature")
+    fig, ax = new_axes(rf"Size scan ({kind}): $N_f/(N d)$ and $T_E/T_0$ against $N$")
     ax.errorbar(N, [r["Nf_Nd"] for r in rows], yerr=[r["Nf_Nd_err"] for r in rows], fmt="o",
                 color="k", capsize=2, label=r"$N_f/(N d)$ measured")
     ax.plot(N, [r["theory_Nf_Nd"] for r in rows], "k--", label=r"$N_f/(N d)$ uncorrelated theory")
@@ -159,47 +186,51 @@ def scan_figures(root: Path, out_dir: Path, kind: str) -> list[Path]:
     ax.plot(N, [r["theory_TE_T0"] for r in rows], "--", color="tab:red",
             label=r"$T_E/T_0$ theory")
     ax.set_xscale("log")
+    ax.set_xlim(N.min() / 1.15, N.max() * 1.15)  # the end points off the frame
+    ax.set_xticks(N, [f"{n:g}" for n in N])
+    ax.xaxis.set_minor_locator(NullLocator())
     ax.set_xlabel(r"$N$")
-    ax.legend(fontsize=8, frameon=False)
-    png, pdf = _save(fig, Path(out_dir), f"scan_{kind}")
+    ax.set_ylabel(r"$N_f/(N d)$, $T_E/T_0$")
+    place_legend(ax)
+    png, pdf = save_figure(fig, Path(out_dir), f"scan_{kind}")
     caption = (f"{kind} scan at fixed density: N_f/(N d) and T_E/T0 (T0 fitted per run) against "
                f"N, with the closed forms of docs/theory.md §V5 at each run's X = sqrt(a) l_m. Fit "
-               f"N_f ~ N^beta: beta = {fit['beta']:.3f} +- {fit['beta_err']:.3f} "
-               f"(chi2/dof {fit['chi2_dof']:.2f}).")
-    _write_json_atomic(Path(out_dir) / f"scan_{kind}.json",
+               f"N_f ~ N^beta: beta = {format_measurement(fit['beta'], fit['beta_err'])} "
+               f"(chi2/dof {format_ratio(fit['chi2_dof'])}).")
+    atomic_write_json(Path(out_dir) / f"scan_{kind}.json",
                        {"rows": rows, "power_law": fit, "caption": caption})
     return [png, pdf, Path(out_dir) / f"scan_{kind}.json"]
 
 
-def effectivedensity_scan(root: Path, out_dir: Path) -> list[Path]:
+def effectivedensity_scan(runs: Sequence[RunRecord], out_dir: Path) -> list[Path]:
     """Fig. effectivedensity as in the paper: n_f(x)/n(x) against x/H for every run of a
-    square-box scan under ``root`` (one curve per N, with its N_f/(N d) in the legend)."""
-    runs = []
-    good, bad = summaries_below(root)
-    for exc in bad:
-        print(f"[granfluct figures] skipped: {exc}")
-    for _, s in good:
-        if "strips" in s and "fit" in s:
-            runs.append(s)
-    if not runs:
+    square-box scan (``runs``; one curve per N, with its N_f/(N d) in the legend).
+
+    Writes ``out_dir/effectivedensity.png``, ``.pdf`` and ``.json`` (the caption) and returns
+    the PNG and PDF; ``[]`` (nothing written) when no run has strips and a profile fit."""
+    runs = as_records(runs, "effectivedensity_scan")
+    summaries = sorted((r.summary for r in runs if "strips" in r.summary and "fit" in r.summary),
+                       key=lambda s: s["params"]["N"])
+    if not summaries:
         return []
-    runs.sort(key=lambda s: s["params"]["N"])
-    fig, ax = _new_axes(r"Effective density $n_f(x)/n(x)$, square boxes")
-    for i, s in enumerate(runs):
+    fig, ax = new_axes(r"Effective density $n_f(x)/n(x)$, square boxes")
+    for i, s in enumerate(summaries):
         st, mt = s["strips"], s["measured_over_theory"]
         x = np.asarray(st["x"]) / s["params"]["H"]
         ax.errorbar(x, st["n_f_over_n"], yerr=st["n_f_over_n_err"], fmt="o-", ms=2.5, lw=0.7,
                     capsize=1, color=f"C{i}",
-                    label=rf"$N={s['params']['N']}$: $N_f/(Nd)={mt['N_f_over_Nd']:.2f}\pm"
-                          rf"{mt['N_f_over_Nd_err']:.2f}$ (theory {s['theory']['N_f_over_Nd']:.2f})")
+                    label=rf"$N={s['params']['N']}$: $N_f/(Nd)="
+                          rf"{format_measurement(mt['N_f_over_Nd'], mt['N_f_over_Nd_err'], 'tex')}$"
+                          rf" (theory "
+                          rf"{format_like(s['theory']['N_f_over_Nd'], mt['N_f_over_Nd_err'])})")
     ax.axhline(1.0, color="k", lw=0.8, ls="--", label="uncorrelated, eq. (localcumulant)")
     ax.set_xlabel(r"$x/H$")
     ax.set_ylabel(r"$n_f(x)/n(x)$")
-    ax.legend(fontsize=7, frameon=False)
-    png, pdf = _save(fig, Path(out_dir), "effectivedensity")
+    place_legend(ax, fontsize=7)
+    png, pdf = save_figure(fig, Path(out_dir), "effectivedensity")
     caption = ("Effective density n_f(x)/n(x) of strips across square boxes at rho sigma^2 = 0.04, "
                "alpha = 0.99, for several N; legend: the measured N_f/(N d) of each box with the "
                "uncorrelated-profile theory (docs/theory.md §V5). The paper quotes 0.99, 0.77, 0.63, "
                "0.47 for its (unstated) sizes.")
-    _write_json_atomic(Path(out_dir) / "effectivedensity.json", {"caption": caption})
+    atomic_write_json(Path(out_dir) / "effectivedensity.json", {"caption": caption})
     return [png, pdf]

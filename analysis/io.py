@@ -103,18 +103,3 @@ def read_json(path: Path, required=()):
         raise DamagedFileError(path, f"lacks the key(s) {', '.join(missing)}")
     return data
 
-
-def summaries_below(root: Path, pattern: str = "*/summary.json") -> tuple[list, list]:
-    """The readable run summaries matching ``pattern`` below ``root`` and the damaged ones.
-
-    Returns ``([(path, summary dict), ...], [DamagedFileError, ...])``: one bad run directory
-    does not stop a figure or a table of the others; the caller reports the damaged ones
-    (and ``granfluct figures`` exits non-zero).
-    """
-    good, bad = [], []
-    for f in sorted(Path(root).glob(pattern)):
-        try:
-            good.append((f, read_json(f, required=("params",))))
-        except DamagedFileError as exc:
-            bad.append(exc)
-    return good, bad

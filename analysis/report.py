@@ -8,11 +8,18 @@ draws a curve from a formula), the theory of this project (the corrected formula
 for both references.  The corrections of the paper that the project makes are listed with
 what each one changes, from the one list in ``analysis.corrections`` (derived in
 docs/theory.md §C, which the report copies beside the page as ``theory.md``).
+
+Numbers: a value with its error bar as :func:`analysis.formatting.format_measurement` prints
+it (two significant digits of the error, the value rounded to match, a shared power of ten
+for very small or large numbers); values without errors with four significant digits; z
+with one decimal below 10 (:func:`analysis.formatting.format_z`).
+
+The report reads no run directory: the caller gives the runs' summaries (``by_group``) and
+the figures it drew.
 """
 from __future__ import annotations
 
 import html
-import json
 import math
 import shutil
 from datetime import datetime, timezone
@@ -22,7 +29,10 @@ import numpy as np
 
 from . import corrections as paper_corrections
 from . import theory
+from .formatting import format_like, format_measurement, format_ratio, format_value, format_z
 from .io import atomic_write_json, atomic_write_text
+from .records import RunRecord
+from .scans import scan_rows
 
 # the project's theory document (derivations and corrections), copied beside the report
 THEORY_MD = Path(__file__).resolve().parent.parent / paper_corrections.THEORY_DOC
@@ -91,7 +101,8 @@ def _homogeneous_rows(items) -> list[dict]:
         if r.thermostat == "gaussian":
             rows.append(_row("III", f"sigma_E^2, Gaussian thermostat, N={r.N}, alpha={r.alpha:g}",
                              s["sigma_E2"], s["sigma_E2_err"], th["sigma_E2_brey_finiteN"],
-                             f"{th['sigma_E2_brey_printed_finiteN']:.4f} (eq. sigmaegauss, a2 as "
+                             f"{format_value(th['sigma_E2_brey_printed_finiteN'])} (eq. "
+                             "sigmaegauss, a2 as "
                              "printed)", th["sigma_E2_brey_printed_finiteN"],
                              "theory: eq. sigmaegauss with the corrected a2 "
                              f"({paper_corrections.cite('C4')}), x N/(N-1)"))
@@ -113,7 +124,8 @@ def _homogeneous_rows(items) -> list[dict]:
         rows.append(_row("III", f"sigma_E^2 as alpha -> 1, white noise, N={r.N}, alpha={r.alpha:g}",
                          s["sigma_E2"], s["sigma_E2_err"],
                          theory.sigma2_stochastic_elastic_limit(2, r.N),
-                         f"~ d/sqrt(2) = {2 / math.sqrt(2):.3f} (sec. IV)", 2 / math.sqrt(2),
+                         f"~ d/sqrt(2) = {format_value(2 / math.sqrt(2))} (sec. IV)",
+                         2 / math.sqrt(2),
                          "theory: elastic limit 4/(3d) with its finite-N form "
                          f"({paper_corrections.cite('C5')})"))
     md = [(r, s) for r, _, s in items if r.method == "md-homogeneous"]
@@ -125,9 +137,10 @@ def _homogeneous_rows(items) -> list[dict]:
             err = math.hypot(s["sigma_E2_err"], sd["sigma_E2_err"])
             rows.append(_row("III", f"sigma_E^2 MD - DSMC, {r.thermostat}, N={r.N}, alpha={r.alpha:g}",
                              s["sigma_E2"] - sd["sigma_E2"], err, 0.0, None, None,
-                             f"MD {s['sigma_E2']:.4f} +- {s['sigma_E2_err']:.4f}, DSMC "
-                             f"{sd['sigma_E2']:.4f} +- {sd['sigma_E2_err']:.4f}; MD restitution "
-                             f"realised {s['derived'].get('restitution_realised', float('nan')):.5f}"))
+                             f"MD {format_measurement(s['sigma_E2'], s['sigma_E2_err'])}, DSMC "
+                             f"{format_measurement(sd['sigma_E2'], sd['sigma_E2_err'])}; MD "
+                             "restitution realised "
+                             f"{format_value(s['derived'].get('restitution_realised'), 5)}"))
     return rows
 
 
@@ -140,11 +153,15 @@ def _vibrated_rows(group, items) -> list[dict]:
             rows.append(_row("II", f"T(l): fitted T0 and rms deviation, {tag}", fit["T0"],
                              fit["T0_err"], None, None, None,
                              f"rms relative deviation {100 * fit['rms_relative_deviation']:.1f} % on "
-                             f"l >= {fit['ell_min']:g}, chi2/dof {fit['chi2_dof']:.1f}; free-a fit: "
-                             f"a = {s.get('fit_T0_and_a', {}).get('a', float('nan')):.3e} against "
-                             f"a(alpha) = {th['a']:.3e}"))
+                             f"l >= {fit['ell_min']:g}, chi2/dof {format_ratio(fit['chi2_dof'])}; "
+                             "free-a fit: a = " + format_measurement(
+                                 s.get("fit_T0_and_a", {}).get("a"),
+                                 s.get("fit_T0_and_a", {}).get("a_err"))
+                             + " against a(alpha) = " + format_like(
+                                 th["a"], s.get("fit_T0_and_a", {}).get("a_err"))))
         rows.append(_row("II", f"N_f/(N d), {tag}", mt["N_f_over_Nd"], mt["N_f_over_Nd_err"],
-                         th["N_f_over_Nd"], None, None, f"X = sqrt(a) l_m = {th['X']:.3f}"))
+                         th["N_f_over_Nd"], None, None,
+                         f"X = sqrt(a) l_m = {format_value(th['X'])}"))
         rows.append(_row("II", f"T_E/T0, {tag}", mt["T_E_over_T0"], mt["T_E_over_T0_err"],
                          th["T_E_over_T0"], None, None, "T0 fitted"))
         if group == "localenergy" and "strips" in s:
@@ -154,25 +171,27 @@ def _vibrated_rows(group, items) -> list[dict]:
             err = math.sqrt(p_th * (1 - p_th) / max(1, s["profile"]["n_frames"]))  # at 0 counts)
             rows.append(_row("II", f"empty-strip probability at x = H/2, {tag}",
                              q["empty_fraction"], err, q["empty_theory"],
-                             f"{2 * q['empty_theory']:.4f} (eq. pdfstripe2, weight 2)",
-                             2 * q["empty_theory"], f"<N> = {n:.3f}; binomial error over frames "
+                             f"{format_value(2 * q['empty_theory'])} (eq. pdfstripe2, weight 2)",
+                             2 * q["empty_theory"],
+                             f"<N> = {format_value(n)}; binomial error over frames "
                              "at the predicted probability (frames correlated: a lower bound); "
                              + paper_corrections.cite("C3")))
     return rows
 
 
-def _scan_rows(kind, view_root: Path) -> list[dict]:
-    from .vibrated import fit_power_law, scan_table
+def _scan_rows(kind, items) -> list[dict]:
+    """Rows of a size scan from its runs' ``(run, run_dir, summary)``."""
+    from .vibrated import fit_power_law
 
-    rows = scan_table(view_root)
+    rows = scan_rows(RunRecord(name=str(d), summary=s) for _, d, s in items)
     out = []
     paper_sq = "0.99, 0.77, 0.63, 0.47 (Fig. effectivedensity, sizes not stated)"
     for r in rows:
         out.append(_row("II", f"N_f/(N d), {kind} scan, N={r['N']} (H={r['H']:.4g}, L={r['L']:.4g})",
                          r["Nf_Nd"], r["Nf_Nd_err"], r["theory_Nf_Nd"],
                          paper_sq if kind == "square" else None, None,
-                         f"T_E/T0 = {r['TE_T0']:.3f} +- {r['TE_T0_err']:.3f} (theory "
-                         f"{r['theory_TE_T0']:.3f})"))
+                         f"T_E/T0 = {format_measurement(r['TE_T0'], r['TE_T0_err'])} (theory "
+                         f"{format_like(r['theory_TE_T0'], r['TE_T0_err'])})"))
     if len(rows) >= 2:
         N = np.array([r["N"] for r in rows], float)
         fit = fit_power_law(N, [r["N_f"] for r in rows], [r["N_f_err"] for r in rows])
@@ -186,7 +205,7 @@ def _scan_rows(kind, view_root: Path) -> list[dict]:
                         f"{int(N.min())}..{int(N.max())}", fit["beta"], fit["beta_err"],
                         beta_th, paper[0], paper[1],
                         f"theory: the same fit to the uncorrelated-profile N_f at these N; "
-                        f"chi2/dof {fit['chi2_dof']:.2f}"))
+                        f"chi2/dof {format_ratio(fit['chi2_dof'])}"))
     return out
 
 
@@ -196,13 +215,17 @@ def corrections() -> list[dict]:
 
 
 def _fmt(x, digits=4):
+    """An HTML table cell's text: "" for None, text escaped, a number by format_value."""
     if x is None:
         return ""
     if isinstance(x, str):
         return html.escape(x)
-    if x != 0 and (abs(x) >= 1e4 or abs(x) < 1e-3):
-        return f"{x:.{digits - 1}e}"
-    return f"{x:.{digits}g}" if abs(x) >= 100 else f"{x:.{digits}f}"
+    return format_value(x, digits, style="html")
+
+
+def _seconds(x) -> str:
+    """A wall time in seconds, to 0.1 s ("" when unknown)."""
+    return "" if x is None else f"{x:.1f}"
 
 
 def _provenance(by_group) -> tuple[dict, list[dict]]:
@@ -226,8 +249,10 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
                  failed: list | None = None) -> Path:
     """Write ``out/index.html`` (figures copied into ``out/``) and ``out/report.json``.
 
-    by_group : {group: [(run, run_dir, summary)]} of the finished runs; figures : {name:
-    (png path, caption)}; failed : [{"group", "run", "dir", "error"}] of the runs that
+    by_group : {group: [(run, run_dir, summary)]} of the finished runs (``run`` the
+    parameter set, ``run_dir`` only named, never read; the size-scan rows come from the
+    ``scan_<kind>`` groups' summaries); figures : {name: (png path, caption)} (the PNGs are
+    copied beside the page); failed : [{"group", "run", "dir", "error"}] of the runs that
     failed, shown at the top of an incomplete report.
     """
     failed = list(failed or [])
@@ -239,10 +264,9 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
     for g in ("profiles", "localenergy"):
         if g in by_group:
             rows += _vibrated_rows(g, by_group[g])
-    view = out.parent / "view"
     for kind in ("square", "L", "H"):
         if f"scan_{kind}" in by_group:
-            rows += _scan_rows(kind, view / f"scan_{kind}")
+            rows += _scan_rows(kind, by_group[f"scan_{kind}"])
     common, runs = _provenance(by_group)
     fixes = corrections()
 
@@ -260,12 +284,12 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
         if z is None:
             return "<td></td>"
         cls = "ok" if abs(z) <= 2 else ("warn" if abs(z) <= 3 else "bad")
-        return f'<td class="{cls}">{z:+.1f}</td>'
+        return f'<td class="{cls}">{format_z(z, style="html")}</td>'
 
     table = "\n".join(
         f"<tr><td>{r['section']}</td><td>{html.escape(r['quantity'])}</td>"
         f"<td>{_fmt(r['paper']) if isinstance(r['paper'], str) else _fmt(r['paper_value'])}</td>"
-        f"<td>{_fmt(r['theory'])}</td><td>{_fmt(r['measured'])} &plusmn; {_fmt(r['err'], 2)}</td>"
+        f"<td>{_fmt(r['theory'])}</td><td>{format_measurement(r['measured'], r['err'], 'html')}</td>"
         f"{zcell(r['z_theory'])}{zcell(r['z_paper'])}<td>{html.escape(r['note'])}</td></tr>"
         for r in rows)
     figs = "\n".join(
@@ -286,7 +310,7 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
         for c in fixes)
     provrows = "\n".join(
         f"<tr><td>{html.escape(r['group'])}</td><td>{html.escape(r['run'])}</td><td>{r['seed']}</td>"
-        f"<td>{r['mpi_ranks']}</td><td>{_fmt(r['wall_seconds'], 3)}</td>"
+        f"<td>{r['mpi_ranks']}</td><td>{_seconds(r['wall_seconds'])}</td>"
         f"<td>{html.escape(str(r['git_commit'])[:12])}</td><td>{html.escape(r['dir'])}</td></tr>"
         for r in runs)
     missing = [t for n, t, _ in PAPER_FIGURES if n not in figures]

@@ -1,4 +1,6 @@
-"""Tests of analysis/figures.py on synthetic run directories (fast, no LAMMPS).
+"""Tests of the figures (analysis/figures.py, figures_vibrated.py), their number formatting
+(analysis/formatting.py), their placement of legends and insets (analysis/plotting.py) and
+the records they are given (workflow.rundir.runs_below), on synthetic runs (fast, no LAMMPS).
 
 Each fake run has a summary.json and a series.dat whose production energies are
 i.i.d. gamma variables with shape k = N/sigma_E^2 (so N Var E/<E>^2 = sigma_E^2),
@@ -6,12 +8,23 @@ preceded by equilibration rows at an absurd energy that must be dropped.
 """
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from granfluct.analysis.figures import FIGURES, homogeneous_figures
+from granfluct.analysis.formatting import format_like, format_measurement, format_value, format_z
+from granfluct.analysis.records import RunRecord
+from granfluct.workflow.rundir import runs_below
+
+
+def records(root: Path) -> list:
+    """The records of the runs below ``root``, none of them damaged."""
+    good, damaged = runs_below(root)
+    assert damaged == []
+    return good
 
 N_PROD = 400  # production samples per run
 N_EQ = 25     # equilibration rows (steps 0 .. N_EQ-1)
@@ -77,7 +90,7 @@ def runs_root(tmp_path):
 def test_homogeneous_figures(runs_root, tmp_path):
     root, two = runs_root
     out = tmp_path / "figs"
-    written = homogeneous_figures(root, out)
+    written = homogeneous_figures(records(root), out)
 
     for name in FIGURES:
         for ext in ("png", "pdf"):
@@ -115,7 +128,7 @@ def test_missing_figure_is_skipped(tmp_path):
     root = tmp_path / "runs"
     make_run(root, "only", thermostat="gaussian", strength=0.2, sigma2=1.5)
     out = tmp_path / "figs"
-    written = homogeneous_figures(root, out)
+    written = homogeneous_figures(records(root), out)
     index = json.loads((out / "figures.json").read_text())
     assert set(index) == {"ealphacooling", "figenpdfcool"}
     assert sorted(p.name for p in written) == sorted(
@@ -125,9 +138,66 @@ def test_missing_figure_is_skipped(tmp_path):
 
 def test_no_runs(tmp_path):
     (tmp_path / "empty").mkdir()
-    assert homogeneous_figures(tmp_path / "empty", tmp_path / "out") == []
-    assert homogeneous_figures(tmp_path / "does-not-exist", tmp_path / "out") == []
+    assert runs_below(tmp_path / "empty") == ([], [])
+    assert runs_below(tmp_path / "does-not-exist") == ([], [])
+    assert homogeneous_figures([], tmp_path / "out") == []
     assert not (tmp_path / "out").exists()
+    from granfluct.analysis.figures_vibrated import (effectivedensity_scan, scan_figures,
+                                                      vibrated_figures)
+
+    with pytest.raises(TypeError, match="homogeneous_figures takes the runs' records, not a dir"):
+        homogeneous_figures(tmp_path / "empty", tmp_path / "out")
+    with pytest.raises(TypeError, match="scan_figures takes the runs' records"):
+        scan_figures(str(tmp_path / "empty"), tmp_path / "out", "square")
+    with pytest.raises(TypeError, match="effectivedensity_scan takes RunRecord items, not dict"):
+        effectivedensity_scan([{"params": {}}], tmp_path / "out")
+    with pytest.raises(TypeError, match="vibrated_figures takes one run's RunRecord"):
+        vibrated_figures(tmp_path / "empty", tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_figures_need_no_files(tmp_path):
+    """The figures take records: a summary and a series loader, no run directory."""
+    root = tmp_path / "runs"
+    s = make_run(root, "only", thermostat="gaussian", strength=0.2, sigma2=1.5)
+    series = np.loadtxt(root / "only" / "series.dat")
+    calls = []
+
+    def load():
+        calls.append(1)
+        return series
+
+    run = RunRecord(name="in memory", summary=s, series=load)
+    for f in (root / "only").iterdir():
+        f.unlink()
+    written = homogeneous_figures([run], tmp_path / "figs")
+    assert {p.name for p in written} >= {"ealphacooling.png", "figenpdfcool.png"}
+    assert calls  # the pdf figure read the series, through the record
+
+
+def test_runs_below_follows_links_once_and_names_the_damaged(tmp_path):
+    root = tmp_path / "runs"
+    make_run(root / "a", "r1", seed=1)
+    make_run(root / "b", "r2", seed=2)
+    (root / "b" / "r3").mkdir()
+    (root / "b" / "r3" / "summary.json").write_text("{ garbage")
+    (root / "b" / "r4").mkdir()
+    (root / "b" / "r4" / "summary.json").write_text('{"no": "params"}')
+    os.symlink(root / "a", root / "link")   # r1 reached twice
+    os.symlink(root, root / "a" / "cycle")  # a cycle
+    good, damaged = runs_below(root)
+    assert [Path(r.name).name for r in good] == ["r1", "r2"]
+    assert sorted(p.parent.name for p, _ in damaged) == ["r3", "r4"]
+    problems = dict((p.parent.name, why) for p, why in damaged)
+    assert problems["r3"].startswith("is not valid JSON") and "params" in problems["r4"]
+    # the series is read when asked for, up to the planned last step
+    assert good[0].series().shape == (N_EQ + N_PROD, 7)
+    (root / "a" / "r1" / "series.dat").write_text("1 2 x\n")
+    with pytest.raises(ValueError, match="series.dat holds a damaged row"):
+        good[0].series()
+    # a run directory given itself is its own record
+    [own] = runs_below(root / "b" / "r2")[0]
+    assert Path(own.name) == root / "b" / "r2" and own.summary["params"]["seed"] == 2
 
 
 def test_vibrated_figures_from_a_summary(tmp_path):
@@ -157,13 +227,14 @@ def test_vibrated_figures_from_a_summary(tmp_path):
                                           "theory": list(np.full(30, 0.02)), "mean_N": 16.0,
                                           "empty_fraction": 0.0, "empty_theory": 1e-7}}
     (tmp_path / "summary.json").write_text(json.dumps(s))
-    files = vibrated_figures(tmp_path, tmp_path / "fig")
+    [run] = records(tmp_path)
+    files = vibrated_figures(run, tmp_path / "fig")
     names = {f.name for f in files}
     assert {"profiles.png", "profiles.pdf", "figenpdf.png", "figenpdf.pdf", "effectivedensity.png",
             "localenergypdf.pdf"} <= names
     assert all(f.stat().st_size > 0 for f in files)
     index = json.loads((tmp_path / "fig" / "figures_vibrated.json").read_text())
-    assert "T0 = 0.6500" in index["profiles"]["caption"]
+    assert "T0 = 0.650 ± 0.010" in index["profiles"]["caption"]
 
 
 def test_scan_figure_from_summaries(tmp_path):
@@ -180,8 +251,112 @@ def test_scan_figure_from_summaries(tmp_path):
             "measured_over_theory": {"N_f_over_Nd": 0.9, "N_f_over_Nd_err": 0.05,
                                      "T_E_over_T0": 0.6, "T_E_over_T0_err": 0.03},
             "theory": {"N_f_over_Nd": 0.95, "T_E_over_T0": 0.58, "X": 0.5}}))
-    files = scan_figures(tmp_path, tmp_path / "fig", "square")
+    files = scan_figures(records(tmp_path), tmp_path / "fig", "square")
     assert {f.name for f in files} == {"scan_square.png", "scan_square.pdf", "scan_square.json"}
     rec = json.loads((tmp_path / "fig" / "scan_square.json").read_text())
     assert rec["power_law"]["beta"] == pytest.approx(1.0, abs=1e-9)
-    assert scan_figures(tmp_path / "empty", tmp_path / "fig2", "square") == []
+    assert scan_figures([], tmp_path / "fig2", "square") == []
+
+
+# ---------------------------------------------------------------------------
+# numbers: analysis.formatting
+
+@pytest.mark.parametrize("value, error, text", [
+    (0.98234, 0.01234, "0.982 ± 0.012"),          # error with a leading 1: two digits
+    (1.5, 0.0996, "1.50 ± 0.10"),                 # the error rounds up to a new decade
+    (0.5, 0.0996, "0.50 ± 0.10"),
+    (1.0, 0.0095, "1.0000 ± 0.0095"),
+    (-3.14159, 0.5, "-3.14 ± 0.50"),              # negative value
+    (-2.5e-5, 1.5e-6, "(-2.50 ± 0.15)×10⁻⁵"),
+    (0.03, 0.51, "0.03 ± 0.51"),                  # error larger than the value
+    (0.003, 0.51, "0.00 ± 0.51"),
+    (-0.004, 0.51, "0.00 ± 0.51"),                # no "-0.00"
+    (1.234e-4, 4.5e-6, "(1.234 ± 0.045)×10⁻⁴"),   # very small
+    (0.0056, 0.0012, "(5.6 ± 1.2)×10⁻³"),
+    (12345.6, 230, "(1.235 ± 0.023)×10⁴"),        # very large
+    (3e7, 2e7, "(3.0 ± 2.0)×10⁷"),
+    (1759.3, 45.2, "1759 ± 45"),
+    (0.125, 0.1, "0.13 ± 0.10"),                  # half up on the printed decimal
+    (0.65, 0.0, "0.6500"),                        # error 0: no "± 0.00"
+    (0.65, None, "0.6500"),                       # no error
+    (0.65, float("nan"), "0.6500"),
+    (0.65, float("inf"), "0.6500"),
+    (0.65, -0.01, "0.650 ± 0.010"),               # a negative error is its magnitude
+    (float("nan"), 0.1, "nan"),
+    (None, None, "n/a"),
+])
+def test_format_measurement(value, error, text):
+    assert format_measurement(value, error) == text
+
+
+def test_format_measurement_styles_and_types():
+    assert format_measurement(1.234e-4, 4.5e-6, "html") == \
+        "(1.234 &plusmn; 0.045)&times;10<sup>&minus;4</sup>"
+    assert format_measurement(1.234e-4, 4.5e-6, "tex") == r"(1.234 \pm 0.045)\times10^{-4}"
+    assert format_measurement(0.98234, 0.01234, "html") == "0.982 &plusmn; 0.012"
+    assert format_measurement(np.float64(0.98234), np.float32(0.01234)) == "0.982 ± 0.012"
+    with pytest.raises(ValueError, match="style='latex' is invalid"):
+        format_measurement(1.0, 0.1, "latex")
+    # never an error printed as zero, whatever its size against the value
+    for v, e in [(1e6, 1e-9), (1e-9, 1e6), (-7.0, 3e-12), (5.0, 0.004999)]:
+        err_text = format_measurement(v, e).split("± ")[1].split(")")[0]
+        assert float(err_text) != 0, (v, e)
+
+
+@pytest.mark.parametrize("value, text", [
+    (1.51162, "1.512"), (1759.0, "1759"), (0.000123456, "1.235×10⁻⁴"), (0, "0"),
+    (9.99996, "10.00"), (-0.0123456, "-0.01235"), (123456.7, "1.235×10⁵")])
+def test_format_value(value, text):
+    assert format_value(value) == text
+
+
+def test_format_like_and_z():
+    assert format_like(0.99951, 0.063) == "1.000"   # lines up with 1.053 ± 0.063
+    assert format_like(0.96732, 0.055) == "0.967"
+    assert format_like(0.5, None) == "0.5000"
+    assert [format_z(z) for z in (None, 1.26, -0.04, -2.96, 12.4, -340.2)] == [
+        "", "+1.3", "0.0", "-3.0", "+12", "-340"]
+    assert format_z(-1.5, "html") == "&minus;1.5"
+
+
+# ---------------------------------------------------------------------------
+# legends and insets: analysis.plotting
+
+def test_legend_and_inset_cover_no_data(tmp_path):
+    from matplotlib.transforms import Bbox
+
+    from granfluct.analysis.plotting import (add_inset, drawn_points, new_axes, place_legend,
+                                             save_figure)
+
+    x = np.linspace(0, 10, 60)
+    fig, ax = new_axes("a busy figure")
+    ax.errorbar(x, np.exp(-(x - 5) ** 2 / 8), yerr=0.05, fmt="o", label="data")
+    ax.plot(x, np.exp(-(x - 5) ** 2 / 8), "r-", label="a theory curve with a long name")
+    ins = add_inset(ax, lambda a: a.plot(x, x ** 2, label="inset"), size=(0.3, 0.3))
+    leg = place_legend(ax, avoid_axes=[ins])
+    renderer = fig.canvas.get_renderer()
+    pts = drawn_points(ax)
+
+    def inside(box: Bbox):
+        return np.count_nonzero((pts[:, 0] > box.x0) & (pts[:, 0] < box.x1)
+                                & (pts[:, 1] > box.y0) & (pts[:, 1] < box.y1))
+    lbox, ibox = leg.get_window_extent(renderer), ins.get_tightbbox(renderer)
+    assert inside(lbox) == 0 and inside(ibox) == 0 and not lbox.overlaps(ibox)
+    png, pdf = save_figure(fig, tmp_path, "busy")
+    assert png.stat().st_size > 0 and pdf.stat().st_size > 0
+    # data everywhere: the legend goes below the axes, and the image grows to hold it
+    fig, ax = new_axes("full")
+    xx, yy = np.meshgrid(np.linspace(0, 1, 40), np.linspace(0, 1, 40))
+    ax.plot(xx.ravel(), yy.ravel(), ".", label="everywhere")
+    ax.set_ylim(0, 1)  # no headroom can be made: the data reach the top
+    leg = place_legend(ax, headroom=())
+    assert leg.get_window_extent(renderer).y1 < ax.get_window_extent(renderer).y0
+    png, _ = save_figure(fig, tmp_path, "full")
+    from PIL import Image
+
+    from granfluct.analysis.plotting import DPI
+
+    tight = fig.get_tightbbox(renderer)  # inches
+    below = leg.get_window_extent(renderer).transformed(fig.dpi_scale_trans.inverted())
+    assert tight.y0 <= below.y0 + 1e-9  # the saved area holds the legend
+    assert abs(Image.open(png).size[1] - (tight.height + 2 * 0.08) * DPI) < 3

@@ -80,6 +80,13 @@ def test_mini_preset_runs_end_to_end(mini):
     assert any("1.5116" in c["changes"] and "1.5882" in c["changes"] for c in data["corrections"])
     # figures copied beside the page, and referenced by it
     html = report.read_text()
+    # every measurement as analysis.formatting prints it: two digits of the error
+    from granfluct.analysis.formatting import format_measurement
+
+    for r in data["rows"]:
+        assert f"<td>{format_measurement(r['measured'], r['err'], 'html')}</td>" in html
+    table = html[html.index("<h2>Measured"):html.index("<h2>Corrections")]
+    assert not re.search(r"&plusmn; 0\.0*<", table) and "+-" not in table
     for f in data["figures"]:
         assert (out / "report" / f["png"]).stat().st_size > 1000
         assert f'src="{f["png"]}"' in html

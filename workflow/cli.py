@@ -198,7 +198,7 @@ def cmd_study(args) -> int:
         if not args.no_figures and is_root():
             from granfluct.analysis.figures_vibrated import scan_figures
 
-            for f in scan_figures(Path(args.out), Path(args.out) / "figures", scan):
+            for f in scan_figures(_study_records(args.out), Path(args.out) / "figures", scan):
                 print(f)
         return 0
     _unset(args, "study section3", ["scan", "sizes", "relax_factor", "method", "overlap"],
@@ -214,7 +214,7 @@ def cmd_study(args) -> int:
     if not args.no_figures and is_root():
         from granfluct.analysis.figures import homogeneous_figures
 
-        for f in homogeneous_figures(Path(args.out), Path(args.out) / "figures"):
+        for f in homogeneous_figures(_study_records(args.out), Path(args.out) / "figures"):
             print(f)
     return 0
 
@@ -266,6 +266,17 @@ def cmd_theory(args) -> int:
     for name, value in rows:
         print(f"{name:48s} {float(value):.6f}")
     return 0
+
+
+def _study_records(out) -> list:
+    """The records of a study's runs (the sweep above has just finished or failed them all);
+    a damaged one is named in a note and left out of the figures."""
+    from . import rundir
+
+    records, damaged = rundir.runs_below(Path(out))
+    for path, problem in damaged:
+        note(f"granfluct: note: figures without {path}: {problem}")
+    return records
 
 
 def _check_runs_tree(runs: Path) -> tuple[list, list]:

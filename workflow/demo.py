@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from . import rundir
 from .io import atomic_write_json, atomic_write_text
 from .schema import HomogeneousRun
 from .studies import section3_runs
@@ -47,7 +48,7 @@ def demo(out: Path, jobs: int | None = None) -> None:
     summaries = run_sweep(demo_runs(), out / "runs", jobs=jobs)
     if not is_root():
         return
-    figures = homogeneous_figures(out / "runs", out / "figures")
+    figures = homogeneous_figures(rundir.runs_below(out / "runs")[0], out / "figures")
     text = ("# granfluct demo: homogeneously driven granular gas (paper sec. III)\n\n"
             "Short runs (reduced statistics). Theory: eq. sigmauncorr (stochastic, uncorrelated "
             "velocities; the paper shows the simulations lie above it) and Brey et al. "

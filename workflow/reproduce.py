@@ -87,45 +87,67 @@ def _make_view(out: Path, groups: dict, dirs: dict) -> Path:
     return view
 
 
+def _records(root: Path, keep: set | None = None) -> list:
+    """The records of the runs at or below ``root`` (:func:`rundir.runs_below`), only those
+    whose directory name is in ``keep`` when given; a damaged run is named on stderr and
+    left out."""
+    from . import rundir
+
+    records, damaged = rundir.runs_below(root)
+    for path, problem in damaged:
+        print(f"granfluct: note: {path} {problem}: left out of the figures", file=sys.stderr)
+    return [r for r in records if keep is None or Path(r.name).name in keep]
+
+
 def figures(view: Path, fig_root: Path, groups: dict) -> dict:
-    """Draw every figure the runs of ``view`` allow; returns {figure name: (png, caption)}."""
+    """Draw every figure the finished runs allow; returns {figure name: (png, caption)}.
+
+    ``groups``: {group: [(run, run_dir)]} of the finished runs.  The figures of a group are
+    drawn from the runs of ``view/<group>`` (this preset's only) that finished."""
     import json
 
     from granfluct.analysis.figures import homogeneous_figures
     from granfluct.analysis.figures_vibrated import effectivedensity_scan, scan_figures, vibrated_figures
 
+    def finished(g):
+        return _records(view / g, keep={d.name for _, d in groups[g]})
+
     made = {}
     if "section3" in groups:
         sub = fig_root / "section3"
-        homogeneous_figures(view / "section3", sub)
+        homogeneous_figures(finished("section3"), sub)
         index = sub / "figures.json"
         if index.exists():
             for name, e in json.loads(index.read_text()).items():
                 made[name] = (sub / e["png"], e["caption"])
     for run, d in groups.get("profiles", []):
         sub = fig_root / f"profiles_{run.method}_{run.wall}"
-        vibrated_figures(d, sub)
-        e = json.loads((sub / "figures_vibrated.json").read_text())
-        for name in ("profiles", "figenpdf"):
-            made[f"{name}:{run.method}:{run.wall}"] = (sub / e[name]["png"], e[name]["caption"])
+        for record in _records(d):
+            vibrated_figures(record, sub)
+            e = json.loads((sub / "figures_vibrated.json").read_text())
+            for name in ("profiles", "figenpdf"):
+                made[f"{name}:{run.method}:{run.wall}"] = (sub / e[name]["png"], e[name]["caption"])
     for kind in ("square", "L", "H"):
         g = f"scan_{kind}"
         if g in groups:
-            files = scan_figures(view / g, fig_root / "scans", kind)
+            records = finished(g)
+            files = scan_figures(records, fig_root / "scans", kind)
             if files:
                 cap = json.loads(files[-1].read_text())["caption"]
                 made[f"scan_{kind}"] = (files[0], cap)
             if kind == "square":
-                files = effectivedensity_scan(view / g, fig_root / "scans")
+                files = effectivedensity_scan(records, fig_root / "scans")
                 if files:
                     cap = json.loads((fig_root / "scans" / "effectivedensity.json").read_text())
                     made["effectivedensity"] = (files[0], cap["caption"])
     for run, d in groups.get("localenergy", []):
         sub = fig_root / "localenergy"
-        vibrated_figures(d, sub)
-        e = json.loads((sub / "figures_vibrated.json").read_text())
-        if "localenergypdf" in e:
-            made["localenergypdf"] = (sub / e["localenergypdf"]["png"], e["localenergypdf"]["caption"])
+        for record in _records(d):
+            vibrated_figures(record, sub)
+            e = json.loads((sub / "figures_vibrated.json").read_text())
+            if "localenergypdf" in e:
+                made["localenergypdf"] = (sub / e["localenergypdf"]["png"],
+                                          e["localenergypdf"]["caption"])
     return made
 
 
@@ -155,7 +177,7 @@ def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> 
               file=sys.stderr, flush=True)
     failed = {}
     summaries = run_sweep([r for r, _ in flat], out / "runs", jobs=jobs,
-                          dirs=[d for _, d in flat], failed=failed)
+                          dirs=[d for _, d in flat], failed=failed, name="reproduce")
     if not is_root():
         if failed:
             raise RunError(f"{len(failed)} of {len(flat)} runs failed (see rank 0's report)")

@@ -1,0 +1,50 @@
+"""What the figures and the report are given about a run: its data, not its directory.
+
+``analysis/`` receives arrays and parameters, not paths: the workflow finds the run
+directories and reads their files (``workflow.rundir.runs_below``), and hands each run over
+as a :class:`RunRecord`.  Tests build records from dicts and arrays directly.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import numpy as np
+
+__all__ = ["RunRecord", "no_series", "as_records"]
+
+
+def no_series() -> np.ndarray:
+    """The ``series`` of a record that has none (a summary alone): raises LookupError."""
+    raise LookupError("this run record carries no time series")
+
+
+@dataclass(frozen=True, eq=False)
+class RunRecord:
+    """One finished run, as the figures and the report use it.
+
+    name : how messages name the run (the workflow gives its directory).
+    summary : the run's summary (``summary.json``: ``params``, ``derived``, the measured
+        values with their errors, ``theory``...), as a dict.
+    series : called with no argument, returns the production time series (rows of
+        step, E, ...; :func:`analysis.homogeneous.load_series`); loaded only when a figure
+        needs the samples, and may raise :class:`analysis.io.DamagedFileError`.
+    """
+
+    name: str
+    summary: Mapping = field(repr=False)
+    series: Callable[[], np.ndarray] = field(default=no_series, repr=False)
+
+
+def as_records(runs, what: str) -> list:
+    """``runs`` as a list of :class:`RunRecord`; TypeError naming ``what`` (the function
+    called) when it is a path (the figures and the report read no run directory) or holds
+    something else."""
+    if isinstance(runs, (str, bytes)) or hasattr(runs, "__fspath__"):
+        raise TypeError(f"{what} takes the runs' records, not a directory: pass "
+                        "granfluct.workflow.rundir.runs_below(root)[0]")
+    runs = list(runs)
+    wrong = [type(r).__name__ for r in runs if not isinstance(r, RunRecord)]
+    if wrong:
+        raise TypeError(f"{what} takes RunRecord items, not {wrong[0]}")
+    return runs
