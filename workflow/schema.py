@@ -202,12 +202,6 @@ def check_choice(name, value, choices):
     return value
 
 
-#: the former private names of the validators, kept until workflow/plan.py and
-#: workflow/sweep.py import the public ones (do not use them in new code)
-_fail, _g, _int, _float, _choice = fail, short_number, check_int, check_float, check_choice
-_close_packing_text = close_packing_text
-
-
 def parameter(default=dataclasses.MISSING, *, help: str, unit: str = "", choices=None,
               default_text: str = ""):
     """A run parameter: a dataclass field whose metadata describes it, once.
