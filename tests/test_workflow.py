@@ -318,6 +318,6 @@ def test_too_short_run_is_extended_from_its_final_restart(tmp_path):
     assert abs(ref["sigma_E2"] - s["sigma_E2"]) < 3 * s["sigma_E2_err"]
     # reused as is on a second call
     assert run_system(run, out)["sigma_E2"] == s["sigma_E2"]
-    with pytest.raises(RunError, match="more than 4 times the requested 10: raise "
+    with pytest.raises(RunError, match="more than 4 times the requested 30: raise "
                                        "collisions_per_particle to at least"):
-        run_system(small(collisions_per_particle=10, equilibrate=20), tmp_path / "hopeless")
+        run_system(small(collisions_per_particle=30, equilibrate=20), tmp_path / "hopeless")

@@ -26,7 +26,7 @@ from pathlib import Path
 from granfluct.analysis.homogeneous import MIN_PRODUCTION_SAMPLES
 
 from . import paths
-from .schema import ParameterError, VibratedRun, fail, short_number, shown, typed
+from .schema import EXTEND_MAX_FACTOR, ParameterError, VibratedRun, fail, short_number, shown, typed
 
 #: LAMMPS steps of one run (LAMMPS's own limit for one `run` is 2^31 - 1 steps); 1e9 steps
 #: is days of one core even for the smallest systems
@@ -165,7 +165,7 @@ def _refuse(run, p: dict, exceeded: list) -> None:
                       f"run ({_count(total)} collisions per particle need {needs})")
         if binding in ("steps", "series"):
             lo = run.sample_every * res[binding][0] / res[binding][1]
-            if lo <= prod / MIN_PRODUCTION_SAMPLES:
+            if lo <= prod * EXTEND_MAX_FACTOR / MIN_PRODUCTION_SAMPLES:
                 fail("sample_every", typed(run, "sample_every"), f"sample_every >= {short_number(lo)} "
                       f"for this run ({_count(total)} collisions per particle sampled every "
                       f"{run.sample_every:g} need {needs})")

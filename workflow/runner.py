@@ -26,7 +26,7 @@ from . import launch, paths, plan, provenance, rundir
 from .errors import RunError
 from .io import DamagedFileError, json_ready, atomic_write_json, atomic_write_text, read_json
 from .runplan import RunPlan, make_plan
-from .schema import VibratedRun
+from .schema import EXTEND_MAX_FACTOR, VibratedRun
 
 from granfluct.analysis import results
 from granfluct.analysis.estimators import SeriesTooShortError
@@ -209,7 +209,6 @@ def _lammps_seconds(meta: dict) -> float:
 
 # a production too short for a reliable error bar (20 blocks of 10 tau_int) is extended,
 # from the final restart file, up to this factor times the requested production
-EXTEND_MAX_FACTOR = 4.0
 EXTEND_MARGIN = 1.25
 LAMMPS_MAX_STEP = 2**31 - 1  # "run N upto" refuses a larger N
 

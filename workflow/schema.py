@@ -49,6 +49,9 @@ T_MIN, T_MAX = 1e-20, 1e20
 DENSITY_MIN = 1e-9
 #: longest run length, collisions per particle (plan.py refuses long runs much earlier)
 COLLISIONS_MAX = 1e12
+#: a production too short for its error bars is continued, at most to this multiple of the
+#: requested length (workflow.runner); the bounds on sample_every assume it
+EXTEND_MAX_FACTOR = 4.0
 #: finest sampling, dump and DSMC step intervals (collisions per particle, mean free times)
 INTERVAL_MIN = 1e-4
 N_MAX = 10_000_000
@@ -325,13 +328,15 @@ def _validate_run_control(run, set_, md: bool) -> None:
         "collisions_per_particle", run.collisions_per_particle, 1.0, COLLISIONS_MAX, lo_open=False,
         why="the production, in collisions per particle"))
     production = run.collisions_per_particle
-    from granfluct.analysis.homogeneous import MIN_PRODUCTION_SAMPLES as least
+    from granfluct.analysis.homogeneous import MIN_PRODUCTION_SAMPLES
 
+    least = round(MIN_PRODUCTION_SAMPLES / EXTEND_MAX_FACTOR)
     set_("sample_every", check_float(
         "sample_every", run.sample_every, INTERVAL_MIN, production / least, lo_open=False,
         valid=f"{INTERVAL_MIN:g} <= sample_every <= collisions_per_particle/{least} = "
-              f"{short_number(production / least)} (at least {least} samples, the least "
-              "production the statistics accept)"))
+              f"{short_number(production / least)} (at least {least} samples: extended at most "
+              f"{EXTEND_MAX_FACTOR:g} times, the production reaches the "
+              f"{MIN_PRODUCTION_SAMPLES} the statistics need)"))
     if run.equilibrate is not None:
         set_("equilibrate", check_float("equilibrate", run.equilibrate, 0.0, COLLISIONS_MAX, lo_open=False))
     if run.restart_every is not None:
@@ -392,7 +397,8 @@ class HomogeneousRun:
         max(20, 2/(1 - alpha^2)) (a few energy relaxation times).
     sample_every : float
         Collisions per particle between samples of the energy, 1e-4 <= . <=
-        collisions_per_particle/200 (default 0.5; at least 200 samples).
+        collisions_per_particle/50 (default 0.5; at least 50 samples, which the automatic
+        extension of the production can take to the 200 the statistics need).
     np : int
         MPI ranks for LAMMPS; DSMC runs on 1.
     restart_every : float
