@@ -71,6 +71,7 @@ bench: setup
 	$(PY) bench/bench_wall.py --out bench/results
 	$(PY) bench/bench_dsmc_instructions.py --out bench/results
 	$(PY) bench/bench_dsmc_vibrated.py --out bench/results
+	$(PY) bench/bench_edmd.py --out bench/results
 
 # paper sec. III: sigma_E^2(alpha), pdfs, elastic limit (DSMC, ~11 min on 2 cores)
 section3: setup

@@ -8,6 +8,7 @@
 #include "compute.h"
 #include "compute_peculiar_moments.h"
 #include "fix_dsmc.h"
+#include "fix_edmd.h"
 #include "fix_sample_series.h"
 #include "fix_thermostat_gaussian.h"
 #include "fix_thermostat_stochastic.h"
@@ -58,6 +59,9 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   register_style(reg, lmp, handle, "fix", "dsmc",
                "DSMC of inelastic hard spheres (granfluct) v" GRANFLUCT_VERSION,
                (lammpsplugin_factory2 *) &create_fix<FixDSMC>);
+  register_style(reg, lmp, handle, "fix", "edmd",
+                 "event-driven MD of inelastic hard spheres (granfluct) v" GRANFLUCT_VERSION,
+                 (lammpsplugin_factory2 *) &create_fix<FixEDMD>);
   register_style(reg, lmp, handle, "fix", "wall/vibrating",
                  "vibrating, sawtooth or thermal hard wall (granfluct) v" GRANFLUCT_VERSION,
                  (lammpsplugin_factory2 *) &create_fix<FixWallVibrating>);

@@ -1,0 +1,1445 @@
+/* ----------------------------------------------------------------------
+   granfluct LAMMPS plugin: fix edmd (doc in the header)
+
+   The dynamics runs on the fix's own arrays (the Engine, templated on the
+   dimension, the thermostat and the TC model, so that the event loop has
+   no option branch); the fix maps them to LAMMPS's atoms once a step:
+   - rebuild(): atoms -> engine (positions, velocities, image flags, the
+     TC clocks), the cell lists and a fresh calendar; at setup, at restart
+     steps (the next step's start) and after changes made by others;
+   - initial_integrate(): the events up to t + dt, then the engine's state
+     at t + dt written back into the atom arrays.
+   Engine layout: a Particle of 48 bytes in 2D (64 in 3D: position and
+   velocity at its own time t, the next atom of its cell, its velocity
+   counter), a Slot of 32 bytes (earliest collision, next crossing), cells
+   as linked lists, and an indexed 4-ary heap of (key, atom) pairs.
+------------------------------------------------------------------------- */
+
+#include "fix_edmd.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "group.h"
+#include "modify.h"
+#include "output.h"
+#include "update.h"
+#include "utils.h"
+
+#include "granfluct_checks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <mpi.h>
+#include <utility>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+static constexpr int NRESTART = 8;
+static constexpr double NEVER = -1e300;    // "last collision" of an atom that never collided
+static constexpr double INF = std::numeric_limits<double>::infinity();
+
+#define GF_INLINE inline __attribute__((always_inline))
+
+/* ======================================================================
+   the engine: interface seen by the fix
+   ====================================================================== */
+
+namespace LAMMPS_NS {
+namespace EDMD {
+
+struct Params {
+  int n = 0;                      // atoms
+  double sigma = 1.0, alpha = 1.0, gamma = 0.0, tc = 0.0;
+  double dt = 0.0;                // LAMMPS step (physical time)
+  double step_time = 0.0;         // the step in internal time (dt, or expm1(gamma dt)/gamma)
+  double growth = 1.0;            // velocity scale over a step, exp(gamma dt)
+  double lo[3] = {0.0, 0.0, 0.0}, hi[3] = {1.0, 1.0, 1.0}, len[3] = {1.0, 1.0, 1.0};
+  int ncell[3] = {1, 1, 1};
+  double max_collisions = 0.0;    // per step
+};
+
+// what one step adds (per unit mass for energies)
+struct Tally {
+  double injected = 0.0, dissipated = 0.0;
+  double ncoll = 0.0, ncross = 0.0, nstale = 0.0, nelastic = 0.0, events = 0.0;
+};
+
+enum Status { OK = 0, TOO_MANY_COLLISIONS = 1, STUCK = 2 };
+
+class Engine {
+ public:
+  virtual ~Engine() = default;
+  // positions, physical velocities, image flags (n x DIM), TC clocks (n) of the atoms in
+  // ascending tag order; the engine stores them sorted by cell (memory locality of the
+  // cell scans; canonical: ties in tag order) and returns its order: engine atom k is
+  // input atom order[k].  Every other call uses the engine's order.
+  virtual void load(const double *x, const double *v, const int *img, const double *tlast,
+                    int *order) = 0;
+  // the kick hook: atom k's velocity became v at the start of the step (thermostat none)
+  virtual void kick(int k, const double *v) = 0;
+  // every event up to the end of the step
+  virtual int advance(Tally &) = 0;
+  // the state at the end of the step (same layout as load); the calendar's origin moves there
+  virtual void finish_step(double *x, double *v, int *img, double *tlast, Tally &) = 0;
+  // a pair closer than sigma (1 - tol), if any (engine indices, distance)
+  virtual bool find_overlap(double tol, int &i, int &j, double &dist) const = 0;
+};
+
+}    // namespace EDMD
+}    // namespace LAMMPS_NS
+
+using namespace LAMMPS_NS::EDMD;
+
+/* ======================================================================
+   the engine's pieces
+   ====================================================================== */
+
+namespace {
+
+// an atom: position x at its own time t (internal time of the current step), velocity
+// v (internal units: physical = scale(t) v), the next atom of its cell, and a counter
+// of its velocity changes (a collision predicted with it is valid while unchanged)
+template <int DIM> struct Particle {
+  double x[DIM];
+  double v[DIM];
+  double t;
+  int next;
+  uint32_t count;
+};
+static_assert(sizeof(Particle<2>) == 48 && sizeof(Particle<3>) == 64, "particle layout");
+
+// an atom's next events: its earliest predicted collision (with partner, whose counter
+// was pcount) and its next cell crossing (xcode = 2 dim + (direction > 0)); its calendar
+// key is the earlier of the two
+struct Slot {
+  double tcoll, tcross;
+  int partner;
+  uint32_t pcount;
+  int xcode, pad;
+};
+
+// the calendar: an indexed 4-ary heap of (key, atom), one entry per atom.  The children
+// of node k are 4k+1 .. 4k+4: with 16-byte nodes and node 1 on a 64-byte boundary they
+// share one cache line.  Measured 20 % faster than a binary heap (also one with a
+// branch-free choice of the child, or Wegener's bottom-up sift-down) at N = 1e4: after
+// its event an atom's key grows, and sift-down dominates
+class EventHeap {
+ public:
+  struct Node {
+    double key;
+    int id, pad;
+  };
+
+  void build(const Slot *slot, int n)
+  {
+    store.assign((size_t) n + 8, Node{INF, -1, 0});
+    auto base = reinterpret_cast<uintptr_t>(store.data());
+    const size_t skip = ((64 - (base + 16) % 64) % 64) / 16;    // node 1 on a line start
+    h = store.data() + skip;
+    size = n;
+    pos.resize(n);
+    for (int i = 0; i < n; i++) {
+      h[i] = {std::min(slot[i].tcoll, slot[i].tcross), i, 0};
+      pos[i] = i;
+    }
+    for (int k = (n - 2) / 4; k >= 0; k--) down(k);
+  }
+  GF_INLINE int top() const { return h[0].id; }
+  GF_INLINE double top_key() const { return h[0].key; }
+  GF_INLINE void update(int id, double key)
+  {
+    const int k = pos[id];
+    const double old = h[k].key;
+    h[k].key = key;
+    if (key < old)
+      up(k);
+    else
+      down(k);
+  }
+  // every key through a non-decreasing map (the heap order survives)
+  template <class F> void transform(F f)
+  {
+    for (int k = 0; k < size; k++) h[k].key = f(h[k].key);
+  }
+
+ private:
+  std::vector<Node> store;
+  Node *h = nullptr;
+  int size = 0;
+  std::vector<int> pos;
+
+  GF_INLINE void up(int k)
+  {
+    const Node nd = h[k];
+    while (k > 0) {
+      const int parent = (k - 1) >> 2;
+      if (!(nd.key < h[parent].key)) break;
+      h[k] = h[parent];
+      pos[h[k].id] = k;
+      k = parent;
+    }
+    h[k] = nd;
+    pos[nd.id] = k;
+  }
+  GF_INLINE void down(int k)
+  {
+    const Node nd = h[k];
+    for (;;) {
+      const int c0 = 4 * k + 1;
+      if (c0 >= size) break;
+      // the smallest of up to 4 children (the padding nodes beyond size hold INF)
+      int c = c0;
+      double kc = h[c0].key;
+      const int cend = std::min(c0 + 4, size);
+      for (int m = c0 + 1; m < cend; m++)
+        if (h[m].key < kc) {
+          kc = h[m].key;
+          c = m;
+        }
+      if (!(kc < nd.key)) break;
+      h[k] = h[c];
+      pos[h[k].id] = k;
+      k = c;
+    }
+    h[k] = nd;
+    pos[nd.id] = k;
+  }
+};
+
+// the best collision found so far by a scan
+struct Best {
+  double t;
+  int j;
+};
+
+/* ----------------------------------------------------------------------
+   pair prediction (Bannerman, Lue & Woodcock 2014): r = x_j - x_i, u = v_j - v_i at the
+   current time t.  Receding (r.u >= 0): none.  Overlapping and approaching: now.  Else
+   the smaller root of |r + u s| = sigma, in the cancellation-free form
+     s = (r^2 - sigma^2) / (-b + sqrt(b^2 - u^2 (r^2 - sigma^2))),  b = r.u < 0,
+   which is >= 0.  A candidate that cannot beat bound (s >= c/(-2b) > bound - t) is
+   rejected before the square root.
+------------------------------------------------------------------------- */
+
+template <int DIM>
+GF_INLINE double pair_time(const double *r, const double *u, double sigma2, double t, double bound)
+{
+  double b = 0.0, r2 = 0.0, u2 = 0.0;
+  for (int a = 0; a < DIM; a++) b += r[a] * u[a];
+  if (b >= 0.0) return INF;
+  for (int a = 0; a < DIM; a++) {
+    r2 += r[a] * r[a];
+    u2 += u[a] * u[a];
+  }
+  const double c = r2 - sigma2;
+  if (c <= 0.0) return t;    // overlapping and approaching: collide now
+  if (c >= -2.0 * b * (bound - t)) return INF;
+  const double disc = b * b - u2 * c;
+  if (disc < 0.0) return INF;
+  return t + c / (-b + std::sqrt(disc));
+}
+
+}    // namespace
+
+/* ======================================================================
+   the engine
+   ====================================================================== */
+
+namespace {
+
+template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
+ public:
+  explicit EngineT(const Params &p_) : p(p_)
+  {
+    sigma2 = p.sigma * p.sigma;
+    half1pa = 0.5 * (1.0 + p.alpha);
+    ncells = 1;
+    for (int a = 0; a < DIM; a++) {
+      w[a] = p.len[a] / p.ncell[a];
+      halflen[a] = 0.5 * p.len[a];
+      ncells *= p.ncell[a];
+    }
+    int stride = 1;
+    for (int a = 0; a < DIM; a++) {
+      nb_cell[a].resize(3 * p.ncell[a]);
+      nb_shift[a].resize(3 * p.ncell[a]);
+      for (int c = 0; c < p.ncell[a]; c++)
+        for (int o = -1; o <= 1; o++) {
+          int idx;
+          double shift;
+          neighbour_cells(&c, 0, a, o, idx, shift);
+          nb_cell[a][3 * c + o + 1] = idx * stride;
+          nb_shift[a][3 * c + o + 1] = shift;
+        }
+      stride *= p.ncell[a];
+    }
+  }
+
+  void load(const double *x, const double *v, const int *img, const double *tl,
+            int *order) override;
+  void kick(int k, const double *v) override;
+  int advance(Tally &) override;
+  void finish_step(double *x, double *v, int *img, double *tl, Tally &) override;
+  bool find_overlap(double tol, int &i, int &j, double &dist) const override;
+
+ private:
+  Params p;
+  double sigma2, half1pa;
+  double w[DIM], halflen[DIM];
+  int ncells;
+  std::vector<Particle<DIM>> part;
+  std::vector<Slot> slot;
+  std::vector<int> prev, cellof, coord, image, head;
+  // neighbour cells along each dimension: for coordinate c and offset o in {-1,0,1},
+  // [3c + o + 1] = the neighbour's coordinate times the dimension's stride in the linear
+  // cell index, and the shift of its atoms' periodic image
+  std::vector<int> nb_cell[3];
+  std::vector<double> nb_shift[3];
+  std::vector<double> tlast;    // TC: physical time of the last collision (step origin)
+  EventHeap heap;
+  double V[DIM], D[DIM];    // gaussian: centre-of-mass velocity, drift of the frame
+  double kin0;              // kinetic energy (per unit mass) at the start of the step
+
+  // kernels, in the order of an event
+  GF_INLINE void move_to(Particle<DIM> &q, double t);
+  GF_INLINE double physical_time(double t) const;
+  GF_INLINE int cell_index(const int *c) const;
+  GF_INLINE void cell_insert(int i, int c);
+  GF_INLINE void cell_remove(int i);
+  GF_INLINE void predict_crossing(int i, double t);
+  GF_INLINE bool scan_cell(int i, int cell, const double *shift, double t, Best &best) const;
+  template <bool ALL> GF_INLINE bool scan_neighbours(int i, double t, int dim, Best &best) const;
+  GF_INLINE void predict_collision(int i, double t);
+  GF_INLINE void predict_all(int i, double t);
+  GF_INLINE void schedule(int i);
+  GF_INLINE void cross(int i, double t, Tally &tally);
+  GF_INLINE void stale(int i, double t, Tally &tally);
+  GF_INLINE void collide(int i, int j, double t, Tally &tally);
+  void neighbour_cells(const int *c, int k, int a, int o, int &idx, double &shift) const;
+};
+
+/* ---------------------------------------------------------------------- */
+
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::move_to(Particle<DIM> &q, double t)
+{
+  const double s = t - q.t;
+  for (int a = 0; a < DIM; a++) q.x[a] += q.v[a] * s;
+  q.t = t;
+}
+
+// physical time since the step began at internal time t (TC model)
+template <int DIM, int THERMO, bool TC>
+double EngineT<DIM, THERMO, TC>::physical_time(double t) const
+{
+  if constexpr (THERMO == FixEDMD::GAUSSIAN)
+    return std::log1p(p.gamma * t) / p.gamma;
+  else
+    return t;
+}
+
+template <int DIM, int THERMO, bool TC>
+int EngineT<DIM, THERMO, TC>::cell_index(const int *c) const
+{
+  int k = c[DIM - 1];
+  for (int a = DIM - 2; a >= 0; a--) k = k * p.ncell[a] + c[a];
+  return k;
+}
+
+template <int DIM, int THERMO, bool TC> void EngineT<DIM, THERMO, TC>::cell_insert(int i, int c)
+{
+  const int h = head[c];
+  part[i].next = h;
+  prev[i] = -1;
+  if (h >= 0) prev[h] = i;
+  head[c] = i;
+  cellof[i] = c;
+}
+
+template <int DIM, int THERMO, bool TC> void EngineT<DIM, THERMO, TC>::cell_remove(int i)
+{
+  const int nx = part[i].next, pv = prev[i];
+  if (pv >= 0)
+    part[pv].next = nx;
+  else
+    head[cellof[i]] = nx;
+  if (nx >= 0) prev[nx] = pv;
+}
+
+// the coordinate of the cell at offset o in {-1, 0, 1} along dimension a from coordinate
+// c[k], and the shift of the periodic image of its atoms as seen from there
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::neighbour_cells(const int *c, int k, int a, int o, int &idx,
+                                               double &shift) const
+{
+  const int r = c[k] + o;
+  if (r < 0) {
+    idx = r + p.ncell[a];
+    shift = -p.len[a];
+  } else if (r >= p.ncell[a]) {
+    idx = r - p.ncell[a];
+    shift = p.len[a];
+  } else {
+    idx = r;
+    shift = 0.0;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   next crossing of a face of atom i's cell (atom i is at time t); never in the past:
+   an atom found beyond the face by round-off crosses now.
+   Wall hook (walls come next): along a non-periodic dimension the outer faces of the
+   boundary cells are where a wall event is predicted instead (the impact time on the
+   moving wall, as fix wall/vibrating finds it), stored in this slot with its own xcode
+   and dispatched by cross() to the wall's collision (energy to the tally, then
+   predict_all, as after a pair collision)
+------------------------------------------------------------------------- */
+
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::predict_crossing(int i, double t)
+{
+  const Particle<DIM> &q = part[i];
+  const int *c = &coord[DIM * i];
+  double best = INF;
+  int code = 0;
+  for (int a = 0; a < DIM; a++) {
+    const double va = q.v[a];
+    if (va > 0.0) {
+      const double s = (p.lo[a] + (c[a] + 1) * w[a] - q.x[a]) / va;
+      if (s < best) {
+        best = s;
+        code = 2 * a + 1;
+      }
+    } else if (va < 0.0) {
+      const double s = (p.lo[a] + c[a] * w[a] - q.x[a]) / va;
+      if (s < best) {
+        best = s;
+        code = 2 * a;
+      }
+    }
+  }
+  slot[i].tcross = t + std::max(best, 0.0);
+  slot[i].xcode = code;
+}
+
+/* ----------------------------------------------------------------------
+   collisions of atom i (at time t) with the atoms of one cell whose periodic image is
+   shifted by shift; best improves if one comes earlier (returns whether it did).
+   The pair vector is r = (x_j(t) - x_i(t)) + shift, the form collide() uses too, so that
+   the prediction and the collision agree on the sign of r.u to the last bit, and the
+   prediction of (j, i) is that of (i, j) (r and u change sign exactly)
+------------------------------------------------------------------------- */
+
+template <int DIM, int THERMO, bool TC>
+bool EngineT<DIM, THERMO, TC>::scan_cell(int i, int cell, const double *shift, double t,
+                                         Best &best) const
+{
+  const Particle<DIM> &qi = part[i];
+  bool found = false;
+  for (int j = head[cell]; j >= 0; j = part[j].next) {
+    const Particle<DIM> &qj = part[j];
+    if (j == i) continue;
+    const double s = t - qj.t;
+    double r[DIM], u[DIM];
+    for (int a = 0; a < DIM; a++) {
+      r[a] = ((qj.x[a] + qj.v[a] * s) - qi.x[a]) + shift[a];
+      u[a] = qj.v[a] - qi.v[a];
+    }
+    const double tc = pair_time<DIM>(r, u, sigma2, t, best.t);
+    if (tc < best.t) {
+      best.t = tc;
+      best.j = j;
+      found = true;
+    }
+  }
+  return found;
+}
+
+// ALL: the 3^DIM cells around atom i's; else the 3^(DIM-1) cells that became neighbours
+// when it crossed the face xcode (the layer beyond its new cell on that side)
+template <int DIM, int THERMO, bool TC>
+template <bool ALL>
+bool EngineT<DIM, THERMO, TC>::scan_neighbours(int i, double t, int code, Best &best) const
+{
+  const int *c = &coord[DIM * i];
+  int lo[3] = {0, 0, 0}, hi[3] = {2, 2, 2};
+  if (!ALL) {
+    const int a = code >> 1, o = (code & 1) ? 2 : 0;
+    lo[a] = hi[a] = o;
+  }
+  const int *cell0 = &nb_cell[0][3 * c[0]], *cell1 = &nb_cell[1][3 * c[1]];
+  const double *sh0 = &nb_shift[0][3 * c[0]], *sh1 = &nb_shift[1][3 * c[1]];
+  bool found = false;
+  double shift[3];
+  if constexpr (DIM == 2) {
+    for (int o1 = lo[1]; o1 <= hi[1]; o1++) {
+      shift[1] = sh1[o1];
+      for (int o0 = lo[0]; o0 <= hi[0]; o0++) {
+        shift[0] = sh0[o0];
+        found |= scan_cell(i, cell0[o0] + cell1[o1], shift, t, best);
+      }
+    }
+  } else {
+    const int *cell2 = &nb_cell[2][3 * c[2]];
+    const double *sh2 = &nb_shift[2][3 * c[2]];
+    for (int o2 = lo[2]; o2 <= hi[2]; o2++) {
+      shift[2] = sh2[o2];
+      for (int o1 = lo[1]; o1 <= hi[1]; o1++) {
+        shift[1] = sh1[o1];
+        for (int o0 = lo[0]; o0 <= hi[0]; o0++) {
+          shift[0] = sh0[o0];
+          found |= scan_cell(i, cell0[o0] + cell1[o1] + cell2[o2], shift, t, best);
+        }
+      }
+    }
+  }
+  return found;
+}
+
+// atom i's earliest collision, all neighbours scanned (its velocity changed, or its
+// prediction went stale)
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::predict_collision(int i, double t)
+{
+  Best best{INF, -1};
+  scan_neighbours<true>(i, t, 0, best);
+  Slot &s = slot[i];
+  s.tcoll = best.t;
+  s.partner = best.j < 0 ? i : best.j;
+  s.pcount = part[s.partner].count;
+}
+
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::predict_all(int i, double t)
+{
+  predict_crossing(i, t);
+  predict_collision(i, t);
+}
+
+template <int DIM, int THERMO, bool TC> void EngineT<DIM, THERMO, TC>::schedule(int i)
+{
+  heap.update(i, std::min(slot[i].tcoll, slot[i].tcross));
+}
+
+/* ----------------------------------------------------------------------
+   events
+------------------------------------------------------------------------- */
+
+// atom i leaves its cell through the face xcode: its collision prediction stays (its
+// velocity did not change), improved by the cells that became neighbours
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::cross(int i, double t, Tally &tally)
+{
+  Particle<DIM> &q = part[i];
+  move_to(q, t);
+  Slot &s = slot[i];
+  const int code = s.xcode, a = code >> 1, dir = (code & 1) ? 1 : -1;
+  int *c = &coord[DIM * i];
+  c[a] += dir;
+  if (c[a] == p.ncell[a]) {
+    c[a] = 0;
+    q.x[a] -= p.len[a];
+    image[DIM * i + a] += 1;
+  } else if (c[a] < 0) {
+    c[a] = p.ncell[a] - 1;
+    q.x[a] += p.len[a];
+    image[DIM * i + a] -= 1;
+  }
+  cell_remove(i);
+  cell_insert(i, cell_index(c));
+  predict_crossing(i, t);
+  Best best{s.tcoll, s.partner};
+  if (scan_neighbours<false>(i, t, code, best)) {
+    s.tcoll = best.t;
+    s.partner = best.j;
+    s.pcount = part[best.j].count;
+  }
+  schedule(i);
+  tally.ncross += 1.0;
+}
+
+// atom i's predicted partner changed velocity since: predict again
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::stale(int i, double t, Tally &tally)
+{
+  move_to(part[i], t);
+  predict_collision(i, t);
+  schedule(i);
+  tally.nstale += 1.0;
+}
+
+// the collision of i and j at t: v_i += dv, v_j -= dv, dv = (1+alpha)/2 (b/r^2) r with
+// r = x_j - x_i (nearest image, the form of scan_cell), b = r.(v_j - v_i) < 0; a pair
+// found receding is left alone.  A grazing pair, |b| < GRAZE |r||u|, gets the impulse of
+// b = -GRAZE |r||u|, so that it recedes after the collision despite round-off (else it
+// could collide again at once, forever); the energy tally is that of the impulse given.
+// Both atoms predict again.
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::collide(int i, int j, double t, Tally &tally)
+{
+  constexpr double GRAZE = 1e-10;
+  Particle<DIM> &qi = part[i], &qj = part[j];
+  move_to(qi, t);
+  move_to(qj, t);
+  double r[DIM], u[DIM], b = 0.0, r2 = 0.0, u2 = 0.0;
+  for (int a = 0; a < DIM; a++) {
+    const double d = qj.x[a] - qi.x[a];
+    const double shift = d > halflen[a] ? -p.len[a] : (d < -halflen[a] ? p.len[a] : 0.0);
+    r[a] = d + shift;
+    u[a] = qj.v[a] - qi.v[a];
+    b += r[a] * u[a];
+    r2 += r[a] * r[a];
+    u2 += u[a] * u[a];
+  }
+  if (b < 0.0) {
+    const double beff = (b * b < GRAZE * GRAZE * r2 * u2) ? -GRAZE * std::sqrt(r2 * u2) : b;
+    double h = half1pa;
+    if constexpr (TC) {
+      const double tp = physical_time(t);
+      if (tp - tlast[i] < p.tc || tp - tlast[j] < p.tc) {
+        h = 1.0;
+        tally.nelastic += 1.0;
+      }
+      tlast[i] = tlast[j] = tp;
+    }
+    const double f = h * beff / r2;
+    for (int a = 0; a < DIM; a++) {
+      qi.v[a] += f * r[a];
+      qj.v[a] -= f * r[a];
+    }
+    // kinetic energy lost: h beff (b - h beff)/r^2 = (1 - alpha^2)/4 b^2/r^2 when beff = b
+    double de = h * beff * (b - h * beff) / r2;
+    if constexpr (THERMO == FixEDMD::GAUSSIAN) {
+      const double scale = 1.0 + p.gamma * t;    // exp(gamma t_physical)
+      de *= scale * scale;
+    }
+    tally.dissipated += de;
+    tally.ncoll += 1.0;
+    ++qi.count;
+    ++qj.count;
+  }
+  predict_all(i, t);
+  schedule(i);
+  predict_all(j, t);
+  schedule(j);
+}
+
+/* ----------------------------------------------------------------------
+   every event up to the end of the step, in time order
+------------------------------------------------------------------------- */
+
+template <int DIM, int THERMO, bool TC> int EngineT<DIM, THERMO, TC>::advance(Tally &tally)
+{
+  const double tend = p.step_time;
+  const double max_coll = tally.ncoll + p.max_collisions;
+  const long same_max = 100L * p.n + 10000;    // events without the clock moving
+  long same = 0;
+  double tprev = -INF;
+  for (;;) {
+    const int i = heap.top();
+    const double t = heap.top_key();
+    if (!(t <= tend)) break;
+    tally.events += 1.0;
+    if (t == tprev) {
+      if (++same > same_max) return STUCK;
+    } else {
+      same = 0;
+      tprev = t;
+    }
+    const Slot &s = slot[i];
+    if (s.tcross <= s.tcoll)
+      cross(i, t, tally);
+    else if (part[s.partner].count != s.pcount)
+      stale(i, t, tally);
+    else {
+      collide(i, s.partner, t, tally);
+      if (tally.ncoll > max_coll) return TOO_MANY_COLLISIONS;
+    }
+  }
+  return OK;
+}
+
+/* ----------------------------------------------------------------------
+   the end of the step: every atom moved to it, velocities scaled (gaussian), the
+   state written out, the calendar's origin moved to it: t -> (t - step)/growth
+------------------------------------------------------------------------- */
+
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::finish_step(double *x, double *v, int *img, double *tl,
+                                           Tally &tally)
+{
+  const int n = p.n;
+  const double tend = p.step_time, g = p.growth;
+  double mean[DIM] = {0.0};
+  for (int k = 0; k < n; k++) {
+    Particle<DIM> &q = part[k];
+    move_to(q, tend);
+    q.t = 0.0;
+    if constexpr (THERMO == FixEDMD::GAUSSIAN)
+      for (int a = 0; a < DIM; a++) {
+        q.v[a] *= g;
+        mean[a] += q.v[a];
+      }
+  }
+  if constexpr (THERMO == FixEDMD::GAUSSIAN) {
+    // the centre-of-mass velocity of the internal velocities (round-off, amplified by
+    // the thermostat if left) goes into V; the frame drifts with V
+    for (int a = 0; a < DIM; a++) {
+      mean[a] /= n;
+      D[a] += V[a] * p.dt;
+      V[a] += mean[a];
+    }
+  }
+  double kin = 0.0;
+  for (int k = 0; k < n; k++) {
+    Particle<DIM> &q = part[k];
+    for (int a = 0; a < DIM; a++) {
+      if constexpr (THERMO == FixEDMD::GAUSSIAN) q.v[a] -= mean[a];
+      kin += q.v[a] * q.v[a];
+      // wrapped into [boxlo, boxhi), which Domain::pbc() leaves as it is
+      const double lo = p.lo[a], hi = p.hi[a], len = p.len[a];
+      double xa = q.x[a];
+      if constexpr (THERMO == FixEDMD::GAUSSIAN) xa += D[a];
+      int shift = 0;
+      if (xa < lo || xa >= hi) {
+        shift = (int) std::floor((xa - lo) / len);
+        xa -= shift * len;
+        if (xa >= hi) {
+          xa -= len;
+          ++shift;
+        }
+        if (xa < lo) xa = lo;
+      }
+      x[DIM * k + a] = xa;
+      img[DIM * k + a] = image[DIM * k + a] + shift;
+      v[DIM * k + a] = (THERMO == FixEDMD::GAUSSIAN) ? V[a] + q.v[a] : q.v[a];
+    }
+    if constexpr (TC) {
+      tlast[k] -= p.dt;
+      tl[k] = tlast[k];
+    }
+  }
+  kin *= 0.5;
+  if constexpr (THERMO == FixEDMD::GAUSSIAN) {
+    // energy balance of the step: injected = kin(end) - kin(start) + dissipated
+    tally.injected += kin - kin0 + tally.dissipated;
+  }
+  kin0 = kin;
+  if constexpr (THERMO == FixEDMD::GAUSSIAN) {
+    auto shift_time = [tend, g](double t) { return (t - tend) / g; };
+    for (auto &s : slot) {
+      s.tcoll = shift_time(s.tcoll);
+      s.tcross = shift_time(s.tcross);
+    }
+    heap.transform(shift_time);
+  } else {
+    auto shift_time = [tend](double t) { return t - tend; };
+    for (auto &s : slot) {
+      s.tcoll = shift_time(s.tcoll);
+      s.tcross = shift_time(s.tcross);
+    }
+    heap.transform(shift_time);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::load(const double *x, const double *v, const int *img,
+                                    const double *tl, int *order)
+{
+  const int n = p.n;
+  // the cell of each input atom, then a stable counting sort by cell
+  cellof.assign(n, 0);
+  coord.assign((size_t) DIM * n, 0);
+  std::vector<int> cin(n), start(ncells + 1, 0), cc((size_t) DIM * n);
+  for (int k = 0; k < n; k++) {
+    for (int a = 0; a < DIM; a++) {
+      const int ca = (int) std::floor((x[DIM * k + a] - p.lo[a]) / w[a]);
+      cc[DIM * k + a] = std::min(p.ncell[a] - 1, std::max(0, ca));
+    }
+    cin[k] = cell_index(&cc[DIM * k]);
+    ++start[cin[k] + 1];
+  }
+  for (int c = 0; c < ncells; c++) start[c + 1] += start[c];
+  for (int k = 0; k < n; k++) order[start[cin[k]]++] = k;
+
+  part.assign(n, Particle<DIM>());
+  slot.assign(n, Slot());
+  prev.assign(n, -1);
+  image.assign((size_t) DIM * n, 0);
+  head.assign(ncells, -1);
+  tlast.assign(TC ? n : 0, NEVER);
+  for (int a = 0; a < DIM; a++) {
+    V[a] = 0.0;
+    D[a] = 0.0;
+  }
+  if constexpr (THERMO == FixEDMD::GAUSSIAN) {
+    for (int k = 0; k < n; k++)
+      for (int a = 0; a < DIM; a++) V[a] += v[DIM * k + a];
+    for (int a = 0; a < DIM; a++) V[a] /= n;
+  }
+  double kin = 0.0;
+  for (int e = 0; e < n; e++) {
+    const int k = order[e];
+    Particle<DIM> &q = part[e];
+    for (int a = 0; a < DIM; a++) {
+      q.x[a] = x[DIM * k + a];
+      q.v[a] = v[DIM * k + a] - V[a];
+      kin += q.v[a] * q.v[a];
+      coord[DIM * e + a] = cc[DIM * k + a];
+      image[DIM * e + a] = img[DIM * k + a];
+    }
+    q.t = 0.0;
+    q.count = 0;
+    if constexpr (TC) tlast[e] = tl[k];
+  }
+  // each cell's list in memory order
+  for (int e = n - 1; e >= 0; e--) cell_insert(e, cell_index(&coord[DIM * e]));
+  kin0 = 0.5 * kin;
+  for (int e = 0; e < n; e++) predict_all(e, 0.0);
+  heap.build(slot.data(), n);
+}
+
+// the kick hook (thermostat none): atom k (at the start of the step) has velocity v.
+// White noise will use it inside the step: a kick changes the counter, so that the
+// collisions predicted with the atom go stale, and the atom predicts again
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::kick(int k, const double *v)
+{
+  Particle<DIM> &q = part[k];
+  move_to(q, 0.0);
+  for (int a = 0; a < DIM; a++) {
+    const double va = v[a] - V[a];
+    kin0 += 0.5 * (va * va - q.v[a] * q.v[a]);
+    q.v[a] = va;
+  }
+  ++q.count;
+  predict_all(k, 0.0);
+  schedule(k);
+}
+
+// all atoms at time 0 (after load or finish_step)
+template <int DIM, int THERMO, bool TC>
+bool EngineT<DIM, THERMO, TC>::find_overlap(double tol, int &io, int &jo, double &dist) const
+{
+  const double lim = p.sigma * (1.0 - tol), lim2 = lim * lim;
+  for (int i = 0; i < p.n; i++) {
+    const int *c = &coord[DIM * i];
+    int idx[DIM][3];
+    double sh[DIM][3];
+    for (int a = 0; a < DIM; a++)
+      for (int o = -1; o <= 1; o++) neighbour_cells(c, a, a, o, idx[a][o + 1], sh[a][o + 1]);
+    const int ncomb = (DIM == 2) ? 9 : 27;
+    for (int m = 0; m < ncomb; m++) {
+      int o[3] = {m % 3, (m / 3) % 3, m / 9}, cell = 0;
+      double shift[3];
+      for (int a = DIM - 1; a >= 0; a--) {
+        cell = cell * p.ncell[a] + idx[a][o[a]];
+        shift[a] = sh[a][o[a]];
+      }
+      for (int j = head[cell]; j >= 0; j = part[j].next) {
+        if (j <= i) continue;
+        double r2 = 0.0;
+        for (int a = 0; a < DIM; a++) {
+          const double d = part[j].x[a] + shift[a] - part[i].x[a];
+          r2 += d * d;
+        }
+        if (r2 < lim2) {
+          io = i;
+          jo = j;
+          dist = std::sqrt(r2);
+          return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
+template <int DIM, int THERMO>
+std::unique_ptr<Engine> new_engine_tc(const Params &p, bool tc)
+{
+  if (tc) return std::unique_ptr<Engine>(new EngineT<DIM, THERMO, true>(p));
+  return std::unique_ptr<Engine>(new EngineT<DIM, THERMO, false>(p));
+}
+
+std::unique_ptr<Engine> new_engine(const Params &p, int dim, int thermostat, bool tc)
+{
+  if (dim == 2)
+    return thermostat == FixEDMD::GAUSSIAN ? new_engine_tc<2, FixEDMD::GAUSSIAN>(p, tc)
+                                           : new_engine_tc<2, FixEDMD::NONE>(p, tc);
+  return thermostat == FixEDMD::GAUSSIAN ? new_engine_tc<3, FixEDMD::GAUSSIAN>(p, tc)
+                                         : new_engine_tc<3, FixEDMD::NONE>(p, tc);
+}
+
+}    // namespace
+
+/* ======================================================================
+   the fix
+   ====================================================================== */
+
+FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), alpha(-1.0), sigma(1.0), gamma(0.0), tc(0.0), cell_request(0.0),
+    thermostat(NONE), check(0), rebuild_every(0), injected(0.0), dissipated(0.0), ncoll(0.0),
+    ncross(0.0), nstale(0.0), nelastic(0.0), events_last(0.0), clock(0.0),
+    rebuild_pending(true), engine_stale(true), n(0), mass_atom(1.0), box{0, 0, 0, 0, 0, 0},
+    tlast_atom(nullptr), nmax_atom(0)
+{
+  const char *usage = "fix ID group edmd alpha A [diameter sigma] [thermostat none|gaussian "
+                      "gamma] [tc t_c] [check yes|no] [cell s] [rebuild restart|every]";
+  int iarg = 3;
+  auto value = [&](const char *kw) -> const char * {
+    if (iarg + 1 >= narg)
+      error->all(FLERR, "Fix edmd: keyword {} needs a value; usage: {}", kw, usage);
+    return arg[iarg + 1];
+  };
+  bool cell_set = false;
+  while (iarg < narg) {
+    const std::string kw = arg[iarg];
+    if (kw == "alpha") {
+      const char *s = value("alpha");
+      alpha = utils::numeric(FLERR, s, false, lmp);
+      if (!(alpha > 0.0 && alpha <= 1.0))
+        error->all(FLERR, "Fix edmd: alpha = {} is invalid, valid range is 0 < alpha <= 1", s);
+      iarg += 2;
+    } else if (kw == "diameter") {
+      const char *s = value("diameter");
+      sigma = utils::numeric(FLERR, s, false, lmp);
+      if (!(sigma > 0.0))
+        error->all(FLERR, "Fix edmd: diameter = {} is invalid, valid range is diameter > 0", s);
+      iarg += 2;
+    } else if (kw == "thermostat") {
+      const std::string kind = value("thermostat");
+      if (kind == "none") {
+        thermostat = NONE;
+        iarg += 2;
+      } else if (kind == "gaussian") {
+        iarg += 1;
+        const char *s = value("thermostat gaussian");
+        thermostat = GAUSSIAN;
+        gamma = utils::numeric(FLERR, s, false, lmp);
+        if (!(gamma > 0.0))
+          error->all(FLERR, "Fix edmd: thermostat gaussian gamma = {} is invalid, valid range "
+                            "is gamma > 0", s);
+        iarg += 2;
+      } else
+        error->all(FLERR, "Fix edmd: thermostat '{}' is unknown (valid: none, gaussian)", kind);
+    } else if (kw == "tc") {
+      const char *s = value("tc");
+      tc = utils::numeric(FLERR, s, false, lmp);
+      if (!(tc > 0.0))
+        error->all(FLERR, "Fix edmd: tc = {} is invalid, valid range is tc > 0", s);
+      iarg += 2;
+    } else if (kw == "check") {
+      const std::string s = value("check");
+      if (s == "yes")
+        check = 1;
+      else if (s == "no")
+        check = 0;
+      else
+        error->all(FLERR, "Fix edmd: check = {} is invalid (valid: yes, no)", s);
+      iarg += 2;
+    } else if (kw == "cell") {
+      const char *s = value("cell");
+      cell_request = utils::numeric(FLERR, s, false, lmp);
+      cell_set = true;
+      iarg += 2;
+    } else if (kw == "rebuild") {
+      const std::string s = value("rebuild");
+      if (s == "restart")
+        rebuild_every = 0;
+      else if (s == "every")
+        rebuild_every = 1;
+      else
+        error->all(FLERR, "Fix edmd: rebuild = {} is invalid (valid: restart, every)", s);
+      iarg += 2;
+    } else
+      error->all(FLERR, "Fix edmd: unknown keyword '{}'; usage: {}", kw, usage);
+  }
+  if (alpha < 0.0) error->all(FLERR, "Fix edmd: missing required keyword alpha; usage: {}", usage);
+  if (cell_set && !(cell_request >= sigma))
+    error->all(FLERR, "Fix edmd: cell = {} is invalid, valid range is cell >= diameter = {}",
+               cell_request, sigma);
+
+  scalar_flag = 1;
+  extscalar = 1;
+  vector_flag = 1;
+  size_vector = 7;
+  extvector = -1;
+  extlist = new int[7]{1, 1, 1, 1, 1, 1, 1};
+  global_freq = 1;
+  restart_global = 1;
+  restart_peratom = 1;
+  create_attribute = 1;
+  time_integrate = 1;
+  nevery = 1;
+  dynamic_group_allow = 0;
+
+  grow_arrays(atom->nmax);
+  atom->add_callback(Atom::GROW);
+  atom->add_callback(Atom::RESTART);
+  for (int i = 0; i < atom->nlocal; i++) tlast_atom[i] = NEVER;
+}
+
+FixEDMD::~FixEDMD()
+{
+  atom->delete_callback(id, Atom::GROW);
+  atom->delete_callback(id, Atom::RESTART);
+  delete[] extlist;
+  free(tlast_atom);
+}
+
+int FixEDMD::setmask()
+{
+  return INITIAL_INTEGRATE;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixEDMD::init()
+{
+  GranFluct::require_units_lj(lmp, "Fix", style);
+  if (comm->nprocs > 1)
+    error->all(FLERR, "Fix edmd runs on one MPI rank, found {} ranks; run independent systems "
+                      "in parallel with granfluct sweep", comm->nprocs);
+  if (domain->triclinic) error->all(FLERR, "Fix edmd needs an orthogonal box, found a triclinic one");
+  const char *axes = "xyz";
+  for (int a = 0; a < domain->dimension; a++)
+    if (!domain->periodicity[a])
+      error->all(FLERR, "Fix edmd needs a box periodic in every direction for now (boundary p p "
+                        "p); {} is not periodic", axes[a]);
+  // refuse a second integrator of the same atoms: fix edmd moves them itself
+  const int *mask = atom->mask;
+  for (Fix *f : modify->get_fix_list()) {
+    if (f == this) continue;
+    const bool integrates = f->time_integrate != 0;
+    const bool collides = strcmp(f->style, "dsmc") == 0 || strcmp(f->style, "edmd") == 0;
+    if (!integrates && !collides) continue;
+    int shared = 0;
+    for (int i = 0; i < atom->nlocal && !shared; i++)
+      shared = (mask[i] & groupbit) && (mask[i] & f->groupbit);
+    if (shared)
+      error->all(FLERR, "Fix edmd moves the atoms of group {} itself, but fix {} (style {}) also "
+                        "{} some of them: remove it (do not use fix nve with fix edmd)",
+                 group->names[igroup], f->id, f->style, integrates ? "integrates" : "collides");
+  }
+  reset_dt();
+}
+
+void FixEDMD::reset_dt()
+{
+  engine_stale = true;    // the calendar's internal time depends on dt
+}
+
+/* ----------------------------------------------------------------------
+   the group's atoms, their masses and radii, the box and the cells
+------------------------------------------------------------------------- */
+
+void FixEDMD::check_setup()
+{
+  const bigint count = group->count(igroup);
+  if (count < 2) error->all(FLERR, "Fix edmd needs at least 2 atoms in group, found {}", count);
+  n = (int) count;
+  const double *rmass = atom->rmass, *mass = atom->mass, *radius = atom->radius;
+  const int *type = atom->type, *mask = atom->mask;
+  const tagint *tag = atom->tag;
+  double mmin = 1e300, mmax = -1e300;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double m = rmass ? rmass[i] : mass[type[i]];
+    mmin = std::min(mmin, m);
+    mmax = std::max(mmax, m);
+    if (radius && std::fabs(2.0 * radius[i] - sigma) > 1e-12 * sigma)
+      error->all(FLERR, "Fix edmd: atom {} has diameter {}, fix edmd uses diameter {} for all "
+                        "atoms (keyword diameter, default 1)", tag[i], 2.0 * radius[i], sigma);
+  }
+  if (mmax > mmin * (1.0 + 1e-12))
+    error->all(FLERR, "Fix edmd needs equal masses in the group, found {} to {}", mmin, mmax);
+  mass_atom = mmin;
+  if (!atom->tag_enable) error->all(FLERR, "Fix edmd needs atom IDs");
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixEDMD::map_atoms()
+{
+  const int *mask = atom->mask;
+  const tagint *tag = atom->tag;
+  std::vector<std::pair<long, int>> order;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (mask[i] & groupbit) order.emplace_back((long) tag[i], i);
+  if ((int) order.size() != n)
+    error->all(FLERR, "Fix edmd: the group had {} atoms, now {}: atoms may not be added or lost "
+                      "during a run", n, order.size());
+  std::sort(order.begin(), order.end());
+  if ((int) tags.size() != n) {    // the first time: ascending tags
+    tags.resize(n);
+    for (int k = 0; k < n; k++) tags[k] = order[k].first;
+  }
+  local.resize(n);
+  for (int k = 0; k < n; k++) {
+    auto it = std::lower_bound(order.begin(), order.end(), std::make_pair(tags[k], -1));
+    if (it == order.end() || it->first != tags[k])
+      error->all(FLERR, "Fix edmd: atom {} left the group during a run", tags[k]);
+    local[k] = it->second;
+  }
+}
+
+// the engine's atoms are still at these local indices (LAMMPS sorts atoms now and then)
+bool FixEDMD::mapping_valid() const
+{
+  const tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  for (int k = 0; k < n; k++)
+    if (local[k] >= nlocal || (long) tag[local[k]] != tags[k]) return false;
+  return true;
+}
+
+// a[k] <- a[order[k]] (blocks of width values)
+template <class T> static void permute(const std::vector<int> &order, std::vector<T> &a, int width = 1)
+{
+  std::vector<T> b(a.size());
+  for (size_t k = 0; k < order.size(); k++)
+    for (int m = 0; m < width; m++) b[width * k + m] = a[width * (size_t) order[k] + m];
+  a.swap(b);
+}
+
+/* ----------------------------------------------------------------------
+   atoms -> engine: a fresh calendar from the atoms' state alone (canonical: a run
+   resumed from a restart file does the same)
+------------------------------------------------------------------------- */
+
+void FixEDMD::rebuild()
+{
+  const int dim = domain->dimension;
+  // the atoms in ascending tag order (the engine's order is its own business)
+  std::vector<std::pair<long, int>> byTag(n);
+  for (int k = 0; k < n; k++) byTag[k] = {tags[k], local[k]};
+  std::sort(byTag.begin(), byTag.end());
+  for (int k = 0; k < n; k++) {
+    tags[k] = byTag[k].first;
+    local[k] = byTag[k].second;
+  }
+  double **x = atom->x, **v = atom->v;
+  const imageint *image = atom->image;
+  xw.resize((size_t) dim * n);
+  vw.resize((size_t) dim * n);
+  imgw.resize((size_t) dim * n);
+  tw.assign(n, NEVER);
+  for (int k = 0; k < n; k++) {
+    const int i = local[k];
+    const int img[3] = {(int) (image[i] & IMGMASK) - IMGMAX,
+                        (int) (image[i] >> IMGBITS & IMGMASK) - IMGMAX,
+                        (int) (image[i] >> IMG2BITS) - IMGMAX};
+    for (int a = 0; a < dim; a++) {
+      xw[dim * k + a] = x[i][a];
+      vw[dim * k + a] = v[i][a];
+      imgw[dim * k + a] = img[a];
+    }
+    tw[k] = tlast_atom[i];
+  }
+  std::vector<int> order(n);
+  engine->load(xw.data(), vw.data(), imgw.data(), tw.data(), order.data());
+  // everything in the engine's order from now on
+  permute(order, tags);
+  permute(order, local);
+  permute(order, tw);
+  permute(order, xw, dim);
+  permute(order, vw, dim);
+  permute(order, imgw, dim);
+  rebuild_pending = false;
+}
+
+/* ----------------------------------------------------------------------
+   changes made by others since the last step: a moved atom (or, with the Gaussian
+   thermostat, whose centre-of-mass frame a kick changes, any change) rebuilds the
+   calendar; a changed velocity goes through the engine's kick hook
+------------------------------------------------------------------------- */
+
+void FixEDMD::pick_up_changes()
+{
+  const int dim = domain->dimension;
+  double **x = atom->x, **v = atom->v;
+  bool moved = false, kicked = false;
+  for (int k = 0; k < n && !moved; k++) {
+    const int i = local[k];
+    for (int a = 0; a < dim; a++) {
+      moved |= x[i][a] != xw[dim * k + a];
+      kicked |= v[i][a] != vw[dim * k + a];
+    }
+  }
+  if (moved || (kicked && thermostat == GAUSSIAN)) {
+    rebuild();
+    return;
+  }
+  if (!kicked) return;
+  for (int k = 0; k < n; k++) {
+    const int i = local[k];
+    bool changed = false;
+    for (int a = 0; a < dim; a++) changed |= v[i][a] != vw[dim * k + a];
+    if (!changed) continue;
+    for (int a = 0; a < dim; a++) vw[dim * k + a] = v[i][a];
+    engine->kick(k, &vw[dim * k]);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   engine -> atoms (xw, vw, imgw, tw were written by the engine)
+------------------------------------------------------------------------- */
+
+void FixEDMD::write_atoms()
+{
+  const int dim = domain->dimension;
+  double **x = atom->x, **v = atom->v;
+  imageint *image = atom->image;
+  for (int k = 0; k < n; k++) {
+    const int i = local[k];
+    int img[3] = {(int) (image[i] & IMGMASK) - IMGMAX, (int) (image[i] >> IMGBITS & IMGMASK) - IMGMAX,
+                  (int) (image[i] >> IMG2BITS) - IMGMAX};
+    for (int a = 0; a < dim; a++) {
+      x[i][a] = xw[dim * k + a];
+      v[i][a] = vw[dim * k + a];
+      img[a] = imgw[dim * k + a];
+    }
+    image[i] = ((imageint) (img[2] + IMGMAX) & IMGMASK) << IMG2BITS |
+        ((imageint) (img[1] + IMGMAX) & IMGMASK) << IMGBITS | ((imageint) (img[0] + IMGMAX) & IMGMASK);
+    if (tc > 0.0) tlast_atom[i] = tw[k];
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixEDMD::check_overlaps(const char *when)
+{
+  const double tol = 1e-10;
+  int i, j;
+  double dist;
+  if (!engine->find_overlap(tol, i, j, dist)) return;
+  error->one(FLERR, "Fix edmd: atoms {} and {} overlap {}: distance {:.17g} < diameter {} "
+                    "(1 - {}){}", tags[i], tags[j], when, dist, sigma, tol,
+             update->ntimestep == 0 || strstr(when, "setup")
+                 ? "; start from positions without overlaps (a lattice, or create_atoms ... "
+                   "overlap)"
+                 : "");
+}
+
+void FixEDMD::setup(int)
+{
+  check_setup();
+  tags.clear();
+  map_atoms();
+  make_engine();
+  rebuild();
+  check_overlaps("at setup");
+  events_last = 0.0;
+}
+
+/* ----------------------------------------------------------------------
+   the engine for this box, timestep and group
+------------------------------------------------------------------------- */
+
+void FixEDMD::make_engine()
+{
+  const int dim = domain->dimension;
+  Params p;
+  p.n = n;
+  p.sigma = sigma;
+  p.alpha = alpha;
+  p.gamma = gamma;
+  p.tc = tc;
+  p.dt = update->dt;
+  if (thermostat == GAUSSIAN) {
+    p.growth = std::exp(gamma * p.dt);
+    p.step_time = std::expm1(gamma * p.dt) / gamma;
+  } else {
+    p.growth = 1.0;
+    p.step_time = p.dt;
+  }
+  p.max_collisions = (double) COLLISIONS_PER_ATOM_MAX * n;
+  // cells: side >= sigma (1 + 1e-10), about 0.6 (2D) or 0.2 (3D) atoms each (the fastest
+  // at n = 0.04-0.6, bench/bench_edmd.py), >= 3 per side
+  double volume = 1.0;
+  for (int a = 0; a < dim; a++) volume *= domain->prd[a];
+  const double side_min = sigma * (1.0 + 1e-10);
+  const double side_auto = std::pow((dim == 2 ? 0.6 : 0.2) * volume / n, 1.0 / dim);
+  const double side = std::max(side_min, cell_request > 0.0 ? cell_request : side_auto);
+  double ncells = 1.0;
+  const char *axes = "xyz";
+  for (int a = 0; a < dim; a++) {
+    const double len = domain->prd[a];
+    p.lo[a] = box[a] = domain->boxlo[a];
+    p.hi[a] = box[3 + a] = domain->boxhi[a];
+    p.len[a] = len;
+    int nmax = (int) std::min(1e9, std::floor(len / side_min));
+    while (nmax > 0 && len / nmax < side_min) --nmax;
+    if (nmax < 3)
+      error->all(FLERR, "Fix edmd: the box side along {} ({}) holds fewer than 3 cells of side "
+                        "diameter = {}: make the box at least 3 diameters wide", axes[a], len,
+                 sigma);
+    p.ncell[a] = std::max(3, std::min(nmax, (int) std::min(1e9, std::floor(len / side))));
+    ncells *= p.ncell[a];
+  }
+  if (ncells > 64.0 * n + 4096.0)
+    error->all(FLERR, "Fix edmd: cell = {} gives {} cells for {} atoms (more than 64 per atom): "
+                      "use a larger cell", cell_request, ncells, n);
+  engine = new_engine(p, dim, thermostat, tc > 0.0);
+  engine_stale = false;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixEDMD::raise_step_error(int status)
+{
+  if (status == TOO_MANY_COLLISIONS) {
+    if (tc > 0.0)
+      error->one(FLERR, "Fix edmd: more than {} collisions per atom in step {}: use a shorter "
+                        "timestep or a larger tc", COLLISIONS_PER_ATOM_MAX, update->ntimestep);
+    error->one(FLERR, "Fix edmd: more than {} collisions per atom in step {}: inelastic "
+                      "collapse? use the TC model (keyword tc t_c) or a shorter timestep",
+               COLLISIONS_PER_ATOM_MAX, update->ntimestep);
+  }
+  error->one(FLERR, "Fix edmd: more than {} events at one instant in step {}: the dynamics is "
+                    "stuck (inelastic collapse? use the TC model, keyword tc t_c)",
+             100L * n + 10000, update->ntimestep);
+}
+
+void FixEDMD::initial_integrate(int)
+{
+  for (int a = 0; a < domain->dimension; a++)
+    if (domain->boxlo[a] != box[a] || domain->boxhi[a] != box[3 + a])
+      error->all(FLERR, "Fix edmd: the box changed during a run; fix edmd needs a fixed box");
+  if (!mapping_valid()) map_atoms();
+  if (engine_stale) {
+    make_engine();
+    rebuild();
+  } else if (rebuild_pending || rebuild_every)
+    rebuild();
+  else
+    pick_up_changes();
+
+  Tally tally;
+  const int status = engine->advance(tally);
+  if (status != OK) raise_step_error(status);
+  engine->finish_step(xw.data(), vw.data(), imgw.data(), tw.data(), tally);
+  write_atoms();
+
+  injected += mass_atom * tally.injected;
+  dissipated += mass_atom * tally.dissipated;
+  ncoll += tally.ncoll;
+  ncross += tally.ncross;
+  nstale += tally.nstale;
+  nelastic += tally.nelastic;
+  events_last = tally.events;
+  clock += update->dt;
+  if (check) check_overlaps(fmt::format("at step {}", update->ntimestep).c_str());
+  // a restart file written at this step holds the atoms' state only: the next step
+  // starts from a calendar rebuilt from it, as a run resumed from that file does
+  if (output->restart_flag && output->next_restart == update->ntimestep) rebuild_pending = true;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixEDMD::compute_scalar()
+{
+  return injected;
+}
+
+double FixEDMD::compute_vector(int i)
+{
+  switch (i) {
+    case 0: return dissipated;
+    case 1: return ncoll;
+    case 2: return ncross;
+    case 3: return injected;
+    case 4: return events_last;
+    case 5: return nstale;
+    case 6: return nelastic;
+    default: return 0.0;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixEDMD::write_restart(FILE *fp)
+{
+  const double list[NRESTART] = {injected, dissipated, ncoll, ncross,
+                                 events_last, nstale, nelastic, clock};
+  GranFluct::write_record(lmp, fp, RESTART_LAYOUT, list, NRESTART);
+}
+
+void FixEDMD::restart(char *buf)
+{
+  double list[NRESTART];
+  GranFluct::read_record(lmp, buf, style, RESTART_LAYOUT, list, NRESTART);
+  injected = list[0];
+  dissipated = list[1];
+  ncoll = list[2];
+  ncross = list[3];
+  events_last = list[4];
+  nstale = list[5];
+  nelastic = list[6];
+  clock = list[7];
+}
+
+/* ----------------------------------------------------------------------
+   per-atom state: the time of the atom's last collision (relative to the end of the
+   last step), for the TC model
+------------------------------------------------------------------------- */
+
+void FixEDMD::grow_arrays(int nmax)
+{
+  auto *p = (double *) realloc(tlast_atom, sizeof(double) * std::max(nmax, 1));
+  if (!p) error->one(FLERR, "Fix edmd: out of memory for {} atoms", nmax);
+  tlast_atom = p;
+  for (int i = nmax_atom; i < nmax; i++) tlast_atom[i] = NEVER;
+  nmax_atom = nmax;
+}
+
+void FixEDMD::copy_arrays(int i, int j, int)
+{
+  tlast_atom[j] = tlast_atom[i];
+}
+
+void FixEDMD::set_arrays(int i)
+{
+  tlast_atom[i] = NEVER;
+}
+
+int FixEDMD::pack_restart(int i, double *buf)
+{
+  buf[0] = 2;    // the count, itself included (the convention of the per-atom records)
+  buf[1] = tlast_atom[i];
+  return 2;
+}
+
+void FixEDMD::unpack_restart(int nlocal, int nth)
+{
+  double **extra = atom->extra;
+  int m = 0;
+  for (int i = 0; i < nth; i++) m += (int) extra[nlocal][m];
+  tlast_atom[nlocal] = extra[nlocal][m + 1];
+}
+
+int FixEDMD::size_restart(int)
+{
+  return 2;
+}
+
+int FixEDMD::maxsize_restart()
+{
+  return 2;
+}
+
+double FixEDMD::memory_usage()
+{
+  const double per_atom = domain->dimension == 2 ? 48 + 32 + 16 + 4 * 6 + 8 * 5 : 64 + 32 + 16 +
+      4 * 8 + 8 * 7;
+  return sizeof(double) * nmax_atom + per_atom * n;
+}
