@@ -28,6 +28,8 @@
 #include "utils.h"
 
 #include "granfluct_checks.h"
+#include "granfluct_random.h"
+#include "granfluct_wall_laws.h"
 
 #include <algorithm>
 #include <cmath>
@@ -40,9 +42,10 @@
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
-static constexpr int NRESTART = 8;
+static constexpr int NRESTART = 10;
 static constexpr double NEVER = -1e300;    // "last collision" of an atom that never collided
 static constexpr double INF = std::numeric_limits<double>::infinity();
+static constexpr double XHI_MARGIN = 1e-10;    // the elastic wall's offset inside the xhi face
 
 #define GF_INLINE inline __attribute__((always_inline))
 
@@ -62,12 +65,21 @@ struct Params {
   double lo[3] = {0.0, 0.0, 0.0}, hi[3] = {1.0, 1.0, 1.0}, len[3] = {1.0, 1.0, 1.0};
   int ncell[3] = {1, 1, 1};
   double max_collisions = 0.0;    // per step
+  // walls (a driving THERMO): the x cells are padded by an empty layer on each side
+  // (real cells 1 .. ncell[0] - 2); the driving wall at xlo (normal position x0 +
+  // A sin(omega t); contact at a distance radius from the atom's centre), the elastic
+  // wall at xhi acting on atom centres (as fix wall/reflect EDGE)
+  double x0 = 0.0, amplitude = 0.0, omega = 0.0, vwall = 0.0, thermal_speed = 0.0;
+  double alpha_w = 1.0, radius = 0.5, xhi_wall = 0.0;
+  int reach = 0;                  // atoms in x cells below reach can touch the driving wall
+  uint64_t key = 0;               // thermal wall: counter-hash key
 };
 
 // what one step adds (per unit mass for energies)
 struct Tally {
   double injected = 0.0, dissipated = 0.0;
   double ncoll = 0.0, ncross = 0.0, nstale = 0.0, nelastic = 0.0, events = 0.0;
+  double wall = 0.0, wall_hi = 0.0, rechecks = 0.0;    // impacts on the walls; sine re-searches
 };
 
 enum Status { OK = 0, TOO_MANY_COLLISIONS = 1, STUCK = 2 };
@@ -75,6 +87,9 @@ enum Status { OK = 0, TOO_MANY_COLLISIONS = 1, STUCK = 2 };
 class Engine {
  public:
   virtual ~Engine() = default;
+  // the wall's clock (physical time at the start of the step) and the number of driving-wall
+  // impacts so far (the thermal wall's random-number counter); before load
+  virtual void set_clock(double clock, double impacts) = 0;
   // positions, physical velocities, image flags (n x DIM), TC clocks (n) of the atoms in
   // ascending tag order; the engine stores them sorted by cell (memory locality of the
   // cell scans; canonical: ties in tag order) and returns its order: engine atom k is
@@ -115,8 +130,10 @@ template <int DIM> struct Particle {
 static_assert(sizeof(Particle<2>) == 48 && sizeof(Particle<3>) == 64, "particle layout");
 
 // an atom's next events: its earliest predicted collision (with partner, whose counter
-// was pcount) and its next cell crossing (xcode = 2 dim + (direction > 0)); its calendar
-// key is the earlier of the two
+// was pcount) and its next cell crossing (xcode = 2 dim + (direction > 0)) or wall event
+// (xcode >= WALL_LO); its calendar key is the earlier of the two
+enum WallEvent { WALL_LO = 6, WALL_HI = 7, WALL_RECHECK = 8 };
+
 struct Slot {
   double tcoll, tcross;
   int partner;
@@ -255,6 +272,8 @@ namespace {
 
 template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
  public:
+  static constexpr bool WALLED = THERMO >= FixEDMD::SINE;    // x bounded by walls
+
   explicit EngineT(const Params &p_) : p(p_)
   {
     sigma2 = p.sigma * p.sigma;
@@ -281,6 +300,12 @@ template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
     }
   }
 
+  void set_clock(double clock_, double impacts) override
+  {
+    clock = clock_;
+    nimpact = (uint64_t) impacts;
+    phase0 = std::fmod(p.omega * clock, 2.0 * M_PI);
+  }
   void load(const double *x, const double *v, const int *img, const double *tl,
             int *order) override;
   void kick(int k, const double *v) override;
@@ -305,6 +330,9 @@ template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
   EventHeap heap;
   double V[DIM], D[DIM];    // gaussian: centre-of-mass velocity, drift of the frame
   double kin0;              // kinetic energy (per unit mass) at the start of the step
+  double clock = 0.0;       // walls: physical time at the start of the step
+  double phase0 = 0.0;      // sine wall: its phase then, omega clock mod 2 pi
+  uint64_t nimpact = 0;     // driving-wall impacts so far (thermal: the draw's counter)
 
   // kernels, in the order of an event
   GF_INLINE void move_to(Particle<DIM> &q, double t);
@@ -313,6 +341,9 @@ template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
   GF_INLINE void cell_insert(int i, int c);
   GF_INLINE void cell_remove(int i);
   GF_INLINE void predict_crossing(int i, double t);
+  GF_INLINE void predict_walls(int i, double t, double &best, int &code) const;
+  GF_INLINE double driving_wall_time(const Particle<DIM> &q, double t, double horizon) const;
+  GF_INLINE void wall_event(int i, double t, Tally &tally);
   GF_INLINE bool scan_cell(int i, int cell, const double *shift, double t, Best &best) const;
   template <bool ALL> GF_INLINE bool scan_neighbours(int i, double t, int dim, Best &best) const;
   GF_INLINE void predict_collision(int i, double t);
@@ -394,11 +425,9 @@ void EngineT<DIM, THERMO, TC>::neighbour_cells(const int *c, int k, int a, int o
 /* ----------------------------------------------------------------------
    next crossing of a face of atom i's cell (atom i is at time t); never in the past:
    an atom found beyond the face by round-off crosses now.
-   Wall hook (walls come next): along a non-periodic dimension the outer faces of the
-   boundary cells are where a wall event is predicted instead (the impact time on the
-   moving wall, as fix wall/vibrating finds it), stored in this slot with its own xcode
-   and dispatched by cross() to the wall's collision (energy to the tally, then
-   predict_all, as after a pair collision)
+   Walls: the outer x faces of the first and last real cells are not crossed; the wall
+   events take their place in the slot (predict_walls, with their own xcode), and cross()
+   hands them to wall_event()
 ------------------------------------------------------------------------- */
 
 template <int DIM, int THERMO, bool TC>
@@ -410,6 +439,8 @@ void EngineT<DIM, THERMO, TC>::predict_crossing(int i, double t)
   int code = 0;
   for (int a = 0; a < DIM; a++) {
     const double va = q.v[a];
+    if constexpr (WALLED)
+      if (a == 0 && (va > 0.0 ? c[0] == p.ncell[0] - 2 : c[0] == 1)) continue;
     if (va > 0.0) {
       const double s = (p.lo[a] + (c[a] + 1) * w[a] - q.x[a]) / va;
       if (s < best) {
@@ -424,8 +455,65 @@ void EngineT<DIM, THERMO, TC>::predict_crossing(int i, double t)
       }
     }
   }
+  if constexpr (WALLED) predict_walls(i, t, best, code);
   slot[i].tcross = t + std::max(best, 0.0);
   slot[i].xcode = code;
+}
+
+/* ----------------------------------------------------------------------
+   walls: the elastic wall at xhi for atoms of the last real x cell moving up; the
+   driving wall for atoms of the cells it can reach.  best (time from t) and code are
+   improved.  The sine wall is searched up to the atom's next crossing or one period,
+   whichever comes first; no contact by then schedules a new search (WALL_RECHECK)
+------------------------------------------------------------------------- */
+
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::predict_walls(int i, double t, double &best, int &code) const
+{
+  const Particle<DIM> &q = part[i];
+  const int cx = coord[DIM * i];
+  if (cx == p.ncell[0] - 2 && q.v[0] > 0.0) {
+    const double s = (p.xhi_wall - q.x[0]) / q.v[0];
+    if (s < best) {
+      best = s;
+      code = WALL_HI;
+    }
+  }
+  if (cx >= p.reach) return;
+  if constexpr (THERMO == FixEDMD::SINE) {
+    const double period = 2.0 * M_PI / p.omega;
+    const double horizon = std::min(best, period);
+    const double s = driving_wall_time(q, t, horizon);
+    if (s < best) {
+      best = s;
+      code = WALL_LO;
+    } else if (horizon < best) {
+      best = horizon;
+      code = WALL_RECHECK;
+    }
+  } else {
+    const double s = driving_wall_time(q, t, best);
+    if (s < best) {
+      best = s;
+      code = WALL_LO;
+    }
+  }
+}
+
+// time from t to the atom's first approaching contact with the driving wall (inf: none
+// within horizon); in contact (or behind it by round-off) and approaching: 0
+template <int DIM, int THERMO, bool TC>
+double EngineT<DIM, THERMO, TC>::driving_wall_time(const Particle<DIM> &q, double t,
+                                                   double horizon) const
+{
+  const double c = q.x[0] - p.radius - p.x0;    // the gap to the wall's mean position
+  if constexpr (THERMO == FixEDMD::SINE) {
+    return GranFluct::Wall::sine_first_contact(c, q.v[0], p.amplitude, p.omega,
+                                               phase0 + p.omega * t, horizon);
+  } else {
+    if (!(q.v[0] < 0.0)) return INF;
+    return c <= 0.0 ? 0.0 : c / -q.v[0];
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -536,9 +624,14 @@ template <int DIM, int THERMO, bool TC> void EngineT<DIM, THERMO, TC>::schedule(
 template <int DIM, int THERMO, bool TC>
 void EngineT<DIM, THERMO, TC>::cross(int i, double t, Tally &tally)
 {
+  Slot &s = slot[i];
+  if constexpr (WALLED)
+    if (s.xcode >= WALL_LO) {
+      wall_event(i, t, tally);
+      return;
+    }
   Particle<DIM> &q = part[i];
   move_to(q, t);
-  Slot &s = slot[i];
   const int code = s.xcode, a = code >> 1, dir = (code & 1) ? 1 : -1;
   int *c = &coord[DIM * i];
   c[a] += dir;
@@ -562,6 +655,60 @@ void EngineT<DIM, THERMO, TC>::cross(int i, double t, Tally &tally)
   }
   schedule(i);
   tally.ncross += 1.0;
+}
+
+/* ----------------------------------------------------------------------
+   a wall event of atom i at t: the elastic wall (v_x -> -v_x), the driving wall (its
+   law, granfluct_wall_laws.h; the energy it gives to the injected tally), or a new
+   search for the sine wall.  A velocity change counts as a collision (partners' stale)
+------------------------------------------------------------------------- */
+
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::wall_event(int i, double t, Tally &tally)
+{
+  Particle<DIM> &q = part[i];
+  move_to(q, t);
+  const int code = slot[i].xcode;
+  bool changed = false;
+  if (code == WALL_HI) {
+    if (q.v[0] > 0.0) {
+      q.v[0] = -q.v[0];
+      changed = true;
+    }
+    tally.wall_hi += 1.0;
+  } else if (code == WALL_LO) {
+    double e0 = 0.0, e1 = 0.0;
+    for (int a = 0; a < DIM; a++) e0 += q.v[a] * q.v[a];
+    if constexpr (THERMO == FixEDMD::THERMAL) {
+      const uint64_t h0 = GranFluct::counter_hash(p.key, nimpact, 0);
+      const uint64_t h1 = GranFluct::counter_hash(p.key, nimpact, 1);
+      double vn[3];
+      GranFluct::Wall::thermal_velocity(h0, h1, p.thermal_speed, DIM, 1, vn);
+      for (int a = 0; a < DIM; a++) q.v[a] = vn[a];
+      changed = true;
+    } else {
+      const double u = (THERMO == FixEDMD::SINE)
+          ? p.amplitude * p.omega * std::cos(phase0 + p.omega * t)
+          : p.vwall;
+      if (q.v[0] < u) {    // approaching (a pair found receding by round-off is left)
+        q.v[0] = GranFluct::Wall::reflect(q.v[0], u, p.alpha_w);
+        changed = true;
+      }
+    }
+    if (changed) {
+      for (int a = 0; a < DIM; a++) e1 += q.v[a] * q.v[a];
+      tally.injected += 0.5 * (e1 - e0);
+      tally.wall += 1.0;
+      ++nimpact;
+    }
+  } else
+    tally.rechecks += 1.0;
+  if (changed) {
+    ++q.count;
+    predict_all(i, t);
+  } else
+    predict_crossing(i, t);
+  schedule(i);
 }
 
 // atom i's predicted partner changed velocity since: predict again
@@ -638,6 +785,7 @@ template <int DIM, int THERMO, bool TC> int EngineT<DIM, THERMO, TC>::advance(Ta
 {
   const double tend = p.step_time;
   const double max_coll = tally.ncoll + p.max_collisions;
+  const double max_wall = tally.wall + p.max_collisions;
   const long same_max = 100L * p.n + 10000;    // events without the clock moving
   long same = 0;
   double tprev = -INF;
@@ -653,9 +801,11 @@ template <int DIM, int THERMO, bool TC> int EngineT<DIM, THERMO, TC>::advance(Ta
       tprev = t;
     }
     const Slot &s = slot[i];
-    if (s.tcross <= s.tcoll)
+    if (s.tcross <= s.tcoll) {
       cross(i, t, tally);
-    else if (part[s.partner].count != s.pcount)
+      if constexpr (WALLED)
+        if (tally.wall > max_wall) return TOO_MANY_COLLISIONS;
+    } else if (part[s.partner].count != s.pcount)
       stale(i, t, tally);
     else {
       collide(i, s.partner, t, tally);
@@ -731,6 +881,7 @@ void EngineT<DIM, THERMO, TC>::finish_step(double *x, double *v, int *img, doubl
     tally.injected += kin - kin0 + tally.dissipated;
   }
   kin0 = kin;
+  if constexpr (WALLED) set_clock(clock + p.dt, (double) nimpact);
   if constexpr (THERMO == FixEDMD::GAUSSIAN) {
     auto shift_time = [tend, g](double t) { return (t - tend) / g; };
     for (auto &s : slot) {
@@ -762,7 +913,8 @@ void EngineT<DIM, THERMO, TC>::load(const double *x, const double *v, const int 
   for (int k = 0; k < n; k++) {
     for (int a = 0; a < DIM; a++) {
       const int ca = (int) std::floor((x[DIM * k + a] - p.lo[a]) / w[a]);
-      cc[DIM * k + a] = std::min(p.ncell[a] - 1, std::max(0, ca));
+      const int pad = (WALLED && a == 0) ? 1 : 0;    // the empty layers beyond the walls
+      cc[DIM * k + a] = std::min(p.ncell[a] - 1 - pad, std::max(pad, ca));
     }
     cin[k] = cell_index(&cc[DIM * k]);
     ++start[cin[k] + 1];
@@ -870,13 +1022,21 @@ std::unique_ptr<Engine> new_engine_tc(const Params &p, bool tc)
   return std::unique_ptr<Engine>(new EngineT<DIM, THERMO, false>(p));
 }
 
-std::unique_ptr<Engine> new_engine(const Params &p, int dim, int thermostat, bool tc)
+template <int DIM>
+std::unique_ptr<Engine> new_engine_dim(const Params &p, int drive, bool tc)
 {
-  if (dim == 2)
-    return thermostat == FixEDMD::GAUSSIAN ? new_engine_tc<2, FixEDMD::GAUSSIAN>(p, tc)
-                                           : new_engine_tc<2, FixEDMD::NONE>(p, tc);
-  return thermostat == FixEDMD::GAUSSIAN ? new_engine_tc<3, FixEDMD::GAUSSIAN>(p, tc)
-                                         : new_engine_tc<3, FixEDMD::NONE>(p, tc);
+  switch (drive) {
+    case FixEDMD::GAUSSIAN: return new_engine_tc<DIM, FixEDMD::GAUSSIAN>(p, tc);
+    case FixEDMD::SINE: return new_engine_tc<DIM, FixEDMD::SINE>(p, tc);
+    case FixEDMD::SAWTOOTH: return new_engine_tc<DIM, FixEDMD::SAWTOOTH>(p, tc);
+    case FixEDMD::THERMAL: return new_engine_tc<DIM, FixEDMD::THERMAL>(p, tc);
+    default: return new_engine_tc<DIM, FixEDMD::NONE>(p, tc);
+  }
+}
+
+std::unique_ptr<Engine> new_engine(const Params &p, int dim, int drive, bool tc)
+{
+  return dim == 2 ? new_engine_dim<2>(p, drive, tc) : new_engine_dim<3>(p, drive, tc);
 }
 
 }    // namespace
@@ -887,13 +1047,17 @@ std::unique_ptr<Engine> new_engine(const Params &p, int dim, int thermostat, boo
 
 FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), alpha(-1.0), sigma(1.0), gamma(0.0), tc(0.0), cell_request(0.0),
-    thermostat(NONE), check(0), rebuild_every(0), injected(0.0), dissipated(0.0), ncoll(0.0),
-    ncross(0.0), nstale(0.0), nelastic(0.0), events_last(0.0), clock(0.0),
+    drive(NONE), check(0), rebuild_every(0), amplitude(0.0), omega(0.0), vwall(0.0), twall(0.0),
+    alpha_w(1.0), x0(0.0), x0_set(0), seed(0), xhi_elastic(0), injected(0.0), dissipated(0.0),
+    ncoll(0.0), ncross(0.0), nstale(0.0), nelastic(0.0), events_last(0.0), clock(0.0),
+    nwall(0.0), nwall_hi(0.0), power_last(0.0),
     rebuild_pending(true), engine_stale(true), n(0), mass_atom(1.0), box{0, 0, 0, 0, 0, 0},
     tlast_atom(nullptr), nmax_atom(0)
 {
   const char *usage = "fix ID group edmd alpha A [diameter sigma] [thermostat none|gaussian "
-                      "gamma] [tc t_c] [check yes|no] [cell s] [rebuild restart|every]";
+                      "gamma] [xlo sine A omega|sawtooth V|thermal T0] [xhi elastic] "
+                      "[alpha_w a] [position x0] [seed S] [tc t_c] [check yes|no] [cell s] "
+                      "[rebuild restart|every]";
   int iarg = 3;
   auto value = [&](const char *kw) -> const char * {
     if (iarg + 1 >= narg)
@@ -901,6 +1065,16 @@ FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
     return arg[iarg + 1];
   };
   bool cell_set = false;
+  // a positive number after keyword kw (iarg: the keyword's position + offset - 1)
+  auto positive = [&](const char *name, int offset) {
+    if (iarg + offset >= narg)
+      error->all(FLERR, "Fix edmd: {} needs a value; usage: {}", name, usage);
+    const char *v = arg[iarg + offset];
+    const double x = utils::numeric(FLERR, v, false, lmp);
+    if (!(x > 0.0))
+      error->all(FLERR, "Fix edmd: {} = {} is invalid, valid range is {} > 0", name, v, name);
+    return x;
+  };
   while (iarg < narg) {
     const std::string kw = arg[iarg];
     if (kw == "alpha") {
@@ -918,12 +1092,13 @@ FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
     } else if (kw == "thermostat") {
       const std::string kind = value("thermostat");
       if (kind == "none") {
-        thermostat = NONE;
         iarg += 2;
       } else if (kind == "gaussian") {
         iarg += 1;
         const char *s = value("thermostat gaussian");
-        thermostat = GAUSSIAN;
+        if (drive != NONE)
+          error->all(FLERR, "Fix edmd: thermostat gaussian and the wall xlo exclude each other");
+        drive = GAUSSIAN;
         gamma = utils::numeric(FLERR, s, false, lmp);
         if (!(gamma > 0.0))
           error->all(FLERR, "Fix edmd: thermostat gaussian gamma = {} is invalid, valid range "
@@ -931,6 +1106,51 @@ FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
         iarg += 2;
       } else
         error->all(FLERR, "Fix edmd: thermostat '{}' is unknown (valid: none, gaussian)", kind);
+    } else if (kw == "xlo") {
+      const std::string mode = value("xlo");
+      if (drive == GAUSSIAN)
+        error->all(FLERR, "Fix edmd: the wall xlo and thermostat gaussian exclude each other");
+      if (mode == "sine") {
+        drive = SINE;
+        if (iarg + 2 >= narg) error->all(FLERR, "Fix edmd: xlo sine needs A; usage: {}", usage);
+        amplitude = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+        if (!(amplitude >= 0.0))
+          error->all(FLERR, "Fix edmd: xlo sine A = {} is invalid, valid range is A >= 0",
+                     arg[iarg + 2]);
+        omega = positive("xlo sine omega", 3);
+        iarg += 4;
+      } else if (mode == "sawtooth") {
+        drive = SAWTOOTH;
+        vwall = positive("xlo sawtooth V", 2);
+        iarg += 3;
+      } else if (mode == "thermal") {
+        drive = THERMAL;
+        twall = positive("xlo thermal T0", 2);
+        iarg += 3;
+      } else
+        error->all(FLERR, "Fix edmd: xlo mode = {} is invalid (valid: sine, sawtooth, thermal)",
+                   mode);
+    } else if (kw == "xhi") {
+      const std::string mode = value("xhi");
+      if (mode != "elastic")
+        error->all(FLERR, "Fix edmd: xhi = {} is invalid (valid: elastic)", mode);
+      xhi_elastic = 1;
+      iarg += 2;
+    } else if (kw == "alpha_w") {
+      const char *s = value("alpha_w");
+      alpha_w = utils::numeric(FLERR, s, false, lmp);
+      if (!(alpha_w > 0.0 && alpha_w <= 1.0))
+        error->all(FLERR, "Fix edmd: alpha_w = {} is invalid, valid range is 0 < alpha_w <= 1", s);
+      iarg += 2;
+    } else if (kw == "position") {
+      x0 = utils::numeric(FLERR, value("position"), false, lmp);
+      x0_set = 1;
+      iarg += 2;
+    } else if (kw == "seed") {
+      const char *s = value("seed");
+      seed = utils::inumeric(FLERR, s, false, lmp);
+      if (seed <= 0) error->all(FLERR, "Fix edmd: seed = {} is invalid, valid range is seed > 0", s);
+      iarg += 2;
     } else if (kw == "tc") {
       const char *s = value("tc");
       tc = utils::numeric(FLERR, s, false, lmp);
@@ -964,6 +1184,17 @@ FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
       error->all(FLERR, "Fix edmd: unknown keyword '{}'; usage: {}", kw, usage);
   }
   if (alpha < 0.0) error->all(FLERR, "Fix edmd: missing required keyword alpha; usage: {}", usage);
+  const bool walls = drive >= SINE;
+  if (walls && !xhi_elastic)
+    error->all(FLERR, "Fix edmd: the wall xlo needs the wall xhi elastic opposite it");
+  if (xhi_elastic && !walls)
+    error->all(FLERR, "Fix edmd: the wall xhi elastic needs a driving wall xlo (sine, sawtooth "
+                      "or thermal)");
+  if (drive == THERMAL && seed <= 0)
+    error->all(FLERR, "Fix edmd: xlo thermal needs keyword seed S (S > 0)");
+  if (!walls && (x0_set || seed > 0 || alpha_w != 1.0))
+    error->all(FLERR, "Fix edmd: keywords position, seed and alpha_w belong to the wall xlo, "
+                      "which is not given");
   if (cell_set && !(cell_request >= sigma))
     error->all(FLERR, "Fix edmd: cell = {} is invalid, valid range is cell >= diameter = {}",
                cell_request, sigma);
@@ -971,9 +1202,9 @@ FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
   scalar_flag = 1;
   extscalar = 1;
   vector_flag = 1;
-  size_vector = 7;
+  size_vector = 11;
   extvector = -1;
-  extlist = new int[7]{1, 1, 1, 1, 1, 1, 1};
+  extlist = new int[11]{1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 1};
   global_freq = 1;
   restart_global = 1;
   restart_peratom = 1;
@@ -1011,10 +1242,23 @@ void FixEDMD::init()
                       "in parallel with granfluct sweep", comm->nprocs);
   if (domain->triclinic) error->all(FLERR, "Fix edmd needs an orthogonal box, found a triclinic one");
   const char *axes = "xyz";
-  for (int a = 0; a < domain->dimension; a++)
+  const bool walls = drive >= SINE;
+  if (walls && domain->xperiodic)
+    error->all(FLERR, "Fix edmd: the walls xlo/xhi need a non-periodic x (boundary f p p)");
+  for (int a = walls ? 1 : 0; a < domain->dimension; a++)
     if (!domain->periodicity[a])
-      error->all(FLERR, "Fix edmd needs a box periodic in every direction for now (boundary p p "
-                        "p); {} is not periodic", axes[a]);
+      error->all(FLERR, "Fix edmd needs a box periodic along {} (boundary {}){}", axes[a],
+                 walls ? "f p p" : "p p p", walls ? "" : ", or the walls xlo and xhi along x");
+  if (walls) {
+    const double face = domain->boxlo[0];
+    if (!x0_set) x0 = face + amplitude;
+    if (x0 - amplitude < face - 1e-12 * (1.0 + std::fabs(face)))
+      error->all(FLERR, "Fix edmd: the wall xlo (position {} amplitude {}) leaves the box face "
+                        "at {}", x0, amplitude, face);
+    if (x0 + amplitude + 0.5 * sigma >= domain->boxhi[0])
+      error->all(FLERR, "Fix edmd: the wall xlo (position {} amplitude {}) leaves no room below "
+                        "the wall xhi at {}", x0, amplitude, domain->boxhi[0]);
+  }
   // refuse a second integrator of the same atoms: fix edmd moves them itself
   const int *mask = atom->mask;
   for (Fix *f : modify->get_fix_list()) {
@@ -1045,7 +1289,10 @@ void FixEDMD::reset_dt()
 void FixEDMD::check_setup()
 {
   const bigint count = group->count(igroup);
-  if (count < 2) error->all(FLERR, "Fix edmd needs at least 2 atoms in group, found {}", count);
+  const bigint least = drive == GAUSSIAN ? 2 : 1;    // a centre-of-mass frame needs two
+  if (count < least)
+    error->all(FLERR, "Fix edmd{} needs at least {} atoms in the group, found {}",
+               drive == GAUSSIAN ? " with thermostat gaussian" : "", least, count);
   n = (int) count;
   const double *rmass = atom->rmass, *mass = atom->mass, *radius = atom->radius;
   const int *type = atom->type, *mask = atom->mask;
@@ -1146,6 +1393,7 @@ void FixEDMD::rebuild()
     tw[k] = tlast_atom[i];
   }
   std::vector<int> order(n);
+  engine->set_clock(clock, nwall);
   engine->load(xw.data(), vw.data(), imgw.data(), tw.data(), order.data());
   // everything in the engine's order from now on
   permute(order, tags);
@@ -1175,7 +1423,7 @@ void FixEDMD::pick_up_changes()
       kicked |= v[i][a] != vw[dim * k + a];
     }
   }
-  if (moved || (kicked && thermostat == GAUSSIAN)) {
+  if (moved || (kicked && drive == GAUSSIAN)) {
     rebuild();
     return;
   }
@@ -1230,6 +1478,30 @@ void FixEDMD::check_overlaps(const char *when)
                  : "");
 }
 
+// the driving wall's position at time t (distance units; the xlo face without walls)
+double FixEDMD::wall_position(double t) const
+{
+  if (drive < SINE) return domain->boxlo[0];
+  return drive == SINE ? x0 + amplitude * std::sin(omega * t) : x0;
+}
+
+// every atom in front of both walls (at setup: the input's positions)
+void FixEDMD::check_walls()
+{
+  if (drive < SINE) return;
+  const int dim = domain->dimension;
+  const double wall = wall_position(clock), r = 0.5 * sigma;
+  const double hi = domain->boxhi[0] - XHI_MARGIN * (1.0 + std::fabs(domain->boxhi[0]));
+  const double tol = 1e-10 * sigma;
+  for (int k = 0; k < n; k++) {
+    const double xa = xw[dim * k];
+    if (xa - r < wall - tol || xa > hi)
+      error->one(FLERR, "Fix edmd: atom {} at x = {:.17g} is not between the walls (contact "
+                        "with the wall xlo at x = {} + {}, the wall xhi at {}): start the atoms "
+                        "in front of the walls", tags[k], xa, wall, r, hi);
+  }
+}
+
 void FixEDMD::setup(int)
 {
   check_setup();
@@ -1238,6 +1510,7 @@ void FixEDMD::setup(int)
   make_engine();
   rebuild();
   check_overlaps("at setup");
+  check_walls();
   events_last = 0.0;
 }
 
@@ -1255,7 +1528,7 @@ void FixEDMD::make_engine()
   p.gamma = gamma;
   p.tc = tc;
   p.dt = update->dt;
-  if (thermostat == GAUSSIAN) {
+  if (drive == GAUSSIAN) {
     p.growth = std::exp(gamma * p.dt);
     p.step_time = std::expm1(gamma * p.dt) / gamma;
   } else {
@@ -1279,17 +1552,41 @@ void FixEDMD::make_engine()
     p.len[a] = len;
     int nmax = (int) std::min(1e9, std::floor(len / side_min));
     while (nmax > 0 && len / nmax < side_min) --nmax;
-    if (nmax < 3)
-      error->all(FLERR, "Fix edmd: the box side along {} ({}) holds fewer than 3 cells of side "
-                        "diameter = {}: make the box at least 3 diameters wide", axes[a], len,
-                 sigma);
-    p.ncell[a] = std::max(3, std::min(nmax, (int) std::min(1e9, std::floor(len / side))));
+    // periodic: >= 3 cells, so that the 3 neighbours along a side are distinct images;
+    // between walls one cell will do (the padding layers are the neighbours)
+    const int least = (a == 0 && drive >= SINE) ? 1 : 3;
+    if (nmax < least)
+      error->all(FLERR, "Fix edmd: the box side along {} ({}) holds fewer than {} cells of side "
+                        "diameter = {}: make the box at least {} diameters wide", axes[a], len,
+                 least, sigma, least);
+    p.ncell[a] = std::max(least, std::min(nmax, (int) std::min(1e9, std::floor(len / side))));
     ncells *= p.ncell[a];
   }
   if (ncells > 64.0 * n + 4096.0)
     error->all(FLERR, "Fix edmd: cell = {} gives {} cells for {} atoms (more than 64 per atom): "
                       "use a larger cell", cell_request, ncells, n);
-  engine = new_engine(p, dim, thermostat, tc > 0.0);
+  if (drive >= SINE) {
+    // walls: the x cells end at the walls, with an empty layer beyond each (so that the
+    // neighbour scans need no test); the driving wall's laws and reach
+    const double wx = p.len[0] / p.ncell[0];
+    p.lo[0] -= wx;
+    p.hi[0] += wx;
+    p.len[0] += 2.0 * wx;
+    p.ncell[0] += 2;
+    p.x0 = x0;
+    p.amplitude = amplitude;
+    p.omega = omega;
+    p.vwall = vwall;
+    p.thermal_speed = std::sqrt(twall / mass_atom);
+    p.alpha_w = alpha_w;
+    p.radius = 0.5 * sigma;
+    // just inside the face: LAMMPS loses an atom at x >= xhi of a non-periodic box
+    p.xhi_wall = domain->boxhi[0] - XHI_MARGIN * (1.0 + std::fabs(domain->boxhi[0]));
+    p.reach = std::min(p.ncell[0] - 1,
+                       (int) std::floor((x0 + amplitude + p.radius - p.lo[0]) / wx) + 2);
+    p.key = GranFluct::mix64((uint64_t) seed + 0x5bd1e995ULL);
+  }
+  engine = new_engine(p, dim, drive, tc > 0.0);
   engine_stale = false;
 }
 
@@ -1336,9 +1633,15 @@ void FixEDMD::initial_integrate(int)
   ncross += tally.ncross;
   nstale += tally.nstale;
   nelastic += tally.nelastic;
+  nwall += tally.wall;
+  nwall_hi += tally.wall_hi;
+  power_last = mass_atom * tally.injected / update->dt;
   events_last = tally.events;
   clock += update->dt;
-  if (check) check_overlaps(fmt::format("at step {}", update->ntimestep).c_str());
+  if (check) {
+    check_overlaps(fmt::format("at step {}", update->ntimestep).c_str());
+    check_walls();
+  }
   // a restart file written at this step holds the atoms' state only: the next step
   // starts from a calendar rebuilt from it, as a run resumed from that file does
   if (output->restart_flag && output->next_restart == update->ntimestep) rebuild_pending = true;
@@ -1361,6 +1664,10 @@ double FixEDMD::compute_vector(int i)
     case 4: return events_last;
     case 5: return nstale;
     case 6: return nelastic;
+    case 7: return nwall;
+    case 8: return power_last;
+    case 9: return wall_position(clock);
+    case 10: return nwall_hi;
     default: return 0.0;
   }
 }
@@ -1369,8 +1676,8 @@ double FixEDMD::compute_vector(int i)
 
 void FixEDMD::write_restart(FILE *fp)
 {
-  const double list[NRESTART] = {injected, dissipated, ncoll, ncross,
-                                 events_last, nstale, nelastic, clock};
+  const double list[NRESTART] = {injected, dissipated, ncoll, ncross, events_last,
+                                 nstale, nelastic, nwall, nwall_hi, clock};
   GranFluct::write_record(lmp, fp, RESTART_LAYOUT, list, NRESTART);
 }
 
@@ -1385,7 +1692,9 @@ void FixEDMD::restart(char *buf)
   events_last = list[4];
   nstale = list[5];
   nelastic = list[6];
-  clock = list[7];
+  nwall = list[7];
+  nwall_hi = list[8];
+  clock = list[9];
 }
 
 /* ----------------------------------------------------------------------

@@ -4,7 +4,8 @@
    fix ID group-ID edmd alpha A keyword value ...
 
      alpha   = normal restitution coefficient, 0 < alpha <= 1
-     keyword = diameter | thermostat | tc | check | cell | rebuild
+     keyword = diameter | thermostat | xlo | xhi | alpha_w | position | seed |
+               tc | check | cell | rebuild
        diameter value = sigma (distance units, > 0, default 1): every atom of
          the group is a smooth hard disk (d = 2) or sphere (d = 3) of this
          diameter; atoms with a radius (atom_style sphere) must have sigma/2
@@ -12,12 +13,32 @@
          none           = free cooling (default)
          gaussian gamma = anti-drag dv/dt = gamma (v - V), gamma > 0 (1/time),
                           V = the group's centre-of-mass velocity
+       xlo values = sine A omega | sawtooth V | thermal T0: the driving wall at the
+         box's xlo face, with the laws, parameters and energy tally of fix
+         wall/vibrating xlo (granfluct_wall_laws.h):
+           sine A omega = wall at x0 + A sin(omega t) (A >= 0 distance, omega > 0
+                          1/time); the impact time found exactly (a bracketed root)
+           sawtooth V   = wall at x0 moving into the gas at V > 0 at every impact
+           thermal T0   = diffuse wall at x0: outgoing velocity from the
+                          flux-weighted Maxwellian at T0 > 0 (needs seed)
+         contact at a distance sigma/2 of the atom's centre
+       xhi value = elastic: a hard elastic wall at the box's xhi face acting on
+         the atoms' centres (as fix wall/reflect xhi EDGE; at xhi - 1e-10 (1 +
+         |xhi|), so that no centre reaches the face, where LAMMPS would lose
+         it); needed with xlo
+       alpha_w value = restitution of the driving wall (sine, sawtooth), 0 <
+         alpha_w <= 1 (default 1)
+       position value = x0, mean position of the driving wall (default: the xlo
+         face + A, so that its lowest position is the face)
+       seed value = positive integer (thermal wall; its draws are keyed by the
+         number of impacts so far, saved in restart files)
        tc value = t_c (time units, > 0): TC model of Luding & McNamara (1998):
          a collision of a pair one of whose atoms collided less than t_c
          before is elastic (default: off)
        check value = yes | no: after every step assert that every pair
-         distance is at least sigma (1 - 1e-10), else stop naming the pair and
-         the step (default no; an O(N) pass per step)
+         distance is at least sigma (1 - 1e-10) and every atom is in front of
+         the walls, else stop naming the atoms and the step (default no; an O(N)
+         pass per step)
        cell value = s (distance units, >= sigma): smallest side of the cells
          of the cell lists (default: auto, about 0.6 atoms per cell in 2D,
          0.2 in 3D, and at least sigma (1 + 1e-10))
@@ -26,7 +47,9 @@
          file (default) or at every step (a diagnostic: slower)
 
    Event-driven molecular dynamics of smooth inelastic hard disks/spheres of
-   equal mass in a periodic box (Visco et al. 2006: the paper's own method).
+   equal mass in a periodic box, or between a driving wall at xlo and an
+   elastic wall at xhi with y (z) periodic (Visco et al. 2006: the paper's own
+   method).
    The fix takes over the motion of its group (define no fix nve or other
    integrator for these atoms: init() refuses one that overlaps the group):
    each LAMMPS step of length dt processes, in time order, every event up to
@@ -36,6 +59,9 @@
        v_i' = v_i - (1+alpha)/2 (v_ij . n) n,  v_j' = v_j + (1+alpha)/2 (v_ij . n) n,
        n = r_ij/|r_ij|, v_ij = v_i - v_j (v_ij . n < 0 before);
      cell crossing (cell lists of side >= sigma);
+     wall impacts (walls: x non-periodic, the x cells end at the walls; the
+     sine wall is searched for up to one period or the next crossing, then
+     again);
      the end of the LAMMPS step.
    The calendar is a 4-ary heap of each atom's next event; each atom keeps
    its earliest predicted collision and its next crossing, and a collision
@@ -65,12 +91,15 @@
    output->next_restart) and at the setup of every run it is rebuilt from
    the atoms' positions and velocities: a run resumed from a restart file
    repeats the uninterrupted trajectory exactly.
-   Periodic orthogonal box in every direction, at least 3 cells per side;
-   one MPI rank (independent systems run in parallel as a sweep).
+   Orthogonal box periodic in every direction (boundary p p p), or, with
+   walls, f p p (f p p in 3D); at least 3 cells per side; a thermostat and
+   walls exclude each other; one MPI rank (independent systems run in
+   parallel as a sweep).
 
    Output: global scalar = cumulative energy injected by the thermostat into
-   the centre-of-mass-frame kinetic energy (energy units; 0 for none), as
-   fix dsmc.  Global vector:
+   the centre-of-mass-frame kinetic energy, or by the driving wall into the
+   kinetic energy (energy units; 0 for none), as fix dsmc and fix
+   wall/vibrating.  Global vector:
      1 = cumulative energy dissipated in collisions (energy units)
      2 = pair collisions (cumulative)
      3 = cell crossings (cumulative)
@@ -79,10 +108,15 @@
          predictions)
      6 = stale predictions (cumulative: a partner's velocity had changed)
      7 = collisions made elastic by the TC model (cumulative)
-   injected - dissipated = the change of the centre-of-mass-frame kinetic
-   energy, to round-off.  Restart record: layout 1, the header of
-   granfluct_checks.h, 8 doubles (scalar, vector 1-3 and 5-7, the fix's
-   clock); per atom: the time of its last collision (TC model).  Units lj.
+     8 = impacts on the driving wall (cumulative)
+     9 = power injected by the driving wall during the last step (energy/time)
+     10 = position of the driving wall now (distance)
+     11 = impacts on the elastic wall at xhi (cumulative)
+   injected - dissipated = the change of the kinetic energy (centre-of-mass
+   frame with the Gaussian thermostat), to round-off.  Restart record: layout
+   2, the header of granfluct_checks.h, 10 doubles (scalar, vector 1-3, 5-7,
+   8, 11, the fix's clock); per atom: the time of its last collision (TC
+   model).  Units lj.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -107,8 +141,9 @@ class Engine;    // the event-driven dynamics on the fix's own arrays (fix_edmd.
 
 class FixEDMD : public Fix {
  public:
-  enum Thermostat { NONE = 0, GAUSSIAN = 1 };
-  static constexpr int RESTART_LAYOUT = 1;    // bump when the restart record changes
+  // the energy source: none (free cooling), a thermostat, or a driving wall (>= SINE)
+  enum Drive { NONE = 0, GAUSSIAN = 1, SINE = 3, SAWTOOTH = 4, THERMAL = 5 };
+  static constexpr int RESTART_LAYOUT = 2;    // bump when the restart record changes
   static constexpr int COLLISIONS_PER_ATOM_MAX = 1000;    // per step, without tc
 
   FixEDMD(class LAMMPS *, int, char **);
@@ -134,10 +169,14 @@ class FixEDMD : public Fix {
 
  private:
   double alpha, sigma, gamma, tc, cell_request;
-  int thermostat, check, rebuild_every;
+  int drive, check, rebuild_every;
+  // walls
+  double amplitude, omega, vwall, twall, alpha_w, x0;
+  int x0_set, seed, xhi_elastic;
 
   // cumulative tallies (restart-safe); energies in energy units
   double injected, dissipated, ncoll, ncross, nstale, nelastic, events_last, clock;
+  double nwall, nwall_hi, power_last;
 
   std::unique_ptr<EDMD::Engine> engine;
   bool rebuild_pending;    // rebuild the calendar at the start of the next step
@@ -162,6 +201,8 @@ class FixEDMD : public Fix {
   void pick_up_changes();
   void write_atoms();
   void check_overlaps(const char *when);
+  void check_walls();
+  double wall_position(double t) const;
   void raise_step_error(int status);
 };
 

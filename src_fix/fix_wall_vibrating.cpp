@@ -13,6 +13,7 @@
 
 #include "granfluct_checks.h"
 #include "granfluct_random.h"
+#include "granfluct_wall_laws.h"
 
 #include <algorithm>
 #include <cmath>
@@ -174,35 +175,23 @@ template <int MODE> void FixWallVibrating::reflect(double dt)
     double tau;
     if (D0 <= 0.0)
       tau = 0.0;    // already in contact when the step began
-    else {
+    else if (MODE == SINE) {
+      // the first contact along the step's straight path (granfluct_wall_laws.h)
+      const double c = side * (x[i][0] - vx * dt - x0) - r;
+      tau = GranFluct::Wall::sine_first_contact(c, side * vx, amplitude, omega, omega * t0, dt);
+      if (!(tau <= dt)) tau = dt;    // round-off at a grazing exit: contact at the end
+    } else
       tau = dt * D0 / (D0 - D1);
-      if (MODE == SINE) {
-        for (int it = 0; it < 4; it++) {
-          const double g = side * (x[i][0] - vx * (dt - tau) - wall_position(t0 + tau)) - r;
-          const double dg = side * (vx - wall_velocity(t0 + tau));
-          if (dg == 0.0) break;
-          tau = std::min(dt, std::max(0.0, tau - g / dg));
-        }
-      }
-    }
     const double rest = dt - tau;
     const double m = rmass ? rmass[i] : mass[type[i]];
     double vnew[3] = {v[i][0], v[i][1], v[i][2]};
     if (MODE == THERMAL) {
-      // three uniforms from two keyed words (the high half of h1 is spare)
       const uint64_t h0 = GranFluct::counter_hash(key, (uint64_t) tag[i], 2 * step);
       const uint64_t h1 = GranFluct::counter_hash(key, (uint64_t) tag[i], 2 * step + 1);
-      const double s = std::sqrt(twall / m);
-      const double u1 = 1.0 - GranFluct::to_unit32((uint32_t) h0);    // (0, 1]
-      const double u3 = 1.0 - GranFluct::to_unit32((uint32_t) h1);
-      const double u4 = GranFluct::to_unit32((uint32_t) (h0 >> 32));
-      vnew[0] = side * s * std::sqrt(-2.0 * std::log(u1));    // flux-weighted: v exp(-v^2/2T)
-      const double rho = s * std::sqrt(-2.0 * std::log(u3));
-      vnew[1] = rho * std::cos(2.0 * M_PI * u4);
-      vnew[2] = (dim == 3) ? rho * std::sin(2.0 * M_PI * u4) : v[i][2];
+      GranFluct::Wall::thermal_velocity(h0, h1, std::sqrt(twall / m), dim, side, vnew);
     } else {
       const double u = (MODE == SINE) ? wall_velocity(t0 + tau) : side * vwall;
-      vnew[0] = (1.0 + alpha_w) * u - alpha_w * vx;
+      vnew[0] = GranFluct::Wall::reflect(vx, u, alpha_w);
     }
     // contact point, then the rest of the step with the new velocity
     const double xc = x[i][0] - vx * rest;

@@ -452,7 +452,8 @@ SMALL = lattice_system(2, 0.3, 4)  # 16 disks in a box of 7.3 diameters
     ("alpha 0.5 check maybe", "Fix edmd: check = maybe is invalid (valid: yes, no)"),
     ("alpha 0.5 cell 0.5", "Fix edmd: cell = 0.5 is invalid, valid range is cell >= diameter = 1"),
     ("alpha 0.5 rebuild sometimes", "Fix edmd: rebuild = sometimes is invalid (valid: restart, every)"),
-    ("alpha 0.5 seed 3", "Fix edmd: unknown keyword 'seed'"),
+    ("alpha 0.5 seed 3", "Fix edmd: keywords position, seed and alpha_w belong to the wall xlo"),
+    ("alpha 0.5 walls 3", "Fix edmd: unknown keyword 'walls'"),
     ("alpha 0.5 diameter 3", "holds fewer than 3 cells of side diameter = 3: make the box at "
                              "least 3 diameters wide"),
     ("alpha 0.5 diameter 1.9", "overlap at setup: distance 1.82"),
@@ -466,8 +467,8 @@ def test_bad_arguments_rejected(lammps, args, message):
 @pytest.mark.parametrize("change, message", [
     ("fix nve all nve", "Fix edmd moves the atoms of group all itself, but fix nve (style nve) "
                         "also integrates some of them"),
-    ("change_box all boundary f p p", "Fix edmd needs a box periodic in every direction for now "
-                                      "(boundary p p p); x is not periodic"),
+    ("change_box all boundary f p p", "Fix edmd needs a box periodic along x (boundary p p p), "
+                                      "or the walls xlo and xhi along x"),
     ("fix grow all deform 1 x scale 1.01", "Fix edmd: the box changed during a run; fix edmd "
                                            "needs a fixed box"),
 ])
