@@ -42,7 +42,7 @@
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
-static constexpr int NRESTART = 10;
+static constexpr int NRESTART = 12;
 static constexpr double NEVER = -1e300;    // "last collision" of an atom that never collided
 static constexpr double INF = std::numeric_limits<double>::infinity();
 static constexpr double XHI_MARGIN = 1e-10;    // the elastic wall's offset inside the xhi face
@@ -72,7 +72,10 @@ struct Params {
   double x0 = 0.0, amplitude = 0.0, omega = 0.0, vwall = 0.0, thermal_speed = 0.0;
   double alpha_w = 1.0, radius = 0.5, xhi_wall = 0.0;
   int reach = 0;                  // atoms in x cells below reach can touch the driving wall
-  uint64_t key = 0;               // thermal wall: counter-hash key
+  uint64_t key = 0;               // thermal wall, white noise: counter-hash key
+  // white noise: a kick of every atom at the times m tau_k (m = 1, 2, ...), of variance
+  // xi2 tau_k per component
+  double tau_k = 0.0, kick_sd = 0.0;
 };
 
 // what one step adds (per unit mass for energies)
@@ -80,6 +83,7 @@ struct Tally {
   double injected = 0.0, dissipated = 0.0;
   double ncoll = 0.0, ncross = 0.0, nstale = 0.0, nelastic = 0.0, events = 0.0;
   double wall = 0.0, wall_hi = 0.0, rechecks = 0.0;    // impacts on the walls; sine re-searches
+  double kicks = 0.0;                                  // white-noise kicks of all atoms
 };
 
 enum Status { OK = 0, TOO_MANY_COLLISIONS = 1, STUCK = 2 };
@@ -87,9 +91,11 @@ enum Status { OK = 0, TOO_MANY_COLLISIONS = 1, STUCK = 2 };
 class Engine {
  public:
   virtual ~Engine() = default;
-  // the wall's clock (physical time at the start of the step) and the number of driving-wall
-  // impacts so far (the thermal wall's random-number counter); before load
-  virtual void set_clock(double clock, double impacts) = 0;
+  // the clock (physical time at the start of the step) and the number of driving events so
+  // far (wall impacts or white-noise kicks: the random-number counter); before load
+  virtual void set_clock(double clock, double events) = 0;
+  // white noise: the atoms' tags in the engine's order (the keys of their draws); after load
+  virtual void set_labels(const long *tags) = 0;
   // positions, physical velocities, image flags (n x DIM), TC clocks (n) of the atoms in
   // ascending tag order; the engine stores them sorted by cell (memory locality of the
   // cell scans; canonical: ties in tag order) and returns its order: engine atom k is
@@ -300,11 +306,16 @@ template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
     }
   }
 
-  void set_clock(double clock_, double impacts) override
+  void set_clock(double clock_, double events) override
   {
     clock = clock_;
-    nimpact = (uint64_t) impacts;
+    nimpact = (uint64_t) events;
     phase0 = std::fmod(p.omega * clock, 2.0 * M_PI);
+    if constexpr (THERMO == FixEDMD::NOISE) tkick = (double) (nimpact + 1) * p.tau_k - clock;
+  }
+  void set_labels(const long *tags) override
+  {
+    if constexpr (THERMO == FixEDMD::NOISE) label.assign(tags, tags + p.n);
   }
   void load(const double *x, const double *v, const int *img, const double *tl,
             int *order) override;
@@ -327,12 +338,15 @@ template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
   std::vector<int> nb_cell[3];
   std::vector<double> nb_shift[3];
   std::vector<double> tlast;    // TC: physical time of the last collision (step origin)
+  std::vector<double> kick_buffer;    // white noise: the kicks of one instant
   EventHeap heap;
   double V[DIM], D[DIM];    // gaussian: centre-of-mass velocity, drift of the frame
   double kin0;              // kinetic energy (per unit mass) at the start of the step
   double clock = 0.0;       // walls: physical time at the start of the step
   double phase0 = 0.0;      // sine wall: its phase then, omega clock mod 2 pi
-  uint64_t nimpact = 0;     // driving-wall impacts so far (thermal: the draw's counter)
+  uint64_t nimpact = 0;     // driving-wall impacts or kicks so far (the draws' counter)
+  double tkick = INF;       // white noise: the next kick (time from the step's start)
+  std::vector<long> label;  // white noise: the atoms' tags
 
   // kernels, in the order of an event
   GF_INLINE void move_to(Particle<DIM> &q, double t);
@@ -344,6 +358,7 @@ template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
   GF_INLINE void predict_walls(int i, double t, double &best, int &code) const;
   GF_INLINE double driving_wall_time(const Particle<DIM> &q, double t, double horizon) const;
   GF_INLINE void wall_event(int i, double t, Tally &tally);
+  void kick_all(double t, Tally &tally);
   GF_INLINE bool scan_cell(int i, int cell, const double *shift, double t, Best &best) const;
   template <bool ALL> GF_INLINE bool scan_neighbours(int i, double t, int dim, Best &best) const;
   GF_INLINE void predict_collision(int i, double t);
@@ -711,6 +726,55 @@ void EngineT<DIM, THERMO, TC>::wall_event(int i, double t, Tally &tally)
   schedule(i);
 }
 
+/* ----------------------------------------------------------------------
+   white noise: at t every atom gets the velocity kick dv = sqrt(xi2 tau_k) g - <..>,
+   g standard normal per component (Box-Muller from counter hashes of (key, tag, kick)),
+   less the mean of the kicks (total momentum conserved), and every prediction is made
+   again (the calendar is rebuilt): the exact Wiener increment of tau_k, applied at once
+------------------------------------------------------------------------- */
+
+template <int DIM, int THERMO, bool TC>
+void EngineT<DIM, THERMO, TC>::kick_all(double t, Tally &tally)
+{
+  const int n = p.n;
+  std::vector<double> &dv = kick_buffer;
+  dv.resize((size_t) DIM * n);
+  double mean[DIM] = {0.0};
+  for (int k = 0; k < n; k++) {
+    double g[4];
+    for (int h = 0; h < (DIM + 1) / 2; h++) {
+      const uint64_t r = GranFluct::counter_hash(p.key, (uint64_t) label[k], 2 * nimpact + h);
+      const double u1 = 1.0 - GranFluct::to_unit32((uint32_t) r);    // (0, 1]
+      const double u2 = GranFluct::to_unit32((uint32_t) (r >> 32));
+      const double rho = std::sqrt(-2.0 * std::log(u1));
+      g[2 * h] = rho * std::cos(2.0 * M_PI * u2);
+      g[2 * h + 1] = rho * std::sin(2.0 * M_PI * u2);
+    }
+    for (int a = 0; a < DIM; a++) {
+      dv[DIM * k + a] = p.kick_sd * g[a];
+      mean[a] += dv[DIM * k + a];
+    }
+  }
+  for (int a = 0; a < DIM; a++) mean[a] /= n;
+  double de = 0.0;
+  for (int k = 0; k < n; k++) {
+    Particle<DIM> &q = part[k];
+    move_to(q, t);
+    for (int a = 0; a < DIM; a++) {
+      const double w = q.v[a] + (dv[DIM * k + a] - mean[a]);
+      de += w * w - q.v[a] * q.v[a];
+      q.v[a] = w;
+    }
+    ++q.count;
+  }
+  for (int k = 0; k < n; k++) predict_all(k, t);
+  heap.build(slot.data(), n);
+  tally.injected += 0.5 * de;
+  tally.kicks += 1.0;
+  ++nimpact;
+  tkick = (double) (nimpact + 1) * p.tau_k - clock;
+}
+
 // atom i's predicted partner changed velocity since: predict again
 template <int DIM, int THERMO, bool TC>
 void EngineT<DIM, THERMO, TC>::stale(int i, double t, Tally &tally)
@@ -792,6 +856,11 @@ template <int DIM, int THERMO, bool TC> int EngineT<DIM, THERMO, TC>::advance(Ta
   for (;;) {
     const int i = heap.top();
     const double t = heap.top_key();
+    if constexpr (THERMO == FixEDMD::NOISE)
+      if (tkick <= t && tkick <= tend) {
+        kick_all(tkick, tally);
+        continue;
+      }
     if (!(t <= tend)) break;
     tally.events += 1.0;
     if (t == tprev) {
@@ -881,7 +950,7 @@ void EngineT<DIM, THERMO, TC>::finish_step(double *x, double *v, int *img, doubl
     tally.injected += kin - kin0 + tally.dissipated;
   }
   kin0 = kin;
-  if constexpr (WALLED) set_clock(clock + p.dt, (double) nimpact);
+  if constexpr (WALLED || THERMO == FixEDMD::NOISE) set_clock(clock + p.dt, (double) nimpact);
   if constexpr (THERMO == FixEDMD::GAUSSIAN) {
     auto shift_time = [tend, g](double t) { return (t - tend) / g; };
     for (auto &s : slot) {
@@ -1027,6 +1096,7 @@ std::unique_ptr<Engine> new_engine_dim(const Params &p, int drive, bool tc)
 {
   switch (drive) {
     case FixEDMD::GAUSSIAN: return new_engine_tc<DIM, FixEDMD::GAUSSIAN>(p, tc);
+    case FixEDMD::NOISE: return new_engine_tc<DIM, FixEDMD::NOISE>(p, tc);
     case FixEDMD::SINE: return new_engine_tc<DIM, FixEDMD::SINE>(p, tc);
     case FixEDMD::SAWTOOTH: return new_engine_tc<DIM, FixEDMD::SAWTOOTH>(p, tc);
     case FixEDMD::THERMAL: return new_engine_tc<DIM, FixEDMD::THERMAL>(p, tc);
@@ -1046,16 +1116,17 @@ std::unique_ptr<Engine> new_engine(const Params &p, int dim, int drive, bool tc)
    ====================================================================== */
 
 FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), alpha(-1.0), sigma(1.0), gamma(0.0), tc(0.0), cell_request(0.0),
+    Fix(lmp, narg, arg), alpha(-1.0), sigma(1.0), gamma(0.0), xi2(0.0), tau_k(0.0), tc(0.0),
+    cell_request(0.0),
     drive(NONE), check(0), rebuild_every(0), amplitude(0.0), omega(0.0), vwall(0.0), twall(0.0),
     alpha_w(1.0), x0(0.0), x0_set(0), seed(0), xhi_elastic(0), injected(0.0), dissipated(0.0),
     ncoll(0.0), ncross(0.0), nstale(0.0), nelastic(0.0), events_last(0.0), clock(0.0),
-    nwall(0.0), nwall_hi(0.0), power_last(0.0),
+    nwall(0.0), nwall_hi(0.0), nkicks(0.0), power_last(0.0),
     rebuild_pending(true), engine_stale(true), n(0), mass_atom(1.0), box{0, 0, 0, 0, 0, 0},
     tlast_atom(nullptr), nmax_atom(0)
 {
   const char *usage = "fix ID group edmd alpha A [diameter sigma] [thermostat none|gaussian "
-                      "gamma] [xlo sine A omega|sawtooth V|thermal T0] [xhi elastic] "
+                      "gamma|noise xi2 S] [kick tau_k] [xlo sine A omega|sawtooth V|thermal T0] [xhi elastic] "
                       "[alpha_w a] [position x0] [seed S] [tc t_c] [check yes|no] [cell s] "
                       "[rebuild restart|every]";
   int iarg = 3;
@@ -1104,12 +1175,29 @@ FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
           error->all(FLERR, "Fix edmd: thermostat gaussian gamma = {} is invalid, valid range "
                             "is gamma > 0", s);
         iarg += 2;
+      } else if (kind == "noise") {
+        if (drive >= SINE)
+          error->all(FLERR, "Fix edmd: thermostat noise and the wall xlo exclude each other");
+        drive = NOISE;
+        xi2 = positive("thermostat noise xi2", 2);
+        if (iarg + 3 >= narg)
+          error->all(FLERR, "Fix edmd: thermostat noise needs a seed S; usage: {}", usage);
+        seed = utils::inumeric(FLERR, arg[iarg + 3], false, lmp);
+        if (seed <= 0)
+          error->all(FLERR, "Fix edmd: thermostat noise seed = {} is invalid, valid range is "
+                            "seed > 0", arg[iarg + 3]);
+        iarg += 4;
       } else
-        error->all(FLERR, "Fix edmd: thermostat '{}' is unknown (valid: none, gaussian)", kind);
+        error->all(FLERR, "Fix edmd: thermostat '{}' is unknown (valid: none, gaussian, noise)",
+                   kind);
+    } else if (kw == "kick") {
+      tau_k = positive("kick", 1);
+      iarg += 2;
     } else if (kw == "xlo") {
       const std::string mode = value("xlo");
-      if (drive == GAUSSIAN)
-        error->all(FLERR, "Fix edmd: the wall xlo and thermostat gaussian exclude each other");
+      if (drive == GAUSSIAN || drive == NOISE)
+        error->all(FLERR, "Fix edmd: the wall xlo and thermostat {} exclude each other",
+                   drive == GAUSSIAN ? "gaussian" : "noise");
       if (mode == "sine") {
         drive = SINE;
         if (iarg + 2 >= narg) error->all(FLERR, "Fix edmd: xlo sine needs A; usage: {}", usage);
@@ -1192,9 +1280,11 @@ FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
                       "or thermal)");
   if (drive == THERMAL && seed <= 0)
     error->all(FLERR, "Fix edmd: xlo thermal needs keyword seed S (S > 0)");
-  if (!walls && (x0_set || seed > 0 || alpha_w != 1.0))
+  if (!walls && (x0_set || (seed > 0 && drive != NOISE) || alpha_w != 1.0))
     error->all(FLERR, "Fix edmd: keywords position, seed and alpha_w belong to the wall xlo, "
                       "which is not given");
+  if (tau_k > 0.0 && drive != NOISE)
+    error->all(FLERR, "Fix edmd: keyword kick belongs to thermostat noise, which is not given");
   if (cell_set && !(cell_request >= sigma))
     error->all(FLERR, "Fix edmd: cell = {} is invalid, valid range is cell >= diameter = {}",
                cell_request, sigma);
@@ -1202,9 +1292,9 @@ FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
   scalar_flag = 1;
   extscalar = 1;
   vector_flag = 1;
-  size_vector = 11;
+  size_vector = 12;
   extvector = -1;
-  extlist = new int[11]{1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 1};
+  extlist = new int[12]{1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 1, 1};
   global_freq = 1;
   restart_global = 1;
   restart_peratom = 1;
@@ -1393,7 +1483,7 @@ void FixEDMD::rebuild()
     tw[k] = tlast_atom[i];
   }
   std::vector<int> order(n);
-  engine->set_clock(clock, nwall);
+  engine->set_clock(clock, drive == NOISE ? nkicks : nwall);
   engine->load(xw.data(), vw.data(), imgw.data(), tw.data(), order.data());
   // everything in the engine's order from now on
   permute(order, tags);
@@ -1402,6 +1492,7 @@ void FixEDMD::rebuild()
   permute(order, xw, dim);
   permute(order, vw, dim);
   permute(order, imgw, dim);
+  engine->set_labels(tags.data());
   rebuild_pending = false;
 }
 
@@ -1476,6 +1567,37 @@ void FixEDMD::check_overlaps(const char *when)
                  ? "; start from positions without overlaps (a lattice, or create_atoms ... "
                    "overlap)"
                  : "");
+}
+
+// the white-noise kick interval by default: KICK_FRACTION of the Enskog mean free time,
+// 1/nu with nu = 2 n sigma chi sqrt(pi T/m) (2D, Henderson's chi) or 4 n sigma^2 chi
+// sqrt(pi T/m) (3D, Carnahan-Starling), at the atoms' kinetic temperature now
+double FixEDMD::default_kick_interval() const
+{
+  const int dim = domain->dimension;
+  double volume = 1.0;
+  for (int a = 0; a < dim; a++) volume *= domain->prd[a];
+  double sum = 0.0;
+  double **v = atom->v;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (atom->mask[i] & groupbit)
+      for (int a = 0; a < dim; a++) sum += v[i][a] * v[i][a];
+  const double T = mass_atom * sum / (dim * std::max(n - 1, 1));
+  if (!(T > 0.0))
+    error->all(FLERR, "Fix edmd: the atoms are at rest, so the default kick interval (from the "
+                      "mean free time) is undefined: give keyword kick tau_k");
+  const double nd = n / volume;
+  double nu;
+  if (dim == 2) {
+    const double eta = M_PI * nd * sigma * sigma / 4.0;
+    const double chi = (1.0 - 7.0 * eta / 16.0) / ((1.0 - eta) * (1.0 - eta));
+    nu = 2.0 * nd * sigma * chi * std::sqrt(M_PI * T / mass_atom);
+  } else {
+    const double eta = M_PI * nd * sigma * sigma * sigma / 6.0;
+    const double chi = (1.0 - 0.5 * eta) / std::pow(1.0 - eta, 3);
+    nu = 4.0 * nd * sigma * sigma * chi * std::sqrt(M_PI * T / mass_atom);
+  }
+  return KICK_FRACTION / nu;
 }
 
 // the driving wall's position at time t (distance units; the xlo face without walls)
@@ -1586,6 +1708,12 @@ void FixEDMD::make_engine()
                        (int) std::floor((x0 + amplitude + p.radius - p.lo[0]) / wx) + 2);
     p.key = GranFluct::mix64((uint64_t) seed + 0x5bd1e995ULL);
   }
+  if (drive == NOISE) {
+    if (!(tau_k > 0.0)) tau_k = default_kick_interval();
+    p.tau_k = tau_k;
+    p.kick_sd = std::sqrt(xi2 * tau_k);
+    p.key = GranFluct::mix64((uint64_t) seed + 0x27d4eb2fULL);
+  }
   engine = new_engine(p, dim, drive, tc > 0.0);
   engine_stale = false;
 }
@@ -1635,6 +1763,7 @@ void FixEDMD::initial_integrate(int)
   nelastic += tally.nelastic;
   nwall += tally.wall;
   nwall_hi += tally.wall_hi;
+  nkicks += tally.kicks;
   power_last = mass_atom * tally.injected / update->dt;
   events_last = tally.events;
   clock += update->dt;
@@ -1667,7 +1796,8 @@ double FixEDMD::compute_vector(int i)
     case 7: return nwall;
     case 8: return power_last;
     case 9: return wall_position(clock);
-    case 10: return nwall_hi;
+    case 10: return nkicks;
+    case 11: return nwall_hi;
     default: return 0.0;
   }
 }
@@ -1676,8 +1806,8 @@ double FixEDMD::compute_vector(int i)
 
 void FixEDMD::write_restart(FILE *fp)
 {
-  const double list[NRESTART] = {injected, dissipated, ncoll, ncross, events_last,
-                                 nstale, nelastic, nwall, nwall_hi, clock};
+  const double list[NRESTART] = {injected, dissipated, ncoll, ncross,    events_last, nstale,
+                                 nelastic, nwall,      nwall_hi, nkicks, clock,       tau_k};
   GranFluct::write_record(lmp, fp, RESTART_LAYOUT, list, NRESTART);
 }
 
@@ -1694,7 +1824,9 @@ void FixEDMD::restart(char *buf)
   nelastic = list[6];
   nwall = list[7];
   nwall_hi = list[8];
-  clock = list[9];
+  nkicks = list[9];
+  clock = list[10];
+  if (drive == NOISE && !(tau_k > 0.0)) tau_k = list[11];    // the run's default interval
 }
 
 /* ----------------------------------------------------------------------

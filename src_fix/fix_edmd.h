@@ -4,15 +4,25 @@
    fix ID group-ID edmd alpha A keyword value ...
 
      alpha   = normal restitution coefficient, 0 < alpha <= 1
-     keyword = diameter | thermostat | xlo | xhi | alpha_w | position | seed |
-               tc | check | cell | rebuild
+     keyword = diameter | thermostat | kick | xlo | xhi | alpha_w | position |
+               seed | tc | check | cell | rebuild
        diameter value = sigma (distance units, > 0, default 1): every atom of
          the group is a smooth hard disk (d = 2) or sphere (d = 3) of this
          diameter; atoms with a radius (atom_style sphere) must have sigma/2
-       thermostat values = none | gaussian gamma
+       thermostat values = none | gaussian gamma | noise xi2 S
          none           = free cooling (default)
          gaussian gamma = anti-drag dv/dt = gamma (v - V), gamma > 0 (1/time),
                           V = the group's centre-of-mass velocity
+         noise xi2 S    = white noise of strength xi0^2 = xi2 > 0 (velocity^2/
+                          time; <xi_ia(t) xi_jb(t')> = xi2 d_ij d_ab d(t - t')),
+                          seed S > 0: at the times m tau_k (m = 1, 2, ...) every
+                          atom gets the exact Wiener increment of tau_k, a normal
+                          kick of variance xi2 tau_k per component, less the
+                          mean kick (momentum conserved), and its events are
+                          predicted again; draws keyed by (S, atom tag, kick)
+       kick value = tau_k (time units, > 0): the interval of the white-noise
+         kicks (default: 0.05 Enskog mean free times at the temperature of the
+         first run's setup; saved in restart files)
        xlo values = sine A omega | sawtooth V | thermal T0: the driving wall at the
          box's xlo face, with the laws, parameters and energy tally of fix
          wall/vibrating xlo (granfluct_wall_laws.h):
@@ -111,12 +121,13 @@
      8 = impacts on the driving wall (cumulative)
      9 = power injected by the driving wall during the last step (energy/time)
      10 = position of the driving wall now (distance)
-     11 = impacts on the elastic wall at xhi (cumulative)
+     11 = white-noise kicks (cumulative; each kicks every atom)
+     12 = impacts on the elastic wall at xhi (cumulative)
    injected - dissipated = the change of the kinetic energy (centre-of-mass
    frame with the Gaussian thermostat), to round-off.  Restart record: layout
-   2, the header of granfluct_checks.h, 10 doubles (scalar, vector 1-3, 5-7,
-   8, 11, the fix's clock); per atom: the time of its last collision (TC
-   model).  Units lj.
+   2, the header of granfluct_checks.h, 12 doubles (scalar, vector 1-3, 5-8,
+   11, 12, the fix's clock, tau_k); per atom: the time of its last collision
+   (TC model).  Units lj.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -142,7 +153,8 @@ class Engine;    // the event-driven dynamics on the fix's own arrays (fix_edmd.
 class FixEDMD : public Fix {
  public:
   // the energy source: none (free cooling), a thermostat, or a driving wall (>= SINE)
-  enum Drive { NONE = 0, GAUSSIAN = 1, SINE = 3, SAWTOOTH = 4, THERMAL = 5 };
+  enum Drive { NONE = 0, GAUSSIAN = 1, NOISE = 2, SINE = 3, SAWTOOTH = 4, THERMAL = 5 };
+  static constexpr double KICK_FRACTION = 0.05;    // default tau_k / Enskog mean free time
   static constexpr int RESTART_LAYOUT = 2;    // bump when the restart record changes
   static constexpr int COLLISIONS_PER_ATOM_MAX = 1000;    // per step, without tc
 
@@ -168,7 +180,7 @@ class FixEDMD : public Fix {
   double memory_usage() override;
 
  private:
-  double alpha, sigma, gamma, tc, cell_request;
+  double alpha, sigma, gamma, xi2, tau_k, tc, cell_request;
   int drive, check, rebuild_every;
   // walls
   double amplitude, omega, vwall, twall, alpha_w, x0;
@@ -176,7 +188,7 @@ class FixEDMD : public Fix {
 
   // cumulative tallies (restart-safe); energies in energy units
   double injected, dissipated, ncoll, ncross, nstale, nelastic, events_last, clock;
-  double nwall, nwall_hi, power_last;
+  double nwall, nwall_hi, nkicks, power_last;
 
   std::unique_ptr<EDMD::Engine> engine;
   bool rebuild_pending;    // rebuild the calendar at the start of the next step
@@ -203,6 +215,7 @@ class FixEDMD : public Fix {
   void check_overlaps(const char *when);
   void check_walls();
   double wall_position(double t) const;
+  double default_kick_interval() const;
   void raise_step_error(int status);
 };
 

@@ -196,11 +196,12 @@ def gaussian_gamma(alpha, d, n, T=1.0):
 
 
 @pytest.mark.parametrize("d", [2, 3])
-@pytest.mark.parametrize("thermo, alpha", [("none", 0.7), ("gaussian", 0.5)])
+@pytest.mark.parametrize("thermo, alpha", [("none", 0.7), ("gaussian", 0.5), ("noise", 0.8)])
 def test_energy_balance_exact(lammps, d, thermo, alpha):
     """E(t) - E(0) = injected - dissipated to round-off, sample by sample (CM frame)."""
     n = 0.3
-    th = "none" if thermo == "none" else f"gaussian {gaussian_gamma(alpha, d, n)}"
+    th = {"none": "none", "gaussian": f"gaussian {gaussian_gamma(alpha, d, n)}",
+          "noise": "noise 0.3 17 kick 0.05"}[thermo]
     nx = 16 if d == 2 else 6
     res = lammps(lattice_system(d, n, nx) + f"fix md all edmd alpha {alpha} thermostat {th}\n"
                  + moments_series(5) + "run 500\n")
@@ -239,6 +240,40 @@ def test_no_overlaps_over_1e5_collisions(lammps, d, alpha):
                  f"thermostat gaussian {gaussian_gamma(alpha, d, n)} check yes\nrun {steps}\n"
                  "print \"NCOLL $(f_md[2])\"\n")
     assert values(res, "NCOLL")[0] > 1e5
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_white_noise_injects_its_strength(lammps, d):
+    """White noise (xi2, kicks every tau_k, less their mean): every kick injects on average
+    exactly (N - 1) d xi2 tau_k / 2, whatever the velocities; the measured injection rate
+    over the run is (N - 1) d xi2 / 2 within five standard errors (blocking of the
+    injection per sampling interval).  Momentum stays zero to round-off, and the kicks
+    come every tau_k."""
+    xi2, tau, dt, every = 0.4, 0.05, 0.2, 5
+    nx = 16 if d == 2 else 6
+    N = nx**d
+    res = lammps(lattice_system(d, 0.3, nx) + f"timestep {dt}\nfix md all edmd alpha 0.9 "
+                 f"thermostat noise {xi2} 3 kick {tau}\n" + moments_series(every, "f_md[11]")
+                 + "run 4000\n")
+    s = res.table("series.dat")
+    inj, px, py, kicks = s[:, 4], s[:, 8], s[:, 9], s[:, 11]
+    assert kicks[-1] == round(4000 * dt / tau)
+    assert np.abs(px).max() < 1e-11 * N and np.abs(py).max() < 1e-11 * N
+    rate = np.diff(inj) / (every * dt)
+    b = blocking(rate)
+    assert b.reliable
+    expect = (N - 1) * d * xi2 / 2
+    assert abs(b.mean - expect) < Z * b.se, (b.mean, b.se, expect)
+    assert b.se < 0.02 * expect
+
+
+def test_white_noise_default_kick_interval(lammps):
+    """Without keyword kick, tau_k = 0.05 Enskog mean free times at the setup temperature."""
+    n, nx, T = 0.3, 16, 1.0
+    res = lammps(lattice_system(2, n, nx, T=T) + "timestep 1.0\nfix md all edmd alpha 0.9 "
+                 "thermostat noise 0.4 3\nrun 20\nprint \"KICKS $(f_md[11])\"\n")
+    tau = 0.05 / enskog_frequency_2d(n, T)  # velocity create gives T exactly (N - 1 dof)
+    assert values(res, "KICKS")[0] == math.floor(20.0 / tau + 1e-9)
 
 
 # ---------------------------------------------------------------------------
@@ -299,6 +334,7 @@ jump SELF again
 RESTART_CASES = {  # d, initial temperature, fix arguments
     "none": (2, 100.0, "alpha 0.95"),
     "gaussian-tc": (3, 1.0, "alpha 0.5 thermostat gaussian 0.3 tc 0.02"),
+    "noise": (2, 1.0, "alpha 0.8 thermostat noise 0.5 5"),  # the default kick interval
 }
 FINAL = ("write_dump all custom final.txt id x y z vx vy vz ix iy iz modify sort id "
          "format float %.17g\n"
@@ -447,7 +483,14 @@ SMALL = lattice_system(2, 0.3, 4)  # 16 disks in a box of 7.3 diameters
     ("alpha 0.5 thermostat gaussian 0",
      "Fix edmd: thermostat gaussian gamma = 0 is invalid, valid range is gamma > 0"),
     ("alpha 0.5 thermostat stochastic 1",
-     "Fix edmd: thermostat 'stochastic' is unknown (valid: none, gaussian)"),
+     "Fix edmd: thermostat 'stochastic' is unknown (valid: none, gaussian, noise)"),
+    ("alpha 0.5 thermostat noise 0 3", "Fix edmd: thermostat noise xi2 = 0 is invalid, valid "
+                                       "range is thermostat noise xi2 > 0"),
+    ("alpha 0.5 thermostat noise 1", "Fix edmd: thermostat noise needs a seed S"),
+    ("alpha 0.5 thermostat noise 1 -4", "Fix edmd: thermostat noise seed = -4 is invalid"),
+    ("alpha 0.5 thermostat noise 1 4 kick 0", "Fix edmd: kick = 0 is invalid, valid range is "
+                                              "kick > 0"),
+    ("alpha 0.5 kick 0.1", "Fix edmd: keyword kick belongs to thermostat noise"),
     ("alpha 0.5 tc -1", "Fix edmd: tc = -1 is invalid, valid range is tc > 0"),
     ("alpha 0.5 check maybe", "Fix edmd: check = maybe is invalid (valid: yes, no)"),
     ("alpha 0.5 cell 0.5", "Fix edmd: cell = 0.5 is invalid, valid range is cell >= diameter = 1"),

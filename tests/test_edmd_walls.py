@@ -47,7 +47,7 @@ timestep {dt}
 fix md all edmd alpha 1 {fix}
 run {steps}
 print "STATE $(x[1]:%.17g) $(y[1]:%.17g) $(vx[1]:%.17g) $(vy[1]:%.17g)"
-print "WALL $(f_md:%.17g) $(f_md[8]) $(f_md[9]:%.17g) $(f_md[10]:%.17g) $(f_md[11])"
+print "WALL $(f_md:%.17g) $(f_md[8]) $(f_md[9]:%.17g) $(f_md[10]:%.17g) $(f_md[12])"
 """
 
 
@@ -222,7 +222,7 @@ def test_restart_bit_for_bit_with_walls(lammps, wall):
     assert np.array_equal(fa, fb) and fa[0] > 100
 
 
-WALL_LINE = "print \"WALLS $(f_md[8]) $(f_md[10]:%.17g) $(f_md[11])\"\n"
+WALL_LINE = "print \"WALLS $(f_md[8]) $(f_md[10]:%.17g) $(f_md[12])\"\n"
 
 
 # ---------------------------------------------------------------------------
