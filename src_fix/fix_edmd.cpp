@@ -9,10 +9,11 @@
      steps (the next step's start) and after changes made by others;
    - initial_integrate(): the events up to t + dt, then the engine's state
      at t + dt written back into the atom arrays.
-   Engine layout: a Particle of 48 bytes in 2D (64 in 3D: position and
-   velocity at its own time t, the next atom of its cell, its velocity
-   counter), a Slot of 32 bytes (earliest collision, next crossing), cells
-   as linked lists, and an indexed 4-ary heap of (key, atom) pairs.
+   Engine layout: a Particle of one 64-byte line in 2D (96 bytes in 3D:
+   position and velocity at its own time t, the next atom of its cell, its
+   velocity counter, its cell and the previous atom of the cell), a Slot of
+   32 bytes (earliest collision, next crossing), cells as linked lists, and
+   Paul's O(1) calendar of (key, atom) entries.
 ------------------------------------------------------------------------- */
 
 #include "fix_edmd.h"
@@ -125,15 +126,21 @@ namespace {
 
 // an atom: position x at its own time t (internal time of the current step), velocity
 // v (internal units: physical = scale(t) v), the next atom of its cell, and a counter
-// of its velocity changes (a collision predicted with it is valid while unchanged)
-template <int DIM> struct Particle {
+// of its velocity changes (a collision predicted with it is valid while unchanged);
+// then its cell (index, previous atom of the list, coordinates), which a crossing
+// reads and writes.  One 64-byte line per atom in 2D: the 48-byte particle with the
+// cell in separate arrays straddled two lines for half the atoms of a scan, and a
+// crossing touched four arrays (cachegrind: D1 misses per collision)
+template <int DIM> struct alignas(DIM == 2 ? 64 : 32) Particle {
   double x[DIM];
   double v[DIM];
   double t;
   int next;
   uint32_t count;
+  int cell, prev;
+  int c[DIM];
 };
-static_assert(sizeof(Particle<2>) == 48 && sizeof(Particle<3>) == 64, "particle layout");
+static_assert(sizeof(Particle<2>) == 64 && sizeof(Particle<3>) == 96, "particle layout");
 
 // an atom's next events: its earliest predicted collision (with partner, whose counter
 // was pcount) and its next cell crossing (xcode = 2 dim + (direction > 0)) or wall event
@@ -147,91 +154,208 @@ struct Slot {
   int xcode, pad;
 };
 
-// the calendar: an indexed 4-ary heap of (key, atom), one entry per atom.  The children
-// of node k are 4k+1 .. 4k+4: with 16-byte nodes and node 1 on a 64-byte boundary they
-// share one cache line.  Measured 20 % faster than a binary heap (also one with a
-// branch-free choice of the child, or Wegener's bottom-up sift-down) at N = 1e4: after
-// its event an atom's key grows, and sift-down dominates
-class EventHeap {
+// the calendar: Paul's (2007) O(1) event queue over one entry per atom (its key, the
+// earlier of its two events), in place of the indexed 4-ary heap, whose sift-down (a
+// random path of log4 N levels, each an unpredictable choice among 4 children, at every
+// event) was ~30 % of the run at N = 1e4 and the main cache misser at 1e5 (perf).  Time
+// from the calendar's origin is cut into buckets of width W, bucket b = floor(key / W):
+// the entries of the current bucket (b <= cur) are in a small binary heap, those of the
+// rest of the current lap of NB buckets in the lists of a ring, later ones in an overflow
+// list redistributed once per lap, INF keys in a list never looked at.  W = 2 m / N
+// (m = the mean key at build: about 2 entries per bucket, the lap about 4 m).  The small
+// heap orders by (key, atom), and floor is monotone, so the earliest entry is the least
+// (key, atom) whatever W: events at equal times come in atom order, canonically
+class EventCalendar {
  public:
-  struct Node {
-    double key;
-    int id, pad;
-  };
-
-  void build(const Slot *slot, int n)
+  void build(const Slot *slot, int n_)
   {
-    store.assign((size_t) n + 8, Node{INF, -1, 0});
-    auto base = reinterpret_cast<uintptr_t>(store.data());
-    const size_t skip = ((64 - (base + 16) % 64) % 64) / 16;    // node 1 on a line start
-    h = store.data() + skip;
-    size = n;
-    pos.resize(n);
-    for (int i = 0; i < n; i++) {
-      h[i] = {std::min(slot[i].tcoll, slot[i].tcross), i, 0};
-      pos[i] = i;
-    }
-    for (int k = (n - 2) / 4; k >= 0; k--) down(k);
+    n = n_;
+    e.resize(n);
+    for (int i = 0; i < n; i++) e[i].key = std::min(slot[i].tcoll, slot[i].tcross);
+    rebuild();
   }
-  GF_INLINE int top() const { return h[0].id; }
-  GF_INLINE double top_key() const { return h[0].key; }
+  GF_INLINE int top() const { return hp.empty() ? 0 : hp[0]; }
+  GF_INLINE double top_key() const { return hp.empty() ? INF : e[hp[0]].key; }
   GF_INLINE void update(int id, double key)
   {
-    const int k = pos[id];
-    const double old = h[k].key;
-    h[k].key = key;
-    if (key < old)
-      up(k);
-    else
-      down(k);
+    remove(id);
+    live += (long) (key < INF) - (long) (e[id].key < INF);
+    e[id].key = key;
+    insert(id);
+    settle();
   }
-  // every key through a non-decreasing map (the heap order survives)
+  // every key through a non-decreasing map that keeps them >= 0 (the new origin)
   template <class F> void transform(F f)
   {
-    for (int k = 0; k < size; k++) h[k].key = f(h[k].key);
+    for (auto &x : e) x.key = f(x.key);
+    rebuild();
   }
 
  private:
-  std::vector<Node> store;
-  Node *h = nullptr;
-  int size = 0;
-  std::vector<int> pos;
+  struct Entry {
+    double key;
+    int next, prev;
+    int loc;    // >= 0: list (ring slot < NB, OVERFLOW, NEVER); < 0: heap position -loc-1
+    int pad;
+  };
+  std::vector<Entry> e;
+  std::vector<int> head;    // the lists: NB ring slots, overflow, never
+  std::vector<int> hp;      // the current bucket's heap of atoms
+  int n = 0, NB = 1, OVERFLOW = 1, NEVER = 2;
+  long live = 0;            // entries with a finite key
+  double inv_w = 1.0;
+  long long cur = 0, lap = 0;    // the current bucket, the first bucket of the lap
 
-  GF_INLINE void up(int k)
+  void rebuild()
   {
-    const Node nd = h[k];
+    NB = 1;
+    while (NB < 2 * n) NB <<= 1;
+    OVERFLOW = NB;
+    NEVER = NB + 1;
+    head.assign(NB + 2, -1);
+    hp.clear();
+    double sum = 0.0;
+    live = 0;
+    for (const auto &x : e)
+      if (x.key < INF) {
+        sum += std::max(x.key, 0.0);
+        ++live;
+      }
+    const double mean = live ? sum / live : 0.0;
+    inv_w = mean > 0.0 ? 0.5 * n / mean : 1.0;
+    cur = lap = 0;
+    for (int i = n - 1; i >= 0; i--) insert(i);
+    settle();
+  }
+  GF_INLINE long long bucket(double key) const
+  {
+    const double b = key * inv_w;
+    return b < 4e18 ? (b > 0.0 ? (long long) b : 0) : (1LL << 62);
+  }
+  GF_INLINE bool less(int a, int b) const
+  {
+    return e[a].key < e[b].key || (e[a].key == e[b].key && a < b);
+  }
+  GF_INLINE void push_list(int l, int id)
+  {
+    Entry &x = e[id];
+    const int h = head[l];
+    x.next = h;
+    x.prev = -1;
+    x.loc = l;
+    if (h >= 0) e[h].prev = id;
+    head[l] = id;
+  }
+  GF_INLINE void unlink(int id)
+  {
+    const Entry &x = e[id];
+    if (x.prev >= 0)
+      e[x.prev].next = x.next;
+    else
+      head[x.loc] = x.next;
+    if (x.next >= 0) e[x.next].prev = x.prev;
+  }
+  GF_INLINE void insert(int id)
+  {
+    const double key = e[id].key;
+    if (!(key < INF)) {
+      push_list(NEVER, id);
+      return;
+    }
+    const long long b = bucket(key);
+    if (b <= cur)
+      heap_push(id);
+    else if (b < lap + NB)
+      push_list((int) (b - lap), id);
+    else
+      push_list(OVERFLOW, id);
+  }
+  GF_INLINE void remove(int id)
+  {
+    const int l = e[id].loc;
+    if (l >= 0)
+      unlink(id);
+    else
+      heap_remove(-l - 1);
+  }
+  // the next non-empty bucket into the heap (nothing to do while the heap holds one)
+  GF_INLINE void settle()
+  {
+    while (hp.empty() && live > 0) next_bucket();
+  }
+  void next_bucket()
+  {
+    if (++cur >= lap + NB) next_lap();
+    const int slot = (int) (cur - lap);
+    for (int id = head[slot]; id >= 0;) {
+      const int nx = e[id].next;
+      heap_push(id);
+      id = nx;
+    }
+    head[slot] = -1;
+  }
+  // the overflow into the ring of the next lap; if none falls in it, the lap of the
+  // earliest overflow entry (finite keys: live > 0 and the ring is empty here)
+  void next_lap()
+  {
+    lap += NB;
+    long long bmin = 1LL << 62;
+    for (int id = head[OVERFLOW]; id >= 0; id = e[id].next) bmin = std::min(bmin, bucket(e[id].key));
+    if (bmin >= lap + NB) lap = bmin - bmin % NB;
+    cur = std::max(cur, lap);
+    for (int id = head[OVERFLOW]; id >= 0;) {
+      const int nx = e[id].next;
+      const long long b = bucket(e[id].key);
+      if (b < lap + NB) {
+        unlink(id);
+        if (b <= cur)
+          heap_push(id);
+        else
+          push_list((int) (b - lap), id);
+      }
+      id = nx;
+    }
+  }
+  GF_INLINE void heap_set(int k, int id)
+  {
+    hp[k] = id;
+    e[id].loc = -k - 1;
+  }
+  GF_INLINE void heap_push(int id)
+  {
+    hp.push_back(id);
+    heap_up((int) hp.size() - 1, id);
+  }
+  GF_INLINE void heap_remove(int k)
+  {
+    const int last = hp.back();
+    hp.pop_back();
+    if (k == (int) hp.size()) return;
+    heap_up(k, last);
+    heap_down(-e[last].loc - 1, last);
+  }
+  GF_INLINE void heap_up(int k, int id)
+  {
     while (k > 0) {
-      const int parent = (k - 1) >> 2;
-      if (!(nd.key < h[parent].key)) break;
-      h[k] = h[parent];
-      pos[h[k].id] = k;
+      const int parent = (k - 1) >> 1;
+      if (!less(id, hp[parent])) break;
+      heap_set(k, hp[parent]);
       k = parent;
     }
-    h[k] = nd;
-    pos[nd.id] = k;
+    heap_set(k, id);
   }
-  GF_INLINE void down(int k)
+  GF_INLINE void heap_down(int k, int id)
   {
-    const Node nd = h[k];
+    const int m = (int) hp.size();
     for (;;) {
-      const int c0 = 4 * k + 1;
-      if (c0 >= size) break;
-      // the smallest of up to 4 children (the padding nodes beyond size hold INF)
-      int c = c0;
-      double kc = h[c0].key;
-      const int cend = std::min(c0 + 4, size);
-      for (int m = c0 + 1; m < cend; m++)
-        if (h[m].key < kc) {
-          kc = h[m].key;
-          c = m;
-        }
-      if (!(kc < nd.key)) break;
-      h[k] = h[c];
-      pos[h[k].id] = k;
+      int c = 2 * k + 1;
+      if (c >= m) break;
+      if (c + 1 < m && less(hp[c + 1], hp[c])) ++c;
+      if (!less(hp[c], id)) break;
+      heap_set(k, hp[c]);
       k = c;
     }
-    h[k] = nd;
-    pos[nd.id] = k;
+    heap_set(k, id);
   }
 };
 
@@ -331,7 +455,7 @@ template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
   int ncells;
   std::vector<Particle<DIM>> part;
   std::vector<Slot> slot;
-  std::vector<int> prev, cellof, coord, image, head;
+  std::vector<int> image, head;
   // neighbour cells along each dimension: for coordinate c and offset o in {-1,0,1},
   // [3c + o + 1] = the neighbour's coordinate times the dimension's stride in the linear
   // cell index, and the shift of its atoms' periodic image
@@ -339,7 +463,7 @@ template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
   std::vector<double> nb_shift[3];
   std::vector<double> tlast;    // TC: physical time of the last collision (step origin)
   std::vector<double> kick_buffer;    // white noise: the kicks of one instant
-  EventHeap heap;
+  EventCalendar heap;
   double V[DIM], D[DIM];    // gaussian: centre-of-mass velocity, drift of the frame
   double kin0;              // kinetic energy (per unit mass) at the start of the step
   double clock = 0.0;       // walls: physical time at the start of the step
@@ -402,20 +526,20 @@ template <int DIM, int THERMO, bool TC> void EngineT<DIM, THERMO, TC>::cell_inse
 {
   const int h = head[c];
   part[i].next = h;
-  prev[i] = -1;
-  if (h >= 0) prev[h] = i;
+  part[i].prev = -1;
+  if (h >= 0) part[h].prev = i;
   head[c] = i;
-  cellof[i] = c;
+  part[i].cell = c;
 }
 
 template <int DIM, int THERMO, bool TC> void EngineT<DIM, THERMO, TC>::cell_remove(int i)
 {
-  const int nx = part[i].next, pv = prev[i];
+  const int nx = part[i].next, pv = part[i].prev;
   if (pv >= 0)
     part[pv].next = nx;
   else
-    head[cellof[i]] = nx;
-  if (nx >= 0) prev[nx] = pv;
+    head[part[i].cell] = nx;
+  if (nx >= 0) part[nx].prev = pv;
 }
 
 // the coordinate of the cell at offset o in {-1, 0, 1} along dimension a from coordinate
@@ -449,7 +573,7 @@ template <int DIM, int THERMO, bool TC>
 void EngineT<DIM, THERMO, TC>::predict_crossing(int i, double t)
 {
   const Particle<DIM> &q = part[i];
-  const int *c = &coord[DIM * i];
+  const int *c = part[i].c;
   double best = INF;
   int code = 0;
   for (int a = 0; a < DIM; a++) {
@@ -486,7 +610,7 @@ template <int DIM, int THERMO, bool TC>
 void EngineT<DIM, THERMO, TC>::predict_walls(int i, double t, double &best, int &code) const
 {
   const Particle<DIM> &q = part[i];
-  const int cx = coord[DIM * i];
+  const int cx = q.c[0];
   if (cx == p.ncell[0] - 2 && q.v[0] > 0.0) {
     const double s = (p.xhi_wall - q.x[0]) / q.v[0];
     if (s < best) {
@@ -570,7 +694,7 @@ template <int DIM, int THERMO, bool TC>
 template <bool ALL>
 bool EngineT<DIM, THERMO, TC>::scan_neighbours(int i, double t, int code, Best &best) const
 {
-  const int *c = &coord[DIM * i];
+  const int *c = part[i].c;
   int lo[3] = {0, 0, 0}, hi[3] = {2, 2, 2};
   if (!ALL) {
     const int a = code >> 1, o = (code & 1) ? 2 : 0;
@@ -648,7 +772,7 @@ void EngineT<DIM, THERMO, TC>::cross(int i, double t, Tally &tally)
   Particle<DIM> &q = part[i];
   move_to(q, t);
   const int code = s.xcode, a = code >> 1, dir = (code & 1) ? 1 : -1;
-  int *c = &coord[DIM * i];
+  int *c = q.c;
   c[a] += dir;
   if (c[a] == p.ncell[a]) {
     c[a] = 0;
@@ -976,8 +1100,6 @@ void EngineT<DIM, THERMO, TC>::load(const double *x, const double *v, const int 
 {
   const int n = p.n;
   // the cell of each input atom, then a stable counting sort by cell
-  cellof.assign(n, 0);
-  coord.assign((size_t) DIM * n, 0);
   std::vector<int> cin(n), start(ncells + 1, 0), cc((size_t) DIM * n);
   for (int k = 0; k < n; k++) {
     for (int a = 0; a < DIM; a++) {
@@ -993,7 +1115,6 @@ void EngineT<DIM, THERMO, TC>::load(const double *x, const double *v, const int 
 
   part.assign(n, Particle<DIM>());
   slot.assign(n, Slot());
-  prev.assign(n, -1);
   image.assign((size_t) DIM * n, 0);
   head.assign(ncells, -1);
   tlast.assign(TC ? n : 0, NEVER);
@@ -1014,7 +1135,7 @@ void EngineT<DIM, THERMO, TC>::load(const double *x, const double *v, const int 
       q.x[a] = x[DIM * k + a];
       q.v[a] = v[DIM * k + a] - V[a];
       kin += q.v[a] * q.v[a];
-      coord[DIM * e + a] = cc[DIM * k + a];
+      q.c[a] = cc[DIM * k + a];
       image[DIM * e + a] = img[DIM * k + a];
     }
     q.t = 0.0;
@@ -1022,7 +1143,7 @@ void EngineT<DIM, THERMO, TC>::load(const double *x, const double *v, const int 
     if constexpr (TC) tlast[e] = tl[k];
   }
   // each cell's list in memory order
-  for (int e = n - 1; e >= 0; e--) cell_insert(e, cell_index(&coord[DIM * e]));
+  for (int e = n - 1; e >= 0; e--) cell_insert(e, cell_index(part[e].c));
   kin0 = 0.5 * kin;
   for (int e = 0; e < n; e++) predict_all(e, 0.0);
   heap.build(slot.data(), n);
@@ -1052,7 +1173,7 @@ bool EngineT<DIM, THERMO, TC>::find_overlap(double tol, int &io, int &jo, double
 {
   const double lim = p.sigma * (1.0 - tol), lim2 = lim * lim;
   for (int i = 0; i < p.n; i++) {
-    const int *c = &coord[DIM * i];
+    const int *c = part[i].c;
     int idx[DIM][3];
     double sh[DIM][3];
     for (int a = 0; a < DIM; a++)
@@ -1880,7 +2001,8 @@ int FixEDMD::maxsize_restart()
 
 double FixEDMD::memory_usage()
 {
-  const double per_atom = domain->dimension == 2 ? 48 + 32 + 16 + 4 * 6 + 8 * 5 : 64 + 32 + 16 +
-      4 * 8 + 8 * 7;
+  // particle, slot, calendar entry and ring heads (<= 4 per atom), images, the fix's copies
+  const double per_atom = domain->dimension == 2 ? 64 + 32 + 24 + 16 + 4 * 2 + 8 * 5 : 96 + 32 +
+      24 + 16 + 4 * 3 + 8 * 7;
   return sizeof(double) * nmax_atom + per_atom * n;
 }

@@ -73,7 +73,9 @@
      sine wall is searched for up to one period or the next crossing, then
      again);
      the end of the LAMMPS step.
-   The calendar is a 4-ary heap of each atom's next event; each atom keeps
+   The calendar is Paul's (2007) O(1) queue of each atom's next event
+   (buckets of time, the current one a small heap; events at equal times in
+   atom order); each atom keeps
    its earliest predicted collision and its next crossing, and a collision
    prediction is valid while the partner's velocity counter is unchanged
    (lazy invalidation; after a crossing only the new neighbour cells are
