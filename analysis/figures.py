@@ -55,7 +55,7 @@ FIGURES = ("figenpdfdriv", "ealphadriven", "allrescaled", "allrescalebis",
 
 PDF_BINS = 40
 ALPHA_PDF = 0.5  # restitution coefficient of the paper's pdf figures
-METHOD_LABEL = {"dsmc": "DSMC", "md-homogeneous": "MD"}
+METHOD_LABEL = {"dsmc": "DSMC", "md-homogeneous": "MD", "edmd-homogeneous": "EDMD"}
 STRENGTH_SYMBOL = {"stochastic": r"\xi_0^2", "gaussian": r"\gamma"}
 #: a parameter set: runs with equal values differ only by the seed
 PARAM_KEYS = ("method", "N", "alpha", "thermostat", "d", "density", "strength")
@@ -281,7 +281,7 @@ def _sigma_figure(out_dir: Path, name: str, title: str, series: list[dict],
 
 
 def _style_by_N(N: int, method: str, colours: dict) -> dict:
-    """Paper convention: N=100 circles, N=1000 squares; DSMC filled, MD open."""
+    """Paper convention: N=100 circles, N=1000 squares; DSMC filled, MD (soft or EDMD) open."""
     i = {100: 0, 1000: 1}.get(N, 2 + (N % (len(MARKERS) - 2)))
     return {"marker": MARKERS[i], "colour": colours.get(N, COLOURS[i % len(COLOURS)]),
             "filled": method == "dsmc"}

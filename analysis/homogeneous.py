@@ -1,6 +1,7 @@
 """Analysis of one homogeneously driven gas: its energy time series -> summary.
 
-The LAMMPS inputs (lammps_inputs/dsmc_homogeneous.in, md_homogeneous.in) write a
+The LAMMPS inputs (lammps_inputs/dsmc_homogeneous.in, md_homogeneous.in,
+edmd_homogeneous.in) write a
 ``fix sample/series`` file (the rows of ``fix ave/time``) whose first four columns are
 
     step, E (centre-of-mass-frame kinetic energy), sum |c|^2, sum |c|^4
@@ -25,6 +26,14 @@ from .io import DamagedFileError
 DSMC_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "dissipated", "collisions",
                 "candidates", "majorant_violations")
 MD_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "E_x", "E_y")
+EDMD_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "dissipated", "collisions",
+                "cell_crossings", "tc_elastic", "kicks")
+#: summary key <- series column of the cumulative tallies (their values at the last row),
+#: for the columns a series has (the counts as integers)
+COUNTERS = {"collisions": "collisions", "candidates": "candidates",
+            "majorant_violations": "majorant_violations", "cell_crossings": "cell_crossings",
+            "wall_events": "wall_collisions", "tc_elastic_collisions": "tc_elastic",
+            "kicks": "kicks", "energy_injected": "injected", "energy_dissipated": "dissipated"}
 
 #: The fewest production samples (series rows) a run's summary is computed from; below,
 #: :func:`production` raises SeriesTooShortError and the runner extends the run.
@@ -157,25 +166,27 @@ def summarize_series(data: np.ndarray, run, derived: dict) -> dict:
     return out
 
 
+def counters(last_row, columns) -> dict:
+    """The cumulative tallies of a series (:data:`COUNTERS` of its ``columns``) at its
+    ``last_row``: counts as int, energies as float."""
+    last = dict(zip(columns, last_row))
+    return {key: (float if key.startswith("energy") else int)(last[col])
+            for key, col in COUNTERS.items() if col in last}
+
+
 def summarize_run(data: np.ndarray, run, derived: dict) -> dict:
     """Summary of a finished run from its series (:func:`load_series` of the run's
     series file, up to its last step), with theory beside measurement.
 
     ``derived`` as for :func:`summarize_series`, with the run's planned ``last_step`` when the
-    workflow gives it.  The DSMC counters and the injected energy are those of the last row."""
+    workflow gives it.  The counters (collisions, ..., :func:`counters`) and the injected
+    energy are those of the last row."""
     summary = {"params": run.as_dict(), "derived": derived}
     summary.update(summarize_series(data, run, derived))
-    if run.method == "dsmc":
-        last = dict(zip(DSMC_COLUMNS, data[-1]))
-        summary["collisions"] = int(last["collisions"])
-        summary["candidates"] = int(last["candidates"])
-        # candidates above the majorant they were drawn with (white noise only): the
-        # thinning lacked at most (|v_ij|/w - 1) of a collision for each
-        summary["majorant_violations"] = int(last["majorant_violations"])
-        summary["energy_injected"] = float(last["injected"])
-        summary["energy_dissipated"] = float(last["dissipated"])
-    else:
-        summary["energy_injected"] = float(data[-1, MD_COLUMNS.index("injected")])
+    # DSMC: majorant_violations are the candidates above the majorant they were drawn with
+    # (white noise only): the thinning lacked at most (|v_ij|/w - 1) of a collision for each
+    columns = {"dsmc": DSMC_COLUMNS, "edmd-homogeneous": EDMD_COLUMNS}.get(run.method, MD_COLUMNS)
+    summary.update(counters(data[-1], columns))
     summary["theory"] = theory_values(run)
     summary["T_expected"] = derived["T_expected"]
     return summary

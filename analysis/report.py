@@ -42,13 +42,20 @@ PAPER_FIGURES = [
     ("profiles:dsmc-vibrated:thermal", "Fig. profiles",
      "Temperature profile on the l scale, N = 1000, H = 200 sigma, n sigma^2 = 0.05, alpha = 0.99, "
      "scaled by the wall temperature T0; inset T_x, T_y against x (isotropic except near the wall)."),
+    ("profiles:edmd-vibrated:thermal", "Fig. profiles (EDMD)",
+     "The same system by event-driven MD of hard disks (fix edmd), the paper's own method."),
     ("profiles:md-vibrated:thermal", "Fig. profiles (MD)", "The same system by LAMMPS MD."),
     ("profiles:dsmc-vibrated:sawtooth", "Fig. profiles, sawtooth wall", "The same system, sawtooth wall."),
+    ("profiles:edmd-vibrated:sawtooth", "Fig. profiles, sawtooth wall (EDMD)",
+     "The same system, sawtooth wall, by event-driven MD."),
     ("profiles:dsmc-vibrated:sine", "Fig. profiles, sine wall", "The same system, sine wall."),
+    ("profiles:edmd-vibrated:sine", "Fig. profiles, sine wall (EDMD)",
+     "The same system, sine wall, by event-driven MD."),
     ("figenpdf:dsmc-vibrated:thermal", "Fig. figenpdf",
      "pdf of E_y = sum v_y^2 of the Fig. profiles system: inverse Fourier transform of eq. "
      "(charfunen), chi^2 law of the same mean and variance, chi^2 law with T_g and N; inset "
      "kurtosis excess of v_x, v_y."),
+    ("figenpdf:edmd-vibrated:thermal", "Fig. figenpdf (EDMD)", "The same by event-driven MD."),
     ("figenpdf:md-vibrated:thermal", "Fig. figenpdf (MD)", "The same by LAMMPS MD."),
     ("effectivedensity", "Fig. effectivedensity",
      "n_f(x)/n(x) in square boxes at rho sigma^2 = 0.04, alpha = 0.99, several sizes; the paper "
@@ -128,20 +135,34 @@ def _homogeneous_rows(items) -> list[dict]:
                          2 / math.sqrt(2),
                          "theory: elastic limit 4/(3d) with its finite-N form "
                          f"({paper_corrections.cite('C5')})"))
-    md = [(r, s) for r, _, s in items if r.method == "md-homogeneous"]
-    for r, s in md:
+    for r, s in [(r, s) for r, _, s in items if r.method in MD_METHODS]:
         ref = [t for t in default if t[0].N == r.N and t[0].alpha == r.alpha
                and t[0].thermostat == r.thermostat]
         if ref:
-            sd = ref[0][1]
+            sd, label = ref[0][1], MD_METHODS[r.method]
             err = math.hypot(s["sigma_E2_err"], sd["sigma_E2_err"])
-            rows.append(_row("III", f"sigma_E^2 MD - DSMC, {r.thermostat}, N={r.N}, alpha={r.alpha:g}",
-                             s["sigma_E2"] - sd["sigma_E2"], err, 0.0, None, None,
-                             f"MD {format_measurement(s['sigma_E2'], s['sigma_E2_err'])}, DSMC "
-                             f"{format_measurement(sd['sigma_E2'], sd['sigma_E2_err'])}; MD "
-                             "restitution realised "
-                             f"{format_value(s['derived'].get('restitution_realised'), 5)}"))
+            rows.append(_row("III", f"sigma_E^2 {label} - DSMC, {r.thermostat}, N={r.N}, "
+                             f"alpha={r.alpha:g}", s["sigma_E2"] - sd["sigma_E2"], err, 0.0,
+                             None, None,
+                             f"{label} {format_measurement(s['sigma_E2'], s['sigma_E2_err'])}, "
+                             f"DSMC {format_measurement(sd['sigma_E2'], sd['sigma_E2_err'])}; "
+                             + _restitution(s)))
     return rows
+
+
+#: the MD methods compared with the DSMC of the same system, with their labels
+MD_METHODS = {"md-homogeneous": "MD", "edmd-homogeneous": "EDMD", "md-vibrated": "MD",
+              "edmd-vibrated": "EDMD"}
+
+
+def _restitution(s) -> str:
+    """The restitution an MD run realised: measured for the soft contact, exactly alpha for
+    event-driven MD."""
+    if s["params"]["method"].startswith("edmd"):
+        return (f"EDMD restitution exactly alpha, {s.get('collisions', 0):.4g} collisions in "
+                f"{_seconds(s.get('wall_seconds'))} s")
+    return ("MD restitution realised "
+            f"{format_value(s['derived'].get('restitution_realised'), 5)}")
 
 
 def _vibrated_rows(group, items) -> list[dict]:
@@ -164,6 +185,15 @@ def _vibrated_rows(group, items) -> list[dict]:
                          f"X = sqrt(a) l_m = {format_value(th['X'])}"))
         rows.append(_row("II", f"T_E/T0, {tag}", mt["T_E_over_T0"], mt["T_E_over_T0_err"],
                          th["T_E_over_T0"], None, None, "T0 fitted"))
+        if group == "profiles":
+            p = s["profile"]
+            ratio = p["T_x"][0] / p["T_y"][0]
+            err = abs(ratio) * math.hypot(p["T_x_err"][0] / p["T_x"][0],
+                                          p["T_y_err"][0] / p["T_y"][0])
+            rows.append(_row("II", f"T_x/T_y at the driving wall, {tag}", ratio, err, None,
+                             None, None, f"the first bin, of width "
+                             f"{format_value(p['x'][1] - p['x'][0])} (error: those of T_x and "
+                             "T_y combined as if independent)"))
         if group == "localenergy" and "strips" in s:
             q = s["strips"]["pdf_mid"]
             n = q["mean_N"]
@@ -176,6 +206,35 @@ def _vibrated_rows(group, items) -> list[dict]:
                              f"<N> = {format_value(n)}; binomial error over frames "
                              "at the predicted probability (frames correlated: a lower bound); "
                              + paper_corrections.cite("C3")))
+    if group == "profiles":
+        rows += _against_dsmc(items)
+    return rows
+
+
+def _vibrated_numbers(s) -> dict:
+    """(value, error) of the numbers the methods of the vibrated gas are compared by."""
+    mt = s["measured_over_theory"]
+    return {"fitted T0": (s["fit"]["T0"], s["fit"]["T0_err"]),
+            "N_f/(N d)": (mt["N_f_over_Nd"], mt["N_f_over_Nd_err"]),
+            "T_E/T0": (mt["T_E_over_T0"], mt["T_E_over_T0_err"])}
+
+
+def _against_dsmc(items) -> list[dict]:
+    """A row per number of :func:`_vibrated_numbers` and MD or EDMD run: its difference
+    from the DSMC run of the same system and wall (z against 0, errors combined)."""
+    rows = []
+    dsmc = {(r.wall, r.N, r.H, r.alpha): s for r, _, s in items if r.method == "dsmc-vibrated"}
+    for r, _, s in items:
+        sd = dsmc.get((r.wall, r.N, r.H, r.alpha))
+        if r.method not in MD_METHODS or sd is None:
+            continue
+        label = MD_METHODS[r.method]
+        for name, (a, ea) in _vibrated_numbers(s).items():
+            b, eb = _vibrated_numbers(sd)[name]
+            rows.append(_row("II", f"{name} {label} - DSMC, {r.wall} wall, N={r.N}, H={r.H:g}, "
+                             f"alpha={r.alpha:g}", a - b, math.hypot(ea, eb), 0.0, None, None,
+                             f"{label} {format_measurement(a, ea)}, DSMC "
+                             f"{format_measurement(b, eb)}; " + _restitution(s)))
     return rows
 
 
@@ -228,6 +287,21 @@ def _seconds(x) -> str:
     return "" if x is None else f"{x:.1f}"
 
 
+#: the event counts of a run shown in the Runs table (DSMC, EDMD; vibrated gas: wall events)
+EVENT_COUNTS = ("collisions", "wall_events", "cell_crossings")
+
+
+def _events(r: dict) -> str:
+    """The Runs table's events cell: collisions (per second of LAMMPS), wall events, cell
+    crossings, those the run counted."""
+    parts = []
+    if r["collisions"] is not None:
+        rate = (f" ({r['collisions'] / r['wall_seconds']:.3g}/s)" if r["wall_seconds"] else "")
+        parts.append(f"{r['collisions']:.4g} collisions{rate}")
+    parts += [f"{r[k]:.4g} {k.replace('_', ' ')}" for k in EVENT_COUNTS[1:] if r[k] is not None]
+    return "; ".join(parts)
+
+
 def _provenance(by_group) -> tuple[dict, list[dict]]:
     runs = []
     for g, items in by_group.items():
@@ -239,7 +313,8 @@ def _provenance(by_group) -> tuple[dict, list[dict]]:
                          "plugin_sha256": pv.get("plugin_sha256"),
                          "granfluct_version": pv.get("granfluct_version"),
                          "candidates": s.get("candidates"),
-                         "majorant_violations": s.get("majorant_violations")})
+                         "majorant_violations": s.get("majorant_violations"),
+                         **{k: s.get(k) for k in EVENT_COUNTS}})
     keys = ("git_commit", "lammps_version", "plugin_sha256", "granfluct_version")
     common = {k: sorted({str(r[k]) for r in runs}) for k in keys}
     return common, runs
@@ -311,6 +386,7 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
     provrows = "\n".join(
         f"<tr><td>{html.escape(r['group'])}</td><td>{html.escape(r['run'])}</td><td>{r['seed']}</td>"
         f"<td>{r['mpi_ranks']}</td><td>{_seconds(r['wall_seconds'])}</td>"
+        f"<td>{html.escape(_events(r))}</td>"
         f"<td>{html.escape(str(r['git_commit'])[:12])}</td><td>{html.escape(r['dir'])}</td></tr>"
         for r in runs)
     missing = [t for n, t, _ in PAPER_FIGURES if n not in figures]
@@ -379,7 +455,7 @@ Each run directory holds its exact LAMMPS input, log, series, <code>run.json</co
 <h2>Runs</h2>
 {thinning}
 <table><tr><th>group</th><th>run</th><th>seed</th><th>MPI ranks</th><th>wall [s]</th>
-<th>git commit</th><th>directory</th></tr>
+<th>events</th><th>git commit</th><th>directory</th></tr>
 {provrows}
 </table>
 </body></html>

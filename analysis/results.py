@@ -188,6 +188,17 @@ class _Summary(_FromDict):
                               error=False)
     tau_int_time: float = quantity("tau_int_time", "time", "tau_int in time units",
                                    error=False)
+    collisions: int = entry("collisions", "pair collisions since the start of the run, "
+                            "cumulative (homogeneous DSMC; EDMD)")
+    cell_crossings: int = entry("cell_crossings", "cell crossings of fix edmd's cell lists, "
+                                "cumulative (EDMD)")
+    tc_elastic_collisions: int = entry("tc_elastic_collisions", "collisions the TC model made "
+                                       "elastic, cumulative (EDMD)")
+    energy_injected: float = quantity("energy_injected", "energy", "energy the thermostat "
+                                      "(homogeneous) or the driving wall (vibrated) injected, "
+                                      "cumulative", error=False)
+    energy_dissipated: float = quantity("energy_dissipated", "energy", "energy the collisions "
+                                        "dissipated, cumulative (DSMC; EDMD)", error=False)
     raw: Mapping[str, Any] = field(default=None, repr=False, compare=False)
 
     @classmethod
@@ -197,7 +208,8 @@ class _Summary(_FromDict):
 
 @dataclass(frozen=True)
 class HomogeneousSummary(_Summary):
-    """Summary of a homogeneously driven gas (paper sec. III; methods dsmc, md-homogeneous)."""
+    """Summary of a homogeneously driven gas (paper sec. III; methods dsmc, md-homogeneous,
+    edmd-homogeneous)."""
 
     kind: ClassVar[str] = "homogeneous"
     var_E: Measurement = quantity("var_E", "energy^2", "Var E")
@@ -210,11 +222,8 @@ class HomogeneousSummary(_Summary):
     tau_int_collisions: float = quantity("tau_int_collisions", "collisions per particle",
                                          "tau_int in collisions per particle", error=False)
     n_eff: float = quantity("n_eff", "samples", "effective independent samples", error=False)
-    collisions: int = entry("collisions", "pair collisions of the production (DSMC)")
-    energy_injected: float = quantity("energy_injected", "energy", "energy the thermostat "
-                                      "injected (cumulative)", error=False)
-    energy_dissipated: float = quantity("energy_dissipated", "energy", "energy the collisions "
-                                        "dissipated (DSMC, cumulative)", error=False)
+    kicks: int = entry("kicks", "white-noise kicks of every particle at once, cumulative "
+                       "(EDMD)")
     majorant_violations: int = entry("majorant_violations", "DSMC candidates above their "
                                      "majorant (white noise; ARCHITECTURE.md)")
 
@@ -222,11 +231,12 @@ class HomogeneousSummary(_Summary):
 @dataclass(frozen=True)
 class VibratedSummary(_Summary):
     """Summary of a gas between a driving and an elastic wall (paper sec. II; methods
-    dsmc-vibrated, md-vibrated)."""
+    dsmc-vibrated, md-vibrated, edmd-vibrated)."""
 
     kind: ClassVar[str] = "vibrated"
     power_mean: float = quantity("power_mean", "energy/time", "mean power injected by the "
                                  "driving wall", error=False)
+    wall_events: int = entry("wall_events", "impacts on the driving wall, cumulative")
     E_y: EnergyY = nested("E_y", EnergyY, "statistics of the energy of the y motion")
     fit: WallFit = nested("fit", WallFit, "fit of T(l) to the theory: T0")
     measured_over_theory: dict = entry("measured_over_theory", "N_f/(N d), T_E/T0, T_g/T0 "
@@ -359,8 +369,9 @@ class Series(Mapping):
 
 def series_columns(template: str) -> tuple:
     """The column names of ``series.dat`` for a run of the LAMMPS input ``template``."""
-    if template in ("dsmc_vibrated.in", "md_vibrated.in"):
-        from .vibrated import SERIES_COLUMNS
-        return SERIES_COLUMNS
-    from .homogeneous import DSMC_COLUMNS, MD_COLUMNS
-    return DSMC_COLUMNS if template == "dsmc_homogeneous.in" else MD_COLUMNS
+    if template.endswith("_vibrated.in"):
+        from .vibrated import EDMD_SERIES_COLUMNS, SERIES_COLUMNS
+        return EDMD_SERIES_COLUMNS if template == "edmd_vibrated.in" else SERIES_COLUMNS
+    from .homogeneous import DSMC_COLUMNS, EDMD_COLUMNS, MD_COLUMNS
+    return {"dsmc_homogeneous.in": DSMC_COLUMNS,
+            "edmd_homogeneous.in": EDMD_COLUMNS}.get(template, MD_COLUMNS)

@@ -30,10 +30,14 @@ import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase, Results
 
 from . import dumps, estimators, theory
-from .homogeneous import production, production_window
+from .homogeneous import counters, production, production_window
 from .io import FILE_MODE, DamagedFileError
 
 SERIES_COLUMNS = ("step", "E", "E_x", "E_y", "injected", "power", "wall_collisions")
+#: edmd_vibrated.in: the same, then fix edmd's pair collisions, cell crossings, dissipated
+#: energy and collisions made elastic by the TC model (cumulative)
+EDMD_SERIES_COLUMNS = SERIES_COLUMNS + ("collisions", "cell_crossings", "dissipated",
+                                        "tc_elastic")
 
 
 # ---------------------------------------------------------------------------
@@ -492,7 +496,7 @@ def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) ->
     Parameters
     ----------
     data : the run's series (analysis.homogeneous.load_series, up to its last step), columns
-        :data:`SERIES_COLUMNS`.
+        :data:`SERIES_COLUMNS` (EDMD: :data:`EDMD_SERIES_COLUMNS`).
     run : workflow.schema.VibratedRun.
     derived : the run's derived values (time step, sample and dump intervals,
         equilibrate_steps) and, from the workflow, ``last_step``: the series and the dumps
@@ -519,6 +523,7 @@ def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) ->
     summary["E_y"] = {k: stats_y[k] for k in ("mean_E", "mean_E_err", "N_f", "N_f_err", "T_E",
                                              "T_E_err")}
     summary["power_mean"] = float(np.mean(prod[:, 5]))
+    summary.update(counters(data[-1], EDMD_SERIES_COLUMNS[:data.shape[1]]))
 
     # profiles from the dumps (the production's frames)
     h5, dump, summary["repairs"] = _h5md_copy(parts, h5md, run, derived)

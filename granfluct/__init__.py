@@ -1,4 +1,5 @@
-"""granfluct: energy fluctuations of driven granular gases (LAMMPS MD, DSMC, theory).
+"""granfluct: energy fluctuations of driven granular gases (LAMMPS MD, event-driven MD, DSMC,
+theory).
 
 The Python API (see README, "Python API")::
 

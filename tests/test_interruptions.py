@@ -8,12 +8,13 @@ is) and kills it
 * moments: during equilibration, during production, during the analysis, and during the
   automatic extension of a production too short for its error bars (each run is chosen
   to need one);
-* runs: homogeneous DSMC, vibrated DSMC, MD.
+* runs: homogeneous DSMC, vibrated DSMC, MD; EDMD (event-driven MD, fix edmd) at each
+  moment once, each signal once (its restarts are bit-identical like the DSMC's).
 
 Every case checks that no LAMMPS outlives granfluct (the run's lock is free at once), then
 reruns the same command until it succeeds and compares the summary with an uninterrupted
-run's: bit-identical for DSMC, within the statistical error for MD (whose resume rebuilds
-neighbour lists, so its trajectory departs from the uninterrupted one at round-off).
+run's: bit-identical for DSMC and EDMD, within the statistical error for MD (whose resume
+rebuilds neighbour lists, so its trajectory departs from the uninterrupted one at round-off).
 """
 from __future__ import annotations
 
@@ -42,6 +43,12 @@ RUNS = {
                        "--density", "0.2", "--overlap", "0.05", "--steps-per-contact", "20",
                        "--seed", "1", "--collisions-per-particle", "600", "--equilibrate", "60",
                        "--restart-every", "6"],
+    "edmd-homogeneous": ["edmd-homogeneous", "--N", "400", "--alpha", "0.9", "--thermostat",
+                         "gaussian", "--seed", "1", "--collisions-per-particle", "1500",
+                         "--equilibrate", "800", "--restart-every", "50"],
+    "edmd-vibrated": ["edmd-vibrated", "--N", "200", "--H", "30", "--alpha", "0.9", "--wall",
+                      "thermal", "--seed", "2", "--collisions-per-particle", "600", "--equilibrate",
+                      "400", "--sample-every", "0.5", "--dump-every", "5", "--restart-every", "20"],
 }
 SIGNALS = ("group-kill", "parent-kill", "parent-term", "lammps-kill")
 MOMENTS = ("equilibration", "production", "analysis", "extension")
@@ -165,8 +172,11 @@ class MomentMissed(Exception):
     pass
 
 
-CASES = [(k, m, s) for k in RUNS for m in MOMENTS for s in SIGNALS
+#: the kinds that get the reduced matrix (each moment once, each signal once)
+REDUCED = ("edmd-homogeneous", "edmd-vibrated")
+CASES = [(k, m, s) for k in RUNS if k not in REDUCED for m in MOMENTS for s in SIGNALS
          if not (s == "lammps-kill" and m == "analysis")]  # no LAMMPS runs during the analysis
+CASES += [(k, m, s) for k in REDUCED for m, s in zip(MOMENTS, SIGNALS)]
 
 
 @pytest.mark.parametrize("kind, moment, how", CASES)
@@ -189,13 +199,14 @@ def test_kill_at_any_moment_resumes_to_the_same_numbers(kind, moment, how, tmp_p
             err = np.hypot(got[k + "_err"], ref[k + "_err"])
             assert abs(got[k] - ref[k]) < 4 * err, (k, got[k], ref[k], err)
         return
-    for k in ("sigma_E2", "sigma_E2_err", "N_f", "T_E", "mean_E", "tau_int", "n_samples"):
-        assert got[k] == ref[k], k
-    if kind == "dsmc-vibrated":
+    for k in ("sigma_E2", "sigma_E2_err", "N_f", "T_E", "mean_E", "tau_int", "n_samples",
+              "collisions", "cell_crossings", "wall_events"):
+        assert got.get(k) == ref.get(k), k
+    if kind.endswith("-vibrated"):
         assert got["fit"] == ref["fit"]
         assert got["profile"] == ref["profile"]
     else:
-        assert got["a2"] == ref["a2"] and got["collisions"] == ref["collisions"]
+        assert got["a2"] == ref["a2"]
 
 
 def test_sigterm_stops_every_run_of_a_sweep_and_the_sweep_resumes(tmp_path):

@@ -23,8 +23,13 @@ def test_shipped_presets_load_and_cover_every_group(name):
     groups = p.groups()
     assert set(groups) == {"section3", "profiles", "scan_square", "scan_L", "scan_H", "localenergy"}
     assert {r.wall for r in groups["profiles"]} == {"thermal", "sawtooth", "sine"}
+    assert any(r.method == "edmd-homogeneous" for r in groups["section3"])
     if name == "paper":
-        assert any(r.method == "md-vibrated" for r in groups["profiles"])
+        # the MD of the vibrated gas is event-driven (every wall), as the paper's; one soft-MD
+        # run of the Fig. profiles system stays for comparison
+        assert {r.wall for r in groups["profiles"] if r.method == "edmd-vibrated"} == {
+            "thermal", "sawtooth", "sine"}
+        assert [r.wall for r in groups["profiles"] if r.method == "md-vibrated"] == ["thermal"]
         assert max(r.N for r in groups["scan_square"]) == 10000
 
 
@@ -38,6 +43,12 @@ def test_shipped_presets_load_and_cover_every_group(name):
     ("[md]\ncpp = 1.0\n", r"unknown key\(s\) or table\(s\) \['md'\]"),
     ("seed = 0\n", r"seed=0 is invalid"),
     ("[vibrated]\nmd_overlap = 0.2\n", r"md_overlap=0.2 is invalid: valid range is 0 < md_overlap <= 0.05"),
+    ("[edmd_homogeneous]\ncollisions_per_particle = 100.0\nthermostats = ['andersen']\n",
+     r"\[edmd_homogeneous\] thermostats entry 'andersen' is invalid: valid range is stochastic \| gaussian"),
+    ("[edmd_homogeneous]\ncollisions_per_particle = 100.0\nalpha = 1.0\n",
+     r"\[edmd_homogeneous\] alpha=1.0 is invalid: valid range is 0 < alpha < 1"),
+    ("[vibrated]\nedmd_collisions_per_particle = 100.0\nedmd_walls = ['piston']\n",
+     r"\[vibrated\] edmd_walls entry 'piston' is invalid"),
 ])
 def test_bad_preset_is_rejected_naming_the_key(tmp_path, text, message):
     f = tmp_path / "bad.toml"
@@ -68,6 +79,9 @@ def test_mini_preset_runs_end_to_end(mini):
     # every group gave rows, each with a finite measurement and error
     quantities = [r["quantity"] for r in data["rows"]]
     for pattern in ("sigma_E\\^2, Gaussian thermostat", "sigma_E\\^2, white noise",
+                    "sigma_E\\^2 EDMD - DSMC, gaussian, N=30, alpha=0.5",
+                    "fitted T0 EDMD - DSMC, thermal wall", "N_f/\\(N d\\) EDMD - DSMC, thermal",
+                    "T_E/T0 EDMD - DSMC, thermal", "T_x/T_y at the driving wall, edmd-vibrated",
                     "T\\(l\\): fitted T0", "N_f/\\(N d\\), dsmc-vibrated, sawtooth",
                     "square scan, N=80", "exponent beta"):
         assert any(re.search(pattern, q) for q in quantities), pattern
@@ -93,9 +107,17 @@ def test_mini_preset_runs_end_to_end(mini):
     assert {f["name"] for f in data["figures"]} >= {"ealphadriven", "ealphacooling",
                                                    "profiles:dsmc-vibrated:thermal",
                                                    "figenpdf:dsmc-vibrated:thermal",
+                                                   "profiles:edmd-vibrated:thermal",
+                                                   "figenpdf:edmd-vibrated:thermal",
                                                    "scan_square", "effectivedensity"}
+    # the EDMD runs: beside the DSMC's, with their events (collisions per second)
+    edmd = [r for r in data["runs"] if r["run"].startswith("edmd-")]
+    assert len(edmd) == 2 and all(r["collisions"] > 0 and r["cell_crossings"] > 0 for r in edmd)
+    assert [r["wall_events"] is None for r in edmd] == [True, False]
+    for r in edmd:
+        assert f"{r['collisions']:.4g} collisions (" in html
     # provenance of every run
-    assert len(data["runs"]) == 8
+    assert len(data["runs"]) == 10
     for r in data["runs"]:
         assert r["seed"] == 3 and r["mpi_ranks"] == 1 and r["wall_seconds"] > 0
         assert re.fullmatch(r"[0-9a-f]{40}(-dirty)?|unknown", r["git_commit"])
@@ -120,7 +142,7 @@ def test_cache_reuses_finished_runs_and_reruns_a_changed_one(mini, tmp_path):
     assert all(after[k] == v for k, v in before.items())
     # the view (and so the figures and report) holds the edited preset's runs only
     view = sorted(p.name for p in (out / "view" / "profiles").iterdir())
-    assert [v.split("_")[4] for v in view] == ["sine", "thermal"]
+    assert [v.split("_")[4] for v in view] == ["sine", "thermal", "thermal"]  # DSMC, DSMC, EDMD
     rows = json.loads((out / "report" / "report.json").read_text())["rows"]
     assert not any("sawtooth" in r["quantity"] for r in rows)
     assert any("sine wall" in r["quantity"] for r in rows)
@@ -142,7 +164,7 @@ def test_failed_run_still_gives_a_report_marked_incomplete(mini, monkeypatch):
         return real(run, d, **kw)
 
     monkeypatch.setattr(granfluct.workflow.sweep, "run_system", failing)
-    with pytest.raises(RunError, match=r"1 of 8 runs failed; the report .* shows the others"):
+    with pytest.raises(RunError, match=r"1 of 10 runs failed; the report .* shows the others"):
         reproduce(str(MINI), out, jobs=2)
     data = json.loads((out / "report" / "report.json").read_text())
     assert [f["group"] for f in data["failed"]] == ["profiles"]
@@ -150,7 +172,7 @@ def test_failed_run_still_gives_a_report_marked_incomplete(mini, monkeypatch):
     assert "INCOMPLETE: 1 run(s) failed" in report.read_text()
     quantities = [r["quantity"] for r in data["rows"]]
     assert not any("sawtooth" in q for q in quantities)
-    assert any("thermal wall" in q for q in quantities) and len(data["runs"]) == 7
+    assert any("thermal wall" in q for q in quantities) and len(data["runs"]) == 9
     assert "profiles:dsmc-vibrated:thermal" in {f["name"] for f in data["figures"]}
 
 

@@ -71,6 +71,8 @@ BASE = {"dsmc": ["--N", "100", "--alpha", "0.5", "--thermostat", "stochastic", "
                           "--wall", "thermal", "--seed", "1", "--collisions-per-particle", "1000"],
         "md-vibrated": ["--N", "100", "--H", "20", "--density", "0.05", "--alpha", "0.9",
                         "--wall", "thermal", "--seed", "1", "--collisions-per-particle", "100"]}
+BASE["edmd-homogeneous"] = [{"stochastic": "gaussian"}.get(w, w) for w in BASE["dsmc"]]
+BASE["edmd-vibrated"] = list(BASE["md-vibrated"])
 
 
 def run(method, *opts, out="{out}"):
@@ -100,7 +102,7 @@ def bad_run(method, opt, value, expect=None, *more, **kw):
                 run(method, opt, value, *more), expect or f"{name}={shown}", **kw)
 
 
-for method in ("dsmc", "md-homogeneous", "dsmc-vibrated", "md-vibrated"):
+for method in BASE:
     for value in ("1e308", "-0.0", "1", "nan", "inf", "-inf", "0.99999999999999999", "abc", "1.5",
                   "0"):
         add(bad_run(method, "--alpha", value))
@@ -166,7 +168,7 @@ add(bad_run("md-homogeneous", "--d", "3"), bad_run("md-homogeneous", "--density"
          "collisions_per_particle=1000"),                  # 2e14 atom-steps
     )
 
-for method in ("dsmc-vibrated", "md-vibrated"):
+for method in ("dsmc-vibrated", "md-vibrated", "edmd-vibrated"):
     add(bad_run(method, "--H", "2"), bad_run(method, "--H", "1"), bad_run(method, "--H", "1e308"),
         bad_run(method, "--H", "1e5"), bad_run(method, "--H", "nan"),
         bad_run(method, "--density", "0.31"), bad_run(method, "--density", "0"),
@@ -210,6 +212,25 @@ add(bad_run("dsmc-vibrated", "--cell-width", "0.5"),
     bad_run("md-vibrated", "--cell-width", "0.2"), bad_run("md-vibrated", "--dsmc-step", "0.1"),
     bad_run("md-vibrated", "--overlap", "1e-09"))
 
+# event-driven MD: the soft contact's parameters, more ranks, fix edmd's box of >= 3 cells;
+# the TC model of edmd only
+for method in ("edmd-homogeneous", "edmd-vibrated"):
+    add(bad_run(method, "--overlap", "0.02"), bad_run(method, "--steps-per-contact", "40"),
+        bad_run(method, "--np", "2", f"np=2 is invalid: valid range is 1 for {method}"),
+        bad_run(method, "--tc", "-1"),
+        bad_run(method, "--tc", "0.5"), bad_run(method, "--tc", "nan"))
+for method in ("dsmc", "md-homogeneous", "dsmc-vibrated", "md-vibrated"):
+    add(bad_run(method, "--tc", "1e-4"))
+add(bad_run("edmd-homogeneous", "--xi2", "1.0"), bad_run("edmd-homogeneous", "--density", "0.31"),
+    bad_run("edmd-homogeneous", "--density", "0.3", None, "--d", "3", "--N", "2"),
+    bad_run("edmd-homogeneous", "--d", "4"),
+    bad_run("edmd-homogeneous", "--gamma", "1e308"),
+    bad_run("edmd-vibrated", "--H", "700"),                 # width L = 2.9 < 3 cells
+    bad_run("edmd-vibrated", "--density", "0.3", None, "--H", "2.5"),
+    bad_run("edmd-vibrated", "--enskog", "yes", "enskog=True"),
+    bad_run("edmd-vibrated", "--cell-width", "0.2"), bad_run("edmd-vibrated", "--dsmc-step", "0.1"),
+    bad_run("edmd-homogeneous", "--collisions-per-particle", "1e11"))
+
 # good inputs at the edges: validation must let them through
 add(Case("good-dsmc-alpha-5e-324", run("dsmc", "--alpha", "5e-324"), good=True),
     Case("good-dsmc-alpha-0.999-equilibrate", run("dsmc", "--alpha", "0.999999",
@@ -230,7 +251,15 @@ add(Case("good-dsmc-alpha-5e-324", run("dsmc", "--alpha", "5e-324"), good=True),
                                   "--alpha-w", "5e-324"), good=True),
     Case("good-vib-density", run("dsmc-vibrated", "--density", "0.3", "--H", "50"), good=True),
     Case("good-md-vib-density", run("md-vibrated", "--density", "0.2", "--H", "4"), good=True),
-    Case("good-md-vib-thermal", run("md-vibrated", "--T0", "1e20"), good=True))
+    Case("good-md-vib-thermal", run("md-vibrated", "--T0", "1e20"), good=True),
+    Case("good-edmd-3d", run("edmd-homogeneous", "--d", "3", "--N", "9", "--density", "0.3"),
+         good=True),
+    Case("good-edmd-tc", run("edmd-homogeneous", "--tc", "0.01"), good=True),
+    Case("good-edmd-white-noise", run("edmd-homogeneous", "--thermostat", "stochastic",
+                                      "--xi2", "1e-20"), good=True),
+    Case("good-edmd-vib-sine", run("edmd-vibrated", "--wall", "sine", "--A", "0.5", "--omega",
+                                   "2", "--tc", "1e-5"), good=True),
+    Case("good-edmd-vib-width", run("edmd-vibrated", "--H", "600"), good=True))
 
 # ---------------------------------------------------------------------------- run --config
 RUN_TOML = ('method = "dsmc"\nN = 100\nalpha = 0.5\nthermostat = "stochastic"\nseed = 1\n'
@@ -362,6 +391,13 @@ add(Case("study-jobs-0", S3 + ["--jobs", "0"], "jobs=0"),
          "overlap=1e-9"),
     Case("study-s2-md-long", S2 + ["--method", "md-vibrated"], "collisions_per_particle="),
     Case("study-s2-jobs", S2 + ["--jobs", "-3"], "jobs=-3"),
+    Case("study-s3-method", S3 + ["--method", "md-vibrated"], "method='md-vibrated'"),
+    Case("study-s2-method", S2 + ["--method", "edmd-homogeneous"], "method='edmd-homogeneous'"),
+    Case("study-s2-overlap-edmd", S2 + ["--method", "edmd-vibrated", "--overlap", "0.02"],
+         "overlap=0.02"),
+    Case("good-study-s3-edmd", S3 + ["--method", "edmd-homogeneous"], good=True),
+    Case("good-study-s2-edmd", S2 + ["--method", "edmd-vibrated", "--sizes", "100,300"],
+         good=True),
     Case("good-study-s3", S3 + ["--seed", "1e3"], good=True),
     Case("good-study-s3-full", S3 + ["--statistics", "full"], good=True),
     Case("good-study-s2", S2 + ["--sizes", "100,300", "--relax-factor", "20"], good=True),

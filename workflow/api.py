@@ -23,7 +23,7 @@ from . import rundir
 from .errors import RunError
 from .io import DamagedFileError
 from .runplan import RunPlan
-from .schema import ParameterError, run_from_mapping
+from .schema import VIBRATED_METHODS, ParameterError, run_from_mapping
 
 __all__ = ["Run", "open_run", "run", "sweep"]
 
@@ -99,7 +99,8 @@ class Run:
     def _vibrated(self, what: str):
         if self.kind != "vibrated":
             raise RunError(f"{self.path} is a homogeneous run ({self.params.method}): it has no "
-                           f"{what}; they belong to md-vibrated and dsmc-vibrated runs")
+                           f"{what}; they belong to the runs of the vibrated gas "
+                           f"({', '.join(VIBRATED_METHODS)})")
         return self.summary
 
     def profiles(self) -> results.Profile:
@@ -116,7 +117,8 @@ def run(method: str, out, *, force: bool = False, **params) -> Run:
 
     Parameters
     ----------
-    method : {"dsmc", "md-homogeneous", "dsmc-vibrated", "md-vibrated"}
+    method : {"dsmc", "md-homogeneous", "edmd-homogeneous", "dsmc-vibrated", "md-vibrated",
+              "edmd-vibrated"}
     out : path-like
         The run directory: new, empty, or this run's.
     force : bool

@@ -1,10 +1,10 @@
 """The ``granfluct`` command.
 
-    granfluct run dsmc|md-homogeneous --N 100 --alpha 0.5 --thermostat stochastic \
-        [--xi2 X | --gamma G] [--d 2|3] [--density n] --seed S \
+    granfluct run dsmc|md-homogeneous|edmd-homogeneous --N 100 --alpha 0.5 \
+        --thermostat stochastic [--xi2 X | --gamma G] [--d 2|3] [--density n] --seed S \
         --collisions-per-particle C [--np P] --out DIR      (or --config run.toml)
-    granfluct run md-vibrated|dsmc-vibrated --N 1000 --H 200 --density 0.05 --alpha 0.99 \
-        --wall thermal|sawtooth|sine [--T0 | --V | --A --omega] --seed S \
+    granfluct run md-vibrated|dsmc-vibrated|edmd-vibrated --N 1000 --H 200 --density 0.05 \
+        --alpha 0.99 --wall thermal|sawtooth|sine [--T0 | --V | --A --omega] --seed S \
         --collisions-per-particle C --out DIR
     granfluct sweep --config sweep.toml --out ROOT [--jobs J]
     granfluct study section3 [--statistics demo|full] --out DIR
@@ -169,7 +169,7 @@ def _statistics(args) -> tuple:
 def cmd_study(args) -> int:
     from .plan import check_jobs, check_output_dir, check_runs
     from .schema import SEED_MAX, check_choice, check_float, check_int
-    from .studies import SCANS, STATISTICS, section2_size_scan, section3_runs
+    from .studies import SCANS, SECTION3_METHODS, STATISTICS, section2_size_scan, section3_runs
     from .sweep import is_root, run_sweep
 
     jobs = check_jobs(args.jobs)
@@ -184,8 +184,8 @@ def cmd_study(args) -> int:
         if args.relax_factor is not None:
             extra["relax_factor"] = check_float("relax_factor", args.relax_factor, 20.0, 1e6,
                                                 lo_open=False, why="heat-diffusion times per run")
-        if args.method:
-            extra["method"] = args.method
+        if args.method is not None:
+            extra["method"] = check_choice("method", args.method, VIBRATED_METHODS)
         if args.overlap is not None:
             extra["overlap"] = args.overlap
         check_output_dir("out", args.out)
@@ -201,15 +201,16 @@ def cmd_study(args) -> int:
             for f in scan_figures(_study_records(args.out), Path(args.out) / "figures", scan):
                 print(f)
         return 0
-    _unset(args, "study section3", ["scan", "sizes", "relax_factor", "method", "overlap"],
+    _unset(args, "study section3", ["scan", "sizes", "relax_factor", "overlap"],
            "it is an option of study section2-scan")
     name, value = _statistics(args)
     statistics = check_choice(name, "demo" if value is None else value, tuple(STATISTICS))
+    method = check_choice("method", args.method or "dsmc", SECTION3_METHODS)
     check_output_dir("out", args.out)
-    runs = section3_runs(statistics, seed=seed)
+    runs = section3_runs(statistics, seed=seed, method=method)
     check_runs(runs, context=lambda r: f"study section3, statistics {statistics}: the run "
                                        f"{r.label()}")
-    note(f"section III, statistics {statistics}: {len(runs)} runs in {args.out}")
+    note(f"section III, statistics {statistics}, {method}: {len(runs)} runs in {args.out}")
     run_sweep(runs, Path(args.out), jobs=jobs)
     if not args.no_figures and is_root():
         from granfluct.analysis.figures import homogeneous_figures
@@ -320,7 +321,8 @@ def cmd_figures(args) -> int:
 
 
 #: the preset sections behind each group of runs (for messages)
-_GROUP_SOURCES = {"section3": "[homogeneous] and [md_homogeneous]", "profiles": "[vibrated]",
+_GROUP_SOURCES = {"section3": "[homogeneous], [md_homogeneous] and [edmd_homogeneous]",
+                  "profiles": "[vibrated]",
                   "scan_square": "[scans] square", "scan_L": "[scans] L", "scan_H": "[scans] H",
                   "localenergy": "[localenergy]"}
 
@@ -406,8 +408,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sizes", help="section2-scan: comma-separated N (default 100,300,1000,3000)")
     p.add_argument("--relax-factor", type=NUMBER,
                    help="section2-scan: production in heat-diffusion times (H/lambda)^2 (default 150)")
-    p.add_argument("--method", choices=VIBRATED_METHODS, help="section2-scan: "
-                   + describe(VibratedRun, "method", choices=False) + " (default dsmc-vibrated)")
+    p.add_argument("--method", help="section3: dsmc (default) | edmd-homogeneous (its "
+                   "thermostats' runs only); section2-scan: " + " | ".join(VIBRATED_METHODS)
+                   + " (default dsmc-vibrated)")
     p.add_argument("--overlap", type=NUMBER,
                    help="section2-scan, " + describe(VibratedRun, "overlap"))
     p.add_argument("--seed", type=NUMBER, default=1,

@@ -6,7 +6,7 @@ anything is written.
 the user's parameter, its value and its valid range) a run that LAMMPS could not do in
 reasonable time and disk: more than ``MAX_STEPS`` LAMMPS steps, a ``series.dat`` above
 ``MAX_SERIES_BYTES``, dumps (the gzipped text and their H5MD copy) above ``MAX_DUMP_BYTES``,
-more than ``MAX_COLLISIONS`` DSMC collisions or ``MAX_ATOM_STEPS`` MD atom-steps, more than
+more than ``MAX_COLLISIONS`` DSMC or EDMD collisions or ``MAX_ATOM_STEPS`` MD atom-steps, more than
 ``MAX_RESTART_FILES`` restart writes or ``MAX_CELLS`` DSMC cells.  The parameter it names is
 the one that makes the run long: the default equilibration (then ``alpha``, or ``H`` for the
 vibrated gas's heat-diffusion time), ``equilibrate``, ``collisions_per_particle``, or, when
@@ -39,7 +39,8 @@ BYTES_PER_VALUE = 25
 MAX_DUMP_BYTES = 20e9
 #: bytes per disk and frame: measured 23 (gzipped dump text) + 26 (H5MD copy)
 DUMP_BYTES_PER_DISK = 50
-#: DSMC collisions of one run: about a core-year at the measured 4-10e6 collisions/s
+#: DSMC (or EDMD) collisions of one run: about a core-year at the measured 4-10e6 DSMC
+#: collisions/s
 MAX_COLLISIONS = 1e14
 #: MD atom-steps of one run: months of a 64-rank job
 MAX_ATOM_STEPS = 1e14
@@ -78,7 +79,7 @@ def _count(x: float) -> str:
 
 def plan(run, variables: dict, derived: dict) -> dict:
     """The cost of a run: LAMMPS steps, series rows and bytes, dump frames and bytes,
-    collisions (DSMC) or atom-steps (MD), restart writes, cells; each resource as
+    collisions (DSMC, EDMD) or atom-steps (soft MD), restart writes, cells; each resource as
     (amount, limit, amount per collision per particle of the run)."""
     spc = float(derived["steps_per_collision_per_particle"])
     total = run.equilibrate_collisions + run.collisions_per_particle
@@ -92,7 +93,7 @@ def plan(run, variables: dict, derived: dict) -> dict:
         frames = nsteps // int(variables["ndump"]) + 1
         b = frames * run.N * DUMP_BYTES_PER_DISK
         res["dumps"] = (b, MAX_DUMP_BYTES, b / total)
-    if run.method.startswith("dsmc"):
+    if not run.method.startswith("md"):  # the cost of DSMC and EDMD is per collision
         res["collisions"] = (run.N * total / 2.0, MAX_COLLISIONS, run.N / 2.0)
     else:
         res["atom_steps"] = (run.N * nsteps, MAX_ATOM_STEPS, run.N * nsteps / total)
@@ -103,7 +104,7 @@ def plan(run, variables: dict, derived: dict) -> dict:
 _LABELS = {"steps": lambda a, m: f"{_count(a)} LAMMPS steps (> {_count(m)})",
            "series": lambda a, m: f"{_size(a)} of series.dat (> {_size(m)})",
            "dumps": lambda a, m: f"{_size(a)} of dumps (> {_size(m)})",
-           "collisions": lambda a, m: f"{_count(a)} DSMC collisions (> {_count(m)})",
+           "collisions": lambda a, m: f"{_count(a)} collisions (> {_count(m)})",
            "atom_steps": lambda a, m: f"{_count(a)} MD atom-steps (> {_count(m)})"}
 
 
@@ -156,7 +157,7 @@ def _refuse(run, p: dict, exceeded: list) -> None:
     eq, prod = run.equilibrate_collisions, run.collisions_per_particle
     binding = min(exceeded, key=lambda k: res[k][1] / res[k][2])
     if total_max < MIN_RUN_CPP:
-        if binding in ("steps", "atom_steps") and not run.method.startswith("dsmc"):
+        if binding in ("steps", "atom_steps") and run.method.startswith("md"):
             _md_rate_blame(run, p, exceeded, needs)
         if binding == "steps" and run.method == "dsmc-vibrated":
             lo = run.dsmc_step * res["steps"][0] / MAX_STEPS

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import contextlib
 
-from .schema import (COLLISIONS_MAX, DENSITY_MIN, N_MAX, NP_MAX, HomogeneousRun, ParameterError,
-                     VibratedRun, WALLS, check_float, check_int, load_toml)
+from .schema import (COLLISIONS_MAX, DENSITY_MIN, N_MAX, NP_MAX, THERMOSTATS, HomogeneousRun,
+                     ParameterError, VibratedRun, WALLS, check_float, check_int, load_toml)
 
 
 @dataclass(frozen=True)
@@ -53,14 +53,30 @@ class MDHomogeneous:
 
 
 @dataclass(frozen=True)
+class EDMDHomogeneous:
+    """[edmd_homogeneous]: event-driven MD (fix edmd) beside the DSMC.
+
+    collisions_per_particle : production collisions per particle (0: no EDMD run).  N >= 10,
+    alpha in (0, 1); thermostats : a run for each (stochastic, gaussian).
+    """
+    collisions_per_particle: float = 0.0
+    N: int = 100
+    alpha: float = 0.5
+    thermostats: tuple = THERMOSTATS
+
+
+@dataclass(frozen=True)
 class Vibrated:
     """[vibrated]: the Fig. profiles system (paper sec. II) with every wall mode.
 
     N, H, density, alpha : the system (1000, 200, 0.05, 0.99 in the paper).
     walls : wall modes run by DSMC (thermal T0 = 1; sawtooth V = 1; sine A = 0.5,
         omega = 2).  dsmc_collisions_per_particle : DSMC production, collisions per particle (> 0).
-    md_collisions_per_particle : MD production of the thermal-wall system (0: no MD run); md_overlap :
-        the MD contact's overlap at 4 sqrt(T0) (0 < md_overlap <= 0.05); md_np : ranks.
+    edmd_collisions_per_particle : event-driven MD (fix edmd, the paper's method) production
+        of the same system for each wall mode of edmd_walls (0: no EDMD run).
+    md_collisions_per_particle : soft-contact MD production of the thermal-wall system (0: no
+        MD run); md_overlap : the MD contact's overlap at 4 sqrt(T0) (0 < md_overlap <=
+        0.05); md_np : ranks.
     """
     N: int = 1000
     H: float = 200.0
@@ -68,6 +84,8 @@ class Vibrated:
     alpha: float = 0.99
     walls: tuple = WALLS
     dsmc_collisions_per_particle: float = 25000.0
+    edmd_collisions_per_particle: float = 0.0
+    edmd_walls: tuple = WALLS
     md_collisions_per_particle: float = 0.0
     md_overlap: float = 0.04
     md_np: int = 1
@@ -102,8 +120,9 @@ class LocalEnergy:
     collisions_per_particle: float = 40000.0
 
 
-SECTIONS = {"homogeneous": Homogeneous, "md_homogeneous": MDHomogeneous, "vibrated": Vibrated,
-            "scans": Scans, "localenergy": LocalEnergy}
+SECTIONS = {"homogeneous": Homogeneous, "md_homogeneous": MDHomogeneous,
+            "edmd_homogeneous": EDMDHomogeneous, "vibrated": Vibrated, "scans": Scans,
+            "localenergy": LocalEnergy}
 
 
 @dataclass(frozen=True)
@@ -114,6 +133,7 @@ class Preset:
     seed: int
     homogeneous: Homogeneous
     md_homogeneous: MDHomogeneous
+    edmd_homogeneous: EDMDHomogeneous
     vibrated: Vibrated
     scans: Scans
     localenergy: LocalEnergy
@@ -123,7 +143,7 @@ class Preset:
     def groups(self) -> dict[str, list]:
         """Run parameter sets by group; a group's runs share a directory tree.
 
-        Keys: "section3" (homogeneous DSMC and MD), "profiles" (vibrated, every wall and
+        Keys: "section3" (homogeneous DSMC, MD and EDMD), "profiles" (vibrated, every wall and
         method), "scan_square", "scan_L", "scan_H", "localenergy".  Empty groups are omitted.
         """
         from .studies import section2_size_scan, section3_runs
@@ -141,14 +161,25 @@ class Preset:
                 out["section3"].append(HomogeneousRun(
                     method="md-homogeneous", N=m.N, alpha=m.alpha, thermostat="stochastic",
                     seed=self.seed, collisions_per_particle=m.collisions_per_particle, sample_every=0.25, np=m.np))
+        e = self.edmd_homogeneous
+        if e.collisions_per_particle > 0:
+            with _gives("[edmd_homogeneous]"):
+                out["section3"] += [HomogeneousRun(
+                    method="edmd-homogeneous", N=e.N, alpha=e.alpha, thermostat=t, seed=self.seed,
+                    collisions_per_particle=e.collisions_per_particle) for t in e.thermostats]
         v = self.vibrated
         wall_args = {"thermal": {"T0": 1.0}, "sawtooth": {"V": 1.0},
                      "sine": {"A": 0.5, "omega": 2.0}}
         with _gives("[vibrated]"):
-            prof = [VibratedRun(method="dsmc-vibrated", N=v.N, H=v.H, density=v.density,
-                                alpha=v.alpha, wall=w, seed=self.seed,
-                                collisions_per_particle=v.dsmc_collisions_per_particle, sample_every=0.5,
-                                dump_every=v.dsmc_collisions_per_particle / 2000, **wall_args[w]) for w in v.walls]
+            def profiles(method, walls, production):
+                return [VibratedRun(method=method, N=v.N, H=v.H, density=v.density,
+                                    alpha=v.alpha, wall=w, seed=self.seed,
+                                    collisions_per_particle=production, sample_every=0.5,
+                                    dump_every=production / 2000, **wall_args[w]) for w in walls]
+
+            prof = profiles("dsmc-vibrated", v.walls, v.dsmc_collisions_per_particle)
+            if v.edmd_collisions_per_particle > 0:
+                prof += profiles("edmd-vibrated", v.edmd_walls, v.edmd_collisions_per_particle)
             if v.md_collisions_per_particle > 0:
                 prof.append(VibratedRun(method="md-vibrated", N=v.N, H=v.H, density=v.density,
                                         alpha=v.alpha, wall="thermal", T0=1.0, seed=self.seed,
@@ -233,7 +264,8 @@ def _check_section(path: str, name: str, cls, table) -> object:
                 if not isinstance(value, list):
                     raise ParameterError(f"{q}={value!r} is invalid: valid range is a list")
                 proto = default[0] if default else 0.0
-                values[key] = tuple(_item(q, proto, x) for x in value)
+                values[key] = tuple(_item(q, proto, x, STRING_CHOICES.get(key, WALLS))
+                                    for x in value)
             else:
                 values[key] = _item(q, default, value)
         except ParameterError as exc:
@@ -243,12 +275,16 @@ def _check_section(path: str, name: str, cls, table) -> object:
     return obj
 
 
-def _item(q: str, proto, x):
-    """x converted to the type of the default value proto (str: a wall mode)."""
+#: the valid entries of the lists of strings of a preset (other lists of strings: WALLS)
+STRING_CHOICES = {"thermostats": THERMOSTATS}
+
+
+def _item(q: str, proto, x, choices=WALLS):
+    """x converted to the type of the default value proto (str: one of ``choices``)."""
     if isinstance(proto, str):
-        if x not in WALLS:
+        if x not in choices:
             raise ParameterError(f"{q} entry {x!r} is invalid: valid range is "
-                                 f"{' | '.join(WALLS)}")
+                                 f"{' | '.join(choices)}")
         return x
     if isinstance(proto, int):
         return check_int(q, x, 1, N_MAX)

@@ -3,8 +3,9 @@
 Each LAMMPS launch has a :class:`RunMeter` (made by :func:`workflow.runner.run_lammps`,
 ticked about once a second by :func:`workflow.launch.wait`).  At most once a second it
 reads the last :data:`TAIL_BYTES` of ``series.dat`` (a seek, never the whole file): the
-step (first column) and, for homogeneous DSMC, the cumulative collision count (fix dsmc
-``f_gas[2]``, :data:`COLLISION_COLUMN`); other methods count ``N/2`` collisions per
+step (first column) and, for homogeneous DSMC and EDMD, the cumulative collision count
+(fix dsmc ``f_gas[2]``, fix edmd ``f_md[2]``, :data:`COLLISION_COLUMN`); other methods
+count ``N/2`` collisions per
 ``steps_per_collision_per_particle`` steps.  Only rows of this launch count (the file has
 changed since the launch; rows after the last header line), so the rate of a resumed run
 is measured from the step it resumed at.  A :class:`Sweep` counts its runs done (those
@@ -51,7 +52,7 @@ DELAY = 3.0
 #: bytes read from the end of series.dat
 TAIL_BYTES = 4096
 #: column of the cumulative collision count in series.dat, by LAMMPS input template
-COLLISION_COLUMN = {"dsmc_homogeneous.in": 6}
+COLLISION_COLUMN = {"dsmc_homogeneous.in": 6, "edmd_homogeneous.in": 6, "edmd_vibrated.in": 7}
 
 _clock = time.monotonic
 _quiet = False

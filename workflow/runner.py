@@ -126,7 +126,14 @@ def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | Non
                            "command resumes the run from its newest restart file")
         errors.append(f"[{'fresh start' if fresh else 'from ' + restart.name}] exit {rc}: "
                       + _failure_lines(out / log, stderr))
-    raise RunError(f"LAMMPS failed in {out}:\n" + "\n".join(errors))
+    text = "\n".join(errors)
+    hints = [h for k, h in FAILURE_HINTS.items() if k in text]
+    raise RunError(f"LAMMPS failed in {out}:\n" + "\n".join([text] + hints))
+
+
+#: what a LAMMPS error asks for, in the words of granfluct's parameters
+FAILURE_HINTS = {"keyword tc t_c": "granfluct: the TC model of fix edmd is the run parameter "
+                                   "tc, in mean free times (e.g. --tc 1e-4)"}
 
 
 # ---------------------------------------------------------------------------

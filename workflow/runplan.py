@@ -69,6 +69,17 @@ def _plan(run) -> tuple[dict, dict]:
 
 #: MD thermostat interval in mean free times (fix thermostat/* keyword every)
 THERMOSTAT_INTERVAL = 0.01
+#: longest LAMMPS step of an EDMD run, in collisions per particle: fix edmd takes a step of
+#: more than 1000 collisions per atom for an inelastic collapse; a sample interval longer
+#: than this is cut into equal steps
+EDMD_STEP_MAX = 10.0
+
+
+def edmd_steps_per_sample(sample_every: float) -> int:
+    """LAMMPS steps per sample of an EDMD run: one (the step is the sampling interval, every
+    event inside it exact), or the fewest that keep a step <= EDMD_STEP_MAX collisions per
+    particle."""
+    return max(1, math.ceil(sample_every / EDMD_STEP_MAX))
 
 
 # ---------------------------------------------------------------------------
@@ -129,6 +140,13 @@ def lammps_variables(run) -> tuple[dict, dict]:
         nsample = 1
         thermo = f"{run.thermostat} {p:.17g}"
         v = dict(common, dim=run.d, density=run.density, thermo=thermo, dt=dt)
+    elif run.method == "edmd-homogeneous":
+        nsample = edmd_steps_per_sample(run.sample_every)
+        dt = run.sample_every / (nu * nsample)  # every event inside a step is exact
+        thermo = (f"gaussian {p:.17g}" if run.thermostat == "gaussian"
+                  else f"noise {p:.17g} {run.seed}")
+        v = dict(common, dim=run.d, L=run.box_side, thermo=thermo, T0=T, dt=dt,
+                 tc=run.tc / nu)
     else:
         contact = md_contact(run, T)
         dt = contact["dt"]
@@ -156,7 +174,7 @@ def lammps_variables(run) -> tuple[dict, dict]:
 
 
 def _vibrated_variables(run: VibratedRun) -> tuple[dict, dict]:
-    """-var values of md_vibrated.in / dsmc_vibrated.in.
+    """-var values of md_vibrated.in / dsmc_vibrated.in / edmd_vibrated.in.
 
     Times are measured in collisions per particle at the mean density and the wall's
     temperature scale T_ref (collision frequency of a Maxwellian gas,
@@ -175,6 +193,9 @@ def _vibrated_variables(run: VibratedRun) -> tuple[dict, dict]:
         cells = max(1, math.ceil(run.H / (run.cell_width * run.mean_free_path)))
         v.update(cells=cells, enskog="yes" if run.enskog else "no")
         derived["cells"] = cells
+    elif run.method == "edmd-vibrated":
+        dt = run.sample_every / (nu * edmd_steps_per_sample(run.sample_every))
+        v["tc"] = run.tc / nu
     else:
         contact = md_contact(run, T)
         dt = contact["dt"]

@@ -37,8 +37,18 @@ from typing import Optional, get_type_hints
 
 from .errors import ParameterError  # raised here; defined (and exit 2) in workflow.errors
 
-METHODS = ("dsmc", "md-homogeneous")
+METHODS = ("dsmc", "md-homogeneous", "edmd-homogeneous")
 THERMOSTATS = ("stochastic", "gaussian")
+#: the thermostats of edmd-homogeneous (fix edmd: `thermostat gaussian gamma`, `thermostat
+#: noise xi2 seed`); a thermostat left out here is refused for edmd-homogeneous
+EDMD_THERMOSTATS = THERMOSTATS
+#: the LAMMPS input template of each method (lammps_inputs/)
+TEMPLATES = {"dsmc": "dsmc_homogeneous.in", "md-homogeneous": "md_homogeneous.in",
+             "edmd-homogeneous": "edmd_homogeneous.in", "md-vibrated": "md_vibrated.in",
+             "dsmc-vibrated": "dsmc_vibrated.in", "edmd-vibrated": "edmd_vibrated.in"}
+#: fix edmd's cell lists need at least 3 cells of side sigma (1 + 1e-10) along each periodic
+#: side of the box: the side in sigma must be at least this
+EDMD_SIDE_MIN = 3.0 * (1.0 + 1e-9)
 
 #: temperature scale of a run (predicted T of the homogeneous gas, T_ref of the wall):
 #: 40 decades around the unit temperature of the lj units.  Beyond, sums of |c|^4 over
@@ -323,7 +333,8 @@ def check_thermostat_parameter(name: str, value, thermostat: str, alpha: float, 
 
 
 def _validate_run_control(run, set_, md: bool) -> None:
-    """Checks shared by every kind of run: lengths, equilibration, restarts, the MD contact."""
+    """Checks shared by every kind of run: lengths, equilibration, restarts, the MD contact,
+    the EDMD TC model."""
     set_("collisions_per_particle", check_float(
         "collisions_per_particle", run.collisions_per_particle, 1.0, COLLISIONS_MAX, lo_open=False,
         why="the production, in collisions per particle"))
@@ -345,37 +356,61 @@ def _validate_run_control(run, set_, md: bool) -> None:
             "restart_every", run.restart_every, 0.0, total, lo_open=False,
             valid=f"0 (no restart files) or 0 < restart_every <= equilibration + production = "
                   f"{short_number(total)} collisions per particle"))
+    if run.method.startswith("edmd"):
+        set_("tc", check_float("tc", run.tc, 0.0, TC_MAX, lo_open=False,
+                               why="mean free times; 0: no TC model"))
+    else:
+        _unused(run, "tc", "tc is the TC model of the event-driven MD, edmd-*")
     if md:
         set_("overlap", check_float("overlap", run.overlap, 1e-3, 0.05, lo_open=False,
                                why="sigma; a stiffer contact only costs time steps"))
         set_("steps_per_contact", check_float("steps_per_contact", run.steps_per_contact, 20.0,
                                          200.0, lo_open=False))
     else:
-        _unused(run, "overlap", "overlap is a parameter of the MD contact")
-        _unused(run, "steps_per_contact", "steps_per_contact is a parameter of the MD contact")
+        contact = ("the soft contact of the md-* methods: the disks of fix edmd are hard "
+                   "(exact collisions, no contact time)" if run.method.startswith("edmd")
+                   else "the MD contact")
+        _unused(run, "overlap", f"overlap is a parameter of {contact}")
+        _unused(run, "steps_per_contact", f"steps_per_contact is a parameter of {contact}")
+
+
+def _check_edmd_side(run, name: str, area: float, d: int, limit: str) -> None:
+    """fix edmd's box: each periodic side (area^(1/d) for the homogeneous gas, the width L
+    for the vibrated one, area = L) at least EDMD_SIDE_MIN; else ``name`` is refused, its
+    valid range ``name <= limit``."""
+    if area ** (1.0 / d) < EDMD_SIDE_MIN:
+        fail(name, typed(run, name), f"{name} <= {limit} for {run.method} (fix edmd's cell "
+             f"lists need a box side of at least {EDMD_SIDE_MIN:.4g} diameters)")
 
 
 # descriptions shared by the two run classes (field metadata, see parameter())
 _CPP = "collisions per particle"
 _T1 = "the value whose predicted temperature is 1"
-_OVERLAP = ("MD: overlap of a head-on collision at relative speed 4 sqrt(T) (sets the "
-            "stiffness), 0.001 to 0.05")
-_STEPS_PER_CONTACT = "MD: contact time over time step, 20 to 200"
+_OVERLAP = ("soft MD (md-*): overlap of a head-on collision at relative speed 4 sqrt(T) "
+            "(sets the stiffness), 0.001 to 0.05")
+_STEPS_PER_CONTACT = "soft MD (md-*): contact time over time step, 20 to 200"
+_NP = "MPI ranks for LAMMPS (soft MD only: DSMC and EDMD run on 1)"
+_TC = ("EDMD (edmd-*): t_c of the TC model, a collision of an atom within t_c of its "
+       "previous one is elastic (0: off)")
+#: largest t_c of the TC model (mean free times): beyond, ~1 % of the collisions are elastic
+TC_MAX = 0.01
 
 
 @dataclass(frozen=True)
 class HomogeneousRun:
-    """One homogeneously driven gas (paper sec. III), by DSMC or by LAMMPS MD.
+    """One homogeneously driven gas (paper sec. III), by DSMC, by LAMMPS soft MD or by
+    event-driven MD of hard disks/spheres (fix edmd).
 
     Parameters
     ----------
-    method : {"dsmc", "md-homogeneous"}
+    method : {"dsmc", "md-homogeneous", "edmd-homogeneous"}
     N : int
         Number of particles, 2 <= N <= 1e7 (MD: >= 4).
     alpha : float
         Normal restitution coefficient, 0 < alpha < 1 (a steady state needs
         dissipation; the elastic limit is studied as alpha -> 1).
     thermostat : {"stochastic", "gaussian"}
+        edmd-homogeneous: those of EDMD_THERMOSTATS (fix edmd's noise and gaussian).
     xi2 : float, optional
         White-noise strength xi0^2 (velocity^2/time), > 0; default: the value
         whose stationary temperature (paper, stochastic T_g) is 1.  Its predicted
@@ -384,10 +419,11 @@ class HomogeneousRun:
         Anti-drag rate (1/time), > 0; default: the value giving T = 1
         (paper eq. temperaturegauss); predicted temperature within [T_MIN, T_MAX].
     d : {2, 3}
-        Space dimension (MD: 2 only).
+        Space dimension (md-homogeneous: 2 only).
     density : float
         Number density n (sigma^-d), DENSITY_MIN <= n below close packing (2/sqrt 3 for
-        disks, sqrt 2 for spheres; MD: <= 0.3, a dilute gas).
+        disks, sqrt 2 for spheres; MD and EDMD: <= 0.3, a dilute gas, inserted at random;
+        EDMD: also a box side (N/n)^(1/d) >= EDMD_SIDE_MIN, fix edmd's 3 cells).
     seed : int
         1 <= seed <= 2^31 - 1.
     collisions_per_particle : float
@@ -400,15 +436,20 @@ class HomogeneousRun:
         collisions_per_particle/50 (default 0.5; at least 50 samples, which the automatic
         extension of the production can take to the 200 the statistics need).
     np : int
-        MPI ranks for LAMMPS; DSMC runs on 1.
+        MPI ranks for LAMMPS; DSMC and EDMD run on 1.
     restart_every : float
         Collisions per particle between restart files (0: none; default: about
         20 files per run); at most the whole run.
     overlap : float
-        MD only: maximal overlap, in sigma, of a head-on collision at relative
+        md-homogeneous only: maximal overlap, in sigma, of a head-on collision at relative
         speed 4 sqrt(T) (sets the spring stiffness), 1e-3 <= overlap <= 0.05.
     steps_per_contact : float
-        MD only: contact time over time step, 20 <= . <= 200 (default 35).
+        md-homogeneous only: contact time over time step, 20 <= . <= 200 (default 35).
+    tc : float
+        edmd-homogeneous only: t_c of the TC model (fix edmd keyword tc; Luding & McNamara
+        1998), in mean free times at the expected temperature, 0 (off) <= tc <= TC_MAX.
+        Without it, an inelastic collapse (clusters of a large inelastic gas under the
+        Gaussian thermostat) stops the run with an error that names it.
     """
 
     method: str = parameter(help="simulation method", choices=METHODS)
@@ -427,12 +468,13 @@ class HomogeneousRun:
     equilibrate: Optional[float] = parameter(None, help="equilibration (discarded)",
                                              unit=_CPP, default_text="max(20, 2/(1-alpha^2))")
     sample_every: float = parameter(0.5, help="interval between samples", unit=_CPP)
-    np: int = parameter(1, help="MPI ranks for LAMMPS (MD only)")
+    np: int = parameter(1, help=_NP)
     restart_every: Optional[float] = parameter(
         None, help="interval between restart files (0: none)", unit=_CPP,
         default_text="about 20 per run")
     overlap: float = parameter(0.015, help=_OVERLAP, unit="sigma")
     steps_per_contact: float = parameter(35.0, help=_STEPS_PER_CONTACT)
+    tc: float = parameter(0.0, help=_TC, unit="mean free times")
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
@@ -440,14 +482,19 @@ class HomogeneousRun:
         check_choice("method", self.method, METHODS)
         check_choice("thermostat", self.thermostat, THERMOSTATS)
         md = self.method == "md-homogeneous"
+        edmd = self.method == "edmd-homogeneous"
         set_("N", check_int("N", self.N, 4 if md else 2, N_MAX))
         set_("alpha", check_float("alpha", self.alpha, 0.0, 1.0, hi_open=True))
         set_("d", check_int("d", self.d, 2, 3))
         if md and self.d != 2:
             fail("d", typed(self, "d"), "2 for md-homogeneous (the MD input is a 2D box)")
-        if md:
+        if md or edmd:
             set_("density", check_float("density", self.density, DENSITY_MIN, 0.3, lo_open=False,
                                    why="the MD of a dilute gas"))
+            if edmd:
+                _check_edmd_side(self, "density", self.N / self.density, self.d,
+                                 f"N/{EDMD_SIDE_MIN:.4g}^{self.d} = "
+                                 f"{short_number(self.N / EDMD_SIDE_MIN ** self.d)}")
         else:
             ncp = close_packing_density(self.d)
             set_("density", check_float(
@@ -457,7 +504,11 @@ class HomogeneousRun:
         set_("seed", check_int("seed", self.seed, 1, SEED_MAX))
         set_("np", check_int("np", self.np, 1, NP_MAX))
         if not md and self.np != 1:
-            fail("np", typed(self, "np"), "1 for dsmc (run independent systems in parallel with `granfluct sweep`)")
+            fail("np", typed(self, "np"), f"1 for {self.method} (run independent systems in "
+                 "parallel with `granfluct sweep`)")
+        if edmd and self.thermostat not in EDMD_THERMOSTATS:
+            fail("thermostat", typed(self, "thermostat"), " | ".join(EDMD_THERMOSTATS)
+                 + " for edmd-homogeneous (fix edmd has no such thermostat)")
         if self.thermostat == "stochastic":
             if self.gamma is not None:
                 fail("gamma", typed(self, "gamma"),
@@ -498,7 +549,12 @@ class HomogeneousRun:
     @property
     def template(self) -> str:
         """The LAMMPS input template (lammps_inputs/) of this run."""
-        return "dsmc_homogeneous.in" if self.method == "dsmc" else "md_homogeneous.in"
+        return TEMPLATES[self.method]
+
+    @property
+    def box_side(self) -> float:
+        """Side of the periodic box of the MD and EDMD inputs, (N/density)^(1/d)."""
+        return (self.N / self.density) ** (1.0 / self.d)
 
     def key(self, code_version: str) -> str:
         """Hash of every parameter (and the code version): the run directory's name."""
@@ -563,7 +619,7 @@ def run_table(data: dict) -> dict:
 
 
 WALLS = ("thermal", "sawtooth", "sine")
-VIBRATED_METHODS = ("md-vibrated", "dsmc-vibrated")
+VIBRATED_METHODS = ("md-vibrated", "dsmc-vibrated", "edmd-vibrated")
 #: the sine wall's stroke 2A may take at most this fraction of H (the gas keeps >= 3H/4)
 SINE_STROKE_MAX = 0.5
 #: smallest sine-wall amplitude (sigma): below, (A omega)^2 needs omega beyond any time step
@@ -579,15 +635,17 @@ class VibratedRun:
 
     Parameters
     ----------
-    method : {"md-vibrated", "dsmc-vibrated"}
+    method : {"md-vibrated", "dsmc-vibrated", "edmd-vibrated"}
+        LAMMPS soft MD, DSMC, or event-driven MD of hard disks (fix edmd with its walls).
     N : int
         Number of disks (diameter 1, mass 1), 10 <= N <= 1e7.
     H : float
-        Distance between the walls (sigma), 2 < H <= N/(2 density) (a width L >= 2).
+        Distance between the walls (sigma), 2 < H <= N/(2 density) (a width L >= 2;
+        edmd-vibrated: L >= EDMD_SIDE_MIN, fix edmd's 3 cells).
     density : float
         Mean number density rho = N/(L H) (sigma^-2), DENSITY_MIN <= rho <= 0.3; sets the
-        width L.  MD: the disks must also fit, without overlap, in 0.6 < x < H - 0.6 at a
-        packing fraction <= MD_INSERT_PACKING_MAX.
+        width L.  MD and EDMD: the disks must also fit, without overlap, in
+        0.6 < x < H - 0.6 at a packing fraction <= MD_INSERT_PACKING_MAX.
     alpha : float
         Disk-disk restitution, 0 < alpha < 1.
     wall : {"thermal", "sawtooth", "sine"}
@@ -613,7 +671,7 @@ class VibratedRun:
         Collisions per particle between dumps (positions and velocities) for the profiles,
         1e-4 <= . <= collisions_per_particle/10 (at least 10 frames).
     np : int
-        MPI ranks for LAMMPS (MD); DSMC runs on 1.
+        MPI ranks for LAMMPS (soft MD); DSMC and EDMD run on 1.
     dsmc_step : float
         DSMC time step in mean free times (at the mean density and T_ref), 1e-4 <= . <= 0.5.
     cell_width : float
@@ -621,7 +679,10 @@ class VibratedRun:
     enskog : bool
         DSMC: multiply the collision rate by the contact value chi(n) of the cell density.
     overlap, steps_per_contact : float
-        MD contact model, as for HomogeneousRun.
+        Soft MD contact model (md-vibrated only), as for HomogeneousRun.
+    tc : float
+        edmd-vibrated only: the TC model, as for HomogeneousRun (mean free times at the mean
+        density and T_ref).
     restart_every : float, optional
         Collisions per particle between restart files (default: about 20 per run).
     """
@@ -647,13 +708,14 @@ class VibratedRun:
         default_text="max(5/(1-alpha^2), 2 (H/lambda)^2)")
     sample_every: float = parameter(0.1, help="interval between samples", unit=_CPP)
     dump_every: float = parameter(2.0, help="interval between dumps (profiles)", unit=_CPP)
-    np: int = parameter(1, help="MPI ranks for LAMMPS (MD only)")
+    np: int = parameter(1, help=_NP)
     dsmc_step: float = parameter(0.05, help="DSMC time step", unit="mean free times")
     cell_width: float = parameter(0.1, help="DSMC cell width", unit="mean free paths")
     enskog: bool = parameter(False, help="DSMC: multiply the collision rate by the contact "
                                          "value chi(n)")
     overlap: float = parameter(0.015, help=_OVERLAP, unit="sigma")
     steps_per_contact: float = parameter(35.0, help=_STEPS_PER_CONTACT)
+    tc: float = parameter(0.0, help=_TC, unit="mean free times")
     restart_every: Optional[float] = parameter(
         None, help="interval between restart files (0: none)", unit=_CPP,
         default_text="about 20 per run")
@@ -666,18 +728,22 @@ class VibratedRun:
         check_choice("method", self.method, VIBRATED_METHODS)
         check_choice("wall", self.wall, WALLS)
         md = self.method == "md-vibrated"
+        edmd = self.method == "edmd-vibrated"
         set_("N", check_int("N", self.N, 10, N_MAX))
         set_("density", check_float("density", self.density, DENSITY_MIN, 0.3, lo_open=False))
         set_("H", check_float("H", self.H, 2.0, self.N / (2.0 * self.density), valid=(
             f"2 < H <= N/(2 density) = {short_number(self.N / (2.0 * self.density))} (a width "
             "L = N/(H density) >= 2)")))
-        if md:
+        if edmd:
+            _check_edmd_side(self, "H", self.L, 1, "N/(density "
+                             f"{EDMD_SIDE_MIN:.4g}) = {short_number(self.L * self.H / EDMD_SIDE_MIN)}")
+        if md or edmd:
             free = self.H - 1.2  # create_atoms ... inner: 0.6 < x < H - 0.6
             phi = self.N * math.pi / 4.0 / (free * self.L)
             if phi > MD_INSERT_PACKING_MAX:
                 n_max = MD_INSERT_PACKING_MAX * free / (self.H * math.pi / 4.0)
                 fail("density", typed(self, "density"), f"density <= {short_number(n_max)} for "
-                      f"md-vibrated at H={self.H:g} (the disks are inserted without overlap in 0.6 < x < H-0.6, "
+                      f"{self.method} at H={self.H:g} (the disks are inserted without overlap in 0.6 < x < H-0.6, "
                       f"at a packing fraction <= {MD_INSERT_PACKING_MAX:g}; here {phi:.3g})")
         set_("alpha", check_float("alpha", self.alpha, 0.0, 1.0, hi_open=True))
         set_("seed", check_int("seed", self.seed, 1, SEED_MAX))
@@ -718,8 +784,8 @@ class VibratedRun:
                   "unset unless wall = sine")
         set_("np", check_int("np", self.np, 1, NP_MAX))
         if not md and self.np != 1:
-            fail("np", typed(self, "np"), "1 for dsmc-vibrated")
-        if md:
+            fail("np", typed(self, "np"), f"1 for {self.method}")
+        if md or edmd:
             _unused(self, "dsmc_step", "dsmc_step is the DSMC time step")
             _unused(self, "cell_width", "cell_width is the width of the DSMC cells")
             _unused(self, "enskog", "enskog is an option of the DSMC")
@@ -744,9 +810,7 @@ class VibratedRun:
         """Width of the periodic direction, L = N/(H density)."""
         return self.N / (self.H * self.density)
 
-    @property
-    def template(self) -> str:
-        return "md_vibrated.in" if self.method == "md-vibrated" else "dsmc_vibrated.in"
+    template = HomogeneousRun.template
 
     @property
     def T_ref(self) -> float:

@@ -9,7 +9,7 @@ so that every alpha gets the same number of independent samples.
 """
 from __future__ import annotations
 
-from .schema import HomogeneousRun, ParameterError, VibratedRun, check_choice
+from .schema import EDMD_THERMOSTATS, HomogeneousRun, ParameterError, VibratedRun, check_choice
 
 ALPHAS = (0.3, 0.5, 0.7, 0.9, 0.99)
 STATISTICS = {
@@ -32,18 +32,33 @@ def _scaled(production_half: float, alpha: float) -> tuple[float, float]:
     return production_half * relax, max(0.5, 0.1 / (1 - alpha**2))
 
 
-def section3_runs(statistics="demo", seed: int = 1) -> list[HomogeneousRun]:
-    """DSMC runs of paper sec. III: sigma_E^2(alpha) for both thermostats and several N,
+#: the methods of study section3: DSMC, or the event-driven MD (its thermostats only)
+SECTION3_METHODS = ("dsmc", "edmd-homogeneous")
+
+
+def section3_runs(statistics="demo", seed: int = 1, method: str = "dsmc") -> list[HomogeneousRun]:
+    """Runs of paper sec. III: sigma_E^2(alpha) for both thermostats and several N,
     plus alpha = 0.5 at several noise strengths (Figs. allrescaled, allrescalebis).
 
     statistics : a name of :data:`STATISTICS`, or a mapping with the same keys
         ("collisions_per_particle", "sizes", "alphas", "xi2_factors", "elastic":
         {"collisions_per_particle", "sizes", "alphas"} or {}; a preset's [homogeneous]).
+    method : "dsmc", or "edmd-homogeneous" (only the runs of the thermostats of
+        schema.EDMD_THERMOSTATS: the white-noise runs need the stochastic one).
     """
     if isinstance(statistics, str):
         p = STATISTICS[check_choice("statistics", statistics, tuple(sorted(STATISTICS)))]
     else:
         p = statistics
+    check_choice("method", method, SECTION3_METHODS)
+    runs = _section3_dsmc_runs(p, seed)
+    if method == "dsmc":
+        return runs
+    return [HomogeneousRun.from_mapping(dict(r.as_dict(), method=method)) for r in runs
+            if r.thermostat in EDMD_THERMOSTATS]
+
+
+def _section3_dsmc_runs(p: dict, seed: int) -> list[HomogeneousRun]:
     runs = []
     for thermostat in ("stochastic", "gaussian"):
         for N in p["sizes"]:
