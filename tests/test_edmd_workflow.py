@@ -111,6 +111,19 @@ def test_tc_model_reaches_fix_edmd(tmp_path):
     assert 0 < raw["tc_elastic_collisions"] < 0.05 * raw["collisions"]
 
 
+def test_kick_interval_reaches_fix_edmd(tmp_path):
+    """kick_interval (mean free times) becomes fix edmd's kick (time units): the run's
+    kicks are its simulated time over tau_k."""
+    params = dict(HOMOGENEOUS, thermostat="stochastic", kick_interval=0.2)
+    r = granfluct.run("edmd-homogeneous", out=tmp_path / "kick", **params)
+    tau = 0.2 / r.plan.derived["collision_frequency"]
+    words = fix_line((r.path / rundir.LOG).read_text(), "md")
+    assert words[words.index("noise") + 3] == "kick"
+    assert float(words[words.index("kick") + 1]) == pytest.approx(tau, rel=1e-12)
+    steps = r.plan.variables["nsteps"]
+    assert r.summary.raw["kicks"] == math.floor(steps * r.plan.derived["dt"] / tau + 1e-9)
+
+
 def test_inelastic_collapse_names_the_tc_parameter(tmp_path):
     """A dense, very inelastic gas (n = 0.3, alpha = 0.05) collapses within a few collisions per
     disk: the run fails with fix edmd's error and the name of granfluct's parameter tc; with

@@ -221,6 +221,16 @@ for method in ("edmd-homogeneous", "edmd-vibrated"):
         bad_run(method, "--tc", "0.5"), bad_run(method, "--tc", "nan"))
 for method in ("dsmc", "md-homogeneous", "dsmc-vibrated", "md-vibrated"):
     add(bad_run(method, "--tc", "1e-4"))
+# the white-noise kick interval of edmd-homogeneous: its range, and no other run takes it
+for value in ("0", "1e-4", "2", "nan", "inf"):
+    add(bad_run("edmd-homogeneous", "--kick-interval", value, None, "--thermostat",
+                "stochastic"))
+add(bad_run("edmd-homogeneous", "--kick-interval", "0.1", "kick_interval=0.1 is invalid: valid "
+            "range is unset (kick_interval is the white-noise kick interval of edmd-homogeneous"),
+    bad_run("dsmc", "--kick-interval", "0.1", None, "--thermostat", "stochastic"),
+    bad_run("md-homogeneous", "--kick-interval", "0.1", None, "--thermostat", "stochastic"),
+    Case("good-edmd-kick-interval", run("edmd-homogeneous", "--thermostat", "stochastic",
+                                        "--kick-interval", "1e-3"), good=True))
 add(bad_run("edmd-homogeneous", "--xi2", "1.0"), bad_run("edmd-homogeneous", "--density", "0.31"),
     bad_run("edmd-homogeneous", "--density", "0.3", None, "--d", "3", "--N", "2"),
     bad_run("edmd-homogeneous", "--d", "4"),

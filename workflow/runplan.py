@@ -144,7 +144,7 @@ def lammps_variables(run) -> tuple[dict, dict]:
         nsample = edmd_steps_per_sample(run.sample_every)
         dt = run.sample_every / (nu * nsample)  # every event inside a step is exact
         thermo = (f"gaussian {p:.17g}" if run.thermostat == "gaussian"
-                  else f"noise {p:.17g} {run.seed}")
+                  else f"noise {p:.17g} {run.seed} kick {run.kick_interval / nu:.17g}")
         v = dict(common, dim=run.d, L=run.box_side, thermo=thermo, T0=T, dt=dt,
                  tc=run.tc / nu)
     else:

@@ -394,6 +394,10 @@ _TC = ("EDMD (edmd-*): t_c of the TC model, a collision of an atom within t_c of
        "previous one is elastic (0: off)")
 #: largest t_c of the TC model (mean free times): beyond, ~1 % of the collisions are elastic
 TC_MAX = 0.01
+_KICK = ("edmd-homogeneous, white noise: the interval tau_k between the kicks of every "
+         "atom (fix edmd keyword kick), the exact Wiener increment of tau_k each")
+#: the range of the kick interval (mean free times at the expected temperature)
+KICK_RANGE = (1e-3, 1.0)
 
 
 @dataclass(frozen=True)
@@ -450,6 +454,11 @@ class HomogeneousRun:
         1998), in mean free times at the expected temperature, 0 (off) <= tc <= TC_MAX.
         Without it, an inelastic collapse (clusters of a large inelastic gas under the
         Gaussian thermostat) stops the run with an error that names it.
+    kick_interval : float
+        edmd-homogeneous with the white noise only: the interval tau_k between kicks, in
+        mean free times at the expected temperature, KICK_RANGE[0] <= . <= KICK_RANGE[1]
+        (default 0.05; bench/study_kick_interval.py measures its effect on sigma_E^2 and
+        a2).
     """
 
     method: str = parameter(help="simulation method", choices=METHODS)
@@ -475,12 +484,19 @@ class HomogeneousRun:
     overlap: float = parameter(0.015, help=_OVERLAP, unit="sigma")
     steps_per_contact: float = parameter(35.0, help=_STEPS_PER_CONTACT)
     tc: float = parameter(0.0, help=_TC, unit="mean free times")
+    kick_interval: float = parameter(0.05, help=_KICK, unit="mean free times")
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
         _remember_typed(self)
         check_choice("method", self.method, METHODS)
         check_choice("thermostat", self.thermostat, THERMOSTATS)
+        if self.method == "edmd-homogeneous" and self.thermostat == "stochastic":
+            set_("kick_interval", check_float("kick_interval", self.kick_interval, *KICK_RANGE,
+                                              lo_open=False, why="mean free times"))
+        else:
+            _unused(self, "kick_interval", "kick_interval is the white-noise kick interval of "
+                    "edmd-homogeneous")
         md = self.method == "md-homogeneous"
         edmd = self.method == "edmd-homogeneous"
         set_("N", check_int("N", self.N, 4 if md else 2, N_MAX))
