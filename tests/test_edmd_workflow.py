@@ -17,7 +17,6 @@ import granfluct
 from granfluct.analysis import results
 from granfluct.analysis.homogeneous import EDMD_COLUMNS
 from granfluct.workflow import rundir, runplan
-from granfluct.workflow import sweep  # noqa: F401 (bound to the real runner before any test stubs it)
 from granfluct.workflow.schema import EDMD_THERMOSTATS
 from granfluct.workflow.studies import section3_runs
 

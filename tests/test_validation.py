@@ -537,9 +537,12 @@ def execute(case: Case, tmp: Path, stubs=STUBS) -> dict:
     before = out.read_text() if out.is_file() else None
     err = io.StringIO()
     result = {"outcome": None, "rc": None, "argparse": False, "tb": ""}
+    # every stubbed module imported before the first stub is in place: a module imported
+    # under a stub (sweep's `from .runner import run_system`) would keep the stub for good
+    modules = [importlib.import_module(mod) for mod, _, _ in stubs]
     with contextlib.ExitStack() as stack:
-        for mod, attr, new in stubs:
-            stack.enter_context(mock.patch.object(importlib.import_module(mod), attr, new))
+        for module, (_, attr, new) in zip(modules, stubs):
+            stack.enter_context(mock.patch.object(module, attr, new))
         stack.enter_context(contextlib.redirect_stderr(err))
         stack.enter_context(contextlib.redirect_stdout(io.StringIO()))
         try:
