@@ -21,7 +21,7 @@
                           mean kick (momentum conserved), and its events are
                           predicted again; draws keyed by (S, atom tag, kick)
        kick value = tau_k (time units, > 0): the interval of the white-noise
-         kicks (default: 0.05 Enskog mean free times at the temperature of the
+         kicks (default: 0.03 Enskog mean free times at the temperature of the
          first run's setup; saved in restart files)
        xlo values = sine A omega | sawtooth V | thermal T0: the driving wall at the
          box's xlo face, with the laws, parameters and energy tally of fix
@@ -156,7 +156,9 @@ class FixEDMD : public Fix {
  public:
   // the energy source: none (free cooling), a thermostat, or a driving wall (>= SINE)
   enum Drive { NONE = 0, GAUSSIAN = 1, NOISE = 2, SINE = 3, SAWTOOTH = 4, THERMAL = 5 };
-  static constexpr double KICK_FRACTION = 0.05;    // default tau_k / Enskog mean free time
+  // default tau_k / Enskog mean free time: sigma_E^2 and a2 agree with tau_k = 0.01 within
+  // 0.5 standard errors at 0.03 (bench/study_kick_interval.py; 1.9 at 0.1)
+  static constexpr double KICK_FRACTION = 0.03;
   static constexpr int RESTART_LAYOUT = 2;    // bump when the restart record changes
   static constexpr int COLLISIONS_PER_ATOM_MAX = 1000;    // per step, without tc
 

@@ -268,11 +268,11 @@ def test_white_noise_injects_its_strength(lammps, d):
 
 
 def test_white_noise_default_kick_interval(lammps):
-    """Without keyword kick, tau_k = 0.05 Enskog mean free times at the setup temperature."""
+    """Without keyword kick, tau_k = 0.03 Enskog mean free times at the setup temperature."""
     n, nx, T = 0.3, 16, 1.0
     res = lammps(lattice_system(2, n, nx, T=T) + "timestep 1.0\nfix md all edmd alpha 0.9 "
                  "thermostat noise 0.4 3\nrun 20\nprint \"KICKS $(f_md[11])\"\n")
-    tau = 0.05 / enskog_frequency_2d(n, T)  # velocity create gives T exactly (N - 1 dof)
+    tau = 0.03 / enskog_frequency_2d(n, T)  # velocity create gives T exactly (N - 1 dof)
     assert values(res, "KICKS")[0] == math.floor(20.0 / tau + 1e-9)
 
 

@@ -457,8 +457,8 @@ class HomogeneousRun:
     kick_interval : float
         edmd-homogeneous with the white noise only: the interval tau_k between kicks, in
         mean free times at the expected temperature, KICK_RANGE[0] <= . <= KICK_RANGE[1]
-        (default 0.05; bench/study_kick_interval.py measures its effect on sigma_E^2 and
-        a2).
+        (default 0.03: sigma_E^2 and a2 within 0.5 standard errors of those at 0.01 at
+        alpha = 0.5 and 0.9, N = 100; bench/study_kick_interval.py measures them).
     """
 
     method: str = parameter(help="simulation method", choices=METHODS)
@@ -484,7 +484,7 @@ class HomogeneousRun:
     overlap: float = parameter(0.015, help=_OVERLAP, unit="sigma")
     steps_per_contact: float = parameter(35.0, help=_STEPS_PER_CONTACT)
     tc: float = parameter(0.0, help=_TC, unit="mean free times")
-    kick_interval: float = parameter(0.05, help=_KICK, unit="mean free times")
+    kick_interval: float = parameter(0.03, help=_KICK, unit="mean free times")
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
