@@ -24,7 +24,7 @@ export LD_LIBRARY_PATH := $(abspath $(VENV)/lib):$(LD_LIBRARY_PATH)
 export LAMMPS_PLUGIN_PATH := $(abspath $(BUILD))
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: setup plugin reproduce demo test test-cpp bench section3 section2 clean distclean
+.PHONY: setup plugin reproduce demo test test-cpp bench kick-study section3 section2 clean distclean
 
 setup: $(STAMP) $(PLUGIN)
 
@@ -72,6 +72,12 @@ bench: setup
 	$(PY) bench/bench_dsmc_instructions.py --out bench/results
 	$(PY) bench/bench_dsmc_vibrated.py --out bench/results
 	$(PY) bench/bench_edmd.py --out bench/results
+	$(PY) bench/bench_vibrated_methods.py --out bench/results
+
+# the white-noise kick interval of the event-driven MD (sigma_E^2, a2 against tau_k beside
+# DSMC; ~15 min on one core)
+kick-study: setup
+	$(PY) bench/study_kick_interval.py --out results/kick_interval
 
 # paper sec. III: sigma_E^2(alpha), pdfs, elastic limit (DSMC, ~11 min on 2 cores)
 section3: setup

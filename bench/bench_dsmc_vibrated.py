@@ -12,17 +12,13 @@ from __future__ import annotations
 
 import argparse
 import re
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.run_benchmarks import loop_time  # noqa: E402
-from granfluct.workflow import paths  # noqa: E402
+from bench.run_benchmarks import loop_time, workflow_log  # noqa: E402
 from granfluct.workflow.io import atomic_write_json  # noqa: E402
-from granfluct.workflow.runner import run_lammps
 from granfluct.workflow.runplan import lammps_variables  # noqa: E402
 from granfluct.workflow.studies import section2_size_scan  # noqa: E402
 
@@ -33,10 +29,7 @@ def bench(N: int, steps: int, repeat: int) -> dict:
     v.update(nsteps=steps, ndump=0, nrestart=0, nthermo=steps)
     best = None
     for _ in range(repeat):
-        with tempfile.TemporaryDirectory() as tmp:
-            shutil.copyfile(paths.INPUTS_DIR / run.template, Path(tmp) / "in.lammps")
-            run_lammps(Path(tmp), 1, v)
-            log = (Path(tmp) / "log.lammps").read_text()
+        log = workflow_log(run, v)
         t = loop_time(log)
         ncoll = float(re.findall(r"^\s*\d+\s+\S+\s+\S+\s+\S+\s+(\S+)\s*$", log, re.M)[-1])
         r = {"N": N, "steps": steps, "seconds_per_step": t / steps,

@@ -23,17 +23,14 @@ from __future__ import annotations
 import argparse
 import math
 import re
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.run_benchmarks import loop_time  # noqa: E402
-from granfluct.workflow import paths, provenance  # noqa: E402
+from bench.run_benchmarks import loop_time, workflow_log  # noqa: E402
+from granfluct.workflow import provenance  # noqa: E402
 from granfluct.workflow.io import atomic_write_json  # noqa: E402
-from granfluct.workflow.runner import run_lammps  # noqa: E402
 from granfluct.workflow.runplan import lammps_variables  # noqa: E402
 from granfluct.workflow.studies import section2_size_scan  # noqa: E402
 
@@ -59,10 +56,7 @@ def bench(method: str, N: int, repeat: int, window_mft: float) -> dict:
     v.update(nsteps=steps, ndump=0, nrestart=0, nthermo=steps)
     best = None
     for _ in range(repeat):
-        with tempfile.TemporaryDirectory() as tmp:
-            shutil.copyfile(paths.INPUTS_DIR / run.template, Path(tmp) / "in.lammps")
-            run_lammps(Path(tmp), 1, v)
-            log = (Path(tmp) / "log.lammps").read_text()
+        log = workflow_log(run, v)
         t = loop_time(log)
         row = last_thermo_row(log)
         col = COLLISIONS_COLUMN[method]

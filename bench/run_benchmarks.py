@@ -45,6 +45,19 @@ def lmp(script: str) -> str:
         return log
 
 
+def workflow_log(run, variables: dict) -> str:
+    """The LAMMPS log of a run's own input (its template) with these -var values, run on
+    one rank in a scratch directory (no run directory, no analysis)."""
+    import shutil
+
+    from granfluct.workflow.runner import run_lammps
+
+    with tempfile.TemporaryDirectory() as tmp:
+        shutil.copyfile(paths.INPUTS_DIR / run.template, Path(tmp) / "in.lammps")
+        run_lammps(Path(tmp), 1, variables)
+        return (Path(tmp) / "log.lammps").read_text()
+
+
 def loop_time(log: str) -> float:
     return float(re.findall(r"Loop time of ([0-9.eE+-]+) on", log)[-1])
 
