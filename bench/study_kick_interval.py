@@ -38,8 +38,7 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--N", type=int, default=100)
     ap.add_argument("--collisions", type=float, default=10000.0,
-                    help="production at alpha = 0.5 (collisions per particle; scaled by "
-                         "1/(1 - alpha^2) like the section III runs)")
+                    help="production of every run (collisions per particle)")
     args = ap.parse_args()
     runs = kick_interval_runs(N=args.N, collisions_per_particle=args.collisions)
     out = Path(args.out)

@@ -100,15 +100,15 @@ KICK_FRACTIONS = (0.01, 0.03, 0.1, 0.3, 1.0)
 def kick_interval_runs(N: int = 100, alphas=(0.5, 0.9), fractions=KICK_FRACTIONS,
                        collisions_per_particle: float = 10000.0, seed: int = 1) -> list:
     """White noise by EDMD at several kick intervals tau_k (mean free times), and the
-    DSMC's exact white noise beside each alpha: how sigma_E^2 and a2 depend on tau_k
+    DSMC's exact white noise beside each alpha, each run collisions_per_particle long
+    (the sample interval of section III's runs): how sigma_E^2 and a2 depend on tau_k
     (bench/study_kick_interval.py prints the table; the default interval,
     schema.HomogeneousRun.kick_interval, comes from it)."""
     runs = []
     for alpha in alphas:
-        production, every = _scaled(collisions_per_particle / ((1 - 0.5**2) / (1 - alpha**2)),
-                                    alpha)
+        every = _scaled(collisions_per_particle, alpha)[1]
         common = dict(N=N, alpha=alpha, thermostat="stochastic", seed=seed,
-                      collisions_per_particle=production, sample_every=every)
+                      collisions_per_particle=collisions_per_particle, sample_every=every)
         runs.append(HomogeneousRun(method="dsmc", **common))
         for f in fractions:
             runs.append(HomogeneousRun(method="edmd-homogeneous", kick_interval=f, **common))
