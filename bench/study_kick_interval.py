@@ -21,9 +21,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from granfluct.workflow.api import Run  # noqa: E402
+from granfluct.analysis.results import summary_from_dict  # noqa: E402
 from granfluct.workflow.io import atomic_write_json  # noqa: E402
-from granfluct.workflow.sweep import run_dir, run_sweep  # noqa: E402
+from granfluct.workflow.sweep import run_sweep  # noqa: E402
 from granfluct.workflow.studies import kick_interval_runs  # noqa: E402
 
 
@@ -42,13 +42,12 @@ def main() -> int:
     args = ap.parse_args()
     runs = kick_interval_runs(N=args.N, collisions_per_particle=args.collisions)
     out = Path(args.out)
-    run_sweep(runs, out, jobs=args.jobs)
+    summaries = [summary_from_dict(s) for s in run_sweep(runs, out, jobs=args.jobs)]
     rows = []
     for alpha in sorted({r.alpha for r in runs}):
-        group = [r for r in runs if r.alpha == alpha]
-        dsmc = Run(run_dir(out, next(r for r in group if r.method == "dsmc"))).summary
-        edmd = [(r.kick_interval, Run(run_dir(out, r)).summary) for r in group
-                if r.method != "dsmc"]
+        group = [(r, s) for r, s in zip(runs, summaries) if r.alpha == alpha]
+        dsmc = next(s for r, s in group if r.method == "dsmc")
+        edmd = [(r.kick_interval, s) for r, s in group if r.method != "dsmc"]
         edmd.sort(key=lambda x: x[0])
         ref = edmd[0][1]
         print(f"alpha = {alpha}: DSMC sigma_E^2 = {dsmc.sigma_E2}, a2 = {dsmc.a2}")

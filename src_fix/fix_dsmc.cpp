@@ -471,9 +471,7 @@ int FixDSMC::setmask()
 void FixDSMC::init()
 {
   GranFluct::require_units_lj(lmp, "Fix", style);
-  if (comm->nprocs > 1)
-    error->all(FLERR, "Fix dsmc runs on one MPI rank, found {} ranks: run independent systems "
-                      "in parallel (granfluct sweep) instead", comm->nprocs);
+  GranFluct::require_one_rank(lmp, style);
   const bigint count = group->count(igroup);
   if (count < 2) error->all(FLERR, "Fix dsmc needs at least 2 atoms in group, found {}", count);
 

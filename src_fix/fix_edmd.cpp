@@ -1448,9 +1448,7 @@ int FixEDMD::setmask()
 void FixEDMD::init()
 {
   GranFluct::require_units_lj(lmp, "Fix", style);
-  if (comm->nprocs > 1)
-    error->all(FLERR, "Fix edmd runs on one MPI rank, found {} ranks; run independent systems "
-                      "in parallel with granfluct sweep", comm->nprocs);
+  GranFluct::require_one_rank(lmp, style);
   if (domain->triclinic) error->all(FLERR, "Fix edmd needs an orthogonal box, found a triclinic one");
   const char *axes = "xyz";
   const bool walls = drive >= SINE;

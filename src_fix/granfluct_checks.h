@@ -43,6 +43,15 @@ inline void require_units_lj(LAMMPS_NS::LAMMPS *lmp, const char *kind, const cha
                     "(m = sigma = k_B = 1)", kind, style, units);
 }
 
+// a style that runs one system on one rank (fix dsmc, fix edmd) refuses more ranks
+inline void require_one_rank(LAMMPS_NS::LAMMPS *lmp, const char *style)
+{
+  const int nprocs = lmp->comm->nprocs;
+  if (nprocs > 1)
+    lmp->error->all(FLERR, "Fix {} runs on one MPI rank, found {} ranks; run independent "
+                    "systems in parallel with granfluct sweep", style, nprocs);
+}
+
 struct RecordHeader {
   int32_t layout;    // RECORD_MAGIC + layout number
   int32_t size;      // bytes of the whole record, this header included
