@@ -9,6 +9,7 @@
 #include "domain.h"
 #include "error.h"
 #include "group.h"
+#include "modify.h"
 #include "neighbor.h"
 #include "update.h"
 #include "utils.h"
@@ -490,7 +491,7 @@ FixDSMC::FixDSMC(LAMMPS *lmp, int narg, char **arg) :
   restart_global = 1;
   nevery = 1;
   dynamic_group_allow = 0;
-  // cells: LAMMPS reneighbours (wraps, exchanges) every step, see init_cells
+  // cells: LAMMPS reneighbours (exchanges) when an atom left its sub-box, see post_integrate
   force_reneighbor = (ncells > 0) ? 1 : 0;
   next_reneighbor = -1;
 }
@@ -504,8 +505,8 @@ FixDSMC::~FixDSMC()
 
 int FixDSMC::setmask()
 {
-  if (stream) return INITIAL_INTEGRATE | END_OF_STEP;
-  return END_OF_STEP;
+  if (ncells == 0) return END_OF_STEP;
+  return (stream ? INITIAL_INTEGRATE : 0) | POST_INTEGRATE | END_OF_STEP;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -541,8 +542,7 @@ void FixDSMC::init()
 }
 
 /* ----------------------------------------------------------------------
-   the grid: checks, this rank's block of cells, the cell edges; LAMMPS
-   reneighbours at the next step (and, from end_of_step, at every step)
+   the grid: checks, this rank's block of cells, the cell edges
 ------------------------------------------------------------------------- */
 
 void FixDSMC::init_cells(bigint count)
@@ -563,8 +563,16 @@ void FixDSMC::init_cells(bigint count)
   if (domain->box_change)
     error->all(FLERR, "Fix dsmc: cells need a box of fixed size: a fix changes the box");
   if (neighbor->build_once)
-    error->all(FLERR, "Fix dsmc: cells make LAMMPS reneighbour every step, which neigh_modify "
-                      "once yes forbids");
+    error->all(FLERR, "Fix dsmc: cells make LAMMPS reneighbour whenever an atom leaves its "
+                      "sub-box, which neigh_modify once yes forbids");
+  // post_integrate decides on the reneighbouring from the positions after every fix that
+  // moves atoms in post_integrate (the walls): those must come before this fix
+  const int me = modify->find_fix(id);
+  for (int i = me + 1; i < modify->nfix; i++)
+    if (modify->fmask[i] & POST_INTEGRATE)
+      error->all(FLERR, "Fix dsmc: with cells it must be defined after fix {} (style {}), which "
+                 "moves atoms after the streaming (post_integrate): define the wall fixes first",
+                 modify->fix[i]->id, modify->fix[i]->style);
 
   // the cells must be aligned with the subdomains: whole cells on each rank
   const int *pg = comm->procgrid;
@@ -590,6 +598,7 @@ void FixDSMC::init_cells(bigint count)
     }
 
   cell_volume = 1.0;
+  nstray_dims = 0;
   for (int d = 0; d < 3; d++) {
     const int nd = ncell[d];
     cell_n[d] = nd / pg[d];
@@ -609,13 +618,16 @@ void FixDSMC::init_cells(bigint count)
       edge[d][c] = domain->boxlo[d] + span;
     }
     edge[d][nd] = domain->boxhi[d];
+    sub_lo[d] = domain->sublo[d];
+    sub_hi[d] = domain->subhi[d];
+    // an atom can leave the sub-box along d only if d is cut among ranks or not periodic
+    if (d < dim && (pg[d] > 1 || !domain->periodicity[d])) stray_dims[nstray_dims++] = d;
     // the same numbers as this rank's sub-box (a failure would be a bug, not an input error)
     if (edge[d][cell_lo[d]] != domain->sublo[d] || edge[d][cell_lo[d] + cell_n[d]] != domain->subhi[d])
       error->one(FLERR, "Fix dsmc: the cell edges {} {} along {} differ from the sub-box {} {} of "
                  "rank {}", edge[d][cell_lo[d]], edge[d][cell_lo[d] + cell_n[d]], axis[d],
                  domain->sublo[d], domain->subhi[d], comm->me);
   }
-  next_reneighbor = update->ntimestep + 1;
 }
 
 void FixDSMC::reset_dt()
@@ -839,6 +851,40 @@ template <int DIM> void FixDSMC::stream_atoms()
   }
 }
 
+/* ----------------------------------------------------------------------
+   cells, after the streaming and the walls: the periodic positions wrapped
+   (Domain::pbc, the arithmetic of LAMMPS's reneighbouring, at every step
+   whatever the rank count), and LAMMPS made to reneighbour at this step if
+   an atom is outside its rank's sub-box (to move it to its rank, or to lose
+   it beyond a non-periodic face, as every reneighbouring would); on one rank
+   with walls, never
+------------------------------------------------------------------------- */
+
+void FixDSMC::post_integrate()
+{
+  domain->pbc();
+  const int stray = any_stray();
+  int any = stray;
+  if (comm->nprocs > 1) MPI_Allreduce(&stray, &any, 1, MPI_INT, MPI_MAX, world);
+  if (any) next_reneighbor = update->ntimestep;
+}
+
+// 1 if a local atom lies outside this rank's sub-box [sub_lo, sub_hi) (the test of
+// CommBrick::exchange) along a dimension where it can (stray_dims, init_cells: cut among
+// ranks, or non-periodic)
+int FixDSMC::any_stray() const
+{
+  const double *const x = atom->x[0];
+  const int nlocal = atom->nlocal;
+  int out = 0;
+  for (int k = 0; k < nstray_dims; k++) {
+    const int d = stray_dims[k];
+    const double lo = sub_lo[d], hi = sub_hi[d];
+    for (int i = 0; i < nlocal; i++) out |= (x[3 * i + d] < lo) | (x[3 * i + d] >= hi);
+  }
+  return out;
+}
+
 /* ---------------------------------------------------------------------- */
 
 void FixDSMC::end_of_step()
@@ -847,8 +893,6 @@ void FixDSMC::end_of_step()
   if (ncells > 0) {
     if (domain->dimension == 2) step_cells<2>(wmax);
     else step_cells<3>(wmax);
-    // every step: atoms on the rank of their position, periodic positions wrapped
-    next_reneighbor = update->ntimestep + 1;
   } else if (domain->dimension == 2) {
     if (thermostat == NONE) step_homogeneous<2, NONE>(wmax);
     else if (thermostat == STOCHASTIC) step_homogeneous<2, STOCHASTIC>(wmax);
@@ -986,30 +1030,44 @@ template <int DIM> void FixDSMC::step_cells(double &wmax)
   const int nlx = cell_n[0], nly = cell_n[1];
   const int nlocal_cells = cell_n[0] * cell_n[1] * cell_n[2];
 
-  // each atom's cell among the rank's own (after the exchange an atom is in its sub-box,
-  // whose bounds are cell edges; the clamp only guards round-off at the box's faces: LAMMPS
-  // drops an atom beyond a non-periodic face at the exchange), -1 outside the group
+  // each atom's cell among the rank's own: post_integrate had LAMMPS move every atom
+  // outside its sub-box, whose bounds are cell edges (the clamp only guards round-off at
+  // the box's faces), and no fix moves atoms later in the step (init_cells).  Only the
+  // dimensions cut into several cells are looked at.  -1 outside the group
   cell_of.resize(nlocal);
   cell_start.assign(nlocal_cells + 1, 0);
+  int *const cof = cell_of.data();
+  int *const count = cell_start.data() + 1;
+  const int stride[3] = {1, nlx, nlx * nly};
+  int cut[3], lo[3], top[3], mult[3], ncut = 0;
+  for (int d = 0; d < DIM; d++)
+    if (ncell[d] > 1) {
+      cut[ncut] = d;
+      lo[ncut] = cell_lo[d];
+      top[ncut] = cell_n[d] - 1;
+      mult[ncut++] = stride[d];
+    }
   int n = 0;
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) {
-      cell_of[i] = -1;
+      cof[i] = -1;
       continue;
     }
     const double *xi = x_atom + 3 * i;
-    int lc[3] = {0, 0, 0};
-    for (int d = 0; d < DIM; d++)
-      lc[d] = std::min(cell_n[d] - 1, std::max(0, cell_coordinate(d, xi[d]) - cell_lo[d]));
-    cell_of[i] = lc[0] + nlx * (lc[1] + nly * lc[2]);
-    ++cell_start[cell_of[i] + 1];
+    int c = 0;
+    for (int k = 0; k < ncut; k++)
+      c += mult[k] * std::min(top[k], std::max(0, cell_coordinate(cut[k], xi[cut[k]]) - lo[k]));
+    cof[i] = c;
+    ++count[c];
     ++n;
   }
   for (int c = 0; c < nlocal_cells; c++) cell_start[c + 1] += cell_start[c];
   cell_fill.assign(cell_start.begin(), cell_start.end() - 1);
   order.resize(n);
+  int *const fill = cell_fill.data();
+  int *const ord = order.data();
   for (int i = 0; i < nlocal; i++)
-    if (cell_of[i] >= 0) order[cell_fill[cell_of[i]]++] = i;
+    if (cof[i] >= 0) ord[fill[cof[i]]++] = i;
   vel.resize((size_t) DIM * n);
 
   // the local cells in order (c = lx + nlx (ly + nly lz)) with their global indices

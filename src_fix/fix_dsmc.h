@@ -81,15 +81,19 @@
        subdomain boundaries are bit for bit LAMMPS's own sub-box bounds (a
        cell is [edge_c, edge_c+1) as a sub-box is [sublo, subhi)).  Atoms
        stream (fix nve) and migrate by LAMMPS's own comm.
-     - Reneighbouring: the fix makes LAMMPS reneighbour every step
-       (force_reneighbor, next_reneighbor = step + 1), so that at
-       end_of_step, when it collides, every atom is on the rank of its
-       position (after the exchange) and the periodic positions are wrapped
-       at every step whatever the rank count (the neighbor/neigh_modify
-       settings do not matter; neigh_modify once yes is refused).  No
-       ghost atoms are needed (comm_modify cutoff 0 is fine).  Its cost:
-       0.12-0.18 ms per step at N = 1e4 on one rank, +25-33 % on the
-       slabs' step (bench/results/dsmc_grid_issue12.md).
+     - Reneighbouring (post_integrate, after the streaming and the walls):
+       the fix wraps the periodic positions at every step (Domain::pbc, the
+       arithmetic of a reneighbouring) and makes LAMMPS reneighbour at this
+       step (force_reneighbor, next_reneighbor) only if an atom is outside
+       its rank's sub-box, so that at end_of_step, when it collides, every
+       atom is on the rank of its position; on one rank between walls, never.
+       The positions, hence the numbers, do not depend on when LAMMPS
+       reneighbours; to spare the cost of reneighbourings nothing needs, set
+       neigh_modify every 1000000000 check no (no pair style can then run).
+       The fix must come after the fixes that move atoms in post_integrate
+       (walls; checked in init()), and an atom found outside its sub-box when
+       the cells collide is an error.  neigh_modify once yes is refused.  No
+       ghost atoms are needed (comm_modify cutoff 0 is fine).
      - Rank independence, bit for bit: a cell's atoms are sorted by tag; its
        random numbers come from a xoshiro256++ stream seeded at every step
        with counter_hash(key(seed), global cell index, k), k the fix's own
@@ -168,6 +172,7 @@ class FixDSMC : public Fix {
   void init() override;
   void reset_dt() override;
   void initial_integrate(int) override;
+  void post_integrate() override;
   void end_of_step() override;
   double compute_scalar() override;
   double compute_vector(int) override;
@@ -243,6 +248,9 @@ class FixDSMC : public Fix {
   std::vector<double> edge[3];    // the NX+1 (NY+1, NZ+1) cell edges of each dimension
   double cell_inv[3];             // N_d / prd_d: a first guess of the cell of a coordinate
   double cell_tol[3];             // its round-off in cells: within it of an edge, the edges decide
+  double sub_lo[3], sub_hi[3];    // this rank's sub-box (the edges of its block of cells)
+  int stray_dims[3], nstray_dims;    // the dimensions along which an atom can leave it
+  int any_stray() const;
   GranFluct::Xoshiro256pp cell_rng;    // reseeded for every cell and step
   // order = local indices of the group's atoms (by cell: cell_start, cell_fill; cell_of
   // = the local cell of each local atom, -1 outside the group)

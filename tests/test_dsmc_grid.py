@@ -106,7 +106,8 @@ def state(lammps):
 ])
 def test_same_trajectory_on_one_and_two_ranks(lammps, state, d, cells, procs):
     """1 and 2 ranks: the same final positions and velocities, the same series and thermo
-    values, bit for bit; LAMMPS reneighbours at every step."""
+    values, bit for bit; LAMMPS reneighbours only when an atom changes rank (fix dsmc wraps
+    the periodic positions itself): never on one rank, at some steps on two."""
     rst = state(d=d, N=300 if d == 3 else 200, L=20.0 if d == 3 else 100.0)
     script = gas_script(rst, cells, 2000, d=d)
     one = lammps(script, name="np1")
@@ -119,7 +120,25 @@ def test_same_trajectory_on_one_and_two_ranks(lammps, state, d, cells, procs):
     assert len(thermo_rows(one.log)) == 21
     last = thermo_rows(one.log)[-1].split()
     assert float(last[7]) > 1000 and float(last[5]) > 100  # collisions, wall collisions
-    assert "Neighbor list builds = 2000" in one.log and "Neighbor list builds = 2000" in two.log
+    assert "Neighbor list builds = 0\n" in one.log
+    builds = int(two.log.split("Neighbor list builds = ")[1].split()[0])
+    assert 0 < builds <= 2000
+
+
+def test_when_lammps_reneighbours_does_not_matter(lammps, state):
+    """fix dsmc wraps the periodic positions at every step itself: LAMMPS reneighbouring at
+    every step (neigh_modify every 1) or never (every 1e9) gives the same run, bit for bit,
+    on one rank as on two."""
+    rst = state()
+    never = gas_script(rst, "4 4", 1000)
+    always = never.replace("neigh_modify every 1000000000", "neigh_modify every 1")
+    runs = [lammps(never, name="never"), lammps(always, name="always"),
+            lammps(always, name="always2", np_ranks=2)]
+    assert "Neighbor list builds = 0\n" in runs[0].log
+    assert "Neighbor list builds = 1000\n" in runs[1].log
+    for run in runs[1:]:
+        for f in ("final.dump", "series.dat"):
+            assert (runs[0].cwd / f).read_bytes() == (run.cwd / f).read_bytes(), f
 
 
 @pytest.mark.parametrize("axis, procs", [(0, "2 1 1"), (1, "1 2 1")])
@@ -421,6 +440,19 @@ def test_bad_grid_input(lammps, state, mode, ranks, procs, message):
     assert res.returncode != 0
     errors = [ln for ln in res.log.splitlines() if ln.startswith("ERROR")]
     assert len(errors) == 1 and message in errors[0], res.log[-1500:]
+
+
+def test_walls_after_fix_dsmc_are_an_error(lammps, state):
+    """A wall fix defined after fix dsmc would move atoms after the fix decided on the
+    reneighbouring: one line naming that fix."""
+    rst = state()
+    script = gas_script(rst, "4 4", 10).replace("fix top all wall/reflect xhi EDGE\n", "")
+    script = script.replace("seed 17\n", "seed 17\nfix top all wall/reflect xhi EDGE\n")
+    res = lammps(script, check=False)
+    assert res.returncode != 0
+    errors = [ln for ln in res.log.splitlines() if ln.startswith("ERROR")]
+    assert len(errors) == 1, res.log[-1500:]
+    assert "Fix dsmc: with cells it must be defined after fix top (style wall/reflect)" in errors[0]
 
 
 def test_enskog_beyond_close_packing_is_an_error(lammps, state):
