@@ -1112,6 +1112,24 @@ double FixDSMC::enskog_chi(int count, double volume, int dim) const
   return (1.0 - 0.5 * eta) / ((1.0 - eta) * (1.0 - eta) * (1.0 - eta));
 }
 
+/* ----------------------------------------------------------------------
+   bytes of the fix's own arrays (per-atom and per-cell work space, edges)
+------------------------------------------------------------------------- */
+
+template <class T> static double bytes(const std::vector<T> &v)
+{
+  return (double) v.capacity() * sizeof(T);
+}
+
+double FixDSMC::memory_usage()
+{
+  double b = bytes(vel) + bytes(tlast) + bytes(cls) + bytes(pos) + bytes(members) +
+      bytes(s2buf) + bytes(order) + bytes(cell_of) + bytes(cell_start) + bytes(cell_fill) +
+      bytes(tag_keys) + bytes(by_tag);
+  for (const auto &e : edge) b += bytes(e);
+  return b;
+}
+
 /* ---------------------------------------------------------------------- */
 
 double FixDSMC::compute_scalar()

@@ -176,6 +176,7 @@ class FixDSMC : public Fix {
   void end_of_step() override;
   double compute_scalar() override;
   double compute_vector(int) override;
+  double memory_usage() override;
   void write_restart(FILE *) override;
   void restart(char *) override;
 
