@@ -1,11 +1,11 @@
-"""Benchmark: the DSMC of the vibrated gas (fix dsmc with cells, streamed by fix nve).
+"""Benchmark: the DSMC of the vibrated gas (fix dsmc with cells, streamed by the fix itself).
 
     .venv/bin/python bench/bench_dsmc_vibrated.py [--steps 20000] [--repeat 3] [--out bench/results]
 
 The workflow's own input (lammps_inputs/dsmc_vibrated.in) for square boxes at rho = 0.04,
 alpha = 0.99, thermal wall, N = 1000 and 3000, without dumps: LAMMPS loop time per step and
 per atom-step, accepted collisions per second.  Most of a step is per-atom work (streaming,
-the wall, sorting into cells): about 0.025 N collisions happen per step of 0.05 mean free
+the wall, sorting into cells): about 0.05 N collisions happen per step of 0.1 mean free
 times, so atom-steps per second is the figure of merit.
 """
 from __future__ import annotations

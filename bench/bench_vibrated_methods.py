@@ -9,7 +9,7 @@ vibrated.in through workflow.studies.section2_size_scan and runplan.lammps_varia
 started from the uniform gas at T0 and run for a window of simulated time without dumps
 or restarts, on one core:
   - edmd-vibrated: fix edmd (exact events), one LAMMPS step per sample;
-  - dsmc-vibrated: fix dsmc with cells, streamed by fix nve, steps of 0.05 mean free times;
+  - dsmc-vibrated: fix dsmc with cells, streamed by the fix (stream yes), steps of 0.1 mean free times;
   - md-vibrated:   LAMMPS pair granular (hooke, coeff_restitution), steps of the contact.
 Figures: simulated time per wall-clock second (method independent: the same system) and
 pair collisions per second.  EDMD and DSMC count their collisions; soft MD has no collision

@@ -861,7 +861,7 @@ class VibratedRun:
     sample_every: float = parameter(0.1, help="interval between samples", unit=_CPP)
     dump_every: float = parameter(2.0, help="interval between dumps (profiles)", unit=_CPP)
     np: int = parameter(1, help=_NP_VIBRATED)
-    dsmc_step: float = parameter(0.05, help="DSMC time step", unit="mean free times")
+    dsmc_step: float = parameter(0.1, help="DSMC time step", unit="mean free times")
     cell_shape: Optional[str] = parameter(None, help="DSMC cells: a grid of NX x NY cells or "
                                           "NX slabs along x", choices=CELL_SHAPES,
                                           default_text=DEFAULT_CELL_SHAPE)
