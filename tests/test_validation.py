@@ -225,7 +225,7 @@ add(bad_run("dsmc-vibrated", "--cell-width", "0.5"),
          "cell_width=0.1"),
     bad_run("md-vibrated", "--density", "0.3", None, "--H", "2.5"),
     bad_run("md-vibrated", "--enskog", "yes", "enskog=True"),
-    bad_run("md-vibrated", "--cell-width", "0.2"), bad_run("md-vibrated", "--dsmc-step", "0.1"),
+    bad_run("md-vibrated", "--cell-width", "0.2"), bad_run("md-vibrated", "--dsmc-step", "0.2"),
     bad_run("md-vibrated", "--overlap", "1e-09"))
 
 # event-driven MD: the soft contact's parameters, more ranks, fix edmd's box of >= 3 cells;
@@ -254,7 +254,7 @@ add(bad_run("edmd-homogeneous", "--xi2", "1.0"), bad_run("edmd-homogeneous", "--
     bad_run("edmd-vibrated", "--H", "700"),                 # width L = 2.9 < 3 cells
     bad_run("edmd-vibrated", "--density", "0.3", None, "--H", "2.5"),
     bad_run("edmd-vibrated", "--enskog", "yes", "enskog=True"),
-    bad_run("edmd-vibrated", "--cell-width", "0.2"), bad_run("edmd-vibrated", "--dsmc-step", "0.1"),
+    bad_run("edmd-vibrated", "--cell-width", "0.2"), bad_run("edmd-vibrated", "--dsmc-step", "0.2"),
     bad_run("edmd-homogeneous", "--collisions-per-particle", "1e11"))
 
 # good inputs at the edges: validation must let them through
