@@ -12,6 +12,7 @@
 
 #include "granfluct_checks.h"
 #include "granfluct_exact_sum.h"
+#include "granfluct_moments.h"
 
 #include <cstring>
 #include <mpi.h>
@@ -83,52 +84,23 @@ void ComputePeculiarMoments::compute_vector()
 }
 
 namespace {
-// the accumulator of sum double: a plain double sum (ExactSum of sum exact has the same add)
-struct DoubleSum {
-  double s = 0.0;
-  void add(double x) { s += x; }
+// the atoms of this rank for granfluct_moments.h: local order, the group's mask, per-atom or
+// per-type masses, velocities in atom->v (3 components a slot)
+template <int RMASS> struct LocalAtoms {
+  const double *vel, *rmass, *mass_type;
+  const int *type, *mask;
+  int n, groupbit;
+  int size() const { return n; }
+  bool in(int k) const { return mask[k] & groupbit; }
+  double mass(int k) const { return RMASS ? rmass[k] : mass_type[type[k]]; }
+  const double *v(int k) const { return vel + 3 * k; }
 };
+
+template <int RMASS> LocalAtoms<RMASS> local_atoms(const Atom *atom, int groupbit)
+{
+  return {atom->v[0], atom->rmass, atom->mass, atom->type, atom->mask, atom->nlocal, groupbit};
+}
 }    // namespace
-
-/* ----------------------------------------------------------------------
-   this rank's sums (DIM components): p = sum m v (frame com), and with c = v - vcm
-     s[0] = sum m |c|^2, s[1 + a] = sum m c_a^2, s[1 + DIM + a] = sum c_a^4,
-     s[2 DIM + 1] = sum |c|^2, s[2 DIM + 2] = sum |c|^4
-   in a Sum accumulator: each atom's term added in turn
-------------------------------------------------------------------------- */
-
-template <int DIM, int RMASS, class Sum> void ComputePeculiarMoments::local_momentum(Sum *p)
-{
-  const double *const v = atom->v[0];    // contiguous nmax x 3
-  const int *mask = atom->mask;
-  for (int i = 0; i < atom->nlocal; i++)
-    if (mask[i] & groupbit) {
-      const double m = RMASS ? atom->rmass[i] : atom->mass[atom->type[i]];
-      for (int a = 0; a < DIM; a++) p[a].add(m * v[3 * i + a]);
-    }
-}
-
-template <int DIM, int RMASS, class Sum>
-void ComputePeculiarMoments::local_moments(const double *vcm, Sum *s)
-{
-  const double *const v = atom->v[0];
-  const int *mask = atom->mask;
-  for (int i = 0; i < atom->nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
-    const double m = RMASS ? atom->rmass[i] : atom->mass[atom->type[i]];
-    double c2 = 0.0;
-    for (int a = 0; a < DIM; a++) {
-      const double c = v[3 * i + a] - vcm[a];
-      const double ca2 = c * c;
-      c2 += ca2;
-      s[1 + a].add(m * ca2);
-      s[1 + DIM + a].add(ca2 * ca2);
-    }
-    s[0].add(m * c2);
-    s[2 * DIM + 1].add(c2);
-    s[2 * DIM + 2].add(c2 * c2);
-  }
-}
 
 /* ----------------------------------------------------------------------
    sum exact: the sums are ExactSums reduced over the ranks as integers (the
@@ -140,6 +112,7 @@ void ComputePeculiarMoments::local_moments(const double *vcm, Sum *s)
 template <int DIM, int RMASS> void ComputePeculiarMoments::moments()
 {
   constexpr int NS = 2 * DIM + 3;
+  const auto atoms = local_atoms<RMASS>(atom, groupbit);
   double vcm[3] = {0.0, 0.0, 0.0};
   const bool frame = com && masstotal > 0.0;
   for (int k = 0; k < NMOMENTS; k++) vector[k] = 0.0;
@@ -147,12 +120,12 @@ template <int DIM, int RMASS> void ComputePeculiarMoments::moments()
     using GranFluct::ExactSum;
     if (frame) {
       ExactSum p[DIM];
-      local_momentum<DIM, RMASS>(p);
+      GranFluct::momentum_sums<DIM>(atoms, p);
       GranFluct::allreduce(p, DIM, world);
       for (int a = 0; a < DIM; a++) vcm[a] = p[a].value() / masstotal;
     }
     ExactSum s[NS];
-    local_moments<DIM, RMASS>(vcm, s);
+    GranFluct::moment_sums<DIM>(atoms, vcm, s);
     GranFluct::allreduce(s, NS, world);
     vector[0] = 0.5 * s[0].value();
     for (int a = 0; a < DIM; a++) {
@@ -164,22 +137,16 @@ template <int DIM, int RMASS> void ComputePeculiarMoments::moments()
     return;
   }
   if (frame) {
-    DoubleSum p[DIM];
-    local_momentum<DIM, RMASS>(p);
+    GranFluct::DoubleSum p[DIM];
+    GranFluct::momentum_sums<DIM>(atoms, p);
     double mine[3] = {0.0, 0.0, 0.0};
     for (int a = 0; a < DIM; a++) mine[a] = p[a].s;
     MPI_Allreduce(mine, vcm, 3, MPI_DOUBLE, MPI_SUM, world);
     for (int a = 0; a < DIM; a++) vcm[a] /= masstotal;
   }
-  DoubleSum s[NS];
-  local_moments<DIM, RMASS>(vcm, s);
-  double mine[NMOMENTS] = {0.0};
-  for (int a = 0; a < DIM; a++) {
-    mine[1 + a] = 0.5 * s[1 + a].s;
-    mine[6 + a] = s[1 + DIM + a].s;
-  }
-  mine[0] = mine[1] + mine[2] + mine[3];
-  mine[4] = s[2 * DIM + 1].s;
-  mine[5] = s[2 * DIM + 2].s;
+  GranFluct::DoubleSum s[NS];
+  GranFluct::moment_sums<DIM>(atoms, vcm, s);
+  double mine[NMOMENTS];
+  GranFluct::double_moments<DIM>(s, mine);
   MPI_Allreduce(mine, vector, NMOMENTS, MPI_DOUBLE, MPI_SUM, world);
 }

@@ -58,8 +58,6 @@ class ComputePeculiarMoments : public Compute {
   int exact;           // 1 = exact sums (rank-independent), 0 = double sums
   double masstotal;    // group mass, set in init()
   template <int DIM, int RMASS> void moments();
-  template <int DIM, int RMASS, class Sum> void local_momentum(Sum *);
-  template <int DIM, int RMASS, class Sum> void local_moments(const double *vcm, Sum *);
 };
 
 }    // namespace LAMMPS_NS

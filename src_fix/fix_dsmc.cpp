@@ -9,11 +9,13 @@
 #include "domain.h"
 #include "error.h"
 #include "group.h"
+#include "modify.h"
 #include "neighbor.h"
 #include "update.h"
 #include "utils.h"
 
 #include "granfluct_checks.h"
+#include "granfluct_moments.h"
 
 #include <algorithm>
 #include <climits>
@@ -346,12 +348,13 @@ FixDSMC::FixDSMC(LAMMPS *lmp, int narg, char **arg) :
     wmax_factor(-1.0), thermostat(NONE), rng(1), step_time(0.0), growth(1.0), mass_atom(1.0),
     wmax_last(0.0), out{0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, outputs_stale(true), ncells(0),
     ncell{1, 1, 1}, enskog(0), stream(0), cell_volume(0.0), cell_key(0), cell_steps(0),
+    nsub(1), in_step(false), mass_total(0.0), moments{0.0, 0.0, 0.0}, moments_stale(true),
     cell_lo{0, 0, 0}, cell_n{1, 1, 1}, cell_inv{0.0, 0.0, 0.0}, cell_tol{1.0, 1.0, 1.0},
     cell_rng(1)
 {
   const char *usage = "fix ID group dsmc alpha A density n|cells NX [NY [NZ]] seed S "
                       "[diameter sigma] [thermostat none|stochastic xi2|gaussian gamma] "
-                      "[enskog yes|no] [wmax_factor f]";
+                      "[enskog yes|no] [stream yes|no] [wmax_factor f] [substeps K]";
   int seed = 0;
   int iarg = 3;
   auto need = [&](int nvalues) {
@@ -423,6 +426,15 @@ FixDSMC::FixDSMC(LAMMPS *lmp, int narg, char **arg) :
       need(1);
       stream = utils::logical(FLERR, arg[iarg + 1], false, lmp);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "substeps") == 0) {
+      need(1);
+      const char *value = arg[iarg + 1];
+      if (!utils::is_integer(value) || utils::bnumeric(FLERR, value, false, lmp) < 1 ||
+          utils::bnumeric(FLERR, value, false, lmp) > INT_MAX)
+        error->all(FLERR, "Fix dsmc: substeps = {} is invalid, valid range is 1 <= substeps <= {} "
+                          "(an integer)", value, INT_MAX);
+      nsub = utils::inumeric(FLERR, value, false, lmp);
+      iarg += 2;
     } else if (strcmp(arg[iarg], "wmax_factor") == 0) {
       need(1);
       wmax_factor = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
@@ -474,6 +486,9 @@ FixDSMC::FixDSMC(LAMMPS *lmp, int narg, char **arg) :
   if (stream && ncells == 0)
     error->all(FLERR, "Fix dsmc: stream yes moves the atoms of a gas in cells; a homogeneous gas "
                       "(keyword density) has no positions to move");
+  if (nsub > 1 && ncells > 0)
+    error->all(FLERR, "Fix dsmc: substeps {} is invalid with cells, valid is substeps 1 (the "
+               "sub-steps are those of the homogeneous gas, keyword density)", nsub);
   time_integrate = stream;
   if (wmax_factor < 0.0) wmax_factor = (thermostat == STOCHASTIC) ? 1.1 : 1.0;
 
@@ -483,9 +498,10 @@ FixDSMC::FixDSMC(LAMMPS *lmp, int narg, char **arg) :
   scalar_flag = 1;
   extscalar = 1;
   vector_flag = 1;
-  size_vector = 5;
+  // the moments 6-8 of the homogeneous gas (one rank); with cells, the counts and energies
+  size_vector = (ncells > 0) ? 5 : 8;
   extvector = -1;
-  extlist = new int[5]{1, 1, 1, 1, 0};
+  extlist = new int[8]{1, 1, 1, 1, 0, 1, 1, 1};
   global_freq = 1;
   restart_global = 1;
   nevery = 1;
@@ -536,8 +552,25 @@ void FixDSMC::init()
   if (mmax > mmin * (1.0 + 1e-12))
     error->all(FLERR, "Fix dsmc needs equal masses in the group, found {} to {}", mmin, mmax);
   mass_atom = mmin;
+  mass_total = group->mass(igroup);    // as compute peculiar/moments sums it
   if (ncells > 0) init_cells(count);
   reset_dt();
+}
+
+/* ----------------------------------------------------------------------
+   the fixes that sample this fix's sub-steps (granfluct_substeps.h), found
+   anew for every run; the moments are those of atom->v until the next step
+------------------------------------------------------------------------- */
+
+void FixDSMC::setup(int)
+{
+  observers.clear();
+  for (Fix *f : modify->get_fix_list()) {
+    auto *o = dynamic_cast<GranFluct::SubstepObserver *>(f);
+    if (o && o->substep_source() == id) observers.push_back(o);
+  }
+  in_step = false;
+  moments_stale = true;
 }
 
 /* ----------------------------------------------------------------------
@@ -620,7 +653,8 @@ void FixDSMC::init_cells(bigint count)
 
 void FixDSMC::reset_dt()
 {
-  const double dt = update->dt;
+  // the (sub-)step: dt/K is exact when K is a power of 2
+  const double dt = update->dt / nsub;
   if (thermostat == GAUSSIAN) {
     growth = std::exp(gamma * dt);
     step_time = std::expm1(gamma * dt) / gamma;    // internal time of one step
@@ -687,13 +721,19 @@ void FixDSMC::collide_uniform(double *const __restrict v, double *const __restri
   const Restitution e(alpha);
   const double tend = step_time, xi2_ = xi2;
 
-  double vmax2 = 0.0, eu = 0.0;
+  double vmax2 = 0.0, eu = 0.0, vsum[DIM] = {0.0};
   for (int i = 0; i < n; i++) {
     const double s2 = speed2<DIM>(v, i);
     vmax2 = std::max(vmax2, s2);
     eu += 0.5 * s2;
+    if constexpr (THERMO == STOCHASTIC)
+      for (int a = 0; a < DIM; a++) vsum[a] += v[DIM * i + a];
   }
-  const double eu0 = eu;
+  // stochastic: the velocities as they are (homogeneous gas), V their mean at the start,
+  // eu0 the energy in that frame
+  double V[DIM] = {0.0};
+  for (int a = 0; a < DIM; a++) V[a] = vsum[a] / n;
+  const double eu0 = eu - 0.5 * n * speed2<DIM>(V, 0);
   // stochastic: never below the typical kick of one step, so that a gas at rest
   // starts colliding; none: the bound is exact
   UniformBound bound(vmax2, xi2_ * tend, (THERMO == STOCHASTIC) ? wmax_factor : 1.0,
@@ -726,14 +766,19 @@ void FixDSMC::collide_uniform(double *const __restrict v, double *const __restri
     // from the energy balance, below), then the mean kick removed
     for (int i = 0; i < n; i++)
       if (tl[i] < tend) bound.raise(kick<DIM>(rng, xi2_, v, tl, i, tend));
-    double mean[DIM] = {0.0};
+    double shift[DIM] = {0.0};
     for (int i = 0; i < n; i++)
-      for (int a = 0; a < DIM; a++) mean[a] += v[DIM * i + a];
-    for (int a = 0; a < DIM; a++) mean[a] /= n;
+      for (int a = 0; a < DIM; a++) shift[a] += v[DIM * i + a];
+    for (int a = 0; a < DIM; a++) shift[a] = shift[a] / n - V[a];    // the mean kick
     double eu1 = 0.0;
     for (int i = 0; i < n; i++) {
-      for (int a = 0; a < DIM; a++) v[DIM * i + a] -= mean[a];
-      eu1 += 0.5 * speed2<DIM>(v, i);
+      double c2 = 0.0;
+      for (int a = 0; a < DIM; a++) {
+        v[DIM * i + a] -= shift[a];
+        const double c = v[DIM * i + a] - V[a];
+        c2 += c * c;
+      }
+      eu1 += 0.5 * c2;
     }
     // energy balance of the step in the centre-of-mass frame (the kicks' mean,
     // removed above, moves the centre of mass and is not the gas's energy)
@@ -763,13 +808,20 @@ void FixDSMC::collide_classes(double *const __restrict v, int n, double pair_rat
 
   // the speeds^2 of this first pass set up the classes
   s2buf.resize(n);
-  double vmax2 = 0.0, eu = 0.0;
+  double vmax2 = 0.0, eu = 0.0, vsum[DIM] = {0.0};
   for (int i = 0; i < n; i++) {
     const double s2 = speed2<DIM>(v, i);
     s2buf[i] = s2;
     vmax2 = std::max(vmax2, s2);
     eu += 0.5 * s2;
+    if constexpr (THERMO == GAUSSIAN)
+      for (int a = 0; a < DIM; a++) vsum[a] += v[DIM * i + a];
   }
+  // gaussian: the velocities as they are (homogeneous gas), scaled about their mean V at
+  // the start; eu the energy in that frame
+  double V[DIM] = {0.0};
+  for (int a = 0; a < DIM; a++) V[a] = vsum[a] / n;
+  if constexpr (THERMO == GAUSSIAN) eu -= 0.5 * n * speed2<DIM>(V, 0);
   const double eu0 = eu;
   if (vmax2 > 0.0) {
     cls.resize(n);
@@ -809,7 +861,8 @@ void FixDSMC::collide_classes(double *const __restrict v, int n, double pair_rat
   if constexpr (THERMO == GAUSSIAN) {
     // energy balance of the step: growth^2 eu(end) - eu(start) = injected - dissipated
     tally.injected += growth * growth * eu - eu0 + tally.dissipated;
-    for (int k = 0; k < DIM * n; k++) v[k] *= growth;
+    for (int i = 0; i < n; i++)
+      for (int a = 0; a < DIM; a++) v[DIM * i + a] = V[a] + (v[DIM * i + a] - V[a]) * growth;
   }
   out.add(tally);
   gen = rng;
@@ -885,14 +938,10 @@ void FixDSMC::collide_block(int off, int n, double volume, Xoshiro256pp &gen, do
   for (int k = 0; k < n; k++)
     for (int a = 0; a < DIM; a++) vc[DIM * k + a] -= vcm[a];
 
-  // collision rate of a pair per unit relative speed: beta_d sigma^(d-1) chi / V_cell
-  const double beta = (DIM == 2) ? 2.0 : M_PI;    // int over the hemisphere of cos
-  const double sig = (DIM == 2) ? sigma : sigma * sigma;
-  const double chi = enskog ? enskog_chi(n, volume, DIM) : 1.0;
-  const double pair_rate = beta * sig * chi / volume;
+  const double rate = pair_rate(n, volume, DIM);
   double *tl = (THERMO == STOCHASTIC) ? tlast.data() + off : nullptr;
   Tally tally;
-  collide_cell<DIM, THERMO>(vc, tl, n, pair_rate, gen, tally);
+  collide_cell<DIM, THERMO>(vc, tl, n, rate, gen, tally);
   total.add(tally, mass_atom);
   wmax = std::max(wmax, tally.wmax);
   // a cell without collisions and thermostat keeps its velocities (no round-off)
@@ -903,12 +952,15 @@ void FixDSMC::collide_block(int off, int n, double volume, Xoshiro256pp &gen, do
 
 /* ----------------------------------------------------------------------
    homogeneous gas: the group's atoms in local order, one cell of volume
-   N/density, the fix's own stream
+   N/density, the fix's own stream; nsub sub-steps on an exact copy of the
+   velocities (vel, the lab frame), each followed by the observers' samples,
+   copied back once at the end (no rounding: see the header)
 ------------------------------------------------------------------------- */
 
 template <int DIM, int THERMO>
 void FixDSMC::step_homogeneous(double &wmax)
 {
+  double *const v_atom = atom->v[0];    // contiguous nmax x 3
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
   order.resize(nlocal);
@@ -918,8 +970,75 @@ void FixDSMC::step_homogeneous(double &wmax)
     n += (mask[i] & groupbit) ? 1 : 0;
   }
   vel.resize((size_t) DIM * n);
-  if (THERMO == STOCHASTIC) tlast.assign(n, 0.0);
-  if (n >= 2) collide_block<DIM, THERMO>(0, n, n / density, rng, wmax);
+  for (int k = 0; k < n; k++)
+    for (int a = 0; a < DIM; a++) vel[DIM * k + a] = v_atom[3 * order[k] + a];
+  if (THERMO == STOCHASTIC) tlast.resize(n);
+  double *tl = (THERMO == STOCHASTIC) ? tlast.data() : nullptr;
+  const double rate = pair_rate(n, n / density, DIM);
+  in_step = true;
+  for (int k = 1; k <= nsub; k++) {
+    // the thermostat clocks count from the start of each sub-step
+    if (THERMO == STOCHASTIC) std::fill(tlast.begin(), tlast.end(), 0.0);
+    Tally tally;
+    collide_cell<DIM, THERMO>(vel.data(), tl, n, rate, rng, tally);
+    total.add(tally, mass_atom);
+    wmax = wmax_last = tally.wmax;
+    outputs_stale = moments_stale = true;
+    for (auto *o : observers) o->substep_done(k);
+  }
+  in_step = false;
+  for (int k = 0; k < n; k++)
+    for (int a = 0; a < DIM; a++) v_atom[3 * order[k] + a] = vel[DIM * k + a];
+}
+
+/* ----------------------------------------------------------------------
+   vector 6-8: the moments of the peculiar velocities, as compute
+   peculiar/moments frame com sum double computes them (granfluct_moments.h),
+   of the packed velocities during a step, else of atom->v (the same doubles
+   in the same order after a step)
+------------------------------------------------------------------------- */
+
+namespace {
+template <int DIM> struct PackedAtoms {
+  const double *vel;
+  int n;
+  double m;
+  int size() const { return n; }
+  bool in(int) const { return true; }
+  double mass(int) const { return m; }
+  const double *v(int k) const { return vel + DIM * k; }
+};
+struct GroupAtoms {
+  const double *vel;
+  const int *mask;
+  int n, groupbit;
+  double m;
+  int size() const { return n; }
+  bool in(int k) const { return mask[k] & groupbit; }
+  double mass(int) const { return m; }
+  const double *v(int k) const { return vel + 3 * k; }
+};
+}    // namespace
+
+template <int DIM> void FixDSMC::refresh_moments()
+{
+  if (!moments_stale) return;
+  GranFluct::DoubleSum p[DIM], sums[2 * DIM + 3];
+  double vcm[3] = {0.0, 0.0, 0.0}, m[GranFluct::NMOMENTS];
+  auto sum = [&](const auto &atoms) {
+    GranFluct::momentum_sums<DIM>(atoms, p);
+    for (int a = 0; a < DIM; a++) vcm[a] = p[a].s / mass_total;
+    GranFluct::moment_sums<DIM>(atoms, vcm, sums);
+  };
+  if (in_step)
+    sum(PackedAtoms<DIM>{vel.data(), (int) (vel.size() / DIM), mass_atom});
+  else
+    sum(GroupAtoms{atom->v[0], atom->mask, atom->nlocal, groupbit, mass_atom});
+  GranFluct::double_moments<DIM>(sums, m);
+  moments[0] = m[0];
+  moments[1] = m[4];
+  moments[2] = m[5];
+  moments_stale = false;
 }
 
 /* ----------------------------------------------------------------------
@@ -1054,6 +1173,16 @@ double FixDSMC::enskog_chi(int count, double volume, int dim) const
   return (1.0 - 0.5 * eta) / ((1.0 - eta) * (1.0 - eta) * (1.0 - eta));
 }
 
+// collision rate of a pair of a cell of count atoms per unit relative speed:
+// beta_d sigma^(d-1) chi / V_cell
+double FixDSMC::pair_rate(int count, double volume, int dim) const
+{
+  const double beta = (dim == 2) ? 2.0 : M_PI;    // int over the hemisphere of cos
+  const double sig = (dim == 2) ? sigma : sigma * sigma;
+  const double chi = enskog ? enskog_chi(count, volume, dim) : 1.0;
+  return beta * sig * chi / volume;
+}
+
 /* ---------------------------------------------------------------------- */
 
 double FixDSMC::compute_scalar()
@@ -1064,6 +1193,11 @@ double FixDSMC::compute_scalar()
 
 double FixDSMC::compute_vector(int n)
 {
+  if (n >= 5 && n < 8 && ncells == 0) {
+    if (domain->dimension == 2) refresh_moments<2>();
+    else refresh_moments<3>();
+    return moments[n - 5];
+  }
   refresh_outputs();
   return (n >= 0 && n < 5) ? out[n + 1] : 0.0;
 }

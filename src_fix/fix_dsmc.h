@@ -16,7 +16,7 @@
                walls or periodic boundaries.  cells N alone is N slabs
                along x spanning the box in y (and z)
      seed    = positive integer
-     keyword = diameter | thermostat | enskog | stream | wmax_factor
+     keyword = diameter | thermostat | enskog | stream | wmax_factor | substeps
        diameter value = sigma (distance units, > 0, default 1)
        thermostat values = none | stochastic xi2 | gaussian gamma
          none           = free cooling (default)
@@ -34,6 +34,14 @@
          relative speed of candidate pairs is f * 2 max|v - V| (default 1.1);
          none/gaussian use exact bounds: speed classes, or 2 max|v| in a cell of
          fewer than 64 atoms (see fix_dsmc.cpp)
+       substeps value = K >= 1 (density only; default 1): each LAMMPS step of
+         length dt is K DSMC steps ("sub-steps") of dt/K, done in one call;
+         after each the fix calls the fixes that sample its sub-steps (fix
+         sample/series ... substeps ID, granfluct_substeps.h), so that a time
+         series sampled every sub-step costs no LAMMPS step per sample.  The
+         run is the same, bit for bit, as K times as many LAMMPS steps of
+         dt/K with substeps 1 (choose K a power of 2: dt/K is then exactly
+         the step the shorter timestep gives)
 
    Direct simulation Monte Carlo of inelastic smooth hard spheres (d = 3)
    or disks (d = 2) in a homogeneous state (Visco et al. 2006, sec. III).
@@ -52,10 +60,18 @@
      gaussian:   a global scale s(t) = exp(gamma t) of peculiar velocities,
                  with candidate times drawn in the internal time
                  tau = (exp(gamma t) - 1)/gamma, in which the rate is constant.
-   Each LAMMPS step advances the gas by dt; positions play no role (do not
-   integrate them).  The group's centre-of-mass velocity is conserved.
-   Homogeneous gas (density): one MPI rank (independent systems run in
-   parallel as a sweep), one sequential xoshiro256++ stream.
+   Each LAMMPS step advances the gas by dt (K sub-steps of dt/K with
+   substeps K); positions play no role (do not integrate them).  The
+   group's centre-of-mass velocity is conserved.  Homogeneous gas (density):
+   one MPI rank (independent systems run in parallel as a sweep), one
+   sequential xoshiro256++ stream.  The fix works on an exact copy of the
+   velocities as they are (the lab frame; the majorants bound |v_i| + |v_j|,
+   efficient for a gas at rest as a whole), copied back at the end of the
+   LAMMPS step, so that the end of a LAMMPS step changes no bit: a step of K
+   sub-steps and K steps of one are the same arithmetic.  Per DSMC step the
+   thermostat's end-of-step work (stochastic: the pending increments and the
+   removal of the mean kick; gaussian: the scale about the centre-of-mass
+   velocity V of the step's start) is done as described.
 
    Cells.  No thermostat (the gas is driven by a wall).  Each cell is a
    homogeneous gas of its own atoms (count/volume, the majorant from its own
@@ -120,6 +136,14 @@
          with (cumulative; 0 for an exact run; possible with the stochastic
          thermostat only, about 2e-6 of the candidates at wmax_factor 1.1)
      5 = largest majorant of the last step (velocity units)
+   and, with density (homogeneous gas) only, the moments of the peculiar
+   velocities c = v - V, V = sum m v / sum m the centre-of-mass velocity,
+   with the arithmetic of compute peculiar/moments frame com sum double
+   (granfluct_moments.h: the same doubles), after the last (sub-)step:
+     6 = E = sum m |c|^2 / 2 (energy units)
+     7 = sum |c|^2, 8 = sum |c|^4 (velocity units)
+   computed only when read (one O(N) pass).  During the sub-steps (from
+   substep_done) every output is that of the sub-step just done.
    The energies are exact sums of the per-step (homogeneous) or per-cell and
    step terms, rounded once to double (resolution 2^-96 per term: a term
    below 5.7e-14 energy units keeps its bits down to 1.3e-29 only, relative
@@ -149,6 +173,7 @@ FixStyle(dsmc,FixDSMC);
 
 #include "granfluct_exact_sum.h"
 #include "granfluct_random.h"
+#include "granfluct_substeps.h"
 
 #include <cstdint>
 #include <utility>
@@ -156,7 +181,7 @@ FixStyle(dsmc,FixDSMC);
 
 namespace LAMMPS_NS {
 
-class FixDSMC : public Fix {
+class FixDSMC : public Fix, public GranFluct::SubstepSource {
  public:
   enum Thermostat { NONE = 0, STOCHASTIC = 1, GAUSSIAN = 2 };
   static constexpr int RESTART_LAYOUT = 2;    // bump when the restart record changes
@@ -166,6 +191,7 @@ class FixDSMC : public Fix {
   ~FixDSMC() override;
   int setmask() override;
   void init() override;
+  void setup(int) override;
   void reset_dt() override;
   void initial_integrate(int) override;
   void end_of_step() override;
@@ -173,6 +199,7 @@ class FixDSMC : public Fix {
   double compute_vector(int) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
+  int substeps() const override { return ncells > 0 ? 0 : nsub; }
 
   // running totals of one cell update; the kernel only adds to them
   struct Tally {
@@ -224,6 +251,15 @@ class FixDSMC : public Fix {
   bool outputs_stale;   // a step or a restart since out was filled
   void refresh_outputs();
 
+  // homogeneous gas: sub-steps, their observers, the sampled moments (vector 6-8)
+  int nsub;                                            // sub-steps per LAMMPS step
+  std::vector<GranFluct::SubstepObserver *> observers;    // collected at setup
+  bool in_step;          // the packed velocities vel are the current ones (not atom->v)
+  double mass_total;     // the group's mass, summed atom by atom as group->mass does
+  double moments[3];     // E, sum|c|^2, sum|c|^4
+  bool moments_stale;    // a (sub-)step or a setup since moments was filled
+  template <int DIM> void refresh_moments();
+
   std::vector<double> vel;      // the group's peculiar velocities, packed dim by dim
   std::vector<double> tlast;    // time of each atom's last thermostat update (stochastic)
   static constexpr int SMALL_CELL = 64;    // none: a cell of fewer atoms uses uniform pairs
@@ -270,6 +306,7 @@ class FixDSMC : public Fix {
   void collide_classes(double *v, int n, double pair_rate, GranFluct::Xoshiro256pp &gen,
                        Tally &tally);
   double enskog_chi(int count, double volume, int dim) const;
+  double pair_rate(int count, double volume, int dim) const;
 };
 
 }    // namespace LAMMPS_NS

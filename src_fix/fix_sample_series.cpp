@@ -21,13 +21,13 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 static const char *USAGE = "fix ID group sample/series N file value1 value2 ... "
-                           "[mode file|append] [flush M]";
+                           "[mode file|append] [flush M] [substeps fix-ID]";
 
 /* ---------------------------------------------------------------------- */
 
 FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), fp(nullptr), flush_every(1000), nbuffered(0), row_max(0),
-    last_sampled(-1)
+    last_sampled(-1), nsub(1)
 {
   if (narg < 6)
     error->all(FLERR, "Fix sample/series: expected at least N, a file and one value, got {} "
@@ -55,6 +55,12 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
         error->all(FLERR, "Fix sample/series: flush = {} is invalid, valid range is flush >= 1",
                    arg[iarg + 1]);
       iarg += 2;
+    } else if (a == "substeps") {
+      if (iarg + 1 >= narg)
+        error->all(FLERR, "Fix sample/series: keyword substeps needs a value (the ID of a fix "
+                          "with sub-steps)");
+      source_id = arg[iarg + 1];
+      iarg += 2;
     } else if (a.size() > 2 && (a.compare(0, 2, "c_") == 0 || a.compare(0, 2, "f_") == 0)) {
       Value v{a, a[0] == 'c', a.substr(2), 0, nullptr, nullptr};
       const auto open = v.id.find('[');
@@ -74,10 +80,16 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
       iarg += 1;
     } else
       error->all(FLERR, "Fix sample/series: argument '{}' is unknown (valid: c_ID, c_ID[I], "
-                        "f_ID, f_ID[I], mode, flush); usage: {}", a, USAGE);
+                        "f_ID, f_ID[I], mode, flush, substeps); usage: {}", a, USAGE);
   }
   if (values.empty())
     error->all(FLERR, "Fix sample/series: no value to sample; usage: {}", USAGE);
+  // between the sub-steps of a fix only that fix's own outputs are current
+  for (const auto &v : values)
+    if (!source_id.empty() && (v.is_compute || v.id != source_id))
+      error->all(FLERR, "Fix sample/series: value {} is invalid with substeps {}, valid are the "
+                        "outputs of fix {} only (f_{}, f_{}[I]): nothing else is updated between "
+                        "its sub-steps", v.name, source_id, source_id, source_id, source_id);
 
   restart_global = 1;
   if (comm->me == 0) {
@@ -86,8 +98,13 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
     if (!fp)
       error->one(FLERR, "Fix sample/series: cannot open file {}: {}", filename,
                  utils::getsyserror());
-    std::string head = fmt::format("# Time series of fix {} (sample/series every {} steps)\n"
-                                   "# TimeStep", id, nevery);
+    // the same header whatever the sub-step count (a run of K sub-steps per LAMMPS step writes
+    // the file of K times as many LAMMPS steps)
+    std::string head = source_id.empty()
+        ? fmt::format("# Time series of fix {} (sample/series every {} steps)\n# TimeStep", id,
+                      nevery)
+        : fmt::format("# Time series of fix {} (sample/series every {} sub-steps of fix {})\n"
+                      "# TimeStep", id, nevery, source_id);
     for (const auto &v : values) head += " " + v.name;
     head += "\n";
     fputs(head.c_str(), fp);
@@ -132,12 +149,23 @@ FixSampleSeries::~FixSampleSeries()
 
 int FixSampleSeries::setmask()
 {
-  return END_OF_STEP | POST_RUN;
+  // substeps: the source calls substep_done instead
+  return (source_id.empty() ? END_OF_STEP : 0) | POST_RUN;
 }
 
 void FixSampleSeries::init()
 {
   GranFluct::require_units_lj(lmp, "Fix", style);
+  if (!source_id.empty()) {
+    Fix *f = modify->get_fix_by_id(source_id);
+    if (!f) error->all(FLERR, "Fix sample/series: substeps fix {} does not exist", source_id);
+    auto *src = dynamic_cast<GranFluct::SubstepSource *>(f);
+    if (!src || src->substeps() < 1)
+      error->all(FLERR, "Fix sample/series: substeps {} is invalid: fix {} (style {}) has no "
+                        "sub-steps, valid is a fix dsmc with keyword density", source_id,
+                 source_id, f->style);
+    nsub = src->substeps();
+  }
   for (auto &v : values) {
     int scalar_flag, vector_flag, size_vector;
     if (v.is_compute) {
@@ -172,18 +200,26 @@ void FixSampleSeries::init()
 // input, or (restored from the restart file) by the run this one resumes
 void FixSampleSeries::setup(int)
 {
-  if (update->ntimestep % nevery == 0 && update->ntimestep != last_sampled) sample();
+  const bigint now = update->ntimestep * nsub;    // the sub-step count with substeps
+  if (now % nevery == 0 && now != last_sampled) sample(now);
 }
 
 void FixSampleSeries::end_of_step()
 {
-  sample();
+  sample(update->ntimestep);
 }
 
-void FixSampleSeries::sample()
+// sub-step k of LAMMPS step s: row (s - 1) K + k
+void FixSampleSeries::substep_done(int k)
+{
+  const bigint now = (update->ntimestep - 1) * nsub + k;
+  if (now % nevery == 0) sample(now);
+}
+
+void FixSampleSeries::sample(bigint row_step)
 {
   // every rank evaluates (computes reduce over ranks), rank 0 formats and writes
-  modify->clearstep_compute();
+  if (source_id.empty()) modify->clearstep_compute();    // substeps: no compute is sampled
   for (size_t k = 0; k < values.size(); k++) {
     Value &v = values[k];
     if (v.is_compute) {
@@ -204,14 +240,14 @@ void FixSampleSeries::sample()
     } else
       sampled[k] = (v.index == 0) ? v.fix->compute_scalar() : v.fix->compute_vector(v.index - 1);
   }
-  last_sampled = update->ntimestep;
-  modify->addstep_compute(update->ntimestep + nevery);
+  last_sampled = row_step;
+  if (source_id.empty()) modify->addstep_compute(update->ntimestep + nevery);
   if (!fp) return;
 
   const size_t start = buf.size();
   buf.resize(start + row_max);
   char *p = buf.data() + start, *const end = buf.data() + buf.size();
-  p = std::to_chars(p, end, (long long) update->ntimestep).ptr;
+  p = std::to_chars(p, end, (long long) row_step).ptr;
   for (const double x : sampled) {
     *p++ = ' ';
     p = std::to_chars(p, end, x).ptr;    // shortest form that reads back as x

@@ -8,7 +8,7 @@
      file = the text file the samples go to
      value = c_ID, c_ID[I], f_ID or f_ID[I]: a global scalar, or element I
              (1-based) of a global vector, of a compute or a fix
-     keyword = mode or flush
+     keyword = mode, flush or substeps
        mode value = file | append   (default file: truncate; append: add to
                     the end, as after a restart)
        flush value = M >= 1         (default 1000): rows are written (whole
@@ -16,6 +16,15 @@
                     and whenever a restart file is written, so that a run
                     resumed from its restart file never misses a row; in
                     append mode a partial last row (a killed run) is cut first
+       substeps value = ID of a fix that sub-steps (fix dsmc ... substeps K,
+                    granfluct_substeps.h): sample after every N-th of its
+                    sub-steps instead of every N-th LAMMPS step, K rows per
+                    LAMMPS step when N = 1; a row's step is the sub-step
+                    count (s - 1) K + k (sub-step k of LAMMPS step s), the
+                    step of the same row in a run of K times as many LAMMPS
+                    steps of 1/K the length.  Every value must then be an
+                    output of that fix (f_ID, f_ID[I]): nothing else is
+                    updated between its sub-steps
 
    A time series without averaging: what "fix ave/time N 1 N ... file F
    format ' %.17g'" writes (the same two comment lines, then one row per
@@ -27,7 +36,8 @@
 
    Output: none (the file).  Restart: the step of the last row (restart files
    flush the series first; a run resumed from one does not repeat its row);
-   record: layout 1, the header of granfluct_checks.h, 1 double (that step).
+   record: layout 1, the header of granfluct_checks.h, 1 double (that step,
+   a sub-step count with substeps).
    Units lj only.
 ------------------------------------------------------------------------- */
 
@@ -42,13 +52,15 @@ FixStyle(sample/series,FixSampleSeries);
 
 #include "fix.h"
 
+#include "granfluct_substeps.h"
+
 #include <cstdio>
 #include <string>
 #include <vector>
 
 namespace LAMMPS_NS {
 
-class FixSampleSeries : public Fix {
+class FixSampleSeries : public Fix, public GranFluct::SubstepObserver {
  public:
   static constexpr int RESTART_LAYOUT = 1;    // bump when the restart record changes
   FixSampleSeries(class LAMMPS *, int, char **);
@@ -60,6 +72,8 @@ class FixSampleSeries : public Fix {
   void post_run() override;
   void write_restart(FILE *) override;
   void restart(char *) override;
+  const std::string &substep_source() const override { return source_id; }
+  void substep_done(int) override;
 
  private:
   struct Value {
@@ -79,8 +93,10 @@ class FixSampleSeries : public Fix {
   bigint last_sampled;    // step of the last row (-1: none yet; kept in restart files)
   std::vector<double> sampled;    // the values of the current sample
   std::vector<char> buf;          // rank 0: rows not yet written
+  std::string source_id;          // substeps: the fix whose sub-steps are sampled ("": none)
+  bigint nsub;                    // its sub-steps per LAMMPS step (1 without substeps)
 
-  void sample();
+  void sample(bigint row_step);
   void flush();
   void drop_partial_row(const std::string &);
 };

@@ -167,6 +167,71 @@ def test_dsmc_refuses_two_ranks(lammps):
 
 
 # ---------------------------------------------------------------------------
+# fix dsmc substeps: the samples inside a LAMMPS step (issue 12, item 4)
+
+SUBSTEP_VALUES = "f_gas[6] f_gas[7] f_gas[8] f_gas f_gas[1] f_gas[2] f_gas[3] f_gas[4]"
+
+
+def substep_script(d, thermo, K, nsteps, dt=0.5, N=120, series="substeps gas"):
+    """dsmc_script's gas (N >= 64: the none/gaussian kernel uses its speed classes) in
+    LAMMPS steps of K DSMC steps of ``dt`` (timestep K dt, exact for K a power of 2), for
+    ``nsteps`` DSMC steps, sampled by fix sample/series (``series``: its sub-step keyword,
+    "" for a row per LAMMPS step) into ser.dat."""
+    head = dsmc_script(d=d, N=N, thermo=thermo, dt=K * dt, extra_fix=f"substeps {K}")
+    head = head[:head.index("compute mom")]
+    return head + (f"fix s all sample/series 1 ser.dat {SUBSTEP_VALUES} {series}\n"
+                   f"run {nsteps // K}\n")
+
+
+@pytest.mark.parametrize("d, thermo", [(2, "none"), (2, "stochastic 0.3"), (2, "gaussian 0.05"),
+                                       (3, "stochastic 0.3"), (3, "gaussian 0.05")])
+def test_dsmc_substeps_same_series_as_short_steps(lammps, d, thermo):
+    """K = 8 DSMC steps per LAMMPS step, sampled at each: the same series file, byte for
+    byte, as 8 times as many LAMMPS steps of dt/8 (one DSMC step each); and the same rows as
+    the short steps sampled at the end of each LAMMPS step (no substeps keyword)."""
+    nsteps = 480
+    sub = lammps(substep_script(d, thermo, 8, nsteps), name="sub")
+    short = lammps(substep_script(d, thermo, 1, nsteps), name="short")
+    plain = lammps(substep_script(d, thermo, 1, nsteps, series=""), name="plain")
+    assert (sub.cwd / "ser.dat").read_bytes() == (short.cwd / "ser.dat").read_bytes()
+    rows = sub.table("ser.dat")
+    np.testing.assert_array_equal(rows[:, 0], np.arange(nsteps + 1))
+    np.testing.assert_array_equal(rows, plain.table("ser.dat"))
+    # it collided, and the sampled energy follows the tallies: E - E0 = injected - dissipated
+    E, inj, diss, ncoll = rows[:, 1], rows[:, 4], rows[:, 5], rows[:, 6]
+    assert ncoll[-1] > 500
+    np.testing.assert_allclose(E - E[0], inj - diss, rtol=0, atol=1e-9 * (abs(inj).max() + E[0]))
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_dsmc_moments_are_those_of_compute_peculiar_moments(lammps, d):
+    """fix dsmc vector 6-8 (what the homogeneous DSMC's series samples) are compute
+    peculiar/moments frame com sum double's E, sum|c|^2, sum|c|^4, bit for bit."""
+    script = dsmc_script(d=d, N=150, thermo="gaussian 0.05")
+    script = script[:script.index("fix out")] + (
+        "compute dbl all peculiar/moments frame com sum double\n"
+        "fix s all sample/series 5 ser.dat f_gas[6] f_gas[7] f_gas[8] c_dbl[1] c_dbl[5] c_dbl[6]\n"
+        "run 100\n")
+    out = lammps(script).table("ser.dat")
+    assert out.shape == (21, 7) and np.all(np.diff(out[:, 3]) != 0)  # the gas changed
+    np.testing.assert_array_equal(out[:, 1:4], out[:, 4:7])
+
+
+def test_dsmc_substeps_restart_continues_the_same_rows(lammps):
+    """A restart file written between LAMMPS steps of K sub-steps continues the sub-stepped
+    trajectory bit for bit (the restart record holds no sub-step state)."""
+    thermo = "stochastic 0.3"
+    ref = lammps(substep_script(2, thermo, 4, 400), name="ref").table("ser.dat")
+    half = lammps(substep_script(2, thermo, 4, 200) + "write_restart half.rst\n", name="half")
+    tail = substep_script(2, thermo, 4, 400)
+    tail = tail[tail.index("neighbor"):].replace(
+        "ser.dat", f"{half.cwd / 'ser.dat'} mode append").replace("run 100", "run 100 upto")
+    lammps("units lj\ndimension 2\natom_style atomic\natom_modify map array sort 0 0.0\n"
+           f"read_restart {half.cwd / 'half.rst'}\n" + tail, name="resumed")
+    np.testing.assert_array_equal(half.table("ser.dat"), ref)
+
+
+# ---------------------------------------------------------------------------
 # MD thermostat fixes
 
 @pytest.mark.parametrize("momentum, dof_removed, every", [("yes", 1, 1), ("no", 0, 1),
@@ -259,6 +324,12 @@ BAD = [
     ("compute c all peculiar/moments sum float", "sum = float is invalid (valid: exact, double)"),
     ("fix t all dsmc alpha 0.5 cells 4 -2 seed 3", "cells NY = -2 is invalid, valid range is NY >= 1"),
     ("fix t all dsmc alpha 0.5 cells 4 2 0 seed 3", "cells NZ = 0 is invalid, valid range is NZ >= 1"),
+    ("fix t all dsmc alpha 0.5 density 0.1 seed 3 substeps 0",
+     "substeps = 0 is invalid, valid range is 1 <= substeps <= 2147483647 (an integer)"),
+    ("fix t all dsmc alpha 0.5 density 0.1 seed 3 substeps 2.5", "substeps = 2.5 is invalid"),
+    ("fix t all dsmc alpha 0.5 density 0.1 seed 3 substeps", "keyword substeps needs 1 value"),
+    ("fix t all dsmc alpha 0.5 cells 10 seed 3 substeps 4",
+     "substeps 4 is invalid with cells, valid is substeps 1"),
 ]
 
 

@@ -74,6 +74,38 @@ def test_rows_up_to_the_last_restart_file_survive_a_crash_and_the_resume_is_exac
     np.testing.assert_array_equal(load_series(crash.cwd / "ser.dat"), ref.table("ser.dat"))
 
 
+def test_substep_rows_survive_a_crash_and_the_resume_is_exact(lammps):
+    """Rows sampled at the sub-steps of fix dsmc (substeps 4: four rows per LAMMPS step,
+    numbered by sub-step) up to the last restart file survive a crash; the resume from it
+    continues without repeating the restart step's row and gives the series of the
+    uninterrupted run, which is that of four times as many LAMMPS steps of 1/4 the length."""
+    gas = GAS.replace("stochastic 0.4", "stochastic 0.4 substeps 4")
+    series = ("fix s all sample/series 1 ser.dat f_gas[6] f_gas f_gas[1] substeps gas "
+              "flush 100000 mode {mode}\n")
+    ref = lammps(HEAD + gas + series.format(mode="file") + "run 75\n", name="ref")
+    short = lammps(HEAD.replace("timestep 0.5", "timestep 0.125") + GAS
+                   + series.format(mode="file").replace(" substeps gas", "") + "run 300\n",
+                   name="short")
+    np.testing.assert_array_equal(ref.table("ser.dat"), short.table("ser.dat"))
+    crash = lammps(HEAD + gas + series.format(mode="file")
+                   + "restart 40 r.1 r.2\nvariable s equal step\n"
+                   + "fix stop all halt 1 v_s >= 45 error hard\nrun 75\n", name="crash",
+                   check=False)
+    assert crash.returncode != 0
+    kept = crash.table("ser.dat")
+    np.testing.assert_array_equal(kept[:, 0], np.arange(0, 161))  # the restart at step 40
+    np.testing.assert_array_equal(kept, ref.table("ser.dat")[:161])
+    with open(crash.cwd / "ser.dat", "a") as fh:
+        fh.write("161 1.2345")
+    lammps("read_restart ../crash/r.1\natom_modify sort 0 0.0\n"  # r.1: step 40
+           + HEAD[HEAD.index("neighbor"):] + gas
+           + series.format(mode="append").replace("ser.dat", "../crash/ser.dat")
+           + "run 75 upto\n", name="resume")
+    resumed = crash.table("ser.dat")
+    assert np.all(np.diff(resumed[:, 0]) == 1)  # row 160 not written twice
+    np.testing.assert_array_equal(load_series(crash.cwd / "ser.dat"), ref.table("ser.dat"))
+
+
 BAD = [
     ("fix s all sample/series 0 f.dat c_x", "N = 0"),
     ("fix s all sample/series 5 f.dat", "expected at least N, a file and one value"),
@@ -88,6 +120,16 @@ BAD = [
     ("compute mom all peculiar/moments\nfix s all sample/series 5 f.dat c_mom\nrun 0",
      "c_mom has no global scalar"),
     ("fix s all sample/series 5 f.dat f_nope\nrun 0", "fix nope does not exist"),
+    ("fix s all sample/series 1 f.dat f_g substeps", "keyword substeps needs a value"),
+    ("fix s all sample/series 1 f.dat c_x substeps gas",
+     "value c_x is invalid with substeps gas, valid are the outputs of fix gas only"),
+    ("fix s all sample/series 1 f.dat f_gas f_other substeps gas",
+     "value f_other is invalid with substeps gas"),
+    ("fix s all sample/series 1 f.dat f_nope substeps nope\nrun 0",
+     "substeps fix nope does not exist"),
+    ("fix k all thermostat/stochastic 1.0 5\nfix s all sample/series 1 f.dat f_k substeps k\nrun 0",
+     "substeps k is invalid: fix k (style thermostat/stochastic) has no sub-steps, valid is a fix "
+     "dsmc with keyword density"),
 ]
 
 

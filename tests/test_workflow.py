@@ -108,6 +108,55 @@ def test_resume_after_interruption_gives_the_same_numbers(tmp_path):
         load_series(out / "series.dat")
 
 
+def test_dsmc_plan_samples_inside_the_lammps_steps():
+    """The homogeneous DSMC's plan: K = substeps DSMC steps (a sample each) per LAMMPS step,
+    a power of 2 (the LAMMPS timestep step_dt = K dt and the fix's dt = step_dt/K exact), at
+    most DSMC_STEP_COLLISIONS collisions per LAMMPS step; the last step, restarts and thermo
+    lines on LAMMPS steps; the plan's steps and times mean what they meant with K = 1."""
+    from granfluct.workflow import runplan
+
+    for N, sample_every in ((100, 0.5), (1000, 0.5), (50, 0.1), (2, 0.5)):
+        run = small(N=N, sample_every=sample_every, collisions_per_particle=4000)
+        plan = runplan.make_plan(run)
+        v, der = plan.variables, plan.derived
+        K = v["substeps"]
+        assert K >= 1 and K & (K - 1) == 0, K
+        # the largest such power of 2 below the collisions, the restart interval and 1/20 of
+        # the run (in samples)
+        total = (run.collisions_per_particle + run.equilibrate_collisions) / sample_every
+        bound = min(runplan.DSMC_STEP_COLLISIONS / (N / 2 * sample_every),
+                    run.restart_every_collisions / sample_every, total / 20)
+        assert (K <= bound or K == 1) and 2 * K > bound, (K, bound)
+        assert v["step_dt"] == K * v["dt"] and v["step_dt"] / K == v["dt"] == der["dt"]
+        assert v["nsample"] == 1 and der["sample_dt"] == der["dt"]
+        for k in ("nsteps", "nrestart", "nthermo"):
+            assert v[k] % K == 0 and v[k] >= K, (k, v[k], K)
+    assert runplan.make_plan(small(N=100, collisions_per_particle=4000)).variables["substeps"] == 256
+
+
+def test_dsmc_run_gives_the_same_series_whatever_its_substeps(tmp_path, monkeypatch):
+    """`granfluct run dsmc` with its planned substeps (32 here) and with one DSMC step per
+    LAMMPS step: the same rows, bit for bit (the longer run only has the rows of its last
+    LAMMPS step beyond)."""
+    from granfluct.workflow import runplan
+
+    run = small()
+    run_system(run, tmp_path / "sub")
+    monkeypatch.setattr(runplan, "DSMC_STEP_COLLISIONS", 1.0)
+    runplan._plan.cache_clear()
+    try:
+        run_system(run, tmp_path / "one")
+    finally:
+        runplan._plan.cache_clear()
+    K = [json.loads((tmp_path / d / "run.json").read_text())["lammps_variables"]["substeps"]
+         for d in ("sub", "one")]
+    assert K == [32, 1]
+    sub, one = (load_series(tmp_path / d / "series.dat") for d in ("sub", "one"))
+    n = min(len(sub), len(one))
+    assert n == len(one) and len(sub) - n < 32
+    np.testing.assert_array_equal(sub[:n], one)
+
+
 def test_sweep_parallel_and_cached(tmp_path):
     runs = expand_grid({"method": "dsmc", "N": 40, "thermostat": "gaussian", "seed": 1,
                         "collisions_per_particle": 6000.0, "sample_every": 1.0},

@@ -239,8 +239,10 @@ def _extend(out: Path, run, meta: dict, lock: rundir.RunLock, exc: SeriesTooShor
     last = rundir.target_step(meta)
     requested = int(v["nsteps"]) - eq
     want = eq + math.ceil(EXTEND_MARGIN * exc.n_needed) * nsample
-    # the last step is a sample (and, for the vibrated gas, a dump) like every planned one
+    # the last step is a sample (and, for the vibrated gas, a dump; for the homogeneous DSMC, a
+    # LAMMPS step of `substeps` DSMC steps) like every planned one
     unit = int(v.get("ndump", nsample)) or nsample
+    unit *= int(v.get("substeps", 1))
     limit = min(eq + int(EXTEND_MAX_FACTOR * requested), LAMMPS_MAX_STEP)
     limit -= limit % unit
     spc = der["steps_per_collision_per_particle"]

@@ -35,8 +35,12 @@ class RunPlan:
     ----------
     variables : dict
         ``-var`` name -> value of the run's LAMMPS input (``lammps_inputs/<template>``).
+        Steps (``nsteps``, ``nsample``, ``nrestart``, ``nthermo``) count the method's own
+        steps of ``dt``; the homogeneous DSMC does ``substeps`` of them per LAMMPS step (of
+        ``step_dt``), so that its samples cost no LAMMPS step (:func:`dsmc_substeps`).
     derived : dict
-        ``template``, ``dt`` (time), ``sample_dt`` (time), ``collision_frequency``
+        ``template``, ``dt`` (time: the step, for the homogeneous DSMC its DSMC step),
+        ``sample_dt`` (time), ``collision_frequency``
         (1/time), ``steps_per_collision_per_particle``, ``equilibrate_steps`` and, by kind,
         ``T_expected``, ``thermostat_parameter``, ``T_ref``, ``L``, ``mean_free_path``,
         ``dump_dt``, the DSMC cells of dsmc-vibrated (``cells``, fix dsmc's argument NX or
@@ -77,6 +81,31 @@ THERMOSTAT_INTERVAL = 0.01
 #: more than 1000 collisions per atom for an inelastic collapse; a sample interval longer
 #: than this is cut into equal steps
 EDMD_STEP_MAX = 10.0
+
+
+#: collisions per LAMMPS step of the homogeneous DSMC: its samples are taken inside the step
+#: (fix dsmc substeps K); the step's own cost (a few microseconds) is then below 1 % of the
+#: collisions' (~1e-7 s each)
+DSMC_STEP_COLLISIONS = 1e4
+
+
+def dsmc_substeps(N: int, sample_every: float, total_samples: int, restart_samples: int) -> int:
+    """DSMC steps (one sample each) per LAMMPS step of the homogeneous DSMC (fix dsmc
+    ``substeps K``): the largest power of 2 with at most :data:`DSMC_STEP_COLLISIONS`
+    collisions per LAMMPS step (N/2 sample_every per DSMC step), at most the restart
+    interval ``restart_samples`` (0: no restarts) and at most 1/20 of the run's
+    ``total_samples`` (about 20 thermo lines), at least 1.
+
+    A power of 2, so that the LAMMPS timestep K dt and fix dsmc's sub-step (K dt)/K are
+    exact: the run is bit for bit the one of K times as many LAMMPS steps of dt.
+    """
+    bound = min(DSMC_STEP_COLLISIONS / (0.5 * N * sample_every), total_samples / 20.0)
+    if restart_samples > 0:
+        bound = min(bound, restart_samples)
+    k = 1
+    while 2 * k <= bound:
+        k *= 2
+    return k
 
 
 def edmd_steps_per_sample(sample_every: float) -> int:
@@ -169,8 +198,9 @@ def lammps_variables(run) -> tuple[dict, dict]:
     p = thermostat_parameter(run)
     total_collisions = run.equilibrate_collisions + run.collisions_per_particle
     common = {"N": run.N, "alpha": run.alpha, "seed": run.seed}
+    substeps = 1  # DSMC steps per LAMMPS step (homogeneous DSMC: the samples within a step)
     if run.method == "dsmc":
-        dt = run.sample_every / nu          # one step = one sample
+        dt = run.sample_every / nu          # one DSMC step = one sample
         nsample = 1
         thermo = f"{run.thermostat} {p:.17g}"
         v = dict(common, dim=run.d, density=run.density, thermo=thermo, dt=dt)
@@ -192,11 +222,19 @@ def lammps_variables(run) -> tuple[dict, dict]:
         L = math.sqrt(run.N / run.density)
         v = dict(common, L=L, kn=contact["kn"], thermo_fix=fix, T0=T, dt=dt)
     steps_per_collision = 1.0 / (nu * dt)
-    nsteps = nsample * math.ceil(total_collisions * steps_per_collision / nsample)
+    if run.method == "dsmc":
+        restart_steps = (0 if run.restart_every_collisions == 0
+                         else max(1, round(run.restart_every_collisions * steps_per_collision)))
+        substeps = dsmc_substeps(run.N, run.sample_every,
+                                 math.ceil(total_collisions * steps_per_collision), restart_steps)
+        v.update(substeps=substeps, step_dt=substeps * dt)  # exact: substeps is a power of 2
+    # the last step, restarts and thermo lines at samples and at LAMMPS steps
+    unit = nsample * substeps
+    nsteps = unit * math.ceil(total_collisions * steps_per_collision / unit)
     nrestart = 0 if run.restart_every_collisions == 0 else max(
-        nsample, nsample * round(run.restart_every_collisions * steps_per_collision / nsample))
+        unit, unit * round(run.restart_every_collisions * steps_per_collision / unit))
     v.update(nsteps=nsteps, nsample=nsample, nrestart=nrestart,
-             nthermo=max(nsample, nsteps // 20))
+             nthermo=max(unit, unit * (nsteps // 20 // unit)))
     derived = {"template": run.template, "T_expected": T, "collision_frequency": nu,
                "thermostat_parameter": p, "dt": dt, "sample_dt": nsample * dt,
                "steps_per_collision_per_particle": steps_per_collision,
