@@ -52,11 +52,16 @@ $(PLUGIN): $(PLUGIN_SRC) $(PLUGIN_HDR) $(STAMP)
 	  $(PLUGIN_SRC) -o $@.tmp $(LMPDIR_)/liblammps.so.0 -Wl,-rpath,'$$ORIGIN'
 	mv $@.tmp $@
 
-test-cpp: $(BUILD)/test_random $(BUILD)/test_exact_sum
+test-cpp: $(BUILD)/test_random $(BUILD)/test_exact_sum $(BUILD)/test_format
 	$(BUILD)/test_random
 	$(BUILD)/test_exact_sum
+	$(BUILD)/test_format
 
 $(BUILD)/test_random: tests/cpp/test_random.cpp src_fix/granfluct_random.h
+	@mkdir -p $(BUILD)
+	g++ -std=c++17 -O2 -Isrc_fix $< -o $@
+
+$(BUILD)/test_format: tests/cpp/test_format.cpp src_fix/granfluct_format.h src_fix/granfluct_random.h
 	@mkdir -p $(BUILD)
 	g++ -std=c++17 -O2 -Isrc_fix $< -o $@
 

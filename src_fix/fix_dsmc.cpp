@@ -1211,6 +1211,16 @@ double FixDSMC::compute_vector(int n)
 void FixDSMC::refresh_outputs()
 {
   if (!outputs_stale) return;
+  if (comm->nprocs == 1) {    // the totals are this rank's (the homogeneous gas's every sub-step)
+    out[0] = total.injected.value();
+    out[1] = total.dissipated.value();
+    out[2] = (double) total.ncoll;
+    out[3] = (double) total.ncand;
+    out[4] = (double) total.nviol;
+    out[5] = wmax_last;
+    outputs_stale = false;
+    return;
+  }
   constexpr int W = NEXACT;
   int64_t local[2 * W + 3], all[2 * W + 3];
   total.injected.pack(local);
@@ -1219,11 +1229,8 @@ void FixDSMC::refresh_outputs()
   local[2 * W + 1] = total.ncand;
   local[2 * W + 2] = total.nviol;
   double wmax = wmax_last;
-  if (comm->nprocs > 1) {
-    MPI_Allreduce(local, all, 2 * W + 3, MPI_INT64_T, MPI_SUM, world);
-    MPI_Allreduce(&wmax_last, &wmax, 1, MPI_DOUBLE, MPI_MAX, world);
-  } else
-    memcpy(all, local, sizeof(local));
+  MPI_Allreduce(local, all, 2 * W + 3, MPI_INT64_T, MPI_SUM, world);
+  MPI_Allreduce(&wmax_last, &wmax, 1, MPI_DOUBLE, MPI_MAX, world);
   GranFluct::ExactSum sum;
   sum.unpack(all);
   out[0] = sum.value();

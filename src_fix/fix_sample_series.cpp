@@ -12,6 +12,7 @@
 #include "utils.h"
 
 #include "granfluct_checks.h"
+#include "granfluct_format.h"
 
 #include <algorithm>
 #include <charconv>
@@ -112,6 +113,7 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
   }
   sampled.resize(values.size());
   row_max = 32 * (values.size() + 1) + 2;
+  row.resize(row_max);
   if (fp) buf.reserve(row_max * std::min(flush_every, 4096));
 }
 
@@ -244,16 +246,15 @@ void FixSampleSeries::sample(bigint row_step)
   if (source_id.empty()) modify->addstep_compute(update->ntimestep + nevery);
   if (!fp) return;
 
-  const size_t start = buf.size();
-  buf.resize(start + row_max);
-  char *p = buf.data() + start, *const end = buf.data() + buf.size();
+  // the row in row (row_max characters), appended to buf
+  char *p = row.data(), *const end = row.data() + row.size();
   p = std::to_chars(p, end, (long long) row_step).ptr;
   for (const double x : sampled) {
     *p++ = ' ';
-    p = std::to_chars(p, end, x).ptr;    // shortest form that reads back as x
+    p = GranFluct::to_chars_shortest(p, end, x);    // shortest form that reads back as x
   }
   *p++ = '\n';
-  buf.resize(p - buf.data());
+  buf.insert(buf.end(), row.data(), p);
   if (++nbuffered >= flush_every) flush();
 }
 

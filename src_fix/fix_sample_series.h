@@ -93,6 +93,7 @@ class FixSampleSeries : public Fix, public GranFluct::SubstepObserver {
   bigint last_sampled;    // step of the last row (-1: none yet; kept in restart files)
   std::vector<double> sampled;    // the values of the current sample
   std::vector<char> buf;          // rank 0: rows not yet written
+  std::vector<char> row;          // the row being written
   std::string source_id;          // substeps: the fix whose sub-steps are sampled ("": none)
   bigint nsub;                    // its sub-steps per LAMMPS step (1 without substeps)
 

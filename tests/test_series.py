@@ -46,64 +46,59 @@ def test_same_doubles_as_fix_ave_time(lammps):
     assert (res.cwd / "ser.dat").read_text().splitlines()[1] == "# TimeStep " + VALUES
 
 
-def test_rows_up_to_the_last_restart_file_survive_a_crash_and_the_resume_is_exact(lammps):
-    """A run that dies between restart files (fix halt ... error hard: no clean-up) keeps
-    every row up to its last restart file, although rows are buffered (flush 100000); a
-    resume from that file, appending after a cut-short last row, gives the series of the
-    uninterrupted run, without repeating the row of the restart step."""
-    series = f"fix s all sample/series 1 ser.dat c_mom[1] f_gas f_gas[1] flush 100000 mode {{mode}}\n"
-    comp = "compute mom all peculiar/moments frame com\n"
-    ref = lammps(HEAD + GAS + comp + series.format(mode="file") + "run 300\n", name="ref")
-    crash = lammps(HEAD + GAS + comp + series.format(mode="file")
-                   + "restart 50 r.1 r.2\nvariable s equal step\n"
-                   + "fix stop all halt 1 v_s >= 170 error hard\nrun 300\n", name="crash",
-                   check=False)
+def _crash_and_resume(lammps, setup, series, nsteps, restart_every, halt_at, rows_per_step=1):
+    """The series of ``setup`` (the system and its fixes) + ``series`` (fix sample/series
+    with a {mode} slot) over ``nsteps`` LAMMPS steps, uninterrupted; a run of it with
+    restart files every ``restart_every`` steps that dies at step ``halt_at`` (fix halt ...
+    error hard: no clean-up), whose kept rows are checked to end at the last restart file
+    (r.1), then cut mid-row and resumed from r.1.  Returns (uninterrupted, resumed) rows."""
+    ref = lammps(setup + series.format(mode="file") + f"run {nsteps}\n", name="ref")
+    crash = lammps(setup + series.format(mode="file")
+                   + f"restart {restart_every} r.1 r.2\nvariable s equal step\n"
+                   + f"fix stop all halt 1 v_s >= {halt_at} error hard\nrun {nsteps}\n",
+                   name="crash", check=False)
     assert crash.returncode != 0
+    last = (halt_at // restart_every) * restart_every * rows_per_step  # the row of r.1
+    assert (halt_at // restart_every) % 2 == 1, "the last restart file must be r.1"
     kept = crash.table("ser.dat")
-    np.testing.assert_array_equal(kept[:, 0], np.arange(0, 151))  # the restart at step 150
-    np.testing.assert_array_equal(kept, ref.table("ser.dat")[:151])
+    np.testing.assert_array_equal(kept[:, 0], np.arange(0, last + 1))
+    np.testing.assert_array_equal(kept, ref.table("ser.dat")[:last + 1])
     # a killed writer may leave half a row: the resume cuts it before appending
     with open(crash.cwd / "ser.dat", "a") as fh:
-        fh.write("151 1.2345")
-    lammps("read_restart ../crash/r.1\natom_modify sort 0 0.0\n"  # r.1: step 150
-           + HEAD[HEAD.index("neighbor"):] + comp + GAS
+        fh.write(f"{last + 1} 1.2345")
+    system = setup[setup.index("neighbor"):]  # after the atoms: they come from r.1
+    lammps("read_restart ../crash/r.1\natom_modify sort 0 0.0\n" + system
            + series.format(mode="append").replace("ser.dat", "../crash/ser.dat")
-           + "run 300 upto\n", name="resume")
+           + f"run {nsteps} upto\n", name="resume")
     resumed = crash.table("ser.dat")
-    assert np.all(np.diff(resumed[:, 0]) == 1)  # step 150 not written twice
-    np.testing.assert_array_equal(load_series(crash.cwd / "ser.dat"), ref.table("ser.dat"))
+    assert np.all(np.diff(resumed[:, 0]) == 1)  # the restart step's row not written twice
+    return ref.table("ser.dat"), load_series(crash.cwd / "ser.dat")
+
+
+def test_rows_up_to_the_last_restart_file_survive_a_crash_and_the_resume_is_exact(lammps):
+    """A run that dies between restart files keeps every row up to its last restart file,
+    although rows are buffered (flush 100000); a resume from that file, appending after a
+    cut-short last row, gives the series of the uninterrupted run, without repeating the row
+    of the restart step."""
+    series = "fix s all sample/series 1 ser.dat c_mom[1] f_gas f_gas[1] flush 100000 mode {mode}\n"
+    comp = "compute mom all peculiar/moments frame com\n"
+    ref, resumed = _crash_and_resume(lammps, HEAD + GAS + comp, series, 300, 50, 170)
+    np.testing.assert_array_equal(resumed, ref)
 
 
 def test_substep_rows_survive_a_crash_and_the_resume_is_exact(lammps):
-    """Rows sampled at the sub-steps of fix dsmc (substeps 4: four rows per LAMMPS step,
-    numbered by sub-step) up to the last restart file survive a crash; the resume from it
-    continues without repeating the restart step's row and gives the series of the
-    uninterrupted run, which is that of four times as many LAMMPS steps of 1/4 the length."""
+    """The same with rows at the sub-steps of fix dsmc (substeps 4: four rows per LAMMPS
+    step, numbered by sub-step); the uninterrupted series is that of four times as many
+    LAMMPS steps of 1/4 the length."""
     gas = GAS.replace("stochastic 0.4", "stochastic 0.4 substeps 4")
     series = ("fix s all sample/series 1 ser.dat f_gas[6] f_gas f_gas[1] substeps gas "
               "flush 100000 mode {mode}\n")
-    ref = lammps(HEAD + gas + series.format(mode="file") + "run 75\n", name="ref")
+    ref, resumed = _crash_and_resume(lammps, HEAD + gas, series, 75, 40, 45, rows_per_step=4)
+    np.testing.assert_array_equal(resumed, ref)
     short = lammps(HEAD.replace("timestep 0.5", "timestep 0.125") + GAS
                    + series.format(mode="file").replace(" substeps gas", "") + "run 300\n",
                    name="short")
-    np.testing.assert_array_equal(ref.table("ser.dat"), short.table("ser.dat"))
-    crash = lammps(HEAD + gas + series.format(mode="file")
-                   + "restart 40 r.1 r.2\nvariable s equal step\n"
-                   + "fix stop all halt 1 v_s >= 45 error hard\nrun 75\n", name="crash",
-                   check=False)
-    assert crash.returncode != 0
-    kept = crash.table("ser.dat")
-    np.testing.assert_array_equal(kept[:, 0], np.arange(0, 161))  # the restart at step 40
-    np.testing.assert_array_equal(kept, ref.table("ser.dat")[:161])
-    with open(crash.cwd / "ser.dat", "a") as fh:
-        fh.write("161 1.2345")
-    lammps("read_restart ../crash/r.1\natom_modify sort 0 0.0\n"  # r.1: step 40
-           + HEAD[HEAD.index("neighbor"):] + gas
-           + series.format(mode="append").replace("ser.dat", "../crash/ser.dat")
-           + "run 75 upto\n", name="resume")
-    resumed = crash.table("ser.dat")
-    assert np.all(np.diff(resumed[:, 0]) == 1)  # row 160 not written twice
-    np.testing.assert_array_equal(load_series(crash.cwd / "ser.dat"), ref.table("ser.dat"))
+    np.testing.assert_array_equal(ref, short.table("ser.dat"))
 
 
 BAD = [
