@@ -12,12 +12,15 @@ its package and its build/granfluctplugin.so):
 - run: `granfluct run dsmc` (the tree's own workflow: run_system in a scratch directory,
   default sampling every 0.5 collisions per particle, restart files, analysis), 2e6
   collisions of production: its collisions per second of LAMMPS loop time (summed over its
-  launches), of LAMMPS wall time (the launches, start-up included) and of the whole call.
+  launches), of LAMMPS wall time (the launches, start-up included) and of the whole call;
+- both also per second of loop CPU time (loop time x LAMMPS's "% CPU use"), which a
+  loaded machine disturbs less than the wall clock.
 
 Each tree is measured in its own worker process (its package first on sys.path, its plugin
 through GRANFLUCT_PLUGIN); the cases are interleaved (for each repeat: every case, before
-then after) and each figure is the best of the repeats, so that a machine loaded by other
-jobs slows both trees alike.  The load average is printed before and after.
+then after) and each figure is that of the repeat with the best loop CPU rate, so that a
+machine loaded by other jobs slows both trees alike.  The load average is printed before
+and after.
 """
 from __future__ import annotations
 
@@ -41,6 +44,13 @@ def loop_seconds(log: str) -> float:
     return sum(float(x) for x in re.findall(r"Loop time of ([0-9.eE+-]+) on", log))
 
 
+def loop_cpu_seconds(log: str) -> float:
+    """Sum of the CPU time of a LAMMPS log's runs: each loop time times its "% CPU use" (on a
+    loaded machine less noisy than the loop time)."""
+    runs = re.findall(r"Loop time of ([0-9.eE+-]+) on.*?\n([0-9.]+)% CPU use", log, re.S)
+    return sum(float(t) * float(c) / 100.0 for t, c in runs)
+
+
 def engine(N: int, thermostat: str, collisions: float) -> dict:
     """Collisions per second of loop time of fix dsmc alone (no sampling)."""
     sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -55,8 +65,9 @@ print "END $(f_gas[2])"
 """)
     c0 = float(re.findall(r"^START (\S+)", log, re.M)[-1])
     c1 = float(re.findall(r"^END (\S+)", log, re.M)[-1])
+    cpu = loop_cpu_seconds(log[log.rindex("START"):])
     return {"collisions": c1 - c0, "loop_seconds": rb.loop_time(log),
-            "loop_rate": (c1 - c0) / rb.loop_time(log)}
+            "loop_rate": (c1 - c0) / rb.loop_time(log), "cpu_rate": (c1 - c0) / cpu}
 
 
 def workflow_run(N: int, thermostat: str, collisions: float) -> dict:
@@ -73,11 +84,12 @@ def workflow_run(N: int, thermostat: str, collisions: float) -> dict:
         call = time.perf_counter() - t0
         meta = json.loads((out / "run.json").read_text())
         loop = sum(loop_seconds(p.read_text()) for p in out.glob("log*.lammps"))
+        cpu = sum(loop_cpu_seconds(p.read_text()) for p in out.glob("log*.lammps"))
     lammps_wall = sum(rec.get("seconds", 0.0) for rec in meta["launches"])
     c = float(s["collisions"])
     return {"collisions": c, "loop_seconds": loop, "lammps_seconds": lammps_wall,
             "call_seconds": call, "loop_rate": c / loop, "lammps_rate": c / lammps_wall,
-            "call_rate": c / call, "launches": len(meta["launches"]),
+            "call_rate": c / call, "cpu_rate": c / cpu, "launches": len(meta["launches"]),
             "substeps": int(meta["lammps_variables"].get("substeps", 1))}
 
 
@@ -142,7 +154,7 @@ def main() -> int:
                     r = measure(tree, kind, N, th, collisions)
                     key = (name, kind, N, th)
                     old = best.get(key)
-                    if old is None or r["loop_rate"] > old["loop_rate"]:
+                    if old is None or r["cpu_rate"] > old["cpu_rate"]:
                         best[key] = r
                     print(f"[{rep + 1}/{args.repeat}] {name:6s} {kind:6s} N={N:5d} {th:10s} "
                           f"loop {r['loop_rate']:.3g}/s" + (
@@ -150,8 +162,8 @@ def main() -> int:
                               f"  K={r['substeps']}" if kind == "run" else ""), flush=True)
     print("load:", os.getloadavg(), flush=True)
     print("\n| tree | N | thermostat | engine (coll/s) | run: loop (coll/s) | % of engine | "
-          "run: LAMMPS wall | % | run: whole call | % | K |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "run: LAMMPS wall | % | run: whole call | % | engine, CPU | run, CPU | % | K |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     rows = []
     for name in trees:
         for N, th in CASES:
@@ -161,7 +173,8 @@ def main() -> int:
             print(f"| {name} | {N} | {th} | {er:.3g} | {r['loop_rate']:.3g} | "
                   f"{100 * r['loop_rate'] / er:.0f} % | {r['lammps_rate']:.3g} | "
                   f"{100 * r['lammps_rate'] / er:.0f} % | {r['call_rate']:.3g} | "
-                  f"{100 * r['call_rate'] / er:.0f} % | {r['substeps']} |")
+                  f"{100 * r['call_rate'] / er:.0f} % | {e['cpu_rate']:.3g} | {r['cpu_rate']:.3g} | "
+                  f"{100 * r['cpu_rate'] / e['cpu_rate']:.0f} % | {r['substeps']} |")
     if args.json:
         args.json.write_text(json.dumps({"load": os.getloadavg(), "rows": rows}, indent=1))
     return 0
