@@ -1,13 +1,14 @@
 """Study: what makes the vibrated DSMC's grid of cells warm, and the slabs' time step (issue 12).
 
     PYTHONPATH=build/pypath .venv/bin/python bench/study_dsmc_cells.py [--out results/cell_study]
-        [--jobs 2] [--N 1000] [--extra-cells 36x1,36x4] [--steps 0.025,0.1,0.2,0.3]
-        [--only NAME,...] [--json bench/results/dsmc_cells_issue12.json]
+        [--jobs 2] [--N 1000] [--extra-cells 9x1,179x4,36x1,36x4] [--steps 0.025,0.1,0.2,0.3]
+        [--only NAME,...] [--json bench/results/dsmc_cells_issue12.json] [--markdown]
 
 The run of the section II square scan (workflow.studies.section2_size_scan: N, H = L =
 sqrt(N/0.04), alpha = 0.99, thermal wall T0 = 1, seed 1, production 150 (H/lambda)^2
-collisions per particle, 48000 at N = 1000) by `granfluct run dsmc-vibrated`, with fix dsmc's
-cells (`cells NX` = NX slabs along x spanning L, `cells NX NY` = a grid) and time step varied:
+collisions per particle, 48000 at N = 1000: the command of bench/results/dsmc_grid_issue12.md
+section 5) by `granfluct run dsmc-vibrated`, with fix dsmc's cells (`cells NX` = NX slabs
+along x spanning L, `cells NX NY` = a grid) and time step varied:
 
 * cells at the default dsmc_step 0.05: slabs of 0.1, 1/3 and 1 mean free path lambda along x
   (NX = ceil(H/(w lambda)): 179, 54, 18 at N = 1000), each cut along y into 2 cells, the 1/3
@@ -33,12 +34,13 @@ jackknife of blocks of 10 tau_int): T_g = <E>/N, T0 of the fit of the l-scale pr
 N_f/(N d) and T_E/T0 (the summary's measured_over_theory), with the difference of T_g and T0
 to the default slabs and to the slabs of the same NX (cells) or to the smallest step (time
 steps) in combined standard errors (z), and the LAMMPS wall seconds.  Printed and written to
---json.
+--json; --markdown also prints the tables of the bench note (section 8).
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 import time
 from pathlib import Path
@@ -147,6 +149,11 @@ def pair(m: Measurement) -> list[float]:
     return [m.value, m.error]
 
 
+def diff(a: Measurement, b: Measurement) -> list[float]:
+    """a - b and its error (independent runs)."""
+    return [a.value - b.value, math.hypot(a.error, b.error)]
+
+
 def shown(m: Measurement) -> str:
     """value ± error without the unit (two significant digits of the error)."""
     return format_measurement(m.value, m.error)
@@ -169,6 +176,8 @@ def main() -> int:
                     f"beside {DEFAULT_STEP}")
     ap.add_argument("--only", default="", help="comma-separated variant names (default: all)")
     ap.add_argument("--json", default="bench/results/dsmc_cells_issue12.json")
+    ap.add_argument("--markdown", action="store_true",
+                    help="also print the table as markdown (dsmc_grid_issue12.md section 8)")
     args = ap.parse_args()
 
     base = the_run(args.N, Variant("", "cells", 0, 1, DEFAULT_STEP, WIDTHS[0]))
@@ -196,7 +205,7 @@ def main() -> int:
     for i, msg in sorted(failed.items()):
         print(f"{todo[i].name}: FAILED: {msg.splitlines()[0]}", file=sys.stderr)
 
-    done = {v.name: (v, summary_from_dict(s), read_json(d / rundir.RUN_JSON)["derived"])
+    done = {v.name: (v, summary_from_dict(s), read_json(d / rundir.RUN_JSON))
             for v, s, d in zip(todo, summaries, dirs) if s is not None}
     lam = base.mean_free_path
     ref_name = f"slab{slab_count(base.H, WIDTHS[0] * lam)}"
@@ -215,8 +224,9 @@ def main() -> int:
           f"standard errors against the default slabs ({ref_name}, dt {DEFAULT_STEP}), the "
           "slabs of the same NX (dt 0.05), the smallest step")
     print(head)
-    for v, s, der in sorted(done.values(), key=lambda t: (t[0].group, -t[0].nx, t[0].ny,
-                                                            t[0].dsmc_step)):
+    for v, s, meta in sorted(done.values(), key=lambda t: (t[0].group, -t[0].nx, t[0].ny,
+                                                             t[0].dsmc_step)):
+        der = meta["derived"]
         T_g, T0 = s.T_g, s.fit.T0
         Nf, TE = ratio(s, "N_f_over_Nd"), ratio(s, "T_E_over_T0")
         same = slabs.get(v.nx) if v.dsmc_step == DEFAULT_STEP else None
@@ -229,6 +239,8 @@ def main() -> int:
                "NY": der["cells_y"], "dx_over_lambda": der["cell_dx"] / lam,
                "dy_over_lambda": der["cell_dy"] / lam, "atoms_per_cell": der["atoms_per_cell"],
                "dsmc_step": v.dsmc_step, "dt": der["dt"], "run_flags": v.width is not None,
+               "nsteps": meta["lammps_variables"].get("nsteps_extended",
+                                                      meta["lammps_variables"]["nsteps"]),
                "T_g": pair(T_g), "T0_fit": pair(T0), "N_f_over_Nd": pair(Nf),
                "T_E_over_T0": pair(TE), "wall_seconds": s.raw.get("wall_seconds"),
                "collisions_per_particle": base.collisions_per_particle,
@@ -238,6 +250,15 @@ def main() -> int:
                "z_T0_vs_default": zz(ref[1] if ref else None, lambda x: x.fit.T0),
                "z_T_g_vs_slabs_same_NX": zz(same, lambda x: x.T_g),
                "z_T0_vs_slabs_same_NX": zz(same, lambda x: x.fit.T0),
+               "dT_g_vs_default": diff(s.T_g, ref[1].T_g) if ref else None,
+               "dT_g_vs_slabs_same_NX": diff(s.T_g, same.T_g) if same else None,
+               "dT0_vs_slabs_same_NX": diff(s.fit.T0, same.fit.T0) if same else None,
+               "z_N_f_vs_slabs_same_NX": zz(same, lambda x: ratio(x, "N_f_over_Nd")),
+               "z_T_E_vs_slabs_same_NX": zz(same, lambda x: ratio(x, "T_E_over_T0")),
+               "z_N_f_vs_default": zz(ref[1] if ref else None,
+                                      lambda x: ratio(x, "N_f_over_Nd")),
+               "z_T_E_vs_default": zz(ref[1] if ref else None,
+                                      lambda x: ratio(x, "T_E_over_T0")),
                "z_T_g_vs_smallest_step": zz(smallest, lambda x: x.T_g) if v.group == "step"
                or v.name == ref_name else None,
                "z_T0_vs_smallest_step": zz(smallest, lambda x: x.fit.T0) if v.group == "step"
@@ -264,7 +285,43 @@ def main() -> int:
         "simulation_code_hash": provenance.simulation_code_hash(base.template),
         "analysis_code_hash": provenance.analysis_code_hash(),
         "failed": {todo[i].name: m for i, m in failed.items()}, "rows": rows})
+    if args.markdown:
+        print(markdown(rows))
     return 1 if failed else 0
+
+
+def markdown(rows: list[dict]) -> str:
+    """The rows as the two markdown tables of the bench note (values ``a +- b``): the cells
+    at the default step (z of T_g / T0 against the default slabs and the slabs of the same
+    NX), and the default slabs' time steps (z of the four against the smallest step)."""
+    def pm(x):
+        return format_measurement(*x).replace(" ± ", " +- ")
+
+    def zs(*z):
+        return " / ".join("" if x is None else f"{x:+.1f}" for x in z)
+
+    def common(r):
+        return (f"| {r['name']} | {r['NX']} x {r['NY']} | {r['dx_over_lambda']:.3g} | "
+                f"{r['dy_over_lambda']:.3g} | {r['atoms_per_cell']:.3g} | {r['dsmc_step']:g} | "
+                f"{pm(r['T_g'])} | {pm(r['T0_fit'])} | {pm(r['N_f_over_Nd'])} | "
+                f"{pm(r['T_E_over_T0'])} | ")
+    head = ("| variant | NX x NY | dx/lambda | dy/lambda | atoms/cell | dsmc_step | T_g | "
+            "T0 (fit) | N_f/(Nd) | T_E/T0 | ")
+    cells = [head + "z T_g / T0 vs default | z T_g / T0 vs same-NX slabs | wall s |",
+             "|" + "---|" * 13]
+    steps = [head + "z T_g / T0 / N_f / T_E vs smallest step | steps | wall s |",
+             "|" + "---|" * 13]
+    for r in rows:
+        if r["group"] == "cells":
+            cells.append(common(r) + f"{zs(r['z_T_g_vs_default'], r['z_T0_vs_default'])} | "
+                         f"{zs(r['z_T_g_vs_slabs_same_NX'], r['z_T0_vs_slabs_same_NX'])} | "
+                         f"{r['wall_seconds']:.0f} |")
+    for r in sorted((r for r in rows if r["z_T_g_vs_smallest_step"] is not None
+                     or r["group"] == "step"), key=lambda r: r["dsmc_step"]):
+        steps.append(common(r) + zs(r["z_T_g_vs_smallest_step"], r["z_T0_vs_smallest_step"],
+                                    r["z_N_f_vs_smallest_step"], r["z_T_E_vs_smallest_step"])
+                     + f" | {r['nsteps']} | {r['wall_seconds']:.0f} |")
+    return "\n".join(cells + [""] + steps)
 
 
 if __name__ == "__main__":
