@@ -1,7 +1,7 @@
 """The homogeneous DSMC as `granfluct run dsmc` runs it, against its engine (issue 12, item 4).
 
     PYTHONPATH=build/pypath .venv/bin/python bench/bench_dsmc_sampling.py \
-        --before /work/main --after . [--repeat 3] [--quick] [--json out.json]
+        --before ../old-checkout --after . [--repeat 3] [--quick] [--json out.json]
 
 For N = 100 and 1000 (d = 2, alpha = 0.5, n sigma^2 = 0.04, T ~ 1), white noise
 (stochastic) and Gaussian thermostat, and each tree (`--before`, `--after`: a checkout with
@@ -131,7 +131,7 @@ def measure(tree: Path, kind: str, N: int, thermostat: str, collisions: float) -
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--before", type=Path, help="tree of the reference (e.g. /work/main)")
+    ap.add_argument("--before", type=Path, help="tree of the reference (a checkout with its own plugin build, e.g. ../old-checkout)")
     ap.add_argument("--after", type=Path, default=Path("."), help="tree measured against it")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="2e5 collisions instead of 2e6")
