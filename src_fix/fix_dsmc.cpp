@@ -553,6 +553,7 @@ void FixDSMC::init()
     error->all(FLERR, "Fix dsmc needs equal masses in the group, found {} to {}", mmin, mmax);
   mass_atom = mmin;
   mass_total = group->mass(igroup);    // as compute peculiar/moments sums it
+  moments_stale = true;                // a fix may read them in its setup before ours
   if (ncells > 0) init_cells(count);
   reset_dt();
 }
@@ -594,6 +595,9 @@ void FixDSMC::init_cells(bigint count)
                       "(shrink-wrapped)");
   if (domain->box_change)
     error->all(FLERR, "Fix dsmc: cells need a box of fixed size: a fix changes the box");
+  if (utils::strmatch(update->integrate_style, "^respa"))
+    error->all(FLERR, "Fix dsmc: cells need run_style verlet (run_style {} does not call "
+               "post_integrate, where the fix wraps the positions)", update->integrate_style);
   if (neighbor->build_once)
     error->all(FLERR, "Fix dsmc: cells make LAMMPS reneighbour whenever an atom leaves its "
                       "sub-box, which neigh_modify once yes forbids");
@@ -1065,7 +1069,8 @@ struct GroupAtoms {
 
 template <int DIM> void FixDSMC::refresh_moments()
 {
-  if (!moments_stale) return;
+  // between runs a command (velocity, set) may change atom->v unseen: no cache there
+  if (!moments_stale && update->whichflag != 0) return;
   GranFluct::DoubleSum p[DIM], sums[2 * DIM + 3];
   double vcm[3] = {0.0, 0.0, 0.0}, m[GranFluct::NMOMENTS];
   auto sum = [&](const auto &atoms) {
@@ -1150,7 +1155,7 @@ template <int DIM> void FixDSMC::step_cells(double &wmax)
 
   // each atom's cell among the rank's own: post_integrate had LAMMPS move every atom
   // outside its sub-box, whose bounds are cell edges (the clamp only guards round-off at
-  // the box's faces), and no fix moves atoms later in the step (init_cells).  Only the
+  // the box's faces); an atom outside its sub-box here was moved by a later fix: an error.  Only the
   // dimensions cut into several cells are looked at.  -1 outside the group
   cell_of.resize(nlocal);
   cell_start.assign(nlocal_cells + 1, 0);
@@ -1165,7 +1170,7 @@ template <int DIM> void FixDSMC::step_cells(double &wmax)
       top[ncut] = cell_n[d] - 1;
       mult[ncut++] = stride[d];
     }
-  int n = 0;
+  int n = 0, stray = 0;
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) {
       cof[i] = -1;
@@ -1173,12 +1178,19 @@ template <int DIM> void FixDSMC::step_cells(double &wmax)
     }
     const double *xi = x_atom + 3 * i;
     int c = 0;
-    for (int k = 0; k < ncut; k++)
-      c += mult[k] * std::min(top[k], std::max(0, cell_coordinate(cut[k], xi[cut[k]]) - lo[k]));
+    for (int k = 0; k < ncut; k++) {
+      const int l = cell_coordinate(cut[k], xi[cut[k]]) - lo[k];
+      stray |= (unsigned) l > (unsigned) top[k];
+      c += mult[k] * std::min(top[k], std::max(0, l));
+    }
     cof[i] = c;
     ++count[c];
     ++n;
   }
+  if (stray)
+    error->one(FLERR, "Fix dsmc: an atom is outside the sub-box of rank {} when the cells "
+               "collide: a fix moved it after fix dsmc's post_integrate (define fix dsmc after "
+               "every fix that moves atoms)", comm->me);
   for (int c = 0; c < nlocal_cells; c++) cell_start[c + 1] += cell_start[c];
   cell_fill.assign(cell_start.begin(), cell_start.end() - 1);
   order.resize(n);

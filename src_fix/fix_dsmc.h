@@ -31,7 +31,7 @@
          forces, at a fraction of their cost); default no (integrate with
          fix nve)
        wmax_factor value = f >= 1 (stochastic only): the majorant of the
-         relative speed of candidate pairs is f * 2 max|v - V| (default 1.1);
+         relative speed of candidate pairs is f * 2 max|v| (lab frame; default 1.1);
          none/gaussian use exact bounds: speed classes, or 2 max|v| in a cell of
          fewer than 64 atoms (see fix_dsmc.cpp)
        substeps value = K >= 1 (density only; default 1): each LAMMPS step of
@@ -108,7 +108,8 @@
        neigh_modify every 1000000000 check no (no pair style can then run).
        The fix must come after the fixes that move atoms in post_integrate
        (walls; checked in init()), and an atom found outside its sub-box when
-       the cells collide is an error.  neigh_modify once yes is refused.  No
+       the cells collide is an error; run_style respa (no post_integrate) and
+       neigh_modify once yes are refused.  No
        ghost atoms are needed (comm_modify cutoff 0 is fine).
      - Rank independence, bit for bit: a cell's atoms are sorted by tag; its
        random numbers come from a xoshiro256++ stream seeded at every step

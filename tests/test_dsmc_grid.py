@@ -455,6 +455,17 @@ def test_walls_after_fix_dsmc_are_an_error(lammps, state):
     assert "Fix dsmc: with cells it must be defined after fix top (style wall/reflect)" in errors[0]
 
 
+def test_respa_is_an_error(lammps, state):
+    """run_style respa calls no post_integrate, where fix dsmc wraps the positions: one line."""
+    rst = state()
+    script = gas_script(rst, "4 4", 10).replace("run 10", "run_style respa 2 2\nrun 10")
+    res = lammps(script, check=False)
+    assert res.returncode != 0
+    errors = [ln for ln in res.log.splitlines() if ln.startswith("ERROR")]
+    assert len(errors) == 1, res.log[-1500:]
+    assert "Fix dsmc: cells need run_style verlet (run_style respa" in errors[0]
+
+
 def test_enskog_beyond_close_packing_is_an_error(lammps, state):
     """enskog yes in cells too small for their atoms (200 atoms in 200 cells of area 1: a
     cell of two atoms is beyond close packing) stops with one line naming the cell."""

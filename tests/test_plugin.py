@@ -217,6 +217,24 @@ def test_dsmc_moments_are_those_of_compute_peculiar_moments(lammps, d):
     np.testing.assert_array_equal(out[:, 1:4], out[:, 4:7])
 
 
+def test_dsmc_moments_follow_a_velocity_command_between_runs(lammps):
+    """fix dsmc's moments read between runs are those of the velocities a command set after
+    the last run (no stale cache): after velocity scale 2 (compute temp, 2N - 2 degrees of
+    freedom, the gas's momentum zero to round-off) E = 2 (N - 1)."""
+    N = 150
+    script = dsmc_script(d=2, N=N, thermo="gaussian 0.05")
+    script = script[:script.index("compute mom")] + (
+        "run 50\n"
+        'print "before $(f_gas[6]:%.17g)"\n'
+        "velocity all scale 2.0\n"
+        'print "after $(f_gas[6]:%.17g)"\n')
+    res = lammps(script)
+    value = {ln.split()[0]: float(ln.split()[1]) for ln in res.log.splitlines()
+             if ln.split()[:1] in (["before"], ["after"])}
+    assert abs(value["before"] - 2.0 * (N - 1)) > 1.0
+    assert value["after"] == pytest.approx(2.0 * (N - 1), rel=1e-12)
+
+
 def test_dsmc_substeps_restart_continues_the_same_rows(lammps):
     """A restart file written between LAMMPS steps of K sub-steps continues the sub-stepped
     trajectory bit for bit (the restart record holds no sub-step state)."""
