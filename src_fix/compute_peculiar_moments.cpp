@@ -22,29 +22,24 @@ using namespace LAMMPS_NS;
 ComputePeculiarMoments::ComputePeculiarMoments(LAMMPS *lmp, int narg, char **arg) :
     Compute(lmp, narg, arg), com(1), exact(1), masstotal(0.0)
 {
+  // a keyword of two values: 1 for the first, 0 for the second
+  auto choice = [&](int iarg, const char *key, const char *one, const char *zero) {
+    if (iarg + 2 > narg)
+      error->all(FLERR, "Compute peculiar/moments: keyword {} needs a value {}|{}", key, one, zero);
+    if (strcmp(arg[iarg + 1], one) == 0) return 1;
+    if (strcmp(arg[iarg + 1], zero) == 0) return 0;
+    error->all(FLERR, "Compute peculiar/moments: {} = {} is invalid (valid: {}, {})", key,
+               arg[iarg + 1], one, zero);
+    return 0;
+  };
   int iarg = 3;
   while (iarg < narg) {
-    if (strcmp(arg[iarg], "frame") == 0) {
-      if (iarg + 2 > narg)
-        error->all(FLERR, "Compute peculiar/moments: keyword frame needs a value com|lab");
-      if (strcmp(arg[iarg + 1], "com") == 0) com = 1;
-      else if (strcmp(arg[iarg + 1], "lab") == 0) com = 0;
-      else
-        error->all(FLERR, "Compute peculiar/moments: frame = {} is invalid (valid: com, lab)",
-                   arg[iarg + 1]);
-      iarg += 2;
-    } else if (strcmp(arg[iarg], "sum") == 0) {
-      if (iarg + 2 > narg)
-        error->all(FLERR, "Compute peculiar/moments: keyword sum needs a value exact|double");
-      if (strcmp(arg[iarg + 1], "exact") == 0) exact = 1;
-      else if (strcmp(arg[iarg + 1], "double") == 0) exact = 0;
-      else
-        error->all(FLERR, "Compute peculiar/moments: sum = {} is invalid (valid: exact, double)",
-                   arg[iarg + 1]);
-      iarg += 2;
-    } else
+    if (strcmp(arg[iarg], "frame") == 0) com = choice(iarg, "frame", "com", "lab");
+    else if (strcmp(arg[iarg], "sum") == 0) exact = choice(iarg, "sum", "exact", "double");
+    else
       error->all(FLERR, "Compute peculiar/moments: unknown keyword '{}' (valid: frame, sum)",
                  arg[iarg]);
+    iarg += 2;
   }
   vector_flag = 1;
   size_vector = NMOMENTS;

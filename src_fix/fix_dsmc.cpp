@@ -654,8 +654,6 @@ void FixDSMC::init_cells(bigint count)
       edge[d][c] = domain->boxlo[d] + span;
     }
     edge[d][nd] = domain->boxhi[d];
-    sub_lo[d] = domain->sublo[d];
-    sub_hi[d] = domain->subhi[d];
     // an atom can leave the sub-box along d only if d is cut among ranks or not periodic
     if (d < dim && (pg[d] > 1 || !domain->periodicity[d])) stray_dims[nstray_dims++] = d;
     // the same numbers as this rank's sub-box (a failure would be a bug, not an input error)
@@ -925,7 +923,7 @@ void FixDSMC::post_integrate()
   if (any) next_reneighbor = update->ntimestep;
 }
 
-// 1 if a local atom lies outside this rank's sub-box [sub_lo, sub_hi) (the test of
+// 1 if a local atom lies outside this rank's sub-box [sublo, subhi) (the test of
 // CommBrick::exchange) along a dimension where it can (stray_dims, init_cells: cut among
 // ranks, or non-periodic)
 int FixDSMC::any_stray() const
@@ -935,7 +933,7 @@ int FixDSMC::any_stray() const
   int out = 0;
   for (int k = 0; k < nstray_dims; k++) {
     const int d = stray_dims[k];
-    const double lo = sub_lo[d], hi = sub_hi[d];
+    const double lo = domain->sublo[d], hi = domain->subhi[d];
     for (int i = 0; i < nlocal; i++) out |= (x[3 * i + d] < lo) | (x[3 * i + d] >= hi);
   }
   return out;

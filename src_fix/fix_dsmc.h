@@ -286,8 +286,7 @@ class FixDSMC : public Fix, public GranFluct::SubstepSource {
   std::vector<double> edge[3];    // the NX+1 (NY+1, NZ+1) cell edges of each dimension
   double cell_inv[3];             // N_d / prd_d: a first guess of the cell of a coordinate
   double cell_tol[3];             // its round-off in cells: within it of an edge, the edges decide
-  double sub_lo[3], sub_hi[3];    // this rank's sub-box (the edges of its block of cells)
-  int stray_dims[3], nstray_dims;    // the dimensions along which an atom can leave it
+  int stray_dims[3], nstray_dims;    // dimensions along which an atom can leave its sub-box
   int any_stray() const;
   GranFluct::Xoshiro256pp cell_rng;    // reseeded for every cell and step
   // order = local indices of the group's atoms (by cell: cell_start, cell_fill; cell_of

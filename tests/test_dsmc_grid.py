@@ -87,6 +87,14 @@ def series_rows(path) -> dict[int, str]:
     return {int(r.split()[0]): r for r in path.read_text().splitlines() if not r.startswith("#")}
 
 
+def the_error(res) -> str:
+    """The one ERROR line of a failed LAMMPS run (asserting it failed with exactly one)."""
+    assert res.returncode != 0
+    errors = [ln for ln in res.log.splitlines() if ln.startswith("ERROR")]
+    assert len(errors) == 1, res.log[-1500:]
+    return errors[0]
+
+
 @pytest.fixture
 def state(lammps):
     """init.rst of a gas (written on one rank), by its parameters."""
@@ -436,10 +444,7 @@ BAD = [
 def test_bad_grid_input(lammps, state, mode, ranks, procs, message):
     rst = state()
     script = gas_script(rst, "4 4", 10, procs=procs).replace("cells 4 4", mode)
-    res = lammps(script, np_ranks=ranks, check=False)
-    assert res.returncode != 0
-    errors = [ln for ln in res.log.splitlines() if ln.startswith("ERROR")]
-    assert len(errors) == 1 and message in errors[0], res.log[-1500:]
+    assert message in the_error(lammps(script, np_ranks=ranks, check=False))
 
 
 def test_walls_after_fix_dsmc_are_an_error(lammps, state):
@@ -448,22 +453,16 @@ def test_walls_after_fix_dsmc_are_an_error(lammps, state):
     rst = state()
     script = gas_script(rst, "4 4", 10).replace("fix top all wall/reflect xhi EDGE\n", "")
     script = script.replace("seed 17\n", "seed 17\nfix top all wall/reflect xhi EDGE\n")
-    res = lammps(script, check=False)
-    assert res.returncode != 0
-    errors = [ln for ln in res.log.splitlines() if ln.startswith("ERROR")]
-    assert len(errors) == 1, res.log[-1500:]
-    assert "Fix dsmc: with cells it must be defined after fix top (style wall/reflect)" in errors[0]
+    error = the_error(lammps(script, check=False))
+    assert "Fix dsmc: with cells it must be defined after fix top (style wall/reflect)" in error
 
 
 def test_respa_is_an_error(lammps, state):
     """run_style respa calls no post_integrate, where fix dsmc wraps the positions: one line."""
     rst = state()
     script = gas_script(rst, "4 4", 10).replace("run 10", "run_style respa 2 2\nrun 10")
-    res = lammps(script, check=False)
-    assert res.returncode != 0
-    errors = [ln for ln in res.log.splitlines() if ln.startswith("ERROR")]
-    assert len(errors) == 1, res.log[-1500:]
-    assert "Fix dsmc: cells need run_style verlet (run_style respa" in errors[0]
+    error = the_error(lammps(script, check=False))
+    assert "Fix dsmc: cells need run_style verlet (run_style respa" in error
 
 
 def test_enskog_beyond_close_packing_is_an_error(lammps, state):
@@ -471,11 +470,9 @@ def test_enskog_beyond_close_packing_is_an_error(lammps, state):
     cell of two atoms is beyond close packing) stops with one line naming the cell."""
     rst = state(N=200, H=10.0, L=20.0)
     script = gas_script(rst, "10 20", 10).replace("cells 10 20", "cells 10 20 enskog yes")
-    res = lammps(script, check=False)
-    assert res.returncode != 0
-    errors = [ln for ln in res.log.splitlines() if ln.startswith("ERROR")]
-    assert len(errors) == 1 and "Fix dsmc: enskog yes: a cell of volume 1 holds" in errors[0]
-    assert "(close packing)" in errors[0], errors[0]
+    error = the_error(lammps(script, check=False))
+    assert "Fix dsmc: enskog yes: a cell of volume 1 holds" in error
+    assert "(close packing)" in error, error
 
 
 @pytest.mark.parametrize("d, cells", [(2, "4 4"), (3, "2 2 2")])
@@ -495,7 +492,5 @@ def test_stream_yes_is_fix_nve(lammps, state, d, cells):
 def test_stream_needs_cells(lammps, state):
     rst = state()
     script = gas_script(rst, "4 4", 10).replace("cells 4 4", "density 0.05 stream yes")
-    res = lammps(script, check=False)
-    errors = [ln for ln in res.log.splitlines() if ln.startswith("ERROR")]
-    assert res.returncode != 0 and len(errors) == 1
-    assert "Fix dsmc: stream yes moves the atoms of a gas in cells" in errors[0]
+    error = the_error(lammps(script, check=False))
+    assert "Fix dsmc: stream yes moves the atoms of a gas in cells" in error
