@@ -936,6 +936,55 @@ def integral_tp_asymptote(p: int, T0: float, a: ArrayLike) -> ArrayLike:
     return _scalar_or_array(T0**p / (2.0 * p * np.sqrt(a)))
 
 
+def far_wall_density_ratio(X: ArrayLike) -> ArrayLike:
+    r"""Density at the elastic wall over the mean density, n(ell_m)/nbar = I1/X.
+
+    docs/theory.md §V6, eq. (farwall): at uniform pressure p = n T (no mean flow), the
+    profile (tempprofile) gives n(ell) = p/T(ell), and H = int dx = int T d ell/(c_d p)
+    fixes p, so that n(ell_m)/nbar = 1/2 + sinh(2X)/(4X) with X = sqrt(a) ell_m and
+    nbar = N/(H L^{d-1}).  It grows as e^{2X}/(8X): the dilute gas the profile assumes
+    reaches close packing at the far wall once nbar sigma^d times this ratio reaches the
+    close-packed density (2/sqrt 3 in 2D).
+
+    Parameters
+    ----------
+    X : float or array, >= 0 (value 1 at X = 0).
+
+    Returns
+    -------
+    n(ell_m)/nbar : dimensionless, >= 1.
+    """
+    X = _check_X(X)
+    J1, _, _ = _scaled_profile_integrals(X)
+    Xs = np.where(X == 0, 1.0, X)
+    with np.errstate(over="ignore"):
+        ratio = np.exp(2.0 * X) * J1 / Xs
+    return _scalar_or_array(np.where(X == 0, 1.0, ratio))
+
+
+def disk_centres_bound(width: float, height: float, sigma: float = 1.0) -> int:
+    r"""Most centres of non-overlapping disks of diameter sigma in a width x height rectangle.
+
+    Groemer's inequality (H. Groemer, Math. Z. 73, 285 (1960)): n points of mutual
+    distances >= sigma in a convex domain of area A and perimeter P number at most
+    (2/sqrt 3) A/sigma^2 + P/(2 sigma) + 1; docs/theory.md §V6.  A cell holding more disk
+    centres than this is denser than hard disks can be: a gas without excluded volume
+    (the Boltzmann DSMC) beyond its domain.
+
+    Parameters
+    ----------
+    width, height : the rectangle's sides (length), > 0.
+    sigma : disk diameter, > 0.
+
+    Returns
+    -------
+    n_max : int, the floor of the bound.
+    """
+    w = float(_check_positive(width, "width")) / float(_check_positive(sigma, "sigma"))
+    h = float(_check_positive(height, "height")) / float(sigma)
+    return int(math.floor(2.0 / math.sqrt(3.0) * w * h + (w + h) + 1.0))
+
+
 def nf_over_Nd_asymptote(X: ArrayLike) -> ArrayLike:
     r"""Eq. (asympt): N_f ~ N d / (sqrt(a) ell_m), i.e. N_f/(N d) ~ 1/X. Domain X > 0."""
     X = _check_positive(X, "X")

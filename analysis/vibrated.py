@@ -215,6 +215,9 @@ class LayerAnalysis(AnalysisBase):
     localcumulant), each with ``_err``.
     eps_keep, x_keep : time series and position of the kept strip.  n_frames.
     eps_strip, N_strip : energy and number of disks of ``strip`` per frame (if given).
+    cell_dx, cell_dy : the cells (one strip wide, about as tall: L/round(L/dx) along y)
+        whose occupation is watched; max_cell_count : per frame, the most disks in one of
+        them (the excluded-volume check of :func:`packing_check`).
     tau_int (dump frames), block_len (frames), n_blocks : the blocking of the errors.
     errors_problem : None, or why there is no error bar; n_frames_needed : 0, or the
     frames the rule needs.
@@ -236,6 +239,8 @@ class LayerAnalysis(AnalysisBase):
         self.edges = np.linspace(0.0, self.H, self.nbins + 1)
         self._sums = np.zeros((self.n_frames, self.NSUM, self.nbins))  # per frame, sum, bin
         self._keep, self._strip_eps, self._strip_n = [], [], []
+        self._ny = max(1, int(round(self.L / (self.H / self.nbins))))
+        self._max_cell = np.zeros(self.n_frames, dtype=np.int64)
 
     def _single_frame(self):
         x = self.ag.positions[:, 0].astype(float) + self.xlo
@@ -244,6 +249,10 @@ class LayerAnalysis(AnalysisBase):
         h = [np.histogram(x, self.edges, weights=w)[0]
              for w in (None, vx2, vy2, vx2 * vx2, vy2 * vy2, 0.5 * (vx2 + vy2))]
         self._sums[self._frame_index] = np.array(h + [h[5] * h[5]])
+        ix = np.clip((x * (self.nbins / self.H)).astype(np.int64), 0, self.nbins - 1)
+        iy = np.clip((np.mod(self.ag.positions[:, 1].astype(float), self.L)
+                      * (self._ny / self.L)).astype(np.int64), 0, self._ny - 1)
+        self._max_cell[self._frame_index] = np.bincount(ix * self._ny + iy).max()
         self._keep.append(h[5][self.keep])
         if self.strip is not None:
             inside = np.abs(x - self.strip[0]) < 0.5 * self.strip[1]
@@ -284,6 +293,8 @@ class LayerAnalysis(AnalysisBase):
         r.eps_strip, r.N_strip = np.array(self._strip_eps), np.array(self._strip_n)
         r.x_keep = float(r.x[self.keep])
         r.n_frames = int(F)
+        r.cell_dx, r.cell_dy = dx, self.L / self._ny
+        r.max_cell_count = self._max_cell.copy()
         r.tau_int, r.block_len, r.n_blocks = float(tau), int(block_len), int(n_blocks)
         r.errors_problem, r.n_frames_needed = problem, int(needed)
         r.units = {"x": "sigma", "n": "sigma^-2", "T": "energy (m = k_B = 1)",
@@ -549,6 +560,45 @@ def h5md_steps(h5md: Path) -> np.ndarray:
         raise DamagedFileError(h5md, f"is not a readable granfluct H5MD file ({exc})") from None
 
 
+def packing_check(prof, N: int, H: float, L: float, X: float, method: str) -> tuple[dict, list[str]]:
+    """The excluded-volume check of a run's profile (docs/theory.md §V6).
+
+    Parameters
+    ----------
+    prof : LayerAnalysis results of the production frames.
+    N, H, L : the run's disks, wall distance and box width.  X : sqrt(a) l_m of the theory.
+    method : the run's method (its name goes into the warning).
+
+    Returns
+    -------
+    packing : dict for the summary: the watched cell (dx, dy, sigma), Groemer's bound of
+        disks in it (:func:`analysis.theory.disk_centres_bound`), the most disks seen in one
+        (over the frames), the fraction of frames beyond the bound, the largest packing
+        fraction of the density profile and the theory's at the far wall (at the mean
+        density times :func:`analysis.theory.far_wall_density_ratio`).
+    warnings : one line if some cell held more disks than hard disks can: the gas (a
+        DSMC without excluded volume) is beyond close packing there, outside the dilute
+        gas of the theory and of hard disks.
+    """
+    bound = theory.disk_centres_bound(prof.cell_dx, prof.cell_dy)
+    counts = np.asarray(prof.max_cell_count)
+    most = int(counts.max()) if counts.size else 0
+    nbar = N / (H * L)
+    packing = {"cell_dx": float(prof.cell_dx), "cell_dy": float(prof.cell_dy),
+               "bound": bound, "max_count": most,
+               "frames_beyond": float(np.mean(counts > bound)) if counts.size else 0.0,
+               "phi_max_profile": float(np.nanmax(prof.n)) * np.pi / 4.0,
+               "phi_far_wall_theory": float(nbar * theory.far_wall_density_ratio(X)) * np.pi / 4.0}
+    warnings_ = []
+    if most > bound:
+        warnings_.append(
+            f"{method}: {most} disks in one cell of {prof.cell_dx:.3g} x {prof.cell_dy:.3g} "
+            f"sigma^2 in {100 * packing['frames_beyond']:.3g} % of the frames, more than hard "
+            f"disks can fill ({bound}, Groemer's bound): the gas is beyond close packing "
+            f"there, outside the dilute gas of the theory (docs/theory.md §V6)")
+    return packing, warnings_
+
+
 def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) -> dict:
     """Energy statistics, profiles, l-scale fit and theory for one vibrated-gas run.
 
@@ -622,6 +672,9 @@ def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) ->
     # the blocking of the profile's errors (LayerAnalysis: blocks of 10 tau_int)
     summary["profile"].update(tau_int_frames=float(prof.tau_int), block_len=int(prof.block_len),
                               n_blocks=int(prof.n_blocks))
+    summary["packing"], found = packing_check(prof, N, run.H, run.L, X, run.method)
+    if found:
+        summary["warnings"] = found
     summary["fit"] = fit
     if fit_free_a is not None:
         summary["fit_T0_and_a"] = fit_free_a

@@ -28,7 +28,7 @@ using namespace FixConst;
 
 // restart record: 8-byte words (see the header)
 static constexpr int NEXACT = GranFluct::ExactSum::NWORD;
-static constexpr int NRESTART = 2 * NEXACT + 3 + 1 + 4 + 1;
+static constexpr int NRESTART = 2 * NEXACT + 3 + 1 + 4 + 1 + 1;
 
 /* ----------------------------------------------------------------------
    speed classes of the none/gaussian kernel (see collide_cell and
@@ -549,7 +549,7 @@ void FixDSMC::init()
   }
   MPI_Allreduce(mlocal, mall, 2, MPI_DOUBLE, MPI_MIN, world);
   const double mmin = mall[0], mmax = -mall[1];
-  if (mmax > mmin * (1.0 + 1e-12))
+  if (mmax != mmin)
     error->all(FLERR, "Fix dsmc needs equal masses in the group, found {} to {}", mmin, mmax);
   mass_atom = mmin;
   mass_total = group->mass(igroup);    // as compute peculiar/moments sums it
@@ -593,6 +593,12 @@ void FixDSMC::init_cells(bigint count)
   if (domain->nonperiodic == 2)
     error->all(FLERR, "Fix dsmc: cells need a box of fixed size: use boundary p or f, not s or m "
                       "(shrink-wrapped)");
+  // fix balance also sets box_change: name it first
+  for (Fix *f : modify->get_fix_list())
+    if (utils::strmatch(f->style, "^balance"))
+      error->all(FLERR, "Fix dsmc: cells need a uniform processor grid, which fix {} (style {}) "
+                 "would change: remove it (the cells are aligned with the sub-boxes once, in "
+                 "init)", f->id, f->style);
   if (domain->box_change)
     error->all(FLERR, "Fix dsmc: cells need a box of fixed size: a fix changes the box");
   if (utils::strmatch(update->integrate_style, "^respa"))
@@ -1350,6 +1356,8 @@ void FixDSMC::write_restart(FILE *fp)
   list[2 * NEXACT + 3] = wmax;
   memcpy(list + 2 * NEXACT + 4, rng.s, sizeof(rng.s));
   memcpy(list + 2 * NEXACT + 8, &cell_steps, sizeof(cell_steps));
+  const int64_t k = nsub;
+  memcpy(list + 2 * NEXACT + 9, &k, sizeof(k));
   GranFluct::write_record(lmp, fp, RESTART_LAYOUT, list, NRESTART);
 }
 
@@ -1370,5 +1378,11 @@ void FixDSMC::restart(char *buf)
   wmax_last = list[2 * NEXACT + 3];
   memcpy(rng.s, list + 2 * NEXACT + 4, sizeof(rng.s));
   memcpy(&cell_steps, list + 2 * NEXACT + 8, sizeof(cell_steps));
+  int64_t k;
+  memcpy(&k, list + 2 * NEXACT + 9, sizeof(k));
+  if (k != nsub)
+    error->all(FLERR, "Fix dsmc: substeps {} is invalid for this restart file, valid is the "
+               "substeps {} it was written with (sub-steps are numbered from the LAMMPS step, "
+               "so another K would renumber the samples)", nsub, k);
   outputs_stale = true;
 }

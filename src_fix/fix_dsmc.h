@@ -157,12 +157,15 @@
    integers.  The outputs are reduced over the ranks once per step, however
    many of them are read.  All of these, and the generator state, are
    saved in restart files.
-   Restart record: layout 2, the header of granfluct_checks.h, 23 words of
+   Restart record: layout 3, the header of granfluct_checks.h, 24 words of
    8 bytes: the exact sums of scalar and vector 1 (7 int64 each,
    granfluct_exact_sum.h), vector 2-4 (int64), vector 5 (double), the
-   homogeneous generator's 4 words, the count of collision steps (int64).
-   Layout 1 (doubles, before the grid) is refused, with an error naming
-   both layouts (granfluct_checks.h).  Units lj only.
+   homogeneous generator's 4 words, the count of collision steps (int64),
+   substeps K (int64).  A restart read with another K is an error: the
+   sub-steps are numbered (s - 1) K + k from the LAMMPS step s
+   (granfluct_substeps.h), so the numbering would jump.  Layouts 1 (doubles,
+   before the grid) and 2 (no K) are refused, with an error naming both
+   layouts (granfluct_checks.h).  Units lj only.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -189,7 +192,7 @@ namespace LAMMPS_NS {
 class FixDSMC : public Fix, public GranFluct::SubstepSource {
  public:
   enum Thermostat { NONE = 0, STOCHASTIC = 1, GAUSSIAN = 2 };
-  static constexpr int RESTART_LAYOUT = 2;    // bump when the restart record changes
+  static constexpr int RESTART_LAYOUT = 3;    // bump when the restart record changes
   static constexpr int NCLASS = 16;    // speed classes (none, gaussian): bounds top * 2^(-k/2)
 
   FixDSMC(class LAMMPS *, int, char **);

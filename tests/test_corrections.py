@@ -116,3 +116,17 @@ def test_nothing_points_outside_the_repository():
             continue
         for word in outside:
             assert word not in text, (path.relative_to(ROOT), word)
+
+
+def test_report_shows_the_warnings_of_its_runs(tmp_path):
+    """A run whose summary carries warnings (e.g. beyond close packing) is named at the top."""
+    preset = SimpleNamespace(name="test", source="test.toml", note="")
+    run = SimpleNamespace(label=lambda: "dsmc-vibrated N=30000", seed=1)
+    summary = {"warnings": ["dsmc-vibrated: 6999 disks in one cell of 8.84 x 9.02 sigma^2"]}
+    page = report.write_report(tmp_path / "report", preset,
+                               {"extra": [(run, tmp_path / "r", summary)]}, {}, wall_seconds=0.0)
+    html = page.read_text()
+    assert "Warnings of the runs" in html
+    assert "extra: dsmc-vibrated: 6999 disks in one cell" in html
+    clean = report.write_report(tmp_path / "clean", preset, {}, {}, wall_seconds=0.0)
+    assert "Warnings of the runs" not in clean.read_text()

@@ -249,6 +249,31 @@ def test_dsmc_substeps_restart_continues_the_same_rows(lammps):
     np.testing.assert_array_equal(half.table("ser.dat"), ref)
 
 
+
+def test_dsmc_restart_with_other_substeps_is_an_error(lammps):
+    """The sub-steps are numbered from the LAMMPS step ((s - 1) K + k): a restart written
+    with K = 4 and read with K = 2 would renumber the samples, so it stops with one line
+    naming both values (substeps is in the restart record)."""
+    half = lammps(substep_script(2, "none", 4, 200) + "write_restart half.rst\n", name="half")
+    tail = substep_script(2, "none", 2, 400)
+    tail = tail[tail.index("neighbor"):]
+    res = lammps("units lj\ndimension 2\natom_style atomic\natom_modify map array sort 0 0.0\n"
+                 f"read_restart {half.cwd / 'half.rst'}\n" + tail, name="resumed", check=False)
+    errors = [ln for ln in res.log.splitlines() if ln.startswith("ERROR")]
+    assert res.returncode != 0 and len(errors) == 1, res.log[-1500:]
+    assert ("Fix dsmc: substeps 2 is invalid for this restart file, valid is the substeps 4 "
+            "it was written with") in errors[0]
+
+
+def test_dsmc_masses_must_be_equal_exactly(lammps):
+    """Masses differing in the last bit are unequal masses: one line naming both."""
+    script = dsmc_script(N=100).replace("create_box 1 box", "create_box 2 box").replace(
+        "mass 1 1.0", "mass 1 1.0\nmass 2 1.0000000000000002\nset atom 1 type 2")
+    res = lammps(script, check=False)
+    errors = [ln for ln in res.log.splitlines() if ln.startswith("ERROR")]
+    assert res.returncode != 0 and len(errors) == 1, res.log[-1500:]
+    assert "Fix dsmc needs equal masses in the group, found 1 to 1.0000000000000002" in errors[0]
+
 # ---------------------------------------------------------------------------
 # MD thermostat fixes
 

@@ -27,8 +27,9 @@ STYLES = {
     "peculiar/moments": "compute m all peculiar/moments",
 }
 RESTART = [s for s in STYLES if s != "peculiar/moments"]  # the styles with a restart record
-# each style's restart layout (the RESTART_LAYOUT of its header): 2 for the exact sums
-LAYOUT = {"dsmc": 2, "thermostat/stochastic": 2, "thermostat/gaussian": 2, "wall/vibrating": 2,
+# each style's restart layout (the RESTART_LAYOUT of its header): 2 for the exact sums,
+# 3 for fix dsmc's substeps K
+LAYOUT = {"dsmc": 3, "thermostat/stochastic": 2, "thermostat/gaussian": 2, "wall/vibrating": 2,
           "sample/series": 1}
 N = 60
 

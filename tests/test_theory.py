@@ -643,3 +643,37 @@ def test_contact_value_low_density(d, reduced_b3):
 def test_contact_value_bad_input():
     with pytest.raises(ValueError, match="density"):
         th.contact_value(-0.1, 2)
+
+
+@pytest.mark.parametrize("X", [0.3, 1.0, 2.5, 6.0])
+def test_far_wall_density_is_the_pressure_balance_of_the_profile(X):
+    """n(l_m)/nbar = int_0^{l_m} T dl / (l_m T(l_m)) (n = p/T, dl = c n dx), computed here by
+    quadrature of the profile itself (eq. tempprofile), against the closed form."""
+    alpha, d = 0.99, 2
+    ell_m = X / math.sqrt(th.a_profile(alpha, d))
+    def T(ell):
+        return th.temperature_profile(ell, 1.0, alpha, ell_m, d)
+    integral = integrate.quad(T, 0.0, ell_m, epsabs=0, epsrel=1e-12, limit=200)[0]
+    assert th.far_wall_density_ratio(X) == pytest.approx(integral / (ell_m * T(ell_m)), rel=1e-9)
+
+
+def test_far_wall_density_limits():
+    assert th.far_wall_density_ratio(0.0) == 1.0
+    assert th.far_wall_density_ratio(1e-6) == pytest.approx(1.0, abs=1e-9)
+    X = 30.0   # e^{2X}/(8X) beyond: overflow-free
+    assert th.far_wall_density_ratio(X) == pytest.approx(math.exp(2 * X) / (8 * X), rel=1e-12)
+
+
+def test_disk_centres_bound_holds_for_the_densest_packings():
+    """Groemer's bound is never below a packing: the four corners of the unit square (its
+    exact maximum, 4) and hexagonal patches of unit spacing; and within 2x of those."""
+    assert th.disk_centres_bound(1.0, 1.0) == 4
+    for w, h in [(4.4, 4.4), (8.8, 9.0), (30.0, 5.0)]:
+        best = 0
+        for shift in np.linspace(0, 1, 11):
+            i, j = np.meshgrid(np.arange(-2, 60), np.arange(-2, 80), indexing="ij")
+            x = i + 0.5 * (j % 2) + shift
+            y = j * math.sqrt(3) / 2 + shift * 0.5
+            best = max(best, int(np.sum((x >= 0) & (x <= w) & (y >= 0) & (y <= h))))
+        bound = th.disk_centres_bound(w, h)
+        assert best <= bound < 2 * best, (w, h, best, bound)

@@ -406,3 +406,35 @@ def test_summary_of_a_too_short_profile_asks_for_more_samples(short_vibrated_run
     frames_needed = exc.value.n_needed // per_frame
     assert frames_needed > 31 and frames_needed % 20 == 0  # 20 blocks of the frames' rule
     assert h5.exists()   # the H5MD copy is written where the caller said
+
+
+def test_packing_check_flags_a_cell_beyond_close_packing():
+    """A gas that collapses into one cell (as the grid DSMC of N = 3e4 did) gets one warning
+    naming the count and Groemer's bound; the uniform gas gets none."""
+    import MDAnalysis as mda
+    from MDAnalysis.coordinates.memory import MemoryReader
+
+    from granfluct.analysis.vibrated import LayerAnalysis, packing_check
+
+    rng = np.random.default_rng(3)
+    n_atoms, frames, H, L, nbins = 400, 40, 40.0, 40.0, 10   # cells 4 x 4: bound 27
+    pos = np.zeros((frames, n_atoms, 3), dtype=np.float32)
+    pos[:, :, 0] = rng.uniform(0, H, size=(frames, n_atoms))
+    pos[:, :, 1] = rng.uniform(0, L, size=(frames, n_atoms))
+    vel = np.zeros_like(pos)
+    vel[:, :, :2] = rng.normal(0, 1, size=(frames, n_atoms, 2))
+
+    def check(p):
+        u = mda.Universe.empty(n_atoms, trajectory=False, velocities=True)
+        u.load_new(p, format=MemoryReader, velocities=vel)
+        r = LayerAnalysis(u.atoms, H, L, nbins=nbins).run().results
+        return packing_check(r, n_atoms, H, L, 1.0, "dsmc-vibrated")
+
+    packing, warnings_ = check(pos)
+    assert packing["bound"] == 27 and packing["max_count"] < 27 and warnings_ == []
+    collapsed = pos.copy()
+    collapsed[frames // 2:, :50, 0] = 38.0 + rng.uniform(0, 1.5, size=(frames - frames // 2, 50))
+    collapsed[frames // 2:, :50, 1] = 21.0 + rng.uniform(0, 1.5, size=(frames - frames // 2, 50))
+    packing, warnings_ = check(collapsed)
+    assert packing["max_count"] >= 50 and packing["frames_beyond"] == 0.5
+    assert len(warnings_) == 1 and "more than hard disks can fill (27, Groemer's bound)" in warnings_[0]

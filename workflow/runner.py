@@ -296,4 +296,6 @@ def _summary(out: Path, run, meta: dict, notes: list) -> dict:
     atomic_write_json(out / rundir.SUMMARY, summary)
     for note in notes:
         print(f"granfluct: note: {note}", file=sys.stderr)
+    for warning in summary.get("warnings", []):
+        print(f"granfluct: warning: {warning}", file=sys.stderr)
     return summary
