@@ -38,18 +38,22 @@ plugin: $(PLUGIN)
 
 # The wheel's LAMMPSConfig.cmake is not relocatable: build by hand against its
 # headers and liblammps.so.0 (see DEVELOPERS.md).  -ffile-prefix-map: the source paths
-# that error messages embed (FLERR) are relative to the tree, not to this checkout (the
-# binary still differs between checkouts: the MPICH wrapper's rpath names the venv).
+# that error messages embed (FLERR) are relative to the tree, not to this checkout; the
+# MPICH wrapper's compiler is called without the wrapper, whose rpath would name the venv
+# (libmpi is the one lmp has loaded): the binary, and so the run keys, are the same in
+# every checkout of the same sources.
 $(PLUGIN): $(PLUGIN_SRC) $(PLUGIN_HDR) $(STAMP)
 	@mkdir -p $(BUILD)
 	$(eval LMPDIR_ := $(LMPDIR))
 	$(eval LMPVER := $(shell LD_LIBRARY_PATH=$(abspath $(VENV)/lib) $(LMPDIR_)/lmp -h | sed -n 's/.*Simulator - \([0-9]* [A-Za-z]* [0-9]*\).*/\1/p'))
 	@test -n "$(LMPVER)" || { echo "cannot read the LAMMPS version from $(LMPDIR_)/lmp -h"; exit 1; }
-	$(VENV)/bin/mpicxx -std=c++17 $(CXXFLAGS) -fno-math-errno -fPIC -shared -DLAMMPS_SMALLBIG \
+	$(eval MPICC_ := $(firstword $(shell $(VENV)/bin/mpicxx -show)))
+	@test -n "$(MPICC_)" || { echo "cannot read the compiler of $(VENV)/bin/mpicxx -show"; exit 1; }
+	$(MPICC_) -std=c++17 $(CXXFLAGS) -fno-math-errno -fPIC -shared -DLAMMPS_SMALLBIG \
 	  -ffile-prefix-map=$(CURDIR)=. \
 	  -DGRANFLUCT_LAMMPS_VERSION='"$(LMPVER)"' -DGRANFLUCT_VERSION='"$(GRANFLUCT_VERSION)"' \
 	  -I$(LMPDIR_)/include/lammps -I$(VENV)/include -Isrc_fix \
-	  $(PLUGIN_SRC) -o $@.tmp $(LMPDIR_)/liblammps.so.0 -Wl,-rpath,'$$ORIGIN'
+	  $(PLUGIN_SRC) -o $@.tmp $(LMPDIR_)/liblammps.so.0 -L$(VENV)/lib -lmpi -Wl,-rpath,'$$ORIGIN'
 	mv $@.tmp $@
 
 test-cpp: $(BUILD)/test_random $(BUILD)/test_exact_sum $(BUILD)/test_format
