@@ -28,3 +28,15 @@ def test_metadata_declares_dependencies():
     assert {"lammps", "mpi4py", "numpy", "scipy", "mdanalysis", "h5py", "matplotlib"} <= required
     import granfluct
     assert granfluct.__version__ == meta["Version"]
+
+
+def test_plugin_binary_names_no_path_of_this_checkout():
+    """The plugin embeds no path of the checkout or of its venv (no rpath, FLERR relative),
+    so that every checkout of the same sources builds the same binary, whose hash enters
+    the run keys: a run resumes in another checkout."""
+    from granfluct.workflow import paths
+
+    data = paths.plugin_path().read_bytes()
+    root = str(paths.REPO_ROOT.resolve()).encode()
+    assert root not in data
+    assert str(paths.REPO_ROOT).encode() not in data
