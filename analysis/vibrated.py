@@ -592,10 +592,11 @@ def packing_check(prof, N: int, H: float, L: float, X: float, method: str) -> tu
     warnings_ = []
     if most > bound:
         warnings_.append(
-            f"{method}: {most} disks in one cell of {prof.cell_dx:.3g} x {prof.cell_dy:.3g} "
-            f"sigma^2 in {100 * packing['frames_beyond']:.3g} % of the frames, more than hard "
-            f"disks can fill ({bound}, Groemer's bound): the gas is beyond close packing "
-            f"there, outside the dilute gas of the theory (docs/theory.md §V6)")
+            f"{method}: up to {most} disks in one cell of {prof.cell_dx:.3g} x "
+            f"{prof.cell_dy:.3g} sigma^2, more than hard disks can fill ({bound}, Groemer's "
+            f"bound), in {100 * packing['frames_beyond']:.3g} % of the frames: there the gas "
+            f"was denser than disks can be, outside the dilute gas of the theory "
+            f"(docs/theory.md §V6)")
     return packing, warnings_
 
 
