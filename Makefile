@@ -41,15 +41,15 @@ plugin: $(PLUGIN)
 # that error messages embed (FLERR) are relative to the tree, not to this checkout; the
 # MPICH wrapper's compiler is called without the wrapper, whose rpath would name the venv
 # (libmpi is the one lmp has loaded): the binary, and so the run keys, are the same in
-# every checkout of the same sources.
+# every checkout of the same sources.  PLUGIN_CXX=... overrides that compiler.
 $(PLUGIN): $(PLUGIN_SRC) $(PLUGIN_HDR) $(STAMP)
 	@mkdir -p $(BUILD)
 	$(eval LMPDIR_ := $(LMPDIR))
 	$(eval LMPVER := $(shell LD_LIBRARY_PATH=$(abspath $(VENV)/lib) $(LMPDIR_)/lmp -h | sed -n 's/.*Simulator - \([0-9]* [A-Za-z]* [0-9]*\).*/\1/p'))
 	@test -n "$(LMPVER)" || { echo "cannot read the LAMMPS version from $(LMPDIR_)/lmp -h"; exit 1; }
-	$(eval MPICC_ := $(firstword $(shell $(VENV)/bin/mpicxx -show)))
-	@test -n "$(MPICC_)" || { echo "cannot read the compiler of $(VENV)/bin/mpicxx -show"; exit 1; }
-	$(MPICC_) -std=c++17 $(CXXFLAGS) -fno-math-errno -fPIC -shared -DLAMMPS_SMALLBIG \
+	$(eval MPICXX_ := $(or $(PLUGIN_CXX),$(firstword $(shell $(VENV)/bin/mpicxx -show))))
+	@test -n "$(MPICXX_)" || { echo "cannot read the compiler of $(VENV)/bin/mpicxx -show (set PLUGIN_CXX)"; exit 1; }
+	$(MPICXX_) -std=c++17 $(CXXFLAGS) -fno-math-errno -fPIC -shared -DLAMMPS_SMALLBIG \
 	  -ffile-prefix-map=$(CURDIR)=. \
 	  -DGRANFLUCT_LAMMPS_VERSION='"$(LMPVER)"' -DGRANFLUCT_VERSION='"$(GRANFLUCT_VERSION)"' \
 	  -I$(LMPDIR_)/include/lammps -I$(VENV)/include -Isrc_fix \

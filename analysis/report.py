@@ -32,7 +32,7 @@ from . import theory
 from .formatting import format_like, format_measurement, format_ratio, format_value, format_z
 from .io import atomic_write_json, atomic_write_text
 from .records import RunRecord
-from .scans import scan_rows
+from .scans import scan_exponent, scan_rows
 
 # the project's theory document (derivations and corrections), copied beside the report
 THEORY_MD = Path(__file__).resolve().parent.parent / paper_corrections.THEORY_DOC
@@ -244,8 +244,6 @@ def _against_dsmc(items) -> list[dict]:
 
 def _scan_rows(kind, items) -> list[dict]:
     """Rows of a size scan from its runs' ``(run, run_dir, summary)``."""
-    from .vibrated import fit_power_law
-
     rows = scan_rows(RunRecord(name=str(d), summary=s) for _, d, s in items)
     out = []
     paper_sq = "0.99, 0.77, 0.63, 0.47 (Fig. effectivedensity, sizes not stated)"
@@ -256,11 +254,8 @@ def _scan_rows(kind, items) -> list[dict]:
                          f"T_E/T0 = {format_measurement(r['TE_T0'], r['TE_T0_err'])} (theory "
                          f"{format_like(r['theory_TE_T0'], r['TE_T0_err'])})"))
     if len(rows) >= 2:
-        N = np.array([r["N"] for r in rows], float)
-        fit = fit_power_law(N, [r["N_f"] for r in rows], [r["N_f_err"] for r in rows])
-        # the theory's exponent over the same N: the least-squares log-log slope of exact values
-        beta_th = float(np.polyfit(np.log(N), np.log([r["theory_Nf_Nd"] * 2 * r["N"] for r in rows]),
-                                   1)[0])
+        fit = scan_exponent(rows)
+        N, beta_th = np.array(fit["N"], float), fit["theory_beta"]
         # the paper's exponents are large-size limits: no z against them at finite N
         paper = {"square": ("1/2 for large N (sqrt N); Aumaitre et al. 0.4", None),
                  "L": ("1 (extensive)", None), "H": ("0 for large H (N_f constant)", None)}[kind]
@@ -439,8 +434,8 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
                       f"<td><pre>{html.escape(f['error'][-1500:])}</pre></td>"
                       f"<td>{html.escape(f['dir'])}</td></tr>" for f in failed)
                   + "</table></div>")
-    warned = [(g, w) for g, items in by_group.items() for _run, _dir, summ in items
-              for w in summ.get("warnings", [])]
+    warned = [(f"{g}, {run.label()}", w) for g, items in by_group.items()
+              for run, _dir, summ in items for w in summ.get("warnings", [])]
     cautions = ("" if not warned else
                 '<div class="note"><h2>Warnings of the runs</h2><ul>' + "\n".join(
                     f"<li>{html.escape(g)}: {html.escape(w)}</li>" for g, w in warned)

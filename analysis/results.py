@@ -245,6 +245,11 @@ class VibratedSummary(_Summary):
     profile: Profile = nested("profile", Profile, "profiles across the gap")
     strips: Strips = nested("strips", Strips, "strip numbers and energies")
     pdf_E_y: dict = entry("pdf_E_y", "pdf of E_y beside eq. charfunen")
+    packing: dict = entry("packing", "the excluded-volume check (docs/theory.md §V6): watched "
+                          "cell, Groemer's bound, most disks in one, fraction of frames beyond, "
+                          "largest packing fraction of the profile, the theory's at the far wall")
+    warnings: list = entry("warnings", "the run's warnings (absent: none), e.g. beyond close "
+                           "packing")
 
 
 SUMMARIES = {cls.kind: cls for cls in (HomogeneousSummary, VibratedSummary)}

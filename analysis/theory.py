@@ -962,6 +962,23 @@ def far_wall_density_ratio(X: ArrayLike) -> ArrayLike:
     return _scalar_or_array(np.where(X == 0, 1.0, ratio))
 
 
+def close_packing_density(d: int, sigma: float = 1.0) -> float:
+    r"""Number density of close-packed disks (d = 2) or spheres (d = 3), docs/theory.md §V6.
+
+    2D: the triangular lattice, n sigma^2 = 2/sqrt 3 (packing fraction pi/(2 sqrt 3) =
+    0.9069); 3D: fcc, n sigma^3 = sqrt 2 (packing fraction pi/(3 sqrt 2) = 0.7405).  The
+    same numbers bound the input density (workflow.schema.close_packing_density, checked
+    equal by tests/test_theory.py).
+
+    Parameters
+    ----------
+    d : int, 2 or 3.   sigma : diameter, > 0.
+    """
+    d = _check_d(d)
+    sigma = float(_check_positive(sigma, "sigma"))
+    return (2.0 / math.sqrt(3.0) if d == 2 else math.sqrt(2.0)) / sigma**d
+
+
 def disk_centres_bound(width: float, height: float, sigma: float = 1.0) -> int:
     r"""Most centres of non-overlapping disks of diameter sigma in a width x height rectangle.
 

@@ -21,6 +21,7 @@ the true x is the stored x plus ``xlo``.
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 import warnings
@@ -164,6 +165,12 @@ def check_strips(analysis, atomgroup, H, L, nbins, xlo, block_len, min_bins: int
     analysis.block_len = None if block_len is None else int(block_len)
 
 
+#: smallest side (sigma) of the cells whose occupation LayerAnalysis watches: at 4 sigma
+#: Groemer's bound is 32 disks, which a uniform point gas at packing fraction 0.5 exceeds in
+#: fewer than 1e-6 of its cells
+WATCH_CELL = 4.0
+
+
 class LayerAnalysis(AnalysisBase):
     """Profiles along x and strip energies of a 2D gas between walls, in one pass.
 
@@ -215,9 +222,12 @@ class LayerAnalysis(AnalysisBase):
     localcumulant), each with ``_err``.
     eps_keep, x_keep : time series and position of the kept strip.  n_frames.
     eps_strip, N_strip : energy and number of disks of ``strip`` per frame (if given).
-    cell_dx, cell_dy : the cells (one strip wide, about as tall: L/round(L/dx) along y)
-        whose occupation is watched; max_cell_count : per frame, the most disks in one of
-        them (the excluded-volume check of :func:`packing_check`).
+    cell_dx, cell_dy : the cells whose occupation is watched, a grid of side
+        WATCH_CELL to 2 WATCH_CELL sigma (H/floor(H/4), L/floor(L/4): large enough that a
+        point gas far below close packing does not exceed Groemer's bound by chance);
+        max_cell_count : per frame, the most disks in one of them (the excluded-volume
+        check of :func:`packing_check`; disks outside 0 <= x < H, as beyond a sine wall's
+        rest position, are not counted, as in the profile's histogram).
     tau_int (dump frames), block_len (frames), n_blocks : the blocking of the errors.
     errors_problem : None, or why there is no error bar; n_frames_needed : 0, or the
     frames the rule needs.
@@ -239,20 +249,24 @@ class LayerAnalysis(AnalysisBase):
         self.edges = np.linspace(0.0, self.H, self.nbins + 1)
         self._sums = np.zeros((self.n_frames, self.NSUM, self.nbins))  # per frame, sum, bin
         self._keep, self._strip_eps, self._strip_n = [], [], []
-        self._ny = max(1, int(round(self.L / (self.H / self.nbins))))
+        self._nx = max(1, int(self.H // WATCH_CELL))
+        self._ny = max(1, int(self.L // WATCH_CELL))
         self._max_cell = np.zeros(self.n_frames, dtype=np.int64)
 
     def _single_frame(self):
-        x = self.ag.positions[:, 0].astype(float) + self.xlo
+        pos = self.ag.positions
+        x = pos[:, 0].astype(float) + self.xlo
         v = self.ag.velocities.astype(float)
         vx2, vy2 = v[:, 0] ** 2, v[:, 1] ** 2
         h = [np.histogram(x, self.edges, weights=w)[0]
              for w in (None, vx2, vy2, vx2 * vx2, vy2 * vy2, 0.5 * (vx2 + vy2))]
         self._sums[self._frame_index] = np.array(h + [h[5] * h[5]])
-        ix = np.clip((x * (self.nbins / self.H)).astype(np.int64), 0, self.nbins - 1)
-        iy = np.clip((np.mod(self.ag.positions[:, 1].astype(float), self.L)
-                      * (self._ny / self.L)).astype(np.int64), 0, self._ny - 1)
-        self._max_cell[self._frame_index] = np.bincount(ix * self._ny + iy).max()
+        inside = (x >= 0.0) & (x < self.H)
+        ix = np.minimum((x[inside] * (self._nx / self.H)).astype(np.int64), self._nx - 1)
+        iy = np.minimum((np.mod(pos[inside, 1].astype(float), self.L)
+                         * (self._ny / self.L)).astype(np.int64), self._ny - 1)
+        self._max_cell[self._frame_index] = (np.bincount(ix * self._ny + iy).max()
+                                             if ix.size else 0)
         self._keep.append(h[5][self.keep])
         if self.strip is not None:
             inside = np.abs(x - self.strip[0]) < 0.5 * self.strip[1]
@@ -293,7 +307,7 @@ class LayerAnalysis(AnalysisBase):
         r.eps_strip, r.N_strip = np.array(self._strip_eps), np.array(self._strip_n)
         r.x_keep = float(r.x[self.keep])
         r.n_frames = int(F)
-        r.cell_dx, r.cell_dy = dx, self.L / self._ny
+        r.cell_dx, r.cell_dy = self.H / self._nx, self.L / self._ny
         r.max_cell_count = self._max_cell.copy()
         r.tau_int, r.block_len, r.n_blocks = float(tau), int(block_len), int(n_blocks)
         r.errors_problem, r.n_frames_needed = problem, int(needed)
@@ -560,14 +574,17 @@ def h5md_steps(h5md: Path) -> np.ndarray:
         raise DamagedFileError(h5md, f"is not a readable granfluct H5MD file ({exc})") from None
 
 
-def packing_check(prof, N: int, H: float, L: float, X: float, method: str) -> tuple[dict, list[str]]:
+def packing_check(prof, N: int, H: float, L: float, X: float,
+                  label: str) -> tuple[dict, list[str]]:
     """The excluded-volume check of a run's profile (docs/theory.md §V6).
 
     Parameters
     ----------
     prof : LayerAnalysis results of the production frames.
-    N, H, L : the run's disks, wall distance and box width.  X : sqrt(a) l_m of the theory.
-    method : the run's method (its name goes into the warning).
+    N : the run's number of disks.
+    H, L : its wall distance and box width (sigma).
+    X : sqrt(a) l_m of the theory.
+    label : how the warnings name the run.
 
     Returns
     -------
@@ -576,27 +593,36 @@ def packing_check(prof, N: int, H: float, L: float, X: float, method: str) -> tu
         (over the frames), the fraction of frames beyond the bound, the largest packing
         fraction of the density profile and the theory's at the far wall (at the mean
         density times :func:`analysis.theory.far_wall_density_ratio`).
-    warnings : one line if some cell held more disks than hard disks can: the gas (a
-        DSMC without excluded volume) is beyond close packing there, outside the dilute
-        gas of the theory and of hard disks.
+    warnings : a line if the theory's own profile puts the far wall beyond close packing
+        (its premise, a dilute gas, fails there, whatever the method), and a line if some
+        cell held more disks than hard disks can (possible only without excluded volume:
+        the DSMC).  Neither says that a run without them is dilute: hard disks near close
+        packing (EDMD) pass the second.
     """
     bound = theory.disk_centres_bound(prof.cell_dx, prof.cell_dy)
     counts = np.asarray(prof.max_cell_count)
     most = int(counts.max()) if counts.size else 0
     nbar = N / (H * L)
+    phi_far = float(nbar * theory.far_wall_density_ratio(X)) * math.pi / 4.0
     packing = {"cell_dx": float(prof.cell_dx), "cell_dy": float(prof.cell_dy),
                "bound": bound, "max_count": most,
                "frames_beyond": float(np.mean(counts > bound)) if counts.size else 0.0,
-               "phi_max_profile": float(np.nanmax(prof.n)) * np.pi / 4.0,
-               "phi_far_wall_theory": float(nbar * theory.far_wall_density_ratio(X)) * np.pi / 4.0}
+               "phi_max_profile": float(np.nanmax(prof.n)) * math.pi / 4.0,
+               "phi_far_wall_theory": phi_far}
     warnings_ = []
+    phi_cp = theory.close_packing_density(2) * math.pi / 4.0
+    if phi_far > phi_cp:
+        warnings_.append(
+            f"{label}: the theory's profile puts the far wall at packing fraction "
+            f"{phi_far:.3g}, beyond close packing ({phi_cp:.3f}): the dilute gas "
+            f"it assumes does not exist there (measured profile: at most "
+            f"{packing['phi_max_profile']:.3g}; docs/theory.md §V6)")
     if most > bound:
         warnings_.append(
-            f"{method}: up to {most} disks in one cell of {prof.cell_dx:.3g} x "
+            f"{label}: up to {most} disks in one cell of {prof.cell_dx:.3g} x "
             f"{prof.cell_dy:.3g} sigma^2, more than hard disks can fill ({bound}, Groemer's "
             f"bound), in {100 * packing['frames_beyond']:.3g} % of the frames: there the gas "
-            f"was denser than disks can be, outside the dilute gas of the theory "
-            f"(docs/theory.md §V6)")
+            f"was denser than disks can be (docs/theory.md §V6)")
     return packing, warnings_
 
 
@@ -673,7 +699,7 @@ def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) ->
     # the blocking of the profile's errors (LayerAnalysis: blocks of 10 tau_int)
     summary["profile"].update(tau_int_frames=float(prof.tau_int), block_len=int(prof.block_len),
                               n_blocks=int(prof.n_blocks))
-    summary["packing"], found = packing_check(prof, N, run.H, run.L, X, run.method)
+    summary["packing"], found = packing_check(prof, N, run.H, run.L, X, run.label())
     if found:
         summary["warnings"] = found
     summary["fit"] = fit

@@ -23,15 +23,15 @@ from pathlib import Path
 
 import numpy as np
 
-from granfluct.analysis.scans import scan_rows
-from granfluct.analysis.vibrated import fit_power_law
+from granfluct.analysis.io import json_ready
+from granfluct.analysis.scans import scan_exponent, scan_rows
 from granfluct.workflow.rundir import runs_below
 
 
 def group_name(summary: dict) -> str:
     p = summary["params"]
     method = p["method"]
-    if method == "dsmc-vibrated":
+    if method == "dsmc-vibrated":    # summaries from before --cell-shape: slabs
         return f"DSMC {p.get('cell_shape') or 'slab'}"
     return {"edmd-vibrated": "EDMD", "md-vibrated": "soft MD"}.get(method, method)
 
@@ -39,7 +39,9 @@ def group_name(summary: dict) -> str:
 def table(runs_dirs, min_N: int) -> dict:
     groups: dict[str, list] = {}
     for root in runs_dirs:
-        records, _problems = runs_below(Path(root))
+        records, damaged = runs_below(Path(root))
+        for path, problem in damaged:
+            print(f"square_scan_fit: left out {path}: {problem}", file=sys.stderr)
         for rec in records:
             if "fit" in rec.summary:
                 groups.setdefault(group_name(rec.summary), []).append(rec)
@@ -56,18 +58,13 @@ def table(runs_dirs, min_N: int) -> dict:
         for row in rows:
             s = extra[row["N"]]
             pk = s.get("packing")
-            row.update(wall_seconds=s.get("wall_seconds"),
-                       phi_max=float(np.nanmax(s["profile"]["n"])) * math.pi / 4.0,
-                       beyond=None if pk is None else pk["max_count"] > pk["bound"],
-                       Nd=row["N"] * 2)
+            # a summary from before the packing check: the profile's largest density
+            phi = (pk["phi_max_profile"] if pk else
+                   float(np.nanmax(s["profile"]["n"])) * math.pi / 4.0)
+            row.update(wall_seconds=s.get("wall_seconds"), phi_max=phi,
+                       beyond=None if pk is None else pk["max_count"] > pk["bound"])
         big = [r for r in rows if r["N"] >= min_N]
-        fit = None
-        if len(big) >= 2:
-            N = np.array([r["N"] for r in big], float)
-            fit = fit_power_law(N, [r["N_f"] for r in big], [r["N_f_err"] for r in big])
-            th = np.log(np.array([r["theory_Nf_Nd"] * r["Nd"] for r in big]))
-            fit["theory_beta"] = float(np.polyfit(np.log(N), th, 1)[0])
-            fit["N"] = [int(n) for n in N]
+        fit = scan_exponent(big) if len(big) >= 2 else None
         out[name] = {"rows": rows, "fit": fit}
     return out
 
@@ -117,8 +114,7 @@ def main(argv=None) -> int:
     result = table(a.runs, a.min_N)
     print(markdown(result, a.min_N))
     if a.json:
-        a.json.write_text(json.dumps(result, indent=1, default=lambda o: None if o is None or
-                                     (isinstance(o, float) and math.isnan(o)) else str(o)))
+        a.json.write_text(json.dumps(json_ready(result), indent=1))
     return 0
 
 

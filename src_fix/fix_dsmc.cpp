@@ -1333,9 +1333,10 @@ void FixDSMC::refresh_outputs()
 }
 
 /* ----------------------------------------------------------------------
-   restart record (layout 2): 8-byte words, the exact sums as their int64
+   restart record (layout 3): 8-byte words, the exact sums as their int64
    words (bit copies in the double slots), the counts as int64, the
-   majorant, the homogeneous generator.  Written from the totals over the
+   majorant, the homogeneous generator, the count of collision steps
+   (cell_steps) and substeps K (checked against this fix's on reading).  Written from the totals over the
    ranks; read back, rank 0 carries them (the others start from zero), so
    that a run continues exactly on any number of ranks
 ------------------------------------------------------------------------- */

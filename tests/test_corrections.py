@@ -127,6 +127,6 @@ def test_report_shows_the_warnings_of_its_runs(tmp_path):
                                {"extra": [(run, tmp_path / "r", summary)]}, {}, wall_seconds=0.0)
     html = page.read_text()
     assert "Warnings of the runs" in html
-    assert "extra: dsmc-vibrated: 6999 disks in one cell" in html
+    assert "extra, dsmc-vibrated N=30000: dsmc-vibrated: 6999 disks in one cell" in html
     clean = report.write_report(tmp_path / "clean", preset, {}, {}, wall_seconds=0.0)
     assert "Warnings of the runs" not in clean.read_text()

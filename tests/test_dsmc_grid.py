@@ -465,13 +465,14 @@ def test_respa_is_an_error(lammps, state):
     assert "Fix dsmc: cells need run_style verlet (run_style respa" in error
 
 
-
 def test_fix_balance_is_an_error(lammps, state):
     """fix balance would move the sub-box edges off the cell edges after init: one line."""
     rst = state()
-    script = gas_script(rst, "4 4", 10).replace("run 10", "fix bal all balance 5 1.0 shift x 5 1.0\nrun 10")
+    script = gas_script(rst, "4 4", 10).replace(
+        "run 10", "fix bal all balance 5 1.0 shift x 5 1.0\nrun 10")
     error = the_error(lammps(script, check=False))
     assert "Fix dsmc: cells need a uniform processor grid, which fix bal (style balance)" in error
+
 
 def test_enskog_beyond_close_packing_is_an_error(lammps, state):
     """enskog yes in cells too small for their atoms (200 atoms in 200 cells of area 1: a

@@ -249,7 +249,6 @@ def test_dsmc_substeps_restart_continues_the_same_rows(lammps):
     np.testing.assert_array_equal(half.table("ser.dat"), ref)
 
 
-
 def test_dsmc_restart_with_other_substeps_is_an_error(lammps):
     """The sub-steps are numbered from the LAMMPS step ((s - 1) K + k): a restart written
     with K = 4 and read with K = 2 would renumber the samples, so it stops with one line

@@ -677,3 +677,20 @@ def test_disk_centres_bound_holds_for_the_densest_packings():
             best = max(best, int(np.sum((x >= 0) & (x <= w) & (y >= 0) & (y <= h))))
         bound = th.disk_centres_bound(w, h)
         assert best <= bound < 2 * best, (w, h, best, bound)
+
+
+def test_close_packing_is_the_schema_bound():
+    from granfluct.workflow import schema
+    for d in (2, 3):
+        assert th.close_packing_density(d) == schema.close_packing_density(d)
+    assert th.close_packing_density(2) * math.pi / 4 == pytest.approx(0.9069, abs=1e-4)
+
+
+def test_far_wall_density_vectorised_and_bad_input():
+    X = np.array([0.0, 1.0, 400.0])
+    r = th.far_wall_density_ratio(X)
+    assert r[0] == 1.0 and r[1] == pytest.approx(0.5 + math.sinh(2) / 4) and np.isinf(r[2])
+    with pytest.raises(ValueError, match="X"):
+        th.far_wall_density_ratio(-1.0)
+    with pytest.raises(ValueError, match="width"):
+        th.disk_centres_bound(0.0, 1.0)

@@ -428,7 +428,7 @@ def test_packing_check_flags_a_cell_beyond_close_packing():
         u = mda.Universe.empty(n_atoms, trajectory=False, velocities=True)
         u.load_new(p, format=MemoryReader, velocities=vel)
         r = LayerAnalysis(u.atoms, H, L, nbins=nbins).run().results
-        return packing_check(r, n_atoms, H, L, 1.0, "dsmc-vibrated")
+        return packing_check(r, n_atoms, H, L, 1.0, "run A")
 
     packing, warnings_ = check(pos)
     assert packing["bound"] == 27 and packing["max_count"] < 27 and warnings_ == []
@@ -437,4 +437,34 @@ def test_packing_check_flags_a_cell_beyond_close_packing():
     collapsed[frames // 2:, :50, 1] = 21.0 + rng.uniform(0, 1.5, size=(frames - frames // 2, 50))
     packing, warnings_ = check(collapsed)
     assert packing["max_count"] >= 50 and packing["frames_beyond"] == 0.5
-    assert len(warnings_) == 1 and "more than hard disks can fill (27, Groemer's bound)" in warnings_[0]
+    assert len(warnings_) == 1
+    assert "more than hard disks can fill (27, Groemer's bound)" in warnings_[0]
+    # y outside [0, L) is wrapped, and a disk beyond the walls (x < 0: behind a sine wall's
+    # rest position) is not counted, as in the profile's histogram
+    uniform, _ = check(pos)
+    shifted = pos.copy()
+    shifted[:, :, 1] += 3 * L
+    assert check(shifted)[0]["max_count"] == uniform["max_count"]
+    behind = pos.copy()
+    behind[:, :40, 0], behind[:, :40, 1] = -0.5, 1.0   # 40 > 27 if counted in cell (0, 0)
+    packing_b, warnings_b = check(behind)
+    assert packing_b["max_count"] < 27 and warnings_b == []
+    # the theory's far wall beyond close packing: a warning whatever the cells hold
+    u = mda.Universe.empty(n_atoms, trajectory=False, velocities=True)
+    u.load_new(pos, format=MemoryReader, velocities=vel)
+    r = LayerAnalysis(u.atoms, H, L, nbins=nbins).run().results
+    packing, warnings_ = packing_check(r, n_atoms, H, L, 4.0, "run A")
+    assert packing["phi_far_wall_theory"] > 0.907 and len(warnings_) == 1
+    assert warnings_[0].startswith("run A: the theory's profile puts the far wall at packing")
+
+
+def test_scan_exponent_fits_measured_and_theory_slopes():
+    """N_f = 3 N^0.4 measured and N_f^th = 2N (N/1000)^-0.3 give beta = 0.4, theory 0.7."""
+    from granfluct.analysis.scans import scan_exponent
+
+    rows = [{"N": N, "N_f": 3 * N**0.4, "N_f_err": 0.03 * N**0.4,
+             "theory_Nf_Nd": (N / 1000.0) ** -0.3} for N in (1000, 3000, 10000)]
+    fit = scan_exponent(rows)
+    assert fit["beta"] == pytest.approx(0.4, abs=1e-12)
+    assert fit["theory_beta"] == pytest.approx(0.7, abs=1e-12)
+    assert fit["N"] == [1000, 3000, 10000] and fit["chi2_dof"] < 1e-20

@@ -297,5 +297,5 @@ def _summary(out: Path, run, meta: dict, notes: list) -> dict:
     for note in notes:
         print(f"granfluct: note: {note}", file=sys.stderr)
     for warning in summary.get("warnings", []):
-        print(f"granfluct: warning: {warning}", file=sys.stderr)
+        print(f"granfluct: warning: {warning} ({out})", file=sys.stderr)
     return summary
