@@ -86,6 +86,11 @@ def test_grid_run_on_two_ranks_gives_the_numbers_of_one(one_rank, tmp_path):
     assert launch_ranks(out) == [2, 2] and two["provenance"]["mpi_ranks"] == 2
     assert "1 by 2 by 1 MPI processor grid" in (out / rundir.LOG).read_text()
     assert (out / rundir.INITIAL_STATE).exists()
+    # the excluded-volume check of this dilute gas (n sigma^2 = 0.05): no warning
+    pk = two["packing"]
+    assert 0 < pk["max_count"] <= pk["bound"] and pk["frames_beyond"] == 0.0
+    assert pk["phi_max_profile"] < 0.2 and "warnings" not in two
+    assert "warning" not in proc.stderr
 
 
 def test_run_killed_on_one_rank_resumes_on_two_to_the_same_numbers(one_rank, tmp_path):
