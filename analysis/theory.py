@@ -962,46 +962,6 @@ def far_wall_density_ratio(X: ArrayLike) -> ArrayLike:
     return _scalar_or_array(np.where(X == 0, 1.0, ratio))
 
 
-def close_packing_density(d: int, sigma: float = 1.0) -> float:
-    r"""Number density of close-packed disks (d = 2) or spheres (d = 3), docs/theory.md §V6.
-
-    2D: the triangular lattice, n sigma^2 = 2/sqrt 3 (packing fraction pi/(2 sqrt 3) =
-    0.9069); 3D: fcc, n sigma^3 = sqrt 2 (packing fraction pi/(3 sqrt 2) = 0.7405).  The
-    same numbers bound the input density (workflow.schema.close_packing_density, checked
-    equal by tests/test_theory.py).
-
-    Parameters
-    ----------
-    d : int, 2 or 3.   sigma : diameter, > 0.
-    """
-    d = _check_d(d)
-    sigma = float(_check_positive(sigma, "sigma"))
-    return (2.0 / math.sqrt(3.0) if d == 2 else math.sqrt(2.0)) / sigma**d
-
-
-def disk_centres_bound(width: float, height: float, sigma: float = 1.0) -> int:
-    r"""Most centres of non-overlapping disks of diameter sigma in a width x height rectangle.
-
-    Groemer's inequality (H. Groemer, Math. Z. 73, 285 (1960)): n points of mutual
-    distances >= sigma in a convex domain of area A and perimeter P number at most
-    (2/sqrt 3) A/sigma^2 + P/(2 sigma) + 1; docs/theory.md §V6.  A cell holding more disk
-    centres than this is denser than hard disks can be: a gas without excluded volume
-    (the Boltzmann DSMC) beyond its domain.
-
-    Parameters
-    ----------
-    width, height : the rectangle's sides (length), > 0.
-    sigma : disk diameter, > 0.
-
-    Returns
-    -------
-    n_max : int, the floor of the bound.
-    """
-    w = float(_check_positive(width, "width")) / float(_check_positive(sigma, "sigma"))
-    h = float(_check_positive(height, "height")) / float(sigma)
-    return int(math.floor(2.0 / math.sqrt(3.0) * w * h + (w + h) + 1.0))
-
-
 def nf_over_Nd_asymptote(X: ArrayLike) -> ArrayLike:
     r"""Eq. (asympt): N_f ~ N d / (sqrt(a) ell_m), i.e. N_f/(N d) ~ 1/X. Domain X > 0."""
     X = _check_positive(X, "X")

@@ -31,6 +31,7 @@ import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase, Results
 
 from . import dumps, estimators, theory
+from .geometry import close_packing_density, disk_centres_bound
 from .homogeneous import counters, production, production_window
 from .io import FILE_MODE, DamagedFileError
 
@@ -589,7 +590,7 @@ def packing_check(prof, N: int, H: float, L: float, X: float,
     Returns
     -------
     packing : dict for the summary: the watched cell (dx, dy, sigma), Groemer's bound of
-        disks in it (:func:`analysis.theory.disk_centres_bound`), the most disks seen in one
+        disks in it (:func:`analysis.geometry.disk_centres_bound`), the most disks seen in one
         (over the frames), the fraction of frames beyond the bound, the largest packing
         fraction of the density profile and the theory's at the far wall (at the mean
         density times :func:`analysis.theory.far_wall_density_ratio`).
@@ -599,7 +600,7 @@ def packing_check(prof, N: int, H: float, L: float, X: float,
         the DSMC).  Neither says that a run without them is dilute: hard disks near close
         packing (EDMD) pass the second.
     """
-    bound = theory.disk_centres_bound(prof.cell_dx, prof.cell_dy)
+    bound = disk_centres_bound(prof.cell_dx, prof.cell_dy)
     counts = np.asarray(prof.max_cell_count)
     most = int(counts.max()) if counts.size else 0
     nbar = N / (H * L)
@@ -610,7 +611,7 @@ def packing_check(prof, N: int, H: float, L: float, X: float,
                "phi_max_profile": float(np.nanmax(prof.n)) * math.pi / 4.0,
                "phi_far_wall_theory": phi_far}
     warnings_ = []
-    phi_cp = theory.close_packing_density(2) * math.pi / 4.0
+    phi_cp = close_packing_density(2) * math.pi / 4.0
     if phi_far > phi_cp:
         warnings_.append(
             f"{label}: the theory's profile puts the far wall at packing fraction "

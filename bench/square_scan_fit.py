@@ -57,11 +57,9 @@ def table(runs_dirs, min_N: int) -> dict:
             extra[N] = r.summary
         for row in rows:
             s = extra[row["N"]]
-            pk = s.get("packing")
-            # a summary from before the packing check: the profile's largest density
-            phi = (pk["phi_max_profile"] if pk else
-                   float(np.nanmax(s["profile"]["n"])) * math.pi / 4.0)
-            row.update(wall_seconds=s.get("wall_seconds"), phi_max=phi,
+            pk = s.get("packing")    # absent in summaries from before the packing check
+            row.update(wall_seconds=s.get("wall_seconds"),
+                       phi_max=float(np.nanmax(s["profile"]["n"])) * math.pi / 4.0,
                        beyond=None if pk is None else pk["max_count"] > pk["bound"])
         big = [r for r in rows if r["N"] >= min_N]
         fit = scan_exponent(big) if len(big) >= 2 else None

@@ -667,7 +667,8 @@ def test_far_wall_density_limits():
 def test_disk_centres_bound_holds_for_the_densest_packings():
     """Groemer's bound is never below a packing: the four corners of the unit square (its
     exact maximum, 4) and hexagonal patches of unit spacing; and within 2x of those."""
-    assert th.disk_centres_bound(1.0, 1.0) == 4
+    from granfluct.analysis.geometry import disk_centres_bound
+    assert disk_centres_bound(1.0, 1.0) == 4
     for w, h in [(4.4, 4.4), (8.8, 9.0), (30.0, 5.0)]:
         best = 0
         for shift in np.linspace(0, 1, 11):
@@ -675,15 +676,16 @@ def test_disk_centres_bound_holds_for_the_densest_packings():
             x = i + 0.5 * (j % 2) + shift
             y = j * math.sqrt(3) / 2 + shift * 0.5
             best = max(best, int(np.sum((x >= 0) & (x <= w) & (y >= 0) & (y <= h))))
-        bound = th.disk_centres_bound(w, h)
+        bound = disk_centres_bound(w, h)
         assert best <= bound < 2 * best, (w, h, best, bound)
 
 
-def test_close_packing_is_the_schema_bound():
-    from granfluct.workflow import schema
-    for d in (2, 3):
-        assert th.close_packing_density(d) == schema.close_packing_density(d)
-    assert th.close_packing_density(2) * math.pi / 4 == pytest.approx(0.9069, abs=1e-4)
+def test_close_packing_density():
+    from granfluct.analysis.geometry import close_packing_density
+    assert close_packing_density(2) * math.pi / 4 == pytest.approx(0.9069, abs=1e-4)
+    assert close_packing_density(3) * math.pi / 6 == pytest.approx(0.7405, abs=1e-4)
+    with pytest.raises(ValueError, match="d=4"):
+        close_packing_density(4)
 
 
 def test_far_wall_density_vectorised_and_bad_input():
@@ -692,5 +694,6 @@ def test_far_wall_density_vectorised_and_bad_input():
     assert r[0] == 1.0 and r[1] == pytest.approx(0.5 + math.sinh(2) / 4) and np.isinf(r[2])
     with pytest.raises(ValueError, match="X"):
         th.far_wall_density_ratio(-1.0)
-    with pytest.raises(ValueError, match="width"):
-        th.disk_centres_bound(0.0, 1.0)
+    from granfluct.analysis.geometry import disk_centres_bound
+    with pytest.raises(ValueError, match="width=0.0 is invalid"):
+        disk_centres_bound(0.0, 1.0)

@@ -36,6 +36,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, get_type_hints
 
+from granfluct.analysis.geometry import close_packing_density
+
 from .errors import ParameterError  # raised here; defined (and exit 2) in workflow.errors
 
 METHODS = ("dsmc", "md-homogeneous", "edmd-homogeneous")
@@ -68,12 +70,6 @@ INTERVAL_MIN = 1e-4
 N_MAX = 10_000_000
 SEED_MAX = 2**31 - 1
 NP_MAX = 100_000
-
-
-def close_packing_density(d: int) -> float:
-    """Number density (sigma = 1) of close-packed disks (d = 2: 2/sqrt 3, packing fraction
-    n pi/4 = pi/(2 sqrt 3) = 0.9069) or spheres (d = 3: sqrt 2, n pi/6 = pi/(3 sqrt 2) = 0.7405)."""
-    return 2.0 / math.sqrt(3.0) if d == 2 else math.sqrt(2.0)
 
 
 def close_packing_text(d: int) -> str:
