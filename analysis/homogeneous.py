@@ -15,12 +15,11 @@ production samples a summary is computed from; both serve the vibrated gas too
 """
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import numpy as np
 
-from . import estimators, theory
+from . import estimators, seriesfile, theory
 from .io import DamagedFileError
 
 DSMC_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "dissipated", "collisions",
@@ -79,24 +78,15 @@ def production(data: np.ndarray, derived: dict) -> np.ndarray:
 def load_series(path: Path, last_step: int | None = None) -> np.ndarray:
     """Read a time-series file; after a resume, rows superseded by the continuation are dropped.
 
-    A resumed run restarts at the step of its restart file, which is not later
-    than the last row already written: the earlier rows with step >= the first
+    Either format of fix sample/series (:func:`analysis.seriesfile.read_rows`).  A resumed
+    run restarts at the step of its restart file, which is not later than the last row
+    already written: the earlier rows with step >= the first
     step of the continuation are removed, so the steps increase strictly.  Rows after
     ``last_step`` (the run's planned end, when given) are left out.  A file that is
     missing, empty, not rows of numbers, or whose steps are then not equally spaced (rows
     were lost) is a DamagedFileError naming it.
     """
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # "empty input file": reported below
-            data = np.loadtxt(path, comments="#", ndmin=2)
-    except FileNotFoundError:
-        raise DamagedFileError(path, "is missing") from None
-    except (ValueError, UnicodeDecodeError) as exc:
-        why = str(exc).split(";")[0][:100]  # numpy's reason, without its advice
-        raise DamagedFileError(path, f"holds a damaged row ({why})") from None
-    if data.size == 0:
-        raise DamagedFileError(path, "holds no row")
+    data = seriesfile.read_rows(path)
     data = data[production_window(data[:, 0], last_step=last_step)]
     step = data[:, 0]
     keep = np.ones(len(step), dtype=bool)

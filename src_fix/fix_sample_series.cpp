@@ -16,13 +16,16 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdint>
 #include <unistd.h>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
 static const char *USAGE = "fix ID group sample/series N file value1 value2 ... "
-                           "[mode file|append] [flush M] [substeps fix-ID]";
+                           "[mode file|append] [format text|binary] [flush M] [substeps fix-ID]";
+// the first line of a binary series, up to its column count
+static const char *BINARY_MAGIC = "# granfluct binary series v1, rows of ";
 
 /* ---------------------------------------------------------------------- */
 
@@ -38,7 +41,7 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
     error->all(FLERR, "Fix sample/series: N = {} is invalid, valid range is N >= 1", arg[3]);
   filename = arg[4];
 
-  bool append = false;
+  bool append = false, binary = false;
   int iarg = 5;
   while (iarg < narg) {
     const std::string a = arg[iarg];
@@ -48,6 +51,13 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
       if (m != "file" && m != "append")
         error->all(FLERR, "Fix sample/series: mode = {} is invalid, valid: file, append", m);
       append = (m == "append");
+      iarg += 2;
+    } else if (a == "format") {
+      if (iarg + 1 >= narg) error->all(FLERR, "Fix sample/series: keyword format needs a value");
+      const std::string m = arg[iarg + 1];
+      if (m != "text" && m != "binary")
+        error->all(FLERR, "Fix sample/series: format = {} is invalid, valid: text, binary", m);
+      binary = (m == "binary");
       iarg += 2;
     } else if (a == "flush") {
       if (iarg + 1 >= narg) error->all(FLERR, "Fix sample/series: keyword flush needs a value");
@@ -81,7 +91,7 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
       iarg += 1;
     } else
       error->all(FLERR, "Fix sample/series: argument '{}' is unknown (valid: c_ID, c_ID[I], "
-                        "f_ID, f_ID[I], mode, flush, substeps); usage: {}", a, USAGE);
+                        "f_ID, f_ID[I], mode, format, flush, substeps); usage: {}", a, USAGE);
   }
   if (values.empty())
     error->all(FLERR, "Fix sample/series: no value to sample; usage: {}", USAGE);
@@ -93,7 +103,18 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
                         "its sub-steps", v.name, source_id, source_id, source_id, source_id);
 
   restart_global = 1;
-  if (comm->me == 0) {
+  append_row = binary ? &FixSampleSeries::append_binary_row : &FixSampleSeries::append_text_row;
+  if (comm->me == 0 && binary) {
+    if (append) open_binary_for_append(filename);
+    if (!fp) {    // a new file (or an empty one)
+      fp = fopen(filename.c_str(), "w");
+      if (!fp)
+        error->one(FLERR, "Fix sample/series: cannot open file {}: {}", filename,
+                   utils::getsyserror());
+      fputs(binary_header().c_str(), fp);
+      fflush(fp);
+    }
+  } else if (comm->me == 0) {
     if (append) drop_partial_row(filename);
     fp = fopen(filename.c_str(), append ? "a" : "w");
     if (!fp)
@@ -112,7 +133,7 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
     fflush(fp);
   }
   sampled.resize(values.size());
-  row_max = 32 * (values.size() + 1) + 2;
+  row_max = binary ? row_bytes() : 32 * (values.size() + 1) + 2;
   row.resize(row_max);
   if (fp) buf.reserve(row_max * std::min(flush_every, 4096));
 }
@@ -126,6 +147,14 @@ void FixSampleSeries::drop_partial_row(const std::string &name)
 {
   FILE *f = fopen(name.c_str(), "r+");
   if (!f) return;    // no file yet: appending creates it
+  const std::string magic = BINARY_MAGIC;
+  std::string start(magic.size(), '\0');
+  start.resize(fread(&start[0], 1, start.size(), f));
+  if (start == magic) {
+    fclose(f);
+    error->one(FLERR, "Fix sample/series: file {} is a binary series, not text: append to it "
+                      "with format binary, or start it anew (mode file)", name);
+  }
   fseek(f, 0, SEEK_END);
   long end = ftell(f), keep = end;
   while (keep > 0) {
@@ -137,6 +166,51 @@ void FixSampleSeries::drop_partial_row(const std::string &name)
   if (keep < end && truncate(name.c_str(), keep) != 0)
     error->one(FLERR, "Fix sample/series: cannot cut the partial last row of {}: {}", name,
                utils::getsyserror());
+}
+
+/* ----------------------------------------------------------------------
+   binary series: the first line names the columns; appending needs the same
+   line (the same values in the same order), and cuts the bytes after the
+   last whole row (a killed run); an empty file is written anew
+------------------------------------------------------------------------- */
+
+std::string FixSampleSeries::binary_header() const
+{
+  const uint16_t probe = 1;
+  const bool little = *reinterpret_cast<const unsigned char *>(&probe) == 1;
+  std::string head = fmt::format("{}{} float64 {}-endian: TimeStep", BINARY_MAGIC,
+                                 values.size() + 1, little ? "little" : "big");
+  for (const auto &v : values) head += " " + v.name;
+  return head + "\n";
+}
+
+void FixSampleSeries::open_binary_for_append(const std::string &name)
+{
+  FILE *f = fopen(name.c_str(), "r+");
+  if (!f) return;    // no file yet: the caller creates it
+  fseek(f, 0, SEEK_END);
+  const long end = ftell(f);
+  if (end == 0) {
+    fclose(f);
+    return;
+  }
+  const std::string want = binary_header();
+  std::string head(want.size(), '\0');
+  rewind(f);
+  head.resize(fread(&head[0], 1, head.size(), f));
+  fclose(f);
+  if (head != want)
+    error->one(FLERR, "Fix sample/series: file {} is not a binary series of these values (its "
+                      "first line is not '{}'): cannot append to it", name,
+               want.substr(0, want.size() - 1));
+  const long rowbytes = (long) row_bytes();
+  const long keep = (long) want.size() + (end - (long) want.size()) / rowbytes * rowbytes;
+  if (keep < end && truncate(name.c_str(), keep) != 0)
+    error->one(FLERR, "Fix sample/series: cannot cut the partial last row of {}: {}", name,
+               utils::getsyserror());
+  fp = fopen(name.c_str(), "a");
+  if (!fp)
+    error->one(FLERR, "Fix sample/series: cannot open file {}: {}", name, utils::getsyserror());
 }
 
 FixSampleSeries::~FixSampleSeries()
@@ -245,8 +319,13 @@ void FixSampleSeries::sample(bigint row_step)
   last_sampled = row_step;
   if (source_id.empty()) modify->addstep_compute(update->ntimestep + nevery);
   if (!fp) return;
+  (this->*append_row)(row_step);
+  if (++nbuffered >= flush_every) flush();
+}
 
-  // the row in row (row_max characters), appended to buf
+// the row as text: the step, then the shortest decimal of each value
+void FixSampleSeries::append_text_row(bigint row_step)
+{
   char *p = row.data(), *const end = row.data() + row.size();
   p = std::to_chars(p, end, (long long) row_step).ptr;
   for (const double x : sampled) {
@@ -255,7 +334,16 @@ void FixSampleSeries::sample(bigint row_step)
   }
   *p++ = '\n';
   buf.insert(buf.end(), row.data(), p);
-  if (++nbuffered >= flush_every) flush();
+}
+
+// the row as raw doubles: the step, then the values
+void FixSampleSeries::append_binary_row(bigint row_step)
+{
+  const double step = (double) row_step;
+  const char *s = reinterpret_cast<const char *>(&step);
+  const char *v = reinterpret_cast<const char *>(sampled.data());
+  buf.insert(buf.end(), s, s + sizeof(double));
+  buf.insert(buf.end(), v, v + sizeof(double) * sampled.size());
 }
 
 // whole rows only, so that the file never ends inside a row unless a write is cut

@@ -8,14 +8,21 @@
      file = the text file the samples go to
      value = c_ID, c_ID[I], f_ID or f_ID[I]: a global scalar, or element I
              (1-based) of a global vector, of a compute or a fix
-     keyword = mode, flush or substeps
+     keyword = mode, format, flush or substeps
        mode value = file | append   (default file: truncate; append: add to
                     the end, as after a restart)
+       format value = text | binary (default text): binary writes one text
+                    line, "# granfluct binary series v1, rows of C float64
+                    little-endian: TimeStep value1 ...", then rows of C raw
+                    doubles (the step, exact below 2^53, then the values), no
+                    further header on append (whose header must be the same);
+                    the same numbers at ~1/5 of the cost of a text row
        flush value = M >= 1         (default 1000): rows are written (whole
                     rows, flushed) every M samples, at the end of each run,
                     and whenever a restart file is written, so that a run
                     resumed from its restart file never misses a row; in
                     append mode a partial last row (a killed run) is cut first
+                    (binary: the bytes after the last whole row)
        substeps value = ID of a fix that sub-steps (fix dsmc ... substeps K,
                     granfluct_substeps.h): sample after every N-th of its
                     sub-steps instead of every N-th LAMMPS step, K rows per
@@ -26,7 +33,7 @@
                     output of that fix (f_ID, f_ID[I]): nothing else is
                     updated between its sub-steps
 
-   A time series without averaging: what "fix ave/time N 1 N ... file F
+   A time series without averaging (format text): what "fix ave/time N 1 N ... file F
    format ' %.17g'" writes (the same two comment lines, then one row per
    sample: the step and the values), at a fraction of its cost.  Each value
    is written with the shortest decimal form that reads back as the same
@@ -97,9 +104,15 @@ class FixSampleSeries : public Fix, public GranFluct::SubstepObserver {
   std::string source_id;          // substeps: the fix whose sub-steps are sampled ("": none)
   bigint nsub;                    // its sub-steps per LAMMPS step (1 without substeps)
 
+  std::string binary_header() const;
   void sample(bigint row_step);
+  void (FixSampleSeries::*append_row)(bigint);    // the format's: text or binary
+  void append_text_row(bigint row_step);
+  void append_binary_row(bigint row_step);
   void flush();
   void drop_partial_row(const std::string &);
+  void open_binary_for_append(const std::string &);
+  size_t row_bytes() const { return sizeof(double) * (values.size() + 1); }
 };
 
 }    // namespace LAMMPS_NS

@@ -20,8 +20,30 @@ class LammpsResult:
         self.cwd = cwd
 
     def table(self, name: str) -> np.ndarray:
-        """A fix ave/time or print file written in the run directory."""
+        """A fix ave/time or print file written in the run directory, or a series of fix
+        sample/series in either format (analysis.seriesfile)."""
+        from granfluct.analysis import seriesfile
+
+        if seriesfile.binary_layout(self.cwd / name) is not None:
+            return seriesfile.read_rows(self.cwd / name)
         return np.loadtxt(self.cwd / name, comments="#", ndmin=2)
+
+
+def keep_series_rows(path: Path, rows: int) -> None:
+    """Cut a series file (either format) after its first ``rows`` rows, as a run killed
+    then would have left it."""
+    from granfluct.analysis import seriesfile
+
+    layout = seriesfile.binary_layout(path)
+    if layout is not None:
+        start, _, ncol = layout
+        with open(path, "r+b") as fh:
+            fh.truncate(start + rows * 8 * ncol)
+        return
+    lines = Path(path).read_text().splitlines(keepends=True)
+    numbers = [i for i, line in enumerate(lines) if line.strip() and not line.startswith("#")]
+    Path(path).write_text("".join(lines[:numbers[rows - 1] + 1] if rows else
+                                  lines[:numbers[0]]))
 
 
 def run_lammps(cwd: Path, script: str, np_ranks: int = 1, variables: dict | None = None,

@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from granfluct.analysis import dumps
+from conftest import keep_series_rows
+from granfluct.analysis import dumps, seriesfile
 from granfluct.analysis.io import DamagedFileError
 from granfluct.analysis.vibrated import ingest_h5md
 from granfluct.workflow import paths, rundir
@@ -67,9 +68,10 @@ def copy_of(finished, tmp_path) -> Path:
 
 def test_series_that_lost_its_last_rows_is_named_and_not_finished(finished, tmp_path, capsys):
     out = copy_of(finished, tmp_path)
-    rows = (out / "series.dat").read_text().splitlines(keepends=True)
-    (out / "series.dat").write_text("".join(rows[:-10]))
-    last = int(float(rows[-11].split()[0]))
+    series = out / "series.dat"
+    rows = seriesfile.read_rows(series)
+    last = int(rows[-11, 0])
+    keep_series_rows(series, len(rows) - 10)
     [state] = run_states(out)
     assert state["state"] == "incomplete"
     assert f"series.dat ends at step {last}" in state["detail"]
@@ -218,14 +220,15 @@ def test_damaged_run_json_is_one_line_naming_it(finished, tmp_path, capsys, dama
     assert state["state"] == "damaged" and expect in state["detail"]
 
 
-def test_binary_tail_on_series_is_named(finished, tmp_path, capsys):
+def test_bytes_added_to_a_binary_series_are_named(finished, tmp_path, capsys):
     out = copy_of(finished, tmp_path)
     (out / "summary.json").unlink()
-    with open(out / "series.dat", "ab") as fh:
-        fh.write(os.urandom(300))
+    with open(out / "series.dat", "ab") as fh:  # 4 rows of 1.4e306 and a part of one
+        fh.write(b"\x7f" * 300)
     assert main(CLI_SMALL + ["--out", str(out)]) == 1
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and f"{out / 'series.dat'} ends in binary data" in err
+    assert err.count("\n") == 0 and f"{out / 'series.dat'} holds a damaged row (row " in err
+    assert "is not a whole number from 0 to 2^53; bytes were lost or added" in err
 
 
 def test_damaged_h5md_is_rebuilt_and_a_damaged_dump_named(resumed_vibrated, tmp_path, capsys):
@@ -329,11 +332,12 @@ def test_data_cut_in_the_middle_is_not_finished(finished, tmp_path, capsys):
     mid = len(text) // 2
     (out / "series.dat").write_bytes(text[:mid] + text[mid + 50:])
     [state] = run_states(out)
-    assert state["state"] == "modified" and "series.dat changed after the summary" in state["detail"]
+    # a binary series: the rows after the cut are shifted, its last row's step is not a step
+    assert state["state"] == "damaged" and "series.dat holds a damaged row" in state["detail"]
     assert main(["status", str(out)]) == 1
     assert main(CLI_SMALL + ["--out", str(out)]) == 1
     err = capsys.readouterr().err.strip().splitlines()[-1]
-    assert f"{out / 'series.dat'} holds a damaged row" in err or "has a gap" in err, err
+    assert f"{out / 'series.dat'} holds a damaged row" in err, err
 
 
 def test_an_edited_summary_or_a_removed_record_is_recomputed(finished, tmp_path, capsys):

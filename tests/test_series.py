@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from granfluct.analysis import seriesfile
+from granfluct.analysis.io import DamagedFileError
 from granfluct.analysis.homogeneous import load_series
 
 HEAD = """
@@ -46,6 +48,22 @@ def test_same_doubles_as_fix_ave_time(lammps):
     assert (res.cwd / "ser.dat").read_text().splitlines()[1] == "# TimeStep " + VALUES
 
 
+def test_binary_rows_are_the_doubles_of_the_text_rows(lammps):
+    """format binary: one header line naming the columns, then rows of raw doubles, the
+    very numbers of the text series (and of fix ave/time's %.17g); two runs, one header."""
+    res = lammps(HEAD + GAS + COMPUTES
+                 + f"fix t all sample/series 3 ser.dat {VALUES} flush 7\n"
+                 + f"fix b all sample/series 3 ser.bin {VALUES} flush 7 format binary\n"
+                 + "run 30\nrun 30\n")
+    text, binary = res.table("ser.dat"), res.table("ser.bin")
+    assert binary.shape == (21, 7)
+    np.testing.assert_array_equal(binary, text)
+    head = f"# granfluct binary series v1, rows of 7 float64 little-endian: TimeStep {VALUES}\n"
+    raw = (res.cwd / "ser.bin").read_bytes()
+    assert raw.startswith(head.encode()) and len(raw) == len(head) + 21 * 7 * 8
+    assert seriesfile.last_row(res.cwd / "ser.bin") == list(text[-1])
+
+
 def _crash_and_resume(lammps, setup, series, nsteps, restart_every, halt_at, rows_per_step=1):
     """The series of ``setup`` (the system and its fixes) + ``series`` (fix sample/series
     with a {mode} slot) over ``nsteps`` LAMMPS steps, uninterrupted; a run of it with
@@ -64,8 +82,9 @@ def _crash_and_resume(lammps, setup, series, nsteps, restart_every, halt_at, row
     np.testing.assert_array_equal(kept[:, 0], np.arange(0, last + 1))
     np.testing.assert_array_equal(kept, ref.table("ser.dat")[:last + 1])
     # a killed writer may leave half a row: the resume cuts it before appending
-    with open(crash.cwd / "ser.dat", "a") as fh:
-        fh.write(f"{last + 1} 1.2345")
+    binary = seriesfile.binary_layout(crash.cwd / "ser.dat") is not None
+    with open(crash.cwd / "ser.dat", "ab") as fh:
+        fh.write(np.array([last + 1, 1.2345]).tobytes() if binary else f"{last + 1} 1.2345".encode())
     system = setup[setup.index("neighbor"):]  # after the atoms: they come from r.1
     lammps("read_restart ../crash/r.1\natom_modify sort 0 0.0\n" + system
            + series.format(mode="append").replace("ser.dat", "../crash/ser.dat")
@@ -75,12 +94,14 @@ def _crash_and_resume(lammps, setup, series, nsteps, restart_every, halt_at, row
     return ref.table("ser.dat"), load_series(crash.cwd / "ser.dat")
 
 
-def test_rows_up_to_the_last_restart_file_survive_a_crash_and_the_resume_is_exact(lammps):
+@pytest.mark.parametrize("fmt", ["text", "binary"])
+def test_rows_up_to_the_last_restart_file_survive_a_crash_and_the_resume_is_exact(lammps, fmt):
     """A run that dies between restart files keeps every row up to its last restart file,
     although rows are buffered (flush 100000); a resume from that file, appending after a
     cut-short last row, gives the series of the uninterrupted run, without repeating the row
-    of the restart step."""
-    series = "fix s all sample/series 1 ser.dat c_mom[1] f_gas f_gas[1] flush 100000 mode {mode}\n"
+    of the restart step (a binary series: without a second header)."""
+    series = ("fix s all sample/series 1 ser.dat c_mom[1] f_gas f_gas[1] flush 100000 "
+              f"format {fmt} mode {{mode}}\n")
     comp = "compute mom all peculiar/moments frame com\n"
     ref, resumed = _crash_and_resume(lammps, HEAD + GAS + comp, series, 300, 50, 170)
     np.testing.assert_array_equal(resumed, ref)
@@ -106,6 +127,9 @@ BAD = [
     ("fix s all sample/series 5 f.dat", "expected at least N, a file and one value"),
     ("fix s all sample/series 5 f.dat c_x mode sideways", "mode = sideways"),
     ("fix s all sample/series 5 f.dat c_x flush 0", "flush = 0"),
+    ("fix s all sample/series 5 f.dat c_x format csv", "format = csv is invalid, valid: text, "
+     "binary"),
+    ("fix s all sample/series 5 f.dat c_x format", "keyword format needs a value"),
     ("fix s all sample/series 5 f.dat c_x v_y", "argument 'v_y' is unknown"),
     ("fix s all sample/series 5 f.dat c_x[0]", "index of c_x[0]"),
     ("fix s all sample/series 5 f.dat c_x[2", "value c_x[2 is invalid"),
@@ -131,6 +155,26 @@ BAD = [
 @pytest.mark.parametrize("command, message", BAD)
 def test_bad_arguments_rejected(lammps, command, message):
     res = lammps(HEAD + command + "\n", check=False)
+    assert res.returncode != 0
+    assert message in res.log + res.stdout, (res.log + res.stdout)[-800:]
+
+
+APPEND = [
+    ("text", "binary", "is not a binary series of these values (its first line is not "
+     "'# granfluct binary series v1, rows of 2 float64 little-endian: TimeStep c_ke'): cannot "
+     "append to it"),
+    ("binary", "text", "is a binary series, not text: append to it with format binary"),
+]
+
+
+@pytest.mark.parametrize("first, then, message", APPEND)
+def test_append_to_a_series_of_the_other_format_is_refused(lammps, first, then, message):
+    """Appending never mixes the formats (nor the columns of a binary series)."""
+    lammps(HEAD + "compute ke all ke\n"
+           + f"fix s all sample/series 5 ../one/f.dat c_ke format {first}\nrun 10\n", name="one")
+    res = lammps(HEAD + "compute ke all ke\n"
+                 + f"fix s all sample/series 5 ../one/f.dat c_ke format {then} mode append\n"
+                 + "run 10\n", check=False)
     assert res.returncode != 0
     assert message in res.log + res.stdout, (res.log + res.stdout)[-800:]
 
@@ -174,3 +218,27 @@ def test_production_window_and_sample_floor_are_one_rule(tmp_path):
     with pytest.raises(SeriesTooShortError, match=f"need >= {n}") as exc:
         production(series, {"equilibrate_steps": 55, "last_step": 5 * (n + 9)})
     assert exc.value.n == n - 1 and exc.value.n_needed == n
+
+
+def test_the_reader_names_what_is_wrong_with_either_format(tmp_path):
+    """analysis.seriesfile on files made by hand: a text series that ends in binary bytes, a
+    binary header it cannot parse, a binary series with no row yet or a part of one."""
+    text = tmp_path / "text.dat"
+    text.write_bytes(b"# TimeStep c_ke\n0 1.5\n5 1.25\n" + bytes(range(128, 160)))
+    with pytest.raises(DamagedFileError, match="text.dat ends in binary data, not rows"):
+        seriesfile.last_row(text)
+    head = b"# granfluct binary series v1, rows of 2 float64 little-endian: TimeStep c_ke\n"
+    binary = tmp_path / "binary.dat"
+    binary.write_bytes(head + np.array([0.0, 1.5]).tobytes()[:11])  # a part of a row
+    assert seriesfile.last_row(binary) is None
+    with pytest.raises(DamagedFileError, match="binary.dat holds no row"):
+        seriesfile.read_rows(binary)
+    binary.write_bytes(head + np.array([0.0, 1.5, 5.0, 1.25]).tobytes() + b"\x01" * 9)
+    np.testing.assert_array_equal(seriesfile.read_rows(binary), [[0, 1.5], [5, 1.25]])
+    assert seriesfile.last_row(binary) == [5.0, 1.25]
+    bad = tmp_path / "bad.dat"
+    bad.write_bytes(head.replace(b"float64", b"float32") + np.zeros(4).tobytes())
+    for read in (seriesfile.read_rows, seriesfile.last_row):
+        with pytest.raises(DamagedFileError, match="bad.dat starts with a damaged binary-series "
+                                                   "header"):
+            read(bad)

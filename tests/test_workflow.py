@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from granfluct.analysis import theory
+from conftest import keep_series_rows
+from granfluct.analysis import seriesfile, theory
 from granfluct.analysis.homogeneous import load_series
 from granfluct.workflow.runner import RunError, run_system
 from granfluct.workflow.schema import HomogeneousRun, ParameterError
@@ -102,8 +103,9 @@ def test_resume_after_interruption_gives_the_same_numbers(tmp_path):
     np.testing.assert_array_equal(load_series(out / "series.dat"), ref_series)
     assert resumed["sigma_E2"] == ref["sigma_E2"]
     # a series with a hole (rows lost before the restart step) is an error, not a silent gap
-    rows = (out / "series.dat").read_text().splitlines()
-    (out / "series.dat").write_text("\n".join(rows[:100] + rows[200:]) + "\n")
+    start, _, ncol = seriesfile.binary_layout(out / "series.dat")  # the DSMC's: binary
+    raw, row = (out / "series.dat").read_bytes(), 8 * ncol
+    (out / "series.dat").write_bytes(raw[:start + 100 * row] + raw[start + 200 * row:])
     with pytest.raises(ValueError, match="gap"):
         load_series(out / "series.dat")
 
@@ -331,8 +333,8 @@ def test_status_reports_every_state(tmp_path, capsys):
         (root / name / "summary.json").unlink()
     for f in ("lammps.done.json", "restart.final"):
         (root / "cut" / f).unlink()
-    rows = (root / "cut" / "series.dat").read_text().splitlines()
-    (root / "cut" / "series.dat").write_text("\n".join(rows[:len(rows) // 2]) + "\n")
+    series = root / "cut" / "series.dat"
+    keep_series_rows(series, len(seriesfile.read_rows(series)) // 2)
     with run_lock(root / "busy"):
         states = {Path(s["dir"]).name: s for s in run_states(root)}
         assert main(["status", str(root)]) == 0

@@ -33,7 +33,8 @@ from .schema import EXTEND_MAX_FACTOR, ParameterError, VibratedRun, fail, short_
 MAX_STEPS = 10**9
 #: series.dat of one run: the analysis holds it in memory (8/25 of the text size)
 MAX_SERIES_BYTES = 10e9
-#: bytes of series.dat per value (shortest exact decimals of doubles, with the separator)
+#: bytes of a text series.dat per value (shortest exact decimals of doubles, with the
+#: separator; a binary one: 8)
 BYTES_PER_VALUE = 25
 #: dumps of one vibrated run: dump*.lammpstrj.gz plus its H5MD copy traj.h5md
 MAX_DUMP_BYTES = 20e9
@@ -54,16 +55,27 @@ MIN_RUN_CPP = 100.0
 INT_MAX = 2**31 - 1
 
 
-def series_columns(template: str) -> int:
-    """Values per row of series.dat (the step and every input of fix sample/series)."""
+def _series_fix(template: str) -> list[str]:
+    """The words of the template's fix sample/series command."""
     text = (paths.INPUTS_DIR / template).read_text()
     text = re.sub(r"&\s*\n", " ", text)
     for line in text.splitlines():
         words = line.split("#")[0].split()
         if len(words) > 3 and words[3] == "sample/series":
-            values = [w for w in words[6:] if re.match(r"^[cfv]_", w)]
-            return 1 + len(values)
+            return words
     raise RuntimeError(f"{template}: no fix sample/series")
+
+
+def series_columns(template: str) -> int:
+    """Values per row of series.dat (the step and every input of fix sample/series)."""
+    return 1 + len([w for w in _series_fix(template)[6:] if re.match(r"^[cfv]_", w)])
+
+
+def series_bytes_per_value(template: str) -> int:
+    """Bytes of series.dat per value: :data:`BYTES_PER_VALUE`, or 8 for ``format binary``."""
+    words = _series_fix(template)
+    binary = any(a == "format" and b == "binary" for a, b in zip(words, words[1:]))
+    return 8 if binary else BYTES_PER_VALUE
 
 
 def _size(nbytes: float) -> str:
@@ -86,9 +98,9 @@ def plan(run, variables: dict, derived: dict) -> dict:
     nsteps, nsample = int(variables["nsteps"]), int(variables["nsample"])
     cols = series_columns(run.template)
     rows = nsteps // nsample + 1
+    nbytes = rows * cols * series_bytes_per_value(run.template)
     res = {"steps": (nsteps, MAX_STEPS, nsteps / total),
-           "series": (rows * cols * BYTES_PER_VALUE, MAX_SERIES_BYTES,
-                      rows * cols * BYTES_PER_VALUE / total)}
+           "series": (nbytes, MAX_SERIES_BYTES, nbytes / total)}
     if isinstance(run, VibratedRun):
         frames = nsteps // int(variables["ndump"]) + 1
         b = frames * run.N * DUMP_BYTES_PER_DISK

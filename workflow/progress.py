@@ -113,27 +113,21 @@ def sweep_line(name: str, done: int, total: int, eta: float | None,
 
 
 def read_tail(path: Path, nbytes: int = TAIL_BYTES) -> list[float] | None:
-    """The last complete row of a series file, from its last ``nbytes`` only.
+    """The last complete row of a series file (either format), from its last ``nbytes``
+    only (text).
 
     Returns
     -------
     list of float or None
         The row's values; None if the file is unreadable or has no complete row after the
-        last header line (``#``) of the tail.
+        last header line (``#``) of a text series' tail.
     """
+    from granfluct.analysis.seriesfile import last_row
+
     try:
-        with open(path, "rb") as fh:
-            start = max(0, fh.seek(0, os.SEEK_END) - nbytes)
-            fh.seek(start)
-            lines = fh.read(nbytes).split(b"\n")[:-1]  # the last piece is an unfinished row
-        for line in reversed(lines[1:] if start else lines):
-            if line.startswith(b"#"):
-                return None
-            if line.strip():
-                return [float(x) for x in line.split()]
+        return last_row(Path(path), stop_at_header=True, tail_bytes=nbytes)
     except (OSError, ValueError):
-        pass
-    return None
+        return None
 
 
 def _stat(path: Path):

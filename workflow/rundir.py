@@ -254,32 +254,15 @@ def target_step(meta: dict) -> int:
 
 
 def series_last_step(series: Path) -> int | None:
-    """The step of the last complete row of a time-series file (None: no row yet).
+    """The step of the last complete row of a time-series file, text or binary (None: no
+    row yet); :func:`analysis.seriesfile.last_row`.
 
-    DamagedFileError when its end is not text rows of numbers.
+    DamagedFileError when its end is not rows of numbers.
     """
-    series = Path(series)
-    if not series.exists():
-        return None
-    with open(series, "rb") as fh:
-        fh.seek(0, os.SEEK_END)
-        size = fh.tell()
-        fh.seek(max(0, size - 65536))
-        tail = fh.read()
-    try:
-        text = tail.decode("ascii")
-    except UnicodeDecodeError:
-        raise DamagedFileError(series, "ends in binary data, not rows of numbers") from None
-    rows = [r for r in text.split("\n")[:-1] if r.strip() and not r.startswith("#")]
-    if size > 65536 and rows:
-        rows = rows[1:]  # the first line of the tail may be a part of a row
-    if not rows:
-        return None
-    try:
-        return int(float(rows[-1].split()[0]))
-    except ValueError:
-        raise DamagedFileError(series, f"ends in a row that is not numbers ({rows[-1][:40]!r})") \
-            from None
+    from granfluct.analysis.seriesfile import last_row
+
+    row = last_row(Path(series))
+    return None if row is None else int(row[0])
 
 
 def simulated_step(out: Path) -> int | None:
