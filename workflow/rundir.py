@@ -10,7 +10,8 @@ Layout of a run directory ``DIR`` (every name is spelled here)::
     log.lammps        the first LAMMPS log;  log.resume.<ns>.lammps  those of resumes
     initial.data      dsmc-vibrated: the rank-independent initial state (LAMMPS data file,
                       workflow/initial_state.py), written before each fresh start
-    series.dat        the time series (fix sample/series), appended by resumes
+    series.dat        the time series (fix sample/series; text, or binary for the homogeneous
+                      DSMC: analysis.seriesfile reads both), appended by resumes
     restart.1/.2      rolling restart files;  restart.final  at the last step
     dump.lammpstrj.gz, dump.resume.<ns>.lammpstrj.gz   vibrated gas: the dump parts
     traj.h5md         vibrated gas: the H5MD copy of the dumps (a cache, rebuilt at will)
