@@ -83,10 +83,12 @@ def load_series(path: Path, last_step: int | None = None) -> np.ndarray:
     already written: the earlier rows with step >= the first
     step of the continuation are removed, so the steps increase strictly.  Rows after
     ``last_step`` (the run's planned end, when given) are left out.  A file that is
-    missing, empty, not rows of numbers, or whose steps are then not equally spaced (rows
-    were lost) is a DamagedFileError naming it.
+    missing, empty, not rows of numbers, whose steps are then not equally spaced (rows
+    were lost), or whose rows are not launches of one run (:func:`check_launches`) is a
+    DamagedFileError naming it.
     """
     data = seriesfile.read_rows(path)
+    check_launches(path, data[:, 0])
     data = data[production_window(data[:, 0], last_step=last_step)]
     step = data[:, 0]
     keep = np.ones(len(step), dtype=bool)
@@ -104,6 +106,30 @@ def load_series(path: Path, last_step: int | None = None) -> np.ndarray:
         raise DamagedFileError(path, f"has a gap before step {int(where)} (sampling interval "
                                f"{int(gaps[0])} steps): rows were lost")
     return data
+
+
+def check_launches(path: Path, step: np.ndarray) -> None:
+    """The steps of a series file are those of one run's launches, or DamagedFileError.
+
+    Within a launch the steps rise by the sampling interval (the first rise); a later
+    launch resumes at a step after the first, on the sampling grid, where it drops back
+    (its restart file is older than the last row).  A rise by several intervals is a gap
+    (rows were lost); any other rise or drop is a damaged row: a binary series shifted by
+    lost or added bytes reads a count column as its steps (0, 0, ... or the collisions).
+    """
+    d = np.diff(step)
+    up = d > 0
+    if not np.any(up):
+        return
+    stride = d[up][0]
+    for i in np.flatnonzero((d != stride) & (up | (step[1:] <= step[0])
+                                             | ((step[1:] - step[0]) % stride != 0))):
+        if up[i] and d[i] % stride == 0:
+            raise DamagedFileError(path, f"has a gap before step {int(step[i + 1])} (sampling "
+                                   f"interval {int(stride)} steps): rows were lost")
+        raise DamagedFileError(path, f"holds a damaged row (row {i + 2}: step "
+                               f"{step[i + 1]:.17g} after {step[i]:.17g}, sampling interval "
+                               f"{stride:.17g}: not a row of a launch of this run)")
 
 
 def theory_values(run) -> dict:

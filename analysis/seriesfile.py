@@ -32,35 +32,33 @@ BINARY_MAGIC = b"# granfluct binary series v1, rows of "
 TAIL_BYTES = 65536
 
 
-def binary_layout(path: Path, head: bytes | None = None):
+def binary_layout(path: Path):
     """The layout of a binary series: ``(header bytes, numpy dtype, columns)``, or None
     for a text series (a file that does not start with :data:`BINARY_MAGIC`).
 
-    Parameters
-    ----------
-    path : Path
-        The file (named in errors).
-    head : bytes, optional
-        Its first bytes (at least its first line), if already read.
-
-    Raises DamagedFileError when the first line is a binary header it cannot parse.
+    A file that is only the start of a header (a run killed as it began) holds no row: its
+    layout puts the rows after the file's end.  Raises DamagedFileError when the first line
+    is a binary header it cannot parse.
     """
-    if head is None:
-        with open(path, "rb") as fh:
-            head = fh.read(4096)
+    with open(path, "rb") as fh:
+        head = fh.readline(1 << 20)
+        cut = not head.endswith(b"\n") and not fh.read(1)
     if not head.startswith(BINARY_MAGIC):
         return None
-    end = head.find(b"\n")
+    if cut:
+        return len(head), np.dtype("<f8"), 1
+    end = len(head) - 1
     try:
         count, rest = head[len(BINARY_MAGIC):end].split(b" ", 1)
         kind, order = rest.split(b":", 1)[0].split(b" ")
         ncol = int(count)
-        if end < 0 or kind != b"float64" or order not in (b"little-endian", b"big-endian") \
-                or ncol < 1:
+        names = head[:end].split(b":", 1)[1].split()
+        if kind != b"float64" or order not in (b"little-endian", b"big-endian") or ncol < 1 \
+                or len(names) != ncol:
             raise ValueError
-    except ValueError:
+    except (ValueError, IndexError):
         raise DamagedFileError(path, "starts with a damaged binary-series header "
-                               f"({head[:min(max(end, 0), 80)]!r})") from None
+                               f"({head[:80]!r})") from None
     dtype = np.dtype("<f8" if order == b"little-endian" else ">f8")
     return end + 1, dtype, ncol
 
@@ -91,7 +89,7 @@ def read_rows(path: Path) -> np.ndarray:
     if layout is not None:
         start, dtype, ncol = layout
         flat = np.fromfile(path, dtype=dtype, offset=start)
-        data = flat[:len(flat) // ncol * ncol].reshape(-1, ncol).astype(float)
+        data = flat[:len(flat) // ncol * ncol].reshape(-1, ncol).astype(float, copy=False)
         _whole_steps(path, data[:, 0])
     else:
         try:
@@ -128,17 +126,19 @@ def last_row(path: Path, stop_at_header: bool = False,
     path = Path(path)
     if not path.exists():
         return None
+    layout = binary_layout(path)
     with open(path, "rb") as fh:
-        head = fh.read(4096)
         size = fh.seek(0, os.SEEK_END)
-        layout = binary_layout(path, head)
         if layout is not None:
             start, dtype, ncol = layout
             rows = (size - start) // (8 * ncol)
             if rows < 1:
                 return None
             fh.seek(start + (rows - 1) * 8 * ncol)
-            row = np.frombuffer(fh.read(8 * ncol), dtype=dtype).astype(float)
+            raw = fh.read(8 * ncol)
+            if len(raw) < 8 * ncol:  # cut (by a resume's fix) since the size was read
+                return None
+            row = np.frombuffer(raw, dtype=dtype).astype(float)
             _whole_steps(path, row[:1], first=rows)
             return [float(x) for x in row]
         fh.seek(max(0, size - tail_bytes))

@@ -57,9 +57,10 @@
          peculiar/moments, which the step's end keeps).  The trajectory
          depends on the DSMC step dt/K, not on K: K such steps in one LAMMPS
          step, or in K, are the same run bit for bit (for K a power of 2);
-         samples M = 1 is the run without the keyword.  Samples inside a step need the velocities at any
-         instant from those of the step: the Gaussian thermostat's scale; the
-         white noise would need every atom's kick at every sample
+         samples M = 1 is the run without the keyword.  Samples inside a
+         step need the velocities at any instant from those of the step:
+         the Gaussian thermostat's scale; the white noise would need every
+         atom's kick at every sample
 
    Direct simulation Monte Carlo of inelastic smooth hard spheres (d = 3)
    or disks (d = 2) in a homogeneous state (Visco et al. 2006, sec. III).

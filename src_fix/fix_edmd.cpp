@@ -300,7 +300,8 @@ class EventCalendar {
   {
     lap += NB;
     long long bmin = 1LL << 62;
-    for (int id = head[OVERFLOW]; id >= 0; id = e[id].next) bmin = std::min(bmin, bucket(e[id].key));
+    for (int id = head[OVERFLOW]; id >= 0; id = e[id].next)
+      bmin = std::min(bmin, bucket(e[id].key));
     if (bmin >= lap + NB) lap = bmin - bmin % NB;
     cur = std::max(cur, lap);
     for (int id = head[OVERFLOW]; id >= 0;) {
@@ -1247,9 +1248,9 @@ FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
     tlast_atom(nullptr), nmax_atom(0)
 {
   const char *usage = "fix ID group edmd alpha A [diameter sigma] [thermostat none|gaussian "
-                      "gamma|noise xi2 S] [kick tau_k] [xlo sine A omega|sawtooth V|thermal T0] [xhi elastic] "
-                      "[alpha_w a] [position x0] [seed S] [tc t_c] [check yes|no] [cell s] "
-                      "[rebuild restart|every]";
+                      "gamma|noise xi2 S] [kick tau_k] [xlo sine A omega|sawtooth V|thermal T0] "
+                      "[xhi elastic] [alpha_w a] [position x0] [seed S] [tc t_c] [check yes|no] "
+                      "[cell s] [rebuild restart|every]";
   int iarg = 3;
   auto value = [&](const char *kw) -> const char * {
     if (iarg + 1 >= narg)
@@ -1358,7 +1359,8 @@ FixEDMD::FixEDMD(LAMMPS *lmp, int narg, char **arg) :
     } else if (kw == "seed") {
       const char *s = value("seed");
       seed = utils::inumeric(FLERR, s, false, lmp);
-      if (seed <= 0) error->all(FLERR, "Fix edmd: seed = {} is invalid, valid range is seed > 0", s);
+      if (seed <= 0)
+        error->all(FLERR, "Fix edmd: seed = {} is invalid, valid range is seed > 0", s);
       iarg += 2;
     } else if (kw == "tc") {
       const char *s = value("tc");
@@ -1449,7 +1451,8 @@ void FixEDMD::init()
 {
   GranFluct::require_units_lj(lmp, "Fix", style);
   GranFluct::require_one_rank(lmp, style);
-  if (domain->triclinic) error->all(FLERR, "Fix edmd needs an orthogonal box, found a triclinic one");
+  if (domain->triclinic)
+    error->all(FLERR, "Fix edmd needs an orthogonal box, found a triclinic one");
   const char *axes = "xyz";
   const bool walls = drive >= SINE;
   if (walls && domain->xperiodic)
@@ -1559,7 +1562,8 @@ bool FixEDMD::mapping_valid() const
 }
 
 // a[k] <- a[order[k]] (blocks of width values)
-template <class T> static void permute(const std::vector<int> &order, std::vector<T> &a, int width = 1)
+template <class T>
+static void permute(const std::vector<int> &order, std::vector<T> &a, int width = 1)
 {
   std::vector<T> b(a.size());
   for (size_t k = 0; k < order.size(); k++)
@@ -1659,7 +1663,8 @@ void FixEDMD::write_atoms()
   imageint *image = atom->image;
   for (int k = 0; k < n; k++) {
     const int i = local[k];
-    int img[3] = {(int) (image[i] & IMGMASK) - IMGMAX, (int) (image[i] >> IMGBITS & IMGMASK) - IMGMAX,
+    int img[3] = {(int) (image[i] & IMGMASK) - IMGMAX,
+                  (int) (image[i] >> IMGBITS & IMGMASK) - IMGMAX,
                   (int) (image[i] >> IMG2BITS) - IMGMAX};
     for (int a = 0; a < dim; a++) {
       x[i][a] = xw[dim * k + a];
@@ -1667,7 +1672,8 @@ void FixEDMD::write_atoms()
       img[a] = imgw[dim * k + a];
     }
     image[i] = ((imageint) (img[2] + IMGMAX) & IMGMASK) << IMG2BITS |
-        ((imageint) (img[1] + IMGMAX) & IMGMASK) << IMGBITS | ((imageint) (img[0] + IMGMAX) & IMGMASK);
+        ((imageint) (img[1] + IMGMAX) & IMGMASK) << IMGBITS |
+        ((imageint) (img[0] + IMGMAX) & IMGMASK);
     if (tc > 0.0) tlast_atom[i] = tw[k];
   }
 }

@@ -86,10 +86,10 @@
    predicted; an overlap never grows.  Prediction and collision compute the
    pair vector by the same expression (they agree on approaching/receding to
    the last bit), and a grazing pair (|v_ij . n| < 1e-10 |v_ij|) gets the
-   impulse of that normal speed, so that it recedes after the collision.  Gaussian thermostat: the peculiar
-   velocities grow as exp(gamma t) between collisions; within a step the
-   flights are straight in the internal time tau = (exp(gamma t) - 1)/gamma
-   and all velocities are scaled by exp(gamma dt) at its end (exact, as in
+   impulse of that normal speed, so that it recedes after the collision.
+   Gaussian thermostat: the peculiar velocities grow as exp(gamma t) between
+   collisions; within a step the flights are straight in the internal time
+   tau = (exp(gamma t) - 1)/gamma and all velocities are scaled by exp(gamma dt) at its end (exact, as in
    fix dsmc).  The TC model and the collision bound: more than 1000
    collisions per atom in one step stop the run with an error naming the
    keyword tc (inelastic collapse; so do 100 N + 10000 events at one

@@ -15,6 +15,7 @@
 #include "granfluct_format.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cstdint>
 #include <unistd.h>
@@ -106,13 +107,15 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
   append_row = binary ? &FixSampleSeries::append_binary_row : &FixSampleSeries::append_text_row;
   if (comm->me == 0 && binary) {
     if (append) open_binary_for_append(filename);
-    if (!fp) {    // a new file (or an empty one)
-      fp = fopen(filename.c_str(), "w");
+    if (!fp) {    // a new file, an empty one, or the start of a header (no row)
+      fp = fopen(filename.c_str(), "wb");
       if (!fp)
         error->one(FLERR, "Fix sample/series: cannot open file {}: {}", filename,
                    utils::getsyserror());
-      fputs(binary_header().c_str(), fp);
-      fflush(fp);
+      const std::string head = binary_header();
+      if (fwrite(head.data(), 1, head.size(), fp) != head.size() || fflush(fp) != 0)
+        error->one(FLERR, "Fix sample/series: cannot write to file {}: {}", filename,
+                   utils::getsyserror());
     }
   } else if (comm->me == 0) {
     if (append) drop_partial_row(filename);
@@ -129,8 +132,9 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
                       "# TimeStep", id, nevery, source_id);
     for (const auto &v : values) head += " " + v.name;
     head += "\n";
-    fputs(head.c_str(), fp);
-    fflush(fp);
+    if (fputs(head.c_str(), fp) < 0 || fflush(fp) != 0)
+      error->one(FLERR, "Fix sample/series: cannot write to file {}: {}", filename,
+                 utils::getsyserror());
   }
   sampled.resize(values.size());
   row_max = binary ? row_bytes() : 32 * (values.size() + 1) + 2;
@@ -186,19 +190,20 @@ std::string FixSampleSeries::binary_header() const
 
 void FixSampleSeries::open_binary_for_append(const std::string &name)
 {
-  FILE *f = fopen(name.c_str(), "r+");
-  if (!f) return;    // no file yet: the caller creates it
+  FILE *f = fopen(name.c_str(), "rb");
+  if (!f) {
+    if (errno == ENOENT) return;    // no file yet: the caller creates it
+    error->one(FLERR, "Fix sample/series: cannot open file {}: {}", name, utils::getsyserror());
+  }
   fseek(f, 0, SEEK_END);
   const long end = ftell(f);
-  if (end == 0) {
-    fclose(f);
-    return;
-  }
   const std::string want = binary_header();
   std::string head(want.size(), '\0');
   rewind(f);
   head.resize(fread(&head[0], 1, head.size(), f));
   fclose(f);
+  // empty, or only the start of this header (a run killed as it began): no row to keep
+  if (head.size() < want.size() && want.compare(0, head.size(), head) == 0) return;
   if (head != want)
     error->one(FLERR, "Fix sample/series: file {} is not a binary series of these values (its "
                       "first line is not '{}'): cannot append to it", name,
@@ -208,7 +213,7 @@ void FixSampleSeries::open_binary_for_append(const std::string &name)
   if (keep < end && truncate(name.c_str(), keep) != 0)
     error->one(FLERR, "Fix sample/series: cannot cut the partial last row of {}: {}", name,
                utils::getsyserror());
-  fp = fopen(name.c_str(), "a");
+  fp = fopen(name.c_str(), "ab");
   if (!fp)
     error->one(FLERR, "Fix sample/series: cannot open file {}: {}", name, utils::getsyserror());
 }

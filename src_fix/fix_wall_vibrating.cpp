@@ -88,7 +88,8 @@ FixWallVibrating::FixWallVibrating(LAMMPS *lmp, int narg, char **arg) :
     } else if (kw == "seed") {
       seed = utils::inumeric(FLERR, val, false, lmp);
       if (seed <= 0)
-        error->all(FLERR, "Fix wall/vibrating: seed = {} is invalid, valid range is seed > 0", seed);
+        error->all(FLERR, "Fix wall/vibrating: seed = {} is invalid, valid range is seed > 0",
+                   seed);
     } else
       error->all(FLERR, "Fix wall/vibrating: unknown keyword '{}'; usage: {}", kw, usage);
     iarg += 2;

@@ -11,6 +11,7 @@ import pytest
 
 from granfluct.analysis import seriesfile
 from granfluct.analysis.io import DamagedFileError
+from granfluct.workflow import progress
 from granfluct.analysis.homogeneous import load_series
 
 HEAD = """
@@ -236,9 +237,48 @@ def test_the_reader_names_what_is_wrong_with_either_format(tmp_path):
     binary.write_bytes(head + np.array([0.0, 1.5, 5.0, 1.25]).tobytes() + b"\x01" * 9)
     np.testing.assert_array_equal(seriesfile.read_rows(binary), [[0, 1.5], [5, 1.25]])
     assert seriesfile.last_row(binary) == [5.0, 1.25]
+    assert progress.read_tail(binary) == [5.0, 1.25]
+    binary.write_bytes(head[:60])  # killed as it began: the start of a header, no row
+    assert seriesfile.last_row(binary) is None and progress.read_tail(binary) is None
+    with pytest.raises(DamagedFileError, match="binary.dat holds no row"):
+        seriesfile.read_rows(binary)
     bad = tmp_path / "bad.dat"
-    bad.write_bytes(head.replace(b"float64", b"float32") + np.zeros(4).tobytes())
-    for read in (seriesfile.read_rows, seriesfile.last_row):
-        with pytest.raises(DamagedFileError, match="bad.dat starts with a damaged binary-series "
-                                                   "header"):
-            read(bad)
+    for wrong in (head.replace(b"float64", b"float32"), head.replace(b" c_ke", b"")):
+        bad.write_bytes(wrong + np.zeros(4).tobytes())
+        for read in (seriesfile.read_rows, seriesfile.last_row):
+            with pytest.raises(DamagedFileError, match="bad.dat starts with a damaged "
+                                                       "binary-series header"):
+                read(bad)
+
+
+@pytest.mark.parametrize("shift", [8, -64, 16])
+def test_a_binary_series_shifted_by_whole_doubles_is_named(tmp_path, shift):
+    """Bytes lost or added in the middle of a binary series shift the rows after them, so
+    that a column of counts (here: always 0, or the cumulative collisions) reads as their
+    steps: load_series names the file instead of taking them for a resume."""
+    n = 40
+    rows = np.column_stack([np.arange(n), np.linspace(90, 110, n), np.arange(n) * 25.0 + 7,
+                            np.zeros(n)])
+    head = (b"# granfluct binary series v1, rows of 4 float64 little-endian: TimeStep f_gas[6] "
+            b"f_gas[2] f_gas[4]\n")
+    path = tmp_path / "series.dat"
+    raw = rows.tobytes()
+    mid = 20 * 32
+    raw = raw[:mid] + b"\x00" * shift + raw[mid:] if shift > 0 else raw[:mid] + raw[mid - shift:]
+    path.write_bytes(head + raw)
+    with pytest.raises(DamagedFileError, match="series.dat (holds a damaged row|has a gap)"):
+        load_series(path)
+    path.write_bytes(head + rows.tobytes())
+    np.testing.assert_array_equal(load_series(path), rows)
+
+
+def test_append_after_the_start_of_a_header_writes_the_file_anew(lammps):
+    """A binary series that holds only the start of its header (a run killed as it began)
+    has no row to keep: a resume in append mode writes it anew."""
+    script = HEAD + "compute ke all ke\nfix s all sample/series 5 {f} c_ke format binary {m}\nrun 10\n"
+    ref = lammps(script.format(f="f.dat", m=""), name="ref")
+    cut = ref.cwd.parent / "cut.dat"
+    cut.write_bytes((ref.cwd / "f.dat").read_bytes()[:30])
+    again = lammps(script.format(f="../cut.dat", m="mode append"), name="again")
+    assert cut.read_bytes() == (ref.cwd / "f.dat").read_bytes()
+    assert again.returncode == 0

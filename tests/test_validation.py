@@ -659,7 +659,8 @@ def test_plan_numbers_name_the_users_parameter():
         check_plan(run, *lammps_variables(run))
     msg = str(exc.value)
     assert msg.startswith("alpha=0.99999999 is invalid: valid range is alpha <= 0.99999")
-    assert "1e+08 collisions per particle" in msg and "of series.dat (> 10 GB)" in msg
+    # the homogeneous DSMC's binary series: 3.2 GB of file, the memory 10 GB of text would take
+    assert "1e+08 collisions per particle" in msg and "of series.dat (> 3.2 GB)" in msg
     assert "give --equilibrate" in msg
     ok = HomogeneousRun(method="dsmc", N=100, alpha=0.99999999, thermostat="stochastic", seed=1,
                         collisions_per_particle=1000.0, equilibrate=1000.0)

@@ -5,7 +5,7 @@ anything is written.
 :func:`workflow.runplan.make_plan` and refuses (:class:`ParameterError`, one line naming
 the user's parameter, its value and its valid range) a run that LAMMPS could not do in
 reasonable time and disk: more than ``MAX_STEPS`` LAMMPS steps, a ``series.dat`` above
-``MAX_SERIES_BYTES``, dumps (the gzipped text and their H5MD copy) above ``MAX_DUMP_BYTES``,
+``MAX_SERIES_MEMORY`` in memory, dumps (the gzipped text and their H5MD copy) above ``MAX_DUMP_BYTES``,
 more than ``MAX_COLLISIONS`` DSMC or EDMD collisions or ``MAX_ATOM_STEPS`` MD atom-steps, more than
 ``MAX_RESTART_FILES`` restart writes or ``MAX_CELLS`` DSMC cells.  The parameter it names is
 the one that makes the run long: the default equilibration (then ``alpha``, or ``H`` for the
@@ -31,8 +31,9 @@ from .schema import EXTEND_MAX_FACTOR, ParameterError, VibratedRun, fail, short_
 #: LAMMPS steps of one run (LAMMPS's own limit for one `run` is 2^31 - 1 steps); 1e9 steps
 #: is days of one core even for the smallest systems
 MAX_STEPS = 10**9
-#: series.dat of one run: the analysis holds it in memory (8/25 of the text size)
-MAX_SERIES_BYTES = 10e9
+#: series.dat of one run in memory (8 bytes a value: the analysis holds it there); its file
+#: may then be MAX_SERIES_MEMORY * bytes per value / 8: 10 GB of text, 3.2 GB of binary
+MAX_SERIES_MEMORY = 3.2e9
 #: bytes of a text series.dat per value (shortest exact decimals of doubles, with the
 #: separator; a binary one: 8)
 BYTES_PER_VALUE = 25
@@ -98,9 +99,10 @@ def plan(run, variables: dict, derived: dict) -> dict:
     nsteps, nsample = int(variables["nsteps"]), int(variables["nsample"])
     cols = series_columns(run.template)
     rows = nsteps // nsample + 1
-    nbytes = rows * cols * series_bytes_per_value(run.template)
+    per = series_bytes_per_value(run.template)
+    nbytes = rows * cols * per
     res = {"steps": (nsteps, MAX_STEPS, nsteps / total),
-           "series": (nbytes, MAX_SERIES_BYTES, nbytes / total)}
+           "series": (nbytes, MAX_SERIES_MEMORY * per / 8, nbytes / total)}
     if isinstance(run, VibratedRun):
         frames = nsteps // int(variables["ndump"]) + 1
         b = frames * run.N * DUMP_BYTES_PER_DISK
