@@ -202,12 +202,13 @@ def test_wait_calls_tick_and_ignores_its_failures(monkeypatch):
 
 
 def test_real_run_shows_plain_progress_lines(tmp_path, capfd, monkeypatch):
-    """A real DSMC run of a few seconds, the interval and delay shortened: plain lines."""
-    for name, value in [("INTERVAL", 0.5), ("DELAY", 0.5), ("TTY_INTERVAL", 0.2)]:
+    """A real DSMC run of about a second (1e7 collisions), the interval and delay
+    shortened: plain lines."""
+    for name, value in [("INTERVAL", 0.1), ("DELAY", 0.1), ("TTY_INTERVAL", 0.05)]:
         monkeypatch.setattr(progress, name, value)
-    monkeypatch.setattr(launch, "TICK_SECONDS", 0.2)
+    monkeypatch.setattr(launch, "TICK_SECONDS", 0.05)
     run = HomogeneousRun(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=1,
-                         collisions_per_particle=50000)
+                         collisions_per_particle=200000)
     run_system(run, tmp_path / "run")
     err = capfd.readouterr().err
     lines = [ln for ln in err.splitlines() if ln.startswith("granfluct: dsmc")]
