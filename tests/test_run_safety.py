@@ -82,6 +82,20 @@ def test_series_that_lost_its_last_rows_is_named_and_not_finished(finished, tmp_
     assert run_system(small(), out, force=True)["sigma_E2"] == finished[1]["sigma_E2"]
 
 
+def test_series_that_lost_its_first_rows_is_named(finished, tmp_path, capsys):
+    """A series whose beginning is gone (replaced by a resume's rows) would shift the
+    production window, which counts from the first row: named, not analysed."""
+    out = copy_of(finished, tmp_path)
+    series = out / "series.dat"
+    start, _, ncol = seriesfile.binary_layout(series)
+    raw = series.read_bytes()
+    series.write_bytes(raw[:start] + raw[start + 100 * 8 * ncol:])
+    (out / "summary.json").unlink()
+    with pytest.raises(RunError, match=r"series.dat starts at step 100, not 0: its first rows "
+                                       r"are missing; `--force` simulates the run again"):
+        run_system(small(), out)
+
+
 @pytest.fixture(scope="module")
 def resumed_vibrated(tmp_path_factory):
     """A vibrated run interrupted (by hand) after a restart file and resumed: two dump parts."""
