@@ -89,13 +89,13 @@
    impulse of that normal speed, so that it recedes after the collision.
    Gaussian thermostat: the peculiar velocities grow as exp(gamma t) between
    collisions; within a step the flights are straight in the internal time
-   tau = (exp(gamma t) - 1)/gamma and all velocities are scaled by exp(gamma dt) at its end (exact, as in
-   fix dsmc).  The TC model and the collision bound: more than 1000
-   collisions per atom in one step stop the run with an error naming the
-   keyword tc (inelastic collapse; so do 100 N + 10000 events at one
-   instant), so a run never hangs.  Note: with a fixed gamma the Gaussian
-   thermostat gives a rescaled homogeneous cooling state, which is unstable
-   in large boxes (clusters, and collapse inside them at alpha ~ 0.5).
+   tau = (exp(gamma t) - 1)/gamma and all velocities are scaled by
+   exp(gamma dt) at its end (exact, as in fix dsmc).  The TC model and the
+   collision bound: more than 1000 collisions per atom in one step stop the
+   run with an error naming the keyword tc (inelastic collapse; so do
+   100 N + 10000 events at one instant), so a run never hangs.  Note: with a
+   fixed gamma the Gaussian thermostat gives a rescaled homogeneous cooling
+   state, which is unstable in large boxes (clusters, and collapse inside them at alpha ~ 0.5).
    Velocity changes made by other fixes or commands between steps are seen
    at the start of the next step: the changed atoms' events are predicted
    again (a position change, or any change with the Gaussian thermostat,
