@@ -99,24 +99,22 @@ def load_series(path: Path, last_step: int | None = None) -> np.ndarray:
             lowest = step[i]
         else:
             keep[i] = False
-    data = data[keep]
-    gaps = np.diff(data[:, 0])
-    if len(gaps) and np.any(gaps != gaps[0]):
-        where = data[1:, 0][gaps != gaps[0]][0]
-        raise DamagedFileError(path, f"has a gap before step {int(where)} (sampling interval "
-                               f"{int(gaps[0])} steps): rows were lost")
-    return data
+    return data[keep]  # equally spaced: check_launches
 
 
 def check_launches(path: Path, step: np.ndarray) -> None:
     """The steps of a series file are those of one run's launches, or DamagedFileError.
 
-    Within a launch the steps rise by the sampling interval (the first rise); a later
+    The first launch starts at step 0 (every input samples its first step; the production
+    window counts the equilibration from it).  Within a launch the steps rise by the sampling interval (the first rise); a later
     launch resumes at a step after the first, on the sampling grid, where it drops back
     (its restart file is older than the last row).  A rise by several intervals is a gap
     (rows were lost); any other rise or drop is a damaged row: a binary series shifted by
     lost or added bytes reads a count column as its steps (0, 0, ... or the collisions).
     """
+    if step[0] != 0:
+        raise DamagedFileError(path, f"starts at step {step[0]:.17g}, not 0: its first rows "
+                               f"are missing")
     d = np.diff(step)
     up = d > 0
     if not np.any(up):

@@ -91,9 +91,12 @@ def test_series_that_lost_its_first_rows_is_named(finished, tmp_path, capsys):
     raw = series.read_bytes()
     series.write_bytes(raw[:start] + raw[start + 100 * 8 * ncol:])
     (out / "summary.json").unlink()
-    with pytest.raises(RunError, match=r"series.dat starts at step 100, not 0: its first rows "
-                                       r"are missing; `--force` simulates the run again"):
+    with pytest.raises(DamagedFileError, match=r"series.dat starts at step 100, not 0: its "
+                                               r"first rows are missing"):
         run_system(small(), out)
+    assert main(CLI_SMALL + ["--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "series.dat starts at step 100, not 0" in err
 
 
 @pytest.fixture(scope="module")

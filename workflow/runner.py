@@ -286,9 +286,6 @@ def _summary(out: Path, run, meta: dict, notes: list) -> dict:
     derived = dict(meta["derived"], last_step=rundir.target_step(meta))
     # the analysis is given arrays and paths; the run directory's file names are rundir's
     data = homogeneous.load_series(out / rundir.SERIES, derived["last_step"])
-    if data[0, 0] != 0:  # every input samples its first step: the equilibration counts from it
-        raise RunError(f"{out / rundir.SERIES} starts at step {data[0, 0]:.17g}, not 0: its first "
-                       f"rows are missing; `--force` simulates the run again")
     if isinstance(run, VibratedRun):
         from granfluct.analysis import vibrated  # MDAnalysis: imported when needed
 
