@@ -27,7 +27,7 @@ import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .io import DamagedFileError
+from .io import DamagedFileError, open_data
 
 FRAME_HEAD = b"ITEM: TIMESTEP\n"
 HEADER_LINES = 9
@@ -60,7 +60,7 @@ def _decompressed_chunks(path: Path, scan: DumpScan):
     set ``scan.sealed``/``scan.problem`` when the stream is cut or corrupt."""
     d = zlib.decompressobj(wbits=31)
     fed = False  # the current member has received input
-    with open(path, "rb") as fh:
+    with open_data(path) as fh:
         while raw := fh.read(CHUNK):
             while raw:
                 fed = True

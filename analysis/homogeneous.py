@@ -84,7 +84,8 @@ def load_series(path: Path, last_step: int | None = None) -> np.ndarray:
     step of the continuation are removed, so the steps increase strictly.  Rows after
     ``last_step`` (the run's planned end, when given) are left out.  A file that is
     missing, empty, not rows of numbers, whose steps are then not equally spaced (rows
-    were lost), or whose rows are not launches of one run (:func:`check_launches`) is a
+    were lost), whose rows are not launches of one run (:func:`check_launches`), or that
+    holds a value that is not finite (no output of the plugin is NaN or infinite) is a
     DamagedFileError naming it.
     """
     data = seriesfile.read_rows(path)
@@ -99,7 +100,14 @@ def load_series(path: Path, last_step: int | None = None) -> np.ndarray:
             lowest = step[i]
         else:
             keep[i] = False
-    return data[keep]  # equally spaced: check_launches
+    data = data[keep]  # equally spaced: check_launches
+    bad = ~np.isfinite(data)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise DamagedFileError(path, f"holds {int(bad.sum())} value(s) that are not finite (NaN "
+                               f"or inf), the first in the row of step {data[row, 0]:.17g}, "
+                               f"column {int(col) + 1}")
+    return data
 
 
 def check_launches(path: Path, step: np.ndarray) -> None:

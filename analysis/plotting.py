@@ -22,6 +22,8 @@ from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.transforms import Bbox
 
+from .io import make_directory, write_atomic
+
 __all__ = ["DPI", "new_axes", "save_figure", "add_inset", "place_legend", "drawn_points"]
 
 DPI = 150  # of the PNGs
@@ -60,17 +62,18 @@ def save_figure(fig: Figure, out_dir: Path, name: str) -> tuple[Path, Path]:
 
     The saved area is the figure's, enlarged to hold a legend placed outside the axes
     (:func:`place_legend`)."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = make_directory(Path(out_dir))
     png, pdf = out_dir / f"{name}.png", out_dir / f"{name}.pdf"
     extra = {"bbox_inches": "tight", "pad_inches": 0.08} if fig in _OUTSIDE else {}
-    fig.savefig(png, dpi=DPI, **extra)
-    fig.savefig(pdf, **extra)
+    write_atomic(png, lambda fh: fig.savefig(fh, format="png", dpi=DPI, **extra))
+    write_atomic(pdf, lambda fh: fig.savefig(fh, format="pdf", **extra))
     return png, pdf
 
 
 def _sample_path(xy: np.ndarray) -> np.ndarray:
-    """Points every :data:`_STEP_PX` pixels along the polyline ``xy`` (display coordinates)."""
+    """Points every :data:`_STEP_PX` pixels along the polyline ``xy`` (display coordinates;
+    an empty one, which matplotlib may give as shape (0,), has no point)."""
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
     xy = xy[np.all(np.isfinite(xy), axis=1)]
     if len(xy) < 2:
         return xy

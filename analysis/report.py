@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import html
 import math
-import shutil
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -30,7 +29,7 @@ import numpy as np
 from . import corrections as paper_corrections
 from . import theory
 from .formatting import format_like, format_measurement, format_ratio, format_value, format_z
-from .io import atomic_write_json, atomic_write_text
+from .io import atomic_copy, atomic_write_json, atomic_write_text, make_directory
 from .records import RunRecord
 from .scans import scan_exponent, scan_rows
 
@@ -360,8 +359,7 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
     :func:`analysis.covariance.covariance_table` of the square scan (strip covariances).
     """
     failed = list(failed or [])
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = make_directory(Path(out))
     rows = []
     if "section3" in by_group:
         rows += _homogeneous_rows(by_group["section3"])
@@ -381,7 +379,7 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
             continue
         png, caption = figures[name]
         target = f"{name.replace(':', '_')}.png"
-        shutil.copyfile(png, out / target)
+        atomic_copy(png, out / target)
         shown.append({"name": name, "title": title, "paper_caption": paper_caption,
                       "caption": caption, "png": target})
 
@@ -404,7 +402,7 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
     # the theory document beside the page, so that its link works offline
     doc = paper_corrections.THEORY_DOC
     if THEORY_MD.is_file():
-        shutil.copyfile(THEORY_MD, out / "theory.md")
+        atomic_copy(THEORY_MD, out / "theory.md")
         doc_link = f'<a href="theory.md">{doc}</a>'
     else:
         doc_link = f"<code>{doc}</code> of the granfluct repository"

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import DamagedFileError
+from .io import DamagedFileError, open_data
 
 #: the first bytes of a binary series (then its column count)
 BINARY_MAGIC = b"# granfluct binary series v1, rows of "
@@ -40,7 +40,7 @@ def binary_layout(path: Path):
     layout puts the rows after the file's end.  Raises DamagedFileError when the first line
     is a binary header it cannot parse.
     """
-    with open(path, "rb") as fh:
+    with open_data(path) as fh:
         head = fh.readline(1 << 20)
         cut = not head.endswith(b"\n") and not fh.read(1)
     if not head.startswith(BINARY_MAGIC):
@@ -127,7 +127,7 @@ def last_row(path: Path, stop_at_header: bool = False,
     if not path.exists():
         return None
     layout = binary_layout(path)
-    with open(path, "rb") as fh:
+    with open_data(path) as fh:
         size = fh.seek(0, os.SEEK_END)
         if layout is not None:
             start, dtype, ncol = layout

@@ -27,6 +27,7 @@ cooling rate (docs/theory.md §H4); the derivation agrees with the printed formu
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Callable, Optional, Union
@@ -54,6 +55,7 @@ __all__ = [
     "TransportCoefficients",
     "transport_coefficients",
     "a_profile",
+    "a_profile_alpha_min",
     "ell_scale_constant",
     "ell_max",
     "temperature_profile",
@@ -67,6 +69,8 @@ __all__ = [
     "te_over_t0_asymptote",
     "tg_over_t0_asymptote",
     "pdf_energy_charfun",
+    "charfun_k_points",
+    "CHARFUN_MAX_K_POINTS",
     "strip_energy_pdf",
     "strip_empty_probability",
     "strip_energy_cumulant",
@@ -689,6 +693,37 @@ def a_profile(alpha: ArrayLike, d: int) -> ArrayLike:
                             / (np.asarray(tc.kappa_star) - np.asarray(tc.mu_star)))
 
 
+def a_profile_alpha_min(d: int) -> float:
+    r"""The restitution below which a(alpha) (:func:`a_profile`) is not positive.
+
+    kappa* - mu* (:func:`transport_coefficients`, the first Sonine approximation) changes
+    sign at this alpha (d = 2: 0.3449, d = 3: 0.1878): a(alpha) falls from +inf above it to
+    -inf below, so that eq. (tempprofile), cosh(sqrt(a) ...), has no real profile below it
+    (temperature_profile raises).  Found by bisection to 1e-15.
+
+    Parameters
+    ----------
+    d : int, 2 or 3.
+    """
+    d = _check_d(d)
+    if d not in _ALPHA_MIN_CACHE:
+        def positive(alpha):
+            tc = transport_coefficients(alpha, d)
+            return float(tc.kappa_star - tc.mu_star) > 0.0
+
+        lo, hi = 1e-6, 0.99  # not positive at lo, positive at hi (checked)
+        if positive(lo) or not positive(hi):
+            raise RuntimeError(f"kappa* - mu* has no sign change in ({lo}, {hi}) for d={d}")
+        while hi - lo > 1e-15:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if positive(mid) else (mid, hi)
+        _ALPHA_MIN_CACHE[d] = hi
+    return _ALPHA_MIN_CACHE[d]
+
+
+_ALPHA_MIN_CACHE: dict = {}
+
+
 def ell_scale_constant(d: int) -> float:
     r"""Constant c_d of the ell scale, eq. (lscale): lambda^{-1} = c_d sigma^{d-1} n.
 
@@ -784,6 +819,15 @@ def temperature_profile_a(ell: ArrayLike, T0: float, a: float, ell_m: float) -> 
 ProfileLike = Union[Callable[[np.ndarray], np.ndarray], np.ndarray]
 
 
+@functools.lru_cache(maxsize=8)
+def _leggauss(n_nodes: int):
+    """Gauss-Legendre nodes and weights (numpy's, computed once per ``n_nodes``: the
+    workflow evaluates the profile's quadrature for every vibrated run it validates)."""
+    x, w = np.polynomial.legendre.leggauss(n_nodes)
+    x.flags.writeable = w.flags.writeable = False
+    return x, w
+
+
 def _profile_nodes_weights(T_of_ell, ell, n_nodes: int = 256):
     """Quadrature nodes (temperatures) and weights (ell measure) of a profile.
 
@@ -795,7 +839,7 @@ def _profile_nodes_weights(T_of_ell, ell, n_nodes: int = 256):
     """
     if callable(T_of_ell):
         ell_m = float(_check_positive(ell, "ell"))
-        x, w = np.polynomial.legendre.leggauss(n_nodes)
+        x, w = _leggauss(n_nodes)
         nodes = 0.5 * ell_m * (x + 1.0)
         weights = 0.5 * ell_m * w
         T = np.asarray(T_of_ell(nodes), dtype=float) * np.ones_like(nodes)
@@ -983,9 +1027,51 @@ def tg_over_t0_asymptote(X: ArrayLike) -> ArrayLike:
 # ---- energy pdf by inverse Fourier transform of eq. (charfunen) ---------
 
 
+#: the default cap on the k grid of :func:`pdf_energy_charfun`
+CHARFUN_MAX_K_POINTS = 2**21
+
+
+def _charfun_grid(T: np.ndarray, nu: np.ndarray, nu_tot: float, Emax: float,
+                  rtol: float) -> tuple:
+    """(mean, dk, n_k): the k grid of :func:`pdf_energy_charfun` for the slices of
+    temperatures ``T`` and gamma shapes ``nu`` (sum ``nu_tot``) and energies up to
+    ``Emax``."""
+    mean = float(np.sum(nu * T))
+    std = math.sqrt(float(np.sum(nu * T**2)))
+    Tmax = float(np.max(T))
+    log_Tgeo = float(np.sum(nu * np.log(T))) / nu_tot
+    # period of the aliasing (Poisson summation)
+    period = Emax + mean + 40.0 * (std + Tmax)
+    dk = 2.0 * math.pi / period
+    # truncation: (1/pi) int_kmax^inf (k T_geo)^{-nu} dk <= target
+    target = rtol / (math.sqrt(2.0 * math.pi) * std)
+    R = math.log(target) + log_Tgeo + math.log(nu_tot - 1.0) + math.log(math.pi)
+    y = -R / (nu_tot - 1.0)                    # log(k_max T_geo)
+    k_max = math.exp(min(y - log_Tgeo, 700.0))
+    return mean, dk, int(min(math.ceil(k_max / dk), 2**62))
+
+
+def charfun_k_points(E_max: float, T_of_ell: ProfileLike, ell, N: float, d: int,
+                     rtol: float = 1e-12, n_nodes: int = 256) -> int:
+    r"""The k points :func:`pdf_energy_charfun` needs for energies up to ``E_max`` (it
+    refuses more than its ``max_k_points``, default CHARFUN_MAX_K_POINTS): few for a flat
+    profile, about N e^X for the profile of eq. (tempprofile), X = sqrt(a) ell_m.
+
+    Parameters as for :func:`pdf_energy_charfun`; ``E_max`` >= 0 (energy units).  A profile
+    whose temperatures leave (0, inf) in the double range is a ValueError, as there.
+    """
+    N = float(_check_positive(N, "N"))
+    d = _check_d(d, allowed=(1, 2, 3))
+    nu_tot = 0.5 * N * d
+    if nu_tot <= 2.0:
+        raise ValueError(f"N={N} outside N*d/2 > 2 (d={d})")
+    T, w, span = _profile_nodes_weights(T_of_ell, ell, n_nodes)
+    return _charfun_grid(T, nu_tot * w / span, nu_tot, max(float(E_max), 0.0), float(rtol))[2]
+
+
 def pdf_energy_charfun(E: ArrayLike, T_of_ell: ProfileLike, ell, N: float, d: int,
                        rtol: float = 1e-12, n_nodes: int = 256,
-                       max_k_points: int = 2**21) -> ArrayLike:
+                       max_k_points: int = CHARFUN_MAX_K_POINTS) -> ArrayLike:
     r"""Total-energy pdf: numerical inverse Fourier transform of eq. (charfunen).
 
     docs/theory.md §V4.
@@ -1033,20 +1119,8 @@ def pdf_energy_charfun(E: ArrayLike, T_of_ell: ProfileLike, ell, N: float, d: in
         raise ValueError(f"rtol={rtol} outside (0, 1)")
     T, w, span = _profile_nodes_weights(T_of_ell, ell, n_nodes)
     nu = nu_tot * w / span                     # gamma shapes of the slices, sum = N d/2
-    mean = float(np.sum(nu * T))
-    std = math.sqrt(float(np.sum(nu * T**2)))
-    Tmax = float(np.max(T))
-    log_Tgeo = float(np.sum(nu * np.log(T))) / nu_tot
-    # period of the aliasing (Poisson summation)
     Emax = max(float(np.max(E)) if E.size else 0.0, 0.0)
-    period = Emax + mean + 40.0 * (std + Tmax)
-    dk = 2.0 * math.pi / period
-    # truncation: (1/pi) int_kmax^inf (k T_geo)^{-nu} dk <= target
-    target = rtol / (math.sqrt(2.0 * math.pi) * std)
-    R = math.log(target) + log_Tgeo + math.log(nu_tot - 1.0) + math.log(math.pi)
-    y = -R / (nu_tot - 1.0)                    # log(k_max T_geo)
-    k_max = math.exp(y - log_Tgeo)
-    n_k = int(math.ceil(k_max / dk))
+    mean, dk, n_k = _charfun_grid(T, nu, nu_tot, Emax, rtol)
     if n_k > max_k_points:
         raise ValueError(f"rtol={rtol} outside reach for N*d/2={nu_tot}: needs {n_k} k points "
                          f"> max_k_points={max_k_points}")

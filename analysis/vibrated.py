@@ -20,6 +20,9 @@ the true x is the stored x plus ``xlo``.
 """
 from __future__ import annotations
 
+import errno
+import gc
+import io
 import json
 import math
 import os
@@ -33,7 +36,8 @@ from MDAnalysis.analysis.base import AnalysisBase, Results
 from . import dumps, estimators, theory
 from .geometry import close_packing_density, disk_centres_bound
 from .homogeneous import counters, production, production_window
-from .io import FILE_MODE, DamagedFileError
+from .io import FILE_MODE, DamagedFileError, UnsafePathError
+from .vibrated_limits import FIT_ELL_MIN, FIT_MIN_BINS, PAPER_STRIP_WIDTH, profile_bins
 
 SERIES_COLUMNS = ("step", "E", "E_x", "E_y", "injected", "power", "wall_collisions")
 #: edmd_vibrated.in: the same, then fix edmd's pair collisions, cell crossings, dissipated
@@ -81,7 +85,6 @@ def ingest_h5md(dump, h5md: Path, attrs: dict, every: int | None = None,
         naming a part that is not a dump, or the parts and the steps they miss.
     """
     import h5py
-    import MDAnalysis as mda
 
     parts = [Path(p) for p in (dump if isinstance(dump, (list, tuple)) else [dump])]
     h5md = Path(h5md)
@@ -106,33 +109,148 @@ def ingest_h5md(dump, h5md: Path, attrs: dict, every: int | None = None,
     if not plan:
         raise DamagedFileError(parts[0], "holds no frame")
     u = _universe(plan[0][0])
+    check_space(h5md, h5md_bytes(u.atoms.n_atoms, len(have)))
     fd, tmp = tempfile.mkstemp(dir=h5md.parent, prefix=f".{h5md.name}.", suffix=".tmp")
     os.close(fd)
+    fh = _CheckedFile(tmp)  # HDF5 swallows write errors: the file object keeps them
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            with mda.Writer(tmp, n_atoms=u.atoms.n_atoms, format="H5MD", positions=True,
-                            velocities=True, forces=False, creator="granfluct",
-                            convert_units=False) as w:  # LAMMPS lj units: no conversion
-                for part, take in plan:
-                    up = u if part == plan[0][0] else _universe(part)
-                    for ts in up.trajectory:
-                        # a resume re-dumps the steps between its restart file and the
-                        # interruption: keep each step once (the first copy; they are equal)
-                        if ts.data.get("step", ts.frame) in take:
-                            w.write(up.atoms)
-        with h5py.File(tmp, "a") as f:
-            g = f.require_group("parameters").require_group("granfluct")
-            for k, v in dict(attrs, dump_repairs=repairs, dump_topology=plan[0][0].name,
-                             dump_steps=[have[0], have[-1], len(have)]).items():
-                g.attrs[k] = json.dumps(v, sort_keys=True, default=str)
+        _write_frames(fh, u, plan)
+        gc.collect()  # the writer's datasets released: HDF5 has closed the file (and flushed)
+        if not fh.errors:
+            fh.seek(0)
+            with h5py.File(fh, "a") as f:
+                g = f.require_group("parameters").require_group("granfluct")
+                for k, v in dict(attrs, dump_repairs=repairs, dump_topology=plan[0][0].name,
+                                 dump_steps=[have[0], have[-1], len(have)]).items():
+                    g.attrs[k] = json.dumps(v, sort_keys=True, default=str)
+        fh.sync(h5md)
+        if _h5md_frames(tmp) != len(have):
+            raise OSError(errno.EIO, f"the H5MD copy was not written whole ({len(have)} frames "
+                          "expected)", str(h5md))
         os.chmod(tmp, FILE_MODE)
+        if h5md.is_symlink():  # planted while it was written: never replaced, named
+            raise UnsafePathError(h5md, "is a symbolic link that granfluct did not make")
         os.replace(tmp, h5md)
     except BaseException:
+        fh.close()
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
     return h5md
+
+
+def _write_frames(fh, u, plan) -> None:
+    """The frames ``plan`` ([(part, steps to take)]) of the dump parts into the H5MD file
+    object ``fh`` (MDAnalysis's H5MDWriter); stops at the first failed write."""
+    import MDAnalysis as mda
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with mda.Writer(fh, n_atoms=u.atoms.n_atoms, format="H5MD", positions=True,
+                        velocities=True, forces=False, creator="granfluct",
+                        convert_units=False) as w:  # LAMMPS lj units: no conversion
+            for part, take in plan:
+                up = u if part == plan[0][0] else _universe(part)
+                for ts in up.trajectory:
+                    # a resume re-dumps the steps between its restart file and the
+                    # interruption: keep each step once (the first copy; they are equal)
+                    if ts.data.get("step", ts.frame) in take:
+                        w.write(up.atoms)
+                    if fh.errors:
+                        return
+
+
+#: bytes of an H5MD frame per atom as MDAnalysis writes them (float32 positions and
+#: velocities), the margin for HDF5's chunks, and its metadata and per-frame records
+H5MD_ATOM_BYTES, H5MD_MARGIN, H5MD_FIXED, H5MD_FRAME = 24, 1.05, 65536, 64
+
+
+def h5md_bytes(n_atoms: int, n_frames: int) -> int:
+    """An estimate from above of the size of the H5MD copy of ``n_frames`` frames of
+    ``n_atoms`` atoms (the N = 200, 240-frame copy of the tests: 1.26 MB, estimated 1.29)."""
+    return int(H5MD_MARGIN * (H5MD_ATOM_BYTES * n_atoms + H5MD_FRAME) * n_frames) + H5MD_FIXED
+
+
+def check_space(path: Path, needed: int) -> None:
+    """OSError (ENOSPC, naming ``path``) when the file system of ``path`` has less than
+    ``needed`` bytes free for its user, before anything is written."""
+    st = os.statvfs(Path(path).parent)
+    free = st.f_bavail * st.f_frsize
+    if free < needed:
+        raise OSError(errno.ENOSPC, f"No space left on device (the file needs about "
+                      f"{needed / 1e6:.3g} MB, {free / 1e6:.3g} MB are free)", str(path))
+
+
+class _CheckedFile(io.FileIO):
+    """A file HDF5 writes through (h5py's file-object driver) that keeps the system's write
+    errors instead of passing them to HDF5, which would only report them as ignored
+    exceptions and leave its objects in a state that can crash the process at exit.
+
+    After the first failed write (a full disk), writes, truncations and flushes are
+    dropped and reported done: HDF5 finishes a file that is then discarded.
+    :meth:`check` raises the first error as one OSError naming the final file.
+    """
+
+    def __init__(self, path):
+        super().__init__(path, "r+")
+        self.errors: list[OSError] = []
+
+    def write(self, data) -> int:
+        view = memoryview(data).cast("B")
+        done = 0
+        while not self.errors and done < len(view):
+            try:
+                n = super().write(view[done:])
+            except OSError as exc:
+                self.errors.append(exc)
+                break
+            if not n:
+                self.errors.append(OSError(errno.EIO, "the system wrote nothing"))
+            done += n or 0
+        return len(view)
+
+    def truncate(self, size=None) -> int:
+        if not self.errors:
+            try:
+                return super().truncate(size)
+            except OSError as exc:
+                self.errors.append(exc)
+        return self.tell() if size is None else size
+
+    def flush(self) -> None:
+        if not self.errors:
+            try:
+                super().flush()
+            except OSError as exc:
+                self.errors.append(exc)
+
+    def check(self, final: Path) -> None:
+        """OSError naming ``final`` if a write has failed."""
+        if self.errors:
+            e = self.errors[0]
+            raise OSError(e.errno or errno.EIO, e.strerror or str(e), str(final))
+
+    def sync(self, final: Path) -> None:
+        """fsync, then close; OSError naming ``final`` when a write or the sync failed."""
+        if not self.errors:
+            try:
+                os.fsync(self.fileno())
+            except OSError as exc:
+                self.errors.append(exc)
+        self.close()
+        self.check(final)
+
+
+def _h5md_frames(path) -> int | None:
+    """The number of frames of an H5MD file's positions (None when it cannot be read)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            groups = list(f["particles"].values())
+            return int(groups[0]["position"]["value"].shape[0])
+    except (OSError, KeyError, IndexError, ValueError):
+        return None
 
 
 def read_h5md_attrs(h5md: Path) -> dict:
@@ -341,10 +459,6 @@ def strip_pdf(eps, mean_N: float, T: float, tau: float | None = None, bins: int 
             "empty_theory": float(theory.strip_empty_probability(mean_N)), "mean_N": mean_N, "T": T}
 
 
-# Fig. localenergypdf: a strip of width 1.66 sigma at x = H/2
-PAPER_STRIP_WIDTH = 1.66
-
-
 def open_h5md(h5md: Path, topology: Path):
     """The MDAnalysis Universe of an H5MD file written by :func:`ingest_h5md`, with the dump
     part ``topology`` as its topology (LAMMPS lj units: no conversion).  Every analysis of
@@ -394,7 +508,8 @@ def ell_transform(x, n, dx: float, d: int = 2, sigma: float = 1.0):
     return c * 0.5 * (cum[1:] + cum[:-1]), c * cum[-1]
 
 
-def fit_T0(ell, T, T_err, alpha: float, ell_m: float, ell_min: float = 1.0, d: int = 2) -> dict:
+def fit_T0(ell, T, T_err, alpha: float, ell_m: float, ell_min: float = FIT_ELL_MIN,
+           d: int = 2) -> dict:
     """Fit eq. (tempprofile), T(l) = T0 f(l), with T0 the only free parameter.
 
     Weighted least squares over the bins with l >= ell_min (the hydrodynamic bulk;
@@ -404,8 +519,9 @@ def fit_T0(ell, T, T_err, alpha: float, ell_m: float, ell_min: float = 1.0, d: i
     ell, T, T_err = map(lambda a: np.asarray(a, dtype=float), (ell, T, T_err))
     f = np.asarray(theory.temperature_profile(ell, 1.0, alpha, ell_m, d))
     use = (ell >= ell_min) & np.isfinite(T) & np.isfinite(T_err) & (T_err > 0)
-    if use.sum() < 3:
-        raise ValueError(f"only {int(use.sum())} usable bins with l >= {ell_min}; need >= 3")
+    if use.sum() < FIT_MIN_BINS:
+        raise ValueError(f"only {int(use.sum())} usable bins with l >= {ell_min}; need >= "
+                         f"{FIT_MIN_BINS}")
     w = 1.0 / T_err[use] ** 2
     T0 = float(np.sum(w * T[use] * f[use]) / np.sum(w * f[use] ** 2))
     T0_err = float(1.0 / np.sqrt(np.sum(w * f[use] ** 2)))
@@ -488,6 +604,9 @@ def energy_cumulants(E, T0: float, alpha: float, ell_m: float, N: int, d: int,
                          "2": stats["var_E"], "2_err": stats["var_E_err"], "3": k3},
             "theory": {str(p): v for p, v in th.items()},
             "ratio": {"1": stats["mean_E"] / th[1], "2": stats["var_E"] / th[2], "3": k3 / th[3]}}
+
+
+
 
 
 # ---------------------------------------------------------------------------
@@ -665,7 +784,7 @@ def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) ->
     # profiles from the dumps (the production's frames)
     h5, dump, summary["repairs"] = _h5md_copy(parts, h5md, run, derived)
     start, stop = production_frames(h5, derived)
-    nbins = max(10, int(round(run.H / max(1.0, 0.5 * run.mean_free_path))))
+    nbins = profile_bins(run.H, run.mean_free_path)
     prof = profiles(h5, dump, run.H, run.L, nbins, box_xlo(run.wall, run.A), start=start,
                     stop=stop, strip=(0.5 * run.H, PAPER_STRIP_WIDTH))
     if prof.errors_problem is not None:

@@ -142,7 +142,7 @@ def prepare_override(run, out: Path, v: Variant) -> None:
             "created": time.strftime("%Y-%m-%dT%H:%M:%S"), "launches": []}
     out.mkdir(parents=True, exist_ok=True)
     with rundir.RunLock(out):
-        atomic_write_json(out / rundir.RUN_JSON, meta)
+        rundir.write_meta(out, meta)
 
 
 def pair(m: Measurement) -> list[float]:

@@ -18,9 +18,28 @@
 #include <cerrno>
 #include <charconv>
 #include <cstdint>
+#include <cstring>
 #include <unistd.h>
 
 using namespace LAMMPS_NS;
+
+// write n bytes and flush them; 0, or the errno of the call that failed (EIO if it set none),
+// taken at once: a full disk is named as such ("No space left on device")
+static int write_all(FILE *fp, const void *data, size_t n)
+{
+  errno = 0;
+  if (fwrite(data, 1, n, fp) != n) return errno ? errno : EIO;
+  if (fflush(fp) != 0) return errno ? errno : EIO;
+  return 0;
+}
+
+// FNV-1a (64 bit) of n more bytes, continuing from h: the seal of the series, streamed
+static uint64_t fnv1a(uint64_t h, const unsigned char *p, size_t n)
+{
+  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ULL;
+  return h;
+}
+static constexpr uint64_t FNV_START = 0xcbf29ce484222325ULL;
 using namespace FixConst;
 
 static const char *USAGE = "fix ID group sample/series N file value1 value2 ... "
@@ -32,7 +51,7 @@ static const char *BINARY_MAGIC = "# granfluct binary series v1, rows of ";
 
 FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), fp(nullptr), flush_every(1000), nbuffered(0), row_max(0),
-    last_sampled(-1), nsub(1)
+    last_sampled(-1), nsub(1), seal(FNV_START), nwritten(0), unsealed(false)
 {
   if (narg < 6)
     error->all(FLERR, "Fix sample/series: expected at least N, a file and one value, got {} "
@@ -113,9 +132,9 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
         error->one(FLERR, "Fix sample/series: cannot open file {}: {}", filename,
                    utils::getsyserror());
       const std::string head = binary_header();
-      if (fwrite(head.data(), 1, head.size(), fp) != head.size() || fflush(fp) != 0)
+      if (const int err = write_bytes(head.data(), head.size()))
         error->one(FLERR, "Fix sample/series: cannot write to file {}: {}", filename,
-                   utils::getsyserror());
+                   std::strerror(err));
     }
   } else if (comm->me == 0) {
     if (append) drop_partial_row(filename);
@@ -132,10 +151,13 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
                       "# TimeStep", id, nevery, source_id);
     for (const auto &v : values) head += " " + v.name;
     head += "\n";
-    if (fputs(head.c_str(), fp) < 0 || fflush(fp) != 0)
+    if (const int err = write_bytes(head.data(), head.size()))
       error->one(FLERR, "Fix sample/series: cannot write to file {}: {}", filename,
-                 utils::getsyserror());
+                 std::strerror(err));
   }
+  // appending: the file's seal is read from it, against the restart file's (restart()), or,
+  // without one, as it stands (init())
+  unsealed = append && comm->me == 0;
   sampled.resize(values.size());
   row_max = binary ? row_bytes() : 32 * (values.size() + 1) + 2;
   row.resize(row_max);
@@ -237,6 +259,7 @@ int FixSampleSeries::setmask()
 void FixSampleSeries::init()
 {
   GranFluct::require_units_lj(lmp, "Fix", style);
+  if (unsealed) verify_prefix(0, FNV_START);    // appended to without a restart record
   if (!source_id.empty()) {
     Fix *f = modify->get_fix_by_id(source_id);
     if (!f) error->all(FLERR, "Fix sample/series: substeps fix {} does not exist", source_id);
@@ -355,9 +378,9 @@ void FixSampleSeries::append_binary_row(bigint row_step)
 void FixSampleSeries::flush()
 {
   if (fp && !buf.empty()) {
-    if (fwrite(buf.data(), 1, buf.size(), fp) != buf.size() || fflush(fp) != 0)
+    if (const int err = write_bytes(buf.data(), buf.size()))
       error->one(FLERR, "Fix sample/series: cannot write to file {}: {}", filename,
-                 utils::getsyserror());
+                 std::strerror(err));
   }
   buf.clear();
   nbuffered = 0;
@@ -374,16 +397,74 @@ void FixSampleSeries::post_run()
    the last row is kept, so that the resumed run does not write it again
 ------------------------------------------------------------------------- */
 
+int FixSampleSeries::write_bytes(const void *data, size_t n)
+{
+  const int err = write_all(fp, data, n);
+  if (!err) {
+    seal = fnv1a(seal, static_cast<const unsigned char *>(data), n);
+    nwritten += n;
+  }
+  return err;
+}
+
+/* ----------------------------------------------------------------------
+   the seal of the file: its length and the FNV-1a hash of all of its bytes,
+   streamed as they are written, and kept in each restart file with the step
+   of the last row.  A resume first reads the file it appends to: its first
+   bytes must be those the restart file saw (else the file was changed since,
+   and the run stops naming it), and the rest (rows after the restart step,
+   superseded by the resumed ones) continue the seal.
+------------------------------------------------------------------------- */
+
 void FixSampleSeries::write_restart(FILE *rfp)
 {
   flush();
-  const double list[1] = {(double) last_sampled};
-  GranFluct::write_record(lmp, rfp, RESTART_LAYOUT, list, 1);
+  const double list[4] = {(double) last_sampled, (double) nwritten,
+                          (double) (uint32_t) (seal >> 32), (double) (uint32_t) seal};
+  GranFluct::write_record(lmp, rfp, RESTART_LAYOUT, list, 4);
 }
 
 void FixSampleSeries::restart(char *rbuf)
 {
-  double list[1];
-  GranFluct::read_record(lmp, rbuf, style, RESTART_LAYOUT, list, 1);
+  double list[4];
+  GranFluct::read_record(lmp, rbuf, style, RESTART_LAYOUT, list, 4);
   last_sampled = (bigint) list[0];
+  // appending: the file must start as the restart file saw it (a new file has nothing to check)
+  if (unsealed)
+    verify_prefix((uint64_t) list[1], ((uint64_t) list[2] << 32) | (uint64_t) list[3]);
+}
+
+void FixSampleSeries::verify_prefix(uint64_t length, uint64_t expected)
+{
+  if (fp) fflush(fp);
+  FILE *f = fopen(filename.c_str(), "rb");
+  if (!f) error->one(FLERR, "Fix sample/series: cannot read file {} to resume it: {}", filename,
+                     utils::getsyserror());
+  std::vector<unsigned char> chunk(1 << 20);
+  uint64_t h = FNV_START, n = 0, at_restart = 0;
+  bool reached = length == 0;
+  if (reached) at_restart = h;
+  size_t got;
+  while ((got = fread(chunk.data(), 1, chunk.size(), f)) > 0) {
+    if (!reached && n + got >= length) {    // the restart's length falls in this chunk
+      const size_t k = (size_t) (length - n);
+      at_restart = fnv1a(h, chunk.data(), k);
+      reached = true;
+    }
+    h = fnv1a(h, chunk.data(), got);
+    n += got;
+  }
+  const bool bad = ferror(f) != 0;
+  fclose(f);
+  if (bad)
+    error->one(FLERR, "Fix sample/series: cannot read file {} to resume it", filename);
+  if (!reached)
+    error->one(FLERR, "Fix sample/series: {} was changed after the restart file was written: "
+                      "it holds {} bytes, the restart file saw {}", filename, n, length);
+  if (at_restart != expected)
+    error->one(FLERR, "Fix sample/series: {} was changed after the restart file was written: "
+                      "its first {} bytes are not those written then", filename, length);
+  seal = h;
+  nwritten = n;
+  unsealed = false;
 }

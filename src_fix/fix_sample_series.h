@@ -42,9 +42,14 @@
    of fix ave/time cost as much as the collisions.
 
    Output: none (the file).  Restart: the step of the last row (restart files
-   flush the series first; a run resumed from one does not repeat its row);
-   record: layout 1, the header of granfluct_checks.h, 1 double (that step,
-   a sub-step count with substeps).
+   flush the series first; a run resumed from one does not repeat its row)
+   and the seal of the file then: its length and the FNV-1a (64 bit) hash of
+   all of its bytes, streamed as they are written.  In append mode the file
+   is read first: its first bytes must be those the restart file saw, else
+   the run stops ("series.dat was changed after the restart file was
+   written"), and the rest continue the seal.  Record: layout 2, the header
+   of granfluct_checks.h, 4 doubles (that step, a sub-step count with
+   substeps; the length; the hash's high and low 32 bits).
    Units lj only.
 ------------------------------------------------------------------------- */
 
@@ -61,6 +66,7 @@ FixStyle(sample/series,FixSampleSeries);
 
 #include "granfluct_substeps.h"
 
+#include <cstdint>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -69,7 +75,7 @@ namespace LAMMPS_NS {
 
 class FixSampleSeries : public Fix, public GranFluct::SubstepObserver {
  public:
-  static constexpr int RESTART_LAYOUT = 1;    // bump when the restart record changes
+  static constexpr int RESTART_LAYOUT = 2;    // bump when the restart record changes
   FixSampleSeries(class LAMMPS *, int, char **);
   ~FixSampleSeries() override;
   int setmask() override;
@@ -103,6 +109,9 @@ class FixSampleSeries : public Fix, public GranFluct::SubstepObserver {
   std::vector<char> row;          // the row being written
   std::string source_id;          // substeps: the fix whose sub-steps are sampled ("": none)
   bigint nsub;                    // its sub-steps per LAMMPS step (1 without substeps)
+  uint64_t seal;                  // rank 0: FNV-1a of every byte of the file (streamed)
+  uint64_t nwritten;              // rank 0: the file's length as written
+  bool unsealed;                  // rank 0: appending, the file's seal not read yet
 
   std::string binary_header() const;
   void sample(bigint row_step);
@@ -110,6 +119,8 @@ class FixSampleSeries : public Fix, public GranFluct::SubstepObserver {
   void append_text_row(bigint row_step);
   void append_binary_row(bigint row_step);
   void flush();
+  int write_bytes(const void *, size_t);
+  void verify_prefix(uint64_t length, uint64_t expected);
   void drop_partial_row(const std::string &);
   void open_binary_for_append(const std::string &);
   size_t row_bytes() const { return sizeof(double) * (values.size() + 1); }

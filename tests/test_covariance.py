@@ -204,13 +204,15 @@ def test_covariance_table_reads_the_frames_once(vibrated_run, monkeypatch, capsy
     directory of ours: with run.json): a second table reads no frame and gives the same row;
     a changed summary, or a damaged file (named on stderr), computes it again."""
     import granfluct.analysis.covariance as cov
-    from granfluct.workflow.rundir import MEMOS, runs_below
+    from granfluct.workflow.rundir import MEMOS, runs_below, seal_summary, write_meta
 
     run, _, _ = vibrated_run
     calls = []
     cov.covariance_table(runs_below(run)[0])  # a summary alone is not ours: nothing written
     assert not (run / MEMOS["covariance"]).exists() and not (run / ".lock").exists()
-    (run / "run.json").write_text("{}")
+    write_meta(run, {})  # ours now: a run.json, and a summary sealed with its data
+    s = json.loads((run / "summary.json").read_text())
+    (run / "summary.json").write_text(json.dumps(seal_summary(run, s)))
     real = cov.covariance_of_run
     monkeypatch.setattr(cov, "covariance_of_run",
                         lambda record, **kw: calls.append(record.name) or real(record, **kw))
@@ -218,9 +220,8 @@ def test_covariance_table_reads_the_frames_once(vibrated_run, monkeypatch, capsy
     again, _ = cov.covariance_table(runs_below(run)[0])
     assert len(calls) == 1 and (run / MEMOS["covariance"]).exists()
     assert again == first and first[0]["N"] == 100
-    s = json.loads((run / "summary.json").read_text())
     s["derived"]["mean_free_path"] *= 2  # another summary: another row
-    (run / "summary.json").write_text(json.dumps(s))
+    (run / "summary.json").write_text(json.dumps(seal_summary(run, s)))
     changed, _ = cov.covariance_table(runs_below(run)[0])
     assert len(calls) == 2 and changed[0]["mean_free_path"] == 2 * first[0]["mean_free_path"]
     (run / MEMOS["covariance"]).write_text("{not json")
@@ -228,6 +229,11 @@ def test_covariance_table_reads_the_frames_once(vibrated_run, monkeypatch, capsy
     cov.covariance_table(runs_below(run)[0])
     assert len(calls) == 3
     assert f"{run / MEMOS['covariance']} is not valid JSON" in capsys.readouterr().err
+    memo = json.loads((run / MEMOS["covariance"]).read_text())
+    memo["value"]["N"] = 7  # an edited value: its seal names it, and it is computed again
+    (run / MEMOS["covariance"]).write_text(json.dumps(memo))
+    assert cov.covariance_table(runs_below(run)[0])[0][0]["N"] == 100 and len(calls) == 4
+    assert "covariance.json was changed after granfluct wrote it" in capsys.readouterr().err
 
 
 def test_missing_h5md_is_one_line_naming_it(vibrated_summary, tmp_path, capsys):

@@ -340,3 +340,12 @@ def test_legend_and_inset_cover_no_data(tmp_path):
     below = leg.get_window_extent(renderer).transformed(fig.dpi_scale_trans.inverted())
     assert tight.y0 <= below.y0 + 1e-9  # the saved area holds the legend
     assert abs(Image.open(png).size[1] - (tight.height + 2 * 0.08) * DPI) < 3
+
+
+def test_an_empty_path_has_no_points():
+    """matplotlib gives an empty collection's segment as shape (0,): no point, no error (the
+    covariance figures of a small vibrated run drew one)."""
+    from granfluct.analysis.plotting import _sample_path
+
+    assert _sample_path(np.zeros(0)).shape == (0, 2)
+    assert _sample_path(np.zeros((0, 2))).shape == (0, 2)

@@ -28,9 +28,9 @@ STYLES = {
 }
 RESTART = [s for s in STYLES if s != "peculiar/moments"]  # the styles with a restart record
 # each style's restart layout (the RESTART_LAYOUT of its header): 2 for the exact sums,
-# 4 for fix dsmc's substeps K and samples M
+# 4 for fix dsmc's substeps K and samples M, 2 for the seal of sample/series's file
 LAYOUT = {"dsmc": 4, "thermostat/stochastic": 2, "thermostat/gaussian": 2, "wall/vibrating": 2,
-          "sample/series": 1}
+          "sample/series": 2}
 N = 60
 
 SYSTEM = """units {units}

@@ -6,6 +6,7 @@ import gzip
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -16,7 +17,8 @@ import pytest
 
 from conftest import keep_series_rows
 from granfluct.analysis import dumps, seriesfile
-from granfluct.analysis.io import DamagedFileError
+from granfluct.analysis.io import DamagedFileError, atomic_write_json
+from granfluct.analysis.homogeneous import load_series
 from granfluct.analysis.vibrated import ingest_h5md
 from granfluct.workflow import paths, rundir
 from granfluct.workflow.cli import main
@@ -91,12 +93,22 @@ def test_series_that_lost_its_first_rows_is_named(finished, tmp_path, capsys):
     raw = series.read_bytes()
     series.write_bytes(raw[:start] + raw[start + 100 * 8 * ncol:])
     (out / "summary.json").unlink()
-    with pytest.raises(DamagedFileError, match=r"series.dat starts at step 100, not 0: its "
-                                               r"first rows are missing"):
+    with pytest.raises(RunError, match=r"series.dat was changed after it was sealed \(\d+ bytes "
+                                       r"then, \d+ now\)"):
+        run_system(small(), out)
+    (out / "lammps.done.json").unlink()  # unsealed: the seal of the restart files is checked
+    with pytest.raises(DamagedFileError, match=r"series.dat was changed after the restart files "
+                                               r"were written \(its first bytes are not those "
+                                               r"LAMMPS wrote\)"):
         run_system(small(), out)
     assert main(CLI_SMALL + ["--out", str(out)]) == 1
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "series.dat starts at step 100, not 0" in err
+    assert err.count("\n") == 0 and "series.dat was changed after the restart files" in err
+    for f in rundir.restart_candidates(out):  # no restart file: the reader sees it
+        f.unlink()
+    with pytest.raises(DamagedFileError, match=r"series.dat starts at step 100, not 0: its "
+                                               r"first rows are missing"):
+        load_series(out / "series.dat")
 
 
 @pytest.fixture(scope="module")
@@ -221,7 +233,7 @@ def test_damaged_summary_is_recomputed_with_a_note(finished, tmp_path, capsys):
 @pytest.mark.parametrize("damage, expect", [
     ("garbage", "run.json is not valid JSON"),
     ("list", "run.json holds a JSON list, not an object"),
-    ("no key", "run.json lacks the key(s) key"),
+    ("no key", "run.json was changed after granfluct wrote it (its seal does not match"),
 ])
 def test_damaged_run_json_is_one_line_naming_it(finished, tmp_path, capsys, damage, expect):
     out = copy_of(finished, tmp_path)
@@ -254,10 +266,13 @@ def test_damaged_h5md_is_rebuilt_and_a_damaged_dump_named(resumed_vibrated, tmp_
     (out / "summary.json").unlink()
     (out / "traj.h5md").write_bytes(b"garbage" * 100)
     assert run_system(resumed_vibrated[1], out)["fit"] == resumed_vibrated[2]["fit"]
-    assert "traj.h5md is not a readable granfluct H5MD file" in capsys.readouterr().err
+    assert "traj.h5md is not the copy a summary sealed: rebuilt" in capsys.readouterr().err
     (out / "summary.json").unlink()
     (out / "traj.h5md").unlink()
     (out / "dump.lammpstrj.gz").write_bytes(os.urandom(2000))
+    with pytest.raises(RunError, match="dump.lammpstrj.gz was changed after it was sealed"):
+        run_system(resumed_vibrated[1], out)
+    (out / "lammps.done.json").unlink()  # unsealed, as a killed run leaves it: the reader sees
     with pytest.raises(DamagedFileError, match="dump.lammpstrj.gz holds no complete frame: not a "
                                                "readable gzip stream"):
         run_system(resumed_vibrated[1], out)
@@ -319,15 +334,20 @@ def test_a_resume_appends_its_launch_to_run_json(finished, tmp_path):
 
 
 def test_reproduce_never_replaces_a_view_it_did_not_make(tmp_path, capsys):
-    """OUT/view of the user's own (here a file in it) stops reproduce before any run."""
+    """OUT/view of the user's own (here a file in it) stops reproduce before any run, in an
+    OUT of the user's or in one granfluct made."""
     out = tmp_path / "out"
     (out / "view").mkdir(parents=True)
     (out / "view" / "notes.txt").write_text("mine\n")
     mini = Path(__file__).parent / "data" / "mini.toml"
     assert main(["reproduce", "--preset", str(mini), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "view exists and was not made by granfluct reproduce" in err
-    assert sorted(p.name for p in out.rglob("*")) == ["notes.txt", "view"]
+    assert err.count("\n") == 0 and f"{out} holds files that are not granfluct's (view)" in err
+    (out / ".granfluct").write_text("")  # as if granfluct had made OUT
+    assert main(["reproduce", "--preset", str(mini), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and f"{out / 'view'} holds files that are not granfluct's" in err
+    assert sorted(p.name for p in out.rglob("*")) == [".granfluct", "notes.txt", "view"]
 
 
 def test_one_damaged_run_does_not_stop_the_figures(finished, tmp_path, capsys):
@@ -355,6 +375,76 @@ def test_data_cut_in_the_middle_is_not_finished(finished, tmp_path, capsys):
     assert main(CLI_SMALL + ["--out", str(out)]) == 1
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert f"{out / 'series.dat'} holds a damaged row" in err, err
+
+
+@pytest.mark.parametrize("where", ["series", "done record"])
+def test_values_edited_in_the_middle_of_a_series_are_named(finished, tmp_path, capsys, where):
+    """The whole of every file is sealed: NaNs written into the middle of a finished series
+    (its size, its ends and its steps unchanged) make the run damaged for status, open_run
+    and a rerun, and are never analysed; so is an edited lammps.done.json."""
+    import granfluct
+
+    out = copy_of(finished, tmp_path)
+    if where == "series":
+        start, _, ncol = seriesfile.binary_layout(out / "series.dat")
+        with open(out / "series.dat", "r+b") as fh:  # the energy column of rows 300-319
+            for row in range(300, 320):
+                fh.seek(start + (row * ncol + 1) * 8)
+                fh.write(np.array([np.nan]).tobytes())
+        name, why = "series.dat", r"was changed after it was sealed \(same size, other bytes\)"
+    else:
+        done = json.loads((out / "lammps.done.json").read_text())
+        done["last_step"] -= 1
+        (out / "lammps.done.json").write_text(json.dumps(done))
+        name, why = "lammps.done.json", "was changed after granfluct wrote it"
+    [state] = run_states(out)
+    assert state["state"] == "damaged" and re.search(name + " " + why, state["detail"])
+    assert main(["status", str(out)]) == 1
+    r = granfluct.open_run(out)
+    assert r.status == "damaged"
+    with pytest.raises(RunError, match="has no current summary"):
+        r.summary
+    if where == "series":
+        with pytest.raises(DamagedFileError, match=why):
+            r.series()
+    capsys.readouterr()
+    assert main(CLI_SMALL + ["--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and re.search(str(out / name) + " " + why, err), err
+    assert json.loads((out / "summary.json").read_text()) == finished[1]  # not re-analysed
+
+
+def test_an_edited_parameter_in_run_json_is_named(finished, tmp_path, capsys):
+    """run.json edited after the run (alpha 0.6 for a run made at 0.5): damaged, and the API
+    refuses to report the edited parameter."""
+    import granfluct
+
+    out = copy_of(finished, tmp_path)
+    meta = json.loads((out / "run.json").read_text())
+    meta["params"]["alpha"] = 0.6
+    (out / "run.json").write_text(json.dumps(meta))
+    [state] = run_states(out)
+    assert state["state"] == "damaged" and "run.json was changed after granfluct wrote it" in \
+        state["detail"]
+    with pytest.raises(DamagedFileError, match="run.json was changed after granfluct wrote it"):
+        granfluct.open_run(out)
+
+
+def test_a_nan_written_by_the_simulation_is_named(finished, tmp_path):
+    """A non-finite value in a series before it was sealed (as a broken engine would write
+    it) is named with its row, not passed to the estimators."""
+    from granfluct.analysis.homogeneous import load_series
+
+    out = copy_of(finished, tmp_path)
+    start, _, ncol = seriesfile.binary_layout(out / "series.dat")
+    with open(out / "series.dat", "r+b") as fh:
+        fh.seek(start + (400 * ncol + 2) * 8)
+        fh.write(np.array([np.inf]).tobytes())
+    step = int(seriesfile.read_rows(out / "series.dat")[400, 0])
+    with pytest.raises(DamagedFileError, match=rf"series.dat holds 1 value\(s\) that are not "
+                                               rf"finite \(NaN or inf\), the first in the row of "
+                                               rf"step {step}, column 3"):
+        load_series(out / "series.dat")
 
 
 def test_an_edited_summary_or_a_removed_record_is_recomputed(finished, tmp_path, capsys):
@@ -387,12 +477,18 @@ def test_status_counts_the_runs_a_sweep_has_not_started(finished, tmp_path, caps
 
     root = tmp_path / "sweep"
     shutil.copytree(finished[0], root / "a")
-    (root / SWEEP_PLAN).write_text(json.dumps({"runs": [
-        {"dir": "a", "params": small().as_dict()}, {"dir": "b", "params": small(seed=9).as_dict()}]}))
+    atomic_write_json(root / SWEEP_PLAN, {"runs": [
+        {"dir": "a", "params": small().as_dict()}, {"dir": "b", "params": small(seed=9).as_dict()}]},
+        seal=True)
     states = sorted((Path(s["dir"]).name, s["state"]) for s in run_states(root))
     assert states == [("a", "finished"), ("b", "not started")]
     assert main(["status", str(root)]) == 0
     assert "1 finished, 1 not started" in capsys.readouterr().out
+    plan = json.loads((root / SWEEP_PLAN).read_text())
+    plan["runs"][1]["dir"] = "c"
+    (root / SWEEP_PLAN).write_text(json.dumps(plan))  # edited: named, not trusted
+    states = sorted((Path(s["dir"]).name, s["state"], s["detail"]) for s in run_states(root))
+    assert states[1][:2] == ("sweep", "damaged") and "sweep.json was changed after" in states[1][2]
 
 
 def test_repeated_grid_values_and_too_many_ranks_are_refused(tmp_path, capsys):
@@ -410,3 +506,72 @@ def test_repeated_grid_values_and_too_many_ranks_are_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert f"np={n} is invalid: valid range is 1 <= np <= {n - 1}" in err
     assert not (tmp_path / "o").exists() and not (tmp_path / "md").exists()
+
+
+# ---------------------------------------------------------------------------
+# records and restart files that do not belong together
+
+def _unrecorded(finished, tmp_path) -> Path:
+    """A copy of the finished run as if killed after LAMMPS reached its end, before the
+    records were written: no summary, no lammps.done.json."""
+    out = copy_of(finished, tmp_path)
+    for f in ("summary.json", "lammps.done.json"):
+        (out / f).unlink()
+    return out
+
+
+def test_a_series_edited_before_its_records_were_written_is_named(finished, tmp_path):
+    """The series is sealed as it is written (fix sample/series streams its hash into every
+    restart file): a resume refuses a series whose start is not what the restart files saw,
+    so an edit made while the records were missing is never sealed as genuine."""
+    out = _unrecorded(finished, tmp_path)
+    start, _, ncol = seriesfile.binary_layout(out / "series.dat")
+    with open(out / "series.dat", "r+b") as fh:
+        fh.seek(start + (10 * ncol + 1) * 8)
+        fh.write(np.array([123.0]).tobytes())
+    with pytest.raises(DamagedFileError, match="series.dat was changed after the restart files "
+                                               "were written"):
+        run_system(small(), out)
+    assert not (out / "lammps.done.json").exists() and not (out / "summary.json").exists()
+
+
+def test_every_restart_file_cut_starts_the_run_again(finished, tmp_path, capsys):
+    """Restart files cut by a full disk or a kill while they were written: nothing to
+    resume from; the run starts again (the same trajectory), with a note."""
+    out = _unrecorded(finished, tmp_path)
+    (out / "restart.final").unlink()
+    for f, size in (("restart.1", 0), ("restart.2", 4096)):
+        with open(out / f, "r+b") as fh:
+            fh.truncate(size)
+    assert run_system(small(), out)["sigma_E2"] == finished[1]["sigma_E2"]
+    assert "no restart file can be read" in capsys.readouterr().err
+
+
+def test_records_of_another_run_are_named_or_ignored(finished, tmp_path, capsys):
+    """run.json of another run beside this one's data: damaged, named; a summary.json of
+    another run: not this run's, analysed again; a missing run.json: damaged in status."""
+    other = tmp_path / "other"
+    run_system(small(seed=4), other)
+    out = copy_of(finished, tmp_path)
+    shutil.copyfile(other / "run.json", out / "run.json")
+    [state] = run_states(out)
+    assert state["state"] == "damaged" and "lammps.done.json belongs to another run" in \
+        state["detail"]
+    with pytest.raises(RunError, match="lammps.done.json belongs to another run"):
+        run_system(small(seed=4), out)
+    shutil.copyfile(finished[0] / "run.json", out / "run.json")
+    shutil.copyfile(other / "summary.json", out / "summary.json")
+    assert run_system(small(), out)["sigma_E2"] == finished[1]["sigma_E2"]
+    assert "summary.json belongs to another run: recomputed" in capsys.readouterr().err
+    (out / "run.json").unlink()
+    [state] = run_states(out)
+    assert state["state"] == "damaged" and "run.json is missing" in state["detail"]
+
+
+def test_a_fifo_in_place_of_a_record_does_not_hang(finished, tmp_path):
+    out = copy_of(finished, tmp_path)
+    (out / "lammps.done.json").unlink()
+    os.mkfifo(out / "lammps.done.json")
+    [state] = run_states(out)  # would block reading a FIFO
+    assert state["state"] == "damaged" and "lammps.done.json is not a regular file" in \
+        state["detail"]

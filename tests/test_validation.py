@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from unittest import mock
 
+import numpy as np
 import pytest
 
 
@@ -215,13 +216,15 @@ add(bad_run("dsmc-vibrated", "--cell-width", "0.5"),
             "--H", "200"),                                            # 28285 slabs, 30 atoms
     bad_run("md-vibrated", "--cell-size", "2"), bad_run("edmd-vibrated", "--cell-size", "2"),
     bad_run("dsmc-vibrated", "--overlap", "0.02"),
-    Case("run-dsmc-vibrated-dumps", run("dsmc-vibrated", "--N", "1e7"), "dump_every=2"),
+    Case("run-dsmc-vibrated-dumps", run("dsmc-vibrated", "--N", "9e6", "--H", "100"),
+         "dump_every=2"),
     Case("run-dsmc-vibrated-diffusion", run("dsmc-vibrated", "--N", "1e6", "--density", "0.3",
-                                            "--H", "3000", "--dump-every", "100",
-                                            "--cell-shape", "slab"), "H=3000"),
-    Case("run-dsmc-vibrated-cells", run("dsmc-vibrated", "--N", "1e7", "--H", "1e6",
-                                        "--equilibrate", "0", "--dump-every", "100",
-                                        "--cell-shape", "slab"),
+                                            "--H", "3000", "--alpha", "0.999999",
+                                            "--dump-every", "40", "--cell-shape", "slab"),
+         "H=3000"),
+    Case("run-dsmc-vibrated-cells", run("dsmc-vibrated", "--N", "2e6", "--H", "7.8e5",
+                                        "--alpha", "0.999999999", "--equilibrate", "0",
+                                        "--dump-every", "40", "--cell-shape", "slab"),
          "cell_width=0.1"),
     bad_run("md-vibrated", "--density", "0.3", None, "--H", "2.5"),
     bad_run("md-vibrated", "--enskog", "yes", "enskog=True"),
@@ -290,7 +293,53 @@ add(Case("good-dsmc-alpha-5e-324", run("dsmc", "--alpha", "5e-324"), good=True),
                                       "--xi2", "1e-20"), good=True),
     Case("good-edmd-vib-sine", run("edmd-vibrated", "--wall", "sine", "--A", "0.5", "--omega",
                                    "2", "--tc", "1e-5"), good=True),
-    Case("good-edmd-vib-width", run("edmd-vibrated", "--H", "600"), good=True))
+    Case("good-edmd-vib-width", run("edmd-vibrated", "--H", "600", "--alpha", "0.99",
+                                    "--dump-every", "0.1"), good=True))
+
+# what the analysis of the vibrated gas needs (analysis.vibrated), refused before the run
+# (before: accepted, then a ValueError traceback after the whole simulation)
+for method in ("dsmc-vibrated", "md-vibrated", "edmd-vibrated"):
+    # a grid of few cells: the 100 disks of a long box fill at most 100 DSMC cells
+    cells = ["--cell-shape", "grid", "--cell-size", "10"] if method == "dsmc-vibrated" else []
+    add(bad_run(method, "--H", "6", "H=6 is invalid: valid range is H >= 11.17 at density=0.05"),
+        bad_run(method, "--H", "9.5", "H=9.5 is invalid: valid range is H >= 11.17"),
+        bad_run(method, "--H", "12", "H=12 is invalid: valid range is H >= 13.43 at "
+                "density=0.05, A=3", "--wall", "sine", "--A", "3", "--omega", "0.3"),
+        bad_run(method, "--alpha", "0.3", "alpha=0.3 is invalid: valid range is 0.345 <= alpha"),
+        bad_run(method, "--alpha", "0.3449", "alpha=0.3449 is invalid: valid range is 0.345"),
+        bad_run(method, "--alpha", "0.345", "H=", "--N", "100", "--H", "20"),  # a(alpha) ~ 1e4
+        bad_run(method, "--H", "538", "H=538 is invalid: valid range is 11.17 <= H <= 537.5",
+                "--N", "100", "--alpha", "0.9", "--dump-every", "0.01", *cells),  # E_y pdf
+        Case(f"good-{method}-H-fit-edge", run(method, "--H", "11.17", "--N", "100",
+                                              "--alpha", "0.9"), good=True),
+        Case(f"good-{method}-sine-H-fit-edge", run(method, "--H", "13.43", "--N", "100",
+                                                   "--alpha", "0.9", "--wall", "sine", "--A", "3",
+                                                   "--omega", "0.3"), good=True),
+        Case(f"good-{method}-alpha-0.4", run(method, "--alpha", "0.4", "--N", "100",
+                                             "--H", "20"), good=True),
+        Case(f"good-{method}-H-pdf-edge", run(method, "--H", "537", "--N", "100", "--alpha",
+                                              "0.9", "--dump-every", "0.01", *cells), good=True))
+add(bad_run("dsmc-vibrated", "--N", "1e7", "H=200 is invalid: valid range is 11.17 <= H <= 167.2"),
+    bad_run("dsmc-vibrated", "--dump-every", "50", "dump_every=50 is invalid: valid range is "
+            "0.0001 <= dump_every <= collisions_per_particle/25 = 40"),     # 20 frames < 25
+    bad_run("md-vibrated", "--dump-every", "5", "dump_every=5 is invalid: valid range is 0.0001 "
+            "<= dump_every <= collisions_per_particle/25 = 4"),
+    bad_run("dsmc-vibrated", "--H", "400", "dump_every=2.0 is invalid: valid range is 0.0001 <= "
+            "dump_every <= collisions_per_particle/1316", "--N", "100", "--alpha", "0.9",
+            "--cell-shape", "grid", "--cell-size", "5"),                  # the paper's strip empty
+    Case("good-dsmc-vibrated-dump-edge", run("dsmc-vibrated", "--dump-every", "40"), good=True),
+    Case("good-md-vibrated-dump-edge", run("md-vibrated", "--dump-every", "4"), good=True))
+
+# strict numbers: what Python's int() and float() also take is text, refused with the range
+for text in ("1_0", " 1", "1 ", "\u0661\u0660", "0x10", "1e", "+", "", "\uff11"):
+    add(bad_run("dsmc", "--seed", text, f"seed={text!r} is invalid: valid range is an integer"))
+for text in ("infinity", "Infinity", "NaN", "0.5_0", " 0.5", "0.5\n", "\u0660.5", "1e-1_0"):
+    add(bad_run("dsmc", "--alpha", text, f"alpha={text!r} is invalid: valid range is 0.0 < alpha"))
+add(bad_run("dsmc-vibrated", "--H", "2_00", "H='2_00' is invalid"),
+    bad_run("md-homogeneous", "--overlap", "1e-2_0", "overlap='1e-2_0' is invalid"),
+    Case("good-dsmc-seed-plus", run("dsmc", "--seed", "+5"), good=True),
+    Case("good-dsmc-alpha-dot", run("dsmc", "--alpha", ".5", "--N", "1E2"), good=True),
+    Case("good-dsmc-seed-leading-zeros", run("dsmc", "--seed", "007"), good=True))
 
 # ---------------------------------------------------------------------------- run --config
 RUN_TOML = ('method = "dsmc"\nN = 100\nalpha = 0.5\nthermostat = "stochastic"\nseed = 1\n'
@@ -534,6 +583,102 @@ add(Case("figures-runs-missing", ["figures", "--runs", "{tmp}/nope", "--out", "{
     Case("demo-out-empty", ["demo", "--out", ""], "out=''"))
 
 
+# ---------------------------------------------------------------------------- issue: no input
+# that reaches a traceback.  A config file's keys that are options of the command, not run
+# parameters (before: TypeError: multiple values for 'out'), and a method that clashes
+add(config_case("out", RUN_TABLE + 'out = "elsewhere"\n', "out='elsewhere' is invalid: valid "
+                "range is unset in a config file"),
+    config_case("out-flat", RUN_TOML + 'out = "elsewhere"\n', "out='elsewhere'"),
+    config_case("force", RUN_TABLE + "force = true\n", "force=True is invalid: valid range is "
+                "unset in a config file"),
+    config_case("config", RUN_TABLE + 'config = "other.toml"\n', "config='other.toml'"),
+    Case("config-method-clash", ["run", "md-homogeneous", "--config", "{tmp}/run.toml", "--out",
+                                 "{out}"], "method='dsmc' is invalid: valid range is "
+         "md-homogeneous (the method given on the command line)", files={"run.toml": RUN_TOML}),
+    Case("good-config-method-same", ["run", "dsmc", "--config", "{tmp}/run.toml", "--out",
+                                     "{out}"], files={"run.toml": RUN_TABLE}, good=True),
+    Case("config-empty-path", ["run", "dsmc", "--config", "", "--out", "{out}"] + BASE["dsmc"],
+         "config='' is invalid: valid range is a TOML file (the path is empty)"))
+
+# repeated values: the same run twice (before: deduplicated in silence, or computed twice
+# into one directory)
+NO_N = SWEEP_BASE.replace("N = 100\n", "")
+add(sweep_case("N-repeated-as-float", NO_N + "[grid]\nN = [100, 100.0]\nalpha = [0.5]\n",
+               "[grid] N=[100, 100.0] is invalid: valid range is a list of distinct N values"),
+    sweep_case("N-repeated-1e2", NO_N + "[grid]\nN = [100, 1e2]\nalpha = [0.5]\n",
+               "[grid] N=[100, 100.0] is invalid"),
+    sweep_case("seed-repeated", SWEEP_BASE.replace("seed = 1\n", "")
+               + "[grid]\nseed = [1, 1.0]\nalpha = [0.5]\n", "[grid] seed=[1, 1.0] is invalid"),
+    sweep_case("thermostat-repeated", SWEEP_BASE.replace('thermostat = "gaussian"\n', "")
+               + "[grid]\nthermostat = ['gaussian', 'gaussian']\nalpha = [0.5]\n",
+               "[grid] thermostat=['gaussian', 'gaussian'] is invalid"),
+    sweep_case("jobs-underscore", SWEEP_BASE + "[grid]\nalpha = [0.5]\n", "jobs='2_0'",
+               "--jobs", "2_0"),
+    sweep_case("good-alpha-close", SWEEP_BASE + "[grid]\nalpha = [0.5, 0.5000000000000001]\n",
+               "", good=True),
+    Case("sweep-config-empty-path", ["sweep", "--config", "", "--out", "{out}"], "config=''"),
+    Case("study-s2-sizes-repeated", S2 + ["--sizes", "100,100"], "sizes='100,100' is invalid: "
+         "valid range is a comma-separated list of distinct integers"),
+    Case("study-s2-sizes-repeated-1e2", S2 + ["--sizes", "100,1e2"], "sizes='100,1e2'"),
+    Case("study-s2-sizes-blank", S2 + ["--sizes", "100, 300"], "sizes='100, 300'"),
+    Case("study-s2-sizes-underscore", S2 + ["--sizes", "1_00"], "sizes='1_00'"),
+    Case("study-seed-underscore", S3 + ["--seed", "1_0"], "seed='1_0'"),
+    Case("study-s2-relax-blank", S2 + ["--relax-factor", " 30"], "relax_factor=' 30'"),
+    Case("study-s2-scan-empty", S2 + ["--scan", ""], "scan=''"),
+    Case("study-s3-method-empty", S3 + ["--method", ""], "method=''"),
+    Case("good-study-s2-sizes-1e2", S2 + ["--sizes", "1e2,300"], good=True),
+    Case("theory-d-blank", T + ["a2", "--thermostat", "gaussian", "--alpha", "0.5", "--d", " 2"],
+         "d=' 2'"),
+    Case("theory-alpha-infinity", T + ["a2", "--thermostat", "gaussian", "--alpha", "Infinity"],
+         "alpha='Infinity'"),
+    Case("demo-jobs-arabic", ["demo", "--out", "{out}", "--jobs", "\u0661"], "jobs='\u0661'"),
+    Case("figures-runs-empty-path", ["figures", "--runs", "", "--out", "{out}"], "runs=''"),
+    Case("status-empty-path", ["status", ""], "DIR=''"),
+    Case("reproduce-preset-empty-path", ["reproduce", "--preset", "", "--out", "{out}"],
+         "preset=''"),
+    Case("reproduce-out-empty-path", ["reproduce", "--preset", "{tmp}/p.toml", "--out", ""],
+         "out=''", files={"p.toml": ""}))
+
+# a preset's name is the default output directory: one that reads as it is named
+for what, name in (("blank", "   "), ("leading-blank", " quick"), ("trailing-blank", "quick "),
+                   ("tab", "a\\tb"), ("newline", "a\\nb"), ("escape", "a\\u001bb"), ("dot", "."),
+                   ("dotdot", ".."), ("256-bytes", "x" * 256), ("256-bytes-utf8", "\\u00e9" * 128)):
+    add(preset_case(f"name-{what}", f'name = "{name}"\n', "name="))
+add(preset_case("good-name-unicode", 'name = "r\u00e9sultats 2"\n', "", good=True))
+
+# repeated and empty lists of a preset
+for section, key, value in (("vibrated", "walls", "['thermal', 'thermal']"),
+                            ("homogeneous", "sizes", "[100, 100]"),
+                            ("homogeneous", "sizes", "[100, 100.0]"),
+                            ("homogeneous", "alphas", "[0.5, 0.5]"),
+                            ("homogeneous", "xi2_factors", "[1.0, 4.0, 4.0]"),
+                            ("homogeneous", "elastic_sizes", "[100, 100]"),
+                            ("homogeneous", "elastic_alphas", "[0.995, 0.995]"),
+                            ("scans", "square", "[100, 100]"), ("scans", "L", "[300, 300]"),
+                            ("scans", "H", "[100, 100]")):
+    add(preset_case(f"{section}-{key}-{value}", f"[{section}]\n{key} = {value}\n",
+                    f"[{section}] {key}={value} is invalid: valid range is a list of distinct"))
+add(preset_case("edmd-walls-repeated", "[vibrated]\nedmd_collisions_per_particle = 100.0\n"
+                "edmd_walls = ['sine', 'sine']\n", "[vibrated] edmd_walls=['sine', 'sine']"),
+    preset_case("thermostats-repeated", "[edmd_homogeneous]\ncollisions_per_particle = 100.0\n"
+                "thermostats = ['gaussian', 'gaussian']\n", "thermostats=['gaussian', "),
+    preset_case("sizes-empty", "[homogeneous]\nsizes = []\n", "[homogeneous] sizes=() is invalid:"
+                " valid range is a non-empty list"),
+    preset_case("alphas-empty", "[homogeneous]\nalphas = []\n", "[homogeneous] alphas=()"),
+    preset_case("walls-empty", "[vibrated]\nwalls = []\n", "[vibrated] walls=()"),
+    preset_case("edmd-walls-empty", "[vibrated]\nedmd_collisions_per_particle = 100.0\n"
+                "edmd_walls = []\n", "[vibrated] edmd_walls=()"),
+    preset_case("thermostats-empty", "[edmd_homogeneous]\ncollisions_per_particle = 100.0\n"
+                "thermostats = []\n", "[edmd_homogeneous] thermostats=()"),
+    preset_case("elastic-alphas-empty", "[homogeneous]\nelastic_sizes = [100]\n"
+                "elastic_alphas = []\n", "[homogeneous] elastic_alphas=()"),
+    preset_case("vib-H-fit", "[vibrated]\nH = 6.0\n", "[vibrated] gives an invalid run: H=6.0 "
+                "is invalid: valid range is H >= 11.17"),
+    preset_case("vib-alpha-pole", "[vibrated]\nalpha = 0.3\n", "alpha=0.3 is invalid"),
+    preset_case("good-scans-empty", "[scans]\nsquare = []\nL = []\nH = []\n", "", good=True),
+    preset_case("good-xi2-factors-empty", "[homogeneous]\nxi2_factors = []\n", "", good=True))
+
+
 # ---------------------------------------------------------------------------- the harness
 def _prepare(case: Case, tmp: Path) -> list:
     for name, text in case.files.items():
@@ -617,6 +762,109 @@ def test_input(case, tmp_path):
     assert line.startswith("granfluct: error: "), line
     assert case.expect in line, line
     assert "is invalid: valid range is" in line or "is required: valid range is" in line, line
+
+
+API_RUN = dict(N=100, alpha=0.5, thermostat="stochastic", seed=1, collisions_per_particle=1000.0)
+API_BASE = dict(API_RUN, method="dsmc")
+
+
+class _BytesPath:
+    def __fspath__(self):
+        return b"out"
+
+
+@pytest.mark.parametrize("call, expect", [
+    (lambda g, t: g.run("dsmc", None, **API_RUN), "out=None is invalid: valid range is a path"),
+    (lambda g, t: g.run("dsmc", 5, **API_RUN), "out=5 is invalid: valid range is a path"),
+    (lambda g, t: g.run("dsmc", b"out", **API_RUN), "out=b'out' is invalid"),
+    (lambda g, t: g.run("dsmc", _BytesPath(), **API_RUN), "out=<"),
+    (lambda g, t: g.run("dsmc", t / "out", force="yes", **API_RUN),
+     "force='yes' is invalid: valid range is True | False"),
+    (lambda g, t: g.run("dsmc", t / "out", force=1, **API_RUN), "force=1 is invalid"),
+    (lambda g, t: g.run("dsmc", t / "out", force=None, **API_RUN), "force=None is invalid"),
+    (lambda g, t: g.run(3, t / "out", **API_RUN), "method=3 is invalid: valid range is dsmc | "),
+    (lambda g, t: g.run(None, t / "out", **API_RUN), "method=None is invalid"),
+    (lambda g, t: g.run("dsmc", t / "out", **dict(API_RUN, N=True)), "N=True is invalid"),
+    (lambda g, t: g.run("dsmc", t / "out", **dict(API_RUN, alpha=False)), "alpha=False is invalid"),
+    (lambda g, t: g.run("dsmc", t / "out", **dict(API_RUN, N=np.float64(100.5))),
+     "N=np.float64(100.5) is invalid"),
+    (lambda g, t: g.run("dsmc", t / "out", **dict(API_RUN, seed=np.bool_(True))),
+     "seed=np.True_ is invalid"),
+    (lambda g, t: g.run("dsmc", t / "out", colour=1, **API_RUN), "colour=1 is invalid"),
+    (lambda g, t: g.open_run(None), "path=None is invalid: valid range is a path"),
+    (lambda g, t: g.open_run(5), "path=5 is invalid"),
+    (lambda g, t: g.open_run(t / "none"), "is invalid: valid range is a granfluct run directory"),
+    (lambda g, t: g.sweep([], {"alpha": [0.5]}, t / "out"), "base=[] is invalid"),
+    (lambda g, t: g.sweep(API_BASE, 5, t / "out"), "grid=5 is invalid"),
+    (lambda g, t: g.sweep(API_BASE, {"seed": (1, 2)}, t / "out"), "[grid] seed=(1, 2) is invalid"),
+    (lambda g, t: g.sweep(API_BASE, {"seed": [1, 1.0]}, t / "out"), "[grid] seed=[1, 1.0] is"),
+    (lambda g, t: g.sweep(API_BASE, {"seed": [1]}, t / "out", jobs="2"), "jobs='2' is invalid"),
+    (lambda g, t: g.sweep(API_BASE, {"seed": [1]}, t / "out", jobs=True), "jobs=True is invalid"),
+    (lambda g, t: g.sweep(API_BASE, {"seed": [1]}, t / "out", jobs=0), "jobs=0 is invalid"),
+    (lambda g, t: g.sweep(API_BASE, {"seed": [1]}, None), "out=None is invalid"),
+    (lambda g, t: g.sweep(API_BASE, {"seed": [1]}, 5), "out=5 is invalid"),
+    (lambda g, t: g.sweep(API_BASE, {"seed": [1]}, t / "out", note=5), "note=5 is invalid"),
+])
+def test_api_arguments_are_checked(call, expect, tmp_path, monkeypatch):
+    """Every argument of the public API (granfluct.run, open_run, sweep) is type-checked
+    like the command line's: a ParameterError of one line, ``<name>=<value> is invalid:
+    valid range is ...``, before anything is written (before: bare TypeErrors, or out=5
+    and force="yes" taken as they came)."""
+    import granfluct
+    from granfluct.workflow import runner, sweep
+    from granfluct.workflow.schema import ParameterError
+
+    monkeypatch.setattr(runner, "run_system", _accept)
+    monkeypatch.setattr(sweep, "run_sweep", _accept)
+    monkeypatch.chdir(tmp_path)  # a relative out (out=5 once was the directory "5")
+    with pytest.raises(ParameterError) as exc:
+        call(granfluct, tmp_path)
+    msg = str(exc.value)
+    assert "\n" not in msg and expect in msg, msg
+    assert " is invalid: valid range is " in msg, msg
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_api_takes_numpy_numbers(tmp_path, monkeypatch):
+    """A numpy integer or float is a number of the run (stored as int and float): the
+    values of an array are what a script passes."""
+    import granfluct
+    from granfluct.workflow import runner
+
+    seen = []
+    monkeypatch.setattr(runner, "run_system", lambda run, out, force: seen.append(run) or _accept())
+    with pytest.raises(Accepted):
+        granfluct.run("dsmc", tmp_path / "out", **dict(API_RUN, N=np.int64(100),
+                                                       alpha=np.float64(0.5)))
+    assert type(seen[0].N) is int and type(seen[0].alpha) is float
+    assert seen[0].key("v") == granfluct.workflow.schema.HomogeneousRun(
+        method="dsmc", **API_RUN).key("v")
+
+
+def test_the_analysis_limits_are_the_analysis_own():
+    """The limits the schema checks for the vibrated gas are those of the functions the
+    analysis runs: the k grid that theory.charfun_k_points counts is the one
+    pdf_energy_charfun refuses beyond its cap; a(alpha) changes sign at a_profile_alpha_min;
+    the T0 fit's bins are profile_bins's, and H >= min_fit_wall_distance gives the bins."""
+    from granfluct.analysis import theory
+    from granfluct.analysis import vibrated_limits as vibrated
+
+    T, ell_m = vibrated._theory_profile(30, 20.0, 0.05, 0.9)
+    E = np.linspace(1.0, 40.0, 7)
+    n = theory.charfun_k_points(float(E.max()), T, ell_m, 30, 1)
+    theory.pdf_energy_charfun(E, T, ell_m, 30, 1, max_k_points=n)
+    with pytest.raises(ValueError, match=f"needs {n} k points"):
+        theory.pdf_energy_charfun(E, T, ell_m, 30, 1, max_k_points=n - 1)
+    alpha_min = theory.a_profile_alpha_min(2)
+    assert theory.a_profile(alpha_min * (1 + 1e-9), 2) > 0
+    assert theory.a_profile(alpha_min * (1 - 1e-9), 2) < 0
+    need = vibrated.FIT_MIN_BINS + vibrated.FIT_BINS_MARGIN
+    for density in (1e-3, 0.05, 0.3):
+        for top in (0.0, 2.0):
+            H = vibrated.min_fit_wall_distance(density, top)
+            assert vibrated.predicted_fit_bins(H, density, top) >= need
+            assert vibrated.predicted_fit_bins(H * (1 - 1e-9), density, top) < need
+    assert vibrated.fewest_production_frames() == 100  # 20 blocks of 10 x tau_int 1/2
 
 
 def test_enough_cases():
@@ -891,6 +1139,10 @@ if __name__ == "__main__":  # the table of docs/bad_inputs.md: how each case far
     # reproduce() and demo() run for real up to run_sweep (stubbed): what they validate counts
     deep = [s for s in STUBS if s[1] not in ("reproduce", "demo", "run_system", "run_sweep")]
     deep += [("granfluct.workflow.runner", "run_system", _then), ("granfluct.workflow.sweep", "run_sweep", _then)]
+    # reproduce and demo hold their own reference to run_sweep (imported by name): stubbed
+    # there too, or their cases would start LAMMPS
+    deep += [("granfluct.workflow.reproduce", "run_sweep", _then),
+             ("granfluct.workflow.demo", "run_sweep", _then)]
     counts = collections.Counter()
     for c in CASES:
         with tempfile.TemporaryDirectory() as tmp:

@@ -23,7 +23,8 @@ from . import rundir
 from .errors import RunError
 from .io import DamagedFileError
 from .runplan import RunPlan
-from .schema import VIBRATED_METHODS, ParameterError, run_from_mapping
+from .schema import (VIBRATED_METHODS, ParameterError, check_bool, check_path, fail,
+                     run_from_mapping)
 
 __all__ = ["Run", "open_run", "run", "sweep"]
 
@@ -44,6 +45,7 @@ class Run:
     """
 
     def __init__(self, path):
+        check_path("path", path)
         self.directory = rundir.RunDirectory(path)
         self.path = self.directory.path
         meta = self.directory.meta()
@@ -86,9 +88,14 @@ class Run:
 
     def series(self) -> results.Series:
         """The time series (``series.dat``) as named columns; ``.production`` marks the rows
-        the statistics use."""
+        the statistics use.
+
+        DamagedFileError naming the file when the series is not what LAMMPS wrote (its seal,
+        once LAMMPS has finished) or holds values that are not finite.  The series of a run
+        still running or interrupted is read as it stands (nothing is sealed yet)."""
         from granfluct.analysis.homogeneous import load_series, production_window
 
+        rundir.check_data(self.path)  # as sealed when LAMMPS finished (if it has)
         derived = self.plan.derived
         last = rundir.target_step(self._meta)
         data = load_series(self.directory.series_file, last)
@@ -135,8 +142,10 @@ def run(method: str, out, *, force: bool = False, **params) -> Run:
     from .plan import check_output_dir, check_runs
     from .runner import run_system
 
+    check_path("out", out)
+    check_bool("force", force)
     spec = run_from_mapping(dict(params, method=method))
-    check_output_dir("out", out)
+    check_output_dir("out", out, owned=False)  # a run directory: rundir.check_directory
     check_runs([spec])  # the plan, made once (workflow.runplan), within its bounds
     run_system(spec, Path(out), force=force)
     return Run(out)
@@ -148,10 +157,10 @@ def open_run(path) -> Run:
     ParameterError when ``path`` is not a run directory; DamagedFileError naming the file
     when its ``run.json`` cannot be read.
     """
+    check_path("path", path)
     d = rundir.RunDirectory(path)
     if not d.exists():
-        raise ParameterError(f"path={str(path)!r} is invalid: valid is a granfluct run "
-                             f"directory (one holding {rundir.RUN_JSON})")
+        fail("path", str(path), f"a granfluct run directory (one holding {rundir.RUN_JSON})")
     return Run(path)
 
 
@@ -182,6 +191,9 @@ def sweep(base: dict, grid: dict, out, *, jobs: int | None = None, note=None) ->
     from .sweep import expand_grid, run_dir, run_sweep
 
     jobs = check_jobs(jobs)
+    check_path("out", out)
+    if note is not None and not callable(note):
+        fail("note", note, "None or a callable taking one str (a line to print)")
     check_output_dir("out", out)
     runs = expand_grid(base, grid)
     check_runs(runs, context=lambda r: f"sweep run {r.label()}")

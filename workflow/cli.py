@@ -75,11 +75,27 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                        metavar="yes|no" if typ is yes_no else None)
 
 
+#: the options of ``granfluct run`` that are no run parameters: a --config file may not set
+#: them (the command line gives them)
+RUN_COMMAND_OPTIONS = ("out", "force", "config")
+
+
 def _run_params(args, method: str | None) -> dict:
+    """The run parameters of ``granfluct run``: the --config file's, then the options'.  A
+    config file may not set the command's own options (:data:`RUN_COMMAND_OPTIONS`), nor a
+    method other than the one given on the command line (it would switch the parameters
+    of the file to another kind of run)."""
     from .schema import run_table
 
-    params = run_table(load_toml(args.config)) if args.config else {}
+    params = run_table(load_toml(args.config)) if args.config is not None else {}
+    for name in RUN_COMMAND_OPTIONS:
+        if name in params:
+            fail(name, params[name], f"unset in a config file ({name} is an option of "
+                 f"granfluct run, --{name} on the command line, not a run parameter)")
     if method is not None:
+        if "method" in params and params["method"] != method:
+            fail("method", params["method"], f"{method} (the method given on the command "
+                 "line) or unset in the config file")
         params["method"] = method
     for name in RUN_OPTIONS:
         value = getattr(args, name)
@@ -141,15 +157,20 @@ def cmd_sweep(args) -> int:
 
 
 def _sizes(text: str) -> tuple:
-    from .schema import N_MAX
+    """study --sizes: distinct integers 10 <= N <= N_MAX, comma-separated, each a number as
+    :func:`schema.parse_number` reads it (no blanks: ``100, 300`` is refused)."""
+    from .schema import N_MAX, parse_number
 
-    valid = f"a comma-separated list of integers 10 <= N <= {N_MAX} (e.g. 100,300,1000)"
+    valid = (f"a comma-separated list of distinct integers 10 <= N <= {N_MAX} (e.g. "
+             "100,300,1000)")
     out = []
     for item in text.split(","):
-        value = cli_number(item)
-        if not isinstance(value, (int, float)) or isinstance(value, bool) or (
-                isinstance(value, float) and not value.is_integer()) or not 10 <= value <= N_MAX:
+        value = parse_number(item)
+        if value is None or (isinstance(value, float) and not value.is_integer()) or not (
+                10 <= value <= N_MAX):
             fail("sizes", text, valid)
+        if int(value) in out:
+            fail("sizes", text, f"{valid}: {int(value)} is repeated (the same run twice)")
         out.append(int(value))
     return tuple(out)
 
@@ -179,7 +200,7 @@ def cmd_study(args) -> int:
     if args.name == "section2-scan":
         _unset(args, "study section2-scan", ["statistics", "preset"],
                "--statistics sets the statistics of section3")
-        scan = check_choice("scan", args.scan or "square", SCANS)
+        scan = check_choice("scan", "square" if args.scan is None else args.scan, SCANS)
         extra = {}
         if args.sizes is not None:
             extra["sizes"] = _sizes(args.sizes)
@@ -207,7 +228,8 @@ def cmd_study(args) -> int:
            "it is an option of study section2-scan")
     name, value = _statistics(args)
     statistics = check_choice(name, "demo" if value is None else value, tuple(STATISTICS))
-    method = check_choice("method", args.method or "dsmc", SECTION3_METHODS)
+    method = check_choice("method", "dsmc" if args.method is None else args.method,
+                          SECTION3_METHODS)
     check_output_dir("out", args.out)
     runs = section3_runs(statistics, seed=seed, method=method)
     check_runs(runs, context=lambda r: f"study section3, statistics {statistics}: the run "
@@ -328,6 +350,8 @@ def cmd_figures(args) -> int:
 
     from .plan import check_output_dir
 
+    if not args.runs.strip():  # Path("") is the current directory
+        fail("runs", args.runs, "a directory of run directories (the path is empty)")
     runs = Path(args.runs)
     records, damaged = _check_runs_tree(runs)
     check_output_dir("out", args.out)
@@ -360,16 +384,19 @@ def cmd_reproduce(args) -> int:
     from .reproduce import reproduce, resolve_preset
 
     jobs = check_jobs(args.jobs)
+    if not args.preset.strip():
+        fail("preset", args.preset, "quick | paper (presets/) or the path of a preset TOML "
+             "file (it is empty)")
     path = resolve_preset(args.preset)
     if not path.exists():
         fail("preset", args.preset, f"quick | paper (presets/) or the path of a preset TOML "
              f"file (there is no file {path})")
     preset = load_preset(path)
-    check_output_dir("out", args.out or f"results/{preset.name}")
+    check_output_dir("out", f"results/{preset.name}" if args.out is None else args.out)
     for group, runs in preset.groups().items():
         source = _GROUP_SOURCES.get(group, group)
         check_runs(runs, context=lambda r: f"preset {path}: {source} gives the run {r.label()}")
-    reproduce(args.preset, Path(args.out) if args.out else None, jobs=jobs)
+    reproduce(args.preset, None if args.out is None else Path(args.out), jobs=jobs)
     return 0
 
 
@@ -378,6 +405,8 @@ def cmd_status(args) -> int:
 
     from .status import BAD_STATES
 
+    if not args.dir.strip():  # Path("") is the current directory
+        fail("DIR", args.dir, "a directory of run directories (the path is empty)")
     root = Path(args.dir)
     states = run_states(root)
     print(format_states(states, root), end="")
@@ -413,7 +442,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("method", choices=METHODS + VIBRATED_METHODS, nargs="?",
                    help=describe(HomogeneousRun, "method", choices=False))
     _add_run_options(p)
-    p.add_argument("--config", help="TOML file with the parameters (options override it)")
+    p.add_argument("--config", help="TOML file with the parameters (options override them; "
+                   "not out or force, nor another method than the one given)")
     p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--force", action="store_true", help="rerun even if finished")
     p.set_defaults(func=cmd_run)
@@ -493,6 +523,7 @@ def main(argv=None) -> int:
     others waiting in a collective.
     """
     from .errors import RunError, exit_code
+    from .io import describe_os_error
     from .launch import Interrupted, install_signal_handlers
     from .sweep import mpi_comm
 
@@ -513,12 +544,14 @@ def main(argv=None) -> int:
         code = exit_code(exc)  # None: a bug (a plain ValueError too), with its traceback
         comm = mpi_comm()
         if code is not None and (comm is None or isinstance(exc, (InputError, RunError))):
-            print(f"granfluct: error: {exc}", file=sys.stderr)
+            text = describe_os_error(exc) if isinstance(exc, OSError) else str(exc)
+            print(f"granfluct: error: {text}", file=sys.stderr)
             return code
         if comm is None:
             raise
         if code is not None:
-            print(f"granfluct: error (rank {comm.Get_rank()}): {exc}", file=sys.stderr)
+            text = describe_os_error(exc) if isinstance(exc, OSError) else str(exc)
+            print(f"granfluct: error (rank {comm.Get_rank()}): {text}", file=sys.stderr)
         else:
             traceback.print_exc()
         sys.stderr.flush()

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import rundir
-from .io import atomic_write_json, atomic_write_text
+from .io import atomic_write_json, atomic_write_text, make_directory
 from .schema import HomogeneousRun
 from .studies import section3_runs
 from .sweep import is_root, run_sweep
@@ -45,6 +45,8 @@ def demo(out: Path, jobs: int | None = None) -> None:
     from granfluct.analysis.figures import homogeneous_figures
 
     out = Path(out)
+    if is_root():
+        make_directory(out)
     summaries = run_sweep(demo_runs(), out / "runs", jobs=jobs)
     if not is_root():
         return

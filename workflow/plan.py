@@ -324,15 +324,29 @@ def check_runs(runs, context=None) -> list:
     return plans
 
 
-def check_output_dir(name: str, path) -> None:
+def check_output_dir(name: str, path, owned: bool = True) -> None:
     """An output directory (option ``name``): a directory or a new path that could be made,
-    not under a file, writable.  Nothing is created."""
+    not under a file, writable, not a symbolic link (a dangling one included); with
+    ``owned`` (every output but a run directory, whose own rule is
+    :func:`workflow.rundir.check_directory`), new, empty or made by granfluct
+    (:func:`analysis.io.directory_problem`).  Nothing is created."""
+    from .io import directory_problem
+
     if path is None:
         return
     text = str(path)
     if not text.strip():
         fail(name, path, "a directory path (it is empty)")
     p = Path(text)
+    if p.is_symlink():
+        try:
+            target = os.readlink(p)
+        except OSError:
+            target = "?"
+        fail(name, text, f"a directory path that is not a symbolic link ({text} is a link to "
+             f"{target}{'' if p.exists() else ', which does not exist'}: give the target's path)")
+    if owned and (problem := directory_problem(p)) is not None:
+        fail(name, text, f"a new or empty directory, or one granfluct made ({text} {problem})")
     try:
         if p.exists():
             if not p.is_dir():
@@ -341,6 +355,9 @@ def check_output_dir(name: str, path) -> None:
         else:
             target = p.parent
             while not target.exists() and target != target.parent:
+                if target.is_symlink():  # a dangling link on the way: nothing can be made
+                    fail(name, text, f"a directory path ({text} lies under {target}, a "
+                         f"symbolic link to {os.readlink(target)}, which does not exist)")
                 target = target.parent
             if not target.is_dir():
                 fail(name, text, f"a directory path ({text} lies under the file {target})")

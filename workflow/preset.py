@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import sys
+import unicodedata
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -266,6 +267,11 @@ def _check_section(path: str, name: str, cls, table) -> object:
                 proto = default[0] if default else 0.0
                 values[key] = tuple(_item(q, proto, x, STRING_CHOICES.get(key, WALLS))
                                     for x in value)
+                repeated = [x for i, x in enumerate(values[key]) if x in values[key][:i]]
+                if repeated:
+                    raise ParameterError(f"{q}={value!r} is invalid: valid range is a list of "
+                                         f"distinct values ({repeated[0]!r} is repeated: the "
+                                         "same run twice)")
             else:
                 values[key] = _item(q, default, value)
         except ParameterError as exc:
@@ -323,6 +329,36 @@ def _check_ranges(path: str, name: str, obj) -> None:
             bad(f.name, value, f"0 < density <= 0.3 (and >= {DENSITY_MIN:g})")
         if f.name in ("xi2_factors",) and any(x <= 0 for x in items):
             bad(f.name, value, "every factor > 0")
+    for key, when in NON_EMPTY.get(name, {}).items():
+        if not getattr(obj, key) and (when is None or getattr(obj, when)):
+            bad(key, getattr(obj, key), "a non-empty list (an empty one would leave the runs out "
+                + ("silently" if when is None else f"that {when} = {getattr(obj, when)!r} asks for")
+                + ")")
+
+
+#: the lists of a preset that must not be empty: {section: {key: None (always) or the key
+#: that asks for its runs (when non-zero or non-empty)}}; the scans' lists may be (empty:
+#: no scan), and so may xi2_factors (runs beside the alphas') and elastic_sizes (none)
+NON_EMPTY = {"homogeneous": {"sizes": None, "alphas": None, "elastic_alphas": "elastic_sizes"},
+             "edmd_homogeneous": {"thermostats": "collisions_per_particle"},
+             "vibrated": {"walls": None, "edmd_walls": "edmd_collisions_per_particle"}}
+
+
+#: the longest file name of the common file systems, in bytes (a preset's name is the default
+#: output directory's)
+NAME_MAX = 255
+
+
+def _directory_name(name) -> bool:
+    """Whether ``name`` names a directory as it reads: a string, not empty, without '/' or a
+    control character (NUL, tab, newline, ...: unicodedata category Cc), not blank at
+    either end (``"   "`` or ``" x"`` would name a directory no one sees), not . or ..,
+    at most NAME_MAX bytes of UTF-8 (a lone surrogate has none)."""
+    if not isinstance(name, str) or not name or name != name.strip() or name in (".", ".."):
+        return False
+    if "/" in name or any(unicodedata.category(c) in ("Cc", "Cs") for c in name):
+        return False
+    return len(name.encode("utf-8")) <= NAME_MAX
 
 
 def load_preset(path) -> Preset:
@@ -336,10 +372,11 @@ def load_preset(path) -> Preset:
                              f"range is unset: unknown key(s) or table(s) {unknown}; valid are "
                              f"{sorted(top)}")
     name = data.get("name", path.stem)
-    if not isinstance(name, str) or not name or "/" in name or "\0" in name or name in (".", ".."):
+    if not _directory_name(name):
         raise ParameterError(f"preset {path}: name={name!r} is invalid: valid range is a non-empty "
                              "string usable as a directory name (the default output is "
-                             "results/<name>)")
+                             f"results/<name>): no '/', no control character, no blank at "
+                             f"either end, not . or .., at most {NAME_MAX} bytes of UTF-8")
     note = data.get("note", "")
     if not isinstance(note, str):
         raise ParameterError(f"preset {path}: note={note!r} is invalid: valid range is a string")

@@ -23,10 +23,11 @@ from __future__ import annotations
 import os
 import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
 
-from .io import atomic_write_text
+from .io import atomic_write_text, directory_problem, make_directory
 from .preset import load_preset
 from .runner import RunError
 from .schema import ParameterError
@@ -43,47 +44,42 @@ def resolve_preset(name_or_path: str) -> Path:
     return PRESET_DIR / f"{name_or_path}.toml"
 
 
-VIEW_MARK = ".granfluct-view"
+#: the directories reproduce writes into below OUT (each made, and marked, by granfluct)
+OUTPUT_DIRS = ("runs", "view", "figures", "report")
 
 
-def _own_view(view: Path, out: Path) -> bool:
-    """Is ``view`` one that :func:`_make_view` made (its mark, or, from older versions,
-    only directories of links into ``OUT/runs``)?"""
-    if (view / VIEW_MARK).exists():
-        return True
-    runs = os.path.realpath(out / "runs")
-    for g in view.iterdir():
-        if g.is_symlink() or not g.is_dir():
-            return False
-        for link in g.iterdir():
-            target = os.path.realpath(link)
-            if not link.is_symlink() or os.path.commonpath([runs, target]) != runs:
-                return False
-    return True
-
-
-def check_view(out: Path) -> None:
-    """Refuse, before anything runs, an ``OUT/view`` that is not granfluct's (it is rebuilt)."""
-    view = Path(out) / "view"
-    if view.is_symlink() or (view.exists() and not (view.is_dir() and _own_view(view, Path(out)))):
-        raise ParameterError(f"out={str(out)!r} is invalid: {view} exists and was not made by "
-                             "granfluct reproduce (it would be replaced); valid is a new "
-                             "directory or an earlier reproduce output")
+def check_outputs(out: Path) -> None:
+    """Refuse, before anything runs, an ``OUT`` whose ``view``, ``runs``, ``figures`` or
+    ``report`` is not granfluct's (a link, a file, or a directory holding files but not the
+    mark :data:`analysis.io.MARK`): they are written into, and ``view`` is rebuilt."""
+    for name in OUTPUT_DIRS:
+        sub = Path(out) / name
+        if not os.path.lexists(sub):
+            continue
+        problem = directory_problem(sub)
+        if problem is not None:
+            raise ParameterError(f"out={str(out)!r} is invalid: {sub} {problem}; valid is a new "
+                                 "directory or an earlier reproduce output")
 
 
 def _make_view(out: Path, groups: dict, dirs: dict) -> Path:
-    """OUT/view/<group>/<run> -> OUT/runs/<group>/<run>, rebuilt from scratch (write, rename)."""
-    view, tmp = out / "view", out / "view.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
-    (tmp / VIEW_MARK).write_text("made by granfluct reproduce: rebuilt at every run\n")
-    for g in groups:
-        (tmp / g).mkdir(parents=True)
-        for d in dirs[g]:
-            os.symlink(os.path.relpath(d, tmp / g), tmp / g / d.name)
-    check_view(out)  # still ours (checked before the runs, again before it is replaced)
-    shutil.rmtree(view, ignore_errors=True)
-    os.rename(tmp, view)
+    """OUT/view/<group>/<run> -> OUT/runs/<group>/<run>, rebuilt from scratch in a new
+    directory of its own, then renamed into place."""
+    view = out / "view"
+    tmp = Path(tempfile.mkdtemp(dir=out, prefix=".view.", suffix=".tmp"))
+    try:
+        make_directory(tmp)
+        for g in groups:  # inside the new view, which is marked: plain directories of links
+            (tmp / g).mkdir()
+            for d in dirs[g]:
+                os.symlink(os.path.relpath(d, tmp / g), tmp / g / d.name)
+        check_outputs(out)  # still ours (checked before the runs, again before it is replaced)
+        if os.path.lexists(view):
+            shutil.rmtree(view)
+        os.rename(tmp, view)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     return view
 
 
@@ -188,15 +184,15 @@ def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> 
     path = resolve_preset(preset)
     p = load_preset(path)
     out = Path(out or f"results/{p.name}")
-    check_view(out)
+    check_outputs(out)
     t0 = time.perf_counter()
     groups = p.groups()
     flat, dirs = [], {}
     for g, runs in groups.items():
         dirs[g] = [run_dir(out / "runs" / g, r) for r in runs]
         flat += list(zip(runs, dirs[g]))
-    out.mkdir(parents=True, exist_ok=True)
     if is_root():
+        make_directory(out)
         atomic_write_text(out / "preset.toml", path.read_text())
         print(f"reproduce, preset {p.name} ({path}): {len(flat)} runs in {out / 'runs'}",
               file=sys.stderr, flush=True)

@@ -17,12 +17,21 @@ Layout of a run directory ``DIR`` (every name is spelled here)::
     traj.h5md         vibrated gas: the H5MD copy of the dumps (a cache, rebuilt at will)
     covariance.json   vibrated gas: the strip covariances of its frames (a cache of the
                       report's analysis, keyed by the summary and the analysis code)
-    lammps.done.json  LAMMPS reached the run's last step (``last_step``, wall time)
-    summary.json      results with error bars (written last, atomically)
+    lammps.done.json  LAMMPS reached the run's last step (``last_step``, wall time) and the
+                      seals of what it wrote (``files``: series, dump parts, restart.final)
+    summary.json      results with error bars (written last, atomically), sealed with the
+                      seals of run.json, lammps.done.json and the H5MD copy
     .lock             held (flock) by whatever writes into the directory, and by its LAMMPS
 
 A directory is ours when it holds a ``run.json``; an empty directory (or one holding only
-``.lock``) may become one.  Anything else is the user's and is never written into.
+``.lock``) may become one.  Anything else is the user's and is never written into, and a
+symbolic link in a run directory (granfluct makes none there) is refused, never followed.
+
+Every record granfluct relies on is sealed (:mod:`analysis.io`): ``run.json``,
+``lammps.done.json``, ``summary.json`` and ``covariance.json`` carry their own digest, and
+every data file the results come from is sealed whole (size and SHA-256 of every byte) in
+``lammps.done.json`` as soon as LAMMPS has finished, and the H5MD copy in ``summary.json``.
+:func:`data_problem` checks them (``status``, ``open_run``, before any analysis).
 """
 from __future__ import annotations
 
@@ -35,7 +44,8 @@ import time
 from pathlib import Path
 
 from .errors import RunError
-from .io import DamagedFileError, read_json
+from .io import (DamagedFileError, UnsafePathError, atomic_write_json, file_seal,
+                 make_directory, open_no_follow, read_json, seal_problem)
 from .schema import ParameterError
 
 RUN_JSON = "run.json"
@@ -51,6 +61,8 @@ DUMP = "dump.lammpstrj.gz"
 LOCK = ".lock"
 RESTART_STEM = "restart"
 RESTART_FINAL = "restart.final"
+#: files that only a run directory holds (a directory with one but no run.json is damaged)
+SIMULATION_RECORDS = frozenset({SUMMARY, DONE, SERIES})
 #: the analyses of a finished run kept by RunRecord.memo (name -> file)
 MEMOS = {"covariance": "covariance.json"}
 ROLLING_RESTARTS = ("restart.1", "restart.2")
@@ -102,9 +114,32 @@ def restart_candidates(out: Path) -> list[Path]:
 # is it ours, is it this run's
 
 def read_meta(out: Path) -> dict:
-    """``run.json`` of ``out``; DamagedFileError naming it when it cannot be used."""
+    """``run.json`` of ``out``; DamagedFileError naming it when it cannot be used (also when
+    it was edited: its seal)."""
     return read_json(Path(out) / RUN_JSON, required=("key", "params", "lammps_variables",
-                                                    "derived", "provenance"))
+                                                    "derived", "provenance"), sealed=True)
+
+
+def write_meta(out: Path, meta: dict) -> None:
+    """Write ``run.json`` (atomically, sealed)."""
+    atomic_write_json(Path(out) / RUN_JSON, meta, seal=True)
+
+
+def foreign_links(out: Path) -> list[Path]:
+    """The symbolic links in run directory ``out`` (granfluct makes none there: each would
+    make LAMMPS or granfluct write through it)."""
+    try:
+        return sorted(p for p in Path(out).iterdir() if p.is_symlink())
+    except OSError:
+        return []
+
+
+def check_no_links(out: Path) -> None:
+    """UnsafePathError naming the first symbolic link in run directory ``out``, if any."""
+    links = foreign_links(out)
+    if links:
+        raise UnsafePathError(links[0], f"is a symbolic link (to {os.readlink(links[0])}) that "
+                              "granfluct did not make, in a run directory")
 
 
 def check_directory(out: Path, key: str, params: dict, force: bool = False) -> dict | None:
@@ -117,11 +152,19 @@ def check_directory(out: Path, key: str, params: dict, force: bool = False) -> d
     Nothing in ``out`` is touched.
     """
     out = Path(out)
+    valid = "valid is a new, empty or granfluct run directory"
+    if out.is_symlink():
+        raise ParameterError(f"out={str(out)!r} is invalid: it is a symbolic link (to "
+                             f"{os.readlink(out)}); {valid}, not a link (give the target's path)")
     if out.exists() and not out.is_dir():
-        raise ParameterError(f"out={str(out)!r} is invalid: it is a file; valid is a new, empty "
-                             "or granfluct run directory")
+        raise ParameterError(f"out={str(out)!r} is invalid: it is a file; {valid}")
     if not out.exists():
         return None
+    links = foreign_links(out)
+    if links:
+        raise ParameterError(f"out={str(out)!r} is invalid: {links[0]} is a symbolic link (to "
+                             f"{os.readlink(links[0])}) that granfluct did not make; {valid} "
+                             "without links")
     names = sorted(p.name for p in out.iterdir())
     if RUN_JSON not in names:
         if [n for n in names if n != LOCK]:
@@ -191,8 +234,8 @@ class RunLock:
         self.owner = ""
 
     def __enter__(self):
-        self.out.mkdir(parents=True, exist_ok=True)
-        fh = open(self.out / LOCK, "a+")
+        make_directory(self.out, owned_by=(RUN_JSON, LOCK), mark=False)
+        fh = os.fdopen(open_no_follow(self.out / LOCK, os.O_RDWR | os.O_CREAT), "r+")
         for attempt in range(LOCK_ATTEMPTS):  # a lock_holder() probe holds it for microseconds
             try:
                 fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -213,10 +256,15 @@ class RunLock:
         return self
 
     def _write(self, text: str) -> None:
-        self.fh.seek(0)
-        self.fh.truncate()
-        self.fh.write(text + "\n")
-        self.fh.flush()
+        """The holder's name in the lock file (a label for messages: the flock is the lock;
+        on a full disk the label may stay empty or old, which only a message shows)."""
+        try:
+            self.fh.seek(0)
+            self.fh.truncate()
+            self.fh.write(text + "\n")
+            self.fh.flush()
+        except OSError:
+            pass
 
     def set_child(self, pid: int | None) -> None:
         """Name the LAMMPS process now running under this lock (None: none any more)."""
@@ -234,9 +282,12 @@ class RunLock:
 def lock_holder(out: Path) -> str | None:
     """Who holds the lock of run directory ``out`` (pid, host, start time), or None."""
     lock = Path(out) / LOCK
+    if lock.is_symlink():
+        raise DamagedFileError(lock, f"is a symbolic link (to {os.readlink(lock)}) that "
+                               "granfluct did not make")
     if not lock.exists():
         return None
-    with open(lock) as fh:
+    with os.fdopen(open_no_follow(lock, os.O_RDONLY)) as fh:
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -271,7 +322,93 @@ def simulated_step(out: Path) -> int | None:
     done = Path(out) / DONE
     if not done.exists():
         return None
-    return int(read_json(done, required=("last_step",))["last_step"])
+    return int(read_done(out)["last_step"])
+
+
+def read_done(out: Path) -> dict:
+    """``lammps.done.json`` (sealed); DamagedFileError naming it when it cannot be used."""
+    return read_json(Path(out) / DONE, required=("key", "last_step", "files"), sealed=True)
+
+
+def simulation_outputs(out: Path) -> list[Path]:
+    """The files LAMMPS wrote that the results (or an extension) read: the series, the dump
+    parts, ``restart.final``."""
+    out = Path(out)
+    return [p for p in [out / SERIES, out / RESTART_FINAL] + dump_parts(out) if p.exists()]
+
+
+def write_done(out: Path, key: str, last_step: int, wall_seconds: float) -> None:
+    """Record that LAMMPS reached ``last_step`` in the run ``key``, with the seal of every
+    file of :func:`simulation_outputs` (their bytes as LAMMPS left them; cut dump parts of
+    killed launches are sealed at their last whole frame first, :func:`seal_cut_dumps`)."""
+    files = {p.name: file_seal(p) for p in simulation_outputs(out)}
+    atomic_write_json(Path(out) / DONE, {"key": key, "last_step": int(last_step),
+                                         "wall_seconds": wall_seconds, "files": files}, seal=True)
+
+
+def seal_cut_dumps(out: Path, meta: dict) -> list[dict]:
+    """Make whole the dump parts that a launch may have left cut (killed, or stopped by a
+    full disk, in the middle of a frame): :func:`analysis.dumps.seal_dump`; the records of
+    what was dropped.  Only the parts of launches recorded as ended normally (exit 0) are
+    known whole and are not read."""
+    from granfluct.analysis import dumps
+
+    whole = {launch["dump"] for launch in meta.get("launches", [])
+             if launch.get("exit") == 0 and launch.get("dump")}
+    repairs = []
+    for part in dump_parts(out):
+        if part.exists() and part.name not in whole:
+            record = dumps.seal_dump(part)
+            if record is not None:
+                repairs.append(record)
+    return repairs
+
+
+def data_damage(out: Path) -> DamagedFileError | None:
+    """What is wrong with the data LAMMPS wrote into ``out`` against their seals in
+    ``lammps.done.json``, as the error naming the file (None: every byte is as sealed; also
+    None before LAMMPS finished, when there is nothing sealed yet).  Reads every sealed byte.
+
+    Named: a sealed file missing, cut, grown or edited; a dump part that is not one of the
+    sealed ones; a damaged ``lammps.done.json``.
+    """
+    out = Path(out)
+    if not os.path.lexists(out / DONE):
+        return None
+    try:
+        done = read_done(out)
+        key = read_meta(out)["key"]
+    except DamagedFileError as exc:
+        return exc
+    if done["key"] != key:
+        return DamagedFileError(out / DONE, f"belongs to another run (key {done['key']}; "
+                                f"{RUN_JSON} is the run {key})")
+    sealed = done["files"]
+    if not isinstance(sealed, dict):
+        return DamagedFileError(out / DONE, "holds no seals of the data")
+    for name, seal in sorted(sealed.items()):
+        problem = seal_problem(out / name, seal)
+        if problem is not None:
+            return DamagedFileError(out / name, problem)
+    extra = [p for p in dump_parts(out) if p.exists() and p.name not in sealed]
+    if extra:
+        return DamagedFileError(extra[0], "is not one of the dump parts LAMMPS wrote (it was "
+                                "added later)")
+    return None
+
+
+def data_problem(out: Path) -> str | None:
+    """:func:`data_damage` as a phrase naming the file (None: the data are as sealed)."""
+    exc = data_damage(out)
+    return None if exc is None else str(exc)
+
+
+def check_data(out: Path) -> None:
+    """Raise the :func:`sealed_damage` of ``out``, if any, with the way out."""
+    exc = sealed_damage(out)
+    if exc is not None:
+        raise DamagedFileError(exc.path, exc.problem + ": the stored simulation is not what "
+                               "LAMMPS wrote; `--force` simulates the run again")
 
 
 def missing_data(out: Path, meta: dict) -> str | None:
@@ -302,53 +439,107 @@ def missing_data(out: Path, meta: dict) -> str | None:
 # ---------------------------------------------------------------------------
 # is the summary still the summary of these data
 
-EDGE = 65536  # bytes of a file's head and of its tail that its fingerprint hashes
-
-
-def _file_print(path: Path) -> str:
-    """Size and a hash of the first and last 64 KiB: a cut, a lost or an appended part, or
-    an edit near either end shows; copies (cp, rsync) of the run keep it."""
-    size = path.stat().st_size
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        h.update(fh.read(EDGE))
-        if size > EDGE:
-            fh.seek(max(EDGE, size - EDGE))
-            h.update(fh.read())
-    return f"{size}:{h.hexdigest()[:16]}"
-
-
-def data_fingerprint(out: Path) -> dict:
-    """Fingerprints of the stored data a summary was computed from (series, done record,
-    dump parts, the H5MD copy)."""
-    out = Path(out)
-    files = [out / SERIES, out / DONE, out / H5MD] + dump_parts(out)
-    return {p.name: _file_print(p) for p in files if p.exists()}
-
-
 def _digest(summary: dict) -> str:
-    body = {k: v for k, v in summary.items() if k != "integrity"}
-    return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    from .io import json_digest
+
+    return json_digest({k: v for k, v in summary.items() if k != "integrity"})
+
+
+def sealed_files(out: Path) -> list[Path]:
+    """What a summary seals: ``run.json``, ``lammps.done.json``, the H5MD copy and every file
+    of :func:`simulation_outputs` (those present)."""
+    out = Path(out)
+    return [p for p in [out / RUN_JSON, out / DONE, out / H5MD] if p.exists()] + \
+        simulation_outputs(out)
 
 
 def seal_summary(out: Path, summary: dict) -> dict:
-    """``summary`` (JSON-clean) with its ``integrity``: its own digest and the data's
-    fingerprints, so that :func:`summary_problem` notices later changes to either."""
-    return dict(summary, integrity={"digest": _digest(summary), "data": data_fingerprint(out)})
+    """``summary`` (JSON-clean) with its ``integrity``: its own digest and the seals of
+    :func:`sealed_files`, so that :func:`summary_problem` notices later changes to either."""
+    files = {p.name: file_seal(p) for p in sealed_files(out)}
+    return dict(summary, integrity={"digest": _digest(summary), "data": files})
+
+
+def _summary_seals(out: Path, summary: dict) -> dict | None:
+    """The file seals of ``summary`` if the summary is as written (else None)."""
+    integrity = summary.get("integrity")
+    if not isinstance(integrity, dict) or _digest(summary) != integrity.get("digest"):
+        return None
+    files = integrity.get("data")
+    return files if isinstance(files, dict) else None
 
 
 def summary_problem(out: Path, summary: dict) -> str | None:
     """What changed since ``summary`` was written (None: nothing): the summary itself
-    edited, or data files cut, replaced or removed."""
-    integrity = summary.get("integrity")
-    if not isinstance(integrity, dict) or _digest(summary) != integrity.get("digest"):
-        return f"{Path(out) / SUMMARY} was edited after it was written"
-    now, then = data_fingerprint(out), integrity.get("data", {})
-    changed = sorted(n for n in set(now) | set(then) if now.get(n) != then.get(n))
-    if changed:
-        return (f"{', '.join(str(Path(out) / n) for n in changed)} changed after the summary "
-                "was written")
+    edited, the data LAMMPS wrote (:func:`data_problem`), or a file the summary sealed
+    (:func:`sealed_files`) cut, edited, replaced, removed, or one made since.  Reads every
+    byte."""
+    out = Path(out)
+    then = _summary_seals(out, summary)
+    if then is None:
+        return f"{out / SUMMARY} was edited after it was written"
+    problem = data_problem(out)
+    if problem is not None:
+        return problem
+    for name, seal in sorted(then.items()):
+        problem = seal_problem(out / name, seal)
+        if problem is not None:
+            return f"{out / name} {problem}"
+    new = [p for p in sealed_files(out) if p.name not in then]
+    if new:
+        return f"{new[0]} was made after the summary was written"
     return None
+
+
+def sealed_damage(out: Path) -> DamagedFileError | None:
+    """Damage to what a run relies on, as the error naming the file (None: none):
+    :func:`data_damage`, and any data file sealed by this run's summary as written that is
+    present but other than it was (the H5MD copy, a cache, and the records ``run.json`` and
+    ``lammps.done.json``, which a resume rewrites and which carry their own seals, aside;
+    a summary of another run, or edited, seals nothing).  Reads every sealed byte."""
+    out = Path(out)
+    exc = data_damage(out)
+    if exc is not None:
+        return exc
+    try:
+        summary = read_json(out / SUMMARY) if (out / SUMMARY).is_file() else {}
+        key = read_meta(out)["key"]
+    except DamagedFileError:
+        return None  # named by whoever reads them
+    then = _summary_seals(out, summary) if summary.get("key") == key else None
+    for name, seal in sorted((then or {}).items()):
+        if name not in (H5MD, RUN_JSON, DONE) and os.path.lexists(out / name):
+            problem = seal_problem(out / name, seal)
+            if problem is not None:
+                return DamagedFileError(out / name, problem)
+    return None
+
+
+def stored_damage(out: Path) -> str | None:
+    """:func:`sealed_damage` as a phrase naming the file (None: none)."""
+    exc = sealed_damage(out)
+    return None if exc is None else str(exc)
+
+
+def trusted_trajectory(out: Path) -> bool:
+    """Whether the H5MD copy of ``out`` is the one a summary as written sealed (a copy that
+    is not is rebuilt from the dump parts by the next analysis)."""
+    out = Path(out)
+    try:
+        then = _summary_seals(out, read_json(out / SUMMARY)) if (out / SUMMARY).exists() else None
+    except DamagedFileError:
+        return False
+    return bool(then) and H5MD in then and seal_problem(out / H5MD, then[H5MD]) is None
+
+
+def trajectory_problem(out: Path, summary: dict) -> str | None:
+    """What is wrong with the H5MD copy of run ``out`` against the seal its ``summary`` holds
+    (None: whole, or no copy sealed)."""
+    seal = (summary.get("integrity") or {}).get("data", {}).get(H5MD)
+    if seal is None:
+        return None
+    problem = seal_problem(Path(out) / H5MD, seal)
+    return None if problem is None else f"{Path(out) / H5MD} {problem}"
 
 
 # ---------------------------------------------------------------------------
@@ -477,7 +668,8 @@ class RunDirectory:
         """What the run is doing: ``{"dir", "label", "state", "progress", "detail"}``.
 
         ``state`` is one of :data:`STATES` (see workflow/status.py); ``label(params)``, if
-        given, names the run (a ParameterError from it: ``run.json`` is damaged).  Nothing is written; the lock is tested for an instant.
+        given, names the run (a ParameterError from it: ``run.json`` is damaged).  Nothing is
+        written; the lock is tested for an instant.
         """
         entry = {"dir": str(self.path), "label": "?", "state": "interrupted", "progress": None,
                  "detail": ""}
@@ -498,9 +690,12 @@ class RunDirectory:
                 entry.update(state="running", detail=holder)
             elif self.simulated(meta) and (missing := missing_data(self.path, meta)):
                 entry.update(state="incomplete", detail=missing)
+            elif (damage := stored_damage(self.path)) is not None:
+                entry.update(state="damaged", detail=damage + ": the stored simulation is not "
+                             "what LAMMPS wrote; --force simulates the run again")
             elif (problem := self._modified(meta)) is not None:
-                entry.update(state="modified", detail=problem + ": the next command checks the "
-                             "data and analyses them again")
+                entry.update(state="modified", detail=problem + ": the data are as sealed; the "
+                             "next command analyses them again")
             elif self.simulated(meta):
                 entry.update(state="simulated", progress=1.0, detail="analysis pending")
             else:
@@ -536,40 +731,50 @@ def _headline(summary: dict) -> str:
 
 # --- runs below a root (figures, report)
 
-def _trajectory(out: Path) -> tuple[Path, list[Path]]:
-    """A run's H5MD copy of its dumps and the dump parts (``RunRecord.trajectory``)."""
+def _trajectory(out: Path, summary: dict) -> tuple[Path, list[Path]]:
+    """A run's H5MD copy of its dumps and the dump parts (``RunRecord.trajectory``), after
+    the copy's seal in ``summary`` (DamagedFileError naming it when it changed)."""
+    problem = seal_problem(Path(out) / H5MD, summary["integrity"]["data"][H5MD]) if (
+        isinstance(summary.get("integrity"), dict)
+        and H5MD in summary["integrity"].get("data", {})) else None
+    if problem is not None:
+        raise DamagedFileError(Path(out) / H5MD, problem + "; the next `granfluct run` (or "
+                               "reproduce) of this run rebuilds it from the dump parts")
     return Path(out) / H5MD, dump_parts(out)
 
 
 def _memo(out: Path, summary: dict, name: str, params, compute) -> dict:
     """``RunRecord.memo`` of the run in ``out``: the value stored in ``MEMOS[name]`` when its
     key (the summary, ``params`` and the analysis code's hash) is this one, else ``compute()``,
-    stored atomically under the run's lock (as JSON reads it back: NaN as None), in a directory
-    of ours only (one with run.json).  A stored file that cannot be read is named on stderr and
-    replaced; a directory that cannot be written, or whose run is in use, keeps nothing (named
-    on stderr)."""
+    stored atomically and sealed under the run's lock (as JSON reads it back: NaN as None), in
+    a directory of ours only (one with run.json, reached through the links of a view: the
+    directory itself is written).  A stored file that cannot be read, or was edited, is named
+    on stderr and replaced; a directory that cannot be written, or whose run is in use, keeps
+    nothing (named on stderr)."""
     import sys
 
-    from .io import atomic_write_json, json_ready
+    from .io import json_clean
     from .provenance import analysis_code_hash
 
-    path = Path(out) / MEMOS[name]
+    out = Path(os.path.realpath(out))
+    path = out / MEMOS[name]
     key = hashlib.sha256(json.dumps([summary, dict(params), analysis_code_hash()],
                                     sort_keys=True, default=str).encode()).hexdigest()
     if path.exists():
         try:
-            stored = read_json(path, required=("key", "value"))
+            stored = read_json(path, required=("key", "value"), sealed=True)
             if stored["key"] == key:
                 return stored["value"]
         except DamagedFileError as exc:
             print(f"granfluct: note: {exc.path} {exc.problem}: computed again", file=sys.stderr)
     # as it would be read back (NaN -> None), so that a fresh and a stored value are alike
-    value = json.loads(json.dumps(json_ready(compute()), default=str))
-    if not (Path(out) / RUN_JSON).exists():
+    value = json_clean(compute())
+    if not (out / RUN_JSON).is_file() or (out / RUN_JSON).is_symlink():
         return value  # not a run directory of ours (a summary alone): nothing is written there
     try:
         with RunLock(out):
-            atomic_write_json(path, {"key": key, "value": value})
+            check_no_links(out)
+            atomic_write_json(path, {"key": key, "value": value}, seal=True)
     except (OSError, DirectoryInUse) as exc:
         why = exc.strerror if isinstance(exc, OSError) else "the run is in use"
         print(f"granfluct: note: {path} cannot be written ({why}): the {name} of this run is "
@@ -618,10 +823,16 @@ def runs_below(root) -> tuple[list, list[tuple[Path, str]]]:
         except DamagedFileError as exc:
             damaged.append((exc.path, exc.problem))
             continue
+        if (out / RUN_JSON).exists():  # a run of ours: its summary and data as sealed
+            problem = summary_problem(out, summary)
+            if problem is not None:
+                damaged.append((out / SUMMARY,
+                                f"is not the summary of the stored data ({problem})"))
+                continue
         derived = summary.get("derived")
         last_step = derived.get("last_step") if isinstance(derived, dict) else None
         records.append(RunRecord(name=str(out), summary=summary,
                                  series=functools.partial(load_series, out / SERIES, last_step),
-                                 trajectory=functools.partial(_trajectory, out),
+                                 trajectory=functools.partial(_trajectory, out, summary),
                                  memo=functools.partial(_memo, out, summary)))
     return records, damaged

@@ -11,10 +11,10 @@ so a kill at any instant leaves a run the same command finishes with the same nu
 """
 from __future__ import annotations
 
-import json
+import errno
 import math
 import os
-import shutil
+import re
 import signal
 import socket
 import subprocess
@@ -24,7 +24,8 @@ from pathlib import Path
 
 from . import initial_state, launch, paths, plan, provenance, rundir
 from .errors import RunError
-from .io import DamagedFileError, json_ready, atomic_write_json, atomic_write_text, read_json
+from .io import (DamagedFileError, UnsafePathError, atomic_copy, atomic_write_json,
+                 atomic_write_text, json_clean, read_json)
 from .runplan import RunPlan, make_plan
 from .schema import EXTEND_MAX_FACTOR, VibratedRun
 
@@ -80,8 +81,12 @@ def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | Non
     attempts = ([Path(restart_in)] if restart_in is not None
                 else (rundir.restart_candidates(out) or [None]))
     t0 = time.perf_counter()
-    errors = []
-    for restart in attempts:
+    errors, kinds = [], []
+    rundir.check_no_links(out)  # LAMMPS opens its files by name: no link may be there
+    i = 0
+    while i < len(attempts):
+        restart = attempts[i]
+        i += 1
         stamp = time.time_ns()
         fresh = restart is None
         if fresh:  # parts of an earlier trajectory must not be read after this one
@@ -105,7 +110,7 @@ def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | Non
                   "target_step": int(v["nsteps"])}
         if meta is not None:
             meta.setdefault("launches", []).append(record)
-            atomic_write_json(out / rundir.RUN_JSON, meta)
+            rundir.write_meta(out, meta)
         t_launch = time.perf_counter()
         meter = progress.RunMeter(out / rundir.SERIES, v, meta)  # display only (stderr)
         proc = launch.start(cmd, out, paths.lammps_environment(),
@@ -121,8 +126,16 @@ def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | Non
                 lock.set_child(None)
             record.update(seconds=time.perf_counter() - t_launch, exit=proc.poll(),
                           dump=dumpfile if (out / dumpfile).exists() else None)
+            unrecorded = None
             if meta is not None:
-                atomic_write_json(out / rundir.RUN_JSON, meta)
+                try:
+                    rundir.write_meta(out, meta)
+                except OSError as exc:  # a full disk: LAMMPS's own failure says more
+                    unrecorded = exc
+        if rc == 0 or launch.stopping():
+            if unrecorded is not None:
+                raise unrecorded
+        _check_links_after(out)
         if rc == 0:
             return time.perf_counter() - t0
         if launch.stopping():
@@ -131,11 +144,76 @@ def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | Non
         if rc < 0:  # killed by a signal: the restart files are not at fault
             raise RunError(f"{out}: LAMMPS was killed by {signal.Signals(-rc).name}; the same "
                            "command resumes the run from its newest restart file")
+        lines = _failure_lines(out / log, stderr)
+        full = _write_failure(lines, out)
+        if full is not None:  # no other restart file can help: one line, and it resumes
+            code, name = full
+            raise OSError(code, f"{os.strerror(code)} (LAMMPS stopped; once there is room the "
+                          "same command resumes the run)", str(out / name))
         errors.append(f"[{'fresh start' if fresh else 'from ' + restart.name}] exit {rc}: "
-                      + _failure_lines(out / log, stderr))
+                      + lines)
+        kinds.append("changed" if SERIES_CHANGED in lines
+                     else "unreadable" if UNREADABLE_RESTART.search(lines) else "other")
+        if i == len(attempts) and not fresh and restart_in is None and \
+                set(kinds) == {"unreadable"}:
+            # every restart file cut (a full disk, a kill while it was written): nothing to
+            # resume from, and a fresh start is the same trajectory (the seed's)
+            print(f"granfluct: note: {out}: no restart file can be read "
+                  f"({', '.join(a.name for a in attempts)}): the run starts again",
+                  file=sys.stderr)
+            attempts.append(None)
+    if set(kinds) == {"changed"}:
+        raise DamagedFileError(out / rundir.SERIES, "was changed after the restart files were "
+                               "written (its first bytes are not those LAMMPS wrote): the run "
+                               "cannot resume; `--force` simulates it again")
     text = "\n".join(errors)
     hints = [h for k, h in FAILURE_HINTS.items() if k in text]
     raise RunError(f"LAMMPS failed in {out}:\n" + "\n".join([text] + hints))
+
+
+#: fix sample/series's error when the series it would append to is not the one its restart
+#: file sealed
+SERIES_CHANGED = "was changed after the restart file was written"
+#: LAMMPS's errors for a restart file that is cut or empty
+UNREADABLE_RESTART = re.compile(r"(Invalid|Incomplete or corrupted) LAMMPS restart file")
+
+
+def _check_links_after(out: Path) -> None:
+    """A link made in the run directory while LAMMPS ran (LAMMPS opens its files by name and
+    follows it): named, the launch's data are not used."""
+    links = rundir.foreign_links(out)
+    if links:
+        raise UnsafePathError(links[0], f"is a symbolic link (to {os.readlink(links[0])}) made "
+                              "while LAMMPS ran, which LAMMPS may have written through: the "
+                              "launch is not sealed; remove the link, and the same command "
+                              "resumes from the restart files of the directory")
+
+
+#: the system's refusals of a write, as LAMMPS's styles and ours print them (strerror)
+WRITE_FAILURES = {os.strerror(c): c for c in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)}
+
+
+#: free bytes below which a LAMMPS failure is taken for a full disk (the log that would
+#: say so may itself be cut)
+FULL_DISK_BYTES = 1 << 20
+
+
+def _write_failure(lines: str, out: Path) -> tuple[int, str] | None:
+    """(errno, file name or "") of a LAMMPS failure that is a failed write: its error names
+    the system's reason ("cannot write to file series.dat: No space left on device"), or the
+    file system of ``out`` is (nearly) full; else None."""
+    for reason, code in WRITE_FAILURES.items():
+        if reason in lines:
+            m = re.search(r"(?:file|to) (\S+?):? " + re.escape(reason), lines)
+            return code, (m.group(1) if m else "")
+    try:
+        st = os.statvfs(out)
+    except OSError:
+        return None
+    if st.f_bavail * st.f_frsize < FULL_DISK_BYTES:
+        m = re.search(r"cannot write to file (\S+?):", lines)
+        return errno.ENOSPC, (m.group(1) if m else "")
+    return None
 
 
 #: what a LAMMPS error asks for, in the words of granfluct's parameters
@@ -197,30 +275,48 @@ def _run_locked(run, out: Path, key: str, force: bool, the_plan: RunPlan,
         meta = {"key": key, "params": run.as_dict(), "lammps_variables": the_plan.variables,
                 "derived": the_plan.derived, "provenance": provenance.collect(run.np, run.template),
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S"), "launches": []}
-        atomic_write_json(out / rundir.RUN_JSON, meta)
-    elif (out / rundir.SUMMARY).exists():
-        try:
-            problem = rundir.summary_problem(out, read_json(out / rundir.SUMMARY))
-        except DamagedFileError as exc:
-            problem = str(exc)
-        if problem:
-            notes.append(f"{problem}: recomputed from the stored data")
-    shutil.copyfile(paths.INPUTS_DIR / meta["derived"]["template"], out / rundir.INPUT)
+        rundir.write_meta(out, meta)
+    else:
+        damage = _stored_problem(out, meta)  # before anything reads or continues the data
+        if damage is not None:
+            raise RunError(f"{damage}: the stored simulation is not analysed; `--force` "
+                           "simulates the run again")
+        if (out / rundir.SUMMARY).exists():
+            try:
+                old = read_json(out / rundir.SUMMARY)
+                problem = (rundir.summary_problem(out, old) if old.get("key") == meta["key"]
+                           else f"{out / rundir.SUMMARY} belongs to another run")
+            except DamagedFileError as exc:
+                problem = str(exc)
+            if problem:
+                notes.append(f"{problem}: recomputed from the stored data")
+    rundir.check_no_links(out)
+    atomic_copy(paths.INPUTS_DIR / meta["derived"]["template"], out / rundir.INPUT)
     _simulate(out, run, meta, lock)
     return _write_summary(out, run, meta, lock, notes)
+
+
+def _stored_problem(out: Path, meta: dict) -> str | None:
+    """Why the stored simulation of ``out`` cannot be analysed (None: it can): data missing
+    from a finished simulation (:func:`workflow.rundir.missing_data`, the most precise
+    message), else damage against the seals (:func:`workflow.rundir.stored_damage`)."""
+    if rundir.RunDirectory(out).simulated(meta):
+        missing = rundir.missing_data(out, meta)
+        if missing is not None:
+            return missing
+    return rundir.stored_damage(out)
 
 
 def _simulate(out: Path, run, meta: dict, lock: rundir.RunLock) -> None:
     """Run LAMMPS until the run's last step, unless ``lammps.done.json`` says it is there."""
     target = rundir.target_step(meta)
-    try:
-        if rundir.simulated_step(out) == target:
-            return
-    except DamagedFileError:
-        pass  # resumed from the newest restart file (restart.final: no step to run)
+    if rundir.simulated_step(out) == target:  # DamagedFileError when it was edited
+        return
+    # the record of a shorter run (before an extension) no longer seals what LAMMPS appends
+    (out / rundir.DONE).unlink(missing_ok=True)
     run_lammps(out, run.np, dict(meta["lammps_variables"], nsteps=target), lock=lock, meta=meta)
-    atomic_write_json(out / rundir.DONE, {"last_step": target,
-                                          "wall_seconds": _lammps_seconds(meta)})
+    rundir.seal_cut_dumps(out, meta)
+    rundir.write_done(out, meta["key"], target, _lammps_seconds(meta))
 
 
 def _lammps_seconds(meta: dict) -> float:
@@ -264,7 +360,8 @@ def _extend(out: Path, run, meta: dict, lock: rundir.RunLock, exc: SeriesTooShor
     target = min(unit * math.ceil(max(want, last + nsample) / unit), limit)
     v["nsteps_extended"] = target
     der["production_extended_cpp"] = (target - eq) / spc
-    atomic_write_json(out / rundir.RUN_JSON, meta)
+    rundir.write_meta(out, meta)
+    (out / rundir.SUMMARY).unlink(missing_ok=True)  # it sealed the data before the extension
     _simulate(out, run, meta, lock)
 
 
@@ -280,9 +377,13 @@ def _write_summary(out: Path, run, meta: dict, lock: rundir.RunLock, notes: list
 def _summary(out: Path, run, meta: dict, notes: list) -> dict:
     from granfluct.analysis import homogeneous
 
-    problem = rundir.missing_data(out, meta)
+    problem = _stored_problem(out, meta)
     if problem:
         raise RunError(f"{problem}; `--force` simulates the run again")
+    if (out / rundir.H5MD).exists() and not rundir.trusted_trajectory(out):
+        (out / rundir.H5MD).unlink()  # not the sealed copy: rebuilt from the sealed dump parts
+        notes.append(f"{out / rundir.H5MD} is not the copy a summary sealed: rebuilt from the "
+                     "dump parts")
     derived = dict(meta["derived"], last_step=rundir.target_step(meta))
     # the analysis is given arrays and paths; the run directory's file names are rundir's
     data = homogeneous.load_series(out / rundir.SERIES, derived["last_step"])
@@ -299,7 +400,7 @@ def _summary(out: Path, run, meta: dict, notes: list) -> dict:
                    wall_seconds=_lammps_seconds(meta), provenance=meta["provenance"],
                    launches=len(meta.get("launches", [])),
                    analysis_code_hash=provenance.analysis_code_hash())
-    summary = rundir.seal_summary(out, json.loads(json.dumps(json_ready(summary), default=str)))
+    summary = rundir.seal_summary(out, json_clean(summary))
     atomic_write_json(out / rundir.SUMMARY, summary)
     for note in notes:
         print(f"granfluct: note: {note}", file=sys.stderr)

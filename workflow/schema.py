@@ -19,9 +19,11 @@ Each parameter is described once, in its field's metadata (:func:`parameter`: ``
 and their help are generated from it (:func:`cli_parameters`).  The numpydoc docstrings of
 the classes give the full ranges; tests/test_validation.py checks that every field has both.
 
-The validators :func:`fail`, :func:`check_int`, :func:`check_float`, :func:`check_choice`
-and the message helper :func:`short_number` are public: plan, preset, sweep, studies and the
-command use them for inputs of their own, with the same one-line messages.
+The validators :func:`fail`, :func:`check_int`, :func:`check_float`, :func:`check_choice`,
+:func:`check_bool`, :func:`check_path`, the strict reader of command-line numbers
+:func:`parse_number` and the message helper :func:`short_number` are public: plan, preset,
+sweep, studies, the API and the command use them for inputs of their own, with the same
+one-line messages.
 
 Units: LAMMPS ``lj`` with m = sigma = k_B = 1 (see ARCHITECTURE.md).
 """
@@ -31,6 +33,9 @@ import dataclasses
 import hashlib
 import json
 import math
+import numbers
+import os
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -100,19 +105,39 @@ class TypedInt(int):
     typed: str
 
 
-def cli_number(text: str):
-    """argparse ``type`` of every numeric option: the number, remembering the text as typed,
-    or the text itself when it is no number (then the validators reject it, with the valid
-    range, instead of argparse)."""
-    s = text.strip()
-    for cls, parse in ((TypedInt, int), (TypedFloat, float)):
+#: the text of an integer on the command line: ASCII digits, an optional sign
+INTEGER_TEXT = re.compile(r"[+-]?[0-9]+")
+#: the text of a real number on the command line: a plain ASCII decimal or scientific
+#: literal (1, 1.5, .5, 5., 1e3, -2.5E-3), or nan, inf (never valid, refused with the range)
+REAL_TEXT = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf)")
+
+
+def parse_number(text: str):
+    """The number a command-line text is, strictly: :data:`INTEGER_TEXT` an int,
+    :data:`REAL_TEXT` a float, anything else (``1_0``, `` 10``, ``١٠``, ``0x10``,
+    ``Infinity``, ``1e3 ``) None, although Python's int() or float() would take some."""
+    if not isinstance(text, str):
+        return None
+    if INTEGER_TEXT.fullmatch(text):
         try:
-            value = cls(parse(s))
-        except (ValueError, OverflowError):
-            continue
-        value.typed = text
-        return value
-    return text
+            return int(text)
+        except ValueError:  # more digits than int() converts (sys.get_int_max_str_digits)
+            return float(text)
+    if REAL_TEXT.fullmatch(text):
+        return float(text)
+    return None
+
+
+def cli_number(text: str):
+    """argparse ``type`` of every numeric option: the number (:func:`parse_number`: only
+    plain ASCII literals), remembering the text as typed, or the text itself when it is no
+    number (then the validators reject it, with the valid range, instead of argparse)."""
+    number = parse_number(text)
+    if number is None:
+        return text
+    value = (TypedInt if isinstance(number, int) else TypedFloat)(number)
+    value.typed = text
+    return value
 
 
 def shown(value) -> str:
@@ -154,23 +179,33 @@ def _bound(x) -> str:
 
 
 def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+    """A real number (int, float, or another numbers.Real such as numpy's int64, float32),
+    never a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def check_int(name, value, lo, hi=None, why=""):
     """An integer ``lo <= value <= hi`` (``hi`` None: no upper bound), as an int.
 
-    Takes an int or an integral finite float (TOML ``N = 1e3``); a bool, a string, a
-    fraction or a non-finite float is a :class:`ParameterError` (via :func:`fail`) naming
-    ``name``, the value as typed and the range (with ``why`` in parentheses).
+    Takes an integer (int, numpy's int64, ...) or an integral finite real (TOML ``N = 1e3``);
+    a bool, a string, a fraction or a non-finite float is a :class:`ParameterError` (via
+    :func:`fail`) naming ``name``, the value as typed and the range (with ``why`` in
+    parentheses).
     """
     valid = (f"an integer {lo} <= {name}" + (f" <= {hi}" if hi is not None else "")
              + (f" ({why})" if why else ""))
     if not _is_number(value):
         fail(name, value, valid)
-    if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
-        fail(name, value, valid)
-    n = int(value)
+    if isinstance(value, numbers.Integral):
+        n = int(value)
+    else:
+        try:
+            x = float(value)
+        except OverflowError:  # a Fraction beyond the double range
+            fail(name, value, valid)
+        if not (math.isfinite(x) and x.is_integer()):
+            fail(name, value, valid)
+        n = int(x)
     if n < lo or (hi is not None and n > hi):
         fail(name, value, valid)
     return n
@@ -202,6 +237,29 @@ def check_float(name, value, lo=None, hi=None, lo_open=True, hi_open=False, why=
     if bad:
         fail(name, value, valid)
     return x + 0.0
+
+
+def check_path(name, value):
+    """``value`` if it is a path as the API takes one, a str or an os.PathLike whose path is
+    a str (not bytes, None, a number: ``out=5`` is no directory name one meant), else a
+    :class:`ParameterError`; whether the path can be used is the caller's check."""
+    if isinstance(value, os.PathLike):
+        try:
+            text = os.fspath(value)
+        except TypeError:  # __fspath__ returned neither str nor bytes
+            text = None
+    else:
+        text = value
+    if not isinstance(text, str):
+        fail(name, value, "a path: a str or an os.PathLike (pathlib.Path)")
+    return value
+
+
+def check_bool(name, value):
+    """``value`` if it is True or False (not 1, "yes", None), else a :class:`ParameterError`."""
+    if not isinstance(value, bool):
+        fail(name, value, "True | False")
+    return value
 
 
 def check_choice(name, value, choices):
@@ -408,6 +466,79 @@ def _round_up_valid(x: float, ok) -> float:
     while not ok(y):
         y = float(f"{y + step:.4g}")
     return y
+
+
+def _round_down_valid(x: float, ok) -> float:
+    """The largest number of 4 significant digits <= ``x`` (about) for which ``ok`` holds: an
+    upper bound for a message, valid as typed (see :func:`_round_up_valid`)."""
+    step = 10.0 ** (math.floor(math.log10(x)) - 3)
+    y = float(f"{math.floor(x / step) * step:.4g}")
+    while not ok(y) and y > step:
+        y = float(f"{y - step:.4g}")
+    return y
+
+
+def _validate_vibrated_analysis(run) -> None:
+    """What the analysis of the vibrated gas (analysis.vibrated.summarize_run) needs of a
+    run, checked before it is simulated (each limit is the analysis's own, from its
+    functions and constants): the coefficient a(alpha) of the temperature profile positive
+    (theory.a_profile_alpha_min), enough profile bins for the T0 fit (H from below,
+    limits.min_fit_wall_distance), the E_y pdf's k grid within its cap (H from above,
+    limits.max_pdf_wall_distance), and frames in which the paper's strip holds a disk
+    (dump_every, limits.strip_frames_needed)."""
+    from granfluct.analysis import estimators, theory
+    from granfluct.analysis import vibrated_limits as limits
+
+    alpha_min = theory.a_profile_alpha_min(2)
+    if not run.alpha > alpha_min:
+        lo = _round_up_valid(alpha_min, lambda y: y > alpha_min)
+        fail("alpha", typed(run, "alpha"), f"{lo:g} <= alpha < 1 for {run.method} (the "
+             f"analysis fits the temperature profile of eq. tempprofile, whose coefficient "
+             f"a(alpha) is positive only for alpha > {alpha_min:.6g})")
+    top = run.A if run.wall == "sine" else 0.0
+    need = limits.FIT_MIN_BINS + limits.FIT_BINS_MARGIN
+    have = limits.predicted_fit_bins(run.H, run.density, top)
+    at = f"density={run.density:g}" + (f", A={run.A:g}" if run.wall == "sine" else "")
+    if have < need:
+        def fits(H):
+            return limits.predicted_fit_bins(H, run.density, top) >= need
+        lo = _round_up_valid(limits.min_fit_wall_distance(run.density, top), fits)
+        fail("H", typed(run, "H"), f"H >= {lo:g} at {at} (the T0 fit needs "
+             f"{limits.FIT_MIN_BINS} profile bins at l >= {limits.FIT_ELL_MIN:g}, l in mean "
+             f"free paths from the driving wall; the gas at its mean density must give {need}, "
+             f"as it is denser at the far wall: here it gives {have} of "
+             f"{limits.profile_bins(run.H, run.mean_free_path)})")
+    limit = theory.CHARFUN_MAX_K_POINTS
+    points = limits.energy_y_pdf_k_points(run.N, run.H, run.density, run.alpha)
+    if points > limit:
+        hi = limits.max_pdf_wall_distance(run.N, run.density, run.alpha, run.H)
+
+        def small(H):
+            return limits.energy_y_pdf_k_points(run.N, H, run.density, run.alpha) <= limit
+        lo = limits.min_fit_wall_distance(run.density, top)
+        valid = ("none" if hi is None or hi < lo else
+                 f"{_round_up_valid(lo, lambda H: H >= lo):g} <= H <= "
+                 f"{_round_down_valid(hi, small):g}")
+        X = math.sqrt(float(theory.a_profile(run.alpha, 2))) * run.H / run.mean_free_path
+        fail("H", typed(run, "H"), f"{valid} at N={run.N}, {at}, alpha={run.alpha!r} (the "
+             f"theory's pdf of E_y, eq. charfunen on the fitted profile, needs about N e^X k "
+             f"points, X = sqrt(a(alpha)) H/lambda = {X:.3g}: here {points:.3g}, more than "
+             f"its {limit})")
+    frames = limits.strip_frames_needed(run.N, run.H, run.density, run.alpha)
+    frames = math.ceil(frames) if math.isfinite(frames) else frames
+    production = run.collisions_per_particle
+    if max(production / run.dump_every, limits.fewest_production_frames()) < frames:
+        occupation = limits.paper_strip_occupation(run.N, run.H, run.density, run.alpha)
+        valid = ("none: the theory's profile leaves it empty (a smaller H)"
+                 if not math.isfinite(frames) else
+                 f"{INTERVAL_MIN:g} <= dump_every <= collisions_per_particle/"
+                 f"{frames} = {short_number(production / frames)}")
+        fail("dump_every", typed(run, "dump_every"), f"{valid} (the paper's strip, "
+             f"{limits.PAPER_STRIP_WIDTH:g} wide at H/2, holds {occupation:.3g} disks on "
+             f"average by the theory's profile: the pdf of its energy needs "
+             f"{estimators.TAU_MIN_SAMPLES} frames in which it holds one, the "
+             f"production {limits.STRIP_FRAMES_MARGIN:g} times as many expected, "
+             f"{frames} frames)")
 
 
 def _divisors(n: int) -> list[int]:
@@ -701,6 +832,8 @@ class HomogeneousRun:
 def load_toml(path, name: str = "config") -> dict:
     """Read a TOML file, with a one-line error (naming the option ``name``) for a missing,
     unreadable or malformed file."""
+    if not str(path).strip():  # Path("") is the current directory
+        fail(name, str(path), "a TOML file (the path is empty)")
     path = Path(path)
     if path.is_dir():
         fail(name, str(path), "a TOML file (this is a directory)")
@@ -768,13 +901,17 @@ class VibratedRun:
         Number of disks (diameter 1, mass 1), 10 <= N <= 1e7.
     H : float
         Distance between the walls (sigma), 2 < H <= N/(2 density) (a width L >= 2;
-        edmd-vibrated: L >= EDMD_SIDE_MIN, fix edmd's 3 cells).
+        edmd-vibrated: L >= EDMD_SIDE_MIN, fix edmd's 3 cells).  The analysis also needs
+        H >= analysis.vibrated_limits.min_fit_wall_distance (profile bins for the T0 fit; a sine
+        wall's A counts) and a k grid of the E_y pdf within theory.CHARFUN_MAX_K_POINTS
+        (analysis.vibrated_limits.energy_y_pdf_k_points, about N e^X, X = sqrt(a) H/lambda).
     density : float
         Mean number density rho = N/(L H) (sigma^-2), DENSITY_MIN <= rho <= 0.3; sets the
         width L.  MD and EDMD: the disks must also fit, without overlap, in
         0.6 < x < H - 0.6 at a packing fraction <= MD_INSERT_PACKING_MAX.
     alpha : float
-        Disk-disk restitution, 0 < alpha < 1.
+        Disk-disk restitution, theory.a_profile_alpha_min(2) = 0.3449 < alpha < 1 (below,
+        the coefficient a(alpha) of the temperature profile the analysis fits is negative).
     wall : {"thermal", "sawtooth", "sine"}
         Driving wall (fix wall/vibrating): a thermal wall at T0, a sawtooth wall of speed V,
         or a sine wall of amplitude A and angular frequency omega.
@@ -796,7 +933,10 @@ class VibratedRun:
         Collisions per particle between samples of E, E_x, E_y and the injected power.
     dump_every : float
         Collisions per particle between dumps (positions and velocities) for the profiles,
-        1e-4 <= . <= collisions_per_particle/10 (at least 10 frames).
+        1e-4 <= . <= collisions_per_particle/25 (at least 25 frames, which the extension
+        of the production, at most EXTEND_MAX_FACTOR times, takes to the 100 of
+        analysis.vibrated_limits.fewest_production_frames), and small enough that the paper's strip
+        at H/2 holds a disk in enough frames (analysis.vibrated_limits.strip_frames_needed).
     np : int
         MPI ranks for LAMMPS, 1 <= np <= NP_MAX.  md-vibrated: any.  dsmc-vibrated: a divisor
         of the cells along the direction it cuts (the grid's NY along y, ``processors 1 np
@@ -952,11 +1092,18 @@ class VibratedRun:
             if not isinstance(self.enskog, bool):
                 fail("enskog", typed(self, "enskog"), "true | false (command line: yes | no)")
         _validate_run_control(self, set_, md)
+        from granfluct.analysis.vibrated_limits import fewest_production_frames
+
         production = self.collisions_per_particle
+        fewest = fewest_production_frames()
+        least = math.ceil(fewest / EXTEND_MAX_FACTOR)
         set_("dump_every", check_float(
-            "dump_every", self.dump_every, INTERVAL_MIN, production / 10, lo_open=False,
-            valid=f"{INTERVAL_MIN:g} <= dump_every <= collisions_per_particle/10 = {short_number(production / 10)} "
-                  "(at least 10 frames for the profiles)"))
+            "dump_every", self.dump_every, INTERVAL_MIN, production / least, lo_open=False,
+            valid=f"{INTERVAL_MIN:g} <= dump_every <= collisions_per_particle/{least} = "
+                  f"{short_number(production / least)} (at least {least} frames: extended at "
+                  f"most {EXTEND_MAX_FACTOR:g} times, the production reaches the {fewest} the "
+                  "profile's error bars need)"))
+        _validate_vibrated_analysis(self)
 
     # -- derived ----------------------------------------------------------------
     @property

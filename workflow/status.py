@@ -59,11 +59,16 @@ def run_states(root: Path) -> list[dict]:
         dirs.sort()
         if rundir.RUN_JSON in files:
             out.append(rundir.RunDirectory(here).state(label=_label))
+        elif orphans := sorted(rundir.SIMULATION_RECORDS & set(files)):  # no run.json
+            out.append({"dir": here, "label": "?", "state": "damaged", "progress": None,
+                        "detail": f"{Path(here) / rundir.RUN_JSON} is missing: the directory "
+                                  f"holds a run's files ({', '.join(orphans)}) but not its "
+                                  "record; delete the directory to simulate the run again"})
         if SWEEP_PLAN in files:
             planned.append(Path(here) / SWEEP_PLAN)
     for plan in planned:  # runs of an interrupted sweep or reproduce that never started
         try:
-            runs = read_json(plan, required=("runs",))["runs"]
+            runs = read_json(plan, required=("runs",), sealed=True)["runs"]
         except DamagedFileError as exc:
             out.append({"dir": str(plan.parent), "label": "?", "state": "damaged",
                         "progress": None, "detail": str(exc)})

@@ -13,6 +13,7 @@ interrupted one started again, reuses finished runs and resumes the others.
 from __future__ import annotations
 
 import itertools
+import numbers
 import os
 import sys
 import time
@@ -22,7 +23,7 @@ from pathlib import Path
 from . import progress as progress_line
 from . import provenance
 from .errors import InputError, RunError
-from .io import DamagedFileError, atomic_write_json
+from .io import DamagedFileError, atomic_write_json, describe_os_error, make_directory
 from .plan import check_jobs, estimated_seconds
 from .rundir import SUMMARY
 from .runner import run_system
@@ -33,6 +34,15 @@ GRID_KEYS = ("alpha", "N", "xi2", "gamma", "seed", "thermostat", "method", "d", 
 MAX_SWEEP_RUNS = 100_000
 #: grid keys that apply only under one thermostat
 _THERMOSTAT_OF = {"xi2": "stochastic", "gamma": "gaussian"}
+
+
+def _value_key(x):
+    """A grid value as a key under which values that give the same parameter are one: equal
+    numbers (``100`` and ``100.0``, ``0.0`` and ``-0.0``; a bool is no number), else equal
+    reprs."""
+    if isinstance(x, numbers.Real) and not isinstance(x, bool):
+        return ("number", x)
+    return ("repr", repr(x))
 
 
 def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
@@ -58,9 +68,12 @@ def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
         v = grid[k]
         if not isinstance(v, list) or len(v) == 0:
             fail(f"[grid] {k}", v, f"a non-empty list of {k} values")
-        if len({repr(x) for x in v}) != len(v):
-            fail(f"[grid] {k}", v, f"a list of distinct {k} values (a repeated value would "
-                  "be one run, not two)")
+        seen = set()
+        for x in v:
+            if _value_key(x) in seen:
+                fail(f"[grid] {k}", v, f"a list of distinct {k} values ({x!r} repeats an "
+                     "earlier value: the same run twice)")
+            seen.add(_value_key(x))
         values.append(list(v))
         size *= len(v)
     if size > MAX_SWEEP_RUNS:
@@ -110,17 +123,20 @@ SWEEP_PLAN = "sweep.json"
 
 
 def run_sweep(runs: list, root: Path, jobs: int | None = None,
-              progress=sys.stderr, dirs: list | None = None,
+              progress="stderr", dirs: list | None = None,
               failed: dict | None = None, name: str = "sweep") -> list[dict]:
     """Run every parameter set (reusing finished ones); return their summaries in order.
 
     Run i goes to ``dirs[i]`` if given, else to :func:`run_dir` (root, run).  A failed run
     does not stop the others; the failures are raised together at the end (RunError), or,
     when ``failed`` is a dict, put there ({index: message}) with None as their summaries.
-    A line per finished run goes to ``progress`` (None: none); the runs done and the ETA
+    A line per finished run goes to ``progress`` (a stream; "stderr": sys.stderr as it is
+    when called; None: none); the runs done and the ETA
     are shown on stderr as ``granfluct: <name>: ...`` (:mod:`workflow.progress`).
     """
     root = Path(root)
+    if progress == "stderr":  # the stream of the moment (not the one at import)
+        progress = sys.stderr
     dirs = [Path(d) for d in dirs] if dirs is not None else [run_dir(root, r) for r in runs]
     if len(dirs) != len(runs):
         raise ValueError(f"dirs has {len(dirs)} entries for {len(runs)} runs")
@@ -136,8 +152,14 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     results, failures = {}, {}
     t0 = time.perf_counter()
     if rank == 0:  # the plan first: `granfluct status` counts the runs not started yet
+        make_directory(root)
+        for d in sorted({p for d in dirs for p in Path(d).parents if root in p.parents}):
+            make_directory(d)  # the directories between the root and the runs (groups)
         atomic_write_json(root / SWEEP_PLAN, {"runs": [
-            {"dir": os.path.relpath(d, root), "params": r.as_dict()} for r, d in zip(runs, dirs)]})
+            {"dir": os.path.relpath(d, root), "params": r.as_dict()} for r, d in zip(runs, dirs)]},
+            seal=True)
+    if comm:
+        comm.Barrier()  # the directories exist before any rank's run is made in them
 
     def one(i):
         meter.start(i)
@@ -162,7 +184,7 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
                        f"N_f = {summary['N_f']:.1f} +- {summary['N_f_err']:.1f}, "
                        f"{summary['wall_seconds']:.1f} s")
             except (RunError, InputError, DamagedFileError, OSError) as exc:  # not a bug
-                failures[i] = str(exc)
+                failures[i] = describe_os_error(exc) if isinstance(exc, OSError) else str(exc)
                 msg = f"FAILED: {str(exc).splitlines()[0]}"
             if progress:
                 progress_line.println(
