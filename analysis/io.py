@@ -322,16 +322,15 @@ class NotRegularFileError(OSError):
 def open_regular(path, mode: str = "rb"):
     """``open(path, mode)`` for reading, of a regular file only: a FIFO, a device or a
     directory in its place is a :class:`NotRegularFileError` (opened without blocking)."""
-    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise NotRegularFileError(errno.EINVAL, "is not a regular file (a FIFO, a device "
-                                      "or a directory)", str(path))
-        os.set_blocking(fd, True)
-        return os.fdopen(fd, mode)
-    except BaseException:
-        os.close(fd)
-        raise
+    # one owner of the descriptor from the start (the file object): an exception at any
+    # instant (the signal handler's Interrupted) can neither leak it nor close it twice
+    fh = open(path, mode, opener=lambda p, flags: os.open(p, flags | os.O_NONBLOCK))
+    if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+        fh.close()
+        raise NotRegularFileError(errno.EINVAL, "is not a regular file (a FIFO, a device or a "
+                                  "directory)", str(path))
+    os.set_blocking(fh.fileno(), True)
+    return fh
 
 #: seals computed by this process, by the file's identity and change times (a file changed
 #: since has another ctime: the kernel sets it on every change, and no call can set it back)
@@ -343,7 +342,7 @@ def open_data(path):
     directory in its place is a :class:`DamagedFileError` naming it."""
     try:
         return open_regular(path, "rb")
-    except NotRegularFileError as exc:
+    except (NotRegularFileError, IsADirectoryError) as exc:
         raise DamagedFileError(path, exc.strerror) from None
 
 
