@@ -183,7 +183,7 @@ for method in ("dsmc-vibrated", "md-vibrated", "edmd-vibrated"):
                 "--omega", "2"),
         bad_run(method, "--omega", "1e308", None, "--wall", "sine", "--A", "0.5"),
         bad_run(method, "--A", "5e-324", None, "--wall", "sine", "--omega", "2"),
-        bad_run(method, "--wall", "sine", "omega=None", "--A", "0.5"),
+        bad_run(method, "--wall", "sine", "omega is required", "--A", "0.5"),
         bad_run(method, "--A", "0.5", "A=0.5"),
         bad_run(method, "--alpha-w", "0", None, "--wall", "sawtooth", "--V", "1"),
         bad_run(method, "--alpha-w", "1.5", None, "--wall", "sawtooth", "--V", "1"),
@@ -265,7 +265,9 @@ add(Case("good-dsmc-alpha-5e-324", run("dsmc", "--alpha", "5e-324"), good=True),
     Case("good-dsmc-alpha-0.999-equilibrate", run("dsmc", "--alpha", "0.999999",
                                                   "--equilibrate", "100"), good=True),
     Case("good-dsmc-N-1e3", run("dsmc", "--N", "1e3"), good=True),
-    Case("good-dsmc-seed-max", run("dsmc", "--seed", "2147483647"), good=True),
+    Case("good-dsmc-seed-max", run("dsmc", "--seed", "2147483646"), good=True),
+    bad_run("dsmc", "--seed", "2147483647", "seed=2147483647 is invalid: valid range is an "
+            "integer 1 <= seed <= 2147483646"),
     Case("good-dsmc-density-2d", run("dsmc", "--density", "1.1547"), good=True),
     Case("good-dsmc-density-3d", run("dsmc", "--density", "1.414", "--d", "3"), good=True),
     Case("good-dsmc-xi2", run("dsmc", "--xi2", "1e-20"), good=True),
@@ -1117,6 +1119,72 @@ def test_run_options_parse_as_before():
     assert args.enskog is True and args.thermostat is None
     assert build_parser().parse_args(["run", "--enskog", "no", "--out", "x"]).enskog is False
     assert build_parser().parse_args(["run", "--enskog", "maybe", "--out", "x"]).enskog == "maybe"
+
+
+def _cli(argv, capsys) -> tuple[int, str]:
+    from granfluct.workflow.cli import main
+
+    code = main(argv)
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "Traceback" not in err, err
+    return code, err
+
+
+SMALL = ["run", "dsmc", "--N", "50", "--alpha", "0.5", "--thermostat", "gaussian",
+         "--collisions-per-particle", "400"]
+
+
+def test_the_largest_seed_and_the_smallest_xi2_run_to_their_end(tmp_path, capsys):
+    """Values at the edge of their documented range run through (seed 2^31 - 1 hung LAMMPS's
+    Park-Miller generator; a tiny xi2 started the gas at T = 1, 1e20 times its stationary
+    temperature, and every DSMC step held 1e10 collisions)."""
+    from granfluct.workflow.schema import SEED_MAX
+
+    assert _cli(SMALL + ["--seed", str(SEED_MAX), "--out", str(tmp_path / "a")], capsys)[0] == 0
+    stochastic = [a if a != "gaussian" else "stochastic" for a in SMALL]
+    assert _cli(stochastic + ["--seed", "3", "--xi2", "5.36e-32", "--out", str(tmp_path / "b")],
+                capsys)[0] == 0
+
+
+def test_typed_numbers_are_taken_as_typed(tmp_path, capsys):
+    """An integer typed as a decimal that rounds to one is no integer; a printed bound is
+    valid as typed; an unset parameter a wall needs is required."""
+    code, err = _cli(SMALL + ["--seed", "2147483646.0000001", "--out", str(tmp_path / "x")],
+                     capsys)
+    assert code == 2 and "seed=2147483646.0000001 is invalid" in err
+    code, err = _cli(SMALL + ["--seed", "1", "--gamma", "1e9", "--out", str(tmp_path / "x")],
+                     capsys)
+    hi = err.split(" <= gamma <= ")[1].split(" ")[0]
+    code, _ = _cli(SMALL + ["--seed", "1", "--gamma", hi, "--collisions-per-particle", "1",
+                            "--out", str(tmp_path / "x")], capsys)
+    assert not (code == 2 and "gamma=" in _), "the printed bound itself is refused"
+    code, err = _cli(["run", "dsmc-vibrated", "--N", "200", "--H", "30", "--alpha", "0.9",
+                      "--wall", "sine", "--omega", "1", "--seed", "1",
+                      "--collisions-per-particle", "2000", "--out", str(tmp_path / "x")], capsys)
+    assert code == 2 and err.startswith("granfluct: error: A is required: valid range is")
+
+
+def test_paths_the_system_refuses_are_bad_inputs(tmp_path, capsys):
+    import granfluct
+    from granfluct.workflow.schema import ParameterError
+
+    for bad in ("a\x00b", "a" * 5000):
+        with pytest.raises(ParameterError, match="is invalid: valid range is a path"):
+            granfluct.open_run(bad)
+        with pytest.raises(ParameterError, match="is invalid: valid range is a path"):
+            granfluct.Run(bad)
+    with pytest.raises(ParameterError, match="path='/nonexistent' is invalid: valid range is "
+                                             "a granfluct run directory"):
+        granfluct.Run("/nonexistent")
+    code, err = _cli(SMALL + ["--seed", "1", "--out", str(tmp_path / ("a" * 300))], capsys)
+    assert code == 2 and "valid range is a path the system accepts (File name too long)" in err
+    code, err = _cli(["status", str(tmp_path / "nowhere")], capsys)
+    assert code == 2 and f"DIR='{tmp_path / 'nowhere'}' is invalid: valid range is a directory" in err
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[base]\nmethod = "dsmc"\nN = 50\nthermostat = "gaussian"\nseed = 1\n'
+                     "collisions_per_particle = 400.0\n[grid]\n")
+    code, err = _cli(["sweep", "--config", str(sweep), "--out", str(tmp_path / "o")], capsys)
+    assert code == 2 and "grid={} is invalid" in err and not (tmp_path / "o").exists()
 
 
 if __name__ == "__main__":  # the table of docs/bad_inputs.md: how each case fares

@@ -23,7 +23,7 @@ def small_run(**kw):
 
 @pytest.mark.parametrize("kw, name", [
     ({"wall": "shaker"}, "wall='shaker'"), ({"H": 1.0}, "H=1.0"), ({"density": 0.5}, "density=0.5"),
-    ({"wall": "sawtooth"}, "V=None"), ({"V": 1.0}, "V=1.0"), ({"wall": "sine", "A": 0.1}, "omega=None"),
+    ({"wall": "sawtooth"}, "V=None"), ({"V": 1.0}, "V=1.0"), ({"wall": "sine", "A": 0.1}, "omega is required"),
     ({"alpha_w": 0.0}, "alpha_w=0.0"), ({"cell_width": 0.5}, "cell_width=0.5"),
     ({"np": 2, "cell_shape": "slab"}, "np=2"),  # 57 slabs ({"method": "vibrated"}, "method='vibrated'"), ({"enskog": "yes"}, "enskog"),
 ])

@@ -47,6 +47,8 @@ class Run:
     def __init__(self, path):
         check_path("path", path)
         self.directory = rundir.RunDirectory(path)
+        if not self.directory.exists():
+            fail("path", str(path), f"a granfluct run directory (one holding {rundir.RUN_JSON})")
         self.path = self.directory.path
         meta = self.directory.meta()
         self._meta = meta
@@ -157,10 +159,6 @@ def open_run(path) -> Run:
     ParameterError when ``path`` is not a run directory; DamagedFileError naming the file
     when its ``run.json`` cannot be read.
     """
-    check_path("path", path)
-    d = rundir.RunDirectory(path)
-    if not d.exists():
-        fail("path", str(path), f"a granfluct run directory (one holding {rundir.RUN_JSON})")
     return Run(path)
 
 

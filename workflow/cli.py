@@ -289,7 +289,8 @@ def cmd_theory(args) -> int:
             rows = [("T (eq. temperaturegauss, gamma = %g)" % param,
                      theory.temperature_gaussian(param, a, d, density))]
     for name, value in rows:
-        print(f"{name:48s} {float(value):.6f}")
+        x = float(value)  # six decimals, or six significant digits when they would show none
+        print(f"{name:48s} {x:.6f}" if x == 0 or 1e-3 <= abs(x) < 1e15 else f"{name:48s} {x:.6e}")
     return 0
 
 

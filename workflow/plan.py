@@ -337,6 +337,9 @@ def check_output_dir(name: str, path, owned: bool = True) -> None:
     text = str(path)
     if not text.strip():
         fail(name, path, "a directory path (it is empty)")
+    from .schema import check_path
+
+    check_path(name, text)  # no NUL, a name the system accepts
     p = Path(text)
     if p.is_symlink():
         try:

@@ -160,18 +160,17 @@ def check_directory(out: Path, key: str, params: dict, force: bool = False) -> d
         raise ParameterError(f"out={str(out)!r} is invalid: it is a file; {valid}")
     if not out.exists():
         return None
+    names = sorted(p.name for p in out.iterdir())
     links = foreign_links(out)
+    if RUN_JSON not in names and [n for n in names if n != LOCK and out / n not in links]:
+        shown = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
+        raise ParameterError(f"out={str(out)!r} is invalid: it holds files that are not a "
+                             f"granfluct run's ({shown}); {valid}")
     if links:
         raise ParameterError(f"out={str(out)!r} is invalid: {links[0]} is a symbolic link (to "
                              f"{os.readlink(links[0])}) that granfluct did not make; {valid} "
                              "without links")
-    names = sorted(p.name for p in out.iterdir())
     if RUN_JSON not in names:
-        if [n for n in names if n != LOCK]:
-            shown = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
-            raise ParameterError(f"out={str(out)!r} is invalid: it holds files that are not a "
-                                 f"granfluct run's ({shown}); valid is a new, empty or granfluct "
-                                 "run directory")
         return None
     try:
         meta = read_meta(out)

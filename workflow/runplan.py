@@ -149,6 +149,17 @@ def expected_temperature(run: HomogeneousRun) -> float:
     return theory.temperature_gaussian(p, run.alpha, run.d, run.density)
 
 
+def initial_temperature(run: HomogeneousRun) -> float:
+    """The temperature the DSMC's velocities start at: the predicted stationary one
+    (:func:`expected_temperature`), exactly 1 when the thermostat's parameter is unset (it is
+    then defined by T = 1).  Started far from it (T = 1 for xi2 = 5e-32, whose T is 1e-20)
+    the gas would take its steps of the stationary state's mean free time at speeds 1e10
+    times too large: every step would hold 1e10 collisions."""
+    if (run.xi2 if run.thermostat == "stochastic" else run.gamma) is None:
+        return 1.0
+    return expected_temperature(run)
+
+
 #: the default white-noise kick interval of edmd-homogeneous injects this fraction of the
 #: kinetic energy per kick (fix edmd's KICK_HEATING; bench/study_kick_interval.py)
 KICK_HEATING = 0.01
@@ -215,7 +226,8 @@ def lammps_variables(run) -> tuple[dict, dict]:
         dt = run.sample_every / nu          # one DSMC step = one sample
         nsample = 1
         thermo = f"{run.thermostat} {p:.17g}"
-        v = dict(common, dim=run.d, density=run.density, thermo=thermo, dt=dt)
+        v = dict(common, dim=run.d, density=run.density, thermo=thermo, dt=dt,
+                 T0=initial_temperature(run))
     elif run.method == "edmd-homogeneous":
         nsample = edmd_steps_per_sample(run.sample_every)
         dt = run.sample_every / (nu * nsample)  # every event inside a step is exact

@@ -30,6 +30,8 @@ Units: LAMMPS ``lj`` with m = sigma = k_B = 1 (see ARCHITECTURE.md).
 from __future__ import annotations
 
 import dataclasses
+import decimal
+import errno
 import hashlib
 import json
 import math
@@ -73,7 +75,9 @@ EXTEND_MAX_FACTOR = 4.0
 #: finest sampling, dump and DSMC step intervals (collisions per particle, mean free times)
 INTERVAL_MIN = 1e-4
 N_MAX = 10_000_000
-SEED_MAX = 2**31 - 1
+#: the largest seed: LAMMPS's Park-Miller generator (create_atoms random, velocity create)
+#: needs 0 < seed < 2^31 - 1 (2^31 - 1 itself makes it return 0 for ever: the run hangs)
+SEED_MAX = 2**31 - 2
 NP_MAX = 100_000
 
 
@@ -141,9 +145,14 @@ def cli_number(text: str):
 
 
 def shown(value) -> str:
-    """A value as the user typed it (command line) or as the file held it (repr)."""
+    """A value as the user typed it (command line) or as the file held it (repr; an integer
+    of more digits than Python converts to text, by its size)."""
     typed = getattr(value, "typed", None)
-    return typed if typed is not None else repr(value)
+    if typed is not None:
+        return typed
+    if isinstance(value, int) and value.bit_length() > 4000:
+        return f"<an integer of about {int(value.bit_length() * 0.30103)} digits>"
+    return repr(value)
 
 
 def _remember_typed(run) -> None:
@@ -184,6 +193,18 @@ def _is_number(value) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
+def _typed_integral(value) -> bool:
+    """Whether a number typed on the command line is integral as typed (``50.000000000000001``
+    rounds to the float 50.0, but is no integer): its decimal text, exactly."""
+    text = getattr(value, "typed", None)
+    if text is None:
+        return True
+    try:
+        return decimal.Decimal(text) == decimal.Decimal(text).to_integral_value()
+    except (decimal.InvalidOperation, ValueError):
+        return False
+
+
 def check_int(name, value, lo, hi=None, why=""):
     """An integer ``lo <= value <= hi`` (``hi`` None: no upper bound), as an int.
 
@@ -203,7 +224,7 @@ def check_int(name, value, lo, hi=None, why=""):
             x = float(value)
         except OverflowError:  # a Fraction beyond the double range
             fail(name, value, valid)
-        if not (math.isfinite(x) and x.is_integer()):
+        if not (math.isfinite(x) and x.is_integer()) or not _typed_integral(value):
             fail(name, value, valid)
         n = int(x)
     if n < lo or (hi is not None and n > hi):
@@ -252,6 +273,15 @@ def check_path(name, value):
         text = value
     if not isinstance(text, str):
         fail(name, value, "a path: a str or an os.PathLike (pathlib.Path)")
+    if "\x00" in text:
+        fail(name, text, "a path without a NUL character")
+    try:
+        os.lstat(text)
+    except FileNotFoundError:
+        pass
+    except OSError as exc:  # a name too long, a component that is a file ...
+        if exc.errno not in (errno.ENOENT, errno.ENOTDIR):
+            fail(name, text, f"a path the system accepts ({exc.strerror})")
     return value
 
 
@@ -372,6 +402,12 @@ def thermostat_range(thermostat: str, alpha: float, d: int, density: float) -> t
     return math.sqrt(T_MIN / T1), math.sqrt(T_MAX / T1), T1
 
 
+def _exp10_text(log10: float) -> str:
+    """10**log10 as text (3 digits), also beyond the range of a double: ``3.3e-21``."""
+    e = math.floor(log10)
+    return f"{10 ** (log10 - e):.3g}e{e:+d}"
+
+
 def check_thermostat_parameter(name: str, value, thermostat: str, alpha: float, d: int,
                                density: float) -> float:
     """xi2 or gamma (under ``name``): > 0 and a predicted temperature in [T_MIN, T_MAX]."""
@@ -381,10 +417,12 @@ def check_thermostat_parameter(name: str, value, thermostat: str, alpha: float, 
         power = 2.0 / 3.0 if thermostat == "stochastic" else 2.0
         log_T = math.log10(T1) + power * math.log10(x)
         law = "xi2^(2/3)" if thermostat == "stochastic" else "gamma^2"
-        fail(name, value, f"{short_number(lo)} <= {name} <= {short_number(hi)} at "
+        inside = (lambda y: lo <= y <= hi)  # the printed bounds are valid as typed
+        fail(name, value, f"{short_number(_round_up_valid(lo, inside))} <= {name} <= "
+                          f"{short_number(_round_down_valid(hi, inside))} at "
                           f"alpha={alpha:g}, d={d}, density={density:g} (the predicted "
-                          f"temperature T = {short_number(T1)} {law} = 1e{log_T:.0f} must lie "
-                          f"within [{T_MIN:g}, {T_MAX:g}])")
+                          f"temperature T = {short_number(T1)} {law} = {_exp10_text(log_T)} "
+                          f"must lie within [{T_MIN:g}, {T_MAX:g}])")
     return x
 
 
@@ -837,6 +875,8 @@ def load_toml(path, name: str = "config") -> dict:
     path = Path(path)
     if path.is_dir():
         fail(name, str(path), "a TOML file (this is a directory)")
+    if path.exists() and not path.is_file():
+        fail(name, str(path), "a TOML file (this is not a regular file: a FIFO or a device)")
     if not path.is_file():
         fail(name, str(path), "a TOML file (no such file)")
     try:
@@ -1061,7 +1101,7 @@ class VibratedRun:
             fail("V", typed(self, "V"), "unset unless wall = sawtooth")
         if self.wall == "sine":
             if self.A is None or self.omega is None:
-                fail("A" if self.A is None else "omega", None,
+                fail("A" if self.A is None else "omega", MISSING,
                       "A > 0 and omega > 0 (required for the sine wall)")
             a_max = SINE_STROKE_MAX * self.H / 2.0
             set_("A", check_float("A", self.A, A_MIN, a_max, lo_open=False, valid=(

@@ -32,7 +32,7 @@ from pathlib import Path
 
 from . import rundir
 from .io import DamagedFileError, read_json
-from .schema import ParameterError, run_from_mapping
+from .schema import ParameterError, fail, run_from_mapping
 from .sweep import SWEEP_PLAN
 
 #: states that make ``granfluct status`` exit non-zero
@@ -52,8 +52,8 @@ def run_states(root: Path) -> list[dict]:
     """
     root = Path(root)
     if not root.is_dir():
-        raise ParameterError(f"DIR={str(root)!r} is not a directory: valid is a directory of "
-                             "run directories (e.g. results/ or results/paper/runs)")
+        fail("DIR", str(root), "a directory of run directories (e.g. results/ or "
+             "results/paper/runs)")
     out, planned = [], []
     for here, dirs, files in os.walk(root):
         dirs.sort()

@@ -55,8 +55,8 @@ def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
     """
     if not isinstance(base, dict):
         fail("base", base, "a table [base] of run parameters")
-    if not isinstance(grid, dict):
-        fail("grid", grid, "a table [grid] of lists of parameter values")
+    if not isinstance(grid, dict) or not grid:  # an empty grid would be [base] alone
+        fail("grid", grid, "a table [grid] of lists of parameter values, at least one")
     unknown = sorted(k for k in grid if k not in GRID_KEYS)
     if unknown:
         k = unknown[0]
