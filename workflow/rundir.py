@@ -531,16 +531,6 @@ def trusted_trajectory(out: Path) -> bool:
     return bool(then) and H5MD in then and seal_problem(out / H5MD, then[H5MD]) is None
 
 
-def trajectory_problem(out: Path, summary: dict) -> str | None:
-    """What is wrong with the H5MD copy of run ``out`` against the seal its ``summary`` holds
-    (None: whole, or no copy sealed)."""
-    seal = (summary.get("integrity") or {}).get("data", {}).get(H5MD)
-    if seal is None:
-        return None
-    problem = seal_problem(Path(out) / H5MD, seal)
-    return None if problem is None else f"{Path(out) / H5MD} {problem}"
-
-
 # ---------------------------------------------------------------------------
 # the run directory as one object
 

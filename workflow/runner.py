@@ -290,7 +290,6 @@ def _run_locked(run, out: Path, key: str, force: bool, the_plan: RunPlan,
                 problem = str(exc)
             if problem:
                 notes.append(f"{problem}: recomputed from the stored data")
-    rundir.check_no_links(out)
     atomic_copy(paths.INPUTS_DIR / meta["derived"]["template"], out / rundir.INPUT)
     _simulate(out, run, meta, lock)
     return _write_summary(out, run, meta, lock, notes)
