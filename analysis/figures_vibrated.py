@@ -149,7 +149,7 @@ def vibrated_figures(run: RunRecord, out_dir: Path) -> list[Path]:
 
     Returns the PNG and PDF of every figure, then the index."""
     if not isinstance(run, RunRecord):
-        raise TypeError("vibrated_figures takes one run's RunRecord (granfluct.workflow.rundir."
+        raise TypeError("vibrated_figures takes one run's RunRecord (workflow.rundir."
                         f"runs_below(run_dir)[0][0]), not {type(run).__name__}")
     s = run.summary
     out_dir = Path(out_dir)

@@ -62,7 +62,7 @@ def as_records(runs, what: str) -> list:
     something else."""
     if isinstance(runs, (str, bytes)) or hasattr(runs, "__fspath__"):
         raise TypeError(f"{what} takes the runs' records, not a directory: pass "
-                        "granfluct.workflow.rundir.runs_below(root)[0]")
+                        "workflow.rundir.runs_below(root)[0]")
     runs = list(runs)
     wrong = [type(r).__name__ for r in runs if not isinstance(r, RunRecord)]
     if wrong:

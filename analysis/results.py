@@ -2,8 +2,8 @@
 
 This module is the one definition of the summary's schema.  ``summary.json`` is a flat JSON
 object (a value ``x`` with its error under ``x_err``) written by the runner from the
-analysis (:func:`granfluct.analysis.homogeneous.summarize_series`,
-:func:`granfluct.analysis.vibrated.summarize_run`); :func:`summary_from_dict` reads it back as
+analysis (:func:`analysis.homogeneous.summarize_series`,
+:func:`analysis.vibrated.summarize_run`); :func:`summary_from_dict` reads it back as
 a :class:`HomogeneousSummary` or a :class:`VibratedSummary`, dataclasses whose fields carry
 their JSON key, unit and meaning (``dataclasses.fields(cls)[i].metadata``).
 ``docs/summary_schema.md`` is generated from them (:func:`schema_markdown`; a test keeps it
@@ -36,7 +36,7 @@ class Measurement:
 
     ``error`` is NaN for a value without an error bar.  ``str()`` gives ``value ± error``
     with the error to two significant digits
-    (:func:`granfluct.analysis.formatting.format_measurement`).
+    (:func:`analysis.formatting.format_measurement`).
     """
 
     value: float
@@ -279,7 +279,7 @@ def summary_from_dict(data: Mapping) -> _Summary:
 def schema_markdown() -> str:
     """docs/summary_schema.md: every key of summary.json, by kind, with unit and meaning."""
     lines = ["# summary.json", "",
-             "Generated from `granfluct.analysis.results` (`python -m granfluct.analysis.results"
+             "Generated from `analysis.results` (`python -m analysis.results"
              " > docs/summary_schema.md`); do not edit by hand.", "",
              f"Schema version {SCHEMA_VERSION}.  A value `x` with an error bar has its one-"
              "standard-error blocked-jackknife error under `x_err`.  Units: lj, "
@@ -328,7 +328,7 @@ class Series(Mapping):
     Parameters
     ----------
     data : ndarray, shape (rows, columns)
-        The rows, as :func:`granfluct.analysis.homogeneous.load_series` reads them.
+        The rows, as :func:`analysis.homogeneous.load_series` reads them.
     names : sequence of str
         The column names (:func:`series_columns`).
     dt : float

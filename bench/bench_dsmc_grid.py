@@ -28,11 +28,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from granfluct.workflow import paths  # noqa: E402
-from granfluct.workflow.io import atomic_write_json  # noqa: E402
-from granfluct.workflow.runner import run_lammps  # noqa: E402
-from granfluct.workflow.runplan import lammps_variables  # noqa: E402
-from granfluct.workflow.studies import section2_size_scan  # noqa: E402
+from workflow import paths  # noqa: E402
+from workflow.io import atomic_write_json  # noqa: E402
+from workflow.runner import run_lammps  # noqa: E402
+from workflow.runplan import lammps_variables  # noqa: E402
+from workflow.studies import section2_size_scan  # noqa: E402
 
 NEIGH_NEVER = "neigh_modify    every 1000000000 delay 0 check no"
 

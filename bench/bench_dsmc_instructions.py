@@ -21,8 +21,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.run_benchmarks import dsmc_script  # noqa: E402
-from granfluct.workflow import paths  # noqa: E402
-from granfluct.workflow.io import atomic_write_json  # noqa: E402
+from workflow import paths  # noqa: E402
+from workflow.io import atomic_write_json  # noqa: E402
 
 
 def instructions_per_collision(thermostat: str, N: int = 1000, steps: int = 200) -> dict:

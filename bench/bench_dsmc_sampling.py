@@ -1,6 +1,6 @@
 """The homogeneous DSMC as `granfluct run dsmc` runs it, against its engine (issue 12, item 4).
 
-    PYTHONPATH=build/pypath .venv/bin/python bench/bench_dsmc_sampling.py \
+    PYTHONPATH=. .venv/bin/python bench/bench_dsmc_sampling.py \
         --before ../old-checkout --after . [--repeat 3] [--quick] [--json out.json]
 
 For N = 100 and 1000 (d = 2, alpha = 0.5, n sigma^2 = 0.04, T ~ 1), white noise
@@ -72,8 +72,8 @@ print "END $(f_gas[2])"
 
 def workflow_run(N: int, thermostat: str, collisions: float) -> dict:
     """`granfluct run dsmc` of the tree in a scratch directory: its rates."""
-    from granfluct.workflow.runner import run_system
-    from granfluct.workflow.schema import HomogeneousRun
+    from workflow.runner import run_system
+    from workflow.schema import HomogeneousRun
 
     run = HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat=thermostat, seed=1,
                          collisions_per_particle=collisions / (N / 2))
@@ -96,7 +96,7 @@ def workflow_run(N: int, thermostat: str, collisions: float) -> dict:
 def worker(args) -> int:
     """One measurement in this process (the tree chosen by the parent's environment)."""
     import granfluct
-    from granfluct.workflow import paths
+    from workflow import paths
 
     f = engine if args.worker == "engine" else workflow_run
     r = f(args.N, args.thermostat, args.collisions)
@@ -109,11 +109,7 @@ def measure(tree: Path, kind: str, N: int, thermostat: str, collisions: float) -
     """Run one worker with ``tree``'s package and plugin."""
     env = dict(os.environ)
     tree = tree.resolve()
-    pypath = tree / "build" / "pypath"
-    if (pypath / "granfluct").exists():  # a worktree: its package through build/pypath
-        env["PYTHONPATH"] = str(pypath)
-    else:  # the main tree: its editable install
-        env.pop("PYTHONPATH", None)
+    env["PYTHONPATH"] = str(tree)  # the tree's own packages, first on the path
     env["GRANFLUCT_PLUGIN"] = str(tree / "build" / "granfluctplugin.so")
     proc = subprocess.run([sys.executable, str(tree / "bench" / "bench_dsmc_sampling.py")
                            if (tree / "bench" / "bench_dsmc_sampling.py").exists()

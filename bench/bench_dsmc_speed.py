@@ -26,17 +26,17 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from granfluct.workflow.io import atomic_write_json  # noqa: E402
+from workflow.io import atomic_write_json  # noqa: E402
 
 # run in a tree's own interpreter, with its package: write the run directory, print the
 # command and the plan's step
 PREPARE = r"""
 import dataclasses, json, shlex, sys
 from pathlib import Path
-from granfluct.workflow import initial_state, paths
-from granfluct.workflow.runner import lammps_command
-from granfluct.workflow.runplan import lammps_variables
-from granfluct.workflow.studies import section2_size_scan
+from workflow import initial_state, paths
+from workflow.runner import lammps_command
+from workflow.runplan import lammps_variables
+from workflow.studies import section2_size_scan
 N, total, out, dt_mft = int(sys.argv[1]), float(sys.argv[2]), Path(sys.argv[3]), sys.argv[4]
 run = section2_size_scan("square", sizes=(N,), relax_factor=30.0)[0]
 if dt_mft != "default":
@@ -56,8 +56,7 @@ print(json.dumps({"cmd": lammps_command(1, Path("in.lammps"), v, Path("log.lammp
 def prepare(tree: Path, N: int, total: float, out: Path, dsmc_step="default") -> dict:
     """The run directory of ``tree``'s workflow in ``out``: its command and plan."""
     out.mkdir(parents=True, exist_ok=True)
-    pypath = tree / "build" / "pypath"
-    env = dict(os.environ, PYTHONPATH=str(pypath if pypath.exists() else tree))
+    env = dict(os.environ, PYTHONPATH=str(tree))  # tree's own packages, first
     env.pop("GRANFLUCT_PLUGIN", None)
     res = subprocess.run([str(tree / ".venv" / "bin" / "python"), "-c", PREPARE, str(N),
                           str(total), str(out), str(dsmc_step)],
@@ -83,7 +82,7 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", type=Path, default=Path("bench/results"))
     args = ap.parse_args()
-    from granfluct.workflow import paths
+    from workflow import paths
 
     env = paths.lammps_environment()
     with tempfile.TemporaryDirectory() as tmp:

@@ -18,9 +18,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.run_benchmarks import loop_time, workflow_log  # noqa: E402
-from granfluct.workflow.io import atomic_write_json  # noqa: E402
-from granfluct.workflow.runplan import lammps_variables  # noqa: E402
-from granfluct.workflow.studies import section2_size_scan  # noqa: E402
+from workflow.io import atomic_write_json  # noqa: E402
+from workflow.runplan import lammps_variables  # noqa: E402
+from workflow.studies import section2_size_scan  # noqa: E402
 
 
 def bench(N: int, steps: int, repeat: int) -> dict:

@@ -29,9 +29,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.run_benchmarks import lmp, loop_time  # noqa: E402
-from granfluct.analysis import theory  # noqa: E402
-from granfluct.workflow import provenance  # noqa: E402
-from granfluct.workflow.io import atomic_write_json  # noqa: E402
+from analysis import theory  # noqa: E402
+from workflow import provenance  # noqa: E402
+from workflow.io import atomic_write_json  # noqa: E402
 
 DENSITY = 0.04
 SIDES = {1000: 32, 10000: 100, 100000: 316}

@@ -34,8 +34,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.run_benchmarks import dsmc_script  # noqa: E402
-from granfluct.analysis import seriesfile  # noqa: E402
-from granfluct.workflow import paths  # noqa: E402
+from analysis import seriesfile  # noqa: E402
+from workflow import paths  # noqa: E402
 
 CASES = [(N, th) for N in (100, 1000) for th in ("stochastic", "gaussian")]
 ENGINE_CPP_PER_STEP = 5.0
@@ -45,8 +45,8 @@ LAUNCH = {"series": "series.dat", "restart": "restart", "np": 1, "resume": 0,
 
 MAKE_RUN = """
 import sys
-from granfluct.workflow.runner import run_system
-from granfluct.workflow.schema import HomogeneousRun
+from workflow.runner import run_system
+from workflow.schema import HomogeneousRun
 N, th, cpp, out = int(sys.argv[1]), sys.argv[2], float(sys.argv[3]), sys.argv[4]
 run_system(HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat=th, seed=1,
                           collisions_per_particle=cpp), out)
@@ -54,13 +54,8 @@ run_system(HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat=th, seed=1,
 
 
 def tree_env(tree: Path) -> dict:
-    """The environment whose python imports ``tree``'s package (a worktree: build/pypath)."""
-    env = dict(os.environ)
-    pypath = tree / "build" / "pypath"
-    if (pypath / "granfluct").exists():
-        env["PYTHONPATH"] = str(pypath)
-    else:
-        env.pop("PYTHONPATH", None)
+    """The environment whose python imports ``tree``'s packages (the tree first on the path)."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
     env["GRANFLUCT_PLUGIN"] = str(tree / "build" / "granfluctplugin.so")
     return env
 

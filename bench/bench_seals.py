@@ -54,8 +54,8 @@ def main() -> int:
         print(proc.stderr, file=sys.stderr)
         return 1
     summary = json.loads((run / "summary.json").read_text())
-    seal = ("import sys, time; from granfluct.workflow import rundir; "
-            "from granfluct.analysis.io import file_seal; t = time.perf_counter(); "
+    seal = ("import sys, time; from workflow import rundir; "
+            "from analysis.io import file_seal; t = time.perf_counter(); "
             f"files = rundir.sealed_files({str(run)!r}); [file_seal(p) for p in files]; "
             "print(time.perf_counter() - t, sum(p.stat().st_size for p in files))")
     seal_times, nbytes = [], 0

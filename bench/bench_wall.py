@@ -20,7 +20,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.run_benchmarks import lmp, loop_time, md_disks  # noqa: E402
-from granfluct.workflow.io import atomic_write_json  # noqa: E402
+from workflow.io import atomic_write_json  # noqa: E402
 
 
 def script(wall: str, steps: int, pair: bool = True) -> str:

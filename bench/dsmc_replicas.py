@@ -22,10 +22,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from granfluct.workflow import paths  # noqa: E402
-from granfluct.workflow.io import atomic_write_json  # noqa: E402
-from granfluct.workflow.runner import run_system  # noqa: E402
-from granfluct.workflow.schema import HomogeneousRun  # noqa: E402
+from workflow import paths  # noqa: E402
+from workflow.io import atomic_write_json  # noqa: E402
+from workflow.runner import run_system  # noqa: E402
+from workflow.schema import HomogeneousRun  # noqa: E402
 
 
 def replicas(N: int, alpha: float, thermostat: str, seeds: range, cpp: float) -> dict:

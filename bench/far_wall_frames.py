@@ -24,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from granfluct.analysis.geometry import disk_centres_bound  # noqa: E402
+from analysis.geometry import disk_centres_bound  # noqa: E402
 
 
 def main(argv=None) -> int:

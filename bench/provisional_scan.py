@@ -19,10 +19,10 @@ import math
 import sys
 from pathlib import Path
 
-from granfluct.analysis import estimators, theory
-from granfluct.analysis.homogeneous import load_series, production
-from granfluct.analysis.scans import scan_exponent, scan_rows
-from granfluct.workflow import rundir
+from analysis import estimators, theory
+from analysis.homogeneous import load_series, production
+from analysis.scans import scan_exponent, scan_rows
+from workflow import rundir
 
 
 def provisional_row(out: Path, blocks: int) -> dict:

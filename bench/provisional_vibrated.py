@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from granfluct.analysis import estimators, vibrated
-from granfluct.analysis.homogeneous import load_series
-from granfluct.workflow import rundir
-from granfluct.workflow.schema import run_from_mapping
+from analysis import estimators, vibrated
+from analysis.homogeneous import load_series
+from workflow import rundir
+from workflow.schema import run_from_mapping
 
 
 @contextlib.contextmanager

@@ -26,11 +26,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from granfluct.analysis import theory  # noqa: E402
-from granfluct.workflow import paths, provenance  # noqa: E402
-from granfluct.workflow.runner import run_system  # noqa: E402
-from granfluct.workflow.schema import HomogeneousRun  # noqa: E402
-from granfluct.workflow.io import atomic_write_json  # noqa: E402
+from analysis import theory  # noqa: E402
+from workflow import paths, provenance  # noqa: E402
+from workflow.runner import run_system  # noqa: E402
+from workflow.schema import HomogeneousRun  # noqa: E402
+from workflow.io import atomic_write_json  # noqa: E402
 
 
 def lmp(script: str) -> str:
@@ -50,7 +50,7 @@ def workflow_log(run, variables: dict) -> str:
     one rank in a scratch directory (no run directory, no analysis)."""
     import shutil
 
-    from granfluct.workflow.runner import run_lammps
+    from workflow.runner import run_lammps
 
     with tempfile.TemporaryDirectory() as tmp:
         shutil.copyfile(paths.INPUTS_DIR / run.template, Path(tmp) / "in.lammps")

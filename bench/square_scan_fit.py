@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from granfluct.analysis.io import json_ready
-from granfluct.analysis.scans import scan_exponent, scan_rows
-from granfluct.workflow.rundir import runs_below
+from analysis.io import json_ready
+from analysis.scans import scan_exponent, scan_rows
+from workflow.rundir import runs_below
 
 
 def group_name(summary: dict) -> str:

@@ -1,6 +1,6 @@
 """Study: what makes the vibrated DSMC's grid of cells warm, and the slabs' time step (issue 12).
 
-    PYTHONPATH=build/pypath .venv/bin/python bench/study_dsmc_cells.py [--out results/cell_study]
+    PYTHONPATH=. .venv/bin/python bench/study_dsmc_cells.py [--out results/cell_study]
         [--jobs 2] [--N 1000] [--extra-cells 9x1,179x4,36x1,36x4] [--steps 0.025,0.1,0.2,0.3]
         [--only NAME,...] [--json bench/results/dsmc_cells_issue12.json] [--markdown]
 
@@ -48,15 +48,15 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.study_kick_interval import z  # noqa: E402
-from granfluct.analysis.formatting import format_measurement  # noqa: E402
-from granfluct.analysis.results import Measurement, summary_from_dict  # noqa: E402
-from granfluct.workflow import provenance, rundir  # noqa: E402
-from granfluct.workflow.io import atomic_write_json, read_json  # noqa: E402
-from granfluct.workflow.plan import check_plan, check_runs  # noqa: E402
-from granfluct.workflow.runplan import make_plan  # noqa: E402
-from granfluct.workflow.schema import slab_count  # noqa: E402
-from granfluct.workflow.studies import section2_size_scan  # noqa: E402
-from granfluct.workflow.sweep import run_sweep  # noqa: E402
+from analysis.formatting import format_measurement  # noqa: E402
+from analysis.results import Measurement, summary_from_dict  # noqa: E402
+from workflow import provenance, rundir  # noqa: E402
+from workflow.io import atomic_write_json, read_json  # noqa: E402
+from workflow.plan import check_plan, check_runs  # noqa: E402
+from workflow.runplan import make_plan  # noqa: E402
+from workflow.schema import slab_count  # noqa: E402
+from workflow.studies import section2_size_scan  # noqa: E402
+from workflow.sweep import run_sweep  # noqa: E402
 
 #: slab widths along x of the cell variants, in mean free paths at the mean density
 WIDTHS = (0.1, 1.0 / 3.0, 1.0)

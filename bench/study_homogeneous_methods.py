@@ -23,10 +23,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.study_kick_interval import z  # noqa: E402
-from granfluct.analysis.results import summary_from_dict  # noqa: E402
-from granfluct.workflow.io import atomic_write_json  # noqa: E402
-from granfluct.workflow.studies import ALPHAS, section3_runs  # noqa: E402
-from granfluct.workflow.sweep import run_sweep  # noqa: E402
+from analysis.results import summary_from_dict  # noqa: E402
+from workflow.io import atomic_write_json  # noqa: E402
+from workflow.studies import ALPHAS, section3_runs  # noqa: E402
+from workflow.sweep import run_sweep  # noqa: E402
 
 
 def rate(s) -> float:

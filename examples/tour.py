@@ -19,7 +19,7 @@ if "ipykernel" not in sys.modules:
 import matplotlib.pyplot as plt
 
 import granfluct
-from granfluct.analysis import theory
+from analysis import theory
 
 OUT = Path(sys.argv[1] if len(sys.argv) > 1 and "ipykernel" not in sys.modules
            else "tour_runs")

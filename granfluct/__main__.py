@@ -1,7 +1,7 @@
 """``python -m granfluct ARGS``: the ``granfluct`` command."""
 import sys
 
-from granfluct.workflow.cli import main
+from workflow.cli import main
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:]))

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from granfluct.workflow import paths
+from workflow import paths
 
 
 class LammpsResult:
@@ -22,7 +22,7 @@ class LammpsResult:
     def table(self, name: str) -> np.ndarray:
         """A fix ave/time or print file written in the run directory, or a series of fix
         sample/series in either format (analysis.seriesfile)."""
-        from granfluct.analysis import seriesfile
+        from analysis import seriesfile
 
         if seriesfile.binary_layout(self.cwd / name) is not None:
             return seriesfile.read_rows(self.cwd / name)
@@ -32,7 +32,7 @@ class LammpsResult:
 def keep_series_rows(path: Path, rows: int) -> None:
     """Cut a series file (either format) after its first ``rows`` rows, as a run killed
     then would have left it."""
-    from granfluct.analysis import seriesfile
+    from analysis import seriesfile
 
     layout = seriesfile.binary_layout(path)
     if layout is not None:
@@ -112,7 +112,7 @@ def lammps(tmp_path):
 def _fresh_plans():
     """Plans are cached per process (workflow.runplan.make_plan): a test that stubs the MD
     restitution calibration must not hand its stubbed plan to the next test."""
-    from granfluct.workflow import runplan
+    from workflow import runplan
 
     runplan._plan.cache_clear()
     yield

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import granfluct
-from granfluct.analysis import results
-from granfluct.workflow import runplan, runner
-from granfluct.workflow.errors import RunError
-from granfluct.workflow.schema import HomogeneousRun, ParameterError
+from analysis import results
+from workflow import runplan, runner
+from workflow.errors import RunError
+from workflow.schema import HomogeneousRun, ParameterError
 
 REPO = Path(__file__).resolve().parents[1]
 SMALL = dict(N=50, alpha=0.7, thermostat="gaussian", seed=3, collisions_per_particle=400)
@@ -86,7 +86,7 @@ def test_the_plan_is_made_once(small_run, monkeypatch, tmp_path):
 
 
 def test_summary_schema_document_is_current():
-    """docs/summary_schema.md is generated from granfluct.analysis.results."""
+    """docs/summary_schema.md is generated from analysis.results."""
     assert (REPO / "docs" / "summary_schema.md").read_text() == results.schema_markdown()
 
 

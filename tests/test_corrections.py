@@ -14,8 +14,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from granfluct.analysis import report
-from granfluct.analysis.corrections import CORRECTIONS, THEORY_DOC, cite, get
+from analysis import report
+from analysis.corrections import CORRECTIONS, THEORY_DOC, cite, get
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / THEORY_DOC

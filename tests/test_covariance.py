@@ -9,11 +9,11 @@ import json
 import numpy as np
 import pytest
 
-from granfluct.analysis import theory
-from granfluct.analysis.covariance import (EnergyCovariance, covariance_of_run, covariance_row,
+from analysis import theory
+from analysis.covariance import (EnergyCovariance, covariance_of_run, covariance_row,
                                            saturation_separation, transverse_modes)
-from granfluct.analysis.io import DamagedFileError
-from granfluct.analysis.records import RunRecord
+from analysis.io import DamagedFileError
+from analysis.records import RunRecord
 
 
 def universe(pos, vel):
@@ -161,7 +161,7 @@ def write_dump(path, pos, vel, H, L):
 def vibrated_run(tmp_path, vibrated_summary):
     """A run directory (summary, one dump part, its H5MD copy) of 100 disks in the summary's
     80 x 80 box over 320 frames (20 of equilibration), and the arrays it holds."""
-    from granfluct.analysis.vibrated import ingest_h5md
+    from analysis.vibrated import ingest_h5md
 
     rng = np.random.default_rng(4)
     frames, n, H, L = 320, 100, 80.0, 80.0
@@ -181,7 +181,7 @@ def vibrated_run(tmp_path, vibrated_summary):
 
 def test_covariance_of_a_run_directory(vibrated_run):
     """The run's strips (its summary's), its production frames, its H5MD copy."""
-    from granfluct.workflow.rundir import runs_below
+    from workflow.rundir import runs_below
 
     run, pos, vel = vibrated_run
     [record], _ = runs_below(run)
@@ -203,8 +203,8 @@ def test_covariance_table_reads_the_frames_once(vibrated_run, monkeypatch, capsy
     """covariance_table keeps each run's row in its directory (covariance.json, only in a
     directory of ours: with run.json): a second table reads no frame and gives the same row;
     a changed summary, or a damaged file (named on stderr), computes it again."""
-    import granfluct.analysis.covariance as cov
-    from granfluct.workflow.rundir import MEMOS, runs_below, seal_summary, write_meta
+    import analysis.covariance as cov
+    from workflow.rundir import MEMOS, runs_below, seal_summary, write_meta
 
     run, _, _ = vibrated_run
     calls = []
@@ -239,7 +239,7 @@ def test_covariance_table_reads_the_frames_once(vibrated_run, monkeypatch, capsy
 def test_missing_h5md_is_one_line_naming_it(vibrated_summary, tmp_path, capsys):
     """`granfluct figures` of a vibrated run without its H5MD copy: the summary's figures,
     then one error line naming the file (no traceback), exit 1."""
-    from granfluct.workflow.cli import main
+    from workflow.cli import main
 
     run = tmp_path / "run"
     run.mkdir()

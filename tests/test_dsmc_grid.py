@@ -331,7 +331,7 @@ def _profile(lammps, rst, cells, name, nbins, H, nsteps=100000, nevery=100, skip
     """T(x) in nbins bins of the gas driven from init.rst: per frame (every nevery steps) the
     count and the summed v^2 of each bin (fix ave/chunk of one sample), T = sum v^2/(2 n)
     over the frames after ``skip`` steps, with its blocked jackknife error."""
-    from granfluct.analysis.estimators import blocked_jackknife
+    from analysis.estimators import blocked_jackknife
 
     script = gas_script(rst, cells, nsteps, nsample=1000).replace("run ", f"""
 compute bins all chunk/atom bin/1d x lower {H / nbins} units box bound x 0 {H}

@@ -22,8 +22,8 @@ import numpy as np
 import pytest
 
 import granfluct
-from granfluct.workflow import initial_state, paths, rundir
-from granfluct.workflow.schema import CELL_SHAPES, DEFAULT_CELL_SHAPE, ParameterError, VibratedRun
+from workflow import initial_state, paths, rundir
+from workflow.schema import CELL_SHAPES, DEFAULT_CELL_SHAPE, ParameterError, VibratedRun
 
 from test_interruptions import finish, granfluct as start_granfluct
 
@@ -222,7 +222,7 @@ def test_the_default_cell_shape_is_the_constant():
     (1.0, 0.3, (1, 1)),       # at least one cell each way
 ])
 def test_grid_cells(H, L_cells, want):
-    from granfluct.workflow.schema import grid_cells
+    from workflow.schema import grid_cells
 
     lam = 7.0710678118654755
     assert grid_cells(H, L_cells * lam, lam) == want

@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from granfluct.analysis import theory
-from granfluct.analysis.estimators import blocking
+from analysis import theory
+from analysis.estimators import blocking
 
 Z = 5.0  # tolerance of the statistical tests, in standard errors
 
@@ -277,8 +277,8 @@ def test_workflow_kick_interval_is_the_fixs_default(lammps):
     """edmd-homogeneous always passes tau_k; at alpha = 0.99 it is the cap, one Enskog mean
     free time 1/chi (in the workflow's unit 1/nu), the interval fix edmd takes without
     keyword kick at the same temperature: the two count the same kicks."""
-    from granfluct.workflow import runplan
-    from granfluct.workflow.schema import HomogeneousRun
+    from workflow import runplan
+    from workflow.schema import HomogeneousRun
 
     n, nx = 0.3, 16
     run = HomogeneousRun(method="edmd-homogeneous", N=nx * nx, alpha=0.99, density=n,

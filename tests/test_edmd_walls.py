@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from granfluct.analysis.estimators import blocking
+from analysis.estimators import blocking
 
 from test_edmd import FINAL, dump_atoms, values
 

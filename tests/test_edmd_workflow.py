@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 import granfluct
-from granfluct.analysis import results
-from granfluct.analysis.homogeneous import EDMD_COLUMNS
-from granfluct.workflow import rundir, runplan
-from granfluct.workflow.schema import EDMD_THERMOSTATS
-from granfluct.workflow.studies import section3_runs
+from analysis import results
+from analysis.homogeneous import EDMD_COLUMNS
+from workflow import rundir, runplan
+from workflow.schema import EDMD_THERMOSTATS
+from workflow.studies import section3_runs
 
 Z = 3.0  # tolerance of the statistical comparisons, in combined standard errors
 HOMOGENEOUS = dict(N=60, alpha=0.5, thermostat="gaussian", seed=3, collisions_per_particle=600)
@@ -127,7 +127,7 @@ def test_inelastic_collapse_names_the_tc_parameter(tmp_path):
     """A dense, very inelastic gas (n = 0.3, alpha = 0.05) collapses within a few collisions per
     disk: the run fails with fix edmd's error and the name of granfluct's parameter tc; with
     the TC model LAMMPS runs to the end (the statistics of so short a run are another matter)."""
-    from granfluct.workflow.errors import RunError
+    from workflow.errors import RunError
 
     params = dict(N=100, density=0.3, alpha=0.05, thermostat="gaussian", seed=1,
                   collisions_per_particle=200)
@@ -165,7 +165,7 @@ def test_edmd_plan_cuts_long_sample_intervals_into_steps():
     """A sample interval longer than EDMD_STEP_MAX collisions per particle is cut into equal
     LAMMPS steps (fix edmd stops a step of more than 1000 collisions per atom); the samples,
     restarts and the last step stay multiples of the sampling interval."""
-    from granfluct.workflow.schema import HomogeneousRun
+    from workflow.schema import HomogeneousRun
 
     run = HomogeneousRun(method="edmd-homogeneous", N=100, alpha=0.9, thermostat="gaussian",
                          seed=1, collisions_per_particle=20000.0, sample_every=25.0)
@@ -178,7 +178,7 @@ def test_edmd_plan_cuts_long_sample_intervals_into_steps():
 def test_a_thermostat_fix_edmd_lacks_is_refused(monkeypatch):
     """edmd-homogeneous takes the thermostats of schema.EDMD_THERMOSTATS (both, since fix edmd
     has white noise): one left out is refused in one line naming it, not run as another."""
-    from granfluct.workflow import schema
+    from workflow import schema
 
     params = dict(HOMOGENEOUS, method="edmd-homogeneous", thermostat="stochastic")
     assert schema.run_from_mapping(params).thermostat == "stochastic"

@@ -12,7 +12,7 @@ import pytest
 from scipy import integrate, stats
 from scipy.signal import lfilter
 
-from granfluct.analysis.estimators import (
+from analysis.estimators import (
     SeriesTooShortError,
     a2_from_moments,
     block_count,

@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from granfluct.analysis.figures import FIGURES, homogeneous_figures
-from granfluct.analysis.formatting import format_like, format_measurement, format_value, format_z
-from granfluct.analysis.records import RunRecord
-from granfluct.workflow.rundir import runs_below
+from analysis.figures import FIGURES, homogeneous_figures
+from analysis.formatting import format_like, format_measurement, format_value, format_z
+from analysis.records import RunRecord
+from workflow.rundir import runs_below
 
 
 def records(root: Path) -> list:
@@ -142,7 +142,7 @@ def test_no_runs(tmp_path):
     assert runs_below(tmp_path / "does-not-exist") == ([], [])
     assert homogeneous_figures([], tmp_path / "out") == []
     assert not (tmp_path / "out").exists()
-    from granfluct.analysis.figures_vibrated import (effectivedensity_scan, scan_figures,
+    from analysis.figures_vibrated import (effectivedensity_scan, scan_figures,
                                                       vibrated_figures)
 
     with pytest.raises(TypeError, match="homogeneous_figures takes the runs' records, not a dir"):
@@ -204,7 +204,7 @@ def test_vibrated_figures_from_a_summary(tmp_path, vibrated_summary):
     """profiles and figenpdf are drawn from a vibrated run's summary.json."""
     import json
 
-    from granfluct.analysis.figures_vibrated import vibrated_figures
+    from analysis.figures_vibrated import vibrated_figures
 
     (tmp_path / "summary.json").write_text(json.dumps(vibrated_summary))
     [run] = records(tmp_path)
@@ -220,7 +220,7 @@ def test_vibrated_figures_from_a_summary(tmp_path, vibrated_summary):
 def test_scan_figure_from_summaries(tmp_path):
     import json
 
-    from granfluct.analysis.figures_vibrated import scan_figures
+    from analysis.figures_vibrated import scan_figures
 
     for i, N in enumerate((100, 300, 1000)):
         d = tmp_path / f"run{i}"
@@ -305,7 +305,7 @@ def test_format_like_and_z():
 def test_legend_and_inset_cover_no_data(tmp_path):
     from matplotlib.transforms import Bbox
 
-    from granfluct.analysis.plotting import (add_inset, drawn_points, new_axes, place_legend,
+    from analysis.plotting import (add_inset, drawn_points, new_axes, place_legend,
                                              save_figure)
 
     x = np.linspace(0, 10, 60)
@@ -334,7 +334,7 @@ def test_legend_and_inset_cover_no_data(tmp_path):
     png, _ = save_figure(fig, tmp_path, "full")
     from PIL import Image
 
-    from granfluct.analysis.plotting import DPI
+    from analysis.plotting import DPI
 
     tight = fig.get_tightbbox(renderer)  # inches
     below = leg.get_window_extent(renderer).transformed(fig.dpi_scale_trans.inverted())
@@ -345,7 +345,7 @@ def test_legend_and_inset_cover_no_data(tmp_path):
 def test_an_empty_path_has_no_points():
     """matplotlib gives an empty collection's segment as shape (0,): no point, no error (the
     covariance figures of a small vibrated run drew one)."""
-    from granfluct.analysis.plotting import _sample_path
+    from analysis.plotting import _sample_path
 
     assert _sample_path(np.zeros(0)).shape == (0, 2)
     assert _sample_path(np.zeros((0, 2))).shape == (0, 2)

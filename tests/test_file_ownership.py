@@ -12,11 +12,11 @@ from pathlib import Path
 
 import pytest
 
-from granfluct.analysis import io as gio
-from granfluct.workflow import paths
-from granfluct.workflow.cli import main
-from granfluct.workflow.runner import run_system
-from granfluct.workflow.schema import HomogeneousRun, VibratedRun
+from analysis import io as gio
+from workflow import paths
+from workflow.cli import main
+from workflow.runner import run_system
+from workflow.schema import HomogeneousRun, VibratedRun
 
 CLI_SMALL = ["run", "dsmc", "--N", "50", "--alpha", "0.5", "--thermostat", "gaussian",
              "--seed", "3", "--collisions-per-particle", "400"]
@@ -70,7 +70,7 @@ def test_a_link_in_a_run_directory_is_refused(tmp_path, secret, capsys, name):
 
 def test_a_link_planted_while_a_run_is_made_is_refused(tmp_path, secret):
     """The lock is opened without following a link (O_NOFOLLOW), whatever the checks before."""
-    from granfluct.workflow.rundir import RunLock
+    from workflow.rundir import RunLock
 
     out = tmp_path / "run"
     out.mkdir()
@@ -171,7 +171,7 @@ def test_other_outputs_into_a_directory_of_the_users_are_refused(tmp_path, capsy
 def test_directories_granfluct_made_are_marked_and_reused(tmp_path):
     """A sweep's root and the directories between it and its runs carry the mark; the same
     command into the same root is accepted again."""
-    from granfluct.workflow.api import sweep
+    from workflow.api import sweep
 
     root = tmp_path / "s"
     sweep({"method": "dsmc", "N": 50, "thermostat": "gaussian", "seed": 1,
@@ -199,7 +199,7 @@ def _limited(limit: int):
 def test_a_failed_atomic_write_leaves_the_old_file(tmp_path):
     target = tmp_path / "big.txt"
     target.write_text("old\n")
-    code = ("import sys; from granfluct.analysis.io import atomic_write_text as w; "
+    code = ("import sys; from analysis.io import atomic_write_text as w; "
             f"w({str(target)!r}, 'x' * 300000)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           preexec_fn=_limited(100000))
@@ -231,7 +231,7 @@ def test_a_failed_h5md_copy_is_one_line_and_the_rerun_finishes(tmp_path):
     env = paths.lammps_environment()
     # the limit is set once LAMMPS's version is known (MPI's shared memory would exceed it);
     # the analysis alone runs (lammps.done.json: nothing to simulate)
-    code = ("import resource, signal, sys; from granfluct.workflow import provenance, cli; "
+    code = ("import resource, signal, sys; from workflow import provenance, cli; "
             "provenance.lammps_version(); signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
             f"resource.setrlimit(resource.RLIMIT_FSIZE, ({size // 2}, {size // 2})); "
             f"sys.exit(cli.main({[*CLI_VIBRATED, '--out', str(out)]!r}))")

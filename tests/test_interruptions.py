@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from granfluct.workflow import paths, rundir
+from workflow import paths, rundir
 
 RUNS = {
     # each: the command line, and the numbers of its summary that must agree

@@ -1,7 +1,8 @@
-"""The installed package: one namespace, honest metadata."""
+"""The installed packages (granfluct, workflow, analysis: each its folder), honest metadata."""
 import importlib.metadata
 import subprocess
 import sys
+from pathlib import Path
 
 
 def _python(code: str, cwd) -> subprocess.CompletedProcess:
@@ -9,15 +10,32 @@ def _python(code: str, cwd) -> subprocess.CompletedProcess:
                           timeout=60)
 
 
-def test_one_namespace(tmp_path):
-    """granfluct.workflow and granfluct.analysis import; the bare folder names do not."""
-    ok = _python("import granfluct; print(granfluct.workflow.__name__, granfluct.analysis.__name__)",
-                 tmp_path)
+def test_packages_are_their_folders(tmp_path):
+    """Outside the tree, granfluct, workflow and analysis import from their folders of this
+    tree (no remapping), and the API names resolve."""
+    from workflow import paths
+
+    ok = _python("import granfluct, workflow, analysis; print(granfluct.__file__, "
+                 "workflow.__file__, analysis.__file__, granfluct.run.__module__)", tmp_path)
     assert ok.returncode == 0, ok.stderr
-    assert ok.stdout.split() == ["granfluct.workflow", "granfluct.analysis"]
-    for name in ("workflow", "analysis"):
-        bad = _python(f"import {name}", tmp_path)
-        assert bad.returncode != 0 and f"No module named '{name}'" in bad.stderr
+    files = ok.stdout.split()
+    root = paths.REPO_ROOT.resolve()
+    for name, file in zip(("granfluct", "workflow", "analysis"), files):
+        assert Path(file).resolve() == root / name / "__init__.py"
+    assert files[3] == "workflow.api"
+
+
+def test_analysis_imports_no_workflow():
+    """analysis/ depends on nothing of workflow/ (ARCHITECTURE.md): no module of it imports it."""
+    import ast
+    from workflow import paths
+
+    for py in sorted((paths.REPO_ROOT / "analysis").glob("*.py")):
+        tree = ast.parse(py.read_text())
+        for node in ast.walk(tree):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(n.split(".")[0] in ("workflow", "granfluct") for n in names), py
 
 
 def test_metadata_declares_dependencies():
@@ -34,7 +52,7 @@ def test_plugin_binary_names_no_path_of_this_checkout():
     """The plugin embeds no path of the checkout or of its venv (no rpath, FLERR relative),
     so that every checkout of the same sources builds the same binary, whose hash enters
     the run keys: a run resumes in another checkout."""
-    from granfluct.workflow import paths
+    from workflow import paths
 
     data = paths.plugin_path().read_bytes()
     root = str(paths.REPO_ROOT.resolve()).encode()

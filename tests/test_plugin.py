@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from granfluct.workflow.calibration import measure_restitution
+from workflow.calibration import measure_restitution
 
 # ---------------------------------------------------------------------------
 # scripts
@@ -509,7 +509,7 @@ def test_dsmc_cells_elastic_gas_equilibrates_with_thermal_wall(lammps):
     The gas starts at T0; a wall emitting any other law than the flux-weighted
     Maxwellian (e.g. a half-Maxwellian) would drive it to another temperature.
     """
-    from granfluct.analysis.estimators import tau_int
+    from analysis.estimators import tau_int
 
     T0, N = 2.0, 1000
     out = lammps(dsmc_cells_script(alpha=1.0, wall=f"thermal {T0} seed 4", N=N, nsteps=40000,
@@ -533,7 +533,7 @@ def test_dsmc_cells_collision_rate_is_boltzmann(lammps, cells):
 def check_collision_rate_is_boltzmann(lammps, cells):
     """The Boltzmann rate of the elastic gas of N = 1000 in 100 x 100 with ``cells`` (also
     tests/test_dsmc_grid.py's grids)."""
-    from granfluct.analysis.estimators import blocked_jackknife
+    from analysis.estimators import blocked_jackknife
 
     T0, N, H, L, dt, nevery = 1.0, 1000, 100.0, 100.0, 0.1, 20
     out = lammps(dsmc_cells_script(alpha=1.0, wall=f"thermal {T0} seed 4", N=N, H=H, L=L,

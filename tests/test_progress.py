@@ -8,9 +8,9 @@ import sys
 
 import pytest
 
-from granfluct.workflow import launch, progress
-from granfluct.workflow.runner import run_system
-from granfluct.workflow.schema import HomogeneousRun
+from workflow import launch, progress
+from workflow.runner import run_system
+from workflow.schema import HomogeneousRun
 
 HEADER = "# Time series of fix series (sample/series every 1 steps)\n# TimeStep c_mom[1] f\n"
 

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from granfluct.workflow.preset import load_preset
-from granfluct.workflow.reproduce import reproduce, resolve_preset
-from granfluct.workflow.schema import ParameterError
+from workflow.preset import load_preset
+from workflow.reproduce import reproduce, resolve_preset
+from workflow.schema import ParameterError
 
 MINI = Path(__file__).parent / "data" / "mini.toml"
 REPO = Path(__file__).resolve().parents[1]
@@ -96,7 +96,7 @@ def test_mini_preset_runs_end_to_end(mini):
     # figures copied beside the page, and referenced by it
     html = report.read_text()
     # every measurement as analysis.formatting prints it: two digits of the error
-    from granfluct.analysis.formatting import format_measurement
+    from analysis.formatting import format_measurement
 
     for r in data["rows"]:
         assert f"<td>{format_measurement(r['measured'], r['err'], 'html')}</td>" in html
@@ -154,18 +154,18 @@ def test_cache_reuses_finished_runs_and_reruns_a_changed_one(mini, tmp_path):
 def test_failed_run_still_gives_a_report_marked_incomplete(mini, monkeypatch):
     """One run fails: the report of the others is written, headed INCOMPLETE and naming the
     failure, and reproduce still raises (the command fails)."""
-    import granfluct.workflow.sweep
-    from granfluct.workflow.runner import RunError
+    import workflow.sweep
+    from workflow.runner import RunError
 
     out, report = mini
-    real = granfluct.workflow.sweep.run_system
+    real = workflow.sweep.run_system
 
     def failing(run, d, **kw):
         if getattr(run, "wall", None) == "sawtooth":
             raise RunError("LAMMPS failed in the test: injected")
         return real(run, d, **kw)
 
-    monkeypatch.setattr(granfluct.workflow.sweep, "run_system", failing)
+    monkeypatch.setattr(workflow.sweep, "run_system", failing)
     with pytest.raises(RunError, match=r"1 of 10 runs failed; the report .* shows the others"):
         reproduce(str(MINI), out, jobs=2)
     data = json.loads((out / "report" / "report.json").read_text())
@@ -197,15 +197,15 @@ def test_failed_run_under_mpirun_ends_with_an_incomplete_report(mini, tmp_path,
     report.unlink()
     proc = script_on_two_ranks(
         "import sys\n"
-        "import granfluct.workflow.sweep\n"
-        "from granfluct.workflow import cli\n"
-        "from granfluct.workflow.runner import RunError\n"
-        "real = granfluct.workflow.sweep.run_system\n"
+        "import workflow.sweep\n"
+        "from workflow import cli\n"
+        "from workflow.runner import RunError\n"
+        "real = workflow.sweep.run_system\n"
         "def failing(run, d, **kw):\n"
         "    if getattr(run, 'wall', None) == 'sawtooth':\n"
         "        raise RunError('injected failure')\n"
         "    return real(run, d, **kw)\n"
-        "granfluct.workflow.sweep.run_system = failing\n"
+        "workflow.sweep.run_system = failing\n"
         "sys.exit(cli.main(['reproduce', '--preset', sys.argv[1], '--out', sys.argv[2]]))\n",
         tmp_path / "fail_sawtooth.py", str(MINI), str(out), timeout=240)
     assert proc.returncode == 1, proc.stderr[-2000:]
@@ -217,8 +217,8 @@ def test_failed_run_under_mpirun_ends_with_an_incomplete_report(mini, tmp_path,
 def test_deprecated_preset_keys_read_with_a_message(tmp_path, capsys):
     """A preset of granfluct 0.1 (``cpp`` keys) gives the same runs, with one message per
     renamed key; the old and the new name together are an error naming both."""
-    from granfluct.workflow.preset import RENAMED_KEYS, load_preset
-    from granfluct.workflow.schema import ParameterError
+    from workflow.preset import RENAMED_KEYS, load_preset
+    from workflow.schema import ParameterError
 
     new = (REPO / "presets" / "quick.toml").read_text()
     old = new

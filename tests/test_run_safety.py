@@ -16,15 +16,15 @@ import numpy as np
 import pytest
 
 from conftest import keep_series_rows
-from granfluct.analysis import dumps, seriesfile
-from granfluct.analysis.io import DamagedFileError, atomic_write_json
-from granfluct.analysis.homogeneous import load_series
-from granfluct.analysis.vibrated import ingest_h5md
-from granfluct.workflow import paths, rundir
-from granfluct.workflow.cli import main
-from granfluct.workflow.runner import RunError, run_system
-from granfluct.workflow.schema import HomogeneousRun, ParameterError, VibratedRun
-from granfluct.workflow.status import run_states
+from analysis import dumps, seriesfile
+from analysis.io import DamagedFileError, atomic_write_json
+from analysis.homogeneous import load_series
+from analysis.vibrated import ingest_h5md
+from workflow import paths, rundir
+from workflow.cli import main
+from workflow.runner import RunError, run_system
+from workflow.schema import HomogeneousRun, ParameterError, VibratedRun
+from workflow.status import run_states
 
 
 def small(**kw):
@@ -210,7 +210,7 @@ def test_another_runs_directory_is_refused_untouched(finished, tmp_path, capsys)
 @pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o027, 0o640)])
 def test_files_follow_the_users_umask(tmp_path, umask, mode):
     out = tmp_path / "run"
-    code = ("import os, sys; os.umask(%d); from granfluct.workflow.cli import main; sys.exit(main(sys.argv[1:]))"
+    code = ("import os, sys; os.umask(%d); from workflow.cli import main; sys.exit(main(sys.argv[1:]))"
             % umask)
     subprocess.run([sys.executable, "-c", code, *CLI_SMALL, "--out", str(out)], check=True,
                    env=paths.lammps_environment(), capture_output=True)
@@ -433,7 +433,7 @@ def test_an_edited_parameter_in_run_json_is_named(finished, tmp_path, capsys):
 def test_a_nan_written_by_the_simulation_is_named(finished, tmp_path):
     """A non-finite value in a series before it was sealed (as a broken engine would write
     it) is named with its row, not passed to the estimators."""
-    from granfluct.analysis.homogeneous import load_series
+    from analysis.homogeneous import load_series
 
     out = copy_of(finished, tmp_path)
     start, _, ncol = seriesfile.binary_layout(out / "series.dat")
@@ -473,7 +473,7 @@ def test_a_removed_h5md_copy_is_rebuilt(resumed_vibrated, tmp_path):
 
 
 def test_status_counts_the_runs_a_sweep_has_not_started(finished, tmp_path, capsys):
-    from granfluct.workflow.sweep import SWEEP_PLAN
+    from workflow.sweep import SWEEP_PLAN
 
     root = tmp_path / "sweep"
     shutil.copytree(finished[0], root / "a")
@@ -497,7 +497,7 @@ def test_repeated_grid_values_and_too_many_ranks_are_refused(tmp_path, capsys):
                    'collisions_per_particle = 400.0\n[grid]\nalpha = [0.5, 0.5]\n')
     assert main(["sweep", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
     assert "a list of distinct alpha values" in capsys.readouterr().err
-    from granfluct.workflow.plan import usable_cores
+    from workflow.plan import usable_cores
 
     n = usable_cores() + 1
     assert main(["run", "md-homogeneous", "--N", "100", "--alpha", "0.5", "--thermostat",

@@ -9,10 +9,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from granfluct.analysis import seriesfile
-from granfluct.analysis.io import DamagedFileError
-from granfluct.workflow import progress
-from granfluct.analysis.homogeneous import load_series
+from analysis import seriesfile
+from analysis.io import DamagedFileError
+from workflow import progress
+from analysis.homogeneous import load_series
 
 HEAD = """
 units lj
@@ -197,8 +197,8 @@ def test_production_window_and_sample_floor_are_one_rule(tmp_path):
     """The production is the steps >= first + equilibrate_steps and <= last_step, for the
     reader (load_series cuts at last_step) and for the statistics (production); fewer than
     MIN_PRODUCTION_SAMPLES rows is a SeriesTooShortError asking for that many."""
-    from granfluct.analysis.estimators import SeriesTooShortError
-    from granfluct.analysis.homogeneous import (MIN_PRODUCTION_SAMPLES, production,
+    from analysis.estimators import SeriesTooShortError
+    from analysis.homogeneous import (MIN_PRODUCTION_SAMPLES, production,
                                                 production_window)
 
     steps = np.arange(100, 1100, 10)

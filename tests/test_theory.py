@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy import integrate, optimize, special, stats
 
-from granfluct.analysis import theory as th
+from analysis import theory as th
 
 DIMS = (2, 3)
 INV_SQRT2 = 1.0 / math.sqrt(2.0)
@@ -587,7 +587,7 @@ def test_domain_message_format():
 # elastic limit of the white-noise-driven gas (correction C5, docs/theory.md §H8, §C5)
 
 def test_sigma2_stochastic_elastic_limit_values():
-    from granfluct.analysis.theory import sigma2_stochastic_elastic_limit as lim
+    from analysis.theory import sigma2_stochastic_elastic_limit as lim
     assert lim(2) == pytest.approx(2.0 / 3.0, rel=1e-15)
     assert lim(3) == pytest.approx(4.0 / 9.0, rel=1e-15)
     for d in (2, 3):
@@ -603,7 +603,7 @@ def test_sigma2_stochastic_elastic_limit_values():
 
 def test_sigma2_stochastic_elastic_limit_generalised_gamma_sampling():
     """The closed form equals N Var(E)/<E>^2 of E = Y^(2/3), Y ~ Gamma((N-1)d/3), sampled."""
-    from granfluct.analysis.theory import sigma2_stochastic_elastic_limit as lim
+    from analysis.theory import sigma2_stochastic_elastic_limit as lim
     rng = np.random.default_rng(5)
     N, d = 50, 2
     E = rng.gamma((N - 1) * d / 3.0, size=2_000_000) ** (2.0 / 3.0)
@@ -667,7 +667,7 @@ def test_far_wall_density_limits():
 def test_disk_centres_bound_holds_for_the_densest_packings():
     """Groemer's bound is never below a packing: the four corners of the unit square (its
     exact maximum, 4) and hexagonal patches of unit spacing; and within 2x of those."""
-    from granfluct.analysis.geometry import disk_centres_bound
+    from analysis.geometry import disk_centres_bound
     assert disk_centres_bound(1.0, 1.0) == 4
     for w, h in [(4.4, 4.4), (8.8, 9.0), (30.0, 5.0)]:
         best = 0
@@ -681,7 +681,7 @@ def test_disk_centres_bound_holds_for_the_densest_packings():
 
 
 def test_close_packing_density():
-    from granfluct.analysis.geometry import close_packing_density
+    from analysis.geometry import close_packing_density
     assert close_packing_density(2) * math.pi / 4 == pytest.approx(0.9069, abs=1e-4)
     assert close_packing_density(3) * math.pi / 6 == pytest.approx(0.7405, abs=1e-4)
     with pytest.raises(ValueError, match="d=4"):
@@ -694,6 +694,6 @@ def test_far_wall_density_vectorised_and_bad_input():
     assert r[0] == 1.0 and r[1] == pytest.approx(0.5 + math.sinh(2) / 4) and np.isinf(r[2])
     with pytest.raises(ValueError, match="X"):
         th.far_wall_density_ratio(-1.0)
-    from granfluct.analysis.geometry import disk_centres_bound
+    from analysis.geometry import disk_centres_bound
     with pytest.raises(ValueError, match="width=0.0 is invalid"):
         disk_centres_bound(0.0, 1.0)

@@ -33,11 +33,11 @@ def _accept(*args, **kwargs):
     raise Accepted()
 
 
-STUBS = [("granfluct.workflow.runner", "run_system", _accept), ("granfluct.workflow.sweep", "run_sweep", _accept),
-         ("granfluct.workflow.reproduce", "reproduce", _accept), ("granfluct.workflow.demo", "demo", _accept),
-         ("granfluct.analysis.figures", "homogeneous_figures", _accept),
-         ("granfluct.analysis.figures_vibrated", "vibrated_figures", _accept),
-         ("granfluct.workflow.runplan", "measure_restitution", lambda alpha, *a, **k: alpha)]
+STUBS = [("workflow.runner", "run_system", _accept), ("workflow.sweep", "run_sweep", _accept),
+         ("workflow.reproduce", "reproduce", _accept), ("workflow.demo", "demo", _accept),
+         ("analysis.figures", "homogeneous_figures", _accept),
+         ("analysis.figures_vibrated", "vibrated_figures", _accept),
+         ("workflow.runplan", "measure_restitution", lambda alpha, *a, **k: alpha)]
 
 
 @dataclass
@@ -698,7 +698,7 @@ def _prepare(case: Case, tmp: Path) -> list:
 
 def execute(case: Case, tmp: Path, stubs=STUBS) -> dict:
     """Run the case in-process; the outcome, exit code, stderr and whether --out was written."""
-    from granfluct.workflow.cli import main
+    from workflow.cli import main
 
     argv = _prepare(case, tmp)
     out = tmp / "out"
@@ -813,8 +813,8 @@ def test_api_arguments_are_checked(call, expect, tmp_path, monkeypatch):
     valid range is ...``, before anything is written (before: bare TypeErrors, or out=5
     and force="yes" taken as they came)."""
     import granfluct
-    from granfluct.workflow import runner, sweep
-    from granfluct.workflow.schema import ParameterError
+    from workflow import runner, sweep
+    from workflow.schema import ParameterError
 
     monkeypatch.setattr(runner, "run_system", _accept)
     monkeypatch.setattr(sweep, "run_sweep", _accept)
@@ -831,7 +831,7 @@ def test_api_takes_numpy_numbers(tmp_path, monkeypatch):
     """A numpy integer or float is a number of the run (stored as int and float): the
     values of an array are what a script passes."""
     import granfluct
-    from granfluct.workflow import runner
+    from workflow import runner, schema
 
     seen = []
     monkeypatch.setattr(runner, "run_system", lambda run, out, force: seen.append(run) or _accept())
@@ -839,7 +839,7 @@ def test_api_takes_numpy_numbers(tmp_path, monkeypatch):
         granfluct.run("dsmc", tmp_path / "out", **dict(API_RUN, N=np.int64(100),
                                                        alpha=np.float64(0.5)))
     assert type(seen[0].N) is int and type(seen[0].alpha) is float
-    assert seen[0].key("v") == granfluct.workflow.schema.HomogeneousRun(
+    assert seen[0].key("v") == schema.HomogeneousRun(
         method="dsmc", **API_RUN).key("v")
 
 
@@ -848,8 +848,8 @@ def test_the_analysis_limits_are_the_analysis_own():
     analysis runs: the k grid that theory.charfun_k_points counts is the one
     pdf_energy_charfun refuses beyond its cap; a(alpha) changes sign at a_profile_alpha_min;
     the T0 fit's bins are profile_bins's, and H >= min_fit_wall_distance gives the bins."""
-    from granfluct.analysis import theory
-    from granfluct.analysis import vibrated_limits as vibrated
+    from analysis import theory
+    from analysis import vibrated_limits as vibrated
 
     T, ell_m = vibrated._theory_profile(30, 20.0, 0.05, 0.9)
     E = np.linspace(1.0, 40.0, 7)
@@ -875,7 +875,7 @@ def test_enough_cases():
 
 
 def test_output_dir_not_writable(tmp_path, monkeypatch):
-    from granfluct.workflow import plan
+    from workflow import plan
 
     target = tmp_path / "ro"
     target.mkdir()
@@ -889,7 +889,7 @@ def test_output_dir_not_writable(tmp_path, monkeypatch):
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
 def test_output_dir_read_only_for_real(tmp_path):
-    from granfluct.workflow.cli import main
+    from workflow.cli import main
 
     ro = tmp_path / "ro"
     ro.mkdir(mode=0o500)
@@ -899,9 +899,9 @@ def test_output_dir_read_only_for_real(tmp_path):
 
 def test_plan_numbers_name_the_users_parameter():
     """The default equilibration of alpha -> 1 is refused naming alpha, with the numbers."""
-    from granfluct.workflow.plan import check_plan
-    from granfluct.workflow.runplan import lammps_variables
-    from granfluct.workflow.schema import HomogeneousRun, ParameterError
+    from workflow.plan import check_plan
+    from workflow.runplan import lammps_variables
+    from workflow.schema import HomogeneousRun, ParameterError
 
     run = HomogeneousRun(method="dsmc", N=100, alpha=0.99999999, thermostat="stochastic",
                          seed=1, collisions_per_particle=1000.0)
@@ -919,12 +919,12 @@ def test_plan_numbers_name_the_users_parameter():
 
 def test_every_shipped_configuration_passes_the_plan(monkeypatch):
     """The presets, studies and the demo stay well inside the limits."""
-    import granfluct.workflow.runplan as runplan
-    from granfluct.workflow.demo import demo_runs
-    from granfluct.workflow.plan import check_runs
-    from granfluct.workflow.preset import load_preset
-    from granfluct.workflow.reproduce import resolve_preset
-    from granfluct.workflow.studies import section2_size_scan, section3_runs
+    import workflow.runplan as runplan
+    from workflow.demo import demo_runs
+    from workflow.plan import check_runs
+    from workflow.preset import load_preset
+    from workflow.reproduce import resolve_preset
+    from workflow.studies import section2_size_scan, section3_runs
 
     monkeypatch.setattr(runplan, "measure_restitution", lambda alpha, *a, **k: alpha)
     runs = section3_runs("demo") + section3_runs("full") + demo_runs()
@@ -982,8 +982,8 @@ RUN_OK = run("dsmc")
 def test_a_bug_is_a_traceback_not_a_usage_error(error, tmp_path, monkeypatch):
     """Only an InputError (ParameterError) is exit 2: the ValueError, TypeError, KeyError of a
     bug inside a command propagates out of main() (Python prints it: exit 1, traceback)."""
-    from granfluct.workflow import runner
-    from granfluct.workflow.cli import main
+    from workflow import runner
+    from workflow.cli import main
 
     def bug(*args, **kwargs):
         raise error("injected bug")
@@ -996,8 +996,8 @@ def test_a_bug_is_a_traceback_not_a_usage_error(error, tmp_path, monkeypatch):
 def test_a_bug_in_the_theory_is_not_a_usage_error(monkeypatch):
     """The theory's ValueErrors were once taken for bad inputs (exit 2): inputs are validated
     before, so a ValueError there is a bug."""
-    from granfluct.analysis import theory
-    from granfluct.workflow.cli import main
+    from analysis import theory
+    from workflow.cli import main
 
     def bug(*args, **kwargs):
         raise ValueError("injected bug")
@@ -1010,7 +1010,7 @@ def test_a_bug_in_the_theory_is_not_a_usage_error(monkeypatch):
 def test_a_bug_exits_1_with_its_traceback(tmp_path):
     """As a user meets it: a separate process, exit 1, the traceback, no usage error line."""
     script = ("import sys\n"
-              "from granfluct.workflow import cli, runner\n"
+              "from workflow import cli, runner\n"
               "def bug(*a, **k):\n"
               "    raise ValueError('injected bug')\n"
               "runner.run_system = bug\n"
@@ -1026,7 +1026,7 @@ def test_a_bug_exits_1_with_its_traceback(tmp_path):
 def test_input_errors_are_their_own_class():
     """ParameterError (schema) is the InputError of workflow.errors, exit 2, and no ValueError:
     an ``except ValueError`` does not take it, a ValueError is not taken for it."""
-    from granfluct.workflow import errors, schema
+    from workflow import errors, schema
 
     assert schema.ParameterError is errors.ParameterError
     assert issubclass(errors.ParameterError, errors.InputError)
@@ -1044,8 +1044,8 @@ def test_input_errors_are_their_own_class():
 def test_quiet_flag_configures_the_progress(argv, quiet, tmp_path, monkeypatch):
     """--quiet (-q), before or after the command: workflow.progress.configure(quiet=True);
     without it, quiet=False (main() called twice in one process does not stay quiet)."""
-    from granfluct.workflow import progress
-    from granfluct.workflow.cli import main
+    from workflow import progress
+    from workflow.cli import main
 
     seen = []
     monkeypatch.setattr(progress, "configure", lambda quiet=False: seen.append(quiet))
@@ -1062,7 +1062,7 @@ def test_quiet_flag_silences_the_notes(tmp_path):
     assert r["outcome"] == "accepted" and r["err"] == ""
     r = execute(Case("s3-quiet-preset", S3 + ["--preset", "demo", "-q"], good=True), tmp_path / "c")
     assert r["outcome"] == "accepted" and r["err"].startswith("granfluct: warning: study --preset")
-    from granfluct.workflow import progress
+    from workflow import progress
     progress.configure(quiet=False)
 
 
@@ -1086,7 +1086,7 @@ def test_every_run_parameter_is_described_once_and_documented(cls_name):
     import argparse
     import dataclasses
 
-    from granfluct.workflow import cli, schema
+    from workflow import cli, schema
 
     cls = getattr(schema, cls_name)
     fields = [f for f in dataclasses.fields(cls)]
@@ -1111,7 +1111,7 @@ def test_every_run_parameter_is_described_once_and_documented(cls_name):
 
 def test_run_options_parse_as_before():
     """The generated options: numbers through cli_number (text kept), --enskog yes|no."""
-    from granfluct.workflow.cli import build_parser
+    from workflow.cli import build_parser
 
     args = build_parser().parse_args(["run", "dsmc-vibrated", "--N", "1e3", "--alpha", "0.5",
                                       "--wall", "sine", "--enskog", "yes", "--out", "x"])
@@ -1122,7 +1122,7 @@ def test_run_options_parse_as_before():
 
 
 def _cli(argv, capsys) -> tuple[int, str]:
-    from granfluct.workflow.cli import main
+    from workflow.cli import main
 
     code = main(argv)
     err = capsys.readouterr().err.strip()
@@ -1138,7 +1138,7 @@ def test_the_largest_seed_and_the_smallest_xi2_run_to_their_end(tmp_path, capsys
     """Values at the edge of their documented range run through (seed 2^31 - 1 hung LAMMPS's
     Park-Miller generator; a tiny xi2 started the gas at T = 1, 1e20 times its stationary
     temperature, and every DSMC step held 1e10 collisions)."""
-    from granfluct.workflow.schema import SEED_MAX
+    from workflow.schema import SEED_MAX
 
     assert _cli(SMALL + ["--seed", str(SEED_MAX), "--out", str(tmp_path / "a")], capsys)[0] == 0
     stochastic = [a if a != "gaussian" else "stochastic" for a in SMALL]
@@ -1166,7 +1166,7 @@ def test_typed_numbers_are_taken_as_typed(tmp_path, capsys):
 
 def test_paths_the_system_refuses_are_bad_inputs(tmp_path, capsys):
     import granfluct
-    from granfluct.workflow.schema import ParameterError
+    from workflow.schema import ParameterError
 
     for bad in ("a\x00b", "a" * 5000):
         with pytest.raises(ParameterError, match="is invalid: valid range is a path"):
@@ -1193,7 +1193,7 @@ if __name__ == "__main__":  # the table of docs/bad_inputs.md: how each case far
 
     def _then(runs, *args, **kwargs):
         """What the runner would have made of the accepted runs (LAMMPS variables)."""
-        from granfluct.workflow.runplan import lammps_variables
+        from workflow.runplan import lammps_variables
 
         notes = []
         for run in (runs[:50] if isinstance(runs, list) else [runs]):
@@ -1206,11 +1206,11 @@ if __name__ == "__main__":  # the table of docs/bad_inputs.md: how each case far
 
     # reproduce() and demo() run for real up to run_sweep (stubbed): what they validate counts
     deep = [s for s in STUBS if s[1] not in ("reproduce", "demo", "run_system", "run_sweep")]
-    deep += [("granfluct.workflow.runner", "run_system", _then), ("granfluct.workflow.sweep", "run_sweep", _then)]
+    deep += [("workflow.runner", "run_system", _then), ("workflow.sweep", "run_sweep", _then)]
     # reproduce and demo hold their own reference to run_sweep (imported by name): stubbed
     # there too, or their cases would start LAMMPS
-    deep += [("granfluct.workflow.reproduce", "run_sweep", _then),
-             ("granfluct.workflow.demo", "run_sweep", _then)]
+    deep += [("workflow.reproduce", "run_sweep", _then),
+             ("workflow.demo", "run_sweep", _then)]
     counts = collections.Counter()
     for c in CASES:
         with tempfile.TemporaryDirectory() as tmp:

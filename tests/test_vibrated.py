@@ -7,11 +7,11 @@ import h5py
 import numpy as np
 import pytest
 
-from granfluct.analysis import theory
-from granfluct.analysis.vibrated import ell_transform, fit_T0, ingest_h5md, profiles, read_h5md_attrs
-from granfluct.workflow.runner import run_lammps
-from granfluct.workflow.runplan import lammps_variables
-from granfluct.workflow.schema import ParameterError, VibratedRun
+from analysis import theory
+from analysis.vibrated import ell_transform, fit_T0, ingest_h5md, profiles, read_h5md_attrs
+from workflow.runner import run_lammps
+from workflow.runplan import lammps_variables
+from workflow.schema import ParameterError, VibratedRun
 
 
 def small_run(**kw):
@@ -72,7 +72,7 @@ def short_vibrated_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("vib")
     run = small_run()
     variables, derived = lammps_variables(run)
-    from granfluct.workflow import paths
+    from workflow import paths
     import shutil
     shutil.copyfile(paths.INPUTS_DIR / run.template, out / "in.lammps")
     run_lammps(out, 1, variables)
@@ -120,8 +120,8 @@ def test_energy_y_pdf_flat_profile_is_the_chi2_law():
     Checks the plumbing of E_y = sum v_y^2 (no 1/2): P(E_y) = P_1(E_y/2)/2 with the
     d = 1 characteristic function, against the chi^2 law of T_g and N.
     """
-    from granfluct.analysis import estimators
-    from granfluct.analysis.vibrated import energy_y_pdf
+    from analysis import estimators
+    from analysis.vibrated import energy_y_pdf
 
     rng = np.random.default_rng(8)
     N, T0, alpha, ell_m = 50, 1.3, 0.99999, 0.05   # X = sqrt(a) l_m ~ 1e-4: T flat to 1e-8
@@ -139,7 +139,7 @@ def test_energy_y_pdf_flat_profile_is_the_chi2_law():
 
 def test_energy_cumulants_flat_profile():
     """eq. (energymom) with (p-1)!: a flat profile gives the gamma cumulants (p-1)! (N d/2) T0^p."""
-    from granfluct.analysis.vibrated import energy_cumulants
+    from analysis.vibrated import energy_cumulants
 
     N, d, T0 = 100, 2, 0.7
     E = np.random.default_rng(3).gamma(N * d / 2.0, T0, size=10)  # values unused by the theory
@@ -150,7 +150,7 @@ def test_energy_cumulants_flat_profile():
 
 
 def test_fit_T0_a_recovers_both_parameters():
-    from granfluct.analysis.vibrated import fit_T0_a
+    from analysis.vibrated import fit_T0_a
 
     rng = np.random.default_rng(11)
     ell_m, T0, a = 28.28, 0.9, 0.0017
@@ -166,7 +166,7 @@ def test_fit_T0_a_recovers_both_parameters():
 
 def test_strips_on_the_short_run(short_vibrated_run):
     """Strip statistics: <N_s> sums to N; the kept strip's pdf is normalised with its empty weight."""
-    from granfluct.analysis.vibrated import strip_pdf
+    from analysis.vibrated import strip_pdf
 
     out, run, derived = short_vibrated_run
     h5 = out / "traj.h5md"
@@ -186,7 +186,7 @@ def test_strip_statistics_of_an_uncorrelated_gas():
     import MDAnalysis as mda
     from MDAnalysis.coordinates.memory import MemoryReader
 
-    from granfluct.analysis.vibrated import LayerAnalysis, strip_pdf
+    from analysis.vibrated import LayerAnalysis, strip_pdf
 
     rng = np.random.default_rng(21)
     n_atoms, frames, H, T, nbins = 60, 4000, 20.0, 0.8, 20   # <N> = 3 per strip
@@ -213,7 +213,7 @@ def test_strip_statistics_of_an_uncorrelated_gas():
 
 
 def test_fit_power_law_recovers_exponent():
-    from granfluct.analysis.vibrated import fit_power_law
+    from analysis.vibrated import fit_power_law
 
     rng = np.random.default_rng(2)
     N = np.array([100, 300, 1000, 3000, 10000.0])
@@ -232,7 +232,7 @@ def test_resumed_vibrated_run_keeps_every_frame_once(tmp_path):
     """A vibrated run interrupted after a restart file and resumed: the first dump part, then
     the resume's part, which repeats the frames after the restart step; the H5MD copy has
     every dumped step once, equal to the uninterrupted run's, and so do the numbers."""
-    from granfluct.workflow.runner import run_system
+    from workflow.runner import run_system
 
     run = small_run(collisions_per_particle=4000.0, sample_every=0.5, dump_every=20.0,
                     restart_every=800.0)
@@ -246,7 +246,7 @@ def test_resumed_vibrated_run_keeps_every_frame_once(tmp_path):
     newer.unlink()  # resume from the older rolling restart: frames to drop
     resumed = run_system(run, cut)
     assert any(p.name.startswith("log.resume") for p in cut.iterdir())
-    from granfluct.workflow.rundir import dump_parts
+    from workflow.rundir import dump_parts
 
     parts = dump_parts(cut)
     assert len(parts) == 2 and parts[1].name.startswith("dump.resume.")
@@ -327,8 +327,8 @@ def test_layer_errors_are_the_estimators_jackknife_with_blocks_of_10_tau():
     same rule energy_statistics applies to a series (here the frames' total energy)."""
     import math
 
-    from granfluct.analysis import estimators
-    from granfluct.analysis.vibrated import LayerAnalysis
+    from analysis import estimators
+    from analysis.vibrated import LayerAnalysis
 
     u, H = correlated_gas(3000)
     nbins, L = 8, 1.0
@@ -362,8 +362,8 @@ def test_too_short_profile_production_has_no_error_bar():
     """A trajectory too short for 20 blocks of 10 tau_int: the profile values are there,
     its error bars are NaN with the reason and the frames needed (never an error bar
     from fewer blocks); a block length given explicitly is used as is."""
-    from granfluct.analysis import estimators
-    from granfluct.analysis.vibrated import LayerAnalysis
+    from analysis import estimators
+    from analysis.vibrated import LayerAnalysis
 
     u, H = correlated_gas(400)
     r = LayerAnalysis(u.atoms, H, 1.0, nbins=8).run().results
@@ -385,9 +385,9 @@ def test_summary_of_a_too_short_profile_asks_for_more_samples(short_vibrated_run
     """The vibrated summary does not use error bars the profile does not have: its
     SeriesTooShortError asks (in series samples, what the runner's extension counts) for
     the dump frames the profile needs; the run's files are given by the caller."""
-    from granfluct.analysis.estimators import SeriesTooShortError
-    from granfluct.analysis.vibrated import summarize_run
-    from granfluct.workflow.rundir import dump_parts
+    from analysis.estimators import SeriesTooShortError
+    from analysis.vibrated import summarize_run
+    from workflow.rundir import dump_parts
 
     out, run, derived = short_vibrated_run
     # a series long enough for the energy (synthetic), the run's own 31 dump frames
@@ -414,7 +414,7 @@ def test_packing_check_flags_a_cell_beyond_close_packing():
     import MDAnalysis as mda
     from MDAnalysis.coordinates.memory import MemoryReader
 
-    from granfluct.analysis.vibrated import LayerAnalysis, packing_check
+    from analysis.vibrated import LayerAnalysis, packing_check
 
     rng = np.random.default_rng(3)
     n_atoms, frames, H, L, nbins = 400, 40, 40.0, 40.0, 10   # cells 4 x 4: bound 27
@@ -460,7 +460,7 @@ def test_packing_check_flags_a_cell_beyond_close_packing():
 
 def test_scan_exponent_fits_measured_and_theory_slopes():
     """N_f = 3 N^0.4 measured and N_f^th = 2N (N/1000)^-0.3 give beta = 0.4, theory 0.7."""
-    from granfluct.analysis.scans import scan_exponent
+    from analysis.scans import scan_exponent
 
     rows = [{"N": N, "N_f": 3 * N**0.4, "N_f_err": 0.03 * N**0.4,
              "theory_Nf_Nd": (N / 1000.0) ** -0.3} for N in (1000, 3000, 10000)]

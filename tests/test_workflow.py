@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from conftest import keep_series_rows
-from granfluct.analysis import seriesfile, theory
-from granfluct.analysis.homogeneous import load_series
-from granfluct.workflow.runner import RunError, run_system
-from granfluct.workflow.schema import HomogeneousRun, ParameterError
-from granfluct.workflow.sweep import expand_grid, run_dir, run_sweep
+from analysis import seriesfile, theory
+from analysis.homogeneous import load_series
+from workflow.runner import RunError, run_system
+from workflow.schema import HomogeneousRun, ParameterError
+from workflow.sweep import expand_grid, run_dir, run_sweep
 
 
 def small(**kw):
@@ -115,7 +115,7 @@ def test_dsmc_plan_samples_inside_the_lammps_steps():
     a power of 2 (the LAMMPS timestep step_dt = K dt and the fix's dt = step_dt/K exact), at
     most DSMC_STEP_COLLISIONS collisions per LAMMPS step; the last step, restarts and thermo
     lines on LAMMPS steps; the plan's steps and times mean what they meant with K = 1."""
-    from granfluct.workflow import runplan
+    from workflow import runplan
 
     for N, sample_every in ((100, 0.5), (1000, 0.5), (50, 0.1), (2, 0.5)):
         run = small(N=N, sample_every=sample_every, collisions_per_particle=4000)
@@ -152,7 +152,7 @@ def test_dsmc_run_gives_the_same_series_whatever_its_substeps(tmp_path, monkeypa
     GAUSSIAN_SAMPLES): the same rows, bit for bit (the longer run only has the rows of its
     last LAMMPS steps beyond: each rounds its end, and that of an extension, up to its own
     LAMMPS step)."""
-    from granfluct.workflow import runplan
+    from workflow import runplan
 
     run = small(thermostat=thermostat)
     run_system(run, tmp_path / "sub")
@@ -189,8 +189,8 @@ def test_sweep_parallel_and_cached(tmp_path):
 def test_sweep_starts_the_longest_runs_first(tmp_path, monkeypatch):
     """A sweep submits its runs in decreasing estimated cost (workflow.plan.estimated_seconds)
     and returns the summaries in the order of the runs given."""
-    import granfluct.workflow.sweep as sweep
-    from granfluct.workflow.plan import estimated_seconds
+    import workflow.sweep as sweep
+    from workflow.plan import estimated_seconds
 
     runs = expand_grid({"method": "dsmc", "thermostat": "gaussian", "alpha": 0.5, "seed": 1,
                         "collisions_per_particle": 6000.0, "sample_every": 1.0},
@@ -296,13 +296,13 @@ def test_sweep_under_mpirun_splits_runs_over_ranks(tmp_path, cli_on_two_ranks):
 def test_busy_run_directory_is_refused_and_left_intact(tmp_path):
     """Two processes given one run directory: the second gets a RunError naming the holder and
     writes nothing; once the first is done the directory runs and is then reused."""
-    from granfluct.workflow import paths
-    from granfluct.workflow.rundir import RunLock as run_lock
+    from workflow import paths
+    from workflow.rundir import RunLock as run_lock
 
     run, out = small(), tmp_path / "busy"
     holder = subprocess.Popen([sys.executable, "-c",
                                "import sys, time; from pathlib import Path\n"
-                               "from granfluct.workflow.rundir import RunLock as run_lock\n"
+                               "from workflow.rundir import RunLock as run_lock\n"
                                "with run_lock(Path(sys.argv[1])):\n"
                                "    print('locked', flush=True); time.sleep(60)\n", str(out)],
                               stdout=subprocess.PIPE, text=True, cwd=paths.REPO_ROOT)
@@ -322,9 +322,9 @@ def test_busy_run_directory_is_refused_and_left_intact(tmp_path):
 def test_status_reports_every_state(tmp_path, capsys):
     """granfluct status: finished, running (lock held, holder named), simulated (analysis
     pending) and interrupted (with its progress and the restart it resumes from)."""
-    from granfluct.workflow.cli import main
-    from granfluct.workflow.rundir import RunLock as run_lock
-    from granfluct.workflow.status import run_states
+    from workflow.cli import main
+    from workflow.rundir import RunLock as run_lock
+    from workflow.status import run_states
 
     root = tmp_path / "runs"
     for name, seed in (("done", 1), ("busy", 2), ("simulated", 3), ("cut", 4)):
@@ -351,7 +351,7 @@ def test_status_reports_every_state(tmp_path, capsys):
 def test_run_under_mpirun_is_refused_before_anything_runs(tmp_path):
     """mpirun -np 2 granfluct run would start one system twice into one directory: every rank
     stops with the same error, pointing to --np and to sweeps."""
-    from granfluct.workflow import paths
+    from workflow import paths
 
     out = tmp_path / "twice"
     proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, "-m", "granfluct",
@@ -371,7 +371,7 @@ def test_exception_on_one_rank_aborts_every_rank(tmp_path, script_on_two_ranks):
     proc = script_on_two_ranks(
         "import sys\n"
         "from mpi4py import MPI\n"
-        "from granfluct.workflow import cli, sweep\n"
+        "from workflow import cli, sweep\n"
         "def boom(args):\n"
         "    if MPI.COMM_WORLD.Get_rank() == 1:\n"
         "        raise OSError('injected failure on rank 1')\n"
@@ -389,7 +389,7 @@ def test_too_short_run_is_extended_from_its_final_restart(tmp_path):
     (at most 4x the requested length): the series is the prefix-continuation of one
     uninterrupted trajectory, and the extension is recorded.  A run that 4x cannot save
     is an error naming the way out."""
-    from granfluct.workflow.runner import EXTEND_MAX_FACTOR
+    from workflow.runner import EXTEND_MAX_FACTOR
 
     run = small(collisions_per_particle=150)
     out = tmp_path / "short"
@@ -418,7 +418,7 @@ def test_too_short_run_is_extended_from_its_final_restart(tmp_path):
 def test_a_cached_run_repeats_its_warnings(tmp_path, monkeypatch, capsys):
     """The warnings of a summary (e.g. the packing check's) are printed each time the run is
     asked for, not only when the summary is computed."""
-    import granfluct.workflow.runner as runner
+    import workflow.runner as runner
 
     cached = {"warnings": ["dsmc-vibrated: 6999 disks in one cell of 8.84 x 9.02 sigma^2"]}
     monkeypatch.setattr(runner, "current_summary", lambda out, key: cached)

@@ -8,16 +8,16 @@
 
 The command line is made of these functions (``granfluct run`` is :func:`run`,
 ``granfluct sweep`` is :func:`sweep`).  Parameters are those of
-:class:`granfluct.workflow.schema.HomogeneousRun` and
-:class:`granfluct.workflow.schema.VibratedRun`, validated before anything is written
-(a bad one raises :class:`granfluct.workflow.schema.ParameterError` naming it); a finished
+:class:`workflow.schema.HomogeneousRun` and
+:class:`workflow.schema.VibratedRun`, validated before anything is written
+(a bad one raises :class:`workflow.schema.ParameterError` naming it); a finished
 run with the same parameters is reused, an interrupted one resumed.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-from granfluct.analysis import results
+from analysis import results
 
 from . import rundir
 from .errors import RunError
@@ -39,9 +39,9 @@ class Run:
     path : Path
         The run directory.
     params : HomogeneousRun or VibratedRun
-        The validated parameters (:mod:`granfluct.workflow.schema`).
+        The validated parameters (:mod:`workflow.schema`).
     plan : RunPlan
-        LAMMPS variables and derived times (:mod:`granfluct.workflow.runplan`).
+        LAMMPS variables and derived times (:mod:`workflow.runplan`).
     """
 
     def __init__(self, path):
@@ -69,14 +69,14 @@ class Run:
 
     @property
     def status(self) -> str:
-        """The state of the directory: one of :data:`granfluct.workflow.rundir.STATES`
+        """The state of the directory: one of :data:`workflow.rundir.STATES`
         (``finished`` when its summary is current)."""
         return self.directory.state()["state"]
 
     @property
     def summary(self):
-        """The typed results (:class:`~granfluct.analysis.results.HomogeneousSummary` or
-        :class:`~granfluct.analysis.results.VibratedSummary`): values with errors and units.
+        """The typed results (:class:`~analysis.results.HomogeneousSummary` or
+        :class:`~analysis.results.VibratedSummary`): values with errors and units.
 
         RunError when the run has no current summary (see :attr:`status`; the same
         :func:`run` call finishes it).
@@ -95,7 +95,7 @@ class Run:
         DamagedFileError naming the file when the series is not what LAMMPS wrote (its seal,
         once LAMMPS has finished) or holds values that are not finite.  The series of a run
         still running or interrupted is read as it stands (nothing is sealed yet)."""
-        from granfluct.analysis.homogeneous import load_series, production_window
+        from analysis.homogeneous import load_series, production_window
 
         rundir.check_data(self.path)  # as sealed when LAMMPS finished (if it has)
         derived = self.plan.derived
@@ -134,8 +134,8 @@ def run(method: str, out, *, force: bool = False, **params) -> Run:
         Simulate again even if the run is finished.
     **params
         The run's parameters (N, alpha, thermostat, seed, collisions_per_particle, ...; see
-        :class:`~granfluct.workflow.schema.HomogeneousRun`,
-        :class:`~granfluct.workflow.schema.VibratedRun`).
+        :class:`~workflow.schema.HomogeneousRun`,
+        :class:`~workflow.schema.VibratedRun`).
 
     Returns
     -------

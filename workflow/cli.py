@@ -219,7 +219,7 @@ def cmd_study(args) -> int:
         note(f"section II, {scan} scan: {len(runs)} runs in {args.out}")
         run_sweep(runs, Path(args.out), jobs=jobs)
         if not args.no_figures and is_root():
-            from granfluct.analysis.figures_vibrated import scan_figures
+            from analysis.figures_vibrated import scan_figures
 
             for f in scan_figures(_study_records(args.out), Path(args.out) / "figures", scan):
                 print(f)
@@ -237,7 +237,7 @@ def cmd_study(args) -> int:
     note(f"section III, statistics {statistics}, {method}: {len(runs)} runs in {args.out}")
     run_sweep(runs, Path(args.out), jobs=jobs)
     if not args.no_figures and is_root():
-        from granfluct.analysis.figures import homogeneous_figures
+        from analysis.figures import homogeneous_figures
 
         for f in homogeneous_figures(_study_records(args.out), Path(args.out) / "figures"):
             print(f)
@@ -245,7 +245,7 @@ def cmd_study(args) -> int:
 
 
 def cmd_theory(args) -> int:
-    from granfluct.analysis import theory
+    from analysis import theory
 
     from .schema import (DENSITY_MIN, check_choice, check_float, check_int,
                          check_thermostat_parameter, close_packing_density, close_packing_text)
@@ -326,9 +326,9 @@ def _covariance_figures(records, out: Path, single: bool) -> tuple[list, list]:
     ``records[0]`` (``single``), else the scan figure of the vibrated runs among ``records``
     (none: nothing).  Returns (files, damaged): a run whose H5MD copy cannot be used is left
     out and named in ``damaged``."""
-    from granfluct.analysis.covariance import covariance_of_run, covariance_table
-    from granfluct.analysis.figures_vibrated import covariance_figures, covariance_scan_figure
-    from granfluct.analysis.io import DamagedFileError
+    from analysis.covariance import covariance_of_run, covariance_table
+    from analysis.figures_vibrated import covariance_figures, covariance_scan_figure
+    from analysis.io import DamagedFileError
 
     if single:
         try:
@@ -346,8 +346,8 @@ def cmd_figures(args) -> int:
     """Section III figures from a tree of homogeneous runs (and the strip-covariance scan of
     the vibrated runs among them), or section II figures of a vibrated run directory (one
     whose summary holds a profile fit) with its strip covariances."""
-    from granfluct.analysis.figures import homogeneous_figures
-    from granfluct.analysis.figures_vibrated import vibrated_figures
+    from analysis.figures import homogeneous_figures
+    from analysis.figures_vibrated import vibrated_figures
 
     from .plan import check_output_dir
 

@@ -42,7 +42,7 @@ def table(summaries: list[dict]) -> str:
 
 
 def demo(out: Path, jobs: int | None = None) -> None:
-    from granfluct.analysis.figures import homogeneous_figures
+    from analysis.figures import homogeneous_figures
 
     out = Path(out)
     if is_root():

@@ -19,11 +19,11 @@ Anything else is a bug and keeps its traceback: in particular a plain ``ValueErr
 meant for a library's own errors does not swallow it, and a ``ValueError`` of a bug is not
 turned into a usage error.  Raise an input error only where the input has been checked and
 found bad, with the one-line message ``<name>=<value> is invalid: valid range is ...``
-(:func:`granfluct.workflow.schema.fail` makes it).
+(:func:`workflow.schema.fail` makes it).
 """
 from __future__ import annotations
 
-from granfluct.analysis.io import DamagedFileError
+from analysis.io import DamagedFileError
 
 from .launch import Interrupted
 
@@ -39,7 +39,7 @@ class InputError(Exception):
 class ParameterError(InputError):
     """A parameter is outside its valid range (the message names it, its value and the range).
 
-    Raised by the validators of :mod:`granfluct.workflow.schema` (also importable from there)
+    Raised by the validators of :mod:`workflow.schema` (also importable from there)
     and by every check of an input built on them (plan, preset, sweep, study)."""
 
 

@@ -23,7 +23,7 @@ import os
 import re
 from pathlib import Path
 
-from granfluct.analysis.homogeneous import MIN_PRODUCTION_SAMPLES
+from analysis.homogeneous import MIN_PRODUCTION_SAMPLES
 
 from . import paths
 from .schema import EXTEND_MAX_FACTOR, ParameterError, VibratedRun, fail, short_number, shown, typed

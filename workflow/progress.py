@@ -122,7 +122,7 @@ def read_tail(path: Path, nbytes: int = TAIL_BYTES) -> list[float] | None:
         The row's values; None if the file is unreadable or has no complete row after the
         last header line (``#``) of a text series' tail.
     """
-    from granfluct.analysis.seriesfile import last_row
+    from analysis.seriesfile import last_row
 
     try:
         return last_row(Path(path), stop_at_header=True, tail_bytes=nbytes)

@@ -100,7 +100,7 @@ def covariance_rows(view: Path, groups: dict) -> list[dict]:
     (``groups`` as for :func:`figures`): :func:`analysis.covariance.covariance_table`'s rows;
     a run whose H5MD copy cannot be used, or whose frames are too few for the error bars of
     the covariances (the runs are not extended for them), is named on stderr and left out."""
-    from granfluct.analysis.covariance import covariance_table
+    from analysis.covariance import covariance_table
 
     if "scan_square" not in groups:
         return []
@@ -122,8 +122,8 @@ def figures(view: Path, fig_root: Path, groups: dict, covariance=()) -> dict:
     ``covariance``: the rows of :func:`covariance_rows` (the figure ``covariance_scan``)."""
     import json
 
-    from granfluct.analysis.figures import homogeneous_figures
-    from granfluct.analysis.figures_vibrated import (covariance_scan_figure, effectivedensity_scan,
+    from analysis.figures import homogeneous_figures
+    from analysis.figures_vibrated import (covariance_scan_figure, effectivedensity_scan,
                                                      scan_figures, vibrated_figures)
 
     def finished(g):
@@ -179,7 +179,7 @@ def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> 
     anything runs; RunError when runs fail, after writing the report of the runs that
     finished (marked incomplete, naming the failures; the finished runs stay cached).
     """
-    from granfluct.analysis.report import write_report
+    from analysis.report import write_report
 
     path = resolve_preset(preset)
     p = load_preset(path)

@@ -310,7 +310,7 @@ def series_last_step(series: Path) -> int | None:
 
     DamagedFileError when its end is not rows of numbers.
     """
-    from granfluct.analysis.seriesfile import last_row
+    from analysis.seriesfile import last_row
 
     row = last_row(Path(series))
     return None if row is None else int(row[0])
@@ -350,7 +350,7 @@ def seal_cut_dumps(out: Path, meta: dict) -> list[dict]:
     full disk, in the middle of a frame): :func:`analysis.dumps.seal_dump`; the records of
     what was dropped.  Only the parts of launches recorded as ended normally (exit 0) are
     known whole and are not read."""
-    from granfluct.analysis import dumps
+    from analysis import dumps
 
     whole = {launch["dump"] for launch in meta.get("launches", [])
              if launch.get("exit") == 0 and launch.get("dump")}
@@ -568,7 +568,7 @@ class RunDirectory:
 
     @property
     def summary_file(self) -> Path:
-        """``summary.json``: the results (schema: granfluct.analysis.results)."""
+        """``summary.json``: the results (schema: analysis.results)."""
         return self.path / SUMMARY
 
     @property
@@ -711,7 +711,7 @@ class RunDirectory:
 
 def _headline(summary: dict) -> str:
     """The numbers ``granfluct status`` shows for a finished run."""
-    from granfluct.analysis.results import Measurement
+    from analysis.results import Measurement
 
     def m(key):
         return str(Measurement(summary[key], summary.get(key + "_err", float("nan")), "1"))
@@ -779,7 +779,7 @@ def runs_below(root) -> tuple[list, list[tuple[Path, str]]]:
     cycle) counts once.  Directories are visited top-down in sorted order.
 
     Returns ``(records, damaged)``: ``records`` a list of
-    :class:`granfluct.analysis.records.RunRecord` (``name`` the run directory as reached
+    :class:`analysis.records.RunRecord` (``name`` the run directory as reached
     below ``root``, ``summary`` the summary, ``series`` loading ``series.dat`` up to the
     run's planned last step when called, ``trajectory`` naming the H5MD copy of the dumps
     and the dump parts, ``memo`` keeping analyses of the run in it, :func:`_memo`);
@@ -790,8 +790,8 @@ def runs_below(root) -> tuple[list, list[tuple[Path, str]]]:
     """
     import functools
 
-    from granfluct.analysis.homogeneous import load_series
-    from granfluct.analysis.records import RunRecord
+    from analysis.homogeneous import load_series
+    from analysis.records import RunRecord
 
     root = Path(root)
     records, damaged, seen = [], [], set()

@@ -29,8 +29,8 @@ from .io import (DamagedFileError, UnsafePathError, atomic_copy, atomic_write_js
 from .runplan import RunPlan, make_plan
 from .schema import EXTEND_MAX_FACTOR, VibratedRun
 
-from granfluct.analysis import results
-from granfluct.analysis.estimators import SeriesTooShortError
+from analysis import results
+from analysis.estimators import SeriesTooShortError
 
 
 # ---------------------------------------------------------------------------
@@ -374,7 +374,7 @@ def _write_summary(out: Path, run, meta: dict, lock: rundir.RunLock, notes: list
 
 
 def _summary(out: Path, run, meta: dict, notes: list) -> dict:
-    from granfluct.analysis import homogeneous
+    from analysis import homogeneous
 
     problem = _stored_problem(out, meta)
     if problem:
@@ -387,7 +387,7 @@ def _summary(out: Path, run, meta: dict, notes: list) -> dict:
     # the analysis is given arrays and paths; the run directory's file names are rundir's
     data = homogeneous.load_series(out / rundir.SERIES, derived["last_step"])
     if isinstance(run, VibratedRun):
-        from granfluct.analysis import vibrated  # MDAnalysis: imported when needed
+        from analysis import vibrated  # MDAnalysis: imported when needed
 
         summary = vibrated.summarize_run(data, run, derived, parts=rundir.dump_parts(out),
                                          h5md=out / rundir.H5MD)

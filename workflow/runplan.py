@@ -11,7 +11,7 @@ never recomputed for an existing run.  Only an extension changes it (``nsteps_ex
 ``production_extended_cpp``, written before LAMMPS continues).
 
 Times are measured in collisions per particle through the theory's collision frequency
-(:func:`granfluct.analysis.theory.collision_frequency`, docs/theory.md §H1).
+(:func:`analysis.theory.collision_frequency`, docs/theory.md §H1).
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ import functools
 import math
 from dataclasses import dataclass
 
-from granfluct.analysis import theory
+from analysis import theory
 
 from . import rundir
 from .calibration import measure_restitution

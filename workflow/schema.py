@@ -43,7 +43,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, get_type_hints
 
-from granfluct.analysis.geometry import close_packing_density
+from analysis.geometry import close_packing_density
 
 from .errors import ParameterError  # raised here; defined (and exit 2) in workflow.errors
 
@@ -393,7 +393,7 @@ def thermostat_range(thermostat: str, alpha: float, d: int, density: float) -> t
     T = T1 xi2^(2/3) (analysis.theory.temperature_stochastic), T = T1 gamma^2
     (analysis.theory.temperature_gaussian).
     """
-    from granfluct.analysis import theory
+    from analysis import theory
 
     if thermostat == "stochastic":
         T1 = float(theory.temperature_stochastic(1.0, alpha, d, density))
@@ -433,7 +433,7 @@ def _validate_run_control(run, set_, md: bool) -> None:
         "collisions_per_particle", run.collisions_per_particle, 1.0, COLLISIONS_MAX, lo_open=False,
         why="the production, in collisions per particle"))
     production = run.collisions_per_particle
-    from granfluct.analysis.homogeneous import MIN_PRODUCTION_SAMPLES
+    from analysis.homogeneous import MIN_PRODUCTION_SAMPLES
 
     least = round(MIN_PRODUCTION_SAMPLES / EXTEND_MAX_FACTOR)
     set_("sample_every", check_float(
@@ -524,8 +524,8 @@ def _validate_vibrated_analysis(run) -> None:
     limits.min_fit_wall_distance), the E_y pdf's k grid within its cap (H from above,
     limits.max_pdf_wall_distance), and frames in which the paper's strip holds a disk
     (dump_every, limits.strip_frames_needed)."""
-    from granfluct.analysis import estimators, theory
-    from granfluct.analysis import vibrated_limits as limits
+    from analysis import estimators, theory
+    from analysis import vibrated_limits as limits
 
     alpha_min = theory.a_profile_alpha_min(2)
     if not run.alpha > alpha_min:
@@ -1132,7 +1132,7 @@ class VibratedRun:
             if not isinstance(self.enskog, bool):
                 fail("enskog", typed(self, "enskog"), "true | false (command line: yes | no)")
         _validate_run_control(self, set_, md)
-        from granfluct.analysis.vibrated_limits import fewest_production_frames
+        from analysis.vibrated_limits import fewest_production_frames
 
         production = self.collisions_per_particle
         fewest = fewest_production_frames()
