@@ -3,7 +3,10 @@
 #   make reproduce   every figure and number of the paper, and an HTML report
 #                (PRESET=quick, the default, <= 30 min on 2 cores; PRESET=paper)
 #   make demo    short homogeneous-gas study: figures and summary in results/demo
-#   make test    fast test suite (real LAMMPS on small systems)
+#   make test    fast test suite (real LAMMPS on small systems; pytest -m "not slow")
+#   make test-all   make test, then the slow tier (long LAMMPS runs, the kill matrix of
+#                interrupted runs; pytest -m slow): what .ci/run runs
+#   make typecheck   mypy, strict on the typed results, records and report
 #   make bench   benchmarks (bench/), results in bench/results
 #   make section3 / make section2   the long physics validations (results/)
 PYTHON  ?= python3
@@ -24,7 +27,7 @@ export LD_LIBRARY_PATH := $(abspath $(VENV)/lib):$(LD_LIBRARY_PATH)
 export LAMMPS_PLUGIN_PATH := $(abspath $(BUILD))
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: setup plugin reproduce demo test test-cpp bench kick-study homogeneous-methods section3 section2 clean distclean
+.PHONY: typecheck setup plugin reproduce demo test test-all test-cpp bench kick-study homogeneous-methods section3 section2 clean distclean
 
 setup: $(STAMP) $(PLUGIN)
 
@@ -56,10 +59,12 @@ $(PLUGIN): $(PLUGIN_SRC) $(PLUGIN_HDR) $(STAMP)
 	  $(PLUGIN_SRC) -o $@.tmp $(LMPDIR_)/liblammps.so.0 -L$(VENV)/lib -lmpi -Wl,-rpath,'$$ORIGIN'
 	mv $@.tmp $@
 
-test-cpp: $(BUILD)/test_random $(BUILD)/test_exact_sum $(BUILD)/test_format
+test-cpp: $(BUILD)/test_random $(BUILD)/test_exact_sum $(BUILD)/test_format \
+          $(BUILD)/test_dsmc_parts
 	$(BUILD)/test_random
 	$(BUILD)/test_exact_sum
 	$(BUILD)/test_format
+	$(BUILD)/test_dsmc_parts
 
 $(BUILD)/test_random: tests/cpp/test_random.cpp src_fix/granfluct_random.h
 	@mkdir -p $(BUILD)
@@ -69,13 +74,23 @@ $(BUILD)/test_format: tests/cpp/test_format.cpp src_fix/granfluct_format.h src_f
 	@mkdir -p $(BUILD)
 	g++ -std=c++17 -O2 -Isrc_fix $< -o $@
 
+# fix dsmc's parts without LAMMPS (src_fix/dsmc_*.h): -O3 -fno-math-errno as the plugin
+$(BUILD)/test_dsmc_parts: tests/cpp/test_dsmc_parts.cpp $(wildcard src_fix/dsmc_*.h) \
+                          src_fix/granfluct_moments.h src_fix/granfluct_random.h
+	@mkdir -p $(BUILD)
+	g++ -std=c++17 -O3 -fno-math-errno -Isrc_fix $< -o $@
+
 # the exact sums include <mpi.h>: the venv's compiler wrapper
 $(BUILD)/test_exact_sum: tests/cpp/test_exact_sum.cpp src_fix/granfluct_exact_sum.h src_fix/granfluct_random.h $(STAMP)
 	@mkdir -p $(BUILD)
 	$(VENV)/bin/mpicxx -std=c++17 -O2 -Isrc_fix $< -o $@
 
+# the tiers are chosen by the marker slow (pyproject.toml), not by file name
 test: setup test-cpp
-	$(VENV)/bin/pytest -q tests
+	$(VENV)/bin/pytest -q -m "not slow" tests
+
+test-all: test typecheck
+	$(VENV)/bin/pytest -q -m slow tests
 
 PRESET ?= quick
 reproduce: setup
@@ -84,21 +99,26 @@ reproduce: setup
 demo: setup
 	$(VENV)/bin/granfluct demo --out results/demo
 
+# the typed model from summary to report (pyproject's [tool.mypy]: strict)
+typecheck: setup
+	$(VENV)/bin/mypy
+
 bench: setup
-	$(PY) bench/run_benchmarks.py --out bench/results
-	$(PY) bench/bench_wall.py --out bench/results
-	$(PY) bench/bench_dsmc_instructions.py --out bench/results
-	$(PY) bench/bench_dsmc_vibrated.py --out bench/results
-	$(PY) bench/bench_edmd.py --out bench/results
-	$(PY) bench/bench_vibrated_methods.py --out bench/results
+	$(PY) -m bench.run_benchmarks --out bench/results
+	$(PY) -m bench.bench_wall --out bench/results
+	$(PY) -m bench.bench_dsmc_instructions --out bench/results
+	$(PY) -m bench.bench_dsmc_vibrated --out bench/results
+	$(PY) -m bench.bench_edmd --out bench/results
+	$(PY) -m bench.bench_vibrated_methods --out bench/results
 
-# the white-noise kick interval of the event-driven MD (sigma_E^2, a2 against tau_k beside
-# DSMC; ~15 min on one core)
+# the white-noise kick interval of the event-driven MD: sigma_E^2, a2 against tau_k beside
+# DSMC (~15 min on one core; docs/validation/edmd.md)
 kick-study: setup
-	$(PY) bench/study_kick_interval.py --out results/kick_interval
+	$(VENV)/bin/granfluct study kick-interval --out results/kick_interval
 
+# the homogeneous gas by EDMD beside DSMC (docs/validation/edmd.md)
 homogeneous-methods: setup
-	$(PY) bench/study_homogeneous_methods.py --out results/homogeneous_methods
+	$(VENV)/bin/granfluct study homogeneous-methods --out results/homogeneous_methods
 
 # paper sec. III: sigma_E^2(alpha), pdfs, elastic limit (DSMC, ~11 min on 2 cores)
 section3: setup

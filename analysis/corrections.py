@@ -45,20 +45,18 @@ class Correction:
         return f"{THEORY_DOC} §{self.id}"
 
     def as_dict(self) -> dict:
-        """For report.json: the fields, the section, and the report's older key names
-        ("where" for ``paper``, "changes" for ``consequence``)."""
-        return dict(asdict(self), section=self.section, where=self.paper,
-                    changes=self.consequence)
+        """For report.json: the fields and the section."""
+        return dict(asdict(self), section=self.section)
 
 
 def _corrections() -> tuple[Correction, ...]:
-    brey, brey_printed = theory.sigma2_brey(0.5, 2), theory.sigma2_brey(0.5, 2, variant="printed")
+    brey, brey_printed = theory.sigma_E2_brey(0.5, 2), theory.sigma_E2_brey(0.5, 2, variant="printed")
     a2, a2_printed = theory.a2_gaussian(0.5, 2), theory.a2_gaussian(0.5, 2, variant="printed")
-    brey3 = theory.sigma2_brey(0.5, 3)
-    brey3_printed = theory.sigma2_brey(0.5, 3, normalisation="printed")
+    brey3 = theory.sigma_E2_brey(0.5, 3)
+    brey3_printed = theory.sigma_E2_brey(0.5, 3, normalisation="printed")
     empty = theory.strip_empty_probability(1.0)
-    elastic, elastic_100 = (theory.sigma2_stochastic_elastic_limit(2),
-                            theory.sigma2_stochastic_elastic_limit(2, 100))
+    elastic, elastic_100 = (theory.sigma_E2_stochastic_elastic_limit(2),
+                            theory.sigma_E2_stochastic_elastic_limit(2, 100))
     return (
         Correction(
             "C1", "Cumulants of the total energy carry (p-1)!", "eq. (energymom)",
@@ -98,7 +96,7 @@ def _corrections() -> tuple[Correction, ...]:
             "sigma_E^2 -> 4/(3d) (2/3 in 2D), with the finite-N generalised-gamma form",
             f"2D: {elastic:.3f} instead of {2 / 2 ** 0.5:.3f} ({elastic_100:.3f} at N = 100); "
             "measured rows in the table.",
-            "analysis.theory.sigma2_stochastic_elastic_limit"),
+            "analysis.theory.sigma_E2_stochastic_elastic_limit"),
         Correction(
             "C6", "Notation slips", "eq. (boltzpos), local Maxwellian (sec. II.A), sec. III.A",
             "eq. (boltzpos) mixes v and v1; the local Maxwellian is written for one Cartesian "
@@ -113,7 +111,7 @@ def _corrections() -> tuple[Correction, ...]:
             "sigma_E^2 = (2/d)^2 [d(d+1)/2 + d(d+2)/4 a2 + d^2 b]",
             f"d = 3, alpha = 0.5: sigma_E^2 = {brey3:.4f}, not {brey3_printed:.4f}; "
             "identical in 2D.",
-            "analysis.theory.sigma2_brey (normalisation)"),
+            "analysis.theory.sigma_E2_brey (normalisation)"),
         Correction(
             "C8", "The effective density n_f(x) lacks a 1/dx",
             "sec. II.C, after eq. (localcumulant) (found by this project)",

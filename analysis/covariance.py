@@ -45,6 +45,7 @@ from MDAnalysis.analysis.base import AnalysisBase, Results
 from . import estimators, theory
 from .io import DamagedFileError
 from .records import RunRecord, as_records
+from .results import Summary, VibratedSummary
 
 __all__ = ["EnergyCovariance", "transverse_modes", "saturation_separation",
            "covariance_of_run", "covariance_row", "covariance_table", "scan_groups",
@@ -321,16 +322,18 @@ def covariance_of_run(run: RunRecord, modes: int = DEFAULT_MODES, block_len=None
     if not isinstance(run, RunRecord):
         raise TypeError(f"covariance_of_run takes a RunRecord, not {type(run).__name__}")
     s = run.summary
-    p, der = s["params"], s["derived"]
+    if not isinstance(s, VibratedSummary):
+        raise TypeError(f"covariance_of_run takes a vibrated run; {run.name} is {s.kind}")
+    p, der = s.params, s.derived
     h5, parts = run.trajectory()
-    topology = h5md_topology(h5, parts, der.get("last_step"))
+    topology = h5md_topology(h5, parts, der.last_step)
     start, stop = production_frames(h5, der)
     u = open_h5md(h5, topology)
-    r = EnergyCovariance(u.atoms, p["H"], der["L"], len(s["strips"]["x"]),
+    r = EnergyCovariance(u.atoms, p["H"], der.L, len(s.strips.x),
                          xlo=box_xlo(p["wall"], p.get("A")), modes=modes,
                          block_len=block_len).run(start=start, stop=stop).results
     r.name, r.N, r.method = run.name, int(p["N"]), p["method"]
-    r.mean_free_path = float(der["mean_free_path"])
+    r.mean_free_path = float(der.mean_free_path)
     return r
 
 
@@ -343,7 +346,7 @@ ROW_MEASUREMENTS = ("var_E", "diag_sum", "off_sum", "diag_fraction", "off_fracti
                     "excess_off", "var_far_half", "excess_far_half")
 
 
-def covariance_row(r: Results, summary: dict | None = None) -> dict:
+def covariance_row(r: Results, summary: Summary | None = None) -> dict:
     """The numbers of one run's :class:`EnergyCovariance` results as a flat dict (JSON-ready).
 
     Keys: name, method, N, S (strips), dx, mean_free_path, n_frames, block_len, n_blocks;
@@ -355,7 +358,8 @@ def covariance_row(r: Results, summary: dict | None = None) -> dict:
     of the ratio); the transverse
     spectrum at m = 1 and averaged over m >= 1 (``S_sum_k1_over_self``,
     ``S_sum_mean_over_self``, ``S_total_k1_over_self``, with errors); ``var_E_series`` and
-    its error (the series' Var E, from ``summary`` when given).
+    its error (the series' Var E, the cumulant of order 2 of ``summary``, a typed vibrated
+    summary, when given).
     """
     row = {k: getattr(r, k, None) for k in ("name", "method", "N", "mean_free_path")}
     row.update(S=len(r.x), dx=float(r.dx), n_frames=r.n_frames, block_len=r.block_len,
@@ -377,9 +381,10 @@ def covariance_row(r: Results, summary: dict | None = None) -> dict:
         row["S_total_k1_over_self_err"] = float(r.S_total_over_self_err[1])
         row["S_sum_mean_over_self"] = float(np.mean(r.S_sum_over_self[1:]))
         row["self_over_poisson"] = float(r.self_sum / r.poisson_diag_sum)
-    if summary is not None and "cumulants" in summary:
-        m = summary["cumulants"]["measured"]
-        row["var_E_series"], row["var_E_series_err"] = m["2"], m["2_err"]
+    cumulants = getattr(summary, "cumulants", None)
+    if cumulants is not None:
+        m = cumulants.measured[2]
+        row["var_E_series"], row["var_E_series_err"] = m.value, m.error
     return row
 
 
@@ -395,7 +400,8 @@ def covariance_table(runs: Iterable[RunRecord], modes: int = DEFAULT_MODES
     """
     rows, damaged = [], []
     for run in as_records(runs, "covariance_table"):
-        if "fit" not in run.summary or "strips" not in run.summary:
+        s = run.summary
+        if not isinstance(s, VibratedSummary) or s.fit is None or s.strips is None:
             continue
         try:
             rows.append(run.memo("covariance", {"modes": modes}, lambda run=run: covariance_row(

@@ -11,17 +11,17 @@ is computed apart from the drawing (:func:`_pdf_figure`, :func:`_sigma_figure`).
 Pooling
 -------
 * A *parameter set* is (method, N, alpha, thermostat, d, density, thermostat
-  strength), the strength being ``derived["thermostat_parameter"]`` (the xi0^2
+  strength), the strength being ``summary.derived.thermostat_parameter`` (the xi0^2
   or gamma actually used); its runs differ only by their seed.
 * sigma_E^2 of several runs is the inverse-variance weighted mean of the
-  per-run ``summary["sigma_E2"]`` (weights 1/sigma_E2_err^2), error
+  per-run ``summary.sigma_E2`` (weights 1/sigma_E2.error^2), error
   (sum of weights)^(-1/2); chi^2 per degree of freedom of the runs about the
   mean is recorded as a consistency check. In the sigma_E^2-vs-alpha figures
   the runs at one (method, N, density, alpha) are pooled over seeds *and*
   thermostat strengths: the strength only sets the temperature and time scales
   (paper sec. III), so sigma_E^2 does not depend on it.
 * Pdfs pool the production samples (rows with step >= first step +
-  ``derived["equilibrate_steps"]``, as in :func:`analysis.homogeneous.summarize_series`)
+  ``summary.derived.equilibrate_steps``, as in :func:`analysis.homogeneous.summarize_series`)
   of the runs of one parameter set (``RunRecord.series``, read only for these figures);
   the histogram error bars use the
   sample-weighted mean of the runs' ``tau_int`` when every summary has it.
@@ -46,6 +46,7 @@ from .formatting import format_measurement
 from .io import atomic_write_json
 from .plotting import new_axes, place_legend, save_figure
 from .records import RunRecord, as_records
+from .results import HomogeneousSummary
 
 __all__ = ["homogeneous_figures", "FIGURES"]
 
@@ -56,7 +57,6 @@ FIGURES = ("figenpdfdriv", "ealphadriven", "allrescaled", "allrescalebis",
 PDF_BINS = 40
 ALPHA_PDF = 0.5  # restitution coefficient of the paper's pdf figures
 METHOD_LABEL = {"dsmc": "DSMC", "md-homogeneous": "MD", "edmd-homogeneous": "EDMD"}
-STRENGTH_SYMBOL = {"stochastic": r"\xi_0^2", "gaussian": r"\gamma"}
 #: a parameter set: runs with equal values differ only by the seed
 PARAM_KEYS = ("method", "N", "alpha", "thermostat", "d", "density", "strength")
 #: one point of a sigma_E^2-vs-alpha figure (thermostat and d are selected first)
@@ -84,27 +84,29 @@ def _gather_runs(runs: Iterable[RunRecord]) -> list[dict]:
 
     Keys: ``name`` (for messages), ``series`` (the record's loader), the parameters of
     :data:`PARAM_KEYS` (``strength`` = derived thermostat_parameter), ``seed``,
-    ``equilibrate_steps``, ``sigma_E2``, ``sigma_E2_err``, ``n_samples``, ``tau_int`` (the
-    last two None when absent).  Summaries lacking a key, or not homogeneous, are skipped
-    (the former with a note).
+    ``equilibrate_steps``, ``sigma_E2``, ``sigma_E2_err`` (NaN when the summary has no
+    error bar), ``n_samples``, ``tau_int`` (the last two None when absent).  Summaries
+    lacking a value, or not homogeneous, are skipped (the former with a note).
     """
     table = []
     for run in runs:
         s = run.summary
+        if not isinstance(s, HomogeneousSummary):
+            continue
         try:
-            p, der = s["params"], s["derived"]
+            p, der = s.params, s.derived
             if p["method"] not in METHOD_LABEL:
                 continue
             table.append({
                 "name": run.name, "series": run.series, "method": p["method"], "N": int(p["N"]),
                 "alpha": float(p["alpha"]), "thermostat": p["thermostat"], "d": int(p["d"]),
-                "density": float(p["density"]), "strength": float(der["thermostat_parameter"]),
-                "seed": p.get("seed"), "equilibrate_steps": int(der["equilibrate_steps"]),
-                "sigma_E2": float(s["sigma_E2"]), "sigma_E2_err": float(s["sigma_E2_err"]),
-                "n_samples": None if s.get("n_samples") is None else int(s["n_samples"]),
-                "tau_int": None if s.get("tau_int") is None else float(s["tau_int"]),
+                "density": float(p["density"]), "strength": float(der.thermostat_parameter),
+                "seed": p.get("seed"), "equilibrate_steps": int(der.equilibrate_steps),
+                "sigma_E2": float(s.sigma_E2.value), "sigma_E2_err": float(s.sigma_E2.error),
+                "n_samples": None if s.n_samples is None else int(s.n_samples),
+                "tau_int": None if s.tau_int is None else float(s.tau_int),
             })
-        except (ValueError, KeyError, TypeError) as exc:
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
             _note(f"skipping {run.name}: {type(exc).__name__}: {exc}")
     return table
 
@@ -359,14 +361,14 @@ def _fig_ealphadriven(table, out_dir, d):
         return None
     N0 = 100
     curves = [
-        {"f": lambda a: theory.sigma2_uncorrelated(a, d, thermostat="stochastic"), "ls": "--",
+        {"f": lambda a: theory.sigma_E2_uncorrelated(a, d, thermostat="stochastic"), "ls": "--",
          "colour": "0.3", "label": "uncorrelated velocities, eq. (sigmauncorr)"},
-        {"f": lambda a: theory.sigma2_uncorrelated(a, d, thermostat="stochastic") * N0 / (N0 - 1),
+        {"f": lambda a: theory.sigma_E2_uncorrelated(a, d, thermostat="stochastic") * N0 / (N0 - 1),
          "ls": ":", "colour": "0.3",
          "label": rf"eq. (sigmauncorr)$\times N/(N-1)$, $N={N0}$ (CM frame)"},
     ]
     marks = [
-        {"x": 1.0, "y": theory.sigma2_stochastic_elastic_limit(d), "marker": "*", "colour": "tab:green",
+        {"x": 1.0, "y": theory.sigma_E2_stochastic_elastic_limit(d), "marker": "*", "colour": "tab:green",
          "label": rf"$\alpha\to 1$: $4/(3d)$ (derived here)"},
         {"x": 1.0, "y": d / np.sqrt(2.0), "marker": "x", "colour": "tab:purple",
          "label": r"$\alpha\to 1$: $d/\sqrt{2}$ as stated in the paper"},
@@ -377,7 +379,7 @@ def _fig_ealphadriven(table, out_dir, d):
                + f" Dashed line: uncorrelated Sonine gas, eq. (sigmauncorr); dotted line: the same "
                f"times N/(N-1) for N = {N0}, the energy being measured in the centre-of-mass "
                f"frame with (N-1)d degrees of freedom. Star: the elastic limit 4/(3d) of the "
-               f"energy's Langevin equation (analysis.theory.sigma2_stochastic_elastic_limit); "
+               f"energy's Langevin equation (analysis.theory.sigma_E2_stochastic_elastic_limit); "
                f"cross: the paper's stated limit d/sqrt(2), which the data exclude ({cite('C5')}).")
     return png, pdf, caption, _sigma_data(series)
 
@@ -388,9 +390,9 @@ def _fig_ealphacooling(table, out_dir, d):
     if not series:
         return None
     curves = [
-        {"f": lambda a: theory.sigma2_brey(a, d, variant="corrected"), "ls": "-",
+        {"f": lambda a: theory.sigma_E2_brey(a, d, variant="corrected"), "ls": "-",
          "colour": "tab:blue", "label": r"Brey et al., eq. (eq:sigmaegauss), $a_2$ corrected"},
-        {"f": lambda a: theory.sigma2_brey(a, d, variant="printed"), "ls": "--",
+        {"f": lambda a: theory.sigma_E2_brey(a, d, variant="printed"), "ls": "--",
          "colour": "tab:blue", "label": r"eq. (eq:sigmaegauss), $a_2$ as printed (a2gauss)"},
     ]
     png, pdf = _sigma_figure(out_dir, name, rf"Energy fluctuations, Gaussian thermostat, $d={d}$",
@@ -473,7 +475,7 @@ def _fig_figenpdfcool(table, out_dir, d):
     sets = _rescaled_sets(rows, style)
     if not sets:
         return None
-    s2 = float(theory.sigma2_brey(ALPHA_PDF, d))
+    s2 = float(theory.sigma_E2_brey(ALPHA_PDF, d))
     n_fs = {N: 2.0 * N / s2 for N in sorted({s["N"] for s in sets})}
     curves = [{"f": (lambda y, nf=nf: estimators.rescaled_gamma_pdf(y, nf)), "ls": "-",
                "colour": colours[N],

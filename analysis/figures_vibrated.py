@@ -32,7 +32,8 @@ from .formatting import format_like, format_measurement, format_ratio, format_va
 from .io import atomic_write_json
 from .plotting import add_inset, new_axes, place_legend, save_figure
 from .records import RunRecord, as_records
-from .scans import scan_rows
+from .results import VibratedSummary
+from .scans import ScanRow, scan_rows
 
 
 def _inset(ax, x, curves, size=(0.34, 0.34), zero_line=False):
@@ -50,52 +51,52 @@ def _inset(ax, x, curves, size=(0.34, 0.34), zero_line=False):
     return add_inset(ax, draw, size=size)
 
 
-def _profiles(s: dict, out_dir: Path):
-    p, fit, th = s["profile"], s["fit"], s["theory"]
-    alpha = s["params"]["alpha"]
-    fig, ax = new_axes(rf"Temperature profile, $N={s['params']['N']}$, "
-                        rf"$H={s['params']['H']:g}$, $\alpha={alpha:g}$")
-    ell, T, Te = map(np.asarray, (p["ell"], p["T"], p["T_err"]))
-    T0 = fit["T0"]
+def _profiles(s: VibratedSummary, out_dir: Path):
+    p, fit, th = s.profile, s.fit, s.theory
+    alpha = s.params["alpha"]
+    fig, ax = new_axes(rf"Temperature profile, $N={s.params['N']}$, "
+                        rf"$H={s.params['H']:g}$, $\alpha={alpha:g}$")
+    ell, T, Te = map(np.asarray, (p.ell, p.T, p.T_err))
+    T0 = fit.T0.value
     ax.errorbar(ell, T / T0, yerr=Te / T0, fmt="o", ms=3, color="k", capsize=1.5, lw=0.7,
-                label=f"{s['params']['method']}")
-    grid = np.linspace(0, th["ell_m"], 300)
-    ax.plot(grid, theory.temperature_profile(grid, 1.0, alpha, th["ell_m"], 2), "r-",
-            label=rf"eq. (tempprofile), $a(\alpha)={th['a']:.3g}$," "\n"
-                  rf"fitted $T_0={format_measurement(T0, fit['T0_err'], 'tex')}$")
-    if "fit_T0_and_a" in s:
-        fa = s["fit_T0_and_a"]
-        ax.plot(grid, theory.temperature_profile_a(grid, fa["T0"], fa["a"], th["ell_m"]) / T0,
+                label=f"{s.params['method']}")
+    grid = np.linspace(0, th.ell_m, 300)
+    ax.plot(grid, theory.temperature_profile(grid, 1.0, alpha, th.ell_m, 2), "r-",
+            label=rf"eq. (tempprofile), $a(\alpha)={th.a:.3g}$," "\n"
+                  rf"fitted $T_0={format_measurement(T0, fit.T0.error, 'tex')}$")
+    if s.fit_free_a is not None:
+        fa = s.fit_free_a
+        ax.plot(grid, theory.temperature_profile_a(grid, fa.T0.value, fa.a.value, th.ell_m) / T0,
                 "b--", lw=1, label=rf"$T_0$ and $a$ fitted: "
-                                   rf"$a={format_measurement(fa['a'], fa.get('a_err'), 'tex')}$")
+                                   rf"$a={format_measurement(fa.a.value, fa.a.error, 'tex')}$")
     ax.set_xlabel(r"$\ell$ (eq. lscale)")
     ax.set_ylabel(r"$T(\ell)/T_0$")
-    ins = _inset(ax, p["x"], [(np.asarray(p["T_x"]) / T0, "b-", r"$T_x/T_0$"),
-                              (np.asarray(p["T_y"]) / T0, "g--", r"$T_y/T_0$")])
+    ins = _inset(ax, p.x, [(np.asarray(p.T_x) / T0, "b-", r"$T_x/T_0$"),
+                           (np.asarray(p.T_y) / T0, "g--", r"$T_y/T_0$")])
     place_legend(ax, avoid_axes=[ins])
     png, pdf = save_figure(fig, out_dir, "profiles")
-    caption = (f"Temperature on the l scale (eq. lscale), {p['n_frames']} frames; line: eq. "
+    caption = (f"Temperature on the l scale (eq. lscale), {p.n_frames} frames; line: eq. "
                f"(tempprofile) with a(alpha) of docs/theory.md §V3 and T0 = "
-               f"{format_measurement(T0, fit['T0_err'])} "
-               f"fitted on l >= {fit['ell_min']:g} (chi2/dof {format_ratio(fit['chi2_dof'])}, "
-               f"rms relative deviation {100 * fit['rms_relative_deviation']:.1f} %). Inset: T_x "
+               f"{format_measurement(T0, fit.T0.error)} "
+               f"fitted on l >= {fit.ell_min:g} (chi2/dof {format_ratio(fit.chi2_dof)}, "
+               f"rms relative deviation {100 * fit.rms_relative_deviation:.1f} %). Inset: T_x "
                "and T_y over T0 against x.")
     return png, pdf, caption
 
 
-def _figenpdf(s: dict, out_dir: Path):
-    q, p = s["pdf_E_y"], s["profile"]
+def _figenpdf(s: VibratedSummary, out_dir: Path):
+    q, p = s.pdf_E_y, s.profile
     fig, ax = new_axes(r"pdf of $E_y=\sum_i v_{y,i}^2$")
-    E = np.asarray(q["E_over_T0"])
-    ax.errorbar(E, q["density_T0"], yerr=q["err_T0"], fmt="o", ms=3, color="k", capsize=1.5,
+    E = np.asarray(q.E_over_T0)
+    ax.errorbar(E, q.density_T0, yerr=q.err_T0, fmt="o", ms=3, color="k", capsize=1.5,
                 lw=0.7, label="simulation")
-    ax.plot(E, q["charfun_T0"], "r-", label="inverse FT of eq. (charfunen), fitted $T_0$")
-    ax.plot(E, q["gamma_same_moments_T0"], "b--", label=r"$\chi^2$, same mean and variance")
-    ax.plot(E, q["gamma_Tg_T0"], "g:", label=r"$\chi^2$, $T_g$ and $N$ degrees of freedom")
+    ax.plot(E, q.charfun_T0, "r-", label="inverse FT of eq. (charfunen), fitted $T_0$")
+    ax.plot(E, q.gamma_same_moments_T0, "b--", label=r"$\chi^2$, same mean and variance")
+    ax.plot(E, q.gamma_Tg_T0, "g:", label=r"$\chi^2$, $T_g$ and $N$ degrees of freedom")
     ax.set_xlabel(r"$E_y/T_0$")
     ax.set_ylabel(r"$P(E_y/T_0)$")
-    ins = _inset(ax, p["x"], [(p["kappa_x"], "b-", r"$\kappa_x$"),
-                              (p["kappa_y"], "g--", r"$\kappa_y$")], zero_line=True)
+    ins = _inset(ax, p.x, [(p.kappa_x, "b-", r"$\kappa_x$"),
+                           (p.kappa_y, "g--", r"$\kappa_y$")], zero_line=True)
     place_legend(ax, avoid_axes=[ins])
     png, pdf = save_figure(fig, out_dir, "figenpdf")
     caption = ("pdf of E_y = sum v_y^2 in units of the fitted T0; solid: numerical inverse "
@@ -106,12 +107,12 @@ def _figenpdf(s: dict, out_dir: Path):
     return png, pdf, caption
 
 
-def _effectivedensity(s: dict, out_dir: Path):
-    st = s["strips"]
+def _effectivedensity(s: VibratedSummary, out_dir: Path):
+    st = s.strips
     fig, ax = new_axes(r"Effective density $n_f(x)/n(x)$")
-    ax.errorbar(st["x"], st["n_f_over_n"], yerr=st["n_f_over_n_err"], fmt="o", ms=3, color="k",
-                capsize=1.5, lw=0.7, label=f"{s['params']['method']}, strips of width "
-                                           f"{st['dx']:.2g}")
+    ax.errorbar(st.x, st.n_f_over_n, yerr=st.n_f_over_n_err, fmt="o", ms=3, color="k",
+                capsize=1.5, lw=0.7, label=f"{s.params['method']}, strips of width "
+                                           f"{st.dx:.2g}")
     ax.axhline(1.0, color="r", lw=1, label="uncorrelated Gaussian velocities, eq. (localcumulant)")
     ax.set_xlabel(r"$x/\sigma$")
     ax.set_ylabel(r"$n_f(x)/n(x)$")
@@ -123,22 +124,23 @@ def _effectivedensity(s: dict, out_dir: Path):
     return png, pdf, caption
 
 
-def _localenergypdf(s: dict, out_dir: Path):
-    q = s["strips"]["pdf_mid"]
+def _localenergypdf(s: VibratedSummary, out_dir: Path):
+    q = s.strips.pdf_mid
     fig, ax = new_axes(r"Strip energy pdf at $x = H/2$")
-    ax.errorbar(q["eps"], q["density"], yerr=q["err"], fmt="o", ms=3, color="k", capsize=1.5,
+    ax.errorbar(q.eps, q.density, yerr=q.err, fmt="o", ms=3, color="k", capsize=1.5,
                 lw=0.7, label="simulation (continuous part)")
-    ax.plot(q["eps"], q["theory"], "r-", label=r"eq. (pdfstripe2), $\langle N\rangle = %.2f$"
-            % q["mean_N"])
+    ax.plot(q.eps, q.theory, "r-", label=r"eq. (pdfstripe2), $\langle N\rangle = %.2f$"
+            % q.mean_N)
     ax.set_yscale("log")
     ax.set_xlabel(r"$\epsilon$")
     ax.set_ylabel(r"$P_l(\epsilon)$")
     place_legend(ax)
     png, pdf = save_figure(fig, out_dir, "localenergypdf")
-    caption = (f"pdf of the energy of the strip of width {q.get('dx', float('nan')):.3g} sigma at "
+    dx = float("nan") if q.dx is None else q.dx
+    caption = (f"pdf of the energy of the strip of width {dx:.3g} sigma at "
                f"x = H/2 against eq. (pdfstripe2) with the local T and <N>; empty strip: measured "
-               f"{format_value(q['empty_fraction'])}, theory e^(-<N>) = "
-               f"{format_value(q['empty_theory'])} ({cite('C3')}: weight 1, not 2).")
+               f"{format_value(q.empty_fraction)}, theory e^(-<N>) = "
+               f"{format_value(q.empty_theory)} ({cite('C3')}: weight 1, not 2).")
     return png, pdf, caption
 
 
@@ -152,10 +154,13 @@ def vibrated_figures(run: RunRecord, out_dir: Path) -> list[Path]:
         raise TypeError("vibrated_figures takes one run's RunRecord (workflow.rundir."
                         f"runs_below(run_dir)[0][0]), not {type(run).__name__}")
     s = run.summary
+    if not isinstance(s, VibratedSummary):
+        raise TypeError(f"vibrated_figures takes a vibrated run's RunRecord; {run.name} is "
+                        f"{s.kind}")
     out_dir = Path(out_dir)
     written, index = [], {}
     makers = [("profiles", _profiles), ("figenpdf", _figenpdf)]
-    if "strips" in s:
+    if s.strips is not None:
         makers += [("effectivedensity", _effectivedensity), ("localenergypdf", _localenergypdf)]
     for name, make in makers:
         png, pdf, caption = make(s, out_dir)
@@ -179,15 +184,18 @@ def scan_figures(runs: Sequence[RunRecord], out_dir: Path, kind: str) -> list[Pa
     rows = scan_rows(as_records(runs, "scan_figures"))
     if len(rows) < 2:
         return []
-    N = np.array([r["N"] for r in rows], dtype=float)
-    fit = fit_power_law(N, [r["N_f"] for r in rows], [r["N_f_err"] for r in rows])
+    N = np.array([r.N for r in rows], dtype=float)
+    fit = fit_power_law(N, [r.N_f.value for r in rows], [r.N_f.error for r in rows])
     fig, ax = new_axes(rf"Size scan ({kind}): $N_f/(N d)$ and $T_E/T_0$ against $N$")
-    ax.errorbar(N, [r["Nf_Nd"] for r in rows], yerr=[r["Nf_Nd_err"] for r in rows], fmt="o",
-                color="k", capsize=2, label=r"$N_f/(N d)$ measured")
-    ax.plot(N, [r["theory_Nf_Nd"] for r in rows], "k--", label=r"$N_f/(N d)$ uncorrelated theory")
-    ax.errorbar(N, [r["TE_T0"] for r in rows], yerr=[r["TE_T0_err"] for r in rows], fmt="s",
-                color="tab:red", capsize=2, label=r"$T_E/T_0$ measured")
-    ax.plot(N, [r["theory_TE_T0"] for r in rows], "--", color="tab:red",
+    ax.errorbar(N, [r.N_f_over_Nd.value for r in rows],
+                yerr=[r.N_f_over_Nd.error for r in rows], fmt="o", color="k", capsize=2,
+                label=r"$N_f/(N d)$ measured")
+    ax.plot(N, [r.theory_N_f_over_Nd for r in rows], "k--",
+            label=r"$N_f/(N d)$ uncorrelated theory")
+    ax.errorbar(N, [r.T_E_over_T0.value for r in rows],
+                yerr=[r.T_E_over_T0.error for r in rows], fmt="s", color="tab:red", capsize=2,
+                label=r"$T_E/T_0$ measured")
+    ax.plot(N, [r.theory_T_E_over_T0 for r in rows], "--", color="tab:red",
             label=r"$T_E/T_0$ theory")
     ax.set_xscale("log")
     ax.set_xlim(N.min() / 1.15, N.max() * 1.15)  # the end points off the frame
@@ -202,7 +210,8 @@ def scan_figures(runs: Sequence[RunRecord], out_dir: Path, kind: str) -> list[Pa
                f"N_f ~ N^beta: beta = {format_measurement(fit['beta'], fit['beta_err'])} "
                f"(chi2/dof {format_ratio(fit['chi2_dof'])}).")
     atomic_write_json(Path(out_dir) / f"scan_{kind}.json",
-                       {"rows": rows, "power_law": fit, "caption": caption})
+                       {"rows": [r.to_dict() for r in rows], "power_law": fit,
+                        "caption": caption})
     return [png, pdf, Path(out_dir) / f"scan_{kind}.json"]
 
 
@@ -213,20 +222,21 @@ def effectivedensity_scan(runs: Sequence[RunRecord], out_dir: Path) -> list[Path
     Writes ``out_dir/effectivedensity.png``, ``.pdf`` and ``.json`` (the caption) and returns
     the PNG and PDF; ``[]`` (nothing written) when no run has strips and a profile fit."""
     runs = as_records(runs, "effectivedensity_scan")
-    summaries = sorted((r.summary for r in runs if "strips" in r.summary and "fit" in r.summary),
-                       key=lambda s: s["params"]["N"])
+    summaries = sorted((r.summary for r in runs if isinstance(r.summary, VibratedSummary)
+                        and r.summary.strips is not None and r.summary.fit is not None),
+                       key=lambda s: s.params["N"])
     if not summaries:
         return []
     fig, ax = new_axes(r"Effective density $n_f(x)/n(x)$, square boxes")
     for i, s in enumerate(summaries):
-        st, mt = s["strips"], s["measured_over_theory"]
-        x = np.asarray(st["x"]) / s["params"]["H"]
-        ax.errorbar(x, st["n_f_over_n"], yerr=st["n_f_over_n_err"], fmt="o-", ms=2.5, lw=0.7,
+        st, nf = s.strips, s.measured_over_theory.N_f_over_Nd
+        x = np.asarray(st.x) / s.params["H"]
+        ax.errorbar(x, st.n_f_over_n, yerr=st.n_f_over_n_err, fmt="o-", ms=2.5, lw=0.7,
                     capsize=1, color=f"C{i}",
-                    label=rf"$N={s['params']['N']}$: $N_f/(Nd)="
-                          rf"{format_measurement(mt['N_f_over_Nd'], mt['N_f_over_Nd_err'], 'tex')}$"
+                    label=rf"$N={s.params['N']}$: $N_f/(Nd)="
+                          rf"{format_measurement(nf.value, nf.error, 'tex')}$"
                           rf" (theory "
-                          rf"{format_like(s['theory']['N_f_over_Nd'], mt['N_f_over_Nd_err'])})")
+                          rf"{format_like(s.theory.N_f_over_Nd, nf.error)})")
     ax.axhline(1.0, color="k", lw=0.8, ls="--", label="uncorrelated, eq. (localcumulant)")
     ax.set_xlabel(r"$x/H$")
     ax.set_ylabel(r"$n_f(x)/n(x)$")

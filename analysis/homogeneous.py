@@ -22,17 +22,6 @@ import numpy as np
 from . import estimators, seriesfile, theory
 from .io import DamagedFileError
 
-DSMC_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "dissipated", "collisions",
-                "candidates", "majorant_violations")
-MD_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "E_x", "E_y")
-EDMD_COLUMNS = ("step", "E", "sum_c2", "sum_c4", "injected", "dissipated", "collisions",
-                "cell_crossings", "tc_elastic", "kicks")
-#: summary key <- series column of the cumulative tallies (their values at the last row),
-#: for the columns a series has (the counts as integers)
-COUNTERS = {"collisions": "collisions", "candidates": "candidates",
-            "majorant_violations": "majorant_violations", "cell_crossings": "cell_crossings",
-            "wall_events": "wall_collisions", "tc_elastic_collisions": "tc_elastic",
-            "kicks": "kicks", "energy_injected": "injected", "energy_dissipated": "dissipated"}
 
 #: The fewest production samples (series rows) a run's summary is computed from; below,
 #: :func:`production` raises SeriesTooShortError and the runner extends the run.
@@ -58,15 +47,16 @@ def production_window(steps, equilibrate_steps: int | None = None,
     return keep
 
 
-def production(data: np.ndarray, derived: dict) -> np.ndarray:
+def production(data: np.ndarray, derived) -> np.ndarray:
     """The production rows of a series (:func:`production_window` of its steps, with
-    ``derived["equilibrate_steps"]`` and, when given, ``derived["last_step"]``).
+    ``derived.equilibrate_steps`` and, when set, ``derived.last_step``: an
+    :class:`analysis.results.Derived`).
 
     Raises SeriesTooShortError (``n``, ``n_needed`` in samples) when they are fewer than
     :data:`MIN_PRODUCTION_SAMPLES`.
     """
-    eq = derived["equilibrate_steps"]
-    rows = data[production_window(data[:, 0], eq, derived.get("last_step"))]
+    eq = derived.equilibrate_steps
+    rows = data[production_window(data[:, 0], eq, derived.last_step)]
     if len(rows) < MIN_PRODUCTION_SAMPLES:
         raise estimators.SeriesTooShortError(
             f"only {len(rows)} samples after equilibration ({eq} steps); need >= "
@@ -143,16 +133,16 @@ def theory_values(run) -> dict:
     out = {
         "a2": float(theory.a2_stochastic(run.alpha, run.d) if run.thermostat == "stochastic"
                     else theory.a2_gaussian(run.alpha, run.d)),
-        "sigma_E2_uncorrelated": float(theory.sigma2_uncorrelated(run.alpha, run.d,
+        "sigma_E2_uncorrelated": float(theory.sigma_E2_uncorrelated(run.alpha, run.d,
                                                                   thermostat=run.thermostat)),
     }
     if run.thermostat == "gaussian":
         out["a2_printed"] = float(theory.a2_gaussian(run.alpha, run.d, variant="printed"))
-        out["sigma_E2_brey"] = float(theory.sigma2_brey(run.alpha, run.d))
-        out["sigma_E2_brey_printed"] = float(theory.sigma2_brey(run.alpha, run.d, variant="printed"))
+        out["sigma_E2_brey"] = float(theory.sigma_E2_brey(run.alpha, run.d))
+        out["sigma_E2_brey_printed"] = float(theory.sigma_E2_brey(run.alpha, run.d, variant="printed"))
         if run.d != 2:  # the printed expression is Var(E)/(N T^2), = sigma_E^2 only in 2D
             out["sigma_E2_brey_printed_normalisation"] = float(
-                theory.sigma2_brey(run.alpha, run.d, normalisation="printed"))
+                theory.sigma_E2_brey(run.alpha, run.d, normalisation="printed"))
     # the same at finite N in the centre-of-mass frame (theory.cm_frame_factor)
     factor = theory.cm_frame_factor(run.N)
     for k in [k for k in out if k.startswith("sigma_E2")]:
@@ -160,19 +150,19 @@ def theory_values(run) -> dict:
     return out
 
 
-def summarize_series(data: np.ndarray, run, derived: dict) -> dict:
+def summarize_series(data: np.ndarray, run, derived) -> dict:
     """Statistics of the production part of a series, with autocorrelation-aware errors.
 
     Parameters
     ----------
     data : array (n_rows, >= 4): step, E, sum|c|^2, sum|c|^4, ...
-    run : workflow.schema.HomogeneousRun
+    run : workflow.schema.HomogeneousParameters
     derived : the run's derived values (dt, sample_dt, equilibrate_steps, collision_frequency,
         optionally last_step: :func:`production`)
     """
     prod = production(data, derived)
     E, m2, m4 = prod[:, 1], prod[:, 2], prod[:, 3]
-    stats = estimators.energy_statistics(E, run.N, run.d, dof=run.dof, dt=derived["sample_dt"])
+    stats = estimators.energy_statistics(E, run.N, run.d, dof=run.dof, dt=derived.sample_dt)
     a2 = estimators.a2_from_moments(m2, m4, run.N, run.d)
     out = {k: stats[k] for k in ("sigma_E2", "sigma_E2_err", "N_f", "N_f_err", "T_E", "T_E_err",
                                  "mean_E", "mean_E_err", "var_E", "var_E_err", "T_g", "T_g_err",
@@ -180,7 +170,7 @@ def summarize_series(data: np.ndarray, run, derived: dict) -> dict:
                                  "excess_kurtosis_err", "tau_int", "tau_int_err", "tau_int_time",
                                  "tau_reliable", "n_samples", "n_eff", "block_len", "dof")}
     out["a2"], out["a2_err"] = a2.a2, a2.a2_err
-    out["tau_int_collisions"] = stats["tau_int_time"] * derived["collision_frequency"]
+    out["tau_int_collisions"] = stats["tau_int_time"] * derived.collision_frequency
     out["units"] = {"mean_E": "energy (m = sigma = k_B = 1)", "T_g": "energy", "T_E": "energy",
                     "tau_int": "samples", "tau_int_time": "time",
                     "tau_int_collisions": "collisions per particle (at the expected T)",
@@ -189,26 +179,25 @@ def summarize_series(data: np.ndarray, run, derived: dict) -> dict:
 
 
 def counters(last_row, columns) -> dict:
-    """The cumulative tallies of a series (:data:`COUNTERS` of its ``columns``) at its
-    ``last_row``: counts as int, energies as float."""
+    """The cumulative tallies of a series (:data:`analysis.seriesfile.COUNTERS` among its
+    ``columns``) at its ``last_row``: counts as int, energies as float."""
     last = dict(zip(columns, last_row))
-    return {key: (float if key.startswith("energy") else int)(last[col])
-            for key, col in COUNTERS.items() if col in last}
+    return {key: (float if key.startswith("energy") else int)(last[key])
+            for key in seriesfile.COUNTERS if key in last}
 
 
-def summarize_run(data: np.ndarray, run, derived: dict) -> dict:
+def summarize_run(data: np.ndarray, run, derived) -> dict:
     """Summary of a finished run from its series (:func:`load_series` of the run's
     series file, up to its last step), with theory beside measurement.
 
     ``derived`` as for :func:`summarize_series`, with the run's planned ``last_step`` when the
     workflow gives it.  The counters (collisions, ..., :func:`counters`) and the injected
     energy are those of the last row."""
-    summary = {"params": run.as_dict(), "derived": derived}
+    summary = {"params": run.as_dict(), "derived": derived.as_dict()}
     summary.update(summarize_series(data, run, derived))
     # DSMC: majorant_violations are the candidates above the majorant they were drawn with
     # (white noise only): the thinning lacked at most (|v_ij|/w - 1) of a collision for each
-    columns = {"dsmc": DSMC_COLUMNS, "edmd-homogeneous": EDMD_COLUMNS}.get(run.method, MD_COLUMNS)
-    summary.update(counters(data[-1], columns))
+    summary.update(counters(data[-1], seriesfile.columns(derived.template)))
     summary["theory"] = theory_values(run)
-    summary["T_expected"] = derived["T_expected"]
+    summary["T_expected"] = derived.T_expected
     return summary

@@ -7,9 +7,11 @@ as a :class:`RunRecord`.  Tests build records from dicts and arrays directly.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
+
+from .results import Summary
 
 __all__ = ["RunRecord", "no_series", "no_trajectory", "no_memo", "as_records"]
 
@@ -19,12 +21,13 @@ def no_series() -> np.ndarray:
     raise LookupError("this run record carries no time series")
 
 
-def no_trajectory():
+def no_trajectory() -> tuple[Any, ...]:
     """The ``trajectory`` of a record that has none (a summary alone): raises LookupError."""
     raise LookupError("this run record carries no trajectory (H5MD copy of the dumps)")
 
 
-def no_memo(name: str, params: Mapping, compute: Callable[[], dict]) -> dict:
+def no_memo(name: str, params: Mapping[str, Any],
+            compute: Callable[[], dict[str, Any]]) -> dict[str, Any]:
     """The ``memo`` of a record without a store: computes every time."""
     return compute()
 
@@ -34,8 +37,9 @@ class RunRecord:
     """One finished run, as the figures and the report use it.
 
     name : how messages name the run (the workflow gives its directory).
-    summary : the run's summary (``summary.json``: ``params``, ``derived``, the measured
-        values with their errors, ``theory``...), as a dict.
+    summary : the run's typed summary (:class:`analysis.results.HomogeneousSummary` or
+        :class:`analysis.results.VibratedSummary`: :func:`analysis.results.summary_from_dict`
+        of ``summary.json``).
     series : called with no argument, returns the production time series (rows of
         step, E, ...; :func:`analysis.homogeneous.load_series`); loaded only when a figure
         needs the samples, and may raise :class:`analysis.io.DamagedFileError`.
@@ -50,13 +54,19 @@ class RunRecord:
     """
 
     name: str
-    summary: Mapping = field(repr=False)
+    summary: Summary = field(repr=False)
     series: Callable[[], np.ndarray] = field(default=no_series, repr=False)
-    trajectory: Callable[[], tuple] = field(default=no_trajectory, repr=False)
-    memo: Callable[[str, Mapping, Callable[[], dict]], dict] = field(default=no_memo, repr=False)
+    trajectory: Callable[[], tuple[Any, ...]] = field(default=no_trajectory, repr=False)
+    memo: Callable[[str, Mapping[str, Any], Callable[[], dict[str, Any]]],
+                   dict[str, Any]] = field(default=no_memo, repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.summary, Summary):
+            raise TypeError(f"RunRecord {self.name}: summary is a {type(self.summary).__name__}, "
+                            "not a typed summary (analysis.results.summary_from_dict)")
 
 
-def as_records(runs, what: str) -> list:
+def as_records(runs: Iterable[RunRecord] | str, what: str) -> list[RunRecord]:
     """``runs`` as a list of :class:`RunRecord`; TypeError naming ``what`` (the function
     called) when it is a path (the figures and the report read no run directory) or holds
     something else."""

@@ -23,6 +23,7 @@ import html
 import math
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -31,6 +32,11 @@ from . import theory
 from .formatting import format_like, format_measurement, format_ratio, format_value, format_z
 from .io import atomic_copy, atomic_write_json, atomic_write_text, make_directory
 from .records import RunRecord
+from .results import HomogeneousSummary, Measurement, Summary, VibratedSummary
+
+#: one finished run as the report gets it: (its parameters, its directory (only named), its
+#: summary); the parameters are workflow.schema's typed run (method, N, alpha, ...)
+Item = tuple[Any, Path, Summary]
 from .scans import scan_exponent, scan_rows
 
 # the project's theory document (derivations and corrections), copied beside the report
@@ -87,14 +93,16 @@ PAPER_FIGURES = [
 ]
 
 
-def _z(measured, reference, err):
+def _z(measured: Optional[float], reference: Optional[float],
+       err: Optional[float]) -> Optional[float]:
     if reference is None or err is None or not err > 0 or measured is None:
         return None
     return (measured - reference) / err
 
 
-def _row(section, quantity, measured, err, theory_value=None, paper=None, paper_value=None,
-         note=""):
+def _row(section: str, quantity: str, measured: Optional[float], err: Optional[float],
+         theory_value: Optional[float] = None, paper: Optional[str] = None,
+         paper_value: Optional[float] = None, note: str = "") -> dict[str, Any]:
     """One table row; paper is the text shown, paper_value the number z is taken against."""
     return {"section": section, "quantity": quantity, "paper": paper,
             "paper_value": paper_value, "theory": theory_value, "measured": measured, "err": err,
@@ -102,38 +110,44 @@ def _row(section, quantity, measured, err, theory_value=None, paper=None, paper_
             "note": note}
 
 
-def _homogeneous_rows(items) -> list[dict]:
+def _measured(m: Optional[Measurement]) -> tuple[Optional[float], Optional[float]]:
+    """(value, error) of a measurement, (None, None) when absent."""
+    return (None, None) if m is None else (m.value, m.error)
+
+
+def _homogeneous_rows(items: Sequence[Item]) -> list[dict[str, Any]]:
     rows = []
     dsmc = [(r, s) for r, _, s in items if r.method == "dsmc" and r.d == 2]
     default = [(r, s) for r, s in dsmc if r.xi2 is None and r.gamma is None]
     for r, s in sorted(default, key=lambda t: (t[0].thermostat, t[0].N, t[0].alpha)):
-        th = s["theory"]
+        th = _homogeneous(s).theory
         if r.thermostat == "gaussian":
             rows.append(_row("III", f"sigma_E^2, Gaussian thermostat, N={r.N}, alpha={r.alpha:g}",
-                             s["sigma_E2"], s["sigma_E2_err"], th["sigma_E2_brey_finiteN"],
-                             f"{format_value(th['sigma_E2_brey_printed_finiteN'])} (eq. "
+                             *_measured(s.sigma_E2), th.sigma_E2_brey_finiteN,
+                             f"{format_value(th.sigma_E2_brey_printed_finiteN)} (eq. "
                              "sigmaegauss, a2 as "
-                             "printed)", th["sigma_E2_brey_printed_finiteN"],
+                             "printed)", th.sigma_E2_brey_printed_finiteN,
                              "theory: eq. sigmaegauss with the corrected a2 "
                              f"({paper_corrections.cite('C4')}), x N/(N-1)"))
         else:
             rows.append(_row("III", f"sigma_E^2, white noise, N={r.N}, alpha={r.alpha:g}",
-                             s["sigma_E2"], s["sigma_E2_err"], th["sigma_E2_uncorrelated_finiteN"],
+                             *_measured(s.sigma_E2), th.sigma_E2_uncorrelated_finiteN,
                              "figure only", None, "theory: eq. sigmauncorr x N/(N-1) (the paper "
                              "shows the simulations depart from it)"))
     for r, s in default:
         if r.thermostat == "stochastic" and r.alpha == 0.5 and r.N == 1000:
-            nf_th = 2 * r.N / s["theory"]["sigma_E2_uncorrelated_finiteN"]
+            h = _homogeneous(s)
+            nf_th = 2 * r.N / h.theory.sigma_E2_uncorrelated_finiteN
             rows.append(_row("III", "N_f = 2N/sigma_E^2, white noise, N=1000, alpha=0.5",
-                             s["N_f"], s["N_f_err"], nf_th, "1759 (Fig. allrescalebis)", 1759.0,
+                             *_measured(h.N_f), nf_th, "1759 (Fig. allrescalebis)", 1759.0,
                              "theory: uncorrelated, eq. sigmauncorr"))
-            rows.append(_row("III", "a2 (kurtosis), white noise, N=1000, alpha=0.5", s["a2"],
-                             s["a2_err"], s["theory"]["a2"], None, None, "van Noije-Ernst a2"))
+            rows.append(_row("III", "a2 (kurtosis), white noise, N=1000, alpha=0.5",
+                             *_measured(h.a2), h.theory.a2, None, None, "van Noije-Ernst a2"))
     stoch = [(r, s) for r, s in default if r.thermostat == "stochastic" and r.alpha >= 0.99]
     for r, s in sorted(stoch, key=lambda t: (t[0].N, t[0].alpha)):
         rows.append(_row("III", f"sigma_E^2 as alpha -> 1, white noise, N={r.N}, alpha={r.alpha:g}",
-                         s["sigma_E2"], s["sigma_E2_err"],
-                         theory.sigma2_stochastic_elastic_limit(2, r.N),
+                         *_measured(s.sigma_E2),
+                         theory.sigma_E2_stochastic_elastic_limit(2, r.N),
                          f"~ d/sqrt(2) = {format_value(2 / math.sqrt(2))} (sec. IV)",
                          2 / math.sqrt(2),
                          "theory: elastic limit 4/(3d) with its finite-N form "
@@ -143,12 +157,12 @@ def _homogeneous_rows(items) -> list[dict]:
                and t[0].thermostat == r.thermostat]
         if ref:
             sd, label = ref[0][1], MD_METHODS[r.method]
-            err = math.hypot(s["sigma_E2_err"], sd["sigma_E2_err"])
+            a, b = s.sigma_E2, sd.sigma_E2
             rows.append(_row("III", f"sigma_E^2 {label} - DSMC, {r.thermostat}, N={r.N}, "
-                             f"alpha={r.alpha:g}", s["sigma_E2"] - sd["sigma_E2"], err, 0.0,
-                             None, None,
-                             f"{label} {format_measurement(s['sigma_E2'], s['sigma_E2_err'])}, "
-                             f"DSMC {format_measurement(sd['sigma_E2'], sd['sigma_E2_err'])}; "
+                             f"alpha={r.alpha:g}", a.value - b.value,
+                             math.hypot(a.error, b.error), 0.0, None, None,
+                             f"{label} {format_measurement(a.value, a.error)}, "
+                             f"DSMC {format_measurement(b.value, b.error)}; "
                              + _restitution(s)))
     return rows
 
@@ -158,55 +172,66 @@ MD_METHODS = {"md-homogeneous": "MD", "edmd-homogeneous": "EDMD", "md-vibrated":
               "edmd-vibrated": "EDMD"}
 
 
-def _restitution(s) -> str:
+def _homogeneous(s: Summary) -> HomogeneousSummary:
+    """``s`` as the summary of a homogeneous run (TypeError naming it otherwise)."""
+    if not isinstance(s, HomogeneousSummary):
+        raise TypeError(f"a homogeneous run's summary expected, not {type(s).__name__}")
+    return s
+
+
+def _vibrated(s: Summary) -> VibratedSummary:
+    """``s`` as the summary of a run of the gas between walls."""
+    if not isinstance(s, VibratedSummary):
+        raise TypeError(f"a vibrated run's summary expected, not {type(s).__name__}")
+    return s
+
+
+def _restitution(s: Summary) -> str:
     """The restitution an MD run realised: measured for the soft contact, exactly alpha for
     event-driven MD."""
-    if s["params"]["method"].startswith("edmd"):
-        return (f"EDMD restitution exactly alpha, {s.get('collisions', 0):.4g} collisions in "
-                f"{_seconds(s.get('wall_seconds'))} s")
+    if s.params["method"].startswith("edmd"):
+        return (f"EDMD restitution exactly alpha, {s.collisions or 0:.4g} collisions in "
+                f"{_seconds(s.wall_seconds)} s")
     return ("MD restitution realised "
-            f"{format_value(s['derived'].get('restitution_realised'), 5)}")
+            f"{format_value(s.derived.restitution_realised, 5)}")
 
 
-def _vibrated_rows(group, items) -> list[dict]:
+def _vibrated_rows(group: str, items: Sequence[Item]) -> list[dict[str, Any]]:
     rows = []
-    for r, _, s in items:
-        mt, th, fit = s["measured_over_theory"], s["theory"], s["fit"]
+    for r, _, summary in items:
+        s = _vibrated(summary)
+        mt, th, fit, free = s.measured_over_theory, s.theory, s.fit, s.fit_free_a
         tag = f"{r.method}, {r.wall} wall, N={r.N}, H={r.H:g}, rho={r.density:g}, alpha={r.alpha:g}"
         if group in ("profiles", "localenergy"):
-            rows.append(_row("II", f"T(l): fitted T0 and rms deviation, {tag}", fit["T0"],
-                             fit["T0_err"], None, None, None,
-                             f"rms relative deviation {100 * fit['rms_relative_deviation']:.1f} % on "
-                             f"l >= {fit['ell_min']:g}, chi2/dof {format_ratio(fit['chi2_dof'])}; "
-                             "free-a fit: a = " + format_measurement(
-                                 s.get("fit_T0_and_a", {}).get("a"),
-                                 s.get("fit_T0_and_a", {}).get("a_err"))
-                             + " against a(alpha) = " + format_like(
-                                 th["a"], s.get("fit_T0_and_a", {}).get("a_err"))))
-        rows.append(_row("II", f"N_f/(N d), {tag}", mt["N_f_over_Nd"], mt["N_f_over_Nd_err"],
-                         th["N_f_over_Nd"], None, None,
-                         f"X = sqrt(a) l_m = {format_value(th['X'])}"))
-        rows.append(_row("II", f"T_E/T0, {tag}", mt["T_E_over_T0"], mt["T_E_over_T0_err"],
-                         th["T_E_over_T0"], None, None, "T0 fitted"))
+            a, a_err = _measured(None if free is None else free.a)
+            rows.append(_row("II", f"T(l): fitted T0 and rms deviation, {tag}", *_measured(fit.T0),
+                             None, None, None,
+                             f"rms relative deviation {100 * fit.rms_relative_deviation:.1f} % on "
+                             f"l >= {fit.ell_min:g}, chi2/dof {format_ratio(fit.chi2_dof)}; "
+                             "free-a fit: a = " + format_measurement(a, a_err)
+                             + " against a(alpha) = " + format_like(th.a, a_err)))
+        rows.append(_row("II", f"N_f/(N d), {tag}", *_measured(mt.N_f_over_Nd),
+                         th.N_f_over_Nd, None, None,
+                         f"X = sqrt(a) l_m = {format_value(th.X)}"))
+        rows.append(_row("II", f"T_E/T0, {tag}", *_measured(mt.T_E_over_T0),
+                         th.T_E_over_T0, None, None, "T0 fitted"))
         if group == "profiles":
-            p = s["profile"]
-            ratio = p["T_x"][0] / p["T_y"][0]
-            err = abs(ratio) * math.hypot(p["T_x_err"][0] / p["T_x"][0],
-                                          p["T_y_err"][0] / p["T_y"][0])
+            p = s.profile
+            ratio = p.T_x[0] / p.T_y[0]
+            err = abs(ratio) * math.hypot(p.T_x_err[0] / p.T_x[0], p.T_y_err[0] / p.T_y[0])
             rows.append(_row("II", f"T_x/T_y at the driving wall, {tag}", ratio, err, None,
                              None, None, f"the first bin, of width "
-                             f"{format_value(p['x'][1] - p['x'][0])} (error: those of T_x and "
+                             f"{format_value(p.x[1] - p.x[0])} (error: those of T_x and "
                              "T_y combined as if independent)"))
-        if group == "localenergy" and "strips" in s:
-            q = s["strips"]["pdf_mid"]
-            n = q["mean_N"]
-            p_th = q["empty_theory"]  # binomial error at the predicted probability (defined
-            err = math.sqrt(p_th * (1 - p_th) / max(1, s["profile"]["n_frames"]))  # at 0 counts)
+        if group == "localenergy" and s.strips is not None and s.strips.pdf_mid is not None:
+            q = s.strips.pdf_mid
+            p_th = q.empty_theory  # binomial error at the predicted probability (defined
+            err = math.sqrt(p_th * (1 - p_th) / max(1, s.profile.n_frames))  # at 0 counts)
             rows.append(_row("II", f"empty-strip probability at x = H/2, {tag}",
-                             q["empty_fraction"], err, q["empty_theory"],
-                             f"{format_value(2 * q['empty_theory'])} (eq. pdfstripe2, weight 2)",
-                             2 * q["empty_theory"],
-                             f"<N> = {format_value(n)}; binomial error over frames "
+                             q.empty_fraction, err, q.empty_theory,
+                             f"{format_value(2 * q.empty_theory)} (eq. pdfstripe2, weight 2)",
+                             2 * q.empty_theory,
+                             f"<N> = {format_value(q.mean_N)}; binomial error over frames "
                              "at the predicted probability (frames correlated: a lower bound); "
                              + paper_corrections.cite("C3")))
     if group == "profiles":
@@ -214,15 +239,14 @@ def _vibrated_rows(group, items) -> list[dict]:
     return rows
 
 
-def _vibrated_numbers(s) -> dict:
-    """(value, error) of the numbers the methods of the vibrated gas are compared by."""
-    mt = s["measured_over_theory"]
-    return {"fitted T0": (s["fit"]["T0"], s["fit"]["T0_err"]),
-            "N_f/(N d)": (mt["N_f_over_Nd"], mt["N_f_over_Nd_err"]),
-            "T_E/T0": (mt["T_E_over_T0"], mt["T_E_over_T0_err"])}
+def _vibrated_numbers(s: Summary) -> dict[str, Measurement]:
+    """The numbers the methods of the vibrated gas are compared by."""
+    v = _vibrated(s)
+    return {"fitted T0": v.fit.T0, "N_f/(N d)": v.measured_over_theory.N_f_over_Nd,
+            "T_E/T0": v.measured_over_theory.T_E_over_T0}
 
 
-def _against_dsmc(items) -> list[dict]:
+def _against_dsmc(items: Sequence[Item]) -> list[dict[str, Any]]:
     """A row per number of :func:`_vibrated_numbers` and MD or EDMD run: its difference
     from the DSMC run of the same system and wall (z against 0, errors combined)."""
     rows = []
@@ -232,8 +256,9 @@ def _against_dsmc(items) -> list[dict]:
         if r.method not in MD_METHODS or sd is None:
             continue
         label = MD_METHODS[r.method]
-        for name, (a, ea) in _vibrated_numbers(s).items():
-            b, eb = _vibrated_numbers(sd)[name]
+        for name, m in _vibrated_numbers(s).items():
+            ref = _vibrated_numbers(sd)[name]
+            a, ea, b, eb = m.value, m.error, ref.value, ref.error
             rows.append(_row("II", f"{name} {label} - DSMC, {r.wall} wall, N={r.N}, H={r.H:g}, "
                              f"alpha={r.alpha:g}", a - b, math.hypot(ea, eb), 0.0, None, None,
                              f"{label} {format_measurement(a, ea)}, DSMC "
@@ -241,17 +266,18 @@ def _against_dsmc(items) -> list[dict]:
     return rows
 
 
-def _scan_rows(kind, items) -> list[dict]:
+def _scan_rows(kind: str, items: Sequence[Item]) -> list[dict[str, Any]]:
     """Rows of a size scan from its runs' ``(run, run_dir, summary)``."""
     rows = scan_rows(RunRecord(name=str(d), summary=s) for _, d, s in items)
     out = []
     paper_sq = "0.99, 0.77, 0.63, 0.47 (Fig. effectivedensity, sizes not stated)"
     for r in rows:
-        out.append(_row("II", f"N_f/(N d), {kind} scan, N={r['N']} (H={r['H']:.4g}, L={r['L']:.4g})",
-                         r["Nf_Nd"], r["Nf_Nd_err"], r["theory_Nf_Nd"],
-                         paper_sq if kind == "square" else None, None,
-                         f"T_E/T0 = {format_measurement(r['TE_T0'], r['TE_T0_err'])} (theory "
-                         f"{format_like(r['theory_TE_T0'], r['TE_T0_err'])})"))
+        te = r.T_E_over_T0
+        out.append(_row("II", f"N_f/(N d), {kind} scan, N={r.N} (H={r.H:.4g}, L={r.L:.4g})",
+                        *_measured(r.N_f_over_Nd), r.theory_N_f_over_Nd,
+                        paper_sq if kind == "square" else None, None,
+                        f"T_E/T0 = {format_measurement(te.value, te.error)} (theory "
+                        f"{format_like(r.theory_T_E_over_T0, te.error)})"))
     if len(rows) >= 2:
         fit = scan_exponent(rows)
         N, beta_th = np.array(fit["N"], float), fit["theory_beta"]
@@ -266,7 +292,7 @@ def _scan_rows(kind, items) -> list[dict]:
     return out
 
 
-def _covariance_rows(rows) -> list[dict]:
+def _covariance_rows(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """Rows of the strip covariances (docs/theory.md §V10) of the square scan's runs, from
     :func:`analysis.covariance.covariance_table`: Var E against independent particles, and
     the strip variances against independent Poisson strips (both 1 without correlations)."""
@@ -295,12 +321,12 @@ def _covariance_rows(rows) -> list[dict]:
     return out
 
 
-def corrections() -> list[dict]:
+def corrections() -> list[dict[str, Any]]:
     """The paper's corrections (``analysis.corrections.CORRECTIONS``) as report rows."""
     return [c.as_dict() for c in paper_corrections.CORRECTIONS]
 
 
-def _fmt(x, digits=4):
+def _fmt(x: object, digits: int = 4) -> str:
     """An HTML table cell's text: "" for None, text escaped, a number by format_value."""
     if x is None:
         return ""
@@ -309,16 +335,16 @@ def _fmt(x, digits=4):
     return format_value(x, digits, style="html")
 
 
-def _seconds(x) -> str:
+def _seconds(x: Optional[float]) -> str:
     """A wall time in seconds, to 0.1 s ("" when unknown)."""
     return "" if x is None else f"{x:.1f}"
 
 
 #: the event counts of a run shown in the Runs table (DSMC, EDMD; vibrated gas: wall events)
-EVENT_COUNTS = ("collisions", "wall_events", "cell_crossings")
+EVENT_COUNTS = ("collisions", "wall_collisions", "cell_crossings")
 
 
-def _events(r: dict) -> str:
+def _events(r: Mapping[str, Any]) -> str:
     """The Runs table's events cell: collisions (per second of LAMMPS), wall events, cell
     crossings, those the run counted."""
     parts = []
@@ -329,26 +355,30 @@ def _events(r: dict) -> str:
     return "; ".join(parts)
 
 
-def _provenance(by_group) -> tuple[dict, list[dict]]:
+def _provenance(by_group: Mapping[str, Sequence[Item]]
+                ) -> tuple[dict[str, list[str]], list[dict[str, Any]]]:
     runs = []
     for g, items in by_group.items():
         for r, d, s in items:
-            pv = s.get("provenance", {})
+            pv = s.provenance
+            h = s if isinstance(s, HomogeneousSummary) else None
             runs.append({"group": g, "run": r.label(), "dir": d.name, "seed": r.seed,
-                         "mpi_ranks": pv.get("mpi_ranks"), "wall_seconds": s.get("wall_seconds"),
-                         "git_commit": pv.get("git_commit"), "lammps_version": pv.get("lammps_version"),
-                         "plugin_sha256": pv.get("plugin_sha256"),
-                         "granfluct_version": pv.get("granfluct_version"),
-                         "candidates": s.get("candidates"),
-                         "majorant_violations": s.get("majorant_violations"),
-                         **{k: s.get(k) for k in EVENT_COUNTS}})
+                         "mpi_ranks": pv.mpi_ranks, "wall_seconds": s.wall_seconds,
+                         "git_commit": pv.git_commit, "lammps_version": pv.lammps_version,
+                         "plugin_sha256": pv.plugin_sha256,
+                         "granfluct_version": pv.granfluct_version,
+                         "candidates": None if h is None else h.candidates,
+                         "majorant_violations": None if h is None else h.majorant_violations,
+                         **{k: getattr(s, k, None) for k in EVENT_COUNTS}})
     keys = ("git_commit", "lammps_version", "plugin_sha256", "granfluct_version")
     common = {k: sorted({str(r[k]) for r in runs}) for k in keys}
     return common, runs
 
 
-def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds: float,
-                 failed: list | None = None, covariance=()) -> Path:
+def write_report(out: Path, preset: Any, by_group: Mapping[str, Sequence[Item]],
+                 figures: Mapping[str, tuple[Path, str]], wall_seconds: float,
+                 failed: Optional[list[dict[str, str]]] = None,
+                 covariance: Sequence[Mapping[str, Any]] = ()) -> Path:
     """Write ``out/index.html`` (figures copied into ``out/``) and ``out/report.json``.
 
     by_group : {group: [(run, run_dir, summary)]} of the finished runs (``run`` the
@@ -383,7 +413,7 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
         shown.append({"name": name, "title": title, "paper_caption": paper_caption,
                       "caption": caption, "png": target})
 
-    def zcell(z):
+    def zcell(z: Optional[float]) -> str:
         if z is None:
             return "<td></td>"
         cls = "ok" if abs(z) <= 2 else ("warn" if abs(z) <= 3 else "bad")
@@ -407,9 +437,9 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
     else:
         doc_link = f"<code>{doc}</code> of the granfluct repository"
     fixrows = "\n".join(
-        f'<tr><td id="{c["id"]}">{c["id"]}</td><td>{html.escape(c["where"])}</td>'
+        f'<tr><td id="{c["id"]}">{c["id"]}</td><td>{html.escape(c["paper"])}</td>'
         f'<td>{html.escape(c["printed"])}</td><td>{html.escape(c["corrected"])}</td>'
-        f'<td>{html.escape(c["changes"])}</td><td>{html.escape(c["section"])}</td></tr>'
+        f'<td>{html.escape(c["consequence"])}</td><td>{html.escape(c["section"])}</td></tr>'
         for c in fixes)
     provrows = "\n".join(
         f"<tr><td>{html.escape(r['group'])}</td><td>{html.escape(r['run'])}</td><td>{r['seed']}</td>"
@@ -433,7 +463,8 @@ def write_report(out: Path, preset, by_group: dict, figures: dict, wall_seconds:
                       f"<td>{html.escape(f['dir'])}</td></tr>" for f in failed)
                   + "</table></div>")
     warned = [(f"{g}, {run.label()}", w) for g, items in by_group.items()
-              for run, _dir, summ in items for w in summ.get("warnings", [])]
+              for run, _dir, summ in items if isinstance(summ, VibratedSummary)
+              for w in summ.warnings or []]
     cautions = ("" if not warned else
                 '<div class="note"><h2>Warnings of the runs</h2><ul>' + "\n".join(
                     f"<li>{html.escape(g)}: {html.escape(w)}</li>" for g, w in warned)

@@ -26,6 +26,37 @@ import numpy as np
 
 from .io import DamagedFileError, open_data
 
+#: the columns of the vibrated gas's series (md_vibrated.in, dsmc_vibrated.in): the step, the
+#: energies E, E_x, E_y, the wall's cumulative injected energy, its power and impacts
+VIBRATED_COLUMNS = ("step", "E", "E_x", "E_y", "energy_injected", "power", "wall_collisions")
+#: the series.dat columns of each LAMMPS input, in the order of its fix sample/series (the
+#: step first): the one layout (``tests/test_series.py`` checks it against the inputs)
+COLUMNS = {
+    "md_homogeneous.in": ("step", "E", "sum_c2", "sum_c4", "energy_injected", "E_x", "E_y"),
+    "dsmc_homogeneous.in": ("step", "E", "sum_c2", "sum_c4", "energy_injected",
+                            "energy_dissipated", "collisions", "candidates",
+                            "majorant_violations"),
+    "edmd_homogeneous.in": ("step", "E", "sum_c2", "sum_c4", "energy_injected",
+                            "energy_dissipated", "collisions", "cell_crossings",
+                            "tc_elastic_collisions", "kicks"),
+    "md_vibrated.in": VIBRATED_COLUMNS,
+    "dsmc_vibrated.in": VIBRATED_COLUMNS,
+    "edmd_vibrated.in": VIBRATED_COLUMNS + ("collisions", "cell_crossings", "energy_dissipated",
+                                            "tc_elastic_collisions"),
+}
+#: the cumulative tallies among those columns: a summary holds each one's value at the last
+#: row under the same name (counts as integers, energies as floats)
+COUNTERS = ("collisions", "candidates", "majorant_violations", "cell_crossings",
+            "wall_collisions", "tc_elastic_collisions", "kicks", "energy_injected",
+            "energy_dissipated")
+
+
+def columns(template: str) -> tuple:
+    """The column names of ``series.dat`` for a run of the LAMMPS input ``template``
+    (:data:`COLUMNS`)."""
+    return COLUMNS[template]
+
+
 #: the first bytes of a binary series (then its column count)
 BINARY_MAGIC = b"# granfluct binary series v1, rows of "
 #: bytes read from the end of a text series for its last row

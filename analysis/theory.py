@@ -40,10 +40,10 @@ __all__ = [
     "a2_stochastic",
     "a2_gaussian",
     "a2_hcs",
-    "sigma2_uncorrelated",
+    "sigma_E2_uncorrelated",
     "temperature_profile_a",
     "b_brey",
-    "sigma2_brey",
+    "sigma_E2_brey",
     "solid_angle",
     "collision_kernel_beta",
     "collision_frequency",
@@ -233,7 +233,7 @@ def _a2_thermostat(alpha, d, thermostat, variant):
     return a2_hcs(alpha, d)
 
 
-def sigma2_uncorrelated(alpha: ArrayLike, d: int, thermostat: str = "stochastic",
+def sigma_E2_uncorrelated(alpha: ArrayLike, d: int, thermostat: str = "stochastic",
                         variant: str = "corrected") -> ArrayLike:
     r"""Relative energy fluctuations of an uncorrelated Sonine gas.
 
@@ -289,7 +289,7 @@ def b_brey(alpha: ArrayLike, d: int) -> ArrayLike:
     return _scalar_or_array(num / den)
 
 
-def sigma2_brey(alpha: ArrayLike, d: int, variant: str = "corrected",
+def sigma_E2_brey(alpha: ArrayLike, d: int, variant: str = "corrected",
                 normalisation: str = "sigmae") -> ArrayLike:
     r"""Brey et al. relative energy fluctuations of the HCS / Gaussian thermostat.
 
@@ -585,7 +585,7 @@ def characteristic_function_uncorrelated(k: ArrayLike, N: int, T: float, alpha: 
     T : float > 0, temperature.
     alpha : float in (0, 1].
     d : int, 2 or 3.
-    thermostat, variant : choice of a2 as in :func:`sigma2_uncorrelated`.
+    thermostat, variant : choice of a2 as in :func:`sigma_E2_uncorrelated`.
 
     Returns
     -------
@@ -738,6 +738,55 @@ def ell_scale_constant(d: int) -> float:
     """
     d = _check_d(d)
     return math.sqrt(2.0) * math.pi ** (0.5 * (d - 1)) / math.gamma(0.5 * (d + 1))
+
+
+def mean_free_path(density: float, d: int = 2, sigma: float = 1.0) -> float:
+    r"""Mean free path of a Maxwellian gas, lambda = 1/(c_d sigma^{d-1} n) (docs/theory.md §V1).
+
+    Paper eq. (lscale): dl = dx/lambda; c_d = :func:`ell_scale_constant` (c_2 = 2 sqrt 2).
+
+    Parameters
+    ----------
+    density : number density n, > 0 (sigma^-d).
+    d : int, 2 or 3.   sigma : diameter, > 0.
+
+    Returns
+    -------
+    lambda : length (sigma).
+    """
+    n = float(_check_positive(density, "density"))
+    d = _check_d(d)
+    sigma = float(_check_positive(sigma, "sigma"))
+    return 1.0 / (ell_scale_constant(d) * sigma ** (d - 1) * n)
+
+
+#: the equilibration rule (docs/theory.md §M5), in collisions per particle: (floor, the
+#: coefficient c of c/(1 - alpha^2), the coefficient of (H/lambda)^2 or 0), and its text
+EQUILIBRATION_RULE = {"homogeneous": (20.0, 2.0, 0.0, "max(20, 2/(1-alpha^2))"),
+                      "vibrated": (0.0, 5.0, 2.0, "max(5/(1-alpha^2), 2 (H/lambda)^2)")}
+
+
+def equilibration_collisions(alpha: float, kind: str, H_over_lambda: float = 0.0) -> float:
+    r"""Collisions per particle a run discards as its transient (docs/theory.md §M5).
+
+    The homogeneous gas relaxes its energy in ~1/(1 - alpha^2) collisions per particle:
+    max(20, 2/(1 - alpha^2)) (20 when alpha = 1).  The gas between walls also needs the
+    heat to diffuse across the gap, ~(H/lambda)^2 collisions per particle:
+    max(5/(1 - alpha^2), 2 (H/lambda)^2).
+
+    Parameters
+    ----------
+    alpha : restitution, 0 < alpha <= 1.
+    kind : "homogeneous" or "vibrated" (:data:`EQUILIBRATION_RULE`).
+    H_over_lambda : the gap in mean free paths at the mean density (vibrated), >= 0.
+
+    Returns
+    -------
+    collisions per particle (dimensionless).
+    """
+    floor, c, diffusion, _ = EQUILIBRATION_RULE[kind]
+    relax = c / (1.0 - alpha**2) if alpha < 1 else 0.0
+    return max(floor, relax, diffusion * H_over_lambda**2)
 
 
 def ell_max(N: ArrayLike, L: ArrayLike, d: int, sigma: float = 1.0) -> ArrayLike:
@@ -1371,7 +1420,7 @@ def cm_frame_factor(N: int) -> float:
     return N / (N - 1.0)
 
 
-def sigma2_stochastic_elastic_limit(d: int, N: Optional[int] = None) -> float:
+def sigma_E2_stochastic_elastic_limit(d: int, N: Optional[int] = None) -> float:
     r"""sigma_E^2 of the white-noise-driven gas in the elastic limit alpha -> 1.
 
     Derived in docs/theory.md §H8 (correction C5, §C5: the paper's "~ d/sqrt(2)" cannot be

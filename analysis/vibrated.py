@@ -33,17 +33,12 @@ from pathlib import Path
 import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase, Results
 
-from . import dumps, estimators, theory
+from . import dumps, estimators, seriesfile, theory
 from .geometry import close_packing_density, disk_centres_bound
 from .homogeneous import counters, production, production_window
 from .io import FILE_MODE, DamagedFileError, UnsafePathError
 from .vibrated_limits import FIT_ELL_MIN, FIT_MIN_BINS, PAPER_STRIP_WIDTH, profile_bins
 
-SERIES_COLUMNS = ("step", "E", "E_x", "E_y", "injected", "power", "wall_collisions")
-#: edmd_vibrated.in: the same, then fix edmd's pair collisions, cell crossings, dissipated
-#: energy and collisions made elastic by the TC model (cumulative)
-EDMD_SERIES_COLUMNS = SERIES_COLUMNS + ("collisions", "cell_crossings", "dissipated",
-                                        "tc_elastic")
 
 
 # ---------------------------------------------------------------------------
@@ -612,15 +607,15 @@ def energy_cumulants(E, T0: float, alpha: float, ell_m: float, N: int, d: int,
 # ---------------------------------------------------------------------------
 # 5. one run
 
-def _h5md_copy(parts, h5: Path, run, derived: dict) -> tuple[Path, Path, list[str]]:
+def _h5md_copy(parts, h5: Path, run, derived) -> tuple[Path, Path, list[str]]:
     """The H5MD copy ``h5`` of the dump ``parts`` (in the order they were written),
-    (re)built from them unless it covers them up to ``derived["last_step"]``; returns it,
+    (re)built from them unless it covers them up to ``derived.last_step``; returns it,
     the dump part that serves as its topology, and what was repaired (the cut dump parts,
     a damaged copy) in words."""
     parts, h5, notes = [Path(p) for p in parts], Path(h5), []
     by_name = {p.name: p for p in parts}
-    every = int(round(derived["dump_dt"] / derived["dt"]))
-    last = int(derived.get("last_step", 0)) or None
+    every = int(round(derived.dump_dt / derived.dt))
+    last = int(derived.last_step or 0) or None
     attrs = None
     if h5.exists():
         try:
@@ -628,7 +623,7 @@ def _h5md_copy(parts, h5: Path, run, derived: dict) -> tuple[Path, Path, list[st
         except DamagedFileError as exc:
             notes.append(f"{exc}: rebuilt from the dump parts")
     if attrs is None:
-        ingest_h5md(parts, h5, {"params": run.as_dict(), "derived": derived},
+        ingest_h5md(parts, h5, {"params": run.as_dict(), "derived": derived.as_dict()},
                     every=every if last else None, last_step=last)
         attrs = read_h5md_attrs(h5)
     for r in attrs["dump_repairs"]:
@@ -673,12 +668,12 @@ def h5md_topology(h5md: Path, parts, last_step: int | None) -> Path:
     return {p.name: p for p in parts}[attrs["dump_topology"]]
 
 
-def production_frames(h5md: Path, derived: dict) -> tuple[int, int]:
+def production_frames(h5md: Path, derived) -> tuple[int, int]:
     """The production's frames of an H5MD copy, as (start, stop) frame indices (stop
     excluded; (0, 0) when there is none): :func:`analysis.homogeneous.production_window` of
     its steps with the run's ``equilibrate_steps`` and ``last_step``."""
-    frames = np.flatnonzero(production_window(h5md_steps(h5md), derived["equilibrate_steps"],
-                                              derived.get("last_step")))
+    frames = np.flatnonzero(production_window(h5md_steps(h5md), derived.equilibrate_steps,
+                                              derived.last_step))
     return (int(frames[0]), int(frames[-1]) + 1) if frames.size else (0, 0)
 
 
@@ -746,14 +741,14 @@ def packing_check(prof, N: int, H: float, L: float, X: float,
     return packing, warnings_
 
 
-def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) -> dict:
+def summarize_run(data: np.ndarray, run, derived, *, parts, h5md: Path) -> dict:
     """Energy statistics, profiles, l-scale fit and theory for one vibrated-gas run.
 
     Parameters
     ----------
     data : the run's series (analysis.homogeneous.load_series, up to its last step), columns
-        :data:`SERIES_COLUMNS` (EDMD: :data:`EDMD_SERIES_COLUMNS`).
-    run : workflow.schema.VibratedRun.
+        :data:`analysis.seriesfile.COLUMNS` of its template.
+    run : workflow.schema.VibratedParameters.
     derived : the run's derived values (time step, sample and dump intervals,
         equilibrate_steps) and, from the workflow, ``last_step``: the series and the dumps
         must reach it.
@@ -770,16 +765,16 @@ def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) ->
     prod = production(data, derived)
     E, Ey = prod[:, 1], 2.0 * prod[:, 3]   # E_y = sum v_y^2 (Fig. figenpdf, no 1/2)
     N, d = run.N, 2
-    stats = estimators.energy_statistics(E, N, d, dof=N * d, dt=derived["sample_dt"])
-    stats_y = estimators.energy_statistics(Ey, N, 1, dof=N, dt=derived["sample_dt"])
-    summary = {"params": run.as_dict(), "derived": derived}
+    stats = estimators.energy_statistics(E, N, d, dof=N * d, dt=derived.sample_dt)
+    stats_y = estimators.energy_statistics(Ey, N, 1, dof=N, dt=derived.sample_dt)
+    summary = {"params": run.as_dict(), "derived": derived.as_dict()}
     for k in ("mean_E", "mean_E_err", "N_f", "N_f_err", "T_E", "T_E_err", "T_g", "T_g_err",
               "sigma_E2", "sigma_E2_err", "tau_int", "tau_int_time", "n_samples"):
         summary[k] = stats[k]
     summary["E_y"] = {k: stats_y[k] for k in ("mean_E", "mean_E_err", "N_f", "N_f_err", "T_E",
                                              "T_E_err")}
     summary["power_mean"] = float(np.mean(prod[:, 5]))
-    summary.update(counters(data[-1], EDMD_SERIES_COLUMNS[:data.shape[1]]))
+    summary.update(counters(data[-1], seriesfile.columns(derived.template)))
 
     # profiles from the dumps (the production's frames)
     h5, dump, summary["repairs"] = _h5md_copy(parts, h5md, run, derived)
@@ -788,7 +783,7 @@ def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) ->
     prof = profiles(h5, dump, run.H, run.L, nbins, box_xlo(run.wall, run.A), start=start,
                     stop=stop, strip=(0.5 * run.H, PAPER_STRIP_WIDTH))
     if prof.errors_problem is not None:
-        per_frame = max(1, int(round(derived["dump_dt"] / derived["sample_dt"])))
+        per_frame = max(1, int(round(derived.dump_dt / derived.sample_dt)))
         raise estimators.SeriesTooShortError(
             f"{prof.errors_problem} (profiles of {prof.n_frames} dump frames after "
             f"equilibration, tau_int = {prof.tau_int:.3g} frames)", len(prod),
@@ -809,7 +804,7 @@ def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) ->
         fit_free_a = fit_T0_a(ell, prof.T, prof.T_err, ell_m, float(theory.a_profile(run.alpha, d)))
     except ValueError as exc:
         fit_free_a = None
-        summary["fit_T0_and_a_unavailable"] = str(exc)
+        summary["fit_free_a_unavailable"] = str(exc)
     X = float(np.sqrt(theory.a_profile(run.alpha, d)) * ell_m)
     summary["profile"] = {k: np.asarray(prof[k]).tolist() for k in
                           ("x", "n", "n_err", "T", "T_err", "T_x", "T_x_err", "T_y", "T_y_err",
@@ -824,7 +819,7 @@ def summarize_run(data: np.ndarray, run, derived: dict, *, parts, h5md: Path) ->
         summary["warnings"] = found
     summary["fit"] = fit
     if fit_free_a is not None:
-        summary["fit_T0_and_a"] = fit_free_a
+        summary["fit_free_a"] = fit_free_a
     summary["theory"] = {
         "ell_m": ell_m, "ell_m_measured": ell_m_meas, "a": float(theory.a_profile(run.alpha, d)),
         "X": X, "N_f_over_Nd": float(theory.nf_over_Nd(X)),

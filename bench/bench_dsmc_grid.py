@@ -1,7 +1,7 @@
 """Benchmark: fix dsmc with slabs along x against a grid of cells, on 1 and 2 MPI ranks;
 strong scaling and memory per atom.
 
-    .venv/bin/python bench/bench_dsmc_grid.py [--N 10000] [--steps 2000] [--repeat 3]
+    .venv/bin/python -m bench.bench_dsmc_grid [--N 10000] [--steps 2000] [--repeat 3]
         [--grids 70x70,100x100] [--slab-ranks] [--out bench/results]
 
 The workflow's own input (lammps_inputs/dsmc_vibrated.in) of the square scan (thermal wall,
@@ -26,13 +26,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from workflow import paths  # noqa: E402
-from workflow.io import atomic_write_json  # noqa: E402
-from workflow.runner import run_lammps  # noqa: E402
-from workflow.runplan import lammps_variables  # noqa: E402
-from workflow.studies import section2_size_scan  # noqa: E402
+from workflow import paths
+from workflow.io import atomic_write_json
+from workflow.runner import run_lammps
+from workflow.plan import lammps_variables
+from workflow.studies import section2_size_scan
 
 NEIGH_NEVER = "neigh_modify    every 1000000000 delay 0 check no"
 

@@ -1,6 +1,6 @@
 """Benchmark: instructions per accepted collision of fix dsmc (valgrind/callgrind).
 
-    .venv/bin/python bench/bench_dsmc_instructions.py [--out bench/results]
+    .venv/bin/python -m bench.bench_dsmc_instructions [--out bench/results]
 
 Wall-clock rates on a shared or virtual machine vary by 20-40 % from run to run; the
 instruction count of FixDSMC::end_of_step per accepted collision does not, so it is the
@@ -18,11 +18,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from bench.run_benchmarks import dsmc_script  # noqa: E402
-from workflow import paths  # noqa: E402
-from workflow.io import atomic_write_json  # noqa: E402
+from bench.common import dsmc_script
+from workflow import paths
+from workflow.io import atomic_write_json
 
 
 def instructions_per_collision(thermostat: str, N: int = 1000, steps: int = 200) -> dict:

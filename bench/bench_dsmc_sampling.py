@@ -1,6 +1,7 @@
-"""The homogeneous DSMC as `granfluct run dsmc` runs it, against its engine (issue 12, item 4).
+"""The homogeneous DSMC as `granfluct run dsmc` runs it, against its engine
+(docs/validation/performance.md).
 
-    PYTHONPATH=. .venv/bin/python bench/bench_dsmc_sampling.py \
+    .venv/bin/python -m bench.bench_dsmc_sampling \
         --before ../old-checkout --after . [--repeat 3] [--quick] [--json out.json]
 
 For N = 100 and 1000 (d = 2, alpha = 0.5, n sigma^2 = 0.04, T ~ 1), white noise
@@ -53,8 +54,7 @@ def loop_cpu_seconds(log: str) -> float:
 
 def engine(N: int, thermostat: str, collisions: float) -> dict:
     """Collisions per second of loop time of fix dsmc alone (no sampling)."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import run_benchmarks as rb  # the tree's own benchmark gas (5 collisions per particle a step)
+    from bench import run_benchmarks as rb  # the tree's own gas (5 collisions/particle a step)
 
     steps = max(20, round(collisions / (N / 2 * ENGINE_CPP_PER_STEP)))
     log = rb.lmp(rb.dsmc_script(N, 2, thermostat) + f"""run 20
@@ -73,10 +73,10 @@ print "END $(f_gas[2])"
 def workflow_run(N: int, thermostat: str, collisions: float) -> dict:
     """`granfluct run dsmc` of the tree in a scratch directory: its rates."""
     from workflow.runner import run_system
-    from workflow.schema import HomogeneousRun
+    from workflow.schema import HomogeneousParameters
 
-    run = HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat=thermostat, seed=1,
-                         collisions_per_particle=collisions / (N / 2))
+    run = HomogeneousParameters(method="dsmc", N=N, alpha=0.5, thermostat=thermostat, seed=1,
+                                collisions_per_particle=collisions / (N / 2))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         t0 = time.perf_counter()

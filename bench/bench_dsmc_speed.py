@@ -1,6 +1,7 @@
-"""Benchmark: the vibrated-gas DSMC at N = 1e4 (issue 12, item 3), one tree against another.
+"""Benchmark: the vibrated-gas DSMC at N = 1e4, one tree against another
+(docs/validation/performance.md).
 
-    .venv/bin/python bench/bench_dsmc_speed.py --before ../old-checkout [--after .] [--N 10000]
+    .venv/bin/python -m bench.bench_dsmc_speed --before ../old-checkout [--after .] [--N 10000]
         [--time 705] [--repeat 3] [--out bench/results]
 
 The square scan's system of N atoms (rho = 0.04, alpha = 0.99, thermal wall, slabs of the
@@ -24,9 +25,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from workflow.io import atomic_write_json  # noqa: E402
+from workflow.io import atomic_write_json
 
 # run in a tree's own interpreter, with its package: write the run directory, print the
 # command and the plan's step
@@ -35,7 +34,7 @@ import dataclasses, json, shlex, sys
 from pathlib import Path
 from workflow import initial_state, paths
 from workflow.runner import lammps_command
-from workflow.runplan import lammps_variables
+from workflow.plan import lammps_variables
 from workflow.studies import section2_size_scan
 N, total, out, dt_mft = int(sys.argv[1]), float(sys.argv[2]), Path(sys.argv[3]), sys.argv[4]
 run = section2_size_scan("square", sizes=(N,), relax_factor=30.0)[0]

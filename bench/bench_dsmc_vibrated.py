@@ -1,6 +1,6 @@
 """Benchmark: the DSMC of the vibrated gas (fix dsmc with cells, streamed by the fix itself).
 
-    .venv/bin/python bench/bench_dsmc_vibrated.py [--steps 20000] [--repeat 3] [--out bench/results]
+    .venv/bin/python -m bench.bench_dsmc_vibrated [--steps 20000] [--repeat 3] [--out bench/results]
 
 The workflow's own input (lammps_inputs/dsmc_vibrated.in) for square boxes at rho = 0.04,
 alpha = 0.99, thermal wall, N = 1000 and 3000, without dumps: LAMMPS loop time per step and
@@ -15,12 +15,10 @@ import re
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from bench.run_benchmarks import loop_time, workflow_log  # noqa: E402
-from workflow.io import atomic_write_json  # noqa: E402
-from workflow.runplan import lammps_variables  # noqa: E402
-from workflow.studies import section2_size_scan  # noqa: E402
+from bench.common import loop_time, workflow_log
+from workflow.io import atomic_write_json
+from workflow.plan import lammps_variables
+from workflow.studies import section2_size_scan
 
 
 def bench(N: int, steps: int, repeat: int) -> dict:

@@ -1,6 +1,6 @@
 """Benchmark of fix edmd (event-driven MD of hard disks): collisions per second.
 
-    .venv/bin/python bench/bench_edmd.py [--out bench/results] [--quick] [--repeat 3]
+    .venv/bin/python -m bench.bench_edmd [--out bench/results] [--quick] [--repeat 3]
 
 The homogeneous gas of the performance target (>= 1e6 collisions/s on one core at
 N = 1e4): 2D, n sigma^2 = 0.04, T ~ 1, N = 1e3, 1e4, 1e5 (square lattices of 32^2, 100^2,
@@ -26,12 +26,10 @@ import re
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from bench.run_benchmarks import lmp, loop_time  # noqa: E402
-from analysis import theory  # noqa: E402
-from workflow import provenance  # noqa: E402
-from workflow.io import atomic_write_json  # noqa: E402
+from bench.common import lmp, loop_time
+from analysis import theory
+from workflow import provenance
+from workflow.io import atomic_write_json
 
 DENSITY = 0.04
 SIDES = {1000: 32, 10000: 100, 100000: 316}

@@ -1,7 +1,7 @@
 """The homogeneous DSMC as `granfluct run dsmc` runs it, against its engine, in instructions
 (valgrind/callgrind): the deterministic companion of bench_dsmc_sampling.py.
 
-    .venv/bin/python bench/bench_sampling_instructions.py --before ../old-checkout --after . \
+    .venv/bin/python -m bench.bench_sampling_instructions --before ../old-checkout --after . \
         [--collisions 5e5] [--json out.json]
 
 Wall-clock rates on these VMs scatter by 20-40 % between repeats, more than the gains to
@@ -31,11 +31,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from bench.run_benchmarks import dsmc_script  # noqa: E402
-from analysis import seriesfile  # noqa: E402
-from workflow import paths  # noqa: E402
+from bench.run_benchmarks import dsmc_script
+from analysis import seriesfile
+from workflow import paths
 
 CASES = [(N, th) for N in (100, 1000) for th in ("stochastic", "gaussian")]
 ENGINE_CPP_PER_STEP = 5.0
@@ -46,10 +44,10 @@ LAUNCH = {"series": "series.dat", "restart": "restart", "np": 1, "resume": 0,
 MAKE_RUN = """
 import sys
 from workflow.runner import run_system
-from workflow.schema import HomogeneousRun
+from workflow.schema import HomogeneousParameters
 N, th, cpp, out = int(sys.argv[1]), sys.argv[2], float(sys.argv[3]), sys.argv[4]
-run_system(HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat=th, seed=1,
-                          collisions_per_particle=cpp), out)
+run_system(HomogeneousParameters(method="dsmc", N=N, alpha=0.5, thermostat=th, seed=1,
+                                 collisions_per_particle=cpp), out)
 """
 
 

@@ -8,7 +8,7 @@ Runs (or reuses) one vibrated-gas run, then times, best of ``--repeat``:
 * ``status``: ``granfluct status DIR`` (which reads every sealed byte), as a command;
 * the run's own LAMMPS wall time and the command's (``run`` of a finished run: reuse).
 
-    .venv/bin/python bench/bench_seals.py --out bench/results [--N 1000 --cpp 20000]
+    .venv/bin/python -m bench.bench_seals --out bench/results [--N 1000 --cpp 20000]
 
 Writes ``seals.json`` into ``--out`` and prints the table of docs/validation/seals.md.
 """

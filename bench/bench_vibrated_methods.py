@@ -1,11 +1,11 @@
 """Benchmark: the vibrated gas by the three methods, side by side in one run.
 
-    .venv/bin/python bench/bench_vibrated_methods.py [--sizes 1000 10000 100000]
+    .venv/bin/python -m bench.bench_vibrated_methods [--sizes 1000 10000 100000]
         [--repeat 2] [--out bench/results]
 
 The system of the square-box scan (2D, rho sigma^2 = 0.04, H = L = sqrt(N/rho), alpha =
 0.99, thermal wall T0 = 1, the workflow's own inputs: lammps_inputs/{edmd,dsmc,md}_
-vibrated.in through workflow.studies.section2_size_scan and runplan.lammps_variables),
+vibrated.in through workflow.studies.section2_size_scan and plan.lammps_variables),
 started from the uniform gas at T0 and run for a window of simulated time without dumps
 or restarts, on one core:
   - edmd-vibrated: fix edmd (exact events), one LAMMPS step per sample;
@@ -26,13 +26,11 @@ import re
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from bench.run_benchmarks import loop_time, workflow_log  # noqa: E402
-from workflow import provenance  # noqa: E402
-from workflow.io import atomic_write_json  # noqa: E402
-from workflow.runplan import lammps_variables  # noqa: E402
-from workflow.studies import section2_size_scan  # noqa: E402
+from bench.common import loop_time, workflow_log
+from workflow import provenance
+from workflow.io import atomic_write_json
+from workflow.plan import lammps_variables
+from workflow.studies import section2_size_scan
 
 METHODS = ("edmd-vibrated", "dsmc-vibrated", "md-vibrated")
 # the column of the pair-collision count in each input's thermo line (None: not counted)

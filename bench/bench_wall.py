@@ -1,6 +1,6 @@
 """Benchmark: fix wall/vibrating (sine) against LAMMPS's fix wall/gran ... wiggle.
 
-    .venv/bin/python bench/bench_wall.py [--steps 20000] [--repeat 3]
+    .venv/bin/python -m bench.bench_wall [--steps 20000] [--repeat 3]
 
 Same system (2D, N = 1000 disks, H = 200, rho = 0.05, alpha = 0.99, pair_style granular
 as md_vibrated.in), same wall motion x_w = A sin(omega t) with A = 0.5, omega = 2 pi/5,
@@ -17,10 +17,8 @@ import re
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from bench.run_benchmarks import lmp, loop_time, md_disks  # noqa: E402
-from workflow.io import atomic_write_json  # noqa: E402
+from bench.common import lmp, loop_time, md_disks
+from workflow.io import atomic_write_json
 
 
 def script(wall: str, steps: int, pair: bool = True) -> str:

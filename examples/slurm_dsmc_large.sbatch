@@ -10,7 +10,7 @@
 # 16, so 1-16 ranks always fit).  For N = 1e5 the default cells of one mean free path give
 # NX x NY = 179 x 176 (176 = 16 x 11: P = 16, 22, 44 or 88); --cell-size 0.93 gives NY = 192,
 # which 64 ranks divide (three columns of cells per rank).  Memory: 160-210 bytes per atom
-# (LAMMPS and fix dsmc, bench/results/dsmc_grid_issue12.md §6), so any node will do; the limit
+# (LAMMPS and fix dsmc, docs/validation/performance.md §3c), so any node will do; the limit
 # is communication: with three columns per rank, atoms cross between ranks at every step.
 #SBATCH --job-name=granfluct-dsmc-1e5
 #SBATCH --ntasks=64

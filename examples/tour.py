@@ -46,7 +46,7 @@ for r in runs:
 # %%
 grid = np.linspace(0.3, 0.99, 100)
 fig, ax = plt.subplots(figsize=(5, 3.5))
-ax.plot(grid, theory.sigma2_brey(grid, 2) * theory.cm_frame_factor(100), "k-",
+ax.plot(grid, theory.sigma_E2_brey(grid, 2) * theory.cm_frame_factor(100), "k-",
         label="theory (Gaussian thermostat), N = 100")
 ax.errorbar(alphas, [r.summary.sigma_E2.value for r in runs],
             [r.summary.sigma_E2.error for r in runs], fmt="o", label="DSMC, N = 100")
@@ -76,8 +76,8 @@ granfluct.run("dsmc-vibrated", out=OUT / "vibrated", N=200, H=30, density=0.05, 
 vib = granfluct.open_run(OUT / "vibrated")
 prof, s = vib.profiles(), vib.summary
 print(vib, f"T0 fitted = {s.fit.T0}, N_f/(N d) = "
-      f"{s.measured_over_theory['N_f_over_Nd']:.3f}")
-ell_m = s.theory["ell_m"]
+      f"{s.measured_over_theory.N_f_over_Nd} (theory {s.theory.N_f_over_Nd:.3f})")
+ell_m = s.theory.ell_m
 fig, ax = plt.subplots(figsize=(5, 3.5))
 ax.errorbar(prof.ell, prof.T, prof.T_err, fmt="o", ms=3, label="DSMC")
 ell = np.linspace(0.0, ell_m, 100)

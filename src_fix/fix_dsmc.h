@@ -21,7 +21,7 @@
        diameter value = sigma (distance units, > 0, default 1)
        thermostat values = none | stochastic xi2 | gaussian gamma
          none           = free cooling (default)
-         stochastic xi2 = white-noise acceleration, xi0^2 > 0 (velocity^2/time)
+         stochastic xi2 = white-noise acceleration, xi0^2 >= 0 (velocity^2/time)
          gaussian gamma = anti-drag dv/dt = gamma (v - V), gamma > 0 (1/time)
        enskog value = yes | no: multiply the collision rate by the pair
          correlation at contact chi(n) (Henderson in 2D, Carnahan-Starling in
@@ -31,22 +31,25 @@
          numbers as fix nve and, in 2D, fix enforce2d on a gas without
          forces, at a fraction of their cost); default no (integrate with
          fix nve)
-       wmax_factor value = f >= 1 (stochastic only): the majorant of the
-         relative speed of candidate pairs is f * 2 max|v| (lab frame; default 1.1);
-         none/gaussian use exact bounds: speed classes, or 2 max|v| in a cell of
-         fewer than 64 atoms (see fix_dsmc.cpp)
-       substeps value = K >= 1 (density only; default 1): each LAMMPS step of
-         length dt is K DSMC steps ("sub-steps") of dt/K, done in one call;
-         after each the fix calls the fixes that sample its sub-steps (fix
-         sample/series ... substeps ID, granfluct_substeps.h), so that a time
-         series sampled every sub-step costs no LAMMPS step per sample.  The
+       wmax_factor value = f >= 1 (used by stochastic only, ignored otherwise):
+         the majorant of the relative speed of candidate pairs is f * 2 max|v|
+         (lab frame; default 1.1); none/gaussian use exact bounds: speed
+         classes, or 2 max|v| in a cell of fewer than 64 atoms
+         (dsmc_majorant.h)
+       substeps value = K, 1 <= K <= 2^31 - 1 (density only; default 1): each
+         LAMMPS step of length dt is K DSMC steps ("sub-steps") of dt/K, done
+         in one call; after each the fix calls the fixes that sample its
+         sub-steps (fix sample/series ... substeps ID, granfluct_substeps.h),
+         so that a time series sampled every sub-step costs no LAMMPS step per
+         sample.  The
          run is the same, bit for bit, as K times as many LAMMPS steps of
          dt/K with substeps 1 (choose K a power of 2: dt/K is then exactly
          the step the shorter timestep gives)
-       samples value = M >= 1 (density and thermostat gaussian only; default
-         1): each sub-step of dt/K holds M samples, at dt/(K M) apart, the
-         last at its end, so that the speed classes, the first pass and the
-         scale of a DSMC step are paid once per M samples.  The observers are
+       samples value = M, 1 <= M <= 2^20, K M <= 2^31 - 1 (density and
+         thermostat gaussian only; default 1): each sub-step of dt/K holds M
+         samples, at dt/(K M) apart, the last at its end, so that the speed
+         classes, the first pass and the scale of a DSMC step are paid once
+         per M samples.  The observers are
          called after every sample, numbered (s - 1) K M + (k - 1) M + m; at
          sample m < M every output is that of the instant: the tallies so far
          (the injected energy from the energy balance of the interval), and
@@ -171,11 +174,9 @@
    The energies are exact sums of the per-step (homogeneous) or per-cell and
    step terms, rounded once to double (resolution 2^-96 per term: a term
    below 5.7e-14 energy units keeps its bits down to 1.3e-29 only, relative
-   1e-15 still at 1e-14; the homogeneous gas's outputs therefore differ in
-   the last bits from the double running sums of layout 1); the counts are
-   integers.  The outputs are reduced over the ranks once per step, however
-   many of them are read.  All of these, and the generator state, are
-   saved in restart files.
+   1e-15 still at 1e-14); the counts are integers.  The outputs are reduced
+   over the ranks once per step, however many of them are read.  All of
+   these, and the generator state, are saved in restart files.
    Restart record: layout 4, the header of granfluct_checks.h, 25 words of
    8 bytes: the exact sums of scalar and vector 1 (7 int64 each,
    granfluct_exact_sum.h), vector 2-4 (int64), vector 5 (double), the
@@ -183,9 +184,25 @@
    substeps K (int64), samples M (int64).  A restart read with another K or
    M is an error: the samples are numbered (s - 1) K M + ... from the LAMMPS
    step s (granfluct_substeps.h), so the numbering would jump (and another M
-   is another trajectory).  Layouts 1 (doubles, before the grid), 2 (no K)
-   and 3 (no M) are refused, with an error naming both layouts
-   (granfluct_checks.h).  Units lj only.
+   is another trajectory).  A record of another layout is refused, naming
+   both layouts (granfluct_checks.h).  Units lj only.
+
+   Source files (each part's header says what it is, its units and the
+   equations it implements):
+     fix_dsmc.h/.cpp    the fix: arguments, init, setup, the LAMMPS hooks, the
+                        homogeneous gas's sub-steps, outputs, restart record
+     dsmc_cells.cpp     the grid on the LAMMPS side: checks, alignment with
+                        the sub-boxes, wrapping, the atoms sorted into cells
+     dsmc_sampling.cpp  the outputs over the ranks, vector 6-8, the samples
+                        inside a step
+   and, without LAMMPS headers (tests/cpp/test_dsmc_parts.cpp):
+     dsmc_collision.h   one pair: attempt, test, perform, scatter (eq. coll)
+     dsmc_majorant.h    the majorants: uniform bound, speed classes
+     dsmc_kernels.h     one DSMC step of one cell (the collision kernels)
+     dsmc_thermostat.h  white-noise kicks, the Gaussian internal time
+     dsmc_rate.h        the pair rate per unit speed, Enskog's chi
+     dsmc_cells.h       cell edges and coordinates, the sort by tag
+     dsmc_sampling.h    the moments of the peculiar velocities
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -199,22 +216,21 @@ FixStyle(dsmc,FixDSMC);
 
 #include "fix.h"
 
+#include "dsmc_cells.h"
+#include "dsmc_kernels.h"
 #include "granfluct_exact_sum.h"
 #include "granfluct_random.h"
 #include "granfluct_substeps.h"
 
 #include <cstdint>
-#include <utility>
 #include <vector>
 
 namespace LAMMPS_NS {
 
 class FixDSMC : public Fix, public GranFluct::SubstepSource {
  public:
-  enum Thermostat { NONE = 0, STOCHASTIC = 1, GAUSSIAN = 2 };
   static constexpr int RESTART_LAYOUT = 4;    // bump when the restart record changes
   static constexpr int MAX_SAMPLES = 1 << 20;  // samples M per sub-step
-  static constexpr int NCLASS = 16;    // speed classes (none, gaussian): bounds top * 2^(-k/2)
 
   FixDSMC(class LAMMPS *, int, char **);
   ~FixDSMC() override;
@@ -233,24 +249,7 @@ class FixDSMC : public Fix, public GranFluct::SubstepSource {
   // the samples per LAMMPS step: K sub-steps of M samples each
   int substeps() const override { return ncells > 0 ? 0 : nsub * nsamp; }
 
-  // running totals of one cell update; the kernel only adds to them
-  struct Tally {
-    double injected = 0.0;      // thermostat energy, per unit mass
-    double dissipated = 0.0;    // collisional loss, per unit mass
-    double ncoll = 0.0;
-    double ncand = 0.0;
-    double nviol = 0.0;
-    double wmax = 0.0;    // largest majorant used
-    void add(const Tally &o)
-    {
-      injected += o.injected;
-      dissipated += o.dissipated;
-      ncoll += o.ncoll;
-      ncand += o.ncand;
-      nviol += o.nviol;
-      wmax = wmax > o.wmax ? wmax : o.wmax;
-    }
-  };
+  using Tally = GranFluct::DSMC::Tally;    // the running totals of one cell update
 
   // cumulative outputs of this rank (rank 0 also holds those read from a restart file):
   // exact sums of the per-cell tallies, so that their MPI sum does not depend on the
@@ -270,23 +269,35 @@ class FixDSMC : public Fix, public GranFluct::SubstepSource {
   };
 
  private:
+  // the arguments (fix_dsmc.cpp): each parse_* reads the keyword at arg[iarg] and its
+  // values, and returns the index of the next keyword
   double alpha, sigma, density, xi2, gamma, wmax_factor;
-  int thermostat;
-  GranFluct::Xoshiro256pp rng;    // the homogeneous gas's stream
+  int thermostat, seed;
+  int parse_keyword(int iarg, int narg, char **arg);
+  int parse_cells(int iarg, int narg, char **arg);
+  int parse_thermostat(int iarg, int narg, char **arg);
+  void check_keywords();
+  void set_flags();
 
-  double step_time;     // time advanced per step: dt, or the internal time for gaussian
-  double growth;        // exp(gamma dt) for gaussian
+  GranFluct::DSMC::Kernel kernel;    // the collision kernels, their parameters, work space
+  GranFluct::Xoshiro256pp rng;       // the homogeneous gas's stream
   double mass_atom;     // common mass of the group's atoms
   double wmax_last;     // this rank's largest majorant of the last step
   Totals total;         // cumulative since the fix was created (restart-safe)
+  // collision rate of a pair of a cell of count atoms per unit relative speed (dsmc_rate.h;
+  // in dsmc_cells.cpp, beside the loop over the cells)
+  double pair_rate(int count, double volume, int dim) const;
+
+  // homogeneous gas (fix_dsmc.cpp): sub-steps on the packed velocities vel
+  int nsub;                     // sub-steps per LAMMPS step
+  int nsamp;                    // samples per sub-step (gaussian; the last at its end)
+  std::vector<double> vel;      // the group's velocities, packed dim by dim
+  std::vector<double> tlast;    // time of each atom's last thermostat update (stochastic)
+  template <int DIM, int THERMO> void step_homogeneous(double &wmax);
+
+  // outputs and samples (dsmc_sampling.cpp): the observers of the sub-steps, vector 6-8
   double out[6];        // scalar and vector over the ranks (refresh_outputs)
   bool outputs_stale;   // a step or a restart since out was filled
-  void refresh_outputs();
-
-  // homogeneous gas: sub-steps, their observers, the sampled moments (vector 6-8)
-  int nsub;                                            // sub-steps per LAMMPS step
-  int nsamp;                    // samples per sub-step (gaussian; the last at its end)
-  std::vector<double> sample_tau;    // internal times of samples 1..M-1 of a sub-step, then inf
   bool mid_sample;              // the observers are sampling inside a sub-step
   double mid_scale, mid_V[3];   // then the velocities are mid_V + mid_scale (vel - mid_V)
   std::vector<GranFluct::SubstepObserver *> observers;    // collected at setup
@@ -294,58 +305,11 @@ class FixDSMC : public Fix, public GranFluct::SubstepSource {
   double mass_total;     // the group's mass, summed atom by atom as group->mass does
   double moments[3];     // E, sum|c|^2, sum|c|^4
   bool moments_stale;    // a (sub-)step or a setup since moments was filled
-  template <int DIM> void refresh_moments();
-  template <int DIM> void mid_sample_moments();
-
-  std::vector<double> vel;      // the group's peculiar velocities, packed dim by dim
-  std::vector<double> tlast;    // time of each atom's last thermostat update (stochastic)
-  static constexpr int SMALL_CELL = 64;    // none: a cell of fewer atoms uses uniform pairs
-  std::vector<int> cls, pos, members;    // class of each atom, its slot, class member lists
-  std::vector<double> s2buf;             // speeds^2 while the classes are rebuilt
-
-  // cells (ncells > 0); the geometry is set in init()
-  int ncells;                  // NX NY NZ (0: homogeneous gas, one cell)
-  int ncell[3];                // NX, NY, NZ (1 when omitted)
-  int enskog;                  // 1: multiply the rate by the contact value chi(n)
-  int stream;                  // 1: the fix moves its atoms (free flight) itself
-  template <int DIM> void stream_atoms();
-  double cell_volume;          // volume (area in 2D) of a cell
-  uint64_t cell_key;           // key of the per-cell, per-step streams
-  int64_t cell_steps;          // collision steps done with cells (the streams' counter)
-  int cell_lo[3], cell_n[3];   // this rank's block: first global cell and count per dimension
-  std::vector<double> edge[3];    // the NX+1 (NY+1, NZ+1) cell edges of each dimension
-  double cell_inv[3];             // N_d / prd_d: a first guess of the cell of a coordinate
-  double cell_tol[3];             // its round-off in cells: within it of an edge, the edges decide
-  int stray_dims[3], nstray_dims;    // dimensions along which an atom can leave its sub-box
-  int any_stray() const;
-  GranFluct::Xoshiro256pp cell_rng;    // reseeded for every cell and step
-  // order = local indices of the group's atoms (by cell: cell_start, cell_fill; cell_of
-  // = the local cell of each local atom, -1 outside the group)
-  std::vector<int> order, cell_of, cell_start, cell_fill;
-  std::vector<uint64_t> tag_keys;                             // a cell's atoms: tag 2^32 + index
-  std::vector<std::pair<tagint, int>> by_tag;                 // the same for 64-bit tags
-
-  void init_cells(bigint count);
-  template <int DIM, int THERMO> void step_homogeneous(double &wmax);
-  template <int DIM> void step_cells(double &wmax);
-  int cell_coordinate(int d, double x) const;
-  void sort_by_tag(int *idx, int n, const tagint *tag);
-  // one cell: the velocities of order[off, off+n) relative to their mean, collided with
-  // the generator gen, added to the totals and copied back
-  template <int DIM, int THERMO>
-  void collide_block(int off, int n, double volume, GranFluct::Xoshiro256pp &gen, double &wmax);
-  // one cell's step: collide_cell picks the kernel, uniform pairs or speed classes
-  template <int DIM, int THERMO>
-  void collide_cell(double *v, double *tl, int n, double pair_rate, GranFluct::Xoshiro256pp &gen,
-                    Tally &tally);
-  template <int DIM, int THERMO>
-  void collide_uniform(double *v, double *tl, int n, double pair_rate,
-                       GranFluct::Xoshiro256pp &gen, Tally &tally);
-  // collide_classes's samples inside the step: none, or those of sub-step k (sample_inside)
-  struct NoSamples {
-    static constexpr bool active = false;
-    void operator()(int, double, const double *, const Tally &) const {}
-  };
+  void refresh_outputs();
+  void refresh_moments();
+  template <int DIM> void moments_dim();
+  void sample_inside(int k, int m, double scale, const double *V, int dim, const Tally &part);
+  // collide_classes's sampler of sub-step k: sample_inside
   template <int DIM> struct StepSamples {
     static constexpr bool active = true;
     FixDSMC *fix;
@@ -355,12 +319,37 @@ class FixDSMC : public Fix, public GranFluct::SubstepSource {
       fix->sample_inside(k, m, scale, V, DIM, part);
     }
   };
-  void sample_inside(int k, int m, double scale, const double *V, int dim, const Tally &part);
-  template <int DIM, int THERMO, class Sampler = NoSamples>
-  void collide_classes(double *v, int n, double pair_rate, GranFluct::Xoshiro256pp &gen,
-                       Tally &tally, const Sampler &sample = Sampler());
-  double enskog_chi(int count, double volume, int dim) const;
-  double pair_rate(int count, double volume, int dim) const;
+
+  // cells (ncells > 0, dsmc_cells.cpp); the geometry is set in init()
+  int ncells;                  // NX NY NZ (0: homogeneous gas, one cell)
+  int ncell[3];                // NX, NY, NZ (1 when omitted)
+  int enskog;                  // 1: multiply the rate by the contact value chi(n)
+  int stream;                  // 1: the fix moves its atoms (free flight) itself
+  double cell_volume;          // volume (area in 2D) of a cell
+  uint64_t cell_key;           // key of the per-cell, per-step streams
+  int64_t cell_steps;          // collision steps done with cells (the streams' counter)
+  int cell_lo[3], cell_n[3];   // this rank's block: first global cell and count per dimension
+  GranFluct::DSMC::CellAxis axis[3];    // the cell edges of each dimension
+  int stray_dims[3], nstray_dims;       // dimensions along which an atom can leave its sub-box
+  GranFluct::Xoshiro256pp cell_rng;     // reseeded for every cell and step
+  // order = local indices of the group's atoms (by cell: cell_start, cell_fill; cell_of
+  // = the local cell of each local atom, -1 outside the group)
+  std::vector<int> order, cell_of, cell_start, cell_fill;
+  GranFluct::DSMC::TagSorter<tagint> by_tag;    // a cell's atoms in tag order
+  void init_cells(bigint count);
+  void check_cells_run(bigint count);
+  void check_cells_processors();
+  void set_cell_grid();
+  void stream_atoms();
+  template <int DIM> void stream_atoms_dim();
+  int any_stray() const;
+  void step_cells(double &wmax);
+  template <int DIM> int sort_into_cells();
+  template <int DIM> void collide_cells(double &wmax);
+  // one cell: the velocities of order[off, off+n) relative to their mean, collided with
+  // the generator gen, added to the totals and copied back
+  template <int DIM, int THERMO>
+  void collide_block(int off, int n, double volume, GranFluct::Xoshiro256pp &gen, double &wmax);
 };
 
 }    // namespace LAMMPS_NS

@@ -160,7 +160,7 @@ class FixEDMD : public Fix {
   enum Drive { NONE = 0, GAUSSIAN = 1, NOISE = 2, SINE = 3, SAWTOOTH = 4, THERMAL = 5 };
   // default tau_k: the noise injects this fraction of the kinetic energy per kick,
   // xi2 tau_k / T (0.027 Enskog mean free times at alpha = 0.5, 0.1 at 0.9, 1 at 0.99
-  // in 2D), at most one mean free time (KICK_MAX_MFT); bench/study_kick_interval.py
+  // in 2D), at most one mean free time (KICK_MAX_MFT); granfluct study kick-interval
   // compares 0.003 ... 0.1 with the DSMC's exact white noise at alpha = 0.3 ... 0.99
   static constexpr double KICK_HEATING = 0.01;
   static constexpr double KICK_MAX_MFT = 1.0;

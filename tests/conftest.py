@@ -108,17 +108,6 @@ def lammps(tmp_path):
     return _run
 
 
-@pytest.fixture(autouse=True)
-def _fresh_plans():
-    """Plans are cached per process (workflow.runplan.make_plan): a test that stubs the MD
-    restitution calibration must not hand its stubbed plan to the next test."""
-    from workflow import runplan
-
-    runplan._plan.cache_clear()
-    yield
-    runplan._plan.cache_clear()
-
-
 @pytest.fixture
 def vibrated_summary() -> dict:
     """A vibrated run's summary (what its figures read), with made-up values: N = 400 in

@@ -11,9 +11,9 @@ import pytest
 
 import granfluct
 from analysis import results
-from workflow import runplan, runner
+from workflow import plan, runner
 from workflow.errors import RunError
-from workflow.schema import HomogeneousRun, ParameterError
+from workflow.schema import HomogeneousParameters, ParameterError
 
 REPO = Path(__file__).resolve().parents[1]
 SMALL = dict(N=50, alpha=0.7, thermostat="gaussian", seed=3, collisions_per_particle=400)
@@ -33,7 +33,7 @@ def test_run_returns_a_typed_summary(small_run):
     # every Measurement is the JSON value with its _err, and carries its unit
     assert s.sigma_E2.value == raw["sigma_E2"] and s.sigma_E2.error == raw["sigma_E2_err"]
     assert s.T_E.unit == "energy" and s.sigma_E2.unit == "1"
-    assert isinstance(small_run.params, HomogeneousRun) and small_run.params.N == SMALL["N"]
+    assert isinstance(small_run.params, HomogeneousParameters) and small_run.params.N == SMALL["N"]
     assert small_run.status == "finished"
 
 
@@ -43,7 +43,7 @@ def test_series_has_named_columns_and_the_production_of_the_summary(small_run):
     assert int(series.production.sum()) == small_run.summary.raw["n_samples"]
     E = series["E"][series.production]
     assert np.mean(E) == pytest.approx(small_run.summary.mean_E.value, rel=1e-12)
-    assert np.allclose(np.diff(series.time), small_run.plan.derived["sample_dt"])
+    assert np.allclose(np.diff(series.time), small_run.plan.derived.sample_dt)
     with pytest.raises(KeyError, match="is not a column"):
         series["E_z"]
 
@@ -80,7 +80,7 @@ def test_the_plan_is_made_once(small_run, monkeypatch, tmp_path):
     assert again.summary.sigma_E2 == small_run.summary.sigma_E2
     monkeypatch.undo()
     stored = json.loads((small_run.path / "run.json").read_text())
-    fresh = runplan.make_plan(HomogeneousRun(method="dsmc", **SMALL))
+    fresh = plan.make_plan(HomogeneousParameters(method="dsmc", **SMALL))
     stored["lammps_variables"].pop("nsteps_extended", None)  # a short run is extended
     assert stored["lammps_variables"] == json.loads(json.dumps(fresh.variables))
 

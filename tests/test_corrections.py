@@ -16,6 +16,7 @@ import pytest
 
 from analysis import report
 from analysis.corrections import CORRECTIONS, THEORY_DOC, cite, get
+from analysis.results import summary_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / THEORY_DOC
@@ -77,7 +78,7 @@ def test_report_lists_the_same_corrections(tmp_path):
     data = json.loads((tmp_path / "report" / "report.json").read_text())
     assert [c["id"] for c in data["corrections"]] == [c.id for c in CORRECTIONS]
     for row, c in zip(data["corrections"], CORRECTIONS):
-        assert row["changes"] == c.consequence and row["where"] == c.paper
+        assert row["consequence"] == c.consequence and row["paper"] == c.paper
         assert row["section"] == c.section
     html = page.read_text()
     assert re.findall(r'<td id="(C\d+)">', html) == [c.id for c in CORRECTIONS]
@@ -122,7 +123,8 @@ def test_report_shows_the_warnings_of_its_runs(tmp_path):
     """A run whose summary carries warnings (e.g. beyond close packing) is named at the top."""
     preset = SimpleNamespace(name="test", source="test.toml", note="")
     run = SimpleNamespace(label=lambda: "dsmc-vibrated N=30000", seed=1)
-    summary = {"warnings": ["dsmc-vibrated: 6999 disks in one cell of 8.84 x 9.02 sigma^2"]}
+    summary = summary_from_dict({"kind": "vibrated", "params": {}, "provenance": {}, "warnings": [
+        "dsmc-vibrated: 6999 disks in one cell of 8.84 x 9.02 sigma^2"]})
     page = report.write_report(tmp_path / "report", preset,
                                {"extra": [(run, tmp_path / "r", summary)]}, {}, wall_seconds=0.0)
     html = page.read_text()

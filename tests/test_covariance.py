@@ -14,6 +14,7 @@ from analysis.covariance import (EnergyCovariance, covariance_of_run, covariance
                                            saturation_separation, transverse_modes)
 from analysis.io import DamagedFileError
 from analysis.records import RunRecord
+from analysis.results import summary_from_dict
 
 
 def universe(pos, vel):
@@ -169,7 +170,7 @@ def vibrated_run(tmp_path, vibrated_summary):
     pos[:, :, 0] = rng.uniform(0, H, (frames, n))
     pos[:, :, 1] = rng.uniform(0, L, (frames, n))
     vel = maxwellian(rng, 1.0, (frames, n)).astype(np.float32)
-    s = dict(vibrated_summary, params=dict(vibrated_summary["params"], N=n))
+    s = dict(vibrated_summary, kind="vibrated", params=dict(vibrated_summary["params"], N=n))
     s["derived"] = dict(s["derived"], equilibrate_steps=20, last_step=frames - 1)
     run = tmp_path / "run"
     run.mkdir()
@@ -186,7 +187,7 @@ def test_covariance_of_a_run_directory(vibrated_run):
     run, pos, vel = vibrated_run
     [record], _ = runs_below(run)
     r = covariance_of_run(record, modes=2)
-    S = len(record.summary["strips"]["x"])
+    S = len(record.summary.strips.x)
     assert r.n_frames == 300 and len(r.x) == S and r.dx == pytest.approx(80.0 / S)
     p, v = pos[20:].astype(float), vel[20:].astype(float)
     e = 0.5 * (v[..., 0] ** 2 + v[..., 1] ** 2)
@@ -243,9 +244,10 @@ def test_missing_h5md_is_one_line_naming_it(vibrated_summary, tmp_path, capsys):
 
     run = tmp_path / "run"
     run.mkdir()
-    (run / "summary.json").write_text(json.dumps(vibrated_summary))
+    summary = dict(vibrated_summary, kind="vibrated")
+    (run / "summary.json").write_text(json.dumps(summary))
     with pytest.raises(DamagedFileError, match="traj.h5md is missing"):
-        covariance_of_run(RunRecord(name=str(run), summary=vibrated_summary,
+        covariance_of_run(RunRecord(name=str(run), summary=summary_from_dict(summary),
                                     trajectory=lambda: (run / "traj.h5md", [])))
     code = main(["figures", "--runs", str(run), "--out", str(tmp_path / "fig")])
     err = capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""fix dsmc with a grid of cells (issue 12): rank independence, restarts across rank counts,
+"""fix dsmc with a grid of cells: rank independence, restarts across rank counts,
 the Boltzmann collision rate in grid cells, grid against slabs, bad input.
 
 The gas between a thermal wall (xlo) and a hard wall (xhi), periodic in y, streamed by fix

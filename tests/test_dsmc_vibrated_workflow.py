@@ -1,5 +1,5 @@
-"""`granfluct run dsmc-vibrated` with fix dsmc's grid on several MPI ranks (issue 12, the
-workflow side): the same numbers on 1 and 2 ranks, a run resumed on another rank count, the
+"""`granfluct run dsmc-vibrated` with fix dsmc's grid on several MPI ranks (the grid seen
+from the workflow): the same numbers on 1 and 2 ranks, a run resumed on another rank count, the
 grid's temperature profile against the slabs', and the bad inputs of the grid and of np.
 
 Real LAMMPS on small systems.  The runs start from the rank-independent initial state of
@@ -23,7 +23,7 @@ import pytest
 
 import granfluct
 from workflow import initial_state, paths, rundir
-from workflow.schema import CELL_SHAPES, DEFAULT_CELL_SHAPE, ParameterError, VibratedRun
+from workflow.schema import CELL_SHAPES, DEFAULT_CELL_SHAPE, ParameterError, VibratedParameters
 
 from test_interruptions import finish, granfluct as start_granfluct
 
@@ -204,15 +204,15 @@ def test_the_default_cell_shape_is_the_constant():
     before a change of the default reads back as what it was); md and edmd leave it unset,
     and their run.json reads back."""
     base = dict(N=200, H=15.0, alpha=0.9, wall="thermal", seed=2, collisions_per_particle=500.0)
-    run = VibratedRun(method="dsmc-vibrated", **base)
+    run = VibratedParameters(method="dsmc-vibrated", **base)
     assert DEFAULT_CELL_SHAPE in CELL_SHAPES and run.cell_shape == DEFAULT_CELL_SHAPE
     stored = json.loads(json.dumps(run.as_dict()))
     assert stored["cell_shape"] == DEFAULT_CELL_SHAPE
-    assert VibratedRun.from_mapping(stored).key("v") == run.key("v")
+    assert VibratedParameters.from_mapping(stored).key("v") == run.key("v")
     for method in ("md-vibrated", "edmd-vibrated"):
-        other = VibratedRun(method=method, **base)
+        other = VibratedParameters(method=method, **base)
         assert other.cell_shape is None and "cell_shape" not in other.identity()
-        assert VibratedRun.from_mapping(json.loads(json.dumps(other.as_dict()))) == other
+        assert VibratedParameters.from_mapping(json.loads(json.dumps(other.as_dict()))) == other
 
 
 @pytest.mark.parametrize("H, L_cells, want", [
@@ -230,8 +230,8 @@ def test_grid_cells(H, L_cells, want):
 
 def test_np_is_no_part_of_the_key_of_dsmc_vibrated_only():
     def key(method, np_, **kw):
-        return VibratedRun(method=method, N=200, H=15.0, alpha=0.9, wall="thermal", seed=2,
-                           collisions_per_particle=500.0, np=np_, **kw).key("v")
+        return VibratedParameters(method=method, N=200, H=15.0, alpha=0.9, wall="thermal", seed=2,
+                                  collisions_per_particle=500.0, np=np_, **kw).key("v")
     assert key("dsmc-vibrated", 1, cell_shape="grid") == key("dsmc-vibrated", 2, cell_shape="grid")
     assert key("dsmc-vibrated", 1, cell_shape="grid") != key("dsmc-vibrated", 1, cell_shape="slab")
     assert key("md-vibrated", 1) != key("md-vibrated", 2)
@@ -271,12 +271,12 @@ def test_bad_cell_parameters_in_the_schema():
                      ({"method": "edmd-vibrated", "np": 2}, "np=2 is invalid: valid range is 1 "
                       "for edmd-vibrated")]:
         with pytest.raises(ParameterError, match=text.replace("(", r"\(")):
-            VibratedRun(**dict(base, **kw))
+            VibratedParameters(**dict(base, **kw))
     # the bound a too-fine grid's message gives is valid as typed, and just so
     with pytest.raises(ParameterError) as exc:
-        VibratedRun(**dict(base, cell_shape="grid", cell_size=0.2))
+        VibratedParameters(**dict(base, cell_shape="grid", cell_size=0.2))
     finest = float(str(exc.value).split("valid range is ")[1].split(" <=")[0])
-    VibratedRun(**dict(base, cell_shape="grid", cell_size=finest))
+    VibratedParameters(**dict(base, cell_shape="grid", cell_size=finest))
     below = finest - 10.0 ** (math.floor(math.log10(finest)) - 3)  # the 4-digit one below
     with pytest.raises(ParameterError, match="a cell grid finer than the atoms can fill"):
-        VibratedRun(**dict(base, cell_shape="grid", cell_size=below))
+        VibratedParameters(**dict(base, cell_shape="grid", cell_size=below))

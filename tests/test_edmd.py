@@ -277,17 +277,17 @@ def test_workflow_kick_interval_is_the_fixs_default(lammps):
     """edmd-homogeneous always passes tau_k; at alpha = 0.99 it is the cap, one Enskog mean
     free time 1/chi (in the workflow's unit 1/nu), the interval fix edmd takes without
     keyword kick at the same temperature: the two count the same kicks."""
-    from workflow import runplan
-    from workflow.schema import HomogeneousRun
+    from workflow import plan
+    from workflow.schema import HomogeneousParameters
 
     n, nx = 0.3, 16
-    run = HomogeneousRun(method="edmd-homogeneous", N=nx * nx, alpha=0.99, density=n,
-                         thermostat="stochastic", seed=1, collisions_per_particle=100,
-                         sample_every=1.0)
+    run = HomogeneousParameters(method="edmd-homogeneous", N=nx * nx, alpha=0.99, density=n,
+                                thermostat="stochastic", seed=1, collisions_per_particle=100,
+                                sample_every=1.0)
     chi = theory.contact_value(n, 2)
-    assert runplan.kick_interval(run) == 1.0 / chi  # the cap binds at alpha = 0.99
-    T, xi2 = runplan.expected_temperature(run), runplan.thermostat_parameter(run)
-    tau = runplan.kick_interval(run) / theory.collision_frequency(T, n, 2)  # time units
+    assert plan.kick_interval(run) == 1.0 / chi  # the cap binds at alpha = 0.99
+    T, xi2 = plan.expected_temperature(run), plan.thermostat_parameter(run)
+    tau = plan.kick_interval(run) / theory.collision_frequency(T, n, 2)  # time units
     steps, dt = 20, 0.37 * tau
     res = lammps(lattice_system(2, n, nx, T=T) + f"timestep {dt!r}\nfix md all edmd alpha "
                  f"0.99 thermostat noise {xi2!r} 3\nrun {steps}\nprint \"KICKS $(f_md[11])\"\n")

@@ -14,9 +14,8 @@ import numpy as np
 import pytest
 
 import granfluct
-from analysis import results
-from analysis.homogeneous import EDMD_COLUMNS
-from workflow import rundir, runplan
+from analysis import results, seriesfile
+from workflow import plan, rundir
 from workflow.schema import EDMD_THERMOSTATS
 from workflow.studies import section3_runs
 
@@ -52,25 +51,25 @@ def test_edmd_homogeneous_end_to_end(edmd_run):
     s, raw = edmd_run.summary, edmd_run.summary.raw
     assert isinstance(s, results.HomogeneousSummary) and edmd_run.status == "finished"
     series = edmd_run.series()
-    assert series.names == EDMD_COLUMNS
-    for key, column in (("collisions", "collisions"), ("cell_crossings", "cell_crossings"),
-                        ("tc_elastic_collisions", "tc_elastic"),
-                        ("energy_injected", "injected"), ("energy_dissipated", "dissipated")):
-        assert raw[key] == series[column][-1], key
+    assert series.names == seriesfile.columns("edmd_homogeneous.in")
+    for key in ("collisions", "cell_crossings", "tc_elastic_collisions", "energy_injected",
+                "energy_dissipated"):
+        assert raw[key] == series[key][-1], key
         assert getattr(s, key) == raw[key]
     assert isinstance(raw["collisions"], int) and raw["tc_elastic_collisions"] == 0
     assert raw["cell_crossings"] > raw["collisions"] > 0
     assert 0 < raw["wall_seconds"] == s.wall_seconds and raw["launches"] >= 1
-    E, inj, diss = series["E"], series["injected"], series["dissipated"]
+    E, inj, diss = series["E"], series["energy_injected"], series["energy_dissipated"]
     np.testing.assert_allclose(E - E[0], inj - diss, rtol=0, atol=1e-9 * (E[0] + diss[-1]))
     # planned: collisions per particle at the expected temperature; fix edmd's disks collide
     # at the Enskog rate chi(n) sqrt(T/T_expected) times that (chi(0.04) = 1.03, T below
     # T_expected by the same factor squared under the Gaussian thermostat): within 10 %
-    planned = edmd_run.params.equilibrate_collisions + edmd_run.plan.derived.get(
-        "production_extended_cpp", edmd_run.params.collisions_per_particle)  # extended?
+    extended = edmd_run.plan.derived.production_extended_cpp
+    planned = edmd_run.params.equilibrate_collisions + (
+        edmd_run.params.collisions_per_particle if extended is None else extended)
     assert 2 * raw["collisions"] / edmd_run.params.N == pytest.approx(planned, rel=0.1)
     d = edmd_run.plan.derived
-    assert d["template"] == "edmd_homogeneous.in" and d["dt"] == d["sample_dt"]
+    assert d.template == "edmd_homogeneous.in" and d.dt == d.sample_dt
     assert edmd_run.plan.variables["thermo"].startswith("gaussian ")
     # fix edmd moves the atoms alone: no integrator, no pair style
     log = (edmd_run.path / rundir.LOG).read_text()
@@ -102,7 +101,7 @@ def test_tc_model_reaches_fix_edmd(tmp_path):
     """tc (mean free times) becomes fix edmd's tc (time units): some collisions of a gas
     at alpha = 0.5 are then elastic (about tc times the collision rate of them)."""
     r = granfluct.run("edmd-homogeneous", out=tmp_path / "tc", **dict(HOMOGENEOUS, tc=0.01))
-    nu = r.plan.derived["collision_frequency"]
+    nu = r.plan.derived.collision_frequency
     assert r.plan.variables["tc"] == pytest.approx(0.01 / nu, rel=1e-15)
     words = fix_line((r.path / rundir.LOG).read_text(), "md")
     assert float(words[words.index("tc") + 1]) == pytest.approx(r.plan.variables["tc"], rel=1e-12)
@@ -115,12 +114,12 @@ def test_kick_interval_reaches_fix_edmd(tmp_path):
     kicks are its simulated time over tau_k."""
     params = dict(HOMOGENEOUS, thermostat="stochastic", kick_interval=0.2)
     r = granfluct.run("edmd-homogeneous", out=tmp_path / "kick", **params)
-    tau = 0.2 / r.plan.derived["collision_frequency"]
+    tau = 0.2 / r.plan.derived.collision_frequency
     words = fix_line((r.path / rundir.LOG).read_text(), "md")
     assert words[words.index("noise") + 3] == "kick"
     assert float(words[words.index("kick") + 1]) == pytest.approx(tau, rel=1e-12)
     steps = r.plan.variables["nsteps"]
-    assert r.summary.raw["kicks"] == math.floor(steps * r.plan.derived["dt"] / tau + 1e-9)
+    assert r.summary.raw["kicks"] == math.floor(steps * r.plan.derived.dt / tau + 1e-9)
 
 
 def test_inelastic_collapse_names_the_tc_parameter(tmp_path):
@@ -165,13 +164,13 @@ def test_edmd_plan_cuts_long_sample_intervals_into_steps():
     """A sample interval longer than EDMD_STEP_MAX collisions per particle is cut into equal
     LAMMPS steps (fix edmd stops a step of more than 1000 collisions per atom); the samples,
     restarts and the last step stay multiples of the sampling interval."""
-    from workflow.schema import HomogeneousRun
+    from workflow.schema import HomogeneousParameters
 
-    run = HomogeneousRun(method="edmd-homogeneous", N=100, alpha=0.9, thermostat="gaussian",
-                         seed=1, collisions_per_particle=20000.0, sample_every=25.0)
-    v, d = runplan.lammps_variables(run)
+    run = HomogeneousParameters(method="edmd-homogeneous", N=100, alpha=0.9, thermostat="gaussian",
+                                seed=1, collisions_per_particle=20000.0, sample_every=25.0)
+    v, d = plan.lammps_variables(run)
     assert v["nsample"] == 3 and d["sample_dt"] == pytest.approx(3 * d["dt"], rel=1e-15)
-    assert d["steps_per_collision_per_particle"] * runplan.EDMD_STEP_MAX >= 1
+    assert d["steps_per_collision_per_particle"] * plan.EDMD_STEP_MAX >= 1
     assert v["nsteps"] % v["nsample"] == 0 and v["nrestart"] % v["nsample"] == 0
 
 
@@ -207,22 +206,20 @@ def test_edmd_vibrated_end_to_end(tmp_path, wall):
     s, raw = r.summary, r.summary.raw
     assert isinstance(s, results.VibratedSummary) and r.status == "finished"
     series = r.series()
-    assert series.names == results.series_columns("edmd_vibrated.in")
-    for key, column in (("wall_events", "wall_collisions"), ("collisions", "collisions"),
-                        ("cell_crossings", "cell_crossings"), ("energy_injected", "injected"),
-                        ("energy_dissipated", "dissipated"),
-                        ("tc_elastic_collisions", "tc_elastic")):
-        assert raw[key] == series[column][-1] == getattr(s, key), key
-    assert raw["cell_crossings"] > raw["collisions"] > raw["wall_events"] > 0
+    assert series.names == seriesfile.columns("edmd_vibrated.in")
+    for key in ("wall_collisions", "collisions", "cell_crossings", "energy_injected",
+                "energy_dissipated", "tc_elastic_collisions"):
+        assert raw[key] == series[key][-1] == getattr(s, key), key
+    assert raw["cell_crossings"] > raw["collisions"] > raw["wall_collisions"] > 0
     assert raw["wall_seconds"] > 0
-    E, inj, diss = series["E"], series["injected"], series["dissipated"]
+    E, inj, diss = series["E"], series["energy_injected"], series["energy_dissipated"]
     np.testing.assert_allclose(E - E[0], inj - diss, rtol=0, atol=1e-9 * (E[0] + diss[-1]))
     d = r.plan.derived
-    assert d["dt"] == d["sample_dt"] and r.plan.variables["nsample"] == 1
-    assert np.sum(series["power"][1:]) * d["dt"] == pytest.approx(inj[-1] - inj[0], rel=1e-9)
+    assert d.dt == d.sample_dt and r.plan.variables["nsample"] == 1
+    assert np.sum(series["power"][1:]) * d.dt == pytest.approx(inj[-1] - inj[0], rel=1e-9)
     log = (r.path / rundir.LOG).read_text()
     assert fix_styles(log) == {"edmd", "sample/series"}  # no integrator, no wall fixes
     words = fix_line(log, "md")
     assert words[words.index("xlo") + 1] == wall and words[-2:] == ["xhi", "elastic"]
     assert s.fit.T0.value > 0 and s.profile.n_frames > 100
-    assert s.measured_over_theory["N_f_over_Nd_err"] > 0
+    assert s.measured_over_theory.N_f_over_Nd.error > 0

@@ -17,6 +17,7 @@ import pytest
 from analysis.figures import FIGURES, homogeneous_figures
 from analysis.formatting import format_like, format_measurement, format_value, format_z
 from analysis.records import RunRecord
+from analysis.results import summary_from_dict
 from workflow.rundir import runs_below
 
 
@@ -32,12 +33,12 @@ E_EQUIL = 1.0e6
 
 
 def make_run(root: Path, name: str, *, method="dsmc", N=100, alpha=0.5, thermostat="stochastic",
-             strength=0.03, seed=1, sigma2=1.2, sigma2_err=None, rng=None) -> dict:
-    """Write one fake run directory; return its summary."""
+             strength=0.03, seed=1, sigma_E2=1.2, sigma_E2_err=None, rng=None) -> dict:
+    """Write one fake run directory; return its summary (the dict of its summary.json)."""
     rng = rng or np.random.default_rng(seed)
     run = root / name
     run.mkdir(parents=True)
-    k = N / sigma2
+    k = N / sigma_E2
     E = rng.gamma(k, 1.0 / k * N, size=N_PROD)  # mean N (T = 1 per particle, roughly)
     E_all = np.concatenate([np.full(N_EQ, E_EQUIL), E])
     step = np.arange(E_all.size)
@@ -48,13 +49,14 @@ def make_run(root: Path, name: str, *, method="dsmc", N=100, alpha=0.5, thermost
         np.savetxt(fh, cols)
     s2 = N * E.var() / E.mean() ** 2
     summary = {
+        "kind": "homogeneous",
         "params": {"method": method, "N": N, "alpha": alpha, "thermostat": thermostat,
                    "xi2": strength if thermostat == "stochastic" else None,
                    "gamma": strength if thermostat == "gaussian" else None,
                    "d": 2, "density": 0.04, "seed": seed},
         "derived": {"equilibrate_steps": N_EQ, "sample_dt": 1.0, "thermostat_parameter": strength,
                     "T_expected": 1.0},
-        "sigma_E2": s2, "sigma_E2_err": sigma2_err if sigma2_err else s2 * math.sqrt(2 / N_PROD),
+        "sigma_E2": s2, "sigma_E2_err": sigma_E2_err if sigma_E2_err else s2 * math.sqrt(2 / N_PROD),
         "N_f": 2 * N / s2, "N_f_err": 1.0, "mean_E": float(E.mean()), "a2": 0.0, "a2_err": 0.01,
         "n_samples": N_PROD, "tau_int": 0.5, "theory": {},
     }
@@ -74,16 +76,16 @@ def runs_root(tmp_path):
 
     for N in (100, 1000):
         for alpha, s2 in ((0.5, 1.14), (0.7, 1.0), (0.9, 0.95)):
-            add("stochastic/deep", N=N, alpha=alpha, sigma2=s2)
+            add("stochastic/deep", N=N, alpha=alpha, sigma_E2=s2)
         for alpha, s2 in ((0.5, 1.5), (0.8, 0.9)):
             if not (N == 100 and alpha == 0.5):
-                add("gaussian", N=N, alpha=alpha, thermostat="gaussian", strength=0.2, sigma2=s2)
-    add("stochastic", N=100, alpha=0.5, strength=0.3, sigma2=1.14)       # second noise strength
-    add("stochastic", N=1000, alpha=0.5, strength=0.3, sigma2=1.14)
-    add("md", method="md-homogeneous", N=100, alpha=0.5, sigma2=1.2)    # MD, open markers
+                add("gaussian", N=N, alpha=alpha, thermostat="gaussian", strength=0.2, sigma_E2=s2)
+    add("stochastic", N=100, alpha=0.5, strength=0.3, sigma_E2=1.14)       # second noise strength
+    add("stochastic", N=1000, alpha=0.5, strength=0.3, sigma_E2=1.14)
+    add("md", method="md-homogeneous", N=100, alpha=0.5, sigma_E2=1.2)    # MD, open markers
     # two seeds of one parameter set, with different error bars
-    two = [add("gaussian", N=100, alpha=0.5, thermostat="gaussian", strength=0.2, sigma2=1.5,
-               seed=seed, sigma2_err=err) for seed, err in ((11, 0.05), (12, 0.1))]
+    two = [add("gaussian", N=100, alpha=0.5, thermostat="gaussian", strength=0.2, sigma_E2=1.5,
+               seed=seed, sigma_E2_err=err) for seed, err in ((11, 0.05), (12, 0.1))]
     return root, two
 
 
@@ -126,7 +128,7 @@ def test_homogeneous_figures(runs_root, tmp_path):
 
 def test_missing_figure_is_skipped(tmp_path):
     root = tmp_path / "runs"
-    make_run(root, "only", thermostat="gaussian", strength=0.2, sigma2=1.5)
+    make_run(root, "only", thermostat="gaussian", strength=0.2, sigma_E2=1.5)
     out = tmp_path / "figs"
     written = homogeneous_figures(records(root), out)
     index = json.loads((out / "figures.json").read_text())
@@ -159,7 +161,7 @@ def test_no_runs(tmp_path):
 def test_figures_need_no_files(tmp_path):
     """The figures take records: a summary and a series loader, no run directory."""
     root = tmp_path / "runs"
-    s = make_run(root, "only", thermostat="gaussian", strength=0.2, sigma2=1.5)
+    s = make_run(root, "only", thermostat="gaussian", strength=0.2, sigma_E2=1.5)
     series = np.loadtxt(root / "only" / "series.dat")
     calls = []
 
@@ -167,7 +169,7 @@ def test_figures_need_no_files(tmp_path):
         calls.append(1)
         return series
 
-    run = RunRecord(name="in memory", summary=s, series=load)
+    run = RunRecord(name="in memory", summary=summary_from_dict(s), series=load)
     for f in (root / "only").iterdir():
         f.unlink()
     written = homogeneous_figures([run], tmp_path / "figs")
@@ -197,7 +199,7 @@ def test_runs_below_follows_links_once_and_names_the_damaged(tmp_path):
         good[0].series()
     # a run directory given itself is its own record
     [own] = runs_below(root / "b" / "r2")[0]
-    assert Path(own.name) == root / "b" / "r2" and own.summary["params"]["seed"] == 2
+    assert Path(own.name) == root / "b" / "r2" and own.summary.params["seed"] == 2
 
 
 def test_vibrated_figures_from_a_summary(tmp_path, vibrated_summary):
@@ -206,7 +208,7 @@ def test_vibrated_figures_from_a_summary(tmp_path, vibrated_summary):
 
     from analysis.figures_vibrated import vibrated_figures
 
-    (tmp_path / "summary.json").write_text(json.dumps(vibrated_summary))
+    (tmp_path / "summary.json").write_text(json.dumps(dict(vibrated_summary, kind="vibrated")))
     [run] = records(tmp_path)
     files = vibrated_figures(run, tmp_path / "fig")
     names = {f.name for f in files}
@@ -226,8 +228,8 @@ def test_scan_figure_from_summaries(tmp_path):
         d = tmp_path / f"run{i}"
         d.mkdir()
         d.joinpath("summary.json").write_text(json.dumps({
-            "params": {"N": N, "H": 50.0}, "derived": {"L": 50.0}, "N_f": 2 * N * 0.9,
-            "N_f_err": 0.05 * N, "fit": {"T0": 0.8},
+            "kind": "vibrated", "params": {"N": N, "H": 50.0}, "derived": {"L": 50.0},
+            "N_f": 2 * N * 0.9, "N_f_err": 0.05 * N, "fit": {"T0": 0.8},
             "measured_over_theory": {"N_f_over_Nd": 0.9, "N_f_over_Nd_err": 0.05,
                                      "T_E_over_T0": 0.6, "T_E_over_T0_err": 0.03},
             "theory": {"N_f_over_Nd": 0.95, "T_E_over_T0": 0.58, "X": 0.5}}))
@@ -235,6 +237,12 @@ def test_scan_figure_from_summaries(tmp_path):
     assert {f.name for f in files} == {"scan_square.png", "scan_square.pdf", "scan_square.json"}
     rec = json.loads((tmp_path / "fig" / "scan_square.json").read_text())
     assert rec["power_law"]["beta"] == pytest.approx(1.0, abs=1e-9)
+    # the rows under the summary's names, a Measurement as x and x_err (None: no error bar)
+    assert rec["rows"][0] == {"N": 100, "H": 50.0, "L": 50.0, "N_f": 180.0, "N_f_err": 5.0,
+                              "N_f_over_Nd": 0.9, "N_f_over_Nd_err": 0.05, "T_E_over_T0": 0.6,
+                              "T_E_over_T0_err": 0.03, "theory_N_f_over_Nd": 0.95,
+                              "theory_T_E_over_T0": 0.58, "X": 0.5, "T0": 0.8, "T0_err": None,
+                              "a_fit": None, "a_fit_err": None}
     assert scan_figures([], tmp_path / "fig2", "square") == []
 
 

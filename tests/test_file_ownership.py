@@ -16,7 +16,7 @@ from analysis import io as gio
 from workflow import paths
 from workflow.cli import main
 from workflow.runner import run_system
-from workflow.schema import HomogeneousRun, VibratedRun
+from workflow.schema import HomogeneousParameters, VibratedParameters
 
 CLI_SMALL = ["run", "dsmc", "--N", "50", "--alpha", "0.5", "--thermostat", "gaussian",
              "--seed", "3", "--collisions-per-particle", "400"]
@@ -26,7 +26,7 @@ MINI = Path(__file__).parent / "data" / "mini.toml"
 def small(**kw):
     base = dict(method="dsmc", N=50, alpha=0.5, thermostat="gaussian", seed=3,
                 collisions_per_particle=400)
-    return HomogeneousRun(**dict(base, **kw))
+    return HomogeneousParameters(**dict(base, **kw))
 
 
 @pytest.fixture(scope="module")
@@ -209,9 +209,9 @@ def test_a_failed_atomic_write_leaves_the_old_file(tmp_path):
 
 
 def _vibrated():
-    return VibratedRun(method="dsmc-vibrated", N=200, H=30.0, alpha=0.9, wall="thermal", seed=2,
-                       collisions_per_particle=2000.0, equilibrate=400.0, sample_every=0.5,
-                       dump_every=10.0)
+    return VibratedParameters(method="dsmc-vibrated", N=200, H=30.0, alpha=0.9, wall="thermal", seed=2,
+                              collisions_per_particle=2000.0, equilibrate=400.0, sample_every=0.5,
+                              dump_every=10.0)
 
 
 CLI_VIBRATED = ["run", "dsmc-vibrated", "--N", "200", "--H", "30", "--alpha", "0.9", "--wall",

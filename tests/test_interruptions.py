@@ -183,6 +183,7 @@ CASES = [(k, m, s) for k in RUNS if k not in REDUCED for m in MOMENTS for s in S
 CASES += [(k, m, s) for k in REDUCED for m, s in zip(MOMENTS, SIGNALS)]
 
 
+@pytest.mark.slow  # the kill matrix: 53 runs killed and resumed (make test-all)
 @pytest.mark.parametrize("kind, moment, how", CASES)
 def test_kill_at_any_moment_resumes_to_the_same_numbers(kind, moment, how, tmp_path, references):
     ref = references(kind)
@@ -204,7 +205,7 @@ def test_kill_at_any_moment_resumes_to_the_same_numbers(kind, moment, how, tmp_p
             assert abs(got[k] - ref[k]) < 4 * err, (k, got[k], ref[k], err)
         return
     for k in ("sigma_E2", "sigma_E2_err", "N_f", "T_E", "mean_E", "tau_int", "n_samples",
-              "collisions", "cell_crossings", "wall_events"):
+              "collisions", "cell_crossings", "wall_collisions"):
         assert got.get(k) == ref.get(k), k
     if kind.endswith("-vibrated"):
         assert got["fit"] == ref["fit"]

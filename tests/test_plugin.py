@@ -167,7 +167,7 @@ def test_dsmc_refuses_two_ranks(lammps):
 
 
 # ---------------------------------------------------------------------------
-# fix dsmc substeps: the samples inside a LAMMPS step (issue 12, item 4)
+# fix dsmc substeps: K DSMC steps inside one LAMMPS step, each one sampled
 
 SUBSTEP_VALUES = "f_gas[6] f_gas[7] f_gas[8] f_gas f_gas[1] f_gas[2] f_gas[3] f_gas[4]"
 

@@ -1,4 +1,4 @@
-"""What the plugin checks about its input (issue 9, item 7), in small real LAMMPS runs.
+"""What the plugin checks about its input, in small real LAMMPS runs.
 
 Every style refuses units other than lj; every restart record carries a header (layout,
 size, atom count, src_fix/granfluct_checks.h) that the fix checks before it reads its state.

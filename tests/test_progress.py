@@ -10,7 +10,7 @@ import pytest
 
 from workflow import launch, progress
 from workflow.runner import run_system
-from workflow.schema import HomogeneousRun
+from workflow.schema import HomogeneousParameters
 
 HEADER = "# Time series of fix series (sample/series every 1 steps)\n# TimeStep c_mom[1] f\n"
 
@@ -207,8 +207,8 @@ def test_real_run_shows_plain_progress_lines(tmp_path, capfd, monkeypatch):
     for name, value in [("INTERVAL", 0.1), ("DELAY", 0.1), ("TTY_INTERVAL", 0.05)]:
         monkeypatch.setattr(progress, name, value)
     monkeypatch.setattr(launch, "TICK_SECONDS", 0.05)
-    run = HomogeneousRun(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=1,
-                         collisions_per_particle=200000)
+    run = HomogeneousParameters(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=1,
+                                collisions_per_particle=200000)
     run_system(run, tmp_path / "run")
     err = capfd.readouterr().err
     lines = [ln for ln in err.splitlines() if ln.startswith("granfluct: dsmc")]

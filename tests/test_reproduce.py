@@ -71,6 +71,7 @@ def _logs(out: Path) -> dict:
     return {p.parent.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*/*/log.lammps")}
 
 
+@pytest.mark.slow  # the miniature preset: every group's 10 runs, figures, report (~1 min)
 def test_mini_preset_runs_end_to_end(mini):
     out, report = mini
     assert report == out / "report" / "index.html" and report.is_file()
@@ -92,7 +93,7 @@ def test_mini_preset_runs_end_to_end(mini):
     g = next(r for r in data["rows"] if r["quantity"].startswith("sigma_E^2, Gaussian"))
     assert g["paper_value"] is not None and g["z_paper"] is not None
     # the corrections of docs/theory.md §C are listed (analysis.corrections), with numbers
-    assert any("1.5116" in c["changes"] and "1.5882" in c["changes"] for c in data["corrections"])
+    assert any("1.5116" in c["consequence"] and "1.5882" in c["consequence"] for c in data["corrections"])
     # figures copied beside the page, and referenced by it
     html = report.read_text()
     # every measurement as analysis.formatting prints it: two digits of the error
@@ -115,7 +116,7 @@ def test_mini_preset_runs_end_to_end(mini):
     # the EDMD runs: beside the DSMC's, with their events (collisions per second)
     edmd = [r for r in data["runs"] if r["run"].startswith("edmd-")]
     assert len(edmd) == 2 and all(r["collisions"] > 0 and r["cell_crossings"] > 0 for r in edmd)
-    assert [r["wall_events"] is None for r in edmd] == [True, False]
+    assert [r["wall_collisions"] is None for r in edmd] == [True, False]
     for r in edmd:
         assert f"{r['collisions']:.4g} collisions (" in html
     # provenance of every run
@@ -127,6 +128,7 @@ def test_mini_preset_runs_end_to_end(mini):
     assert (out / "preset.toml").read_text() == MINI.read_text()
 
 
+@pytest.mark.slow  # reproduce twice more over the miniature preset
 def test_cache_reuses_finished_runs_and_reruns_a_changed_one(mini, tmp_path):
     out, _ = mini
     before = _logs(out)
@@ -151,6 +153,7 @@ def test_cache_reuses_finished_runs_and_reruns_a_changed_one(mini, tmp_path):
     shutil.rmtree(out / "view")
 
 
+@pytest.mark.slow  # needs the miniature preset's runs
 def test_failed_run_still_gives_a_report_marked_incomplete(mini, monkeypatch):
     """One run fails: the report of the others is written, headed INCOMPLETE and naming the
     failure, and reproduce still raises (the command fails)."""
@@ -178,6 +181,7 @@ def test_failed_run_still_gives_a_report_marked_incomplete(mini, monkeypatch):
     assert "profiles:dsmc-vibrated:thermal" in {f["name"] for f in data["figures"]}
 
 
+@pytest.mark.slow  # reproduce under mpirun: two ranks each load the whole analysis
 def test_reproduce_under_mpirun_reports_once(mini, cli_on_two_ranks):
     """mpirun -np 2 granfluct reproduce: the ranks share the (here cached) runs, rank 0 alone
     draws the figures and writes the report."""
@@ -189,6 +193,7 @@ def test_reproduce_under_mpirun_reports_once(mini, cli_on_two_ranks):
     assert sorted(p.name for p in out.iterdir() if "preset" in p.name) == ["preset.toml"]
 
 
+@pytest.mark.slow  # reproduce under mpirun, as above
 def test_failed_run_under_mpirun_ends_with_an_incomplete_report(mini, tmp_path,
                                                                  script_on_two_ranks):
     """Under mpirun a failed run is an error on every rank, not an abort: rank 0 still writes
@@ -213,27 +218,21 @@ def test_failed_run_under_mpirun_ends_with_an_incomplete_report(mini, tmp_path,
     assert "INCOMPLETE: 1 run(s) failed" in report.read_text()
 
 
-
-def test_deprecated_preset_keys_read_with_a_message(tmp_path, capsys):
-    """A preset of granfluct 0.1 (``cpp`` keys) gives the same runs, with one message per
-    renamed key; the old and the new name together are an error naming both."""
-    from workflow.preset import RENAMED_KEYS, load_preset
-    from workflow.schema import ParameterError
-
-    new = (REPO / "presets" / "quick.toml").read_text()
-    old = new
-    for section, keys in RENAMED_KEYS.items():
-        for was, now in keys.items():
-            head, sep, tail = old.partition(f"[{section}]")
-            old = head + sep + tail.replace(f"\n{now} =", f"\n{was} =", 1)
-    assert old != new
-    (tmp_path / "old.toml").write_text(old)
-    (tmp_path / "new.toml").write_text(new)
-    assert load_preset(tmp_path / "old.toml").groups() == load_preset(tmp_path / "new.toml").groups()
-    err = capsys.readouterr().err
-    assert err.count("is deprecated, read as") == sum(len(k) for k in RENAMED_KEYS.values())
-    head, sep, tail = new.partition("[localenergy]")
-    (tmp_path / "both.toml").write_text(head + sep + tail.replace("\nN =", "\ncpp = 5.0\nN =", 1))
-    with pytest.raises(ParameterError, match=r"\[localenergy\] cpp=5.0 is invalid.*deprecated "
-                                             r"name of collisions_per_particle"):
-        load_preset(tmp_path / "both.toml")
+@pytest.mark.slow
+def test_quick_report_prints_the_numbers_it_printed_before(tmp_path):
+    """The quick preset's report table, regenerated from scratch, holds the same rows as
+    the one of commit ffd0ea7 (tests/data/quick_report_rows.json, before the typed model and
+    the engines in named parts): the same quantities, and every number (measured, error,
+    theory, paper, z) equal to the last bit (the runs are bit-reproducible); a note differs
+    at most in the wall time it quotes."""
+    golden = json.loads((Path(__file__).parent / "data" / "quick_report_rows.json").read_text())
+    report = reproduce("quick", tmp_path / "quick", jobs=2)
+    rows = json.loads((report.parent / "report.json").read_text())["rows"]
+    assert [r["quantity"] for r in rows] == [r["quantity"] for r in golden["rows"]]
+    wall = re.compile(r"collisions in [0-9.]+ s")
+    for new, old in zip(rows, golden["rows"]):
+        for k, v in old.items():
+            got = new[k]
+            if k == "note":
+                got, v = wall.sub("collisions in _ s", got), wall.sub("collisions in _ s", v)
+            assert got == v, (old["quantity"], k, got, v)

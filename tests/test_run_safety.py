@@ -1,5 +1,5 @@
 """A run is complete or says why not; what the user owns is never overwritten; damaged files
-are named in one line; provenance tells the truth (issue 9, items 3, 5, 6, 7 and 8)."""
+are named in one line; provenance tells the truth."""
 from __future__ import annotations
 
 import gzip
@@ -23,7 +23,7 @@ from analysis.vibrated import ingest_h5md
 from workflow import paths, rundir
 from workflow.cli import main
 from workflow.runner import RunError, run_system
-from workflow.schema import HomogeneousRun, ParameterError, VibratedRun
+from workflow.schema import HomogeneousParameters, ParameterError, VibratedParameters
 from workflow.status import run_states
 
 
@@ -31,7 +31,7 @@ def small(**kw):
     base = dict(method="dsmc", N=50, alpha=0.5, thermostat="stochastic", seed=3,
                 collisions_per_particle=400, sample_every=0.5, restart_every=50)
     base.update(kw)
-    return HomogeneousRun(**base)
+    return HomogeneousParameters(**base)
 
 
 def small_vibrated(**kw):
@@ -39,7 +39,7 @@ def small_vibrated(**kw):
                 collisions_per_particle=2000.0, equilibrate=400.0, sample_every=0.5,
                 dump_every=10.0, restart_every=200.0)
     base.update(kw)
-    return VibratedRun(**base)
+    return VibratedParameters(**base)
 
 
 CLI_SMALL = ["run", "dsmc", "--N", "50", "--alpha", "0.5", "--thermostat", "stochastic",
@@ -497,7 +497,7 @@ def test_repeated_grid_values_and_too_many_ranks_are_refused(tmp_path, capsys):
                    'collisions_per_particle = 400.0\n[grid]\nalpha = [0.5, 0.5]\n')
     assert main(["sweep", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
     assert "a list of distinct alpha values" in capsys.readouterr().err
-    from workflow.plan import usable_cores
+    from workflow.checks import usable_cores
 
     n = usable_cores() + 1
     assert main(["run", "md-homogeneous", "--N", "100", "--alpha", "0.5", "--thermostat",

@@ -198,8 +198,8 @@ def test_production_window_and_sample_floor_are_one_rule(tmp_path):
     reader (load_series cuts at last_step) and for the statistics (production); fewer than
     MIN_PRODUCTION_SAMPLES rows is a SeriesTooShortError asking for that many."""
     from analysis.estimators import SeriesTooShortError
-    from analysis.homogeneous import (MIN_PRODUCTION_SAMPLES, production,
-                                                production_window)
+    from analysis.homogeneous import MIN_PRODUCTION_SAMPLES, production, production_window
+    from analysis.results import Derived
 
     steps = np.arange(100, 1100, 10)
     w = production_window(steps, 200, 900)
@@ -215,9 +215,9 @@ def test_production_window_and_sample_floor_are_one_rule(tmp_path):
     assert data[-1, 1] == 100.5 and data[5, 1] == 50.0   # the continuation supersedes
     n = MIN_PRODUCTION_SAMPLES
     series = np.column_stack([np.arange(n + 10) * 5, np.ones(n + 10)])
-    assert len(production(series, {"equilibrate_steps": 50})) == n
+    assert len(production(series, Derived(equilibrate_steps=50))) == n
     with pytest.raises(SeriesTooShortError, match=f"need >= {n}") as exc:
-        production(series, {"equilibrate_steps": 55, "last_step": 5 * (n + 9)})
+        production(series, Derived(equilibrate_steps=55, last_step=5 * (n + 9)))
     assert exc.value.n == n - 1 and exc.value.n_needed == n
 
 
@@ -282,3 +282,22 @@ def test_append_after_the_start_of_a_header_writes_the_file_anew(lammps):
     again = lammps(script.format(f="../cut.dat", m="mode append"), name="again")
     assert cut.read_bytes() == (ref.cwd / "f.dat").read_bytes()
     assert again.returncode == 0
+
+
+def test_series_layout_matches_every_input():
+    """analysis.seriesfile.COLUMNS, the one layout of series.dat, names as many columns as
+    each LAMMPS input's fix sample/series writes (the step and each c_/f_/v_ input)."""
+    import re
+
+    from analysis import seriesfile
+    from workflow import paths
+
+    inputs = sorted(p.name for p in paths.INPUTS_DIR.glob("*.in")
+                    if "sample/series" in p.read_text())
+    assert sorted(seriesfile.COLUMNS) == inputs and len(inputs) == 6
+    for name in inputs:
+        text = re.sub(r"&\s*\n", " ", (paths.INPUTS_DIR / name).read_text())
+        fix = next(line.split("#")[0].split() for line in text.splitlines()
+                   if len(line.split()) > 3 and line.split()[3] == "sample/series")
+        values = [w for w in fix[6:] if re.match(r"^[cfv]_", w)]
+        assert len(seriesfile.columns(name)) == 1 + len(values), name

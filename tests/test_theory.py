@@ -39,22 +39,22 @@ def test_b_brey_inv_sqrt2(d):
 @pytest.mark.parametrize("d", DIMS)
 @pytest.mark.parametrize("variant", ["corrected", "printed"])
 def test_sigma2_brey_limits(d, variant):
-    assert th.sigma2_brey(1.0, d, variant=variant) == pytest.approx(0.0, abs=1e-13)
+    assert th.sigma_E2_brey(1.0, d, variant=variant) == pytest.approx(0.0, abs=1e-13)
     # continuous approach to 0
-    s = th.sigma2_brey(np.array([1 - 1e-3, 1 - 1e-5]), d, variant=variant)
+    s = th.sigma_E2_brey(np.array([1 - 1e-3, 1 - 1e-5]), d, variant=variant)
     assert abs(s[1]) < abs(s[0]) < 1e-1
     # printed normalisation S = Var(E)/(N T^2): d/2 at 1/sqrt 2 (docs/theory.md §H6, §C7);
     # eq. (eq:sigmae) normalisation: (2/d)^2 S = 2/d, the uncorrelated Maxwellian value
-    assert th.sigma2_brey(INV_SQRT2, d, variant=variant, normalisation="printed") == \
+    assert th.sigma_E2_brey(INV_SQRT2, d, variant=variant, normalisation="printed") == \
         pytest.approx(d / 2, rel=1e-13)
-    assert th.sigma2_brey(INV_SQRT2, d, variant=variant) == pytest.approx(2 / d, rel=1e-13)
+    assert th.sigma_E2_brey(INV_SQRT2, d, variant=variant) == pytest.approx(2 / d, rel=1e-13)
     with pytest.raises(ValueError, match="normalisation"):
-        th.sigma2_brey(0.5, d, normalisation="other")
+        th.sigma_E2_brey(0.5, d, normalisation="other")
 
 
 def test_sigma2_brey_correction4_values():
-    assert round(th.sigma2_brey(0.5, 2), 3) == 1.512
-    assert round(th.sigma2_brey(0.5, 2, variant="printed"), 3) == 1.588
+    assert round(th.sigma_E2_brey(0.5, 2), 3) == 1.512
+    assert round(th.sigma_E2_brey(0.5, 2, variant="printed"), 3) == 1.588
 
 
 @pytest.mark.parametrize("d", DIMS)
@@ -88,9 +88,9 @@ def test_a2_vectorised():
 def test_sigma2_uncorrelated(d):
     a = np.array([0.3, 0.5, 0.9])
     a2 = th.a2_stochastic(a, d)
-    assert np.allclose(th.sigma2_uncorrelated(a, d), (2 / d) * (1 + (d + 2) * a2 / 2), rtol=1e-15)
-    assert th.sigma2_uncorrelated(INV_SQRT2, d) == pytest.approx(2 / d, rel=1e-14)
-    assert th.sigma2_uncorrelated(0.5, d, thermostat="gaussian", variant="printed") == pytest.approx(
+    assert np.allclose(th.sigma_E2_uncorrelated(a, d), (2 / d) * (1 + (d + 2) * a2 / 2), rtol=1e-15)
+    assert th.sigma_E2_uncorrelated(INV_SQRT2, d) == pytest.approx(2 / d, rel=1e-14)
+    assert th.sigma_E2_uncorrelated(0.5, d, thermostat="gaussian", variant="printed") == pytest.approx(
         (2 / d) * (1 + (d + 2) * th.a2_gaussian(0.5, d, variant="printed") / 2), rel=1e-15)
 
 
@@ -517,10 +517,10 @@ DOMAIN_CASES = [
     (th.a2_gaussian, (0.5, 2), {"variant": "typo"}, "variant"),
     (th.a2_gaussian, (np.nan, 2), {}, "alpha"),
     (th.a2_hcs, (0.5, 1), {}, "d"),
-    (th.sigma2_uncorrelated, (0.5, 2), {"thermostat": "lang"}, "thermostat"),
-    (th.sigma2_uncorrelated, (2.0, 2), {}, "alpha"),
+    (th.sigma_E2_uncorrelated, (0.5, 2), {"thermostat": "lang"}, "thermostat"),
+    (th.sigma_E2_uncorrelated, (2.0, 2), {}, "alpha"),
     (th.b_brey, (0.5, 2.0), {}, "d"),
-    (th.sigma2_brey, (1.01, 3), {}, "alpha"),
+    (th.sigma_E2_brey, (1.01, 3), {}, "alpha"),
     (th.solid_angle, (5,), {}, "d"),
     (th.collision_kernel_beta, (1,), {}, "d"),
     (th.collision_frequency, (-1.0, 0.1, 2), {}, "T"),
@@ -587,7 +587,7 @@ def test_domain_message_format():
 # elastic limit of the white-noise-driven gas (correction C5, docs/theory.md §H8, §C5)
 
 def test_sigma2_stochastic_elastic_limit_values():
-    from analysis.theory import sigma2_stochastic_elastic_limit as lim
+    from analysis.theory import sigma_E2_stochastic_elastic_limit as lim
     assert lim(2) == pytest.approx(2.0 / 3.0, rel=1e-15)
     assert lim(3) == pytest.approx(4.0 / 9.0, rel=1e-15)
     for d in (2, 3):
@@ -603,7 +603,7 @@ def test_sigma2_stochastic_elastic_limit_values():
 
 def test_sigma2_stochastic_elastic_limit_generalised_gamma_sampling():
     """The closed form equals N Var(E)/<E>^2 of E = Y^(2/3), Y ~ Gamma((N-1)d/3), sampled."""
-    from analysis.theory import sigma2_stochastic_elastic_limit as lim
+    from analysis.theory import sigma_E2_stochastic_elastic_limit as lim
     rng = np.random.default_rng(5)
     N, d = 50, 2
     E = rng.gamma((N - 1) * d / 3.0, size=2_000_000) ** (2.0 / 3.0)
@@ -697,3 +697,27 @@ def test_far_wall_density_vectorised_and_bad_input():
     from analysis.geometry import disk_centres_bound
     with pytest.raises(ValueError, match="width=0.0 is invalid"):
         disk_centres_bound(0.0, 1.0)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_mean_free_path_is_mean_speed_over_collision_frequency(d):
+    """lambda = <|v|>/nu of a Maxwellian gas (docs/th.md §V1), with <|v|> =
+    sqrt(2T) Gamma((d+1)/2)/Gamma(d/2) and nu of §H3: independent of T."""
+    n = 0.05
+    for T in (0.3, 1.0, 7.0):
+        mean_speed = math.sqrt(2 * T) * math.gamma((d + 1) / 2) / math.gamma(d / 2)
+        nu = float(th.collision_frequency(T, n, d))
+        assert th.mean_free_path(n, d) == pytest.approx(mean_speed / nu, rel=1e-13)
+    assert th.mean_free_path(n, 2) == pytest.approx(1 / (2 * math.sqrt(2) * n), rel=1e-15)
+
+
+def test_equilibration_rule():
+    """eq. equilibration (docs/th.md §M5): the floor of 20 and 2/(1-alpha^2) for the
+    homogeneous gas; 5/(1-alpha^2) or the diffusion time 2 (H/lambda)^2 between walls."""
+    assert th.equilibration_collisions(0.5, "homogeneous") == 20.0
+    assert th.equilibration_collisions(1.0, "homogeneous") == 20.0
+    assert th.equilibration_collisions(0.99, "homogeneous") == pytest.approx(2 / 0.0199)
+    assert th.equilibration_collisions(0.9, "vibrated", 1.0) == pytest.approx(5 / 0.19)
+    assert th.equilibration_collisions(0.9, "vibrated", 30.0) == 1800.0
+    with pytest.raises(KeyError):
+        th.equilibration_collisions(0.9, "cooling")

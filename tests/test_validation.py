@@ -1,4 +1,4 @@
-"""Bad inputs of every command (issue 9, item 4): one line ``granfluct: error: <name>=<value
+"""Bad inputs of every command: one line ``granfluct: error: <name>=<value
 as typed> is invalid: valid range is ...``, exit code 2, nothing written, no LAMMPS.
 
 Each case is an argv (with files written first: run configs, sweep files, presets) and the
@@ -37,7 +37,7 @@ STUBS = [("workflow.runner", "run_system", _accept), ("workflow.sweep", "run_swe
          ("workflow.reproduce", "reproduce", _accept), ("workflow.demo", "demo", _accept),
          ("analysis.figures", "homogeneous_figures", _accept),
          ("analysis.figures_vibrated", "vibrated_figures", _accept),
-         ("workflow.runplan", "measure_restitution", lambda alpha, *a, **k: alpha)]
+         ("workflow.plan", "measure_restitution", lambda alpha, *a, **k: alpha)]
 
 
 @dataclass
@@ -467,7 +467,6 @@ add(Case("study-jobs-0", S3 + ["--jobs", "0"], "jobs=0"),
     Case("study-s2-relax-nan", S2 + ["--relax-factor", "nan"], "relax_factor=nan"),
     Case("study-s2-relax-plan", S2 + ["--relax-factor", "1e6"], "collisions_per_particle="),
     Case("study-s2-statistics", S2 + ["--statistics", "full"], "statistics='full'"),
-    Case("study-s2-preset", S2 + ["--preset", "full"], "preset='full'"),
     Case("study-s2-overlap-dsmc", S2 + ["--overlap", "0.02"], "overlap=0.02"),
     Case("study-s2-overlap-md", S2 + ["--method", "md-vibrated", "--overlap", "1e-9"],
          "overlap=1e-9"),
@@ -535,17 +534,17 @@ add(Case("reproduce-missing", ["reproduce", "--preset", "nonexistent", "--out", 
 
 # ---------------------------------------------------------------------------- theory
 T = ["theory"]
-add(Case("theory-alpha-1e308", T + ["sigma2", "--thermostat", "gaussian", "--alpha", "1e308"],
+add(Case("theory-alpha-1e308", T + ["sigma_E2", "--thermostat", "gaussian", "--alpha", "1e308"],
          "alpha=1e308"),
     Case("theory-alpha--0", T + ["a2", "--thermostat", "gaussian", "--alpha", "-0.0"],
          "alpha=-0.0"),
-    Case("theory-alpha-nan", T + ["sigma2", "--thermostat", "stochastic", "--alpha", "nan"],
+    Case("theory-alpha-nan", T + ["sigma_E2", "--thermostat", "stochastic", "--alpha", "nan"],
          "alpha=nan"),
-    Case("theory-alpha-abc", T + ["sigma2", "--thermostat", "stochastic", "--alpha", "abc"],
+    Case("theory-alpha-abc", T + ["sigma_E2", "--thermostat", "stochastic", "--alpha", "abc"],
          "alpha='abc'"),
     Case("theory-alpha-1-temperature", T + ["temperature", "--thermostat", "gaussian",
                                             "--alpha", "1"], "alpha=1"),
-    Case("theory-d-4", T + ["sigma2", "--thermostat", "gaussian", "--alpha", "0.5", "--d", "4"],
+    Case("theory-d-4", T + ["sigma_E2", "--thermostat", "gaussian", "--alpha", "0.5", "--d", "4"],
          "d=4"),
     Case("theory-d-2.5", T + ["a2", "--thermostat", "gaussian", "--alpha", "0.5", "--d", "2.5"],
          "d=2.5"),
@@ -553,7 +552,7 @@ add(Case("theory-alpha-1e308", T + ["sigma2", "--thermostat", "gaussian", "--alp
                                     "--density", "1.2"], "density=1.2"),
     Case("theory-density-1e-308", T + ["temperature", "--thermostat", "stochastic", "--alpha",
                                        "0.5", "--density", "1e-308"], "density=1e-308"),
-    Case("theory-density-sigma2", T + ["sigma2", "--thermostat", "gaussian", "--alpha", "0.5",
+    Case("theory-density-sigma_E2", T + ["sigma_E2", "--thermostat", "gaussian", "--alpha", "0.5",
                                        "--density", "0.1"], "density=0.1"),
     Case("theory-param-1e308", T + ["temperature", "--thermostat", "gaussian", "--alpha", "0.5",
                                     "--param", "1e308"], "param=1e308"),
@@ -585,8 +584,8 @@ add(Case("figures-runs-missing", ["figures", "--runs", "{tmp}/nope", "--out", "{
     Case("demo-out-empty", ["demo", "--out", ""], "out=''"))
 
 
-# ---------------------------------------------------------------------------- issue: no input
-# that reaches a traceback.  A config file's keys that are options of the command, not run
+# ---------------------------------------------------------------------------- no input
+# reaches a traceback.  A config file's keys that are options of the command, not run
 # parameters (before: TypeError: multiple values for 'out'), and a method that clashes
 add(config_case("out", RUN_TABLE + 'out = "elsewhere"\n', "out='elsewhere' is invalid: valid "
                 "range is unset in a config file"),
@@ -834,12 +833,13 @@ def test_api_takes_numpy_numbers(tmp_path, monkeypatch):
     from workflow import runner, schema
 
     seen = []
-    monkeypatch.setattr(runner, "run_system", lambda run, out, force: seen.append(run) or _accept())
+    monkeypatch.setattr(runner, "run_system",
+                        lambda run, out, force, plan: seen.append(run) or _accept())
     with pytest.raises(Accepted):
         granfluct.run("dsmc", tmp_path / "out", **dict(API_RUN, N=np.int64(100),
                                                        alpha=np.float64(0.5)))
     assert type(seen[0].N) is int and type(seen[0].alpha) is float
-    assert seen[0].key("v") == schema.HomogeneousRun(
+    assert seen[0].key("v") == schema.HomogeneousParameters(
         method="dsmc", **API_RUN).key("v")
 
 
@@ -875,16 +875,16 @@ def test_enough_cases():
 
 
 def test_output_dir_not_writable(tmp_path, monkeypatch):
-    from workflow import plan
+    from workflow import checks
 
     target = tmp_path / "ro"
     target.mkdir()
-    monkeypatch.setattr(plan.os, "access", lambda p, mode: Path(p) != target.resolve())
-    with pytest.raises(plan.ParameterError, match=r"out='.*ro/new' is invalid: valid range is a "
-                                                  r"writable directory"):
-        plan.check_output_dir("out", target / "new")
+    monkeypatch.setattr(checks.os, "access", lambda p, mode: Path(p) != target.resolve())
+    with pytest.raises(checks.ParameterError, match=r"out='.*ro/new' is invalid: valid range is a "
+                                                    r"writable directory"):
+        checks.check_output_dir("out", target / "new")
     assert not (target / "new").exists()
-    plan.check_output_dir("out", tmp_path / "fine" / "deeper")  # a new path is fine
+    checks.check_output_dir("out", tmp_path / "fine" / "deeper")  # a new path is fine
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
@@ -899,34 +899,34 @@ def test_output_dir_read_only_for_real(tmp_path):
 
 def test_plan_numbers_name_the_users_parameter():
     """The default equilibration of alpha -> 1 is refused naming alpha, with the numbers."""
-    from workflow.plan import check_plan
-    from workflow.runplan import lammps_variables
-    from workflow.schema import HomogeneousRun, ParameterError
+    from workflow.checks import check_plan
+    from workflow.plan import make_plan
+    from workflow.schema import HomogeneousParameters, ParameterError
 
-    run = HomogeneousRun(method="dsmc", N=100, alpha=0.99999999, thermostat="stochastic",
-                         seed=1, collisions_per_particle=1000.0)
+    run = HomogeneousParameters(method="dsmc", N=100, alpha=0.99999999,
+                                thermostat="stochastic", seed=1, collisions_per_particle=1000.0)
     with pytest.raises(ParameterError) as exc:
-        check_plan(run, *lammps_variables(run))
+        check_plan(run, make_plan(run))
     msg = str(exc.value)
     assert msg.startswith("alpha=0.99999999 is invalid: valid range is alpha <= 0.99999")
     # the homogeneous DSMC's binary series: 3.2 GB of file, the memory 10 GB of text would take
     assert "1e+08 collisions per particle" in msg and "of series.dat (> 3.2 GB)" in msg
     assert "give --equilibrate" in msg
-    ok = HomogeneousRun(method="dsmc", N=100, alpha=0.99999999, thermostat="stochastic", seed=1,
-                        collisions_per_particle=1000.0, equilibrate=1000.0)
-    check_plan(ok, *lammps_variables(ok))
+    ok = HomogeneousParameters(method="dsmc", N=100, alpha=0.99999999, thermostat="stochastic",
+                               seed=1, collisions_per_particle=1000.0, equilibrate=1000.0)
+    check_plan(ok, make_plan(ok))
 
 
 def test_every_shipped_configuration_passes_the_plan(monkeypatch):
     """The presets, studies and the demo stay well inside the limits."""
-    import workflow.runplan as runplan
+    from workflow import plan
     from workflow.demo import demo_runs
-    from workflow.plan import check_runs
+    from workflow.checks import check_runs
     from workflow.preset import load_preset
     from workflow.reproduce import resolve_preset
     from workflow.studies import section2_size_scan, section3_runs
 
-    monkeypatch.setattr(runplan, "measure_restitution", lambda alpha, *a, **k: alpha)
+    monkeypatch.setattr(plan, "measure_restitution", lambda alpha, *a, **k: alpha)
     runs = section3_runs("demo") + section3_runs("full") + demo_runs()
     for name in ("quick", "paper", str(Path(__file__).parent / "data" / "mini.toml")):
         for group in load_preset(resolve_preset(name)).groups().values():
@@ -958,23 +958,6 @@ def test_end_to_end_no_traceback(argv, expect, tmp_path):
     assert not out.exists()
 
 
-def test_study_preset_is_the_deprecated_name_of_statistics(tmp_path):
-    """study section3 --preset (granfluct <= 0.1) still works, with a warning; reproduce's
-    --preset (a preset file) is another option."""
-    warning = "granfluct: warning: study --preset is deprecated, read as --statistics full"
-    r = execute(Case("s3-preset-full", S3 + ["--preset", "full"], good=True), tmp_path / "a")
-    assert r["outcome"] == "accepted", r["err"]
-    assert r["err"].startswith(warning) and "section III, statistics full" in r["err"]
-    r = execute(Case("s3-preset-huge", S3 + ["--preset", "huge"]), tmp_path / "b")
-    lines = r["err"].splitlines()
-    assert r["rc"] == 2 and len(lines) == 2 and lines[0].startswith("granfluct: warning: ")
-    assert lines[1] == "granfluct: error: preset='huge' is invalid: valid range is demo | full"
-    r = execute(Case("s3-both", S3 + ["--preset", "full", "--statistics", "full"]), tmp_path / "c")
-    assert r["rc"] == 2 and r["err"].splitlines()[-1] == (
-        "granfluct: error: preset='full' is invalid: valid range is unset: it is the deprecated "
-        "name of --statistics, also given")
-
-
 RUN_OK = run("dsmc")
 
 
@@ -1002,9 +985,9 @@ def test_a_bug_in_the_theory_is_not_a_usage_error(monkeypatch):
     def bug(*args, **kwargs):
         raise ValueError("injected bug")
 
-    monkeypatch.setattr(theory, "sigma2_brey", bug)
+    monkeypatch.setattr(theory, "sigma_E2_brey", bug)
     with pytest.raises(ValueError, match="injected bug"):
-        main(["theory", "sigma2", "--thermostat", "gaussian", "--alpha", "0.5"])
+        main(["theory", "sigma_E2", "--thermostat", "gaussian", "--alpha", "0.5"])
 
 
 def test_a_bug_exits_1_with_its_traceback(tmp_path):
@@ -1060,8 +1043,9 @@ def test_quiet_flag_silences_the_notes(tmp_path):
     assert "section III, statistics demo" in r["err"]
     r = execute(Case("s3-quiet", ["--quiet"] + S3, good=True), tmp_path / "b")
     assert r["outcome"] == "accepted" and r["err"] == ""
-    r = execute(Case("s3-quiet-preset", S3 + ["--preset", "demo", "-q"], good=True), tmp_path / "c")
-    assert r["outcome"] == "accepted" and r["err"].startswith("granfluct: warning: study --preset")
+    r = execute(Case("s3-quiet-last", S3 + ["--statistics", "demo", "-q"], good=True),
+                tmp_path / "c")
+    assert r["outcome"] == "accepted" and r["err"] == ""
     from workflow import progress
     progress.configure(quiet=False)
 
@@ -1079,7 +1063,7 @@ def _documented(cls) -> set:
     return names
 
 
-@pytest.mark.parametrize("cls_name", ["HomogeneousRun", "VibratedRun"])
+@pytest.mark.parametrize("cls_name", ["HomogeneousParameters", "VibratedParameters"])
 def test_every_run_parameter_is_described_once_and_documented(cls_name):
     """Each field has its help in the metadata (the one place the command's help comes from),
     is in the numpydoc Parameters section, and is an option of `granfluct run` with that help."""
@@ -1193,7 +1177,7 @@ if __name__ == "__main__":  # the table of docs/bad_inputs.md: how each case far
 
     def _then(runs, *args, **kwargs):
         """What the runner would have made of the accepted runs (LAMMPS variables)."""
-        from workflow.runplan import lammps_variables
+        from workflow.plan import lammps_variables
 
         notes = []
         for run in (runs[:50] if isinstance(runs, list) else [runs]):

@@ -8,17 +8,18 @@ import numpy as np
 import pytest
 
 from analysis import theory
+from analysis.results import Derived
 from analysis.vibrated import ell_transform, fit_T0, ingest_h5md, profiles, read_h5md_attrs
 from workflow.runner import run_lammps
-from workflow.runplan import lammps_variables
-from workflow.schema import ParameterError, VibratedRun
+from workflow.plan import lammps_variables
+from workflow.schema import ParameterError, VibratedParameters
 
 
 def small_run(**kw):
     base = dict(method="dsmc-vibrated", N=200, H=40.0, alpha=0.9, wall="thermal", seed=2,
                 collisions_per_particle=60.0, equilibrate=0.0, sample_every=0.5, dump_every=2.0)
     base.update(kw)
-    return VibratedRun(**base)
+    return VibratedParameters(**base)
 
 
 @pytest.mark.parametrize("kw, name", [
@@ -76,7 +77,7 @@ def short_vibrated_run(tmp_path_factory):
     import shutil
     shutil.copyfile(paths.INPUTS_DIR / run.template, out / "in.lammps")
     run_lammps(out, 1, variables)
-    return out, run, derived
+    return out, run, Derived.from_dict(derived)
 
 
 def test_h5md_ingest_round_trip(short_vibrated_run):
@@ -391,7 +392,7 @@ def test_summary_of_a_too_short_profile_asks_for_more_samples(short_vibrated_run
 
     out, run, derived = short_vibrated_run
     # a series long enough for the energy (synthetic), the run's own 31 dump frames
-    nsample = int(round(derived["sample_dt"] / derived["dt"]))
+    nsample = int(round(derived.sample_dt / derived.dt))
     n = 4000
     rng = np.random.default_rng(1)
     data = np.zeros((n, 7))
@@ -401,7 +402,7 @@ def test_summary_of_a_too_short_profile_asks_for_more_samples(short_vibrated_run
     h5 = out / "traj_summary_test.h5md"
     with pytest.raises(SeriesTooShortError, match="dump frames") as exc:
         summarize_run(data, run, derived, parts=dump_parts(out), h5md=h5)
-    per_frame = round(derived["dump_dt"] / derived["sample_dt"])
+    per_frame = round(derived.dump_dt / derived.sample_dt)
     assert exc.value.n_needed % per_frame == 0
     frames_needed = exc.value.n_needed // per_frame
     assert frames_needed > 31 and frames_needed % 20 == 0  # 20 blocks of the frames' rule
@@ -460,10 +461,13 @@ def test_packing_check_flags_a_cell_beyond_close_packing():
 
 def test_scan_exponent_fits_measured_and_theory_slopes():
     """N_f = 3 N^0.4 measured and N_f^th = 2N (N/1000)^-0.3 give beta = 0.4, theory 0.7."""
-    from analysis.scans import scan_exponent
+    from analysis.results import Measurement
+    from analysis.scans import ScanRow, scan_exponent
 
-    rows = [{"N": N, "N_f": 3 * N**0.4, "N_f_err": 0.03 * N**0.4,
-             "theory_Nf_Nd": (N / 1000.0) ** -0.3} for N in (1000, 3000, 10000)]
+    nan = Measurement(float("nan"), float("nan"), "1")
+    rows = [ScanRow(N=N, H=50.0, L=50.0, N_f=Measurement(3 * N**0.4, 0.03 * N**0.4, "1"),
+                    N_f_over_Nd=nan, T_E_over_T0=nan, theory_N_f_over_Nd=(N / 1000.0) ** -0.3,
+                    theory_T_E_over_T0=0.5, X=1.0, T0=nan) for N in (1000, 3000, 10000)]
     fit = scan_exponent(rows)
     assert fit["beta"] == pytest.approx(0.4, abs=1e-12)
     assert fit["theory_beta"] == pytest.approx(0.7, abs=1e-12)

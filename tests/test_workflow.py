@@ -13,7 +13,7 @@ from conftest import keep_series_rows
 from analysis import seriesfile, theory
 from analysis.homogeneous import load_series
 from workflow.runner import RunError, run_system
-from workflow.schema import HomogeneousRun, ParameterError
+from workflow.schema import HomogeneousParameters, ParameterError
 from workflow.sweep import expand_grid, run_dir, run_sweep
 
 
@@ -21,7 +21,7 @@ def small(**kw):
     base = dict(method="dsmc", N=50, alpha=0.5, thermostat="stochastic", seed=3,
                 collisions_per_particle=400, sample_every=0.5)
     base.update(kw)
-    return HomogeneousRun(**base)
+    return HomogeneousParameters(**base)
 
 
 @pytest.mark.parametrize("kw, name", [
@@ -51,7 +51,7 @@ def test_cli_rejects_bad_input_before_running(tmp_path):
 
 
 def test_cli_theory_prints_brey_variants():
-    proc = subprocess.run([sys.executable, "-m", "granfluct", "theory", "sigma2",
+    proc = subprocess.run([sys.executable, "-m", "granfluct", "theory", "sigma_E2",
                            "--thermostat", "gaussian", "--alpha", "0.5", "--d", "2"],
                           capture_output=True, text=True, check=True)
     assert "1.511601" in proc.stdout and "1.588156" in proc.stdout
@@ -115,33 +115,33 @@ def test_dsmc_plan_samples_inside_the_lammps_steps():
     a power of 2 (the LAMMPS timestep step_dt = K dt and the fix's dt = step_dt/K exact), at
     most DSMC_STEP_COLLISIONS collisions per LAMMPS step; the last step, restarts and thermo
     lines on LAMMPS steps; the plan's steps and times mean what they meant with K = 1."""
-    from workflow import runplan
+    from workflow import plan
 
     for N, sample_every in ((100, 0.5), (1000, 0.5), (50, 0.1), (2, 0.5)):
         run = small(N=N, sample_every=sample_every, collisions_per_particle=4000)
-        plan = runplan.make_plan(run)
-        v, der = plan.variables, plan.derived
+        the = plan.make_plan(run)
+        v, der = the.variables, the.derived
         K = v["substeps"]
         assert K >= 1 and K & (K - 1) == 0, K
         # the largest such power of 2 below the collisions, the restart interval and 1/20 of
         # the run (in samples)
         total = (run.collisions_per_particle + run.equilibrate_collisions) / sample_every
-        bound = min(runplan.DSMC_STEP_COLLISIONS / (N / 2 * sample_every),
+        bound = min(plan.DSMC_STEP_COLLISIONS / (N / 2 * sample_every),
                     run.restart_every_collisions / sample_every, total / 20)
         assert (K <= bound or K == 1) and 2 * K > bound, (K, bound)
-        assert v["step_dt"] == K * v["dt"] and v["step_dt"] / K == v["dt"] == der["dt"]
-        assert v["nsample"] == 1 and der["sample_dt"] == der["dt"]
+        assert v["step_dt"] == K * v["dt"] and v["step_dt"] / K == v["dt"] == der.dt
+        assert v["nsample"] == 1 and der.sample_dt == der.dt
         for k in ("nsteps", "nrestart", "nthermo"):
             assert v[k] % K == 0 and v[k] >= K, (k, v[k], K)
-    assert runplan.make_plan(small(N=100, collisions_per_particle=4000)).variables["substeps"] == 256
+    assert plan.make_plan(small(N=100, collisions_per_particle=4000)).variables["substeps"] == 256
     # the Gaussian thermostat: DSMC steps of GAUSSIAN_SAMPLES samples, whole in a LAMMPS step
     for N in (100, 20000):
-        v = runplan.make_plan(small(N=N, thermostat="gaussian",
+        v = plan.make_plan(small(N=N, thermostat="gaussian",
                                     collisions_per_particle=4000)).variables
         M, K = v["samples"], v["substeps"]
-        assert M == runplan.GAUSSIAN_SAMPLES == 16 and K % M == 0 and K & (K - 1) == 0, (M, K)
+        assert M == plan.GAUSSIAN_SAMPLES == 16 and K % M == 0 and K & (K - 1) == 0, (M, K)
         assert (K == 256) if N == 100 else (K == M)
-        assert runplan.make_plan(small(N=N, collisions_per_particle=4000)).variables["samples"] == 1
+        assert plan.make_plan(small(N=N, collisions_per_particle=4000)).variables["samples"] == 1
 
 
 @pytest.mark.parametrize("thermostat, K_one", [("stochastic", 1), ("gaussian", 16)])
@@ -152,16 +152,12 @@ def test_dsmc_run_gives_the_same_series_whatever_its_substeps(tmp_path, monkeypa
     GAUSSIAN_SAMPLES): the same rows, bit for bit (the longer run only has the rows of its
     last LAMMPS steps beyond: each rounds its end, and that of an extension, up to its own
     LAMMPS step)."""
-    from workflow import runplan
+    from workflow import plan
 
     run = small(thermostat=thermostat)
     run_system(run, tmp_path / "sub")
-    monkeypatch.setattr(runplan, "DSMC_STEP_COLLISIONS", 1.0)
-    runplan._plan.cache_clear()
-    try:
-        run_system(run, tmp_path / "one")
-    finally:
-        runplan._plan.cache_clear()
+    monkeypatch.setattr(plan, "DSMC_STEP_COLLISIONS", 1.0)
+    run_system(run, tmp_path / "one")
     K = [json.loads((tmp_path / d / "run.json").read_text())["lammps_variables"]["substeps"]
          for d in ("sub", "one")]
     assert K == [32, K_one]
@@ -187,17 +183,18 @@ def test_sweep_parallel_and_cached(tmp_path):
 
 
 def test_sweep_starts_the_longest_runs_first(tmp_path, monkeypatch):
-    """A sweep submits its runs in decreasing estimated cost (workflow.plan.estimated_seconds)
+    """A sweep submits its runs in decreasing estimated cost (workflow.checks.estimated_seconds)
     and returns the summaries in the order of the runs given."""
     import workflow.sweep as sweep
-    from workflow.plan import estimated_seconds
+    from workflow.checks import estimated_seconds
+    from workflow.plan import make_plan
 
     runs = expand_grid({"method": "dsmc", "thermostat": "gaussian", "alpha": 0.5, "seed": 1,
                         "collisions_per_particle": 6000.0, "sample_every": 1.0},
                        {"N": [40, 400, 100]})
     started = []
 
-    def fake(run, out):
+    def fake(run, out, plan):
         started.append(run.N)
         return {"sigma_E2": float(run.N), "sigma_E2_err": 0.0, "N_f": 0.0, "N_f_err": 0.0,
                 "wall_seconds": 0.0}
@@ -205,12 +202,12 @@ def test_sweep_starts_the_longest_runs_first(tmp_path, monkeypatch):
     got = run_sweep(runs, tmp_path, jobs=1, progress=None)
     assert started == [400, 100, 40]
     assert [s["sigma_E2"] for s in got] == [40.0, 400.0, 100.0]
-    costs = [estimated_seconds(r) for r in runs]
+    costs = [estimated_seconds(r, make_plan(r)) for r in runs]
     assert costs[1] > costs[2] > costs[0] > 0
     # soft MD costs more per collision than DSMC
-    md = HomogeneousRun(method="md-homogeneous", N=100, alpha=0.5, thermostat="gaussian",
-                        seed=1, collisions_per_particle=6000.0, sample_every=1.0)
-    assert estimated_seconds(md) > 100 * costs[2]
+    md = HomogeneousParameters(method="md-homogeneous", N=100, alpha=0.5, thermostat="gaussian",
+                               seed=1, collisions_per_particle=6000.0, sample_every=1.0)
+    assert estimated_seconds(md, make_plan(md)) > 100 * costs[2]
 
 
 @pytest.mark.parametrize("d, production", [(2, 30000), (3, 30000)])
@@ -222,14 +219,14 @@ def test_dsmc_gaussian_sigma2_against_brey(tmp_path, d, production):
     matters for d = 3), times N/(N-1) (centre-of-mass frame); tolerance three standard
     errors of the run.  In d = 3 the printed normalisation (2.28) is excluded.
     """
-    run = HomogeneousRun(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=7, d=d,
-                         collisions_per_particle=production, sample_every=0.5)
+    run = HomogeneousParameters(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=7, d=d,
+                                collisions_per_particle=production, sample_every=0.5)
     s = run_system(run, tmp_path / "brey")
-    expected = theory.sigma2_brey(0.5, d) * theory.cm_frame_factor(100)
+    expected = theory.sigma_E2_brey(0.5, d) * theory.cm_frame_factor(100)
     assert s["sigma_E2_err"] < 0.03
     assert abs(s["sigma_E2"] - expected) < 3 * s["sigma_E2_err"], (s["sigma_E2"], expected)
     if d == 3:
-        printed = theory.sigma2_brey(0.5, d, normalisation="printed") * theory.cm_frame_factor(100)
+        printed = theory.sigma_E2_brey(0.5, d, normalisation="printed") * theory.cm_frame_factor(100)
         assert abs(s["sigma_E2"] - printed) > 10 * s["sigma_E2_err"]
     # and the a2 of the corrected Montanero-Santos closure within 5 % + 3 errors
     assert abs(s["a2"] - theory.a2_gaussian(0.5, d)) < 0.05 * s["a2"] + 3 * s["a2_err"]
@@ -238,14 +235,15 @@ def test_dsmc_gaussian_sigma2_against_brey(tmp_path, d, production):
 def test_dsmc_stochastic_a2_against_van_noije_ernst(tmp_path):
     """DSMC, white noise, alpha = 0.5, N = 100: a2 against van Noije & Ernst (first Sonine
     approximation) within 3 % of it (the approximation's accuracy here: the mean of 24 seeds,
-    bench/dsmc_replicas.py, lies 1.0 +- 0.4 % below it) plus 3 standard errors.
+    `granfluct study replicas` (docs/validation/error-bars.md), lies 1.0 +- 0.4 % below it)
+    plus 3 standard errors.
 
     This catches the bias of the thinning fixed at stop 3 (a candidate tested against the
     majorant raised by its own kicks): the fast atoms collided too rarely and a2 came out
     6.5 % high (0.0384 +- 0.0003 in this run), which exceeds the tolerance by 2 errors.
     """
-    run = HomogeneousRun(method="dsmc", N=100, alpha=0.5, thermostat="stochastic", seed=7,
-                         collisions_per_particle=200000)
+    run = HomogeneousParameters(method="dsmc", N=100, alpha=0.5, thermostat="stochastic", seed=7,
+                                collisions_per_particle=200000)
     s = run_system(run, tmp_path / "a2")
     expected = theory.a2_stochastic(0.5, 2)
     assert s["a2_err"] < 0.0004

@@ -8,8 +8,8 @@
 
 The command line is made of these functions (``granfluct run`` is :func:`run`,
 ``granfluct sweep`` is :func:`sweep`).  Parameters are those of
-:class:`workflow.schema.HomogeneousRun` and
-:class:`workflow.schema.VibratedRun`, validated before anything is written
+:class:`workflow.schema.HomogeneousParameters` and
+:class:`workflow.schema.VibratedParameters`, validated before anything is written
 (a bad one raises :class:`workflow.schema.ParameterError` naming it); a finished
 run with the same parameters is reused, an interrupted one resumed.
 """
@@ -17,12 +17,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from analysis import results
+from analysis import results, seriesfile
 
 from . import rundir
 from .errors import RunError
 from .io import DamagedFileError
-from .runplan import RunPlan
+from .plan import Plan
 from .schema import (VIBRATED_METHODS, ParameterError, check_bool, check_path, fail,
                      run_from_mapping)
 
@@ -38,10 +38,10 @@ class Run:
     ----------
     path : Path
         The run directory.
-    params : HomogeneousRun or VibratedRun
+    params : HomogeneousParameters or VibratedParameters
         The validated parameters (:mod:`workflow.schema`).
-    plan : RunPlan
-        LAMMPS variables and derived times (:mod:`workflow.runplan`).
+    plan : Plan
+        LAMMPS variables and derived times (:mod:`workflow.plan`).
     """
 
     def __init__(self, path):
@@ -57,7 +57,7 @@ class Run:
         except ParameterError as exc:
             raise DamagedFileError(self.directory.meta_file, "holds parameters this "
                                           f"version cannot read ({exc})") from None
-        self.plan = RunPlan.from_meta(meta)
+        self.plan = Plan.from_meta(meta)
 
     def __repr__(self) -> str:
         return f"Run({str(self.path)!r}: {self.params.label()}, {self.status})"
@@ -101,9 +101,9 @@ class Run:
         derived = self.plan.derived
         last = rundir.target_step(self._meta)
         data = load_series(self.directory.series_file, last)
-        production = production_window(data[:, 0], int(derived["equilibrate_steps"]), last)
-        return results.Series(data, results.series_columns(derived["template"]),
-                              derived["dt"], production)
+        production = production_window(data[:, 0], derived.equilibrate_steps, last)
+        return results.Series(data, seriesfile.columns(derived.template), derived.dt,
+                              production)
 
     def _vibrated(self, what: str):
         if self.kind != "vibrated":
@@ -134,22 +134,22 @@ def run(method: str, out, *, force: bool = False, **params) -> Run:
         Simulate again even if the run is finished.
     **params
         The run's parameters (N, alpha, thermostat, seed, collisions_per_particle, ...; see
-        :class:`~workflow.schema.HomogeneousRun`,
-        :class:`~workflow.schema.VibratedRun`).
+        :class:`~workflow.schema.HomogeneousParameters`,
+        :class:`~workflow.schema.VibratedParameters`).
 
     Returns
     -------
     Run
     """
-    from .plan import check_output_dir, check_runs
+    from .checks import check_output_dir, check_runs
     from .runner import run_system
 
     check_path("out", out)
     check_bool("force", force)
     spec = run_from_mapping(dict(params, method=method))
     check_output_dir("out", out, owned=False)  # a run directory: rundir.check_directory
-    check_runs([spec])  # the plan, made once (workflow.runplan), within its bounds
-    run_system(spec, Path(out), force=force)
+    plans = check_runs([spec])  # the plan, made once (workflow.plan), within its bounds
+    run_system(spec, Path(out), force=force, plan=plans[0])
     return Run(out)
 
 
@@ -185,7 +185,7 @@ def sweep(base: dict, grid: dict, out, *, jobs: int | None = None, note=None) ->
         In the order of the grid's expansion.  A failed run does not stop the others; they
         are reported together (RunError) at the end.
     """
-    from .plan import check_jobs, check_output_dir, check_runs
+    from .checks import check_jobs, check_output_dir, check_runs
     from .sweep import expand_grid, run_dir, run_sweep
 
     jobs = check_jobs(jobs)
@@ -194,8 +194,8 @@ def sweep(base: dict, grid: dict, out, *, jobs: int | None = None, note=None) ->
         fail("note", note, "None or a callable taking one str (a line to print)")
     check_output_dir("out", out)
     runs = expand_grid(base, grid)
-    check_runs(runs, context=lambda r: f"sweep run {r.label()}")
+    plans = check_runs(runs, context=lambda r: f"sweep run {r.label()}")
     if note is not None:
         note(f"{len(runs)} runs in {out}")
-    run_sweep(runs, Path(out), jobs=jobs)
+    run_sweep(runs, Path(out), jobs=jobs, plans=plans)
     return [Run(run_dir(out, r)) for r in runs]

@@ -9,7 +9,7 @@
     granfluct sweep --config sweep.toml --out ROOT [--jobs J]
     granfluct study section3 [--statistics demo|full] --out DIR
     granfluct study section2-scan [--scan square|L|H] [--sizes N,N,...] --out DIR
-    granfluct theory sigma2|a2|temperature --thermostat gaussian --alpha 0.5 --d 2
+    granfluct theory sigma_E2|a2|temperature --thermostat gaussian --alpha 0.5 --d 2
     granfluct figures --runs ROOT --out DIR
     granfluct demo --out DIR
     granfluct reproduce [--preset quick|paper|FILE.toml] [--out DIR] [--jobs J]
@@ -23,7 +23,7 @@ The options of ``run`` are generated from the fields of the run classes
 (:func:`workflow.schema.cli_parameters`: name, type, help from the field metadata).
 
 Every input is validated before anything is written: the parameters (workflow.schema), the
-plan of every run (workflow.plan: LAMMPS steps, disk), the output directory.  A bad input is
+plan of every run (workflow.checks: LAMMPS steps, disk), the output directory.  A bad input is
 one line, ``granfluct: error: <name>=<value as typed> is invalid: valid range is ...``, and
 exit code 2 (an :class:`~workflow.errors.InputError`); the other exit codes are those of
 :mod:`workflow.errors`.  Any other exception is a bug and keeps its traceback.
@@ -31,6 +31,7 @@ exit code 2 (an :class:`~workflow.errors.InputError`); the other exit codes are 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
 import json
 import sys
@@ -38,7 +39,7 @@ import traceback
 from pathlib import Path
 
 from .errors import InputError
-from .schema import (METHODS, THERMOSTATS, VIBRATED_METHODS, HomogeneousRun, VibratedRun,
+from .schema import (METHODS, THERMOSTATS, VIBRATED_METHODS, HomogeneousParameters, VibratedParameters,
                      cli_number, cli_parameters, describe, fail, load_toml)
 
 NUMBER = cli_number  # every numeric option: validated (with its range) by the schema
@@ -54,7 +55,7 @@ def yes_no(text: str):
 CLI_TYPES = {int: NUMBER, float: NUMBER, str: str, bool: yes_no}
 
 #: the options of ``granfluct run``: option name -> (argparse type, help), one per parameter
-#: of HomogeneousRun and VibratedRun (method is the positional argument), from the schema
+#: of HomogeneousParameters and VibratedParameters (method is the positional argument), from the schema
 RUN_OPTIONS = {name: (CLI_TYPES[typ], help_) for name, (typ, help_) in cli_parameters().items()}
 
 #: the notes of the command on stderr (not warnings, not errors) are silenced by --quiet
@@ -132,26 +133,22 @@ def cmd_run(args) -> int:
     print(f"{'tau_int':10s} = {s.tau_int:.3g} samples ({s.tau_int_time:.3g} time units)")
     if run.kind == "vibrated":
         print(f"{'T0 (fit)':10s} = {s.fit.T0}")
-        print(f"measured/theory: {json.dumps(s.measured_over_theory, default=float)}")
-    print(f"theory: {json.dumps(s.theory, default=float)}")
+        mt = s.measured_over_theory
+        print(f"measured/theory: N_f/(N d) = {mt.N_f_over_Nd}, T_E/T0 = {mt.T_E_over_T0}, "
+              f"T_g/T0 = {mt.T_g_over_T0:.4g}")
+    theory = {k: v for k, v in dataclasses.asdict(s.theory).items() if v is not None}
+    print(f"theory: {json.dumps(theory, default=float)}")
     print(f"summary: {run.directory.summary_file}")
     return 0
 
 
 def cmd_sweep(args) -> int:
     from . import api
-    from .plan import check_jobs
-    from .schema import MISSING
+    from .checks import check_jobs
+    from .sweep import load_sweep_file
 
     check_jobs(args.jobs)
-    cfg = load_toml(args.config)
-    extra = sorted(k for k in cfg if k not in ("base", "grid"))
-    if extra:
-        fail(extra[0], cfg[extra[0]], "unset: a sweep file holds the tables [base] and [grid] "
-             "only (this key would be ignored)")
-    for table in ("base", "grid"):
-        if table not in cfg:
-            fail(table, MISSING, f"a table [{table}] in {args.config}")
+    cfg = load_sweep_file(args.config)
     api.sweep(cfg["base"], cfg["grid"], args.out, jobs=args.jobs, note=note)
     return 0
 
@@ -175,30 +172,21 @@ def _sizes(text: str) -> tuple:
     return tuple(out)
 
 
-def _statistics(args) -> tuple:
-    """study section3's ``--statistics``, or its deprecated name ``--preset`` (with a warning):
-    (the option's name, its value or None)."""
-    if args.preset is None:
-        return "statistics", args.statistics
-    print(f"granfluct: warning: study --preset is deprecated, read as --statistics "
-          f"{args.preset} (reproduce's --preset is a preset file, this one never was)",
-          file=sys.stderr)
-    if args.statistics is not None:
-        fail("preset", args.preset, "unset: it is the deprecated name of --statistics, also "
-             "given")
-    return "preset", args.preset
-
-
 def cmd_study(args) -> int:
-    from .plan import check_jobs, check_output_dir, check_runs
+    from .checks import check_jobs, check_output_dir, check_runs
     from .schema import SEED_MAX, check_choice, check_float, check_int
     from .studies import SCANS, SECTION3_METHODS, STATISTICS, section2_size_scan, section3_runs
+    from .studies_validation import VALIDATION_STUDIES, study_command
     from .sweep import is_root, run_sweep
 
+    if args.name in VALIDATION_STUDIES:  # the tables of docs/validation/
+        return study_command(args, None if args.sizes is None else _sizes(args.sizes), note)
+    _unset(args, f"study {args.name}", ["config", "collisions_per_particle"],
+           "an option of the validation studies: " + ", ".join(VALIDATION_STUDIES))
     jobs = check_jobs(args.jobs)
     seed = check_int("seed", args.seed, 1, SEED_MAX)
     if args.name == "section2-scan":
-        _unset(args, "study section2-scan", ["statistics", "preset"],
+        _unset(args, "study section2-scan", ["statistics"],
                "--statistics sets the statistics of section3")
         scan = check_choice("scan", "square" if args.scan is None else args.scan, SCANS)
         extra = {}
@@ -213,11 +201,12 @@ def cmd_study(args) -> int:
             extra["overlap"] = args.overlap
         check_output_dir("out", args.out)
         runs = section2_size_scan(scan, seed=seed, **extra)
-        check_runs(runs, context=lambda r: (
-            f"study section2-scan, scan {scan} (production max(collisions_per_particle_floor, relax_factor "
-            f"(H/lambda)^2): choose smaller --sizes or --relax-factor): the run {r.label()}"))
+        plans = check_runs(runs, context=lambda r: (
+            f"study section2-scan, scan {scan} (production max(collisions_per_particle_floor, "
+            f"relax_factor (H/lambda)^2): choose smaller --sizes or --relax-factor): the run "
+            f"{r.label()}"))
         note(f"section II, {scan} scan: {len(runs)} runs in {args.out}")
-        run_sweep(runs, Path(args.out), jobs=jobs)
+        run_sweep(runs, Path(args.out), jobs=jobs, plans=plans)
         if not args.no_figures and is_root():
             from analysis.figures_vibrated import scan_figures
 
@@ -226,16 +215,16 @@ def cmd_study(args) -> int:
         return 0
     _unset(args, "study section3", ["scan", "sizes", "relax_factor", "overlap"],
            "it is an option of study section2-scan")
-    name, value = _statistics(args)
-    statistics = check_choice(name, "demo" if value is None else value, tuple(STATISTICS))
+    statistics = check_choice("statistics", "demo" if args.statistics is None else
+                              args.statistics, tuple(STATISTICS))
     method = check_choice("method", "dsmc" if args.method is None else args.method,
                           SECTION3_METHODS)
     check_output_dir("out", args.out)
     runs = section3_runs(statistics, seed=seed, method=method)
-    check_runs(runs, context=lambda r: f"study section3, statistics {statistics}: the run "
-                                       f"{r.label()}")
+    plans = check_runs(runs, context=lambda r: f"study section3, statistics {statistics}: "
+                                               f"the run {r.label()}")
     note(f"section III, statistics {statistics}, {method}: {len(runs)} runs in {args.out}")
-    run_sweep(runs, Path(args.out), jobs=jobs)
+    run_sweep(runs, Path(args.out), jobs=jobs, plans=plans)
     if not args.no_figures and is_root():
         from analysis.figures import homogeneous_figures
 
@@ -267,16 +256,16 @@ def cmd_theory(args) -> int:
                                     f"({close_packing_text(d)})")
         param = check_thermostat_parameter("param", 1.0 if args.param is None else args.param,
                                            th, a, d, density)
-    if args.quantity == "sigma2":
-        rows = [("sigma2_uncorrelated (eq. sigmauncorr)",
-                 theory.sigma2_uncorrelated(a, d, thermostat=th))]
+    if args.quantity == "sigma_E2":
+        rows = [("sigma_E2_uncorrelated (eq. sigmauncorr)",
+                 theory.sigma_E2_uncorrelated(a, d, thermostat=th))]
         if th == "gaussian":
-            rows += [("sigma2_brey (eq. sigmaegauss, a2 corrected)", theory.sigma2_brey(a, d)),
-                     ("sigma2_brey (eq. sigmaegauss, a2 as printed)",
-                      theory.sigma2_brey(a, d, variant="printed"))]
+            rows += [("sigma_E2_brey (eq. sigmaegauss, a2 corrected)", theory.sigma_E2_brey(a, d)),
+                     ("sigma_E2_brey (eq. sigmaegauss, a2 as printed)",
+                      theory.sigma_E2_brey(a, d, variant="printed"))]
             if d != 2:
                 rows += [("eq. sigmaegauss as printed: Var E/(N T^2)",
-                          theory.sigma2_brey(a, d, normalisation="printed"))]
+                          theory.sigma_E2_brey(a, d, normalisation="printed"))]
     elif args.quantity == "a2":
         rows = ([("a2 (van Noije-Ernst)", theory.a2_stochastic(a, d))] if th == "stochastic" else
                 [("a2 (eq. a2gauss, corrected)", theory.a2_gaussian(a, d)),
@@ -335,7 +324,7 @@ def _covariance_figures(records, out: Path, single: bool) -> tuple[list, list]:
             return covariance_figures(covariance_of_run(records[0]), out), []
         except DamagedFileError as exc:
             return [], [(exc.path, exc.problem)]
-    vibrated = [r for r in records if "fit" in r.summary]
+    vibrated = [r for r in records if getattr(r.summary, "fit", None) is not None]
     if not vibrated:
         return [], []
     rows, damaged = covariance_table(vibrated)
@@ -349,7 +338,7 @@ def cmd_figures(args) -> int:
     from analysis.figures import homogeneous_figures
     from analysis.figures_vibrated import vibrated_figures
 
-    from .plan import check_output_dir
+    from .checks import check_output_dir
 
     if not args.runs.strip():  # Path("") is the current directory
         fail("runs", args.runs, "a directory of run directories (the path is empty)")
@@ -357,7 +346,7 @@ def cmd_figures(args) -> int:
     records, damaged = _check_runs_tree(runs)
     check_output_dir("out", args.out)
     own = [r for r in records if Path(r.name) == runs]  # --runs is itself a run directory
-    if own and "fit" in own[0].summary:
+    if own and getattr(own[0].summary, "fit", None) is not None:
         files = vibrated_figures(own[0], Path(args.out))
         more, bad = _covariance_figures(own, Path(args.out), single=True)
     else:
@@ -372,17 +361,10 @@ def cmd_figures(args) -> int:
     return 1 if damaged else 0
 
 
-#: the preset sections behind each group of runs (for messages)
-_GROUP_SOURCES = {"section3": "[homogeneous], [md_homogeneous] and [edmd_homogeneous]",
-                  "profiles": "[vibrated]",
-                  "scan_square": "[scans] square", "scan_L": "[scans] L", "scan_H": "[scans] H",
-                  "localenergy": "[localenergy]"}
-
-
 def cmd_reproduce(args) -> int:
-    from .plan import check_jobs, check_output_dir, check_runs
+    from .checks import check_jobs, check_output_dir
     from .preset import load_preset
-    from .reproduce import reproduce, resolve_preset
+    from .reproduce import plan_preset, reproduce, resolve_preset
 
     jobs = check_jobs(args.jobs)
     if not args.preset.strip():
@@ -394,10 +376,9 @@ def cmd_reproduce(args) -> int:
              f"file (there is no file {path})")
     preset = load_preset(path)
     check_output_dir("out", f"results/{preset.name}" if args.out is None else args.out)
-    for group, runs in preset.groups().items():
-        source = _GROUP_SOURCES.get(group, group)
-        check_runs(runs, context=lambda r: f"preset {path}: {source} gives the run {r.label()}")
-    reproduce(args.preset, None if args.out is None else Path(args.out), jobs=jobs)
+    plans = plan_preset(preset)
+    reproduce(args.preset, None if args.out is None else Path(args.out), jobs=jobs,
+              plans=plans)
     return 0
 
 
@@ -415,13 +396,13 @@ def cmd_status(args) -> int:
 
 
 def cmd_demo(args) -> int:
+    from .checks import check_jobs, check_output_dir, check_runs
     from .demo import demo, demo_runs
-    from .plan import check_jobs, check_output_dir, check_runs
 
     jobs = check_jobs(args.jobs)
     check_output_dir("out", args.out)
-    check_runs(demo_runs())
-    demo(Path(args.out), jobs=jobs)
+    plans = check_runs(demo_runs())
+    demo(Path(args.out), jobs=jobs, plans=plans)
     return 0
 
 
@@ -441,7 +422,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = command("run", help="run one system into its own directory")
     p.add_argument("method", choices=METHODS + VIBRATED_METHODS, nargs="?",
-                   help=describe(HomogeneousRun, "method", choices=False))
+                   help=describe(HomogeneousParameters, "method", choices=False))
     _add_run_options(p)
     p.add_argument("--config", help="TOML file with the parameters (options override them; "
                    "not out or force, nor another method than the one given)")
@@ -455,31 +436,39 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=NUMBER, help="simultaneous runs (default: number of cores)")
     p.set_defaults(func=cmd_sweep)
 
+    from .studies_validation import VALIDATION_STUDIES
+
     p = command("study", help="the runs behind the paper's section III (section3) or a "
-                                     "section II size scan (section2-scan), then the figures")
-    p.add_argument("name", choices=["section3", "section2-scan"])
+                                     "section II size scan (section2-scan), then the figures; "
+                                     "or a table of docs/validation/ ("
+                                     + ", ".join(VALIDATION_STUDIES) + ")")
+    p.add_argument("name", choices=["section3", "section2-scan", *VALIDATION_STUDIES])
     p.add_argument("--statistics", help="section3: demo (default, minutes) | full (the paper's "
                                         "error bars, about half an hour on 2 cores)")
-    p.add_argument("--preset", help="section3: the deprecated name of --statistics (not a "
-                                    "preset file like reproduce's --preset)")
     p.add_argument("--scan", help="section2-scan: square (default) | L | H")
-    p.add_argument("--sizes", help="section2-scan: comma-separated N (default 100,300,1000,3000)")
+    p.add_argument("--sizes", help="section2-scan: comma-separated N (default 100,300,1000,3000); "
+                   "kick-interval: one N (default 100); homogeneous-methods: N (default 100,1000)")
     p.add_argument("--relax-factor", type=NUMBER,
                    help="section2-scan: production in heat-diffusion times (H/lambda)^2 (default 150)")
     p.add_argument("--method", help="section3: dsmc (default) | edmd-homogeneous (its "
                    "thermostats' runs only); section2-scan: " + " | ".join(VIBRATED_METHODS)
                    + " (default dsmc-vibrated)")
     p.add_argument("--overlap", type=NUMBER,
-                   help="section2-scan, " + describe(VibratedRun, "overlap"))
+                   help="section2-scan, " + describe(VibratedParameters, "overlap"))
     p.add_argument("--seed", type=NUMBER, default=1,
-                   help=describe(HomogeneousRun, "seed") + " (default 1)")
+                   help=describe(HomogeneousParameters, "seed") + " (default 1)")
     p.add_argument("--out", required=True)
     p.add_argument("--jobs", type=NUMBER)
     p.add_argument("--no-figures", action="store_true")
+    p.add_argument("--config", help="vibrated-runs | replicas: the TOML file of the runs "
+                   "(docs/validation/*.toml)")
+    p.add_argument("--collisions-per-particle", type=NUMBER,
+                   help="kick-interval | homogeneous-methods: production at alpha = 0.5 "
+                   "(default 10000 | 4000) [collisions per particle]")
     p.set_defaults(func=cmd_study)
 
     p = command("theory", help="print analytic values")
-    p.add_argument("quantity", choices=["sigma2", "a2", "temperature"])
+    p.add_argument("quantity", choices=["sigma_E2", "a2", "temperature"])
     p.add_argument("--thermostat", choices=THERMOSTATS, required=True)
     p.add_argument("--alpha", type=NUMBER, required=True)
     p.add_argument("--d", type=NUMBER, help="dimension, 2 (default) or 3")

@@ -10,16 +10,17 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import rundir
+from .checks import check_runs
 from .io import atomic_write_json, atomic_write_text, make_directory
-from .schema import HomogeneousRun
+from .schema import HomogeneousParameters
 from .studies import section3_runs
 from .sweep import is_root, run_sweep
 
 
-def demo_runs() -> list[HomogeneousRun]:
+def demo_runs() -> list[HomogeneousParameters]:
     return section3_runs("demo") + [
-        HomogeneousRun(method="md-homogeneous", N=100, alpha=0.5, thermostat="stochastic", seed=1,
-                       collisions_per_particle=600, equilibrate=20, sample_every=0.25)]
+        HomogeneousParameters(method="md-homogeneous", N=100, alpha=0.5, thermostat="stochastic", seed=1,
+                              collisions_per_particle=600, equilibrate=20, sample_every=0.25)]
 
 
 def table(summaries: list[dict]) -> str:
@@ -41,13 +42,15 @@ def table(summaries: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def demo(out: Path, jobs: int | None = None) -> None:
+def demo(out: Path, jobs: int | None = None, plans: list | None = None) -> None:
     from analysis.figures import homogeneous_figures
 
     out = Path(out)
+    runs = demo_runs()
+    plans = check_runs(runs) if plans is None else plans
     if is_root():
         make_directory(out)
-    summaries = run_sweep(demo_runs(), out / "runs", jobs=jobs)
+    summaries = run_sweep(runs, out / "runs", jobs=jobs, plans=plans)
     if not is_root():
         return
     figures = homogeneous_figures(rundir.runs_below(out / "runs")[0], out / "figures")

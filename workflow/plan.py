@@ -1,386 +1,321 @@
-"""What a run will cost, and the checks that refuse an absurd plan or output path before
-anything is written.
+"""A run's plan, made once: the LAMMPS variables and the derived times and lengths.
 
-:func:`check_plan` takes a validated run and the output of
-:func:`workflow.runplan.make_plan` and refuses (:class:`ParameterError`, one line naming
-the user's parameter, its value and its valid range) a run that LAMMPS could not do in
-reasonable time and disk: more than ``MAX_STEPS`` LAMMPS steps, a ``series.dat`` above
-``MAX_SERIES_MEMORY`` in memory, dumps (the gzipped text and their H5MD copy) above ``MAX_DUMP_BYTES``,
-more than ``MAX_COLLISIONS`` DSMC or EDMD collisions or ``MAX_ATOM_STEPS`` MD atom-steps, more than
-``MAX_RESTART_FILES`` restart writes or ``MAX_CELLS`` DSMC cells.  The parameter it names is
-the one that makes the run long: the default equilibration (then ``alpha``, or ``H`` for the
-vibrated gas's heat-diffusion time), ``equilibrate``, ``collisions_per_particle``, or, when
-not even ``MIN_RUN_CPP`` collisions per particle would fit, the interval or time step that
-makes each collision expensive.  :func:`check_runs` applies it to a list of runs (the
-commands call it before anything runs); :func:`check_output_dir` checks an output directory
-for every command.  The limits and their reasons are in docs/bad_inputs.md.
+:func:`make_plan` turns a validated run (:mod:`workflow.schema`) into a :class:`Plan`:
+the ``-var`` values of its LAMMPS input (time step, numbers of steps, sampling, dump and
+restart intervals, the MD spring or the DSMC cells) and the derived quantities the analysis
+needs (collision frequency, expected temperature, equilibration steps, the MD contact and
+its measured restitution).  It is computed before anything is written, checked
+(:func:`workflow.checks.check_plan`), stored in ``run.json`` (keys ``lammps_variables`` and
+``derived``) and read back from there by every later command (:meth:`Plan.from_meta`),
+never recomputed for an existing run.  Only an extension changes it (``nsteps_extended``,
+``production_extended_cpp``, written before LAMMPS continues).
+
+Times are measured in collisions per particle through the theory's collision frequency
+(:func:`analysis.theory.collision_frequency`, docs/theory.md §H1).
 """
 from __future__ import annotations
 
-import dataclasses
 import math
-import os
-import re
-from pathlib import Path
+from dataclasses import dataclass
 
-from analysis.homogeneous import MIN_PRODUCTION_SAMPLES
+from analysis import theory
+from analysis.results import Derived
 
-from . import paths
-from .schema import EXTEND_MAX_FACTOR, ParameterError, VibratedRun, fail, short_number, shown, typed
-
-#: LAMMPS steps of one run (LAMMPS's own limit for one `run` is 2^31 - 1 steps); 1e9 steps
-#: is days of one core even for the smallest systems
-MAX_STEPS = 10**9
-#: series.dat of one run in memory (8 bytes a value: the analysis holds it there); its file
-#: may then be MAX_SERIES_MEMORY * bytes per value / 8: 10 GB of text, 3.2 GB of binary
-MAX_SERIES_MEMORY = 3.2e9
-#: bytes of a text series.dat per value (shortest exact decimals of doubles, with the
-#: separator; a binary one: 8)
-BYTES_PER_VALUE = 25
-#: dumps of one vibrated run: dump*.lammpstrj.gz plus its H5MD copy traj.h5md
-MAX_DUMP_BYTES = 20e9
-#: bytes per disk and frame: measured 23 (gzipped dump text) + 26 (H5MD copy)
-DUMP_BYTES_PER_DISK = 50
-#: DSMC (or EDMD) collisions of one run: about a core-year at the measured 4-10e6 DSMC
-#: collisions/s
-MAX_COLLISIONS = 1e14
-#: MD atom-steps of one run: months of a 64-rank job
-MAX_ATOM_STEPS = 1e14
-#: restart files written during one run (each rewrites the whole system)
-MAX_RESTART_FILES = 10_000
-#: DSMC cells along x (fix dsmc keeps per-cell arrays)
-MAX_CELLS = 10**6
-#: shortest run worth the name: if the limits leave less, blame what makes a collision costly
-MIN_RUN_CPP = 100.0
-#: LAMMPS integer arguments (run N, every N, cells N) are 32-bit
-INT_MAX = 2**31 - 1
+from . import rundir
+from .calibration import measure_restitution
+from .schema import HomogeneousParameters, VibratedParameters
 
 
-def _series_fix(template: str) -> list[str]:
-    """The words of the template's fix sample/series command."""
-    text = (paths.INPUTS_DIR / template).read_text()
-    text = re.sub(r"&\s*\n", " ", text)
-    for line in text.splitlines():
-        words = line.split("#")[0].split()
-        if len(words) > 3 and words[3] == "sample/series":
-            return words
-    raise RuntimeError(f"{template}: no fix sample/series")
+@dataclass(frozen=True)
+class Plan:
+    """The plan of one run.
 
-
-def series_columns(template: str) -> int:
-    """Values per row of series.dat (the step and every input of fix sample/series)."""
-    return 1 + len([w for w in _series_fix(template)[6:] if re.match(r"^[cfv]_", w)])
-
-
-def series_bytes_per_value(template: str) -> int:
-    """Bytes of series.dat per value: :data:`BYTES_PER_VALUE`, or 8 for ``format binary``."""
-    words = _series_fix(template)
-    binary = any(a == "format" and b == "binary" for a, b in zip(words, words[1:]))
-    return 8 if binary else BYTES_PER_VALUE
-
-
-def _size(nbytes: float) -> str:
-    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
-        if nbytes >= scale:
-            return f"{nbytes / scale:.3g} {unit}"
-    return f"{nbytes:.3g} bytes"
-
-
-def _count(x: float) -> str:
-    return f"{x:.3g}"
-
-
-def plan(run, variables: dict, derived: dict) -> dict:
-    """The cost of a run: LAMMPS steps, series rows and bytes, dump frames and bytes,
-    collisions (DSMC, EDMD) or atom-steps (soft MD), restart writes, cells; each resource as
-    (amount, limit, amount per collision per particle of the run)."""
-    spc = float(derived["steps_per_collision_per_particle"])
-    total = run.equilibrate_collisions + run.collisions_per_particle
-    nsteps, nsample = int(variables["nsteps"]), int(variables["nsample"])
-    cols = series_columns(run.template)
-    rows = nsteps // nsample + 1
-    per = series_bytes_per_value(run.template)
-    nbytes = rows * cols * per
-    res = {"steps": (nsteps, MAX_STEPS, nsteps / total),
-           "series": (nbytes, MAX_SERIES_MEMORY * per / 8, nbytes / total)}
-    if isinstance(run, VibratedRun):
-        frames = nsteps // int(variables["ndump"]) + 1
-        b = frames * run.N * DUMP_BYTES_PER_DISK
-        res["dumps"] = (b, MAX_DUMP_BYTES, b / total)
-    if not run.method.startswith("md"):  # the cost of DSMC and EDMD is per collision
-        res["collisions"] = (run.N * total / 2.0, MAX_COLLISIONS, run.N / 2.0)
-    else:
-        res["atom_steps"] = (run.N * nsteps, MAX_ATOM_STEPS, run.N * nsteps / total)
-    return {"resources": res, "total_collisions": total, "steps_per_collision": spc, "series_columns": cols,
-            "rows": rows}
-
-
-#: collisions per second of one core by method, as run by the workflow on the development
-#: VMs (bench/results: homogeneous DSMC 2.6-3.9e6 at N = 100, vibrated DSMC 1.2-3e5, EDMD
-#: 1-3e5 vibrated and 0.3-2e5 homogeneous with its kicks); soft MD: atom-steps per second
-#: (7e6 at N = 1000).  Only the order of runs depends on them (estimated_seconds).
-COLLISIONS_PER_SECOND = {"dsmc": 3e6, "dsmc-vibrated": 2e5, "edmd-homogeneous": 5e4,
-                         "edmd-vibrated": 1.5e5}
-MD_ATOM_STEPS_PER_SECOND = 5e6
-
-
-def estimated_seconds(run) -> float:
-    """Rough core-seconds of ``run`` (a validated HomogeneousRun or VibratedRun): its
-    collisions (DSMC, EDMD) or atom-steps (soft MD) over the measured rates above.
-
-    Within a factor of ~3 on these machines; a sweep starts its runs longest first with it,
-    so that its wall time approaches max(longest run, total/cores) instead of ending on a
-    long run started last.
+    Attributes
+    ----------
+    variables : dict
+        ``-var`` name -> value of the run's LAMMPS input (``lammps_inputs/<template>``).
+        Steps (``nsteps``, ``nsample``, ``nrestart``, ``nthermo``) count the method's own
+        steps of ``dt``; the homogeneous DSMC does ``substeps`` of them (a sample each) per
+        LAMMPS step (of ``step_dt``), so that its samples cost no LAMMPS step
+        (:func:`dsmc_substeps`); with the Gaussian thermostat its DSMC step holds
+        ``samples`` of them (:data:`GAUSSIAN_SAMPLES`; 1 otherwise).
+    derived : analysis.results.Derived
+        The derived quantities (typed: time step, sampling, lengths, cells, MD contact; each
+        field's unit and meaning in :class:`analysis.results.Derived`): ``derived.dt`` is the
+        step (for the homogeneous DSMC its sample interval), ``cell_dx``, ``cell_dy`` the
+        DSMC cells' sides, the box's x extent H - xlo over NX and L over NY.
     """
-    from .runplan import make_plan
 
-    rp = make_plan(run)
-    res = plan(run, rp.variables, rp.derived)["resources"]
-    if "collisions" in res:
-        return res["collisions"][0] / COLLISIONS_PER_SECOND[run.method]
-    return res["atom_steps"][0] / MD_ATOM_STEPS_PER_SECOND / max(1, run.np)
+    variables: dict
+    derived: Derived
 
+    @classmethod
+    def from_meta(cls, meta: dict) -> "Plan":
+        """The plan stored in a run's ``run.json``."""
+        return cls(meta["lammps_variables"], Derived.from_dict(meta["derived"]))
 
-_LABELS = {"steps": lambda a, m: f"{_count(a)} LAMMPS steps (> {_count(m)})",
-           "series": lambda a, m: f"{_size(a)} of series.dat (> {_size(m)})",
-           "dumps": lambda a, m: f"{_size(a)} of dumps (> {_size(m)})",
-           "collisions": lambda a, m: f"{_count(a)} collisions (> {_count(m)})",
-           "atom_steps": lambda a, m: f"{_count(a)} MD atom-steps (> {_count(m)})"}
+    def as_meta(self) -> dict:
+        """The plan's entries of ``run.json``: ``lammps_variables`` and ``derived``."""
+        return {"lammps_variables": self.variables, "derived": self.derived.as_dict()}
 
 
-def _alpha_max(coefficient: float, eq_max: float) -> float:
-    """Largest alpha whose default equilibration coefficient/(1 - alpha^2) is <= eq_max."""
-    return math.sqrt(1.0 - coefficient / eq_max)
+def make_plan(run) -> Plan:
+    """The plan of ``run`` (a HomogeneousParameters or a VibratedParameters); an MD plan
+    measures its realised restitution with a two-disk LAMMPS run (about a second).
 
-
-def _alpha_text(a: float) -> str:
-    digits = max(3, math.ceil(-math.log10(max(1.0 - a, 1e-17))) + 2)
-    return f"{a:.{digits}f}".rstrip("0")
-
-
-def _md_rate_blame(run, p: dict, exceeded: list, needs: str) -> None:
-    """Blame the MD parameter that makes a collision cost most steps (steps per collision per
-    particle ~ steps_per_contact/(density overlap)), against its default, when a value
-    within its range would fit the run; else return."""
-    res, spc = p["resources"], p["steps_per_collision"]
-    factor = max(res[k][0] / res[k][1] for k in exceeded if k in ("steps", "atom_steps"))
-    default = {f.name: f.default for f in dataclasses.fields(run)}
-    deviation = {"density": default["density"] / run.density,
-                 "overlap": default["overlap"] / run.overlap,
-                 "steps_per_contact": run.steps_per_contact / default["steps_per_contact"]}
-    name = max(deviation, key=deviation.get)
-    if deviation[name] <= 1.0:
-        return
-    value = getattr(run, name)
-    if name == "steps_per_contact":
-        bound, ok = value / factor, value / factor >= 20.0
-        valid = f"20 <= steps_per_contact <= {short_number(bound)}"
-    else:
-        bound = value * factor
-        ok = bound <= (0.05 if name == "overlap" else 0.3)
-        valid = f"{name} >= {short_number(bound)}"
-    if ok:
-        fail(name, typed(run, name), f"{valid} for this run: with density={run.density:g}, "
-              f"overlap={run.overlap:g}, steps_per_contact={run.steps_per_contact:g} one "
-              f"collision per particle costs {_count(spc)} MD steps, so the run ({_count(p['total_collisions'])} "
-              f"collisions per particle) needs {needs}")
-
-
-def _join(parts: list) -> str:
-    return parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
-
-
-def _refuse(run, p: dict, exceeded: list) -> None:
-    res, total, spc = p["resources"], p["total_collisions"], p["steps_per_collision"]
-    needs = _join([_LABELS[k](res[k][0], res[k][1]) for k in exceeded])
-    total_max = min(res[k][1] / res[k][2] for k in exceeded)
-    eq, prod = run.equilibrate_collisions, run.collisions_per_particle
-    binding = min(exceeded, key=lambda k: res[k][1] / res[k][2])
-    if total_max < MIN_RUN_CPP:
-        if binding in ("steps", "atom_steps") and run.method.startswith("md"):
-            _md_rate_blame(run, p, exceeded, needs)
-        if binding == "steps" and run.method == "dsmc-vibrated":
-            lo = run.dsmc_step * res["steps"][0] / MAX_STEPS
-            if lo <= 0.5:
-                fail("dsmc_step", typed(run, "dsmc_step"), f"dsmc_step >= {short_number(lo)} for this "
-                      f"run ({_count(total)} collisions per particle need {needs})")
-        if binding in ("steps", "series"):
-            lo = run.sample_every * res[binding][0] / res[binding][1]
-            if lo <= prod * EXTEND_MAX_FACTOR / MIN_PRODUCTION_SAMPLES:
-                fail("sample_every", typed(run, "sample_every"), f"sample_every >= {short_number(lo)} "
-                      f"for this run ({_count(total)} collisions per particle sampled every "
-                      f"{run.sample_every:g} need {needs})")
-        if binding == "dumps":
-            lo = run.dump_every * res["dumps"][0] / res["dumps"][1]
-            if lo <= prod / 10:
-                fail("dump_every", typed(run, "dump_every"), f"dump_every >= {short_number(lo)} for "
-                      f"this run ({run.N} disks, {_count(total)} collisions per particle dumped "
-                      f"every {run.dump_every:g} need {needs})")
-    how = (f"{_count(spc)} LAMMPS steps per collision per particle"
-           + (f", {p['series_columns']} values per sample" if "series" in exceeded else ""))
-    if eq >= prod:
-        eq_max = total_max - prod
-        if run.equilibrate is not None:
-            valid = (f"equilibrate <= {short_number(eq_max)} here" if eq_max > 0 else
-                     f"equilibrate + collisions_per_particle <= {short_number(total_max)} here")
-            fail("equilibrate", typed(run, "equilibrate"), f"{valid}: the run ({short_number(eq)} + "
-                  f"{short_number(prod)} collisions per particle, {how}) needs {needs}")
-        if isinstance(run, VibratedRun):
-            coefficient = 5.0
-            diffusion = 2.0 * (run.H / run.mean_free_path) ** 2
-            if diffusion >= coefficient / (1.0 - run.alpha**2):
-                valid = (f"H <= {short_number(run.mean_free_path * math.sqrt(eq_max / 2.0))}"
-                         if eq_max > 0 else "a smaller H")
-                fail("H", typed(run, "H"), f"{valid} with the default equilibration "
-                      f"2 (H/lambda)^2 = {short_number(eq)} collisions per particle (the heat-diffusion "
-                      f"time across H), which with the production needs {needs}: give --equilibrate or a "
-                      "smaller H")
-            law = "max(5/(1-alpha^2), 2 (H/lambda)^2)"
-        else:
-            coefficient, law = 2.0, "max(20, 2/(1-alpha^2))"
-        valid = (f"alpha <= {_alpha_text(_alpha_max(coefficient, eq_max))}"
-                 if eq_max > coefficient else "a smaller alpha")
-        fail("alpha", typed(run, "alpha"), f"{valid} with the default equilibration {law} = "
-              f"{short_number(eq)} collisions per particle (the energy relaxation time), which with the "
-              f"production needs {needs}: give --equilibrate or a smaller alpha")
-    valid = (f"collisions_per_particle <= {short_number(total_max - eq)} here" if total_max - eq >= 1 else
-             f"equilibrate + collisions_per_particle <= {short_number(total_max)} here")
-    fail("collisions_per_particle", typed(run, "collisions_per_particle"), f"{valid}: the run "
-          f"({short_number(eq)} + {short_number(prod)} collisions per particle, {how}) needs {needs}")
-
-
-def _check_finite(run, variables: dict, derived: dict, ints: bool) -> None:
-    """Every derived number finite, every LAMMPS integer within 32 bits, dt > 0 (a safety net:
-    the bounds of workflow.schema make these hold)."""
-    for source in (variables, derived):
-        for k, v in source.items():
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                continue
-            bad = (not math.isfinite(v)) if isinstance(v, float) else ints and abs(v) > INT_MAX
-            if bad or (k == "dt" and not v > 0):
-                raise ParameterError(f"{run.label()}: the derived LAMMPS value {k}={v!r} is "
-                                     "invalid: valid range is a finite number (32-bit for "
-                                     "integers); please report this input")
-
-
-def usable_cores() -> int:
-    """Cores this process may run on (its CPU affinity: a batch job's allocation)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
-
-
-def check_plan(run, variables: dict, derived: dict) -> dict:
-    """Refuse a run whose plan exceeds the limits of this module; returns :func:`plan`.
-
-    ``variables, derived`` of :func:`workflow.runplan.make_plan`.  Call it before anything
-    of the run is written.
+    Made once per run, by :func:`workflow.checks.check_runs` before anything runs, and passed
+    on (the sweep orders its runs by it, the runner stores it in ``run.json``); a run that
+    exists reads its own back (:meth:`Plan.from_meta`).
     """
-    _check_finite(run, variables, derived, ints=False)
-    cores = usable_cores()
-    if run.np > cores:
-        fail("np", typed(run, "np"), f"1 <= np <= {cores} (the cores this process may use: "
-              "LAMMPS's mpirun starts every rank on this machine)")
-    p = plan(run, variables, derived)
-    exceeded = [k for k, (amount, limit, _) in p["resources"].items() if amount > limit]
-    if exceeded:
-        _refuse(run, p, exceeded)
-    nsteps, nrestart = int(variables["nsteps"]), int(variables["nrestart"])
-    if nrestart and nsteps / nrestart > MAX_RESTART_FILES:
-        lo = p["total_collisions"] / MAX_RESTART_FILES
-        fail("restart_every", typed(run, "restart_every") if run.restart_every is not None
-              else run.restart_every_collisions, f"0 (none) or restart_every >= {short_number(lo)} "
-              f"for this run (it would write {_count(nsteps / nrestart)} restart files, > "
-              f"{MAX_RESTART_FILES})")
-    cells = variables.get("cells")  # slabs: NX; a grid "NX NY" has at most N cells (schema)
-    if isinstance(cells, int) and cells > MAX_CELLS:
-        lo = run.H / (MAX_CELLS * run.mean_free_path)
-        if lo <= 1.0 / 3.0:
-            fail("cell_width", typed(run, "cell_width"), f"{short_number(lo)} <= cell_width <= 1/3 at "
-                  f"H={run.H:g} (it gives {_count(cells)} DSMC cells along x, > {MAX_CELLS:g})")
-        fail("H", typed(run, "H"), f"H <= {short_number(MAX_CELLS * run.mean_free_path / 3.0)} at density="
-              f"{run.density:g} (H/lambda = {_count(run.H / run.mean_free_path)} needs more than "
-              f"{MAX_CELLS:g} DSMC cells along x)")
-    _check_finite(run, variables, derived, ints=True)
-    return p
+    variables, derived = lammps_variables(run)
+    return Plan(variables, Derived.from_dict(derived))
 
 
-def check_runs(runs, context=None) -> list:
-    """:func:`check_plan` of every run (``lammps_variables`` of an MD run measures its
-    realised restitution with a two-disk LAMMPS run, about a second).  ``context(run)``, if
-    given, prefixes the error message (which study or preset entry made the run)."""
-    from .runplan import make_plan
-
-    plans = []
-    for run in runs:
-        try:
-            the_plan = make_plan(run)
-            plans.append(check_plan(run, the_plan.variables, the_plan.derived))
-        except ParameterError as exc:
-            if context is None:
-                raise
-            raise ParameterError(f"{context(run)}: {exc}") from None
-    return plans
+#: MD thermostat interval in mean free times (fix thermostat/* keyword every)
+THERMOSTAT_INTERVAL = 0.01
+#: longest LAMMPS step of an EDMD run, in collisions per particle: fix edmd takes a step of
+#: more than 1000 collisions per atom for an inelastic collapse; a sample interval longer
+#: than this is cut into equal steps
+EDMD_STEP_MAX = 10.0
 
 
-def check_output_dir(name: str, path, owned: bool = True) -> None:
-    """An output directory (option ``name``): a directory or a new path that could be made,
-    not under a file, writable, not a symbolic link (a dangling one included); with
-    ``owned`` (every output but a run directory, whose own rule is
-    :func:`workflow.rundir.check_directory`), new, empty or made by granfluct
-    (:func:`analysis.io.directory_problem`).  Nothing is created."""
-    from .io import directory_problem
+#: collisions per LAMMPS step of the homogeneous DSMC: its samples are taken inside the step
+#: (fix dsmc substeps K); the step's own cost (a few microseconds) is then below 1 % of the
+#: collisions' (~1e-7 s each)
+DSMC_STEP_COLLISIONS = 1e4
 
-    if path is None:
-        return
-    text = str(path)
-    if not text.strip():
-        fail(name, path, "a directory path (it is empty)")
-    from .schema import check_path
-
-    check_path(name, text)  # no NUL, a name the system accepts
-    p = Path(text)
-    if p.is_symlink():
-        try:
-            target = os.readlink(p)
-        except OSError:
-            target = "?"
-        fail(name, text, f"a directory path that is not a symbolic link ({text} is a link to "
-             f"{target}{'' if p.exists() else ', which does not exist'}: give the target's path)")
-    if owned and (problem := directory_problem(p)) is not None:
-        fail(name, text, f"a new or empty directory, or one granfluct made ({text} {problem})")
-    try:
-        if p.exists():
-            if not p.is_dir():
-                fail(name, text, f"a directory ({text} is a file)")
-            target = p
-        else:
-            target = p.parent
-            while not target.exists() and target != target.parent:
-                if target.is_symlink():  # a dangling link on the way: nothing can be made
-                    fail(name, text, f"a directory path ({text} lies under {target}, a "
-                         f"symbolic link to {os.readlink(target)}, which does not exist)")
-                target = target.parent
-            if not target.is_dir():
-                fail(name, text, f"a directory path ({text} lies under the file {target})")
-    except OSError as exc:
-        fail(name, text, f"a directory path ({exc.strerror})")
-    target = target.resolve()
-    writable = os.access(target, os.W_OK | os.X_OK)
-    try:
-        writable &= not os.statvfs(target).f_flag & os.ST_RDONLY
-    except OSError:
-        pass
-    if not writable:
-        fail(name, text, f"a writable directory ({target} is not writable)")
+#: samples per DSMC step of the homogeneous DSMC with the Gaussian thermostat (fix dsmc
+#: ``samples M``): the speed classes, first pass and scale of a step are paid once per M
+#: samples (docs/validation/performance.md, section 1b); a power of 2, independent of the
+#: LAMMPS step, so that the trajectory is the same whatever the substeps of the plan
+GAUSSIAN_SAMPLES = 16
 
 
-def check_jobs(value) -> int | None:
-    """--jobs: None (default: the number of cores) or 1 <= jobs <= 10000."""
-    from .schema import check_int
+def dsmc_substeps(N: int, sample_every: float, total_samples: int, restart_samples: int) -> int:
+    """DSMC steps (one sample each) per LAMMPS step of the homogeneous DSMC (fix dsmc
+    ``substeps K``): the largest power of 2 with at most :data:`DSMC_STEP_COLLISIONS`
+    collisions per LAMMPS step (N/2 sample_every per DSMC step), at most the restart
+    interval ``restart_samples`` (0: no restarts) and at most 1/20 of the run's
+    ``total_samples`` (about 20 thermo lines), at least 1.
 
-    return None if value is None else check_int("jobs", value, 1, 10_000)
+    A power of 2, so that the LAMMPS timestep K dt and fix dsmc's sub-step (K dt)/K are
+    exact: the run is bit for bit the one of K times as many LAMMPS steps of dt.
+    """
+    bound = min(DSMC_STEP_COLLISIONS / (0.5 * N * sample_every), total_samples / 20.0)
+    if restart_samples > 0:
+        bound = min(bound, restart_samples)
+    k = 1
+    while 2 * k <= bound:
+        k *= 2
+    return k
 
 
-__all__ = ["check_jobs", "check_output_dir", "check_plan", "check_runs", "plan", "shown"]
+def edmd_steps_per_sample(sample_every: float) -> int:
+    """LAMMPS steps per sample of an EDMD run: one (the step is the sampling interval, every
+    event inside it exact), or the fewest that keep a step <= EDMD_STEP_MAX collisions per
+    particle."""
+    return max(1, math.ceil(sample_every / EDMD_STEP_MAX))
+
+
+# ---------------------------------------------------------------------------
+# physical set-up of a homogeneous run
+
+def thermostat_parameter(run: HomogeneousParameters) -> float:
+    """xi0^2 or gamma of the run; when unset, the value whose theoretical T is 1.
+
+    Uses :func:`analysis.theory.temperature_stochastic` (T ~ xi2^(2/3)) and
+    :func:`analysis.theory.temperature_gaussian` (T ~ gamma^2).
+    """
+    if run.thermostat == "stochastic":
+        if run.xi2 is not None:
+            return run.xi2
+        return theory.temperature_stochastic(1.0, run.alpha, run.d, run.density) ** -1.5
+    if run.gamma is not None:
+        return run.gamma
+    return theory.temperature_gaussian(1.0, run.alpha, run.d, run.density) ** -0.5
+
+
+def expected_temperature(run: HomogeneousParameters) -> float:
+    """Stationary temperature predicted by the paper's formulas (with the Sonine factor)."""
+    p = thermostat_parameter(run)
+    if run.thermostat == "stochastic":
+        return theory.temperature_stochastic(p, run.alpha, run.d, run.density)
+    return theory.temperature_gaussian(p, run.alpha, run.d, run.density)
+
+
+def initial_temperature(run: HomogeneousParameters) -> float:
+    """The temperature the DSMC's velocities start at: the predicted stationary one
+    (:func:`expected_temperature`), exactly 1 when the thermostat's parameter is unset (it is
+    then defined by T = 1).  Started far from it (T = 1 for xi2 = 5e-32, whose T is 1e-20)
+    the gas would take its steps of the stationary state's mean free time at speeds 1e10
+    times too large: every step would hold 1e10 collisions."""
+    if (run.xi2 if run.thermostat == "stochastic" else run.gamma) is None:
+        return 1.0
+    return expected_temperature(run)
+
+
+#: the default white-noise kick interval of edmd-homogeneous injects this fraction of the
+#: kinetic energy per kick (fix edmd's KICK_HEATING; granfluct study kick-interval)
+KICK_HEATING = 0.01
+
+
+def kick_interval(run: HomogeneousParameters) -> float:
+    """The white-noise kick interval tau_k of edmd-homogeneous, in mean free times 1/nu.
+
+    ``run.kick_interval`` if set; else the interval in which the noise injects
+    :data:`KICK_HEATING` of the kinetic energy: per atom the noise injects m d xi0^2/2 per
+    unit time into a kinetic energy d T/2, so tau_k = KICK_HEATING T/(m xi0^2) (m = 1),
+    i.e. KICK_HEATING nu T/xi0^2 mean free times, at most one Enskog mean free time
+    1/(chi nu) (the expected temperature T, :func:`expected_temperature`; nu:
+    :func:`analysis.theory.collision_frequency`, the unit of the workflow's times; chi:
+    :func:`analysis.theory.contact_value`, the hard disks' collision frequency being chi nu:
+    fix edmd's own default, the same cap).  In the steady state xi0^2/T is the cooling rate
+    zeta ~ (1 - alpha^2) nu/d, so tau_k grows as 1/(1 - alpha^2): 0.027 mean free times at
+    alpha = 0.5, 0.1 at 0.9, the cap 1/chi at 0.99 (2D).
+    """
+    if run.kick_interval is not None:
+        return run.kick_interval
+    cap = 1.0 / theory.contact_value(run.density, run.d)
+    return min(cap, heating_interval(run, KICK_HEATING))
+
+
+def heating_interval(run: HomogeneousParameters, heating: float) -> float:
+    """The interval (mean free times 1/nu at the expected temperature T) in which the white
+    noise xi0^2 of ``run`` injects the fraction ``heating`` of the kinetic energy:
+    heating nu T/xi0^2 (m = 1; :func:`kick_interval`)."""
+    T = expected_temperature(run)
+    nu = theory.collision_frequency(T, run.density, run.d)
+    return heating * nu * T / thermostat_parameter(run)
+
+
+def md_contact(run, T: float) -> dict:
+    """Spring stiffness, contact time and time step of the MD.
+
+    The stiffness makes the maximal overlap of a head-on collision at relative
+    normal speed v_ref = 4 sqrt(T) equal to ``run.overlap`` (sigma = 1): for the
+    linear spring with reduced mass m/2, delta_max = v_ref sqrt(m_eff/k_n).
+    The contact time of the undamped spring is t_c = pi sqrt(m_eff/k_n) and the
+    time step dt = t_c/steps_per_contact.  About 2 % of collisions are faster
+    than v_ref in a Maxwellian gas (their overlap is at most ~1.5 times larger).
+    """
+    m_eff = 0.5
+    v_ref = 4.0 * math.sqrt(T)
+    kn = m_eff * (v_ref / run.overlap) ** 2
+    t_c = math.pi * math.sqrt(m_eff / kn)
+    return {"kn": kn, "t_contact": t_c, "dt": t_c / run.steps_per_contact, "v_ref": v_ref}
+
+
+def lammps_variables(run) -> tuple[dict, dict]:
+    """All ``-var`` values of the run's LAMMPS input, with the derived times (use
+    :func:`make_plan`)."""
+    if isinstance(run, VibratedParameters):
+        return _vibrated_variables(run)
+    T = expected_temperature(run)
+    nu = theory.collision_frequency(T, run.density, run.d)
+    p = thermostat_parameter(run)
+    total_collisions = run.equilibrate_collisions + run.collisions_per_particle
+    common = {"N": run.N, "alpha": run.alpha, "seed": run.seed}
+    substeps = 1  # DSMC steps per LAMMPS step (homogeneous DSMC: the samples within a step)
+    if run.method == "dsmc":
+        dt = run.sample_every / nu          # one DSMC step = one sample
+        nsample = 1
+        thermo = f"{run.thermostat} {p:.17g}"
+        v = dict(common, dim=run.d, density=run.density, thermo=thermo, dt=dt,
+                 T0=initial_temperature(run))
+    elif run.method == "edmd-homogeneous":
+        nsample = edmd_steps_per_sample(run.sample_every)
+        dt = run.sample_every / (nu * nsample)  # every event inside a step is exact
+        thermo = (f"gaussian {p:.17g}" if run.thermostat == "gaussian"
+                  else f"noise {p:.17g} {run.seed} kick {kick_interval(run) / nu:.17g}")
+        v = dict(common, dim=run.d, L=run.box_side, thermo=thermo, T0=T, dt=dt,
+                 tc=run.tc / nu)
+    else:
+        contact = md_contact(run, T)
+        dt = contact["dt"]
+        nsample = max(1, round(run.sample_every / (nu * dt)))
+        # thermostat applied every M steps, M dt <= 1 % of the mean free time 1/nu
+        every = max(1, math.floor(THERMOSTAT_INTERVAL / (nu * dt)))
+        fix = (f"thermostat/stochastic {p:.17g} {run.seed} every {every}"
+               if run.thermostat == "stochastic" else f"thermostat/gaussian {p:.17g} every {every}")
+        L = math.sqrt(run.N / run.density)
+        v = dict(common, L=L, kn=contact["kn"], thermo_fix=fix, T0=T, dt=dt)
+    steps_per_collision = 1.0 / (nu * dt)
+    if run.method == "dsmc":
+        restart_steps = (0 if run.restart_every_collisions == 0
+                         else max(1, round(run.restart_every_collisions * steps_per_collision)))
+        samples = GAUSSIAN_SAMPLES if run.thermostat == "gaussian" else 1
+        # a LAMMPS step holds whole DSMC steps of `samples` samples each (powers of 2)
+        substeps = max(samples, dsmc_substeps(run.N, run.sample_every,
+                                              math.ceil(total_collisions * steps_per_collision),
+                                              restart_steps))
+        # exact: substeps is a power of 2
+        v.update(substeps=substeps, samples=samples, step_dt=substeps * dt)
+    # the last step, restarts and thermo lines at samples and at LAMMPS steps
+    unit = nsample * substeps
+    nsteps = unit * math.ceil(total_collisions * steps_per_collision / unit)
+    nrestart = 0 if run.restart_every_collisions == 0 else max(
+        unit, unit * round(run.restart_every_collisions * steps_per_collision / unit))
+    v.update(nsteps=nsteps, nsample=nsample, nrestart=nrestart,
+             nthermo=max(unit, unit * (nsteps // 20 // unit)))
+    derived = {"template": run.template, "T_expected": T, "collision_frequency": nu,
+               "thermostat_parameter": p, "dt": dt, "sample_dt": nsample * dt,
+               "steps_per_collision_per_particle": steps_per_collision,
+               "equilibrate_steps": math.ceil(run.equilibrate_collisions * steps_per_collision)}
+    if run.method == "md-homogeneous":
+        derived.update(md_contact(run, T), thermostat_every=int(v["thermo_fix"].split()[-1]))
+        derived["restitution_realised"] = measure_restitution(run.alpha, v["kn"], dt, math.sqrt(T))
+    return v, derived
+
+
+def _vibrated_variables(run: VibratedParameters) -> tuple[dict, dict]:
+    """-var values of md_vibrated.in / dsmc_vibrated.in / edmd_vibrated.in.
+
+    dsmc_vibrated.in also takes ``cells``, ``cell_shape`` (which way the ranks cut the box),
+    and ``initial_state``, the data file of the rank-independent initial state that
+    :func:`workflow.runner.run_lammps` writes before a fresh start
+    (:mod:`workflow.initial_state`); the rank count ``np`` is the launch's, never the
+    plan's (a run may resume on another).
+
+    Times are measured in collisions per particle at the mean density and the wall's
+    temperature scale T_ref (collision frequency of a Maxwellian gas,
+    analysis.theory.collision_frequency); the gas near the elastic wall is denser and
+    colder, so these are nominal rates.
+    """
+    T = run.T_ref
+    nu = theory.collision_frequency(T, run.density, 2)
+    total_collisions = run.equilibrate_collisions + run.collisions_per_particle
+    v = {"N": run.N, "H": run.H, "L": run.L, "alpha": run.alpha, "seed": run.seed, "T0": T,
+         "wall": run.wall_arguments(), "xlo": -run.A if run.wall == "sine" else 0.0}
+    derived = {"template": run.template, "T_ref": T, "collision_frequency": nu, "L": run.L,
+               "mean_free_path": run.mean_free_path}
+    if run.method == "dsmc-vibrated":
+        dt = run.dsmc_step / nu
+        nx, ny = run.cells  # schema: at most N cells, np divides the cut direction's count
+        cells = nx if run.cell_shape == "slab" else f"{nx} {ny}"
+        v.update(cells=cells, cell_shape=run.cell_shape, enskog="yes" if run.enskog else "no",
+                 initial_state=rundir.INITIAL_STATE)
+        derived.update(cells=cells, cell_shape=run.cell_shape, cells_x=nx, cells_y=ny,
+                       cell_dx=(run.H - v["xlo"]) / nx, cell_dy=run.L / ny,
+                       atoms_per_cell=run.N / (nx * ny))
+    elif run.method == "edmd-vibrated":
+        dt = run.sample_every / (nu * edmd_steps_per_sample(run.sample_every))
+        v["tc"] = run.tc / nu
+    else:
+        contact = md_contact(run, T)
+        dt = contact["dt"]
+        v["kn"] = contact["kn"]
+        derived.update(contact)
+        derived["restitution_realised"] = measure_restitution(run.alpha, contact["kn"], dt,
+                                                              math.sqrt(T))
+    steps_per_collision = 1.0 / (nu * dt)
+    nsample = max(1, round(run.sample_every * steps_per_collision))
+    ndump = max(nsample, nsample * round(run.dump_every * steps_per_collision / nsample))
+    nsteps = ndump * math.ceil(total_collisions * steps_per_collision / ndump)
+    nrestart = 0 if run.restart_every_collisions == 0 else max(
+        ndump, ndump * round(run.restart_every_collisions * steps_per_collision / ndump))
+    v.update(dt=dt, nsteps=nsteps, nsample=nsample, ndump=ndump, nrestart=nrestart,
+             nthermo=max(nsample, nsteps // 20))
+    derived.update(dt=dt, sample_dt=nsample * dt, dump_dt=ndump * dt,
+                   steps_per_collision_per_particle=steps_per_collision,
+                   equilibrate_steps=math.ceil(run.equilibrate_collisions * steps_per_collision))
+    return v, derived

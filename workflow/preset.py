@@ -4,7 +4,7 @@ A preset is a TOML file (``presets/quick.toml``, ``presets/paper.toml``; copy on
 it).  :func:`load_preset` validates it once, against :class:`Preset`, before anything runs:
 an unknown table or key, or a value outside its range, is a :class:`ParameterError` that
 names the file, the key, the value and the valid range.  :meth:`Preset.groups` turns it
-into the run parameter sets (``HomogeneousRun`` / ``VibratedRun``, validated in turn),
+into the run parameter sets (``HomogeneousParameters`` / ``VibratedParameters``, validated in turn),
 grouped by the figure or number they feed.
 """
 from __future__ import annotations
@@ -17,8 +17,8 @@ from pathlib import Path
 
 import contextlib
 
-from .schema import (COLLISIONS_MAX, DENSITY_MIN, N_MAX, NP_MAX, THERMOSTATS, HomogeneousRun,
-                     ParameterError, VibratedRun, WALLS, check_float, check_int, load_toml)
+from .schema import (COLLISIONS_MAX, DENSITY_MIN, N_MAX, NP_MAX, THERMOSTATS, HomogeneousParameters,
+                     ParameterError, VibratedParameters, WALLS, check_float, check_int, load_toml)
 
 
 @dataclass(frozen=True)
@@ -159,13 +159,13 @@ class Preset:
         m = self.md_homogeneous
         if m.collisions_per_particle > 0:
             with _gives("[md_homogeneous]"):
-                out["section3"].append(HomogeneousRun(
+                out["section3"].append(HomogeneousParameters(
                     method="md-homogeneous", N=m.N, alpha=m.alpha, thermostat="stochastic",
                     seed=self.seed, collisions_per_particle=m.collisions_per_particle, sample_every=0.25, np=m.np))
         e = self.edmd_homogeneous
         if e.collisions_per_particle > 0:
             with _gives("[edmd_homogeneous]"):
-                out["section3"] += [HomogeneousRun(
+                out["section3"] += [HomogeneousParameters(
                     method="edmd-homogeneous", N=e.N, alpha=e.alpha, thermostat=t, seed=self.seed,
                     collisions_per_particle=e.collisions_per_particle) for t in e.thermostats]
         v = self.vibrated
@@ -173,20 +173,20 @@ class Preset:
                      "sine": {"A": 0.5, "omega": 2.0}}
         with _gives("[vibrated]"):
             def profiles(method, walls, production):
-                return [VibratedRun(method=method, N=v.N, H=v.H, density=v.density,
-                                    alpha=v.alpha, wall=w, seed=self.seed,
-                                    collisions_per_particle=production, sample_every=0.5,
-                                    dump_every=production / 2000, **wall_args[w]) for w in walls]
+                return [VibratedParameters(method=method, N=v.N, H=v.H, density=v.density,
+                                           alpha=v.alpha, wall=w, seed=self.seed,
+                                           collisions_per_particle=production, sample_every=0.5,
+                                           dump_every=production / 2000, **wall_args[w]) for w in walls]
 
             prof = profiles("dsmc-vibrated", v.walls, v.dsmc_collisions_per_particle)
             if v.edmd_collisions_per_particle > 0:
                 prof += profiles("edmd-vibrated", v.edmd_walls, v.edmd_collisions_per_particle)
             if v.md_collisions_per_particle > 0:
-                prof.append(VibratedRun(method="md-vibrated", N=v.N, H=v.H, density=v.density,
-                                        alpha=v.alpha, wall="thermal", T0=1.0, seed=self.seed,
-                                        collisions_per_particle=v.md_collisions_per_particle, sample_every=0.5,
-                                        dump_every=v.md_collisions_per_particle / 300, overlap=v.md_overlap,
-                                        np=v.md_np))
+                prof.append(VibratedParameters(method="md-vibrated", N=v.N, H=v.H, density=v.density,
+                                               alpha=v.alpha, wall="thermal", T0=1.0, seed=self.seed,
+                                               collisions_per_particle=v.md_collisions_per_particle, sample_every=0.5,
+                                               dump_every=v.md_collisions_per_particle / 300, overlap=v.md_overlap,
+                                               np=v.md_np))
         if prof:
             out["profiles"] = prof
         s = self.scans
@@ -201,7 +201,7 @@ class Preset:
         if e.collisions_per_particle > 0:
             H = math.sqrt(e.N / e.density)
             with _gives("[localenergy]"):
-                out["localenergy"] = [VibratedRun(
+                out["localenergy"] = [VibratedParameters(
                     method="dsmc-vibrated", N=e.N, H=H, density=e.density, alpha=e.alpha,
                     wall="thermal", T0=1.0, seed=self.seed, collisions_per_particle=e.collisions_per_particle,
                     sample_every=0.5, dump_every=e.collisions_per_particle / 2000)]
@@ -217,39 +217,10 @@ def _gives(section: str):
         raise ParameterError(f"{section} gives an invalid run: {exc}") from None
 
 
-#: preset keys of granfluct <= 0.1 ("cpp": collisions per particle), read under their new
-#: names with a deprecation message
-RENAMED_KEYS = {"homogeneous": {"cpp": "collisions_per_particle",
-                                "elastic_cpp": "elastic_collisions_per_particle"},
-                "md_homogeneous": {"cpp": "collisions_per_particle"},
-                "vibrated": {"dsmc_cpp": "dsmc_collisions_per_particle",
-                             "md_cpp": "md_collisions_per_particle"},
-                "scans": {"cpp_floor": "collisions_per_particle_floor"},
-                "localenergy": {"cpp": "collisions_per_particle"}}
-
-
-def _renamed(path: str, name: str, table: dict) -> dict:
-    """``table`` with its deprecated keys (:data:`RENAMED_KEYS`) under their new names; a
-    message on stderr for each, an error when both names are given."""
-    out = dict(table)
-    for old, new in RENAMED_KEYS.get(name, {}).items():
-        if old not in out:
-            continue
-        if new in out:
-            raise ParameterError(f"preset {path}: [{name}] {old}={out[old]!r} is invalid: valid "
-                                 f"range is unset: it is the deprecated name of {new}, also given")
-        print(f"granfluct: warning: preset {path}: [{name}] {old} is deprecated, read as {new}",
-              file=sys.stderr)
-        out[new] = out.pop(old)
-    return out
-
-
 def _check_section(path: str, name: str, cls, table) -> object:
     if not isinstance(table, dict):
         raise ParameterError(f"preset {path}: {name}={table!r} is invalid: valid range is a "
                              f"table [{name}]")
-    typed_as = {new: old for old, new in RENAMED_KEYS.get(name, {}).items() if old in table}
-    table = _renamed(path, name, table)
     known = {f.name: f for f in fields(cls)}
     unknown = sorted(set(table) - set(known))
     if unknown:
@@ -259,7 +230,7 @@ def _check_section(path: str, name: str, cls, table) -> object:
     values = {}
     for key, value in table.items():
         default = known[key].default
-        q = f"[{name}] {typed_as.get(key, key)}"
+        q = f"[{name}] {key}"
         try:
             if isinstance(default, tuple):
                 if not isinstance(value, list):
@@ -387,7 +358,7 @@ def load_preset(path) -> Preset:
     sections = {k: _check_section(str(path), k, cls, data.get(k, {})) for k, cls in SECTIONS.items()}
     preset = Preset(name=name, note=note, seed=seed, source=str(path), **sections)
     try:
-        preset.groups()  # every run validated (HomogeneousRun / VibratedRun) before anything runs
+        preset.groups()  # every run validated (HomogeneousParameters / VibratedParameters) before anything runs
     except ParameterError as exc:
         raise ParameterError(f"preset {path}: {exc}") from None
     return preset

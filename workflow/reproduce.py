@@ -27,10 +27,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from analysis.results import summary_from_dict
+
 from .io import atomic_write_text, directory_problem, make_directory
 from .preset import load_preset
 from .runner import RunError
 from .schema import ParameterError
+from .checks import check_runs
 from .sweep import is_root, run_dir, run_sweep
 
 PRESET_DIR = Path(__file__).resolve().parents[1] / "presets"
@@ -172,12 +175,33 @@ def figures(view: Path, fig_root: Path, groups: dict, covariance=()) -> dict:
     return made
 
 
-def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> Path:
+#: the preset sections behind each group of runs (for messages)
+GROUP_SOURCES = {"section3": "[homogeneous], [md_homogeneous] and [edmd_homogeneous]",
+                 "profiles": "[vibrated]",
+                 "scan_square": "[scans] square", "scan_L": "[scans] L", "scan_H": "[scans] H",
+                 "localenergy": "[localenergy]"}
+
+
+def plan_preset(preset) -> list:
+    """The plans of every run of the preset (:class:`workflow.preset.Preset`), group by
+    group in the order of its ``groups()`` (:func:`workflow.checks.check_runs`; a refused
+    run is named with the preset section that made it)."""
+    plans = []
+    for g, runs in preset.groups().items():
+        source = GROUP_SOURCES.get(g, g)
+        plans += check_runs(runs, context=lambda r: f"preset {preset.source}: {source} gives "
+                                                    f"the run {r.label()}")
+    return plans
+
+
+def reproduce(preset: str, out: Path | None = None, jobs: int | None = None,
+              plans: list | None = None) -> Path:
     """Run (or reuse) every run of the preset, draw the figures, write the report.
 
-    Returns the path of ``report/index.html``.  Raises ParameterError (bad preset) before
-    anything runs; RunError when runs fail, after writing the report of the runs that
-    finished (marked incomplete, naming the failures; the finished runs stay cached).
+    ``plans``: :func:`plan_preset` of the preset (made here when not given).  Returns the
+    path of ``report/index.html``.  Raises ParameterError (bad preset) before anything runs;
+    RunError when runs fail, after writing the report of the runs that finished (marked
+    incomplete, naming the failures; the finished runs stay cached).
     """
     from analysis.report import write_report
 
@@ -187,6 +211,7 @@ def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> 
     check_outputs(out)
     t0 = time.perf_counter()
     groups = p.groups()
+    plans = plan_preset(p) if plans is None else plans
     flat, dirs = [], {}
     for g, runs in groups.items():
         dirs[g] = [run_dir(out / "runs" / g, r) for r in runs]
@@ -198,7 +223,8 @@ def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> 
               file=sys.stderr, flush=True)
     failed = {}
     summaries = run_sweep([r for r, _ in flat], out / "runs", jobs=jobs,
-                          dirs=[d for _, d in flat], failed=failed, name="reproduce")
+                          dirs=[d for _, d in flat], failed=failed, name="reproduce",
+                          plans=plans)
     if not is_root():
         if failed:
             raise RunError(f"{len(failed)} of {len(flat)} runs failed (see rank 0's report)")
@@ -212,7 +238,7 @@ def reproduce(preset: str, out: Path | None = None, jobs: int | None = None) -> 
                 failures.append({"group": g, "run": r.label(), "dir": str(d),
                                  "error": failed[i + k]})
             else:
-                by_group[g].append((r, d, summaries[i + k]))
+                by_group[g].append((r, d, summary_from_dict(summaries[i + k])))
         i += len(runs)
     by_group = {g: v for g, v in by_group.items() if v}
     view = _make_view(out, groups, dirs)

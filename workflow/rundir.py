@@ -792,6 +792,7 @@ def runs_below(root) -> tuple[list, list[tuple[Path, str]]]:
 
     from analysis.homogeneous import load_series
     from analysis.records import RunRecord
+    from analysis.results import SchemaError, summary_from_dict
 
     root = Path(root)
     records, damaged, seen = [], [], set()
@@ -820,7 +821,12 @@ def runs_below(root) -> tuple[list, list[tuple[Path, str]]]:
                 continue
         derived = summary.get("derived")
         last_step = derived.get("last_step") if isinstance(derived, dict) else None
-        records.append(RunRecord(name=str(out), summary=summary,
+        try:
+            typed = summary_from_dict(summary)
+        except (SchemaError, KeyError, TypeError, ValueError) as exc:
+            damaged.append((out / SUMMARY, f"is not a summary this granfluct reads ({exc})"))
+            continue
+        records.append(RunRecord(name=str(out), summary=typed,
                                  series=functools.partial(load_series, out / SERIES, last_step),
                                  trajectory=functools.partial(_trajectory, out, summary),
                                  memo=functools.partial(_memo, out, summary)))

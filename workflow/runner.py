@@ -11,6 +11,7 @@ so a kill at any instant leaves a run the same command finishes with the same nu
 """
 from __future__ import annotations
 
+import dataclasses
 import errno
 import math
 import os
@@ -22,12 +23,12 @@ import sys
 import time
 from pathlib import Path
 
-from . import initial_state, launch, paths, plan, provenance, rundir
+from . import checks, initial_state, launch, paths, provenance, rundir
 from .errors import RunError
 from .io import (DamagedFileError, UnsafePathError, atomic_copy, atomic_write_json,
                  atomic_write_text, json_clean, read_json)
-from .runplan import RunPlan, make_plan
-from .schema import EXTEND_MAX_FACTOR, VibratedRun
+from .plan import Plan, make_plan
+from .schema import EXTEND_MAX_FACTOR, VibratedParameters
 
 from analysis import results
 from analysis.estimators import SeriesTooShortError
@@ -224,14 +225,16 @@ FAILURE_HINTS = {"keyword tc t_c": "granfluct: the TC model of fix edmd is the r
 # ---------------------------------------------------------------------------
 # one run
 
-def run_system(run, out: Path, force: bool = False) -> dict:
-    """Run one system (HomogeneousRun or VibratedRun) in ``out``; return its summary.
+def run_system(run, out: Path, force: bool = False, plan: Plan | None = None) -> dict:
+    """Run one system (HomogeneousParameters or VibratedParameters) in ``out``; return its summary.
 
     A finished run with the same key is returned as is unless ``force``.  Before anything
     is written, ``out`` must be new, empty or this run's directory
     (:func:`workflow.rundir.check_directory`) and the plan must be sane.  Anything that
     writes holds the directory's lock (:class:`workflow.rundir.RunLock`): a second process
-    given the same directory gets a RunError naming the holder.
+    given the same directory gets a RunError naming the holder.  ``plan``: the run's plan
+    from :func:`workflow.checks.check_runs` (made here when not given; a run that exists
+    reads its own from run.json).
     """
     out = Path(out)
     key = run.key(provenance.code_version(run.template))
@@ -239,10 +242,13 @@ def run_system(run, out: Path, force: bool = False) -> dict:
     if summary is None:
         meta = rundir.check_directory(out, key, run.as_dict(), force)
         # the plan is made once, before anything is written, and read back from run.json
-        the_plan = RunPlan.from_meta(meta) if meta is not None and not force else make_plan(run)
-        plan.check_plan(run, the_plan.variables, the_plan.derived)
+        if meta is not None and not force:
+            plan = Plan.from_meta(meta)
+        elif plan is None:
+            plan = make_plan(run)
+        checks.check_plan(run, plan)
         with rundir.RunLock(out) as lock:
-            summary = _run_locked(run, out, key, force, the_plan, lock)
+            summary = _run_locked(run, out, key, force, plan, lock)
     report_warnings(out, summary)
     return summary
 
@@ -259,7 +265,7 @@ def current_summary(out: Path, key: str) -> dict | None:
     return rundir.RunDirectory(out).current_summary(key)
 
 
-def _run_locked(run, out: Path, key: str, force: bool, the_plan: RunPlan,
+def _run_locked(run, out: Path, key: str, force: bool, plan: Plan,
                 lock: rundir.RunLock) -> dict:
     """:func:`run_system` once the lock of ``out`` is held."""
     rundir.remove_temporaries(out)
@@ -272,8 +278,8 @@ def _run_locked(run, out: Path, key: str, force: bool, the_plan: RunPlan,
     if meta is None or force:
         for f in rundir.simulation_files(out):
             f.unlink()
-        meta = {"key": key, "params": run.as_dict(), "lammps_variables": the_plan.variables,
-                "derived": the_plan.derived, "provenance": provenance.collect(run.np, run.template),
+        meta = {"key": key, "params": run.as_dict(), **plan.as_meta(),
+                "provenance": provenance.collect(run.np, run.template),
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S"), "launches": []}
         rundir.write_meta(out, meta)
     else:
@@ -383,10 +389,11 @@ def _summary(out: Path, run, meta: dict, notes: list) -> dict:
         (out / rundir.H5MD).unlink()  # not the sealed copy: rebuilt from the sealed dump parts
         notes.append(f"{out / rundir.H5MD} is not the copy a summary sealed: rebuilt from the "
                      "dump parts")
-    derived = dict(meta["derived"], last_step=rundir.target_step(meta))
+    derived = dataclasses.replace(results.Derived.from_dict(meta["derived"]),
+                                  last_step=rundir.target_step(meta))
     # the analysis is given arrays and paths; the run directory's file names are rundir's
-    data = homogeneous.load_series(out / rundir.SERIES, derived["last_step"])
-    if isinstance(run, VibratedRun):
+    data = homogeneous.load_series(out / rundir.SERIES, derived.last_step)
+    if isinstance(run, VibratedParameters):
         from analysis import vibrated  # MDAnalysis: imported when needed
 
         summary = vibrated.summarize_run(data, run, derived, parts=rundir.dump_parts(out),

@@ -8,10 +8,10 @@ a string or a bool where a number belongs is an error, never a coercion; an inte
 parameter takes an integer or an integral float (TOML ``N = 1e3``, ``--N 1e3``).  A
 parameter that the run would ignore (``xi2`` under the Gaussian thermostat, ``overlap`` of
 a DSMC run, ``T0`` of a sawtooth wall, ...) is an error too.  The bounds keep every derived
-quantity finite and sane (see docs/bad_inputs.md); :mod:`workflow.plan` then bounds what a
-run costs (LAMMPS steps, disk).  A validated :class:`HomogeneousRun` is immutable; its
-:meth:`~HomogeneousRun.key` (a hash of every parameter that changes the numbers, with the
-code version; not the rank count of dsmc-vibrated, :meth:`VibratedRun.identity`) names its
+quantity finite and sane (see docs/bad_inputs.md); :mod:`workflow.checks` then bounds what a
+run costs (LAMMPS steps, disk).  A validated :class:`HomogeneousParameters` is immutable; its
+:meth:`~HomogeneousParameters.key` (a hash of every parameter that changes the numbers, with the
+code version; not the rank count of dsmc-vibrated, :meth:`VibratedParameters.identity`) names its
 run directory, so a sweep reuses finished runs.
 
 Each parameter is described once, in its field's metadata (:func:`parameter`: ``help``,
@@ -67,7 +67,7 @@ T_MIN, T_MAX = 1e-20, 1e20
 #: number densities below this are a typo (mean free path > 3.5e8 sigma); in DSMC the
 #: density only sets the unit of time, so a larger one gives the same physics
 DENSITY_MIN = 1e-9
-#: longest run length, collisions per particle (plan.py refuses long runs much earlier)
+#: longest run length, collisions per particle (checks.py refuses long runs much earlier)
 COLLISIONS_MAX = 1e12
 #: a production too short for its error bars is continued, at most to this multiple of the
 #: requested length (workflow.runner); the bounds on sample_every assume it
@@ -343,13 +343,13 @@ def describe(cls, name: str, default: bool = True, choices: bool = True) -> str:
 
 
 def cli_parameters() -> dict:
-    """Every parameter of HomogeneousRun and VibratedRun but ``method``: name -> (type, help),
-    in field order (HomogeneousRun's first).  ``type`` is ``int``, ``float``, ``str`` or
+    """Every parameter of HomogeneousParameters and VibratedParameters but ``method``: name -> (type, help),
+    in field order (HomogeneousParameters's first).  ``type`` is ``int``, ``float``, ``str`` or
     ``bool`` (Optional removed).  The help is :func:`describe`'s; a parameter of one class
     only, or one whose two descriptions differ, says which gas each is for ("homogeneous
     gas: ...; vibrated gas: ..."), and one whose defaults only differ gives both.  The
     ``granfluct run`` options are made from it."""
-    classes = ((HomogeneousRun, "homogeneous gas"), (VibratedRun, "vibrated gas"))
+    classes = ((HomogeneousParameters, "homogeneous gas"), (VibratedParameters, "vibrated gas"))
     types, entries = {}, {}
     for cls, who in classes:
         hints = get_type_hints(cls)
@@ -656,7 +656,7 @@ KICK_RANGE = (1e-3, 30.0)
 
 
 @dataclass(frozen=True)
-class HomogeneousRun:
+class HomogeneousParameters:
     """One homogeneously driven gas (paper sec. III), by DSMC, by LAMMPS soft MD or by
     event-driven MD of hard disks/spheres (fix edmd).
 
@@ -712,9 +712,9 @@ class HomogeneousRun:
     kick_interval : float, optional
         edmd-homogeneous with the white noise only: the interval tau_k between kicks, in
         mean free times at the expected temperature, KICK_RANGE[0] <= . <= KICK_RANGE[1]
-        (default :func:`workflow.runplan.kick_interval`: the interval in which the noise
-        injects runplan.KICK_HEATING = 1 % of the kinetic energy, at most one Enskog mean
-        free time, 1/chi; bench/study_kick_interval.py measures sigma_E^2 and a2 against it).
+        (default :func:`workflow.plan.kick_interval`: the interval in which the noise
+        injects plan.KICK_HEATING = 1 % of the kinetic energy, at most one Enskog mean
+        free time, 1/chi; `granfluct study kick-interval` measures sigma_E^2 and a2 against it).
     """
 
     method: str = parameter(help="simulation method", choices=METHODS)
@@ -813,7 +813,9 @@ class HomogeneousRun:
         """Collisions per particle discarded as transient."""
         if self.equilibrate is not None:
             return self.equilibrate
-        return max(20.0, 2.0 / (1.0 - self.alpha**2)) if self.alpha < 1 else 20.0
+        from analysis import theory
+
+        return theory.equilibration_collisions(self.alpha, "homogeneous")
 
     @property
     def restart_every_collisions(self) -> float:
@@ -851,7 +853,7 @@ class HomogeneousRun:
                 f"{self.thermostat} {th} seed={self.seed}")
 
     @classmethod
-    def from_mapping(cls, data: dict) -> "HomogeneousRun":
+    def from_mapping(cls, data: dict) -> "HomogeneousParameters":
         """Build from a dict (e.g. a TOML table): an unknown key or a missing required
         parameter is an error, named like any other bad input."""
         if not isinstance(data, dict):
@@ -930,7 +932,7 @@ CELLS_Y_MULTIPLES = ((32, 16), (8, 4))
 
 
 @dataclass(frozen=True)
-class VibratedRun:
+class VibratedParameters:
     """A 2D gas between a driving wall (x = 0) and an elastic wall (x = H), paper sec. II.
 
     Parameters
@@ -1007,9 +1009,9 @@ class VibratedRun:
         (the rate only, no collisional transfer: not the disks' finite-density physics,
         docs/methods.md; default False, the Boltzmann gas).
     overlap, steps_per_contact : float
-        Soft MD contact model (md-vibrated only), as for HomogeneousRun.
+        Soft MD contact model (md-vibrated only), as for HomogeneousParameters.
     tc : float
-        edmd-vibrated only: the TC model, as for HomogeneousRun (mean free times at the mean
+        edmd-vibrated only: the TC model, as for HomogeneousParameters (mean free times at the mean
         density and T_ref).
     restart_every : float, optional
         Collisions per particle between restart files (default: about 20 per run).
@@ -1151,7 +1153,7 @@ class VibratedRun:
         """Width of the periodic direction, L = N/(H density)."""
         return self.N / (self.H * self.density)
 
-    template = HomogeneousRun.template
+    template = HomogeneousParameters.template
 
     @property
     def T_ref(self) -> float:
@@ -1161,14 +1163,20 @@ class VibratedRun:
 
     @property
     def mean_free_path(self) -> float:
-        """lambda = 1/(c_2 sigma n) at the mean density (paper eq. lscale, c_2 = 2 sqrt 2)."""
-        return 1.0 / (2.0 * math.sqrt(2.0) * self.density)
+        """lambda at the mean density (:func:`analysis.theory.mean_free_path`)."""
+        from analysis import theory
+
+        return theory.mean_free_path(self.density, 2)
 
     @property
     def equilibrate_collisions(self) -> float:
+        """Collisions per particle discarded as transient."""
         if self.equilibrate is not None:
             return self.equilibrate
-        return max(5.0 / (1.0 - self.alpha**2), 2.0 * (self.H / self.mean_free_path) ** 2)
+        from analysis import theory
+
+        return theory.equilibration_collisions(self.alpha, "vibrated",
+                                               self.H / self.mean_free_path)
 
     @property
     def restart_every_collisions(self) -> float:
@@ -1206,9 +1214,9 @@ class VibratedRun:
             del out[name]
         return out
 
-    as_dict = HomogeneousRun.as_dict
-    key = HomogeneousRun.key
-    from_mapping = classmethod(HomogeneousRun.from_mapping.__func__)
+    as_dict = HomogeneousParameters.as_dict
+    key = HomogeneousParameters.key
+    from_mapping = classmethod(HomogeneousParameters.from_mapping.__func__)
 
     def label(self) -> str:
         return (f"{self.method} N={self.N} H={self.H:g} rho={self.density:g} alpha={self.alpha!r} "
@@ -1216,9 +1224,9 @@ class VibratedRun:
 
 
 def run_from_mapping(params: dict):
-    """A HomogeneousRun or, for the methods of VIBRATED_METHODS, a VibratedRun, validated."""
+    """A HomogeneousParameters or, for the methods of VIBRATED_METHODS, a VibratedParameters, validated."""
     if not isinstance(params, dict):
         fail("run", params, "a table of run parameters")
     check_choice("method", params.get("method", MISSING), METHODS + VIBRATED_METHODS)
-    cls = VibratedRun if params["method"] in VIBRATED_METHODS else HomogeneousRun
+    cls = VibratedParameters if params["method"] in VIBRATED_METHODS else HomogeneousParameters
     return cls.from_mapping(params)

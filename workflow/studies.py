@@ -9,7 +9,7 @@ so that every alpha gets the same number of independent samples.
 """
 from __future__ import annotations
 
-from .schema import EDMD_THERMOSTATS, HomogeneousRun, ParameterError, VibratedRun, check_choice
+from .schema import EDMD_THERMOSTATS, HomogeneousParameters, ParameterError, VibratedParameters, check_choice
 
 ALPHAS = (0.3, 0.5, 0.7, 0.9, 0.99)
 STATISTICS = {
@@ -21,8 +21,6 @@ STATISTICS = {
     "full": {"collisions_per_particle": 40000.0, "sizes": (100, 1000), "alphas": ALPHAS, "xi2_factors": (0.25, 1.0, 4.0),
              "elastic": {"collisions_per_particle": 10000.0, "sizes": (100, 300), "alphas": (0.995, 0.999)}},
 }
-#: the name of STATISTICS in granfluct <= 0.1 (study's --preset); removed in 0.3
-PRESETS = STATISTICS
 GAUSSIAN_FACTOR = 1.5
 
 
@@ -36,7 +34,7 @@ def _scaled(production_half: float, alpha: float) -> tuple[float, float]:
 SECTION3_METHODS = ("dsmc", "edmd-homogeneous")
 
 
-def section3_runs(statistics="demo", seed: int = 1, method: str = "dsmc") -> list[HomogeneousRun]:
+def section3_runs(statistics="demo", seed: int = 1, method: str = "dsmc") -> list[HomogeneousParameters]:
     """Runs of paper sec. III: sigma_E^2(alpha) for both thermostats and several N,
     plus alpha = 0.5 at several noise strengths (Figs. allrescaled, allrescalebis).
 
@@ -54,39 +52,39 @@ def section3_runs(statistics="demo", seed: int = 1, method: str = "dsmc") -> lis
     runs = _section3_dsmc_runs(p, seed)
     if method == "dsmc":
         return runs
-    return [HomogeneousRun.from_mapping(dict(r.as_dict(), method=method)) for r in runs
+    return [HomogeneousParameters.from_mapping(dict(r.as_dict(), method=method)) for r in runs
             if r.thermostat in EDMD_THERMOSTATS]
 
 
-def _section3_dsmc_runs(p: dict, seed: int) -> list[HomogeneousRun]:
+def _section3_dsmc_runs(p: dict, seed: int) -> list[HomogeneousParameters]:
     runs = []
     for thermostat in ("stochastic", "gaussian"):
         for N in p["sizes"]:
             for alpha in p["alphas"]:
                 production, every = _scaled(p["collisions_per_particle"] * (GAUSSIAN_FACTOR if thermostat == "gaussian" else 1),
                                      alpha)
-                runs.append(HomogeneousRun(method="dsmc", N=N, alpha=alpha, thermostat=thermostat,
-                                           seed=seed, collisions_per_particle=production,
-                                           sample_every=every))
+                runs.append(HomogeneousParameters(method="dsmc", N=N, alpha=alpha, thermostat=thermostat,
+                                                  seed=seed, collisions_per_particle=production,
+                                                  sample_every=every))
     # noise strengths at alpha = 0.5: xi2 = factor * (the value giving T = 1)
-    from .runplan import thermostat_parameter
+    from .plan import thermostat_parameter
 
     for N in p["sizes"]:
         production, every = _scaled(p["collisions_per_particle"], 0.5)
         for f in p["xi2_factors"]:
             if f == 1.0:
                 continue  # the default-xi2 run above
-            base = HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat="stochastic",
-                                  seed=seed, collisions_per_particle=production, sample_every=every)
-            runs.append(HomogeneousRun(method="dsmc", N=N, alpha=0.5, thermostat="stochastic",
-                                       xi2=f * thermostat_parameter(base), seed=seed,
-                                       collisions_per_particle=production, sample_every=every))
+            base = HomogeneousParameters(method="dsmc", N=N, alpha=0.5, thermostat="stochastic",
+                                         seed=seed, collisions_per_particle=production, sample_every=every)
+            runs.append(HomogeneousParameters(method="dsmc", N=N, alpha=0.5, thermostat="stochastic",
+                                              xi2=f * thermostat_parameter(base), seed=seed,
+                                              collisions_per_particle=production, sample_every=every))
     el = p["elastic"]
     for N in el.get("sizes", ()):
         for alpha in el["alphas"]:
             production, every = _scaled(el["collisions_per_particle"], alpha)
-            runs.append(HomogeneousRun(method="dsmc", N=N, alpha=alpha, thermostat="stochastic",
-                                       seed=seed, collisions_per_particle=production, sample_every=every))
+            runs.append(HomogeneousParameters(method="dsmc", N=N, alpha=alpha, thermostat="stochastic",
+                                              seed=seed, collisions_per_particle=production, sample_every=every))
     return runs
 
 
@@ -94,30 +92,30 @@ def _section3_dsmc_runs(p: dict, seed: int) -> list[HomogeneousRun]:
 # the white-noise kick interval of the event-driven MD
 
 #: energy injected per kick, fractions of the kinetic energy, of the study (the default
-#: of the runs is runplan.KICK_HEATING = 0.01)
+#: of the runs is plan.KICK_HEATING = 0.01)
 KICK_HEATINGS = (0.003, 0.01, 0.03, 0.1)
 
 
 def kick_interval_runs(N: int = 100, alphas=(0.3, 0.5, 0.9, 0.99), heatings=KICK_HEATINGS,
                        collisions_per_particle: float = 10000.0, seed: int = 1) -> list:
     """White noise by EDMD at several kick intervals tau_k, each the interval in which the
-    noise injects a fraction ``heating`` of the kinetic energy (runplan.heating_interval),
+    noise injects a fraction ``heating`` of the kinetic energy (plan.heating_interval),
     and the DSMC's exact white noise beside each alpha; each run collisions_per_particle
     long at alpha = 0.5, scaled by the energy's relaxation time as section III's runs:
-    how sigma_E^2 and a2 depend on tau_k (bench/study_kick_interval.py prints the table;
-    the default interval, runplan.kick_interval, comes from it)."""
-    from .runplan import heating_interval
+    how sigma_E^2 and a2 depend on tau_k (`granfluct study kick-interval` prints the table,
+    docs/validation/edmd.md; the default interval, plan.kick_interval, comes from it)."""
+    from .plan import heating_interval
 
     runs = []
     for alpha in alphas:
         production, every = _scaled(collisions_per_particle, alpha)
         common = dict(N=N, alpha=alpha, thermostat="stochastic", seed=seed,
                       collisions_per_particle=production, sample_every=every)
-        runs.append(HomogeneousRun(method="dsmc", **common))
-        base = HomogeneousRun(method="edmd-homogeneous", **common)
+        runs.append(HomogeneousParameters(method="dsmc", **common))
+        base = HomogeneousParameters(method="edmd-homogeneous", **common)
         for h in heatings:
-            runs.append(HomogeneousRun(method="edmd-homogeneous",
-                                       kick_interval=heating_interval(base, h), **common))
+            runs.append(HomogeneousParameters(method="edmd-homogeneous",
+                                              kick_interval=heating_interval(base, h), **common))
     return runs
 
 
@@ -138,7 +136,7 @@ def section2_size_scan(kind: str = "square", sizes=(100, 300, 1000, 3000), densi
     The production length is relax_factor times the heat-diffusion time across H,
     (H/lambda)^2 collisions per particle (at least collisions_per_particle_floor), so that every size gets
     a comparable number of independent samples; dumps ~1000 frames per run (300 for MD).
-    run_options : further VibratedRun parameters (e.g. overlap, np for MD).
+    run_options : further VibratedParameters parameters (e.g. overlap, np for MD).
     """
     check_choice("scan", kind, SCANS)
 
@@ -148,11 +146,11 @@ def section2_size_scan(kind: str = "square", sizes=(100, 300, 1000, 3000), densi
         H = {"square": (N / density) ** 0.5, "L": base_side, "H": N / (density * base_side)}[kind]
         production = max(collisions_per_particle_floor, relax_factor * (H / lam) ** 2)
         try:
-            runs.append(VibratedRun(method=method, N=int(N), H=float(H), density=density,
-                                    alpha=alpha, wall="thermal", T0=1.0, seed=seed,
-                                    collisions_per_particle=production, sample_every=max(0.5, production / 40000),
-                                    dump_every=production / (300 if method == "md-vibrated" else 1000),
-                                    **run_options))
+            runs.append(VibratedParameters(method=method, N=int(N), H=float(H), density=density,
+                                           alpha=alpha, wall="thermal", T0=1.0, seed=seed,
+                                           collisions_per_particle=production, sample_every=max(0.5, production / 40000),
+                                           dump_every=production / (300 if method == "md-vibrated" else 1000),
+                                           **run_options))
         except ParameterError as exc:
             raise ParameterError(f"the {kind} scan's run N={N} (H={H:g}, production "
                                  f"max({collisions_per_particle_floor:g}, {relax_factor:g} (H/lambda)^2) = {production:.4g} "

@@ -24,10 +24,10 @@ from . import progress as progress_line
 from . import provenance
 from .errors import InputError, RunError
 from .io import DamagedFileError, atomic_write_json, describe_os_error, make_directory
-from .plan import check_jobs, estimated_seconds
+from .checks import check_jobs, check_runs, estimated_seconds
 from .rundir import SUMMARY
 from .runner import run_system
-from .schema import THERMOSTATS, HomogeneousRun, fail
+from .schema import MISSING, THERMOSTATS, HomogeneousParameters, fail, load_toml
 
 GRID_KEYS = ("alpha", "N", "xi2", "gamma", "seed", "thermostat", "method", "d", "density")
 #: most runs one sweep file may expand to
@@ -45,7 +45,7 @@ def _value_key(x):
     return ("repr", repr(x))
 
 
-def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
+def expand_grid(base: dict, grid: dict) -> list[HomogeneousParameters]:
     """Cartesian product of ``grid`` (lists) over ``base``; every point validated first.
 
     A grid key overrides the same key of ``base``.  Errors (ParameterError, one line): a grid
@@ -89,13 +89,13 @@ def expand_grid(base: dict, grid: dict) -> list[HomogeneousRun]:
                 fail(f"[grid] {k}", grid[k], f"unset when thermostat = "
                       f"{params.get('thermostat')!r} ({k} applies to the {thermostat} thermostat "
                       "only; sweep each thermostat in its own file)")
-        runs.append(HomogeneousRun.from_mapping(params))
+        runs.append(HomogeneousParameters.from_mapping(params))
     return list(dict.fromkeys(runs))  # drop duplicates, keep order
 
 
 def run_dir(root: Path, run) -> Path:
-    """ROOT/<readable slug>_<cache key> for a HomogeneousRun or a VibratedRun."""
-    if isinstance(run, HomogeneousRun):
+    """ROOT/<readable slug>_<cache key> for a HomogeneousParameters or a VibratedParameters."""
+    if isinstance(run, HomogeneousParameters):
         slug = f"{run.method}_d{run.d}_N{run.N}_a{run.alpha:g}_{run.thermostat}_s{run.seed}"
     else:
         slug = f"{run.method}_N{run.N}_H{run.H:g}_a{run.alpha:g}_{run.wall}_s{run.seed}"
@@ -118,13 +118,28 @@ def is_root() -> bool:
     return comm is None or comm.Get_rank() == 0
 
 
+def load_sweep_file(path) -> dict:
+    """The tables of a sweep file (``--config`` of ``granfluct sweep``): ``{"base": {...},
+    "grid": {...}}``, both present and nothing else (ParameterError naming the key)."""
+    cfg = load_toml(path)
+    extra = sorted(k for k in cfg if k not in ("base", "grid"))
+    if extra:
+        fail(extra[0], cfg[extra[0]], "unset: a sweep file holds the tables [base] and [grid] "
+             "only (this key would be ignored)")
+    for table in ("base", "grid"):
+        if table not in cfg:
+            fail(table, MISSING, f"a table [{table}] in {path}")
+    return cfg
+
+
 #: the list of a sweep's runs, written in its root before the first run starts
 SWEEP_PLAN = "sweep.json"
 
 
 def run_sweep(runs: list, root: Path, jobs: int | None = None,
               progress="stderr", dirs: list | None = None,
-              failed: dict | None = None, name: str = "sweep") -> list[dict]:
+              failed: dict | None = None, name: str = "sweep",
+              plans: list | None = None) -> list[dict]:
     """Run every parameter set (reusing finished ones); return their summaries in order.
 
     Run i goes to ``dirs[i]`` if given, else to :func:`run_dir` (root, run).  A failed run
@@ -133,6 +148,8 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     A line per finished run goes to ``progress`` (a stream; "stderr": sys.stderr as it is
     when called; None: none); the runs done and the ETA
     are shown on stderr as ``granfluct: <name>: ...`` (:mod:`workflow.progress`).
+    ``plans``: the runs' plans from :func:`workflow.checks.check_runs` (made here when not
+    given).
     """
     root = Path(root)
     if progress == "stderr":  # the stream of the moment (not the one at import)
@@ -142,10 +159,13 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
         raise ValueError(f"dirs has {len(dirs)} entries for {len(runs)} runs")
     comm = mpi_comm()
     rank, size = (comm.Get_rank(), comm.Get_size()) if comm else (0, 1)
-    # longest first (an estimate, workflow.plan.estimated_seconds): a long run started
+    # longest first (an estimate, workflow.checks.estimated_seconds): a long run started
     # last would leave the other cores idle; under mpirun each rank takes every size-th
     # run of that order (from the parameters only, so that every rank makes the same order)
-    cost = [estimated_seconds(r) for r in runs]
+    plans = check_runs(runs) if plans is None else plans
+    if len(plans) != len(runs):
+        raise ValueError(f"plans has {len(plans)} entries for {len(runs)} runs")
+    cost = [estimated_seconds(r, p) for r, p in zip(runs, plans)]
     order = sorted(range(len(runs)), key=lambda i: (-cost[i], i))
     mine = order[rank::size]
     jobs = check_jobs(jobs) or (1 if comm else (os.cpu_count() or 1))
@@ -164,7 +184,7 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     def one(i):
         meter.start(i)
         try:
-            return i, run_system(runs[i], dirs[i])
+            return i, run_system(runs[i], dirs[i], plan=plans[i])
         finally:
             meter.finish(i)
 
