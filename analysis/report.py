@@ -362,6 +362,7 @@ def _provenance(by_group: Mapping[str, Sequence[Item]]
         for r, d, s in items:
             pv = s.provenance
             h = s if isinstance(s, HomogeneousSummary) else None
+            v = s if isinstance(s, VibratedSummary) else None
             runs.append({"group": g, "run": r.label(), "dir": d.name, "seed": r.seed,
                          "mpi_ranks": pv.mpi_ranks, "wall_seconds": s.wall_seconds,
                          "git_commit": pv.git_commit, "lammps_version": pv.lammps_version,
@@ -369,7 +370,8 @@ def _provenance(by_group: Mapping[str, Sequence[Item]]
                          "granfluct_version": pv.granfluct_version,
                          "candidates": None if h is None else h.candidates,
                          "majorant_violations": None if h is None else h.majorant_violations,
-                         **{k: getattr(s, k, None) for k in EVENT_COUNTS}})
+                         "collisions": s.collisions, "cell_crossings": s.cell_crossings,
+                         "wall_collisions": None if v is None else v.wall_collisions})
     keys = ("git_commit", "lammps_version", "plugin_sha256", "granfluct_version")
     common = {k: sorted({str(r[k]) for r in runs}) for k in keys}
     return common, runs

@@ -10,6 +10,10 @@ their JSON key, unit and meaning (``dataclasses.fields(cls)[i].metadata``).
 current).  Every summary has a ``kind`` ("homogeneous" or "vibrated") and a
 ``schema_version`` (:data:`SCHEMA_VERSION`); a summary of a later schema version is refused.
 
+Every field is typed but ``params``, the run's validated parameters as a mapping: their type
+is :mod:`workflow.schema`'s, which analysis/ does not import (the figures and the report
+read them by name, as the parameters' own names).
+
 Units: LAMMPS ``lj``, m = sigma = k_B = 1 (energies in units of the temperature scale of the
 run: T = 1 by default for the homogeneous gas, the wall's T_ref for the vibrated gas).
 Errors are blocked-jackknife errors with blocks of 10 tau_int (docs/theory.md §M).
@@ -515,7 +519,9 @@ def kind_of_method(method: str) -> str:
 def summary_from_dict(data: Mapping[str, Any]) -> Summary:
     """The typed summary of a ``summary.json`` mapping.
 
-    SchemaError for a missing or unknown kind or a later schema version.
+    SchemaError for a missing or unknown kind, or another schema version (an older one is
+    recomputed from the stored data by the next ``granfluct run``, ``sweep`` or
+    ``reproduce`` of the run).
     """
     kind = data.get("kind")
     if kind not in SUMMARIES:
@@ -524,6 +530,10 @@ def summary_from_dict(data: Mapping[str, Any]) -> Summary:
     if not isinstance(version, int) or version > SCHEMA_VERSION:
         raise SchemaError(f"schema_version={version!r} is newer than this granfluct's "
                           f"{SCHEMA_VERSION}: update granfluct")
+    if version < SCHEMA_VERSION:
+        raise SchemaError(f"schema_version={version!r} is older than this granfluct's "
+                          f"{SCHEMA_VERSION}: granfluct run (or sweep, reproduce) with the "
+                          "run's parameters recomputes it from the stored data")
     summary: Summary = SUMMARIES[kind].from_dict(dict(data, schema_version=version))
     return summary
 

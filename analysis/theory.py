@@ -784,9 +784,16 @@ def equilibration_collisions(alpha: float, kind: str, H_over_lambda: float = 0.0
     -------
     collisions per particle (dimensionless).
     """
+    return max(equilibration_terms(alpha, kind, H_over_lambda).values())
+
+
+def equilibration_terms(alpha: float, kind: str, H_over_lambda: float = 0.0) -> dict:
+    """The terms of eq. equilibration (docs/theory.md §M5) whose largest is
+    :func:`equilibration_collisions`: ``floor``, ``relaxation`` (c/(1 - alpha^2), 0 at
+    alpha = 1) and ``diffusion`` (c' (H/lambda)^2), in collisions per particle."""
     floor, c, diffusion, _ = EQUILIBRATION_RULE[kind]
-    relax = c / (1.0 - alpha**2) if alpha < 1 else 0.0
-    return max(floor, relax, diffusion * H_over_lambda**2)
+    return {"floor": floor, "relaxation": c / (1.0 - alpha**2) if alpha < 1 else 0.0,
+            "diffusion": diffusion * H_over_lambda**2}
 
 
 def ell_max(N: ArrayLike, L: ArrayLike, d: int, sigma: float = 1.0) -> ArrayLike:

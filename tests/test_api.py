@@ -60,12 +60,16 @@ def test_open_run_refuses_a_directory_that_is_not_a_run(tmp_path):
         granfluct.open_run(tmp_path)
 
 
-def test_a_summary_of_a_later_schema_is_refused(small_run):
+def test_a_summary_of_another_schema_is_refused(small_run):
     raw = dict(small_run.summary.raw, schema_version=results.SCHEMA_VERSION + 1)
     with pytest.raises(results.SchemaError, match="newer than this granfluct"):
         results.summary_from_dict(raw)
     with pytest.raises(results.SchemaError, match="not a summary kind"):
         results.summary_from_dict(dict(raw, kind="cooling"))
+    # an older layout (renamed keys) is not read as this one: recomputed by the next run
+    with pytest.raises(results.SchemaError, match="older than this granfluct's 2: granfluct "
+                                                  "run"):
+        results.summary_from_dict(dict(raw, schema_version=results.SCHEMA_VERSION - 1))
 
 
 def test_the_plan_is_made_once(small_run, monkeypatch, tmp_path):

@@ -3,7 +3,7 @@
 >>> import granfluct
 >>> r = granfluct.run("dsmc", out="runs/a", N=100, alpha=0.9, thermostat="gaussian",
 ...                   seed=1, collisions_per_particle=2000)      # doctest: +SKIP
->>> print(r.summary.sigma_E2, r.summary.theory["sigma_E2_brey_finiteN"])  # doctest: +SKIP
+>>> print(r.summary.sigma_E2, r.summary.theory.sigma_E2_brey_finiteN)  # doctest: +SKIP
 >>> E = r.series()["E"]                                             # doctest: +SKIP
 
 The command line is made of these functions (``granfluct run`` is :func:`run`,
@@ -57,7 +57,11 @@ class Run:
         except ParameterError as exc:
             raise DamagedFileError(self.directory.meta_file, "holds parameters this "
                                           f"version cannot read ({exc})") from None
-        self.plan = Plan.from_meta(meta)
+        try:
+            self.plan = Plan.from_meta(meta)
+        except (results.SchemaError, KeyError, TypeError, ValueError) as exc:
+            raise DamagedFileError(self.directory.meta_file, "holds a plan this version "
+                                   f"cannot read ({exc})") from None
 
     def __repr__(self) -> str:
         return f"Run({str(self.path)!r}: {self.params.label()}, {self.status})"

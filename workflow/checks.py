@@ -222,8 +222,8 @@ def _refuse(run, p: dict, exceeded: list) -> None:
         kind = "vibrated" if isinstance(run, VibratedParameters) else "homogeneous"
         _, coefficient, per_diffusion, law = theory.EQUILIBRATION_RULE[kind]
         if per_diffusion:
-            diffusion = per_diffusion * (run.H / run.mean_free_path) ** 2
-            if diffusion >= coefficient / (1.0 - run.alpha**2):
+            terms = theory.equilibration_terms(run.alpha, kind, run.H / run.mean_free_path)
+            if terms["diffusion"] >= terms["relaxation"]:
                 h_max = run.mean_free_path * math.sqrt(eq_max / per_diffusion)
                 valid = f"H <= {short_number(h_max)}" if eq_max > 0 else "a smaller H"
                 fail("H", typed(run, "H"), f"{valid} with the default equilibration "

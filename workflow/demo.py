@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from analysis.results import summary_from_dict
+
 from . import rundir
 from .checks import check_runs
 from .io import atomic_write_json, atomic_write_text, make_directory
@@ -23,22 +25,25 @@ def demo_runs() -> list[HomogeneousParameters]:
                               collisions_per_particle=600, equilibrate=20, sample_every=0.25)]
 
 
-def table(summaries: list[dict]) -> str:
-    """Markdown table: measured sigma_E^2 (+- error) beside the theory values."""
+def table(summaries: list) -> str:
+    """Markdown table: measured sigma_E^2 (+- error) beside the theory values, from the runs'
+    typed summaries (:class:`analysis.results.HomogeneousSummary`)."""
     lines = ["| method | thermostat | N | alpha | sigma_E^2 | theory (N/(N-1) x) | "
              "(meas - th)/err | N_f | T_E | a2 (theory) | tau_int [coll/particle] | wall [s] |",
              "|" + "---|" * 12]
     for s in summaries:
-        p, th = s["params"], s["theory"]
-        ref = th.get("sigma_E2_brey_finiteN", th["sigma_E2_uncorrelated_finiteN"])
-        name = "Brey" if "sigma_E2_brey_finiteN" in th else "uncorr."
-        z = (s["sigma_E2"] - ref) / s["sigma_E2_err"]
+        p, th = s.params, s.theory
+        brey = th.sigma_E2_brey_finiteN
+        ref, name = (th.sigma_E2_uncorrelated_finiteN, "uncorr.") if brey is None else (brey,
+                                                                                      "Brey")
+        m, nf, te, a2 = s.sigma_E2, s.N_f, s.T_E, s.a2
+        z = (m.value - ref) / m.error
         lines.append(
             f"| {p['method']} | {p['thermostat']} | {p['N']} | {p['alpha']:g} | "
-            f"{s['sigma_E2']:.4f} +- {s['sigma_E2_err']:.4f} | {ref:.4f} ({name}) | {z:+.1f} | "
-            f"{s['N_f']:.1f} +- {s['N_f_err']:.1f} | {s['T_E']:.4f} +- {s['T_E_err']:.4f} | "
-            f"{s['a2']:.4f} +- {s['a2_err']:.4f} ({th['a2']:.4f}) | "
-            f"{s['tau_int_collisions']:.2f} | {s['wall_seconds']:.1f} |")
+            f"{m.value:.4f} +- {m.error:.4f} | {ref:.4f} ({name}) | {z:+.1f} | "
+            f"{nf.value:.1f} +- {nf.error:.1f} | {te.value:.4f} +- {te.error:.4f} | "
+            f"{a2.value:.4f} +- {a2.error:.4f} ({th.a2:.4f}) | "
+            f"{s.tau_int_collisions:.2f} | {s.wall_seconds:.1f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -58,7 +63,8 @@ def demo(out: Path, jobs: int | None = None, plans: list | None = None) -> None:
             "Short runs (reduced statistics). Theory: eq. sigmauncorr (stochastic, uncorrelated "
             "velocities; the paper shows the simulations lie above it) and Brey et al. "
             "eq. sigmaegauss with the corrected a2 (gaussian), both times N/(N-1) for the "
-            "centre-of-mass frame.\n\n" + table(summaries) + "\nFigures:\n" +
+            "centre-of-mass frame.\n\n" + table([summary_from_dict(s) for s in summaries]) +
+            "\nFigures:\n" +
             "".join(f"- {f}\n" for f in figures))
     atomic_write_text(out / "summary.md", text)
     atomic_write_json(out / "summary.json", {"runs": summaries})

@@ -158,10 +158,12 @@ class RunMeter:
         self.slot = getattr(_local, "slot", None)
         _local.launches = getattr(_local, "launches", 0) + 1
         try:
-            der = meta["derived"]
-            self.eq = int(der.get("equilibrate_steps", 0))
-            self.column = COLLISION_COLUMN.get(der.get("template"))
-            self.per_step = int(variables["N"]) / 2 / float(der["steps_per_collision_per_particle"])
+            from analysis.results import Derived
+
+            der = Derived.from_dict(meta["derived"])
+            self.eq = der.equilibrate_steps or 0
+            self.column = COLLISION_COLUMN.get(der.template)
+            self.per_step = int(variables["N"]) / 2 / der.steps_per_collision_per_particle
             self.target = int(variables["nsteps"])
             from .schema import run_from_mapping
             self.label = run_from_mapping(meta["params"]).label()

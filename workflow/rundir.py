@@ -819,13 +819,12 @@ def runs_below(root) -> tuple[list, list[tuple[Path, str]]]:
                 damaged.append((out / SUMMARY,
                                 f"is not the summary of the stored data ({problem})"))
                 continue
-        derived = summary.get("derived")
-        last_step = derived.get("last_step") if isinstance(derived, dict) else None
         try:
             typed = summary_from_dict(summary)
         except (SchemaError, KeyError, TypeError, ValueError) as exc:
             damaged.append((out / SUMMARY, f"is not a summary this granfluct reads ({exc})"))
             continue
+        last_step = None if typed.derived is None else typed.derived.last_step
         records.append(RunRecord(name=str(out), summary=typed,
                                  series=functools.partial(load_series, out / SERIES, last_step),
                                  trajectory=functools.partial(_trajectory, out, summary),

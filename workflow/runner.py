@@ -296,7 +296,7 @@ def _run_locked(run, out: Path, key: str, force: bool, plan: Plan,
                 problem = str(exc)
             if problem:
                 notes.append(f"{problem}: recomputed from the stored data")
-    atomic_copy(paths.INPUTS_DIR / meta["derived"]["template"], out / rundir.INPUT)
+    atomic_copy(paths.INPUTS_DIR / run.template, out / rundir.INPUT)
     _simulate(out, run, meta, lock)
     return _write_summary(out, run, meta, lock, notes)
 
@@ -342,8 +342,8 @@ def _extend(out: Path, run, meta: dict, lock: rundir.RunLock, exc: SeriesTooShor
     The new last step is written to ``run.json`` before LAMMPS starts, so that a run killed
     during its extension resumes the extension (and ends where an uninterrupted run ends).
     """
-    v, der = meta["lammps_variables"], meta["derived"]
-    nsample, eq = int(v["nsample"]), int(der["equilibrate_steps"])
+    v, der = meta["lammps_variables"], results.Derived.from_dict(meta["derived"])
+    nsample, eq = int(v["nsample"]), der.equilibrate_steps
     last = rundir.target_step(meta)
     requested = int(v["nsteps"]) - eq
     want = eq + math.ceil(EXTEND_MARGIN * exc.n_needed) * nsample
@@ -353,7 +353,7 @@ def _extend(out: Path, run, meta: dict, lock: rundir.RunLock, exc: SeriesTooShor
     unit *= int(v.get("substeps", 1))
     limit = min(eq + int(EXTEND_MAX_FACTOR * requested), LAMMPS_MAX_STEP)
     limit -= limit % unit
-    spc = der["steps_per_collision_per_particle"]
+    spc = der.steps_per_collision_per_particle
     if last >= limit or want > limit + (limit - last):
         # already at the limit, or so far from enough that even the limit would not do (an
         # estimate from this production): stop now rather than simulate it for nothing
@@ -364,7 +364,8 @@ def _extend(out: Path, run, meta: dict, lock: rundir.RunLock, exc: SeriesTooShor
                        f"{need:.2g}") from exc
     target = min(unit * math.ceil(max(want, last + nsample) / unit), limit)
     v["nsteps_extended"] = target
-    der["production_extended_cpp"] = (target - eq) / spc
+    meta["derived"] = dataclasses.replace(der, production_extended_cpp=(target - eq) / spc
+                                          ).as_dict()
     rundir.write_meta(out, meta)
     (out / rundir.SUMMARY).unlink(missing_ok=True)  # it sealed the data before the extension
     _simulate(out, run, meta, lock)

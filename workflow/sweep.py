@@ -161,7 +161,7 @@ def run_sweep(runs: list, root: Path, jobs: int | None = None,
     rank, size = (comm.Get_rank(), comm.Get_size()) if comm else (0, 1)
     # longest first (an estimate, workflow.checks.estimated_seconds): a long run started
     # last would leave the other cores idle; under mpirun each rank takes every size-th
-    # run of that order (from the parameters only, so that every rank makes the same order)
+    # run of that order (from the plans, which are the same on every rank)
     plans = check_runs(runs) if plans is None else plans
     if len(plans) != len(runs):
         raise ValueError(f"plans has {len(plans)} entries for {len(runs)} runs")
