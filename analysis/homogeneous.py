@@ -178,6 +178,16 @@ def summarize_series(data: np.ndarray, run, derived) -> dict:
     return out
 
 
+def realised_collisions(prod: np.ndarray, columns, N: int) -> dict:
+    """``{"production_collisions_per_particle": 2 (C_last - C_first) / N}``: the pair
+    collisions per particle the production counted (C the cumulative ``collisions`` column
+    of its rows), for the engines that count them (DSMC, EDMD); empty for the others."""
+    if "collisions" not in columns:
+        return {}
+    c = prod[:, list(columns).index("collisions")]
+    return {"production_collisions_per_particle": 2.0 * float(c[-1] - c[0]) / N}
+
+
 def counters(last_row, columns) -> dict:
     """The cumulative tallies of a series (:data:`analysis.seriesfile.COUNTERS` among its
     ``columns``) at its ``last_row``: counts as int, energies as float."""
@@ -197,7 +207,9 @@ def summarize_run(data: np.ndarray, run, derived) -> dict:
     summary.update(summarize_series(data, run, derived))
     # DSMC: majorant_violations are the candidates above the majorant they were drawn with
     # (white noise only): the thinning lacked at most (|v_ij|/w - 1) of a collision for each
-    summary.update(counters(data[-1], seriesfile.columns(derived.template)))
+    columns = seriesfile.columns(derived.template)
+    summary.update(counters(data[-1], columns))
+    summary.update(realised_collisions(production(data, derived), columns, run.N))
     summary["theory"] = theory_values(run)
     summary["T_expected"] = derived.T_expected
     return summary

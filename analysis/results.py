@@ -438,7 +438,12 @@ class Summary(_FromDict):
     tau_int_time: float = quantity("tau_int_time", "time", "tau_int in time units",
                                    error=False)
     collisions: int = entry("collisions", "pair collisions since the start of the run, "
-                            "cumulative (homogeneous DSMC; EDMD)")
+                            "cumulative (DSMC; EDMD)")
+    production_collisions_per_particle: float = quantity(
+        "production_collisions_per_particle", "collisions per particle", "pair collisions "
+        "per particle the production counted, 2 (C_last - C_first)/N, beside the "
+        "collisions_per_particle asked, a duration at the planned collision rate (DSMC; "
+        "EDMD)", error=False)
     cell_crossings: int = entry("cell_crossings", "cell crossings of fix edmd's cell lists, "
                                 "cumulative (EDMD)")
     tc_elastic_collisions: int = entry("tc_elastic_collisions", "collisions the TC model made "

@@ -26,8 +26,9 @@ import numpy as np
 
 from .io import DamagedFileError, open_data
 
-#: the columns of the vibrated gas's series (md_vibrated.in, dsmc_vibrated.in): the step, the
-#: energies E, E_x, E_y, the wall's cumulative injected energy, its power and impacts
+#: the columns of the vibrated gas's series (md_vibrated.in; dsmc_vibrated.in and
+#: edmd_vibrated.in add their engine's tallies): the step, the energies E, E_x, E_y, the
+#: wall's cumulative injected energy, its power and impacts
 VIBRATED_COLUMNS = ("step", "E", "E_x", "E_y", "energy_injected", "power", "wall_collisions")
 #: the series.dat columns of each LAMMPS input, in the order of its fix sample/series (the
 #: step first): the one layout (``tests/test_series.py`` checks it against the inputs)
@@ -40,7 +41,7 @@ COLUMNS = {
                             "energy_dissipated", "collisions", "cell_crossings",
                             "tc_elastic_collisions", "kicks"),
     "md_vibrated.in": VIBRATED_COLUMNS,
-    "dsmc_vibrated.in": VIBRATED_COLUMNS,
+    "dsmc_vibrated.in": VIBRATED_COLUMNS + ("energy_dissipated", "collisions"),
     "edmd_vibrated.in": VIBRATED_COLUMNS + ("collisions", "cell_crossings", "energy_dissipated",
                                             "tc_elastic_collisions"),
 }

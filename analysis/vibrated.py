@@ -35,7 +35,7 @@ from MDAnalysis.analysis.base import AnalysisBase, Results
 
 from . import dumps, estimators, seriesfile, theory
 from .geometry import close_packing_density, disk_centres_bound
-from .homogeneous import counters, production, production_window
+from .homogeneous import counters, production, production_window, realised_collisions
 from .io import FILE_MODE, DamagedFileError, UnsafePathError
 from .vibrated_limits import FIT_ELL_MIN, FIT_MIN_BINS, PAPER_STRIP_WIDTH, profile_bins
 
@@ -774,7 +774,9 @@ def summarize_run(data: np.ndarray, run, derived, *, parts, h5md: Path) -> dict:
     summary["E_y"] = {k: stats_y[k] for k in ("mean_E", "mean_E_err", "N_f", "N_f_err", "T_E",
                                              "T_E_err")}
     summary["power_mean"] = float(np.mean(prod[:, 5]))
-    summary.update(counters(data[-1], seriesfile.columns(derived.template)))
+    columns = seriesfile.columns(derived.template)
+    summary.update(counters(data[-1], columns))
+    summary.update(realised_collisions(prod, columns, N))
 
     # profiles from the dumps (the production's frames)
     h5, dump, summary["repairs"] = _h5md_copy(parts, h5md, run, derived)

@@ -157,6 +157,18 @@ def test_grid_and_slab_temperature_profiles_agree(tmp_path):
     threshold = stats.t.ppf(1.0 - 1e-3 / (2 * len(Tg)), dof)
     z = (Tg - Ts) / err
     assert np.all(np.abs(z) < threshold), (z, threshold, Tg, Ts)
+    # the energy balance of the series: what the wall injected less what the collisions
+    # dissipated (fix dsmc vector 1) is the change of the kinetic energy, row by row (the
+    # far wall is elastic); the production's pair collisions are counted (vector 2)
+    for name in ("grid", "slab"):
+        run = granfluct.open_run(tmp_path / name)
+        series = run.series()
+        E, inj, diss = series["E"], series["energy_injected"], series["energy_dissipated"]
+        np.testing.assert_allclose(E - E[0], inj - diss, rtol=0,
+                                   atol=1e-9 * (E[0] + diss[-1]))
+        c = series["collisions"][series.production]
+        assert run.summary.production_collisions_per_particle == 2 * (c[-1] - c[0]) / run.params.N
+        assert run.summary.collisions == series["collisions"][-1] > 0
 
 
 # ---------------------------------------------------------------------------

@@ -68,6 +68,11 @@ def test_edmd_homogeneous_end_to_end(edmd_run):
     planned = edmd_run.params.equilibrate_collisions + (
         edmd_run.params.collisions_per_particle if extended is None else extended)
     assert 2 * raw["collisions"] / edmd_run.params.N == pytest.approx(planned, rel=0.1)
+    # the production's own count, beside the duration asked
+    c = series["collisions"][series.production]
+    assert s.production_collisions_per_particle == 2 * (c[-1] - c[0]) / edmd_run.params.N
+    assert s.production_collisions_per_particle == pytest.approx(
+        planned - edmd_run.params.equilibrate_collisions, rel=0.1)
     d = edmd_run.plan.derived
     assert d.template == "edmd_homogeneous.in" and d.dt == d.sample_dt
     assert edmd_run.plan.variables["thermo"].startswith("gaussian ")
@@ -211,6 +216,8 @@ def test_edmd_vibrated_end_to_end(tmp_path, wall):
                 "energy_dissipated", "tc_elastic_collisions"):
         assert raw[key] == series[key][-1] == getattr(s, key), key
     assert raw["cell_crossings"] > raw["collisions"] > raw["wall_collisions"] > 0
+    c = series["collisions"][series.production]
+    assert s.production_collisions_per_particle == 2 * (c[-1] - c[0]) / r.params.N > 0
     assert raw["wall_seconds"] > 0
     E, inj, diss = series["E"], series["energy_injected"], series["energy_dissipated"]
     np.testing.assert_allclose(E - E[0], inj - diss, rtol=0, atol=1e-9 * (E[0] + diss[-1]))

@@ -7,7 +7,7 @@ import h5py
 import numpy as np
 import pytest
 
-from analysis import theory
+from analysis import seriesfile, theory
 from analysis.results import Derived
 from analysis.vibrated import ell_transform, fit_T0, ingest_h5md, profiles, read_h5md_attrs
 from workflow.runner import run_lammps
@@ -395,7 +395,7 @@ def test_summary_of_a_too_short_profile_asks_for_more_samples(short_vibrated_run
     nsample = int(round(derived.sample_dt / derived.dt))
     n = 4000
     rng = np.random.default_rng(1)
-    data = np.zeros((n, 7))
+    data = np.zeros((n, len(seriesfile.columns(derived.template))))
     data[:, 0] = np.arange(n) * nsample
     data[:, 1] = rng.gamma(run.N, 1.0 / run.N * 80, size=n)
     data[:, 3] = 0.5 * data[:, 1]

@@ -131,6 +131,10 @@ def cmd_run(args) -> int:
     for k in names:
         print(f"{k:10s} = {getattr(s, k)}")
     print(f"{'tau_int':10s} = {s.tau_int:.3g} samples ({s.tau_int_time:.3g} time units)")
+    if s.production_collisions_per_particle is not None:
+        print(f"{'collisions':10s} = {s.production_collisions_per_particle:.4g} per particle in "
+              f"the production (asked: {run.params.collisions_per_particle:g} at the planned "
+              "collision rate)")
     if run.kind == "vibrated":
         print(f"{'T0 (fit)':10s} = {s.fit.T0}")
         mt = s.measured_over_theory

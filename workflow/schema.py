@@ -723,7 +723,10 @@ class HomogeneousParameters:
     thermostat: str = parameter(help="driving by white-noise kicks or by an anti-drag force",
                                 choices=THERMOSTATS)
     seed: int = parameter(help="random seed, 1 <= seed <= 2^31 - 1")
-    collisions_per_particle: float = parameter(help="production length", unit=_CPP)
+    collisions_per_particle: float = parameter(
+        help="production length, as a time: collisions per particle at the planned "
+        "temperature's Boltzmann rate (the summary's production_collisions_per_particle counts "
+        "those made, DSMC and EDMD)", unit=_CPP)
     xi2: Optional[float] = parameter(None, help="white-noise strength xi0^2",
                                      unit="velocity^2/time", default_text=_T1)
     gamma: Optional[float] = parameter(None, help="anti-drag rate", unit="1/time",
@@ -1023,7 +1026,11 @@ class VibratedParameters:
     alpha: float = parameter(help="restitution coefficient, 0 < alpha < 1")
     wall: str = parameter(help="driving wall", choices=WALLS)
     seed: int = parameter(help="random seed, 1 <= seed <= 2^31 - 1")
-    collisions_per_particle: float = parameter(help="production length", unit=_CPP)
+    collisions_per_particle: float = parameter(
+        help="production length, as a time: collisions per particle at the nominal rate of the "
+        "mean density and T_ref (the gas near the elastic wall is denser and colder: the "
+        "summary's production_collisions_per_particle counts those made, DSMC and EDMD)",
+        unit=_CPP)
     density: float = parameter(0.05, help="mean number density N/(L H), sets the width L",
                                unit="sigma^-2")
     T0: float = parameter(1.0, help="thermal wall temperature")
