@@ -199,6 +199,13 @@ H = 30.0
     (BASE + "[[run]]\nname = 'a'\nalpha = 1.5\n", "alpha"),
     (BASE + "[[run]]\nname = 'a'\n[extra]\nx = 1\n", "extra"),
     (BASE, "run"),
+    # what a user can type that used to pass: a digit int() does not read, names of the
+    # files granfluct writes below --out, a name longer than a directory may be, nesting
+    (BASE + "[[run]]\nname = 'a'\ncells = '\u00b2'\n", "cells"),
+    (BASE + "[[run]]\nname = 'sweep.json'\n", "[[run]] name"),
+    (BASE + "[[run]]\nname = 'vibrated_runs.json'\n", "[[run]] name"),
+    (BASE + f"[[run]]\nname = '{'a' * 65}'\n", "[[run]] name"),
+    ("a = " + "[" * 3000 + "]" * 3000 + "\n", "config"),
 ])
 def test_bad_vibrated_runs_files(tmp_path, capsys, text, name):
     cfg = _toml(tmp_path, text)
@@ -219,12 +226,22 @@ def test_bad_vibrated_runs_files(tmp_path, capsys, text, name):
     (["replicas", "--config", "missing.toml"], "config"),
     (["section3", "--config", "x.toml"], "config"),
     (["section2-scan", "--collisions-per-particle", "10"], "collisions_per_particle"),
+    # in the option's own range, but a run it scales falls below 1: named as the user typed
+    (["kick-interval", "--sizes", "10", "--collisions-per-particle", "1"],
+     "collisions_per_particle=1 is invalid"),
 ])
 def test_bad_options(tmp_path, capsys, argv, name):
     argv = ["study", *argv, "--out", str(tmp_path / "out")]
     assert main(argv) == 2
     assert f"error: {name}" in _error(capsys)
     assert not (tmp_path / "out").exists()
+
+
+def test_replicas_grid_must_be_a_table(tmp_path, capsys):
+    cfg = _toml(tmp_path, "grid = [1, 2]\n[base]\nmethod = 'dsmc'\nN = 10\nalpha = 0.5\n"
+                          "thermostat = 'gaussian'\ncollisions_per_particle = 100.0\n")
+    assert main(["study", "replicas", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    assert "error: grid=[1, 2] is invalid: valid range is a table [grid]" in _error(capsys)
 
 
 def test_replicas_need_seeds(tmp_path):

@@ -352,7 +352,7 @@ def load_preset(path) -> Preset:
     if not isinstance(note, str):
         raise ParameterError(f"preset {path}: note={note!r} is invalid: valid range is a string")
     try:
-        seed = check_int("seed", data.get("seed", 1), 1, 2**31 - 1)
+        seed = check_int("seed", data.get("seed", 1), 1, SEED_MAX)
     except ParameterError as exc:
         raise ParameterError(f"preset {path}: {exc}") from None
     sections = {k: _check_section(str(path), k, cls, data.get(k, {})) for k, cls in SECTIONS.items()}

@@ -684,7 +684,7 @@ class HomogeneousParameters:
         disks, sqrt 2 for spheres; MD and EDMD: <= 0.3, a dilute gas, inserted at random;
         EDMD: also a box side (N/n)^(1/d) >= EDMD_SIDE_MIN, fix edmd's 3 cells).
     seed : int
-        1 <= seed <= 2^31 - 1.
+        1 <= seed <= 2^31 - 2 (SEED_MAX).
     collisions_per_particle : float
         Length of the production part of the run, in collisions per particle, 1 <= . <= 1e12.
     equilibrate : float, optional
@@ -722,7 +722,7 @@ class HomogeneousParameters:
     alpha: float = parameter(help="restitution coefficient, 0 < alpha < 1")
     thermostat: str = parameter(help="driving by white-noise kicks or by an anti-drag force",
                                 choices=THERMOSTATS)
-    seed: int = parameter(help="random seed, 1 <= seed <= 2^31 - 1")
+    seed: int = parameter(help="random seed, 1 <= seed <= 2^31 - 2")
     collisions_per_particle: float = parameter(
         help="production length, as a time: collisions per particle at the planned "
         "temperature's Boltzmann rate (the summary's production_collisions_per_particle counts "
@@ -891,6 +891,8 @@ def load_toml(path, name: str = "config") -> dict:
         fail(name, str(path), f"a TOML file (not valid TOML: {exc})")
     except UnicodeDecodeError:
         fail(name, str(path), "a TOML file (not UTF-8 text)")
+    except RecursionError:
+        fail(name, str(path), "a TOML file (its values nest too deep to read)")
     except OSError as exc:
         fail(name, str(path), f"a readable TOML file ({exc.strerror})")
 
@@ -967,7 +969,7 @@ class VibratedParameters:
     alpha_w : float
         Restitution of the moving wall (sawtooth, sine), 0 < alpha_w <= 1.
     seed : int
-        1 <= seed <= 2^31 - 1.
+        1 <= seed <= 2^31 - 2 (SEED_MAX).
     collisions_per_particle : float
         Production length, in collisions per particle at the mean density and the wall's
         temperature scale T_ref (T0, V^2 or (A omega)^2).
@@ -1025,7 +1027,7 @@ class VibratedParameters:
     H: float = parameter(help="distance between the walls", unit="sigma")
     alpha: float = parameter(help="restitution coefficient, 0 < alpha < 1")
     wall: str = parameter(help="driving wall", choices=WALLS)
-    seed: int = parameter(help="random seed, 1 <= seed <= 2^31 - 1")
+    seed: int = parameter(help="random seed, 1 <= seed <= 2^31 - 2")
     collisions_per_particle: float = parameter(
         help="production length, as a time: collisions per particle at the nominal rate of the "
         "mean density and T_ref (the gas near the elastic wall is denser and colder: the "

@@ -33,6 +33,8 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .errors import ParameterError
+
 if TYPE_CHECKING:  # annotations only: the command imports analysis (numpy) when it runs
     from analysis.results import Derived, Measurement, Summary, VibratedSummary
 
@@ -52,7 +54,9 @@ _OTHER_OPTIONS = ("statistics", "preset", "scan", "relax_factor", "method", "ove
 #: run parameters
 FILE_KEYS = ("base", "run", "exponent_min_N")
 ENTRY_KEYS = ("name", "cells", "compare")
-_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*\Z")
+#: a [[run]] entry's name, its directory below --out: at most 64 characters, and no name
+#: of the files granfluct writes there (the sweep's list, a study's table, the mark)
+_NAME = re.compile(r"(?!.*\.json\Z)[A-Za-z0-9][A-Za-z0-9._-]{0,63}\Z")
 
 
 # ---------------------------------------------------------------------------
@@ -180,6 +184,18 @@ def _write(out: Path, name: str, data: dict) -> None:
 # ---------------------------------------------------------------------------
 # the kick interval of the event-driven MD's white noise
 
+def _scaled_runs(make, cpp: float) -> list:
+    """``make()``, the runs of a study whose production ``cpp`` (at alpha = 0.5) each run
+    scales by its energy relaxation time; a run it makes invalid is one line naming the
+    user's ``collisions_per_particle`` and that run's own bound."""
+    try:
+        return make()
+    except ParameterError as exc:
+        raise ParameterError(f"collisions_per_particle={cpp:g} is invalid: valid range is a "
+                             "production (at alpha = 0.5) that every run, scaled by its energy "
+                             f"relaxation time, keeps within its bounds: here {exc}") from None
+
+
 def kick_interval(out, N: int = 100, collisions_per_particle: float = 10000.0, seed: int = 1,
                   jobs: int | None = None, note=None) -> dict:
     """White noise by EDMD at several kick intervals tau_k, beside the DSMC's exact white noise.
@@ -229,7 +245,8 @@ def kick_interval(out, N: int = 100, collisions_per_particle: float = 10000.0, s
     seed = check_int("seed", seed, 1, SEED_MAX)
     jobs = check_jobs(jobs)
     check_output_dir("out", out)
-    runs = kick_interval_runs(N=N, collisions_per_particle=cpp, seed=seed)
+    runs = _scaled_runs(lambda: kick_interval_runs(N=N, collisions_per_particle=cpp, seed=seed),
+                        cpp)
     plans = check_runs(runs, context=lambda r: f"study kick-interval: the run {r.label()}")
     if note is not None:
         note(f"kick interval of the EDMD white noise: {len(runs)} runs in {out}")
@@ -337,8 +354,9 @@ def homogeneous_methods(out, sizes=(100, 1000), collisions_per_particle: float =
     check_output_dir("out", out)
     statistics = {"collisions_per_particle": cpp, "sizes": sizes, "alphas": ALPHAS,
                   "xi2_factors": (1.0,), "elastic": {}}
-    dsmc = section3_runs(statistics, seed=seed, method="dsmc")
-    runs = dsmc + section3_runs(statistics, seed=seed, method="edmd-homogeneous")
+    dsmc = _scaled_runs(lambda: section3_runs(statistics, seed=seed, method="dsmc"), cpp)
+    runs = dsmc + _scaled_runs(lambda: section3_runs(statistics, seed=seed,
+                                                     method="edmd-homogeneous"), cpp)
     plans = check_runs(runs, context=lambda r: f"study homogeneous-methods: the run {r.label()}")
     if note is not None:
         note(f"the homogeneous gas by DSMC and EDMD: {len(runs)} runs in {out}")
@@ -395,7 +413,8 @@ def _cells_of(text, run) -> tuple[int, int]:
     valid = ("fix dsmc's cells argument, \"NX\" (slabs) or \"NX NY\" (a grid): positive "
              f"integers with NX NY <= N = {run.N} (at least one atom per cell)")
     parts = text.split() if isinstance(text, str) else []
-    if len(parts) not in (1, 2) or not all(p.isdigit() and int(p) > 0 for p in parts):
+    if len(parts) not in (1, 2) or not all(re.fullmatch(r"[0-9]+", p) and int(p) > 0
+                                           for p in parts):
         fail("cells", text, valid)
     nx, ny = int(parts[0]), int(parts[1]) if len(parts) == 2 else 1
     if nx * ny > run.N:
@@ -427,8 +446,9 @@ def _entries(data: dict, source) -> list[dict]:
     for item in items:
         name = item.get("name")
         if not isinstance(name, str) or not _NAME.match(name) or name in names:
-            fail("[[run]] name", name, "a name of letters, digits, '.', '_' and '-', distinct "
-                 "(the run's directory below --out)")
+            fail("[[run]] name", name, "a name of at most 64 letters, digits, '.', '_' and '-', "
+                 "starting with a letter or digit, not ending in .json, distinct (the run's "
+                 "directory below --out)")
         names.add(name)
         params = dict(base, **{k: v for k, v in item.items() if k not in ENTRY_KEYS})
         try:

@@ -129,6 +129,8 @@ def load_sweep_file(path) -> dict:
     for table in ("base", "grid"):
         if table not in cfg:
             fail(table, MISSING, f"a table [{table}] in {path}")
+        if not isinstance(cfg[table], dict):
+            fail(table, cfg[table], f"a table [{table}] in {path}")
     return cfg
 
 
