@@ -17,8 +17,9 @@ from pathlib import Path
 
 import contextlib
 
-from .schema import (COLLISIONS_MAX, DENSITY_MIN, N_MAX, NP_MAX, THERMOSTATS, HomogeneousParameters,
-                     ParameterError, VibratedParameters, WALLS, check_float, check_int, load_toml)
+from .schema import (COLLISIONS_MAX, DENSITY_MIN, N_MAX, NP_MAX, SEED_MAX, THERMOSTATS,
+                     WALLS, HomogeneousParameters, ParameterError, VibratedParameters,
+                     check_float, check_int, load_toml)
 
 
 @dataclass(frozen=True)
