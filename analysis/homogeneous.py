@@ -171,6 +171,7 @@ def summarize_series(data: np.ndarray, run, derived) -> dict:
                                  "tau_reliable", "n_samples", "n_eff", "block_len", "dof")}
     out["a2"], out["a2_err"] = a2.a2, a2.a2_err
     out["tau_int_collisions"] = stats["tau_int_time"] * derived.collision_frequency
+    out.update(realised_collisions(prod, seriesfile.columns(derived.template), run.N))
     out["units"] = {"mean_E": "energy (m = sigma = k_B = 1)", "T_g": "energy", "T_E": "energy",
                     "tau_int": "samples", "tau_int_time": "time",
                     "tau_int_collisions": "collisions per particle (at the expected T)",
@@ -209,7 +210,6 @@ def summarize_run(data: np.ndarray, run, derived) -> dict:
     # (white noise only): the thinning lacked at most (|v_ij|/w - 1) of a collision for each
     columns = seriesfile.columns(derived.template)
     summary.update(counters(data[-1], columns))
-    summary.update(realised_collisions(production(data, derived), columns, run.N))
     summary["theory"] = theory_values(run)
     summary["T_expected"] = derived.T_expected
     return summary

@@ -196,6 +196,34 @@ def _scaled_runs(make, cpp: float) -> list:
                              f"relaxation time, keeps within its bounds: here {exc}") from None
 
 
+def _common_options(collisions_per_particle, seed, jobs, out) -> tuple[float, int, int]:
+    """The options kick-interval and homogeneous-methods share, checked (one line naming the
+    bad one): ``(collisions_per_particle, seed, jobs)``; ``out`` a usable output directory."""
+    from .checks import check_jobs, check_output_dir
+    from .schema import SEED_MAX, check_float, check_int
+
+    cpp = check_float("collisions_per_particle", collisions_per_particle, 1.0, 1e9,
+                      lo_open=False, why="collisions per particle at alpha = 0.5")
+    seed = check_int("seed", seed, 1, SEED_MAX)
+    jobs = check_jobs(jobs)
+    check_output_dir("out", out)
+    return cpp, seed, jobs
+
+
+def _scaled_study(name: str, what: str, make, cpp: float, out, jobs, note) -> tuple:
+    """The runs ``make()`` of the study ``name`` (:func:`_scaled_runs`), planned once
+    (:func:`workflow.checks.check_runs`), announced by ``note`` and run: ``(runs,
+    summaries, failed)`` as :func:`_sweep` gives them."""
+    from .checks import check_runs
+
+    runs = _scaled_runs(make, cpp)
+    plans = check_runs(runs, context=lambda r: f"study {name}: the run {r.label()}")
+    if note is not None:
+        note(f"{what}: {len(runs)} runs in {out}")
+    summaries, failed = _sweep(runs, Path(out), jobs, f"study {name}", plans=plans)
+    return runs, summaries, failed
+
+
 def kick_interval(out, N: int = 100, collisions_per_particle: float = 10000.0, seed: int = 1,
                   jobs: int | None = None, note=None) -> dict:
     """White noise by EDMD at several kick intervals tau_k, beside the DSMC's exact white noise.
@@ -234,24 +262,17 @@ def kick_interval(out, N: int = 100, collisions_per_particle: float = 10000.0, s
     RunError
         When a run fails (the others are finished first).
     """
-    from .checks import check_jobs, check_output_dir, check_runs
     from .plan import heating_interval
-    from .schema import N_MAX, SEED_MAX, check_float, check_int
+    from .schema import N_MAX, check_int
     from .studies import kick_interval_runs
 
     N = check_int("N", N, 10, N_MAX)
-    cpp = check_float("collisions_per_particle", collisions_per_particle, 1.0, 1e9,
-                      lo_open=False, why="collisions per particle at alpha = 0.5")
-    seed = check_int("seed", seed, 1, SEED_MAX)
-    jobs = check_jobs(jobs)
-    check_output_dir("out", out)
-    runs = _scaled_runs(lambda: kick_interval_runs(N=N, collisions_per_particle=cpp, seed=seed),
-                        cpp)
-    plans = check_runs(runs, context=lambda r: f"study kick-interval: the run {r.label()}")
-    if note is not None:
-        note(f"kick interval of the EDMD white noise: {len(runs)} runs in {out}")
+    cpp, seed, jobs = _common_options(collisions_per_particle, seed, jobs, out)
+    runs, summaries, failed = _scaled_study(
+        "kick-interval", "kick interval of the EDMD white noise",
+        lambda: kick_interval_runs(N=N, collisions_per_particle=cpp, seed=seed), cpp, out,
+        jobs, note)
     out = Path(out)
-    summaries, failed = _sweep(runs, out, jobs, "study kick-interval", plans=plans)
     if failed:
         from .errors import RunError
 
@@ -340,28 +361,21 @@ def homogeneous_methods(out, sizes=(100, 1000), collisions_per_particle: float =
     ParameterError
         For a bad parameter, before anything is written.
     """
-    from .checks import check_jobs, check_output_dir, check_runs
-    from .schema import N_MAX, SEED_MAX, check_float, check_int, fail
+    from .schema import N_MAX, check_int, fail
     from .studies import ALPHAS, section3_runs
 
     sizes = tuple(check_int("sizes", n, 10, N_MAX) for n in sizes)
     if not sizes or len(set(sizes)) != len(sizes):
         fail("sizes", list(sizes), "a non-empty list of distinct N")
-    cpp = check_float("collisions_per_particle", collisions_per_particle, 1.0, 1e9,
-                      lo_open=False, why="collisions per particle at alpha = 0.5")
-    seed = check_int("seed", seed, 1, SEED_MAX)
-    jobs = check_jobs(jobs)
-    check_output_dir("out", out)
+    cpp, seed, jobs = _common_options(collisions_per_particle, seed, jobs, out)
     statistics = {"collisions_per_particle": cpp, "sizes": sizes, "alphas": ALPHAS,
                   "xi2_factors": (1.0,), "elastic": {}}
-    dsmc = _scaled_runs(lambda: section3_runs(statistics, seed=seed, method="dsmc"), cpp)
-    runs = dsmc + _scaled_runs(lambda: section3_runs(statistics, seed=seed,
-                                                     method="edmd-homogeneous"), cpp)
-    plans = check_runs(runs, context=lambda r: f"study homogeneous-methods: the run {r.label()}")
-    if note is not None:
-        note(f"the homogeneous gas by DSMC and EDMD: {len(runs)} runs in {out}")
+    runs, summaries, failed = _scaled_study(
+        "homogeneous-methods", "the homogeneous gas by DSMC and EDMD",
+        lambda: [r for m in ("dsmc", "edmd-homogeneous")
+                 for r in section3_runs(statistics, seed=seed, method=m)], cpp, out, jobs, note)
+    dsmc = [r for r in runs if r.method == "dsmc"]
     out = Path(out)
-    summaries, failed = _sweep(runs, out, jobs, "study homogeneous-methods", plans=plans)
     by_key = {(r.method, r.thermostat, r.N, r.alpha): (i, s)
               for i, (r, s) in enumerate(zip(runs, summaries))}
     rows = []
