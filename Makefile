@@ -127,7 +127,7 @@ section3: setup
 # paper sec. II by DSMC: the Fig. profiles system, then the L and square size scans (~20 min)
 section2: setup
 	$(VENV)/bin/granfluct run dsmc-vibrated --N 1000 --H 200 --density 0.05 --alpha 0.99 \
-	  --wall thermal --T0 1 --seed 1 --collisions-per-particle 40000 --sample-every 0.5 \
+	  --wall thermal --T0 1 --seed 1 --production 40000 --sample-every 0.5 \
 	  --dump-every 20 --out results/vib_profiles_dsmc
 	$(VENV)/bin/granfluct figures --runs results/vib_profiles_dsmc --out results/vib_profiles_dsmc/figures
 	$(VENV)/bin/granfluct study section2-scan --scan L --out results/scan_L

@@ -60,7 +60,7 @@ def production(data: np.ndarray, derived) -> np.ndarray:
     if len(rows) < MIN_PRODUCTION_SAMPLES:
         raise estimators.SeriesTooShortError(
             f"only {len(rows)} samples after equilibration ({eq} steps); need >= "
-            f"{MIN_PRODUCTION_SAMPLES}: raise collisions_per_particle or lower sample_every",
+            f"{MIN_PRODUCTION_SAMPLES}: raise production or lower sample_every",
             len(rows), MIN_PRODUCTION_SAMPLES)
     return rows
 
@@ -170,11 +170,11 @@ def summarize_series(data: np.ndarray, run, derived) -> dict:
                                  "excess_kurtosis_err", "tau_int", "tau_int_err", "tau_int_time",
                                  "tau_reliable", "n_samples", "n_eff", "block_len", "dof")}
     out["a2"], out["a2_err"] = a2.a2, a2.a2_err
-    out["tau_int_collisions"] = stats["tau_int_time"] * derived.collision_frequency
+    out["tau_int_mean_free_times"] = stats["tau_int_time"] * derived.collision_frequency
     out.update(realised_collisions(prod, seriesfile.columns(derived.template), run.N))
     out["units"] = {"mean_E": "energy (m = sigma = k_B = 1)", "T_g": "energy", "T_E": "energy",
                     "tau_int": "samples", "tau_int_time": "time",
-                    "tau_int_collisions": "collisions per particle (at the expected T)",
+                    "tau_int_mean_free_times": "mean free times (at the expected T)",
                     "sigma_E2": "dimensionless", "N_f": "dimensionless", "a2": "dimensionless"}
     return out
 

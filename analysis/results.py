@@ -350,8 +350,8 @@ class Derived(_FromDict):
     collision_frequency: float = quantity("collision_frequency", "1/time", "collisions per "
                                           "particle and unit time at the planned temperature",
                                           error=False)
-    steps_per_collision_per_particle: float = quantity(
-        "steps_per_collision_per_particle", "steps", "steps per collision per particle",
+    steps_per_mean_free_time: float = quantity(
+        "steps_per_mean_free_time", "steps", "LAMMPS steps per mean free time",
         error=False)
     equilibrate_steps: int = entry("equilibrate_steps", "steps before the production")
     last_step: int = entry("last_step", "the run's last step (extensions included)")
@@ -368,8 +368,8 @@ class Derived(_FromDict):
                                         error=False)
     restitution_realised: Optional[float] = quantity("restitution_realised", "1", "restitution "
                                                      "of the soft contact, measured", error=False)
-    production_extended_cpp: Optional[float] = quantity(
-        "production_extended_cpp", "collisions per particle", "the production after the "
+    production_extended: Optional[float] = quantity(
+        "production_extended", "mean free times", "the production after the "
         "runner's extensions", error=False)
     cells: Optional[object] = entry("cells", "fix dsmc's cells argument (NX or \"NX NY\")")
     cell_shape: Optional[str] = entry("cell_shape", "slab or grid")
@@ -442,8 +442,8 @@ class Summary(_FromDict):
     production_collisions_per_particle: float = quantity(
         "production_collisions_per_particle", "collisions per particle", "pair collisions "
         "per particle the production counted, 2 (C_last - C_first)/N, beside the "
-        "collisions_per_particle asked, a duration at the planned collision rate (DSMC; "
-        "EDMD)", error=False)
+        "production asked, a duration in mean free times at the planned collision rate "
+        "(DSMC; EDMD)", error=False)
     cell_crossings: int = entry("cell_crossings", "cell crossings of fix edmd's cell lists, "
                                 "cumulative (EDMD)")
     tc_elastic_collisions: int = entry("tc_elastic_collisions", "collisions the TC model made "
@@ -475,8 +475,9 @@ class HomogeneousSummary(Summary):
     excess_kurtosis: Measurement = quantity("excess_kurtosis", "1", "excess kurtosis of E")
     T_expected: float = quantity("T_expected", "energy", "temperature the run was planned for",
                                  error=False)
-    tau_int_collisions: float = quantity("tau_int_collisions", "collisions per particle",
-                                         "tau_int in collisions per particle", error=False)
+    tau_int_mean_free_times: float = quantity("tau_int_mean_free_times", "mean free times",
+                                              "tau_int in mean free times 1/nu at the planned "
+                                              "temperature", error=False)
     n_eff: float = quantity("n_eff", "samples", "effective independent samples", error=False)
     kicks: int = entry("kicks", "white-noise kicks of every particle at once, cumulative "
                        "(EDMD)")

@@ -760,18 +760,18 @@ def mean_free_path(density: float, d: int = 2, sigma: float = 1.0) -> float:
     return 1.0 / (ell_scale_constant(d) * sigma ** (d - 1) * n)
 
 
-#: the equilibration rule (docs/theory.md §M5), in collisions per particle: (floor, the
+#: the equilibration rule (docs/theory.md §M5), in mean free times: (floor, the
 #: coefficient c of c/(1 - alpha^2), the coefficient of (H/lambda)^2 or 0), and its text
 EQUILIBRATION_RULE = {"homogeneous": (20.0, 2.0, 0.0, "max(20, 2/(1-alpha^2))"),
                       "vibrated": (0.0, 5.0, 2.0, "max(5/(1-alpha^2), 2 (H/lambda)^2)")}
 
 
-def equilibration_collisions(alpha: float, kind: str, H_over_lambda: float = 0.0) -> float:
-    r"""Collisions per particle a run discards as its transient (docs/theory.md §M5).
+def equilibration_time(alpha: float, kind: str, H_over_lambda: float = 0.0) -> float:
+    r"""Mean free times a run discards as its transient (docs/theory.md §M5).
 
-    The homogeneous gas relaxes its energy in ~1/(1 - alpha^2) collisions per particle:
+    The homogeneous gas relaxes its energy in ~1/(1 - alpha^2) mean free times:
     max(20, 2/(1 - alpha^2)) (20 when alpha = 1).  The gas between walls also needs the
-    heat to diffuse across the gap, ~(H/lambda)^2 collisions per particle:
+    heat to diffuse across the gap, ~(H/lambda)^2 mean free times:
     max(5/(1 - alpha^2), 2 (H/lambda)^2).
 
     Parameters
@@ -782,15 +782,15 @@ def equilibration_collisions(alpha: float, kind: str, H_over_lambda: float = 0.0
 
     Returns
     -------
-    collisions per particle (dimensionless).
+    mean free times (dimensionless).
     """
     return max(equilibration_terms(alpha, kind, H_over_lambda).values())
 
 
 def equilibration_terms(alpha: float, kind: str, H_over_lambda: float = 0.0) -> dict:
     """The terms of eq. equilibration (docs/theory.md §M5) whose largest is
-    :func:`equilibration_collisions`: ``floor``, ``relaxation`` (c/(1 - alpha^2), 0 at
-    alpha = 1) and ``diffusion`` (c' (H/lambda)^2), in collisions per particle."""
+    :func:`equilibration_time`: ``floor``, ``relaxation`` (c/(1 - alpha^2), 0 at
+    alpha = 1) and ``diffusion`` (c' (H/lambda)^2), in mean free times."""
     floor, c, diffusion, _ = EQUILIBRATION_RULE[kind]
     return {"floor": floor, "relaxation": c / (1.0 - alpha**2) if alpha < 1 else 0.0,
             "diffusion": diffusion * H_over_lambda**2}

@@ -76,7 +76,7 @@ def workflow_run(N: int, thermostat: str, collisions: float) -> dict:
     from workflow.schema import HomogeneousParameters
 
     run = HomogeneousParameters(method="dsmc", N=N, alpha=0.5, thermostat=thermostat, seed=1,
-                                collisions_per_particle=collisions / (N / 2))
+                                production=collisions / (N / 2))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         t0 = time.perf_counter()

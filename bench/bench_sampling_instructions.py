@@ -47,7 +47,7 @@ from workflow.runner import run_system
 from workflow.schema import HomogeneousParameters
 N, th, cpp, out = int(sys.argv[1]), sys.argv[2], float(sys.argv[3]), sys.argv[4]
 run_system(HomogeneousParameters(method="dsmc", N=N, alpha=0.5, thermostat=th, seed=1,
-                                 collisions_per_particle=cpp), out)
+                                 production=cpp), out)
 """
 
 

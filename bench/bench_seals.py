@@ -46,7 +46,7 @@ def main() -> int:
     run = Path(args.run_dir)
     cmd = gf + ["run", "dsmc-vibrated", "--N", str(args.N), "--H", "200", "--density", "0.05",
                 "--alpha", "0.99", "--wall", "thermal", "--T0", "1", "--seed", "1",
-                "--collisions-per-particle", str(args.cpp), "--out", str(run), "--quiet"]
+                "--production", str(args.cpp), "--out", str(run), "--quiet"]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     first = time.perf_counter() - t0
@@ -65,7 +65,7 @@ def main() -> int:
         seal_times.append(float(out[0]))
         nbytes = int(out[1])
     row = {
-        "N": args.N, "collisions_per_particle": args.cpp, "sealed_bytes": nbytes,
+        "N": args.N, "production": args.cpp, "sealed_bytes": nbytes,
         "seal_seconds": min(seal_times), "seal_GB_per_s": nbytes / min(seal_times) / 1e9,
         "status_seconds": best_of(args.repeat, gf + ["status", str(run)]),
         "rerun_seconds": best_of(args.repeat, cmd),

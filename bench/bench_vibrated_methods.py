@@ -47,7 +47,7 @@ def last_thermo_row(log: str) -> list[float]:
 
 def bench(method: str, N: int, repeat: int, window_mft: float) -> dict:
     run = section2_size_scan("square", sizes=(N,), method=method, relax_factor=1.0,
-                             collisions_per_particle_floor=100.0)[0]
+                             production_floor=100.0)[0]
     v, derived = lammps_variables(run)
     dt, nu = derived["dt"], derived["collision_frequency"]
     steps = max(1, math.ceil(window_mft / (nu * dt)))

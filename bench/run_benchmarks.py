@@ -57,7 +57,7 @@ def dsmc_workflow(N: int, thermostat: str, production: float, repeat: int) -> di
     best = None
     for r in range(repeat):
         run = HomogeneousParameters(method="dsmc", N=N, alpha=0.5, thermostat=thermostat, seed=r + 1,
-                                    collisions_per_particle=production)
+                                    production=production)
         with tempfile.TemporaryDirectory() as tmp:
             s = run_system(run, Path(tmp) / "run")
             loop = loop_time((Path(tmp) / "run" / "log.lammps").read_text())

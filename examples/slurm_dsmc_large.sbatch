@@ -25,5 +25,5 @@ export OMP_NUM_THREADS=1
 # particle at the mean density (see `granfluct run dsmc-vibrated --help`)
 .venv/bin/granfluct run dsmc-vibrated --N 100000 --H 1581.1388300841897 --density 0.04 \
     --alpha 0.99 --wall thermal --T0 1 --seed 1 --cell-shape grid --cell-size 0.93 \
-    --collisions-per-particle 400000 --sample-every 10 --dump-every 400 \
+    --production 400000 --sample-every 10 --dump-every 400 \
     --np "$SLURM_NTASKS" --out results/dsmc_N100000

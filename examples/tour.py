@@ -33,7 +33,7 @@ OUT = Path(sys.argv[1] if len(sys.argv) > 1 and "ipykernel" not in sys.modules
 # %%
 alphas = [0.5, 0.7, 0.9]
 runs = [granfluct.run("dsmc", out=OUT / f"gauss_{a}", N=100, alpha=a, thermostat="gaussian",
-                      seed=1, collisions_per_particle=3000) for a in alphas]
+                      seed=1, production=3000) for a in alphas]
 for r in runs:
     s = r.summary
     print(f"alpha = {r.params.alpha}: sigma_E^2 = {s.sigma_E2}, a2 = {s.a2}, "
@@ -72,7 +72,7 @@ print(series, f"<E> = {E.mean():.4g} from {E.size} samples")
 
 # %%
 granfluct.run("dsmc-vibrated", out=OUT / "vibrated", N=200, H=30, density=0.05, alpha=0.9,
-              wall="thermal", seed=1, collisions_per_particle=800, dump_every=4)
+              wall="thermal", seed=1, production=800, dump_every=4)
 vib = granfluct.open_run(OUT / "vibrated")
 prof, s = vib.profiles(), vib.summary
 print(vib, f"T0 fitted = {s.fit.T0}, N_f/(N d) = "

@@ -5,7 +5,7 @@ The Python API (see README, "Python API")::
 
     import granfluct
     run = granfluct.run("dsmc", out="runs/a", N=100, alpha=0.9, thermostat="gaussian",
-                        seed=1, collisions_per_particle=2000)
+                        seed=1, production=2000)
     run.summary.sigma_E2.value, run.summary.sigma_E2.error
     series = run.series()
     t, E = series.time, series["E"]

@@ -16,7 +16,7 @@ from workflow.errors import RunError
 from workflow.schema import HomogeneousParameters, ParameterError
 
 REPO = Path(__file__).resolve().parents[1]
-SMALL = dict(N=50, alpha=0.7, thermostat="gaussian", seed=3, collisions_per_particle=400)
+SMALL = dict(N=50, alpha=0.7, thermostat="gaussian", seed=3, production=400)
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +95,7 @@ def test_summary_schema_document_is_current():
 
 
 def test_api_sweep(tmp_path):
-    base = dict(SMALL, method="dsmc", collisions_per_particle=600)
+    base = dict(SMALL, method="dsmc", production=600)
     base.pop("alpha")
     got = granfluct.sweep(base, {"alpha": [0.5, 0.6]}, tmp_path / "sw", jobs=2)
     assert [r.params.alpha for r in got] == [0.5, 0.6]

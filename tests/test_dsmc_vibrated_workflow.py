@@ -30,7 +30,7 @@ from test_interruptions import finish, granfluct as start_granfluct
 #: a small grid run: N = 200 in H = 15 (2.1 mean free paths) x L = 267, 2 x 32 cells at the
 #: default cell_size; the production is extended once (a second launch, from restart.final)
 GRID = ["dsmc-vibrated", "--N", "200", "--H", "15", "--alpha", "0.9", "--wall", "thermal",
-        "--seed", "2", "--collisions-per-particle", "500", "--equilibrate", "50",
+        "--seed", "2", "--production", "500", "--equilibrate", "50",
         "--sample-every", "0.5", "--dump-every", "5", "--cell-shape", "grid"]
 
 #: what a summary records about how it was computed, not what it computed (repairs: the
@@ -136,7 +136,7 @@ def test_grid_and_slab_temperature_profiles_agree(tmp_path):
     from scipy import stats
 
     common = dict(N=260, H=1085.0, density=0.0014, alpha=0.8, wall="thermal",
-                  collisions_per_particle=2500.0, equilibrate=100.0, sample_every=0.5,
+                  production=2500.0, equilibrate=100.0, sample_every=0.5,
                   dump_every=10.0)
     third = 1.0 / 3.0
     granfluct.run("dsmc-vibrated", tmp_path / "grid", seed=3, cell_shape="grid",
@@ -176,7 +176,7 @@ def test_grid_and_slab_temperature_profiles_agree(tmp_path):
 
 BAD = [
     pytest.param(["dsmc", "--N", "100", "--alpha", "0.5", "--thermostat", "gaussian",
-                  "--seed", "1", "--collisions-per-particle", "1000", "--np", "2"],
+                  "--seed", "1", "--production", "1000", "--np", "2"],
                  ["np=2 is invalid", "1 for dsmc", "one cell on one rank",
                   "mpirun -np P granfluct sweep"], id="np-homogeneous-dsmc"),
     pytest.param(GRID + ["--cell-size", "0.2"],
@@ -215,7 +215,7 @@ def test_the_default_cell_shape_is_the_constant():
     DEFAULT_CELL_SHAPE, resolved in the parameters (run.json records it, so that a run made
     before a change of the default reads back as what it was); md and edmd leave it unset,
     and their run.json reads back."""
-    base = dict(N=200, H=15.0, alpha=0.9, wall="thermal", seed=2, collisions_per_particle=500.0)
+    base = dict(N=200, H=15.0, alpha=0.9, wall="thermal", seed=2, production=500.0)
     run = VibratedParameters(method="dsmc-vibrated", **base)
     assert DEFAULT_CELL_SHAPE in CELL_SHAPES and run.cell_shape == DEFAULT_CELL_SHAPE
     stored = json.loads(json.dumps(run.as_dict()))
@@ -243,7 +243,7 @@ def test_grid_cells(H, L_cells, want):
 def test_np_is_no_part_of_the_key_of_dsmc_vibrated_only():
     def key(method, np_, **kw):
         return VibratedParameters(method=method, N=200, H=15.0, alpha=0.9, wall="thermal", seed=2,
-                                  collisions_per_particle=500.0, np=np_, **kw).key("v")
+                                  production=500.0, np=np_, **kw).key("v")
     assert key("dsmc-vibrated", 1, cell_shape="grid") == key("dsmc-vibrated", 2, cell_shape="grid")
     assert key("dsmc-vibrated", 1, cell_shape="grid") != key("dsmc-vibrated", 1, cell_shape="slab")
     assert key("md-vibrated", 1) != key("md-vibrated", 2)
@@ -273,7 +273,7 @@ def test_initial_state_file(tmp_path):
 
 def test_bad_cell_parameters_in_the_schema():
     base = dict(method="dsmc-vibrated", N=200, H=15.0, alpha=0.9, wall="thermal", seed=2,
-                collisions_per_particle=500.0)
+                production=500.0)
     for kw, text in [({"cell_shape": "hex"}, "cell_shape='hex' is invalid: valid range is grid | slab"),
                      ({"cell_shape": "grid", "cell_size": 0.01}, "cell_size=0.01 is invalid: "
                       "valid range is 0.05 <= cell_size <= 10"),

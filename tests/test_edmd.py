@@ -282,7 +282,7 @@ def test_workflow_kick_interval_is_the_fixs_default(lammps):
 
     n, nx = 0.3, 16
     run = HomogeneousParameters(method="edmd-homogeneous", N=nx * nx, alpha=0.99, density=n,
-                                thermostat="stochastic", seed=1, collisions_per_particle=100,
+                                thermostat="stochastic", seed=1, production=100,
                                 sample_every=1.0)
     chi = theory.contact_value(n, 2)
     assert plan.kick_interval(run) == 1.0 / chi  # the cap binds at alpha = 0.99

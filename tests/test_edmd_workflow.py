@@ -20,7 +20,7 @@ from workflow.schema import EDMD_THERMOSTATS
 from workflow.studies import section3_runs
 
 Z = 3.0  # tolerance of the statistical comparisons, in combined standard errors
-HOMOGENEOUS = dict(N=60, alpha=0.5, thermostat="gaussian", seed=3, collisions_per_particle=600)
+HOMOGENEOUS = dict(N=60, alpha=0.5, thermostat="gaussian", seed=3, production=600)
 
 
 def fix_definitions(log: str) -> list:
@@ -61,18 +61,18 @@ def test_edmd_homogeneous_end_to_end(edmd_run):
     assert 0 < raw["wall_seconds"] == s.wall_seconds and raw["launches"] >= 1
     E, inj, diss = series["E"], series["energy_injected"], series["energy_dissipated"]
     np.testing.assert_allclose(E - E[0], inj - diss, rtol=0, atol=1e-9 * (E[0] + diss[-1]))
-    # planned: collisions per particle at the expected temperature; fix edmd's disks collide
+    # planned: mean free times at the expected temperature; fix edmd's disks collide
     # at the Enskog rate chi(n) sqrt(T/T_expected) times that (chi(0.04) = 1.03, T below
     # T_expected by the same factor squared under the Gaussian thermostat): within 10 %
-    extended = edmd_run.plan.derived.production_extended_cpp
-    planned = edmd_run.params.equilibrate_collisions + (
-        edmd_run.params.collisions_per_particle if extended is None else extended)
+    extended = edmd_run.plan.derived.production_extended
+    planned = edmd_run.params.equilibration + (
+        edmd_run.params.production if extended is None else extended)
     assert 2 * raw["collisions"] / edmd_run.params.N == pytest.approx(planned, rel=0.1)
     # the production's own count, beside the duration asked
     c = series["collisions"][series.production]
     assert s.production_collisions_per_particle == 2 * (c[-1] - c[0]) / edmd_run.params.N
     assert s.production_collisions_per_particle == pytest.approx(
-        planned - edmd_run.params.equilibrate_collisions, rel=0.1)
+        planned - edmd_run.params.equilibration, rel=0.1)
     d = edmd_run.plan.derived
     assert d.template == "edmd_homogeneous.in" and d.dt == d.sample_dt
     assert edmd_run.plan.variables["thermo"].startswith("gaussian ")
@@ -94,7 +94,7 @@ def test_a_finished_edmd_run_is_reused(edmd_run):
 def test_edmd_sigma2_agrees_with_dsmc(tmp_path):
     """N = 100, alpha = 0.5, Gaussian thermostat: sigma_E^2 by EDMD and by DSMC agree within
     Z combined standard errors (each about 3 %; theory: Brey et al., 1.53 at N = 100)."""
-    params = dict(N=100, alpha=0.5, thermostat="gaussian", seed=5, collisions_per_particle=20000)
+    params = dict(N=100, alpha=0.5, thermostat="gaussian", seed=5, production=20000)
     e = granfluct.run("edmd-homogeneous", out=tmp_path / "edmd", **params).summary.sigma_E2
     d = granfluct.run("dsmc", out=tmp_path / "dsmc", **params).summary.sigma_E2
     err = math.hypot(e.error, d.error)
@@ -134,7 +134,7 @@ def test_inelastic_collapse_names_the_tc_parameter(tmp_path):
     from workflow.errors import RunError
 
     params = dict(N=100, density=0.3, alpha=0.05, thermostat="gaussian", seed=1,
-                  collisions_per_particle=200)
+                  production=200)
     with pytest.raises(RunError, match=r"(?s)inelastic collapse.*the run parameter tc, in mean "
                                        r"free times"):
         granfluct.run("edmd-homogeneous", out=tmp_path / "collapse", **params)
@@ -147,7 +147,7 @@ def test_inelastic_collapse_names_the_tc_parameter(tmp_path):
 
 def test_edmd_homogeneous_in_a_sweep(tmp_path):
     """A sweep over the method: DSMC and EDMD side by side, each in its own directory."""
-    base = dict(HOMOGENEOUS, collisions_per_particle=400)
+    base = dict(HOMOGENEOUS, production=400)
     got = granfluct.sweep(base, {"method": ["dsmc", "edmd-homogeneous"]}, tmp_path / "sw", jobs=2)
     assert [r.params.method for r in got] == ["dsmc", "edmd-homogeneous"]
     assert all(r.status == "finished" for r in got) and got[0].path != got[1].path
@@ -166,16 +166,16 @@ def test_study_section3_by_edmd_keeps_the_runs_of_its_thermostats():
 
 
 def test_edmd_plan_cuts_long_sample_intervals_into_steps():
-    """A sample interval longer than EDMD_STEP_MAX collisions per particle is cut into equal
+    """A sample interval longer than EDMD_STEP_MAX mean free times is cut into equal
     LAMMPS steps (fix edmd stops a step of more than 1000 collisions per atom); the samples,
     restarts and the last step stay multiples of the sampling interval."""
     from workflow.schema import HomogeneousParameters
 
     run = HomogeneousParameters(method="edmd-homogeneous", N=100, alpha=0.9, thermostat="gaussian",
-                                seed=1, collisions_per_particle=20000.0, sample_every=25.0)
+                                seed=1, production=20000.0, sample_every=25.0)
     v, d = plan.lammps_variables(run)
     assert v["nsample"] == 3 and d["sample_dt"] == pytest.approx(3 * d["dt"], rel=1e-15)
-    assert d["steps_per_collision_per_particle"] * plan.EDMD_STEP_MAX >= 1
+    assert d["steps_per_mean_free_time"] * plan.EDMD_STEP_MAX >= 1
     assert v["nsteps"] % v["nsample"] == 0 and v["nrestart"] % v["nsample"] == 0
 
 
@@ -206,7 +206,7 @@ def test_edmd_vibrated_end_to_end(tmp_path, wall):
     step is one sample, so the sampled power (of the last step) adds up to the injected
     energy exactly; the profiles and the T0 fit are there."""
     r = granfluct.run("edmd-vibrated", out=tmp_path / wall, N=100, H=20.0, alpha=0.9,
-                      wall=wall, seed=2, collisions_per_particle=1000, equilibrate=200,
+                      wall=wall, seed=2, production=1000, equilibrate=200,
                       sample_every=0.5, dump_every=2.0, **WALL_ARGS[wall])
     s, raw = r.summary, r.summary.raw
     assert isinstance(s, results.VibratedSummary) and r.status == "finished"

@@ -19,13 +19,13 @@ from workflow.runner import run_system
 from workflow.schema import HomogeneousParameters, VibratedParameters
 
 CLI_SMALL = ["run", "dsmc", "--N", "50", "--alpha", "0.5", "--thermostat", "gaussian",
-             "--seed", "3", "--collisions-per-particle", "400"]
+             "--seed", "3", "--production", "400"]
 MINI = Path(__file__).parent / "data" / "mini.toml"
 
 
 def small(**kw):
     base = dict(method="dsmc", N=50, alpha=0.5, thermostat="gaussian", seed=3,
-                collisions_per_particle=400)
+                production=400)
     return HomogeneousParameters(**dict(base, **kw))
 
 
@@ -91,7 +91,7 @@ def test_an_output_that_is_a_link_is_refused(tmp_path, capsys, finished, command
     out.symlink_to(target)
     sweep = tmp_path / "s.toml"
     sweep.write_text('[base]\nmethod = "dsmc"\nN = 50\nthermostat = "gaussian"\nseed = 1\n'
-                     'collisions_per_particle = 400.0\n[grid]\nalpha = [0.5]\n')
+                     'production = 400.0\n[grid]\nalpha = [0.5]\n')
     argv = {"run": CLI_SMALL, "sweep": ["sweep", "--config", str(sweep)],
             "reproduce": ["reproduce", "--preset", str(MINI)],
             "figures": ["figures", "--runs", str(finished)],
@@ -159,7 +159,7 @@ def test_other_outputs_into_a_directory_of_the_users_are_refused(tmp_path, capsy
     (out / "notes.txt").write_text("mine\n")
     sweep = tmp_path / "s.toml"
     sweep.write_text('[base]\nmethod = "dsmc"\nN = 50\nthermostat = "gaussian"\nseed = 1\n'
-                     'collisions_per_particle = 400.0\n[grid]\nalpha = [0.5]\n')
+                     'production = 400.0\n[grid]\nalpha = [0.5]\n')
     argv = {"sweep": ["sweep", "--config", str(sweep)],
             "figures": ["figures", "--runs", str(finished)],
             "study": ["study", "section3"], "demo": ["demo"]}[command]
@@ -175,11 +175,11 @@ def test_directories_granfluct_made_are_marked_and_reused(tmp_path):
 
     root = tmp_path / "s"
     sweep({"method": "dsmc", "N": 50, "thermostat": "gaussian", "seed": 1,
-           "collisions_per_particle": 400.0}, {"alpha": [0.5]}, root)
+           "production": 400.0}, {"alpha": [0.5]}, root)
     assert (root / gio.MARK).is_file()
     assert gio.directory_problem(root) is None
     sweep({"method": "dsmc", "N": 50, "thermostat": "gaussian", "seed": 1,
-           "collisions_per_particle": 400.0}, {"alpha": [0.5]}, root)
+           "production": 400.0}, {"alpha": [0.5]}, root)
 
 
 # ---------------------------------------------------------------------------
@@ -210,12 +210,12 @@ def test_a_failed_atomic_write_leaves_the_old_file(tmp_path):
 
 def _vibrated():
     return VibratedParameters(method="dsmc-vibrated", N=200, H=30.0, alpha=0.9, wall="thermal", seed=2,
-                              collisions_per_particle=2000.0, equilibrate=400.0, sample_every=0.5,
+                              production=2000.0, equilibrate=400.0, sample_every=0.5,
                               dump_every=10.0)
 
 
 CLI_VIBRATED = ["run", "dsmc-vibrated", "--N", "200", "--H", "30", "--alpha", "0.9", "--wall",
-                "thermal", "--seed", "2", "--collisions-per-particle", "2000", "--equilibrate",
+                "thermal", "--seed", "2", "--production", "2000", "--equilibrate",
                 "400", "--sample-every", "0.5", "--dump-every", "10"]
 
 
@@ -296,7 +296,7 @@ def test_a_link_made_while_lammps_runs_is_named_and_not_sealed(tmp_path, secret)
 
     out = tmp_path / "run"
     argv = [sys.executable, "-m", "granfluct", "run", "dsmc", "--N", "2000", "--alpha", "0.5",
-            "--thermostat", "gaussian", "--seed", "3", "--collisions-per-particle", "20000",
+            "--thermostat", "gaussian", "--seed", "3", "--production", "20000",
             "--out", str(out), "--quiet"]
     env = paths.lammps_environment()
     proc = subprocess.Popen(argv, stderr=subprocess.PIPE, text=True, env=env)

@@ -37,21 +37,21 @@ RUNS = {
     # seed 2: a realisation whose production is extended once (seed 1's is not, with DSMC
     # steps of 16 samples)
     "dsmc": ["dsmc", "--N", "2000", "--alpha", "0.9", "--thermostat", "gaussian", "--seed", "2",
-             "--collisions-per-particle", "2500", "--equilibrate", "1500", "--restart-every", "100"],
+             "--production", "2500", "--equilibrate", "1500", "--restart-every", "100"],
     "dsmc-vibrated": ["dsmc-vibrated", "--N", "200", "--H", "30", "--alpha", "0.9", "--wall",
-                      "thermal", "--seed", "2", "--collisions-per-particle", "600", "--equilibrate",
+                      "thermal", "--seed", "2", "--production", "600", "--equilibrate",
                       "400", "--sample-every", "0.5", "--dump-every", "5", "--restart-every", "20"],
     "md-homogeneous": ["md-homogeneous", "--N", "40", "--alpha", "0.5", "--thermostat", "gaussian",
                        "--density", "0.2", "--overlap", "0.05", "--steps-per-contact", "20",
                        # seed 2: a realisation whose production is extended once (seed 1
                        # needs two since thermostat/gaussian's exact centre-of-mass sums)
-                       "--seed", "2", "--collisions-per-particle", "600", "--equilibrate", "60",
+                       "--seed", "2", "--production", "600", "--equilibrate", "60",
                        "--restart-every", "6"],
     "edmd-homogeneous": ["edmd-homogeneous", "--N", "400", "--alpha", "0.9", "--thermostat",
-                         "gaussian", "--seed", "1", "--collisions-per-particle", "1500",
+                         "gaussian", "--seed", "1", "--production", "1500",
                          "--equilibrate", "800", "--restart-every", "50"],
     "edmd-vibrated": ["edmd-vibrated", "--N", "200", "--H", "30", "--alpha", "0.9", "--wall",
-                      "thermal", "--seed", "2", "--collisions-per-particle", "600", "--equilibrate",
+                      "thermal", "--seed", "2", "--production", "600", "--equilibrate",
                       "400", "--sample-every", "0.5", "--dump-every", "5", "--restart-every", "20"],
 }
 SIGNALS = ("group-kill", "parent-kill", "parent-term", "lammps-kill")
@@ -219,7 +219,7 @@ def test_sigterm_stops_every_run_of_a_sweep_and_the_sweep_resumes(tmp_path):
     command exits 128 + 15 with one line, and the same command finishes both runs."""
     cfg = tmp_path / "sweep.toml"
     cfg.write_text('[base]\nmethod = "dsmc"\nN = 2000\nalpha = 0.9\nthermostat = "gaussian"\n'
-                   'collisions_per_particle = 2500.0\nequilibrate = 1500.0\nrestart_every = 100.0\n'
+                   'production = 2500.0\nequilibrate = 1500.0\nrestart_every = 100.0\n'
                    '[grid]\nseed = [1, 2]\n')
     out = tmp_path / "sweep"
     cmd = [sys.executable, "-m", "granfluct", "sweep", "--config", str(cfg), "--out", str(out),

@@ -51,9 +51,9 @@ def clock(monkeypatch):
 
 def meta(eq=100, template="dsmc_homogeneous.in"):
     return {"derived": {"equilibrate_steps": eq, "template": template,
-                        "steps_per_collision_per_particle": 2.0},
+                        "steps_per_mean_free_time": 2.0},
             "params": {"method": "dsmc", "N": 10, "alpha": 0.5, "thermostat": "gaussian",
-                       "seed": 1, "collisions_per_particle": 500.0}}
+                       "seed": 1, "production": 500.0}}
 
 
 def rows(a, b, colls_per_step=5):
@@ -208,7 +208,7 @@ def test_real_run_shows_plain_progress_lines(tmp_path, capfd, monkeypatch):
         monkeypatch.setattr(progress, name, value)
     monkeypatch.setattr(launch, "TICK_SECONDS", 0.05)
     run = HomogeneousParameters(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=1,
-                                collisions_per_particle=200000)
+                                production=200000)
     run_system(run, tmp_path / "run")
     err = capfd.readouterr().err
     lines = [ln for ln in err.splitlines() if ln.startswith("granfluct: dsmc")]

@@ -29,21 +29,21 @@ from workflow.status import run_states
 
 def small(**kw):
     base = dict(method="dsmc", N=50, alpha=0.5, thermostat="stochastic", seed=3,
-                collisions_per_particle=400, sample_every=0.5, restart_every=50)
+                production=400, sample_every=0.5, restart_every=50)
     base.update(kw)
     return HomogeneousParameters(**base)
 
 
 def small_vibrated(**kw):
     base = dict(method="dsmc-vibrated", N=200, H=30.0, alpha=0.9, wall="thermal", seed=2,
-                collisions_per_particle=2000.0, equilibrate=400.0, sample_every=0.5,
+                production=2000.0, equilibrate=400.0, sample_every=0.5,
                 dump_every=10.0, restart_every=200.0)
     base.update(kw)
     return VibratedParameters(**base)
 
 
 CLI_SMALL = ["run", "dsmc", "--N", "50", "--alpha", "0.5", "--thermostat", "stochastic",
-             "--seed", "3", "--collisions-per-particle", "400", "--restart-every", "50"]
+             "--seed", "3", "--production", "400", "--restart-every", "50"]
 
 
 def fingerprint(d: Path) -> dict:
@@ -494,14 +494,14 @@ def test_status_counts_the_runs_a_sweep_has_not_started(finished, tmp_path, caps
 def test_repeated_grid_values_and_too_many_ranks_are_refused(tmp_path, capsys):
     cfg = tmp_path / "s.toml"
     cfg.write_text('[base]\nmethod = "dsmc"\nN = 50\nthermostat = "gaussian"\nseed = 1\n'
-                   'collisions_per_particle = 400.0\n[grid]\nalpha = [0.5, 0.5]\n')
+                   'production = 400.0\n[grid]\nalpha = [0.5, 0.5]\n')
     assert main(["sweep", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
     assert "a list of distinct alpha values" in capsys.readouterr().err
     from workflow.checks import usable_cores
 
     n = usable_cores() + 1
     assert main(["run", "md-homogeneous", "--N", "100", "--alpha", "0.5", "--thermostat",
-                 "gaussian", "--seed", "1", "--collisions-per-particle", "100", "--np", str(n),
+                 "gaussian", "--seed", "1", "--production", "100", "--np", str(n),
                  "--out", str(tmp_path / "md")]) == 2
     err = capsys.readouterr().err
     assert f"np={n} is invalid: valid range is 1 <= np <= {n - 1}" in err

@@ -24,7 +24,7 @@ H = 15.0
 alpha = 0.9
 wall = "thermal"
 seed = 2
-collisions_per_particle = 500.0
+production = 500.0
 """
 
 
@@ -87,7 +87,7 @@ def test_replicas_mean_over_seeds(tmp_path, capsys):
 method = "dsmc"
 N = 10
 alpha = 0.5
-collisions_per_particle = 1500.0
+production = 1500.0
 [grid]
 thermostat = ["stochastic", "gaussian"]
 seed = [1, 2, 3]
@@ -112,7 +112,7 @@ seed = [1, 2, 3]
 def test_kick_interval(tmp_path, capsys):
     """20 runs of N = 10 (about 20 s on 2 cores): a DSMC row and four kick intervals per
     alpha; the smallest h is the reference of its alpha."""
-    assert main(["-q", "study", "kick-interval", "--sizes", "10", "--collisions-per-particle",
+    assert main(["-q", "study", "kick-interval", "--sizes", "10", "--production",
                  "1500", "--out", str(tmp_path / "k"), "--jobs", "2"]) == 0
     out = capsys.readouterr().out
     assert out.count("| DSMC |") == 4
@@ -128,7 +128,7 @@ def test_kick_interval(tmp_path, capsys):
 def test_homogeneous_methods(tmp_path, capsys):
     """20 runs of N = 10 (about 15 s on 2 cores): every alpha and thermostat by both methods."""
     assert main(["-q", "study", "homogeneous-methods", "--sizes", "10",
-                 "--collisions-per-particle", "1500", "--out", str(tmp_path / "h"),
+                 "--production", "1500", "--out", str(tmp_path / "h"),
                  "--jobs", "2"]) == 0
     data = json.loads((tmp_path / "h" / "homogeneous_methods.json").read_text())
     assert len(data["rows"]) == 10 and data["failed"] == 0
@@ -218,17 +218,17 @@ def test_bad_vibrated_runs_files(tmp_path, capsys, text, name):
 @pytest.mark.parametrize("argv, name", [
     (["kick-interval", "--config", "x.toml"], "config"),
     (["kick-interval", "--sizes", "100,1000"], "sizes"),
-    (["kick-interval", "--collisions-per-particle", "0"], "collisions_per_particle"),
+    (["kick-interval", "--production", "0"], "production"),
     (["homogeneous-methods", "--statistics", "full"], "statistics"),
     (["vibrated-runs"], "config"),
     (["vibrated-runs", "--config", "x.toml", "--sizes", "100"], "sizes"),
     (["replicas", "--config", "x.toml", "--seed", "3"], "seed"),
     (["replicas", "--config", "missing.toml"], "config"),
     (["section3", "--config", "x.toml"], "config"),
-    (["section2-scan", "--collisions-per-particle", "10"], "collisions_per_particle"),
+    (["section2-scan", "--production", "10"], "production"),
     # in the option's own range, but a run it scales falls below 1: named as the user typed
-    (["kick-interval", "--sizes", "10", "--collisions-per-particle", "1"],
-     "collisions_per_particle=1 is invalid"),
+    (["kick-interval", "--sizes", "10", "--production", "1"],
+     "production=1 is invalid"),
 ])
 def test_bad_options(tmp_path, capsys, argv, name):
     argv = ["study", *argv, "--out", str(tmp_path / "out")]
@@ -239,14 +239,25 @@ def test_bad_options(tmp_path, capsys, argv, name):
 
 def test_replicas_grid_must_be_a_table(tmp_path, capsys):
     cfg = _toml(tmp_path, "grid = [1, 2]\n[base]\nmethod = 'dsmc'\nN = 10\nalpha = 0.5\n"
-                          "thermostat = 'gaussian'\ncollisions_per_particle = 100.0\n")
+                          "thermostat = 'gaussian'\nproduction = 100.0\n")
     assert main(["study", "replicas", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
     assert "error: grid=[1, 2] is invalid: valid range is a table [grid]" in _error(capsys)
 
 
 def test_replicas_need_seeds(tmp_path):
     cfg = _toml(tmp_path, "[base]\nmethod = 'dsmc'\nN = 10\nalpha = 0.5\nthermostat = "
-                          "'gaussian'\ncollisions_per_particle = 100.0\n[grid]\nseed = [1]\n")
+                          "'gaussian'\nproduction = 100.0\n[grid]\nseed = [1]\n")
     with pytest.raises(ParameterError, match="seed"):
         sv.replicas(cfg, tmp_path / "out")
     assert not (tmp_path / "out").exists()
+
+
+def test_replicas_of_a_vibrated_method_name_the_method(tmp_path, capsys):
+    """A sweep file (and so a replicas file) takes the homogeneous gas: a vibrated method is
+    refused by its name, not by the first vibrated key it brings (H)."""
+    cfg = _toml(tmp_path, "[base]\nmethod = 'dsmc-vibrated'\nN = 100\nH = 50\nalpha = 0.9\n"
+                          "wall = 'thermal'\nproduction = 100.0\n[grid]\nseed = [1, 2]\n")
+    assert main(["study", "replicas", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    assert ("error: method='dsmc-vibrated' is invalid: valid range is dsmc | md-homogeneous | "
+            "edmd-homogeneous") in _error(capsys)
+    assert not (tmp_path / "o").exists()

@@ -714,10 +714,10 @@ def test_mean_free_path_is_mean_speed_over_collision_frequency(d):
 def test_equilibration_rule():
     """eq. equilibration (docs/th.md §M5): the floor of 20 and 2/(1-alpha^2) for the
     homogeneous gas; 5/(1-alpha^2) or the diffusion time 2 (H/lambda)^2 between walls."""
-    assert th.equilibration_collisions(0.5, "homogeneous") == 20.0
-    assert th.equilibration_collisions(1.0, "homogeneous") == 20.0
-    assert th.equilibration_collisions(0.99, "homogeneous") == pytest.approx(2 / 0.0199)
-    assert th.equilibration_collisions(0.9, "vibrated", 1.0) == pytest.approx(5 / 0.19)
-    assert th.equilibration_collisions(0.9, "vibrated", 30.0) == 1800.0
+    assert th.equilibration_time(0.5, "homogeneous") == 20.0
+    assert th.equilibration_time(1.0, "homogeneous") == 20.0
+    assert th.equilibration_time(0.99, "homogeneous") == pytest.approx(2 / 0.0199)
+    assert th.equilibration_time(0.9, "vibrated", 1.0) == pytest.approx(5 / 0.19)
+    assert th.equilibration_time(0.9, "vibrated", 30.0) == 1800.0
     with pytest.raises(KeyError):
-        th.equilibration_collisions(0.9, "cooling")
+        th.equilibration_time(0.9, "cooling")

@@ -65,13 +65,13 @@ def add(*cases):
 
 # ---------------------------------------------------------------------------- run
 BASE = {"dsmc": ["--N", "100", "--alpha", "0.5", "--thermostat", "stochastic", "--seed", "1",
-                 "--collisions-per-particle", "1000"],
+                 "--production", "1000"],
         "md-homogeneous": ["--N", "100", "--alpha", "0.5", "--thermostat", "stochastic",
-                           "--seed", "1", "--collisions-per-particle", "100"],
+                           "--seed", "1", "--production", "100"],
         "dsmc-vibrated": ["--N", "1000", "--H", "200", "--density", "0.05", "--alpha", "0.99",
-                          "--wall", "thermal", "--seed", "1", "--collisions-per-particle", "1000"],
+                          "--wall", "thermal", "--seed", "1", "--production", "1000"],
         "md-vibrated": ["--N", "100", "--H", "20", "--density", "0.05", "--alpha", "0.9",
-                        "--wall", "thermal", "--seed", "1", "--collisions-per-particle", "100"]}
+                        "--wall", "thermal", "--seed", "1", "--production", "100"]}
 BASE["edmd-homogeneous"] = [{"stochastic": "gaussian"}.get(w, w) for w in BASE["dsmc"]]
 BASE["edmd-vibrated"] = list(BASE["md-vibrated"])
 
@@ -112,7 +112,7 @@ for method in BASE:
     for value in ("0", "-1", "2147483648", "1.5", "1e10"):
         add(bad_run(method, "--seed", value))
     for value in ("1e308", "0", "-0.0", "5e-324", "1e15", "nan"):
-        add(bad_run(method, "--collisions-per-particle", value))
+        add(bad_run(method, "--production", value))
     for value in ("-1", "1e308"):
         add(bad_run(method, "--equilibrate", value))
     for value in ("5e-324", "0", "1e308"):
@@ -144,12 +144,12 @@ add(bad_run("dsmc", "--density", "1.2"),
     bad_run("dsmc", "--overlap", "0.02"),
     bad_run("dsmc", "--steps-per-contact", "40"),
     bad_run("dsmc", "--alpha", "0.99999999"),                 # default equilibration: 45 GB
-    bad_run("dsmc", "--collisions-per-particle", "1e11"),     # plan: steps
+    bad_run("dsmc", "--production", "1e11"),     # plan: steps
     bad_run("dsmc", "--equilibrate", "1e11"),
     bad_run("dsmc", "--sample-every", "1e-05"),
     bad_run("dsmc", "--restart-every", "1e300"),
-    Case("run-dsmc-N-1e7-long", run("dsmc", "--N", "1e7", "--collisions-per-particle", "1e8",
-                                    "--sample-every", "1000"), "collisions_per_particle=1e8"),
+    Case("run-dsmc-N-1e7-long", run("dsmc", "--N", "1e7", "--production", "1e8",
+                                    "--sample-every", "1000"), "production=1e8"),
     Case("run-no-method", ["run"] + BASE["dsmc"] + ["--out", "{out}"], "method is required"),
     Case("run-out-missing", ["run", "dsmc"] + BASE["dsmc"], argparse=True, name="--out"),
     Case("run-out-empty", run("dsmc", out=""), "out=''"),
@@ -164,9 +164,9 @@ add(bad_run("md-homogeneous", "--d", "3"), bad_run("md-homogeneous", "--density"
     bad_run("md-homogeneous", "--steps-per-contact", "5"),
     bad_run("md-homogeneous", "--np", "1e6"), bad_run("md-homogeneous", "--N", "3"),
     bad_run("md-homogeneous", "--alpha", "0.9999999"),      # default equilibration: 2e11 steps
-    bad_run("md-homogeneous", "--collisions-per-particle", "1e6"),
-    Case("run-md-N-1e7", run("md-homogeneous", "--N", "1e7", "--collisions-per-particle", "1000"),
-         "collisions_per_particle=1000"),                  # 2e14 atom-steps
+    bad_run("md-homogeneous", "--production", "1e6"),
+    Case("run-md-N-1e7", run("md-homogeneous", "--N", "1e7", "--production", "1000"),
+         "production=1000"),                  # 2e14 atom-steps
     )
 
 for method in ("dsmc-vibrated", "md-vibrated", "edmd-vibrated"):
@@ -193,7 +193,7 @@ for method in ("dsmc-vibrated", "md-vibrated", "edmd-vibrated"):
         bad_run(method, "--wall", "piston", "wall='piston'"),
         bad_run(method, "--xi2", "1", "xi2=1"),
         bad_run(method, "--alpha", "0.9999999999"),        # default equilibration: plan
-        bad_run(method, "--collisions-per-particle", "1e11"))
+        bad_run(method, "--production", "1e11"))
 
 add(bad_run("dsmc-vibrated", "--cell-width", "0.5"),
     bad_run("dsmc-vibrated", "--cell-width", "5e-324"),
@@ -258,7 +258,7 @@ add(bad_run("edmd-homogeneous", "--xi2", "1.0"), bad_run("edmd-homogeneous", "--
     bad_run("edmd-vibrated", "--density", "0.3", None, "--H", "2.5"),
     bad_run("edmd-vibrated", "--enskog", "yes", "enskog=True"),
     bad_run("edmd-vibrated", "--cell-width", "0.2"), bad_run("edmd-vibrated", "--dsmc-step", "0.2"),
-    bad_run("edmd-homogeneous", "--collisions-per-particle", "1e11"))
+    bad_run("edmd-homogeneous", "--production", "1e11"))
 
 # good inputs at the edges: validation must let them through
 add(Case("good-dsmc-alpha-5e-324", run("dsmc", "--alpha", "5e-324"), good=True),
@@ -323,11 +323,11 @@ for method in ("dsmc-vibrated", "md-vibrated", "edmd-vibrated"):
                                               "0.9", "--dump-every", "0.01", *cells), good=True))
 add(bad_run("dsmc-vibrated", "--N", "1e7", "H=200 is invalid: valid range is 11.17 <= H <= 167.2"),
     bad_run("dsmc-vibrated", "--dump-every", "50", "dump_every=50 is invalid: valid range is "
-            "0.0001 <= dump_every <= collisions_per_particle/25 = 40"),     # 20 frames < 25
+            "0.0001 <= dump_every <= production/25 = 40"),     # 20 frames < 25
     bad_run("md-vibrated", "--dump-every", "5", "dump_every=5 is invalid: valid range is 0.0001 "
-            "<= dump_every <= collisions_per_particle/25 = 4"),
+            "<= dump_every <= production/25 = 4"),
     bad_run("dsmc-vibrated", "--H", "400", "dump_every=2.0 is invalid: valid range is 0.0001 <= "
-            "dump_every <= collisions_per_particle/1316", "--N", "100", "--alpha", "0.9",
+            "dump_every <= production/1316", "--N", "100", "--alpha", "0.9",
             "--cell-shape", "grid", "--cell-size", "5"),                  # the paper's strip empty
     Case("good-dsmc-vibrated-dump-edge", run("dsmc-vibrated", "--dump-every", "40"), good=True),
     Case("good-md-vibrated-dump-edge", run("md-vibrated", "--dump-every", "4"), good=True))
@@ -345,7 +345,7 @@ add(bad_run("dsmc-vibrated", "--H", "2_00", "H='2_00' is invalid"),
 
 # ---------------------------------------------------------------------------- run --config
 RUN_TOML = ('method = "dsmc"\nN = 100\nalpha = 0.5\nthermostat = "stochastic"\nseed = 1\n'
-            'collisions_per_particle = 1000.0\n')
+            'production = 1000.0\n')
 RUN_TABLE = "[run]\n" + RUN_TOML
 
 
@@ -364,8 +364,8 @@ add(config_case("key-beside-run", "seed = 2\n" + RUN_TABLE, "seed=2"),
     config_case("alpha-list", RUN_TOML.replace("alpha = 0.5", "alpha = [0.5]"), "alpha=[0.5]"),
     config_case("seed-float", RUN_TOML.replace("seed = 1", "seed = 1.5"), "seed=1.5"),
     config_case("cpp-string", RUN_TOML.replace("1000.0", '"1000"'),
-                "collisions_per_particle='1000'"),
-    config_case("cpp-inf", RUN_TOML.replace("1000.0", "inf"), "collisions_per_particle=inf"),
+                "production='1000'"),
+    config_case("cpp-inf", RUN_TOML.replace("1000.0", "inf"), "production=inf"),
     config_case("unknown-key", RUN_TABLE + "colour = 3\n", "colour=3"),
     config_case("nested-table", RUN_TABLE + "[run.sub]\nx = 1\n", "sub={'x': 1}"),
     config_case("flat-table", RUN_TOML + "[foo]\nx = 1\n", "foo={'x': 1}"),
@@ -373,7 +373,7 @@ add(config_case("key-beside-run", "seed = 2\n" + RUN_TABLE, "seed=2"),
     config_case("thermostat-int", RUN_TOML.replace('"stochastic"', "1"), "thermostat=1"),
     config_case("method-missing", RUN_TOML.replace('method = "dsmc"\n', ""), "method is required"),
     config_case("enskog-int", 'method = "dsmc-vibrated"\nN = 1000\nH = 200.0\nalpha = 0.9\n'
-                'wall = "thermal"\nseed = 1\ncollisions_per_particle = 1000.0\nenskog = 1\n',
+                'wall = "thermal"\nseed = 1\nproduction = 1000.0\nenskog = 1\n',
                 "enskog=1"),
     config_case("invalid-toml", "N = = 3\n", "config="),
     config_case("not-utf8", "N = '\xe9'\n", "config=", binary=True),
@@ -384,7 +384,7 @@ add(config_case("key-beside-run", "seed = 2\n" + RUN_TABLE, "seed=2"),
 
 # ---------------------------------------------------------------------------- sweep
 SWEEP_BASE = ('[base]\nmethod = "dsmc"\nthermostat = "gaussian"\nseed = 1\nN = 100\n'
-              'collisions_per_particle = 1000.0\n')
+              'production = 1000.0\n')
 
 
 def sweep_case(id, text, expect, *extra, good=False):
@@ -414,7 +414,7 @@ add(sweep_case("xi2-under-gaussian", SWEEP_BASE + "[grid]\nalpha = [0.5]\nxi2 = 
     sweep_case("N-fraction", SWEEP_BASE.replace("N = 100\n", "")
                + "[grid]\nN = [100.5]\nalpha = [0.5]\n", "N=100.5"),
     sweep_case("cpp-string", SWEEP_BASE.replace("1000.0", '"1000"') + "[grid]\nalpha = [0.5]\n",
-               "collisions_per_particle='1000'"),
+               "production='1000'"),
     sweep_case("seed-2^31", SWEEP_BASE.replace("seed = 1", "seed = 2147483648")
                + "[grid]\nalpha = [0.5]\n", "seed=2147483648"),
     sweep_case("vibrated-method", SWEEP_BASE.replace('"dsmc"', '"dsmc-vibrated"')
@@ -465,12 +465,12 @@ add(Case("study-jobs-0", S3 + ["--jobs", "0"], "jobs=0"),
     Case("study-s2-relax-1", S2 + ["--relax-factor", "1"], "relax_factor=1"),
     Case("study-s2-relax-1e308", S2 + ["--relax-factor", "1e308"], "relax_factor=1e308"),
     Case("study-s2-relax-nan", S2 + ["--relax-factor", "nan"], "relax_factor=nan"),
-    Case("study-s2-relax-plan", S2 + ["--relax-factor", "1e6"], "collisions_per_particle="),
+    Case("study-s2-relax-plan", S2 + ["--relax-factor", "1e6"], "production="),
     Case("study-s2-statistics", S2 + ["--statistics", "full"], "statistics='full'"),
     Case("study-s2-overlap-dsmc", S2 + ["--overlap", "0.02"], "overlap=0.02"),
     Case("study-s2-overlap-md", S2 + ["--method", "md-vibrated", "--overlap", "1e-9"],
          "overlap=1e-9"),
-    Case("study-s2-md-long", S2 + ["--method", "md-vibrated"], "collisions_per_particle="),
+    Case("study-s2-md-long", S2 + ["--method", "md-vibrated"], "production="),
     Case("study-s2-jobs", S2 + ["--jobs", "-3"], "jobs=-3"),
     Case("study-s3-method", S3 + ["--method", "md-vibrated"], "method='md-vibrated'"),
     Case("study-s2-method", S2 + ["--method", "edmd-homogeneous"], "method='edmd-homogeneous'"),
@@ -494,16 +494,16 @@ add(Case("reproduce-missing", ["reproduce", "--preset", "nonexistent", "--out", 
          "preset='nonexistent'"),
     Case("reproduce-dir", ["reproduce", "--preset", "{tmp}", "--out", "{out}"], "preset="),
     preset_case("invalid-toml", "[homogeneous\n", "preset="),
-    preset_case("production-string", "[homogeneous]\ncollisions_per_particle = 'lots'\n", "[homogeneous] collisions_per_particle='lots'"),
-    preset_case("production-bool", "[homogeneous]\ncollisions_per_particle = true\n", "[homogeneous] collisions_per_particle=True"),
-    preset_case("production-1e308", "[homogeneous]\ncollisions_per_particle = 1e308\n", "[homogeneous] collisions_per_particle=1e+308"),
-    preset_case("production-run", "[homogeneous]\ncollisions_per_particle = 1e11\n", "collisions_per_particle="),
-    preset_case("production-plan", "[homogeneous]\ncollisions_per_particle = 1e8\n", "collisions_per_particle="),
+    preset_case("production-string", "[homogeneous]\nproduction = 'lots'\n", "[homogeneous] production='lots'"),
+    preset_case("production-bool", "[homogeneous]\nproduction = true\n", "[homogeneous] production=True"),
+    preset_case("production-1e308", "[homogeneous]\nproduction = 1e308\n", "[homogeneous] production=1e+308"),
+    preset_case("production-run", "[homogeneous]\nproduction = 1e11\n", "production="),
+    preset_case("production-plan", "[homogeneous]\nproduction = 1e8\n", "production="),
     preset_case("sizes-frac", "[homogeneous]\nsizes = [100.5]\n", "[homogeneous] sizes=100.5"),
     preset_case("sizes-1e9", "[homogeneous]\nsizes = [1000000000]\n", "[homogeneous] sizes="),
     preset_case("alphas", "[homogeneous]\nalphas = [0.5, 1.2]\n", "[homogeneous] alphas="),
     preset_case("alphas-plan", "[homogeneous]\nalphas = [0.99999999]\n",
-                "collisions_per_particle="),
+                "production="),
     preset_case("xi2-factors", "[homogeneous]\nxi2_factors = [1e-40]\n", "xi2="),
     preset_case("seed-2^31", "seed = 2147483648\n", "seed=2147483648"),
     preset_case("seed-bool", "seed = true\n", "seed=True"),
@@ -659,17 +659,17 @@ for section, key, value in (("vibrated", "walls", "['thermal', 'thermal']"),
                             ("scans", "H", "[100, 100]")):
     add(preset_case(f"{section}-{key}-{value}", f"[{section}]\n{key} = {value}\n",
                     f"[{section}] {key}={value} is invalid: valid range is a list of distinct"))
-add(preset_case("edmd-walls-repeated", "[vibrated]\nedmd_collisions_per_particle = 100.0\n"
+add(preset_case("edmd-walls-repeated", "[vibrated]\nedmd_production = 100.0\n"
                 "edmd_walls = ['sine', 'sine']\n", "[vibrated] edmd_walls=['sine', 'sine']"),
-    preset_case("thermostats-repeated", "[edmd_homogeneous]\ncollisions_per_particle = 100.0\n"
+    preset_case("thermostats-repeated", "[edmd_homogeneous]\nproduction = 100.0\n"
                 "thermostats = ['gaussian', 'gaussian']\n", "thermostats=['gaussian', "),
     preset_case("sizes-empty", "[homogeneous]\nsizes = []\n", "[homogeneous] sizes=() is invalid:"
                 " valid range is a non-empty list"),
     preset_case("alphas-empty", "[homogeneous]\nalphas = []\n", "[homogeneous] alphas=()"),
     preset_case("walls-empty", "[vibrated]\nwalls = []\n", "[vibrated] walls=()"),
-    preset_case("edmd-walls-empty", "[vibrated]\nedmd_collisions_per_particle = 100.0\n"
+    preset_case("edmd-walls-empty", "[vibrated]\nedmd_production = 100.0\n"
                 "edmd_walls = []\n", "[vibrated] edmd_walls=()"),
-    preset_case("thermostats-empty", "[edmd_homogeneous]\ncollisions_per_particle = 100.0\n"
+    preset_case("thermostats-empty", "[edmd_homogeneous]\nproduction = 100.0\n"
                 "thermostats = []\n", "[edmd_homogeneous] thermostats=()"),
     preset_case("elastic-alphas-empty", "[homogeneous]\nelastic_sizes = [100]\n"
                 "elastic_alphas = []\n", "[homogeneous] elastic_alphas=()"),
@@ -765,7 +765,7 @@ def test_input(case, tmp_path):
     assert "is invalid: valid range is" in line or "is required: valid range is" in line, line
 
 
-API_RUN = dict(N=100, alpha=0.5, thermostat="stochastic", seed=1, collisions_per_particle=1000.0)
+API_RUN = dict(N=100, alpha=0.5, thermostat="stochastic", seed=1, production=1000.0)
 API_BASE = dict(API_RUN, method="dsmc")
 
 
@@ -904,16 +904,16 @@ def test_plan_numbers_name_the_users_parameter():
     from workflow.schema import HomogeneousParameters, ParameterError
 
     run = HomogeneousParameters(method="dsmc", N=100, alpha=0.99999999,
-                                thermostat="stochastic", seed=1, collisions_per_particle=1000.0)
+                                thermostat="stochastic", seed=1, production=1000.0)
     with pytest.raises(ParameterError) as exc:
         check_plan(run, make_plan(run))
     msg = str(exc.value)
     assert msg.startswith("alpha=0.99999999 is invalid: valid range is alpha <= 0.99999")
     # the homogeneous DSMC's binary series: 3.2 GB of file, the memory 10 GB of text would take
-    assert "1e+08 collisions per particle" in msg and "of series.dat (> 3.2 GB)" in msg
+    assert "1e+08 mean free times" in msg and "of series.dat (> 3.2 GB)" in msg
     assert "give --equilibrate" in msg
     ok = HomogeneousParameters(method="dsmc", N=100, alpha=0.99999999, thermostat="stochastic",
-                               seed=1, collisions_per_particle=1000.0, equilibrate=1000.0)
+                               seed=1, production=1000.0, equilibrate=1000.0)
     check_plan(ok, make_plan(ok))
 
 
@@ -938,9 +938,9 @@ def test_every_shipped_configuration_passes_the_plan(monkeypatch):
 
 @pytest.mark.parametrize("argv, expect", [
     (["run", "dsmc", "--N", "100", "--alpha", "1e308", "--thermostat", "stochastic", "--seed", "1",
-      "--collisions-per-particle", "100", "--out", "{out}"], "alpha=1e308"),
+      "--production", "100", "--out", "{out}"], "alpha=1e308"),
     (["run", "dsmc", "--N", "100", "--alpha", "0.99999999", "--thermostat", "gaussian",
-      "--seed", "1", "--collisions-per-particle", "100", "--out", "{out}"], "alpha=0.99999999"),
+      "--seed", "1", "--production", "100", "--out", "{out}"], "alpha=0.99999999"),
     (["theory", "temperature", "--thermostat", "gaussian", "--alpha", "0.5", "--param", "1e308"],
      "param=1e308"),
     (["figures", "--runs", "{out}/none", "--out", "{out}"], "runs="),
@@ -1115,7 +1115,7 @@ def _cli(argv, capsys) -> tuple[int, str]:
 
 
 SMALL = ["run", "dsmc", "--N", "50", "--alpha", "0.5", "--thermostat", "gaussian",
-         "--collisions-per-particle", "400"]
+         "--production", "400"]
 
 
 def test_the_largest_seed_and_the_smallest_xi2_run_to_their_end(tmp_path, capsys):
@@ -1139,12 +1139,12 @@ def test_typed_numbers_are_taken_as_typed(tmp_path, capsys):
     code, err = _cli(SMALL + ["--seed", "1", "--gamma", "1e9", "--out", str(tmp_path / "x")],
                      capsys)
     hi = err.split(" <= gamma <= ")[1].split(" ")[0]
-    code, _ = _cli(SMALL + ["--seed", "1", "--gamma", hi, "--collisions-per-particle", "1",
+    code, _ = _cli(SMALL + ["--seed", "1", "--gamma", hi, "--production", "1",
                             "--out", str(tmp_path / "x")], capsys)
     assert not (code == 2 and "gamma=" in _), "the printed bound itself is refused"
     code, err = _cli(["run", "dsmc-vibrated", "--N", "200", "--H", "30", "--alpha", "0.9",
                       "--wall", "sine", "--omega", "1", "--seed", "1",
-                      "--collisions-per-particle", "2000", "--out", str(tmp_path / "x")], capsys)
+                      "--production", "2000", "--out", str(tmp_path / "x")], capsys)
     assert code == 2 and err.startswith("granfluct: error: A is required: valid range is")
 
 
@@ -1166,7 +1166,7 @@ def test_paths_the_system_refuses_are_bad_inputs(tmp_path, capsys):
     assert code == 2 and f"DIR='{tmp_path / 'nowhere'}' is invalid: valid range is a directory" in err
     sweep = tmp_path / "s.toml"
     sweep.write_text('[base]\nmethod = "dsmc"\nN = 50\nthermostat = "gaussian"\nseed = 1\n'
-                     "collisions_per_particle = 400.0\n[grid]\n")
+                     "production = 400.0\n[grid]\n")
     code, err = _cli(["sweep", "--config", str(sweep), "--out", str(tmp_path / "o")], capsys)
     assert code == 2 and "grid={} is invalid" in err and not (tmp_path / "o").exists()
 

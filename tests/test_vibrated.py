@@ -17,7 +17,7 @@ from workflow.schema import ParameterError, VibratedParameters
 
 def small_run(**kw):
     base = dict(method="dsmc-vibrated", N=200, H=40.0, alpha=0.9, wall="thermal", seed=2,
-                collisions_per_particle=60.0, equilibrate=0.0, sample_every=0.5, dump_every=2.0)
+                production=60.0, equilibrate=0.0, sample_every=0.5, dump_every=2.0)
     base.update(kw)
     return VibratedParameters(**base)
 
@@ -235,7 +235,7 @@ def test_resumed_vibrated_run_keeps_every_frame_once(tmp_path):
     every dumped step once, equal to the uninterrupted run's, and so do the numbers."""
     from workflow.runner import run_system
 
-    run = small_run(collisions_per_particle=4000.0, sample_every=0.5, dump_every=20.0,
+    run = small_run(production=4000.0, sample_every=0.5, dump_every=20.0,
                     restart_every=800.0)
     ref = tmp_path / "ref"
     run_system(run, ref)

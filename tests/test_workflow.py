@@ -19,7 +19,7 @@ from workflow.sweep import expand_grid, run_dir, run_sweep
 
 def small(**kw):
     base = dict(method="dsmc", N=50, alpha=0.5, thermostat="stochastic", seed=3,
-                collisions_per_particle=400, sample_every=0.5)
+                production=400, sample_every=0.5)
     base.update(kw)
     return HomogeneousParameters(**base)
 
@@ -29,7 +29,7 @@ def small(**kw):
     ({"thermostat": "andersen"}, "thermostat='andersen'"), ({"xi2": -1.0}, "xi2=-1.0"),
     ({"gamma": 0.1}, "gamma=0.1"), ({"seed": 0}, "seed=0"), ({"d": 4}, "d=4"),
     ({"np": 2}, "np=2"), ({"density": -0.1}, "density=-0.1"),
-    ({"collisions_per_particle": 0}, "collisions_per_particle=0"),
+    ({"production": 0}, "production=0"),
     ({"sample_every": 100.0}, "sample_every=100.0"),
     ({"method": "md-homogeneous", "d": 3}, "d=3"),
     ({"method": "md-homogeneous", "density": 0.5}, "density=0.5"),
@@ -43,7 +43,7 @@ def test_cli_rejects_bad_input_before_running(tmp_path):
     out = tmp_path / "never"
     proc = subprocess.run([sys.executable, "-m", "granfluct", "run", "dsmc", "--N", "100",
                            "--alpha", "1.5", "--thermostat", "stochastic", "--seed", "1",
-                           "--collisions-per-particle", "100", "--out", str(out)],
+                           "--production", "100", "--out", str(out)],
                           capture_output=True, text=True)
     assert proc.returncode == 2
     assert "alpha=1.5" in proc.stderr and "0.0 < alpha < 1.0" in proc.stderr
@@ -66,7 +66,7 @@ def test_run_directory_contents_and_reuse(tmp_path):
     for k in ("sigma_E2", "sigma_E2_err", "N_f", "T_E", "mean_E", "a2", "a2_err", "tau_int",
               "n_samples", "collisions", "wall_seconds"):
         assert k in s, k
-    assert s["collisions"] > 0.9 * run.N * (run.collisions_per_particle + run.equilibrate_collisions) / 2
+    assert s["collisions"] > 0.9 * run.N * (run.production + run.equilibration) / 2
     assert s["candidates"] > s["collisions"] and 0 <= s["majorant_violations"] <= 1e-4 * s["candidates"]
     meta = json.loads((out / "run.json").read_text())
     assert meta["provenance"]["lammps_version"].startswith("22 Jul 2025")
@@ -118,14 +118,14 @@ def test_dsmc_plan_samples_inside_the_lammps_steps():
     from workflow import plan
 
     for N, sample_every in ((100, 0.5), (1000, 0.5), (50, 0.1), (2, 0.5)):
-        run = small(N=N, sample_every=sample_every, collisions_per_particle=4000)
+        run = small(N=N, sample_every=sample_every, production=4000)
         the = plan.make_plan(run)
         v, der = the.variables, the.derived
         K = v["substeps"]
         assert K >= 1 and K & (K - 1) == 0, K
         # the largest such power of 2 below the collisions, the restart interval and 1/20 of
         # the run (in samples)
-        total = (run.collisions_per_particle + run.equilibrate_collisions) / sample_every
+        total = (run.production + run.equilibration) / sample_every
         bound = min(plan.DSMC_STEP_COLLISIONS / (N / 2 * sample_every),
                     run.restart_every_collisions / sample_every, total / 20)
         assert (K <= bound or K == 1) and 2 * K > bound, (K, bound)
@@ -133,15 +133,15 @@ def test_dsmc_plan_samples_inside_the_lammps_steps():
         assert v["nsample"] == 1 and der.sample_dt == der.dt
         for k in ("nsteps", "nrestart", "nthermo"):
             assert v[k] % K == 0 and v[k] >= K, (k, v[k], K)
-    assert plan.make_plan(small(N=100, collisions_per_particle=4000)).variables["substeps"] == 256
+    assert plan.make_plan(small(N=100, production=4000)).variables["substeps"] == 256
     # the Gaussian thermostat: DSMC steps of GAUSSIAN_SAMPLES samples, whole in a LAMMPS step
     for N in (100, 20000):
         v = plan.make_plan(small(N=N, thermostat="gaussian",
-                                    collisions_per_particle=4000)).variables
+                                    production=4000)).variables
         M, K = v["samples"], v["substeps"]
         assert M == plan.GAUSSIAN_SAMPLES == 16 and K % M == 0 and K & (K - 1) == 0, (M, K)
         assert (K == 256) if N == 100 else (K == M)
-        assert plan.make_plan(small(N=N, collisions_per_particle=4000)).variables["samples"] == 1
+        assert plan.make_plan(small(N=N, production=4000)).variables["samples"] == 1
 
 
 @pytest.mark.parametrize("thermostat, K_one", [("stochastic", 1), ("gaussian", 16)])
@@ -171,7 +171,7 @@ def test_dsmc_run_gives_the_same_series_whatever_its_substeps(tmp_path, monkeypa
 
 def test_sweep_parallel_and_cached(tmp_path):
     runs = expand_grid({"method": "dsmc", "N": 40, "thermostat": "gaussian", "seed": 1,
-                        "collisions_per_particle": 6000.0, "sample_every": 1.0},
+                        "production": 6000.0, "sample_every": 1.0},
                        {"alpha": [0.5, 0.8], "seed": [1, 2]})
     assert len(runs) == 4
     first = run_sweep(runs, tmp_path, jobs=2, progress=None)
@@ -190,7 +190,7 @@ def test_sweep_starts_the_longest_runs_first(tmp_path, monkeypatch):
     from workflow.plan import make_plan
 
     runs = expand_grid({"method": "dsmc", "thermostat": "gaussian", "alpha": 0.5, "seed": 1,
-                        "collisions_per_particle": 6000.0, "sample_every": 1.0},
+                        "production": 6000.0, "sample_every": 1.0},
                        {"N": [40, 400, 100]})
     started = []
 
@@ -206,7 +206,7 @@ def test_sweep_starts_the_longest_runs_first(tmp_path, monkeypatch):
     assert costs[1] > costs[2] > costs[0] > 0
     # soft MD costs more per collision than DSMC
     md = HomogeneousParameters(method="md-homogeneous", N=100, alpha=0.5, thermostat="gaussian",
-                               seed=1, collisions_per_particle=6000.0, sample_every=1.0)
+                               seed=1, production=6000.0, sample_every=1.0)
     assert estimated_seconds(md, make_plan(md)) > 100 * costs[2]
 
 
@@ -220,7 +220,7 @@ def test_dsmc_gaussian_sigma2_against_brey(tmp_path, d, production):
     errors of the run.  In d = 3 the printed normalisation (2.28) is excluded.
     """
     run = HomogeneousParameters(method="dsmc", N=100, alpha=0.5, thermostat="gaussian", seed=7, d=d,
-                                collisions_per_particle=production, sample_every=0.5)
+                                production=production, sample_every=0.5)
     s = run_system(run, tmp_path / "brey")
     expected = theory.sigma_E2_brey(0.5, d) * theory.cm_frame_factor(100)
     assert s["sigma_E2_err"] < 0.03
@@ -243,7 +243,7 @@ def test_dsmc_stochastic_a2_against_van_noije_ernst(tmp_path):
     6.5 % high (0.0384 +- 0.0003 in this run), which exceeds the tolerance by 2 errors.
     """
     run = HomogeneousParameters(method="dsmc", N=100, alpha=0.5, thermostat="stochastic", seed=7,
-                                collisions_per_particle=200000)
+                                production=200000)
     s = run_system(run, tmp_path / "a2")
     expected = theory.a2_stochastic(0.5, 2)
     assert s["a2_err"] < 0.0004
@@ -253,7 +253,7 @@ def test_dsmc_stochastic_a2_against_van_noije_ernst(tmp_path):
 def test_run_from_toml_config_with_override(tmp_path):
     cfg = tmp_path / "run.toml"
     cfg.write_text('[run]\nmethod = "dsmc"\nN = 40\nalpha = 0.6\nthermostat = "gaussian"\n'
-                   'seed = 5\ncollisions_per_particle = 2000.0\n')
+                   'seed = 5\nproduction = 2000.0\n')
     out = tmp_path / "cfg"
     proc = subprocess.run([sys.executable, "-m", "granfluct", "run", "--config", str(cfg),
                            "--seed", "6", "--out", str(out)], capture_output=True, text=True)
@@ -283,7 +283,7 @@ def test_sweep_under_mpirun_splits_runs_over_ranks(tmp_path, cli_on_two_ranks):
     """mpirun -np 2 granfluct sweep: each rank runs its share; every run directory is complete."""
     cfg = tmp_path / "sweep.toml"
     cfg.write_text('[base]\nmethod = "dsmc"\nthermostat = "gaussian"\nN = 40\nseed = 1\n'
-                   'collisions_per_particle = 4000.0\nsample_every = 1.0\n'
+                   'production = 4000.0\nsample_every = 1.0\n'
                    '[grid]\nalpha = [0.5, 0.8]\nseed = [1, 2]\n')
     out = tmp_path / "sweep"
     cli_on_two_ranks("sweep", "--config", str(cfg), "--out", str(out), timeout=300)
@@ -354,7 +354,7 @@ def test_run_under_mpirun_is_refused_before_anything_runs(tmp_path):
     out = tmp_path / "twice"
     proc = subprocess.run([str(paths.mpirun()), "-np", "2", sys.executable, "-m", "granfluct",
                            "run", "dsmc", "--N", "50", "--alpha", "0.5", "--thermostat",
-                           "gaussian", "--seed", "1", "--collisions-per-particle", "100",
+                           "gaussian", "--seed", "1", "--production", "100",
                            "--out", str(out)], capture_output=True, text=True,
                           env=paths.lammps_environment(), cwd=paths.REPO_ROOT, timeout=120)
     assert proc.returncode == 2
@@ -389,17 +389,17 @@ def test_too_short_run_is_extended_from_its_final_restart(tmp_path):
     is an error naming the way out."""
     from workflow.runner import EXTEND_MAX_FACTOR
 
-    run = small(collisions_per_particle=150)
+    run = small(production=150)
     out = tmp_path / "short"
     s = run_system(run, out)
     meta = json.loads((out / "run.json").read_text())
-    ext = meta["derived"]["production_extended_cpp"]
+    ext = meta["derived"]["production_extended"]
     assert 150 < ext <= EXTEND_MAX_FACTOR * 150
     assert s["n_samples"] >= 20 * s["block_len"]
     assert any(p.name.startswith("log.resume") for p in out.iterdir())
     # the same trajectory as one run asked for the extended length from the start
     steps = meta["lammps_variables"]["nsteps_extended"]
-    direct = small(collisions_per_particle=ext)
+    direct = small(production=ext)
     ref = run_system(direct, tmp_path / "direct")
     ref_meta = json.loads((tmp_path / "direct" / "run.json").read_text())
     n = min(steps, ref_meta["lammps_variables"]["nsteps"]) // meta["lammps_variables"]["nsample"]
@@ -409,8 +409,8 @@ def test_too_short_run_is_extended_from_its_final_restart(tmp_path):
     # reused as is on a second call
     assert run_system(run, out)["sigma_E2"] == s["sigma_E2"]
     with pytest.raises(RunError, match="more than 4 times the requested 30: raise "
-                                       "collisions_per_particle to at least"):
-        run_system(small(collisions_per_particle=30, equilibrate=20), tmp_path / "hopeless")
+                                       "production to at least"):
+        run_system(small(production=30, equilibrate=20), tmp_path / "hopeless")
 
 
 def test_a_cached_run_repeats_its_warnings(tmp_path, monkeypatch, capsys):

@@ -2,7 +2,7 @@
 
 >>> import granfluct
 >>> r = granfluct.run("dsmc", out="runs/a", N=100, alpha=0.9, thermostat="gaussian",
-...                   seed=1, collisions_per_particle=2000)      # doctest: +SKIP
+...                   seed=1, production=2000)      # doctest: +SKIP
 >>> print(r.summary.sigma_E2, r.summary.theory.sigma_E2_brey_finiteN)  # doctest: +SKIP
 >>> E = r.series()["E"]                                             # doctest: +SKIP
 
@@ -137,7 +137,7 @@ def run(method: str, out, *, force: bool = False, **params) -> Run:
     force : bool
         Simulate again even if the run is finished.
     **params
-        The run's parameters (N, alpha, thermostat, seed, collisions_per_particle, ...; see
+        The run's parameters (N, alpha, thermostat, seed, production, ...; see
         :class:`~workflow.schema.HomogeneousParameters`,
         :class:`~workflow.schema.VibratedParameters`).
 

@@ -9,8 +9,8 @@ reasonable time and disk: more than ``MAX_STEPS`` LAMMPS steps, a ``series.dat``
 more than ``MAX_COLLISIONS`` DSMC or EDMD collisions or ``MAX_ATOM_STEPS`` MD atom-steps, more than
 ``MAX_RESTART_FILES`` restart writes or ``MAX_CELLS`` DSMC cells.  The parameter it names is
 the one that makes the run long: the default equilibration (then ``alpha``, or ``H`` for the
-vibrated gas's heat-diffusion time), ``equilibrate``, ``collisions_per_particle``, or, when
-not even ``MIN_RUN_CPP`` collisions per particle would fit, the interval or time step that
+vibrated gas's heat-diffusion time), ``equilibrate``, ``production``, or, when
+not even ``MIN_RUN`` mean free times would fit, the interval or time step that
 makes each collision expensive.  :func:`check_runs` applies it to a list of runs (the
 commands call it before anything runs); :func:`check_output_dir` checks an output directory
 for every command.  The limits and their reasons are in docs/bad_inputs.md.
@@ -52,7 +52,7 @@ MAX_RESTART_FILES = 10_000
 #: DSMC cells along x (fix dsmc keeps per-cell arrays)
 MAX_CELLS = 10**6
 #: shortest run worth the name: if the limits leave less, blame what makes a collision costly
-MIN_RUN_CPP = 100.0
+MIN_RUN = 100.0
 #: LAMMPS integer arguments (run N, every N, cells N) are 32-bit
 INT_MAX = 2**31 - 1
 
@@ -89,10 +89,10 @@ def _count(x: float) -> str:
 def cost(run, plan) -> dict:
     """The cost of a run: LAMMPS steps, series rows and bytes, dump frames and bytes,
     collisions (DSMC, EDMD) or atom-steps (soft MD), restart writes, cells; each resource as
-    (amount, limit, amount per collision per particle of the run)."""
+    (amount, limit, amount per mean free time of the run)."""
     variables = plan.variables
-    spc = float(plan.derived.steps_per_collision_per_particle)
-    total = run.equilibrate_collisions + run.collisions_per_particle
+    spc = float(plan.derived.steps_per_mean_free_time)
+    total = run.equilibration + run.production
     nsteps, nsample = int(variables["nsteps"]), int(variables["nsample"])
     cols = len(seriesfile.columns(run.template))
     rows = nsteps // nsample + 1
@@ -153,8 +153,8 @@ def _alpha_text(a: float) -> str:
 
 
 def _md_rate_blame(run, p: dict, exceeded: list, needs: str) -> None:
-    """Blame the MD parameter that makes a collision cost most steps (steps per collision per
-    particle ~ steps_per_contact/(density overlap)), against its default, when a value
+    """Blame the MD parameter that makes a collision cost most steps (steps per mean free
+    time ~ steps_per_contact/(density overlap)), against its default, when a value
     within its range would fit the run; else return."""
     res, spc = p["resources"], p["steps_per_collision"]
     factor = max(res[k][0] / res[k][1] for k in exceeded if k in ("steps", "atom_steps"))
@@ -176,8 +176,8 @@ def _md_rate_blame(run, p: dict, exceeded: list, needs: str) -> None:
     if ok:
         fail(name, typed(run, name), f"{valid} for this run: with density={run.density:g}, "
               f"overlap={run.overlap:g}, steps_per_contact={run.steps_per_contact:g} one "
-              f"collision per particle costs {_count(spc)} MD steps, so the run ({_count(p['total_collisions'])} "
-              f"collisions per particle) needs {needs}")
+              f"mean free time costs {_count(spc)} MD steps, so the run ({_count(p['total_collisions'])} "
+              f"mean free times) needs {needs}")
 
 
 def _join(parts: list) -> str:
@@ -188,37 +188,37 @@ def _refuse(run, p: dict, exceeded: list) -> None:
     res, total, spc = p["resources"], p["total_collisions"], p["steps_per_collision"]
     needs = _join([_LABELS[k](res[k][0], res[k][1]) for k in exceeded])
     total_max = min(res[k][1] / res[k][2] for k in exceeded)
-    eq, prod = run.equilibrate_collisions, run.collisions_per_particle
+    eq, prod = run.equilibration, run.production
     binding = min(exceeded, key=lambda k: res[k][1] / res[k][2])
-    if total_max < MIN_RUN_CPP:
+    if total_max < MIN_RUN:
         if binding in ("steps", "atom_steps") and run.method.startswith("md"):
             _md_rate_blame(run, p, exceeded, needs)
         if binding == "steps" and run.method == "dsmc-vibrated":
             lo = run.dsmc_step * res["steps"][0] / MAX_STEPS
             if lo <= 0.5:
                 fail("dsmc_step", typed(run, "dsmc_step"), f"dsmc_step >= {short_number(lo)} for this "
-                      f"run ({_count(total)} collisions per particle need {needs})")
+                      f"run ({_count(total)} mean free times need {needs})")
         if binding in ("steps", "series"):
             lo = run.sample_every * res[binding][0] / res[binding][1]
             if lo <= prod * EXTEND_MAX_FACTOR / MIN_PRODUCTION_SAMPLES:
                 fail("sample_every", typed(run, "sample_every"), f"sample_every >= {short_number(lo)} "
-                      f"for this run ({_count(total)} collisions per particle sampled every "
+                      f"for this run ({_count(total)} mean free times sampled every "
                       f"{run.sample_every:g} need {needs})")
         if binding == "dumps":
             lo = run.dump_every * res["dumps"][0] / res["dumps"][1]
             if lo <= prod / 10:
                 fail("dump_every", typed(run, "dump_every"), f"dump_every >= {short_number(lo)} for "
-                      f"this run ({run.N} disks, {_count(total)} collisions per particle dumped "
+                      f"this run ({run.N} disks, {_count(total)} mean free times dumped "
                       f"every {run.dump_every:g} need {needs})")
-    how = (f"{_count(spc)} LAMMPS steps per collision per particle"
+    how = (f"{_count(spc)} LAMMPS steps per mean free time"
            + (f", {p['series_columns']} values per sample" if "series" in exceeded else ""))
     if eq >= prod:
         eq_max = total_max - prod
         if run.equilibrate is not None:
             valid = (f"equilibrate <= {short_number(eq_max)} here" if eq_max > 0 else
-                     f"equilibrate + collisions_per_particle <= {short_number(total_max)} here")
+                     f"equilibrate + production <= {short_number(total_max)} here")
             fail("equilibrate", typed(run, "equilibrate"), f"{valid}: the run ({short_number(eq)} + "
-                  f"{short_number(prod)} collisions per particle, {how}) needs {needs}")
+                  f"{short_number(prod)} mean free times, {how}) needs {needs}")
         kind = "vibrated" if isinstance(run, VibratedParameters) else "homogeneous"
         _, coefficient, per_diffusion, law = theory.EQUILIBRATION_RULE[kind]
         if per_diffusion:
@@ -227,18 +227,18 @@ def _refuse(run, p: dict, exceeded: list) -> None:
                 h_max = run.mean_free_path * math.sqrt(eq_max / per_diffusion)
                 valid = f"H <= {short_number(h_max)}" if eq_max > 0 else "a smaller H"
                 fail("H", typed(run, "H"), f"{valid} with the default equilibration "
-                      f"{per_diffusion:g} (H/lambda)^2 = {short_number(eq)} collisions per "
-                      f"particle (the heat-diffusion time across H), which with the production "
+                      f"{per_diffusion:g} (H/lambda)^2 = {short_number(eq)} mean free "
+                      f"times (the heat-diffusion time across H), which with the production "
                       f"needs {needs}: give --equilibrate or a smaller H")
         valid = (f"alpha <= {_alpha_text(_alpha_max(coefficient, eq_max))}"
                  if eq_max > coefficient else "a smaller alpha")
         fail("alpha", typed(run, "alpha"), f"{valid} with the default equilibration {law} = "
-              f"{short_number(eq)} collisions per particle (the energy relaxation time), which with the "
+              f"{short_number(eq)} mean free times (the energy relaxation time), which with the "
               f"production needs {needs}: give --equilibrate or a smaller alpha")
-    valid = (f"collisions_per_particle <= {short_number(total_max - eq)} here" if total_max - eq >= 1 else
-             f"equilibrate + collisions_per_particle <= {short_number(total_max)} here")
-    fail("collisions_per_particle", typed(run, "collisions_per_particle"), f"{valid}: the run "
-          f"({short_number(eq)} + {short_number(prod)} collisions per particle, {how}) needs {needs}")
+    valid = (f"production <= {short_number(total_max - eq)} here" if total_max - eq >= 1 else
+             f"equilibrate + production <= {short_number(total_max)} here")
+    fail("production", typed(run, "production"), f"{valid}: the run "
+          f"({short_number(eq)} + {short_number(prod)} mean free times, {how}) needs {needs}")
 
 
 def _check_finite(run, plan, ints: bool) -> None:

@@ -2,10 +2,10 @@
 
     granfluct run dsmc|md-homogeneous|edmd-homogeneous --N 100 --alpha 0.5 \
         --thermostat stochastic [--xi2 X | --gamma G] [--d 2|3] [--density n] --seed S \
-        --collisions-per-particle C [--np P] --out DIR      (or --config run.toml)
+        --production T [--np P] --out DIR      (or --config run.toml; T: mean free times)
     granfluct run md-vibrated|dsmc-vibrated|edmd-vibrated --N 1000 --H 200 --density 0.05 \
         --alpha 0.99 --wall thermal|sawtooth|sine [--T0 | --V | --A --omega] --seed S \
-        --collisions-per-particle C --out DIR
+        --production T --out DIR
     granfluct sweep --config sweep.toml --out ROOT [--jobs J]
     granfluct study section3 [--statistics demo|full] --out DIR
     granfluct study section2-scan [--scan square|L|H] [--sizes N,N,...] --out DIR
@@ -132,9 +132,11 @@ def cmd_run(args) -> int:
         print(f"{k:10s} = {getattr(s, k)}")
     print(f"{'tau_int':10s} = {s.tau_int:.3g} samples ({s.tau_int_time:.3g} time units)")
     if s.production_collisions_per_particle is not None:
+        ext = s.derived.production_extended
+        length = (f"{ext:.6g} mean free times, extended from the {run.params.production:g} "
+                  "asked" if ext is not None else f"{run.params.production:g} mean free times")
         print(f"{'collisions':10s} = {s.production_collisions_per_particle:.4g} per particle in "
-              f"the production (asked: {run.params.collisions_per_particle:g} at the planned "
-              "collision rate)")
+              f"the production ({length} at the planned collision rate)")
     if run.kind == "vibrated":
         print(f"{'T0 (fit)':10s} = {s.fit.T0}")
         mt = s.measured_over_theory
@@ -185,7 +187,7 @@ def cmd_study(args) -> int:
 
     if args.name in VALIDATION_STUDIES:  # the tables of docs/validation/
         return study_command(args, None if args.sizes is None else _sizes(args.sizes), note)
-    _unset(args, f"study {args.name}", ["config", "collisions_per_particle"],
+    _unset(args, f"study {args.name}", ["config", "production"],
            "an option of the validation studies: " + ", ".join(VALIDATION_STUDIES))
     jobs = check_jobs(args.jobs)
     seed = check_int("seed", args.seed, 1, SEED_MAX)
@@ -206,7 +208,7 @@ def cmd_study(args) -> int:
         check_output_dir("out", args.out)
         runs = section2_size_scan(scan, seed=seed, **extra)
         plans = check_runs(runs, context=lambda r: (
-            f"study section2-scan, scan {scan} (production max(collisions_per_particle_floor, "
+            f"study section2-scan, scan {scan} (production max(production_floor, "
             f"relax_factor (H/lambda)^2): choose smaller --sizes or --relax-factor): the run "
             f"{r.label()}"))
         note(f"section II, {scan} scan: {len(runs)} runs in {args.out}")
@@ -466,9 +468,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true")
     p.add_argument("--config", help="vibrated-runs | replicas: the TOML file of the runs "
                    "(docs/validation/*.toml)")
-    p.add_argument("--collisions-per-particle", type=NUMBER,
+    p.add_argument("--production", type=NUMBER,
                    help="kick-interval | homogeneous-methods: production at alpha = 0.5 "
-                   "(default 10000 | 4000) [collisions per particle]")
+                   "(default 10000 | 4000) [mean free times]")
     p.set_defaults(func=cmd_study)
 
     p = command("theory", help="print analytic values")

@@ -22,14 +22,14 @@ from .sweep import is_root, run_sweep
 def demo_runs() -> list[HomogeneousParameters]:
     return section3_runs("demo") + [
         HomogeneousParameters(method="md-homogeneous", N=100, alpha=0.5, thermostat="stochastic", seed=1,
-                              collisions_per_particle=600, equilibrate=20, sample_every=0.25)]
+                              production=600, equilibrate=20, sample_every=0.25)]
 
 
 def table(summaries: list) -> str:
     """Markdown table: measured sigma_E^2 (+- error) beside the theory values, from the runs'
     typed summaries (:class:`analysis.results.HomogeneousSummary`)."""
     lines = ["| method | thermostat | N | alpha | sigma_E^2 | theory (N/(N-1) x) | "
-             "(meas - th)/err | N_f | T_E | a2 (theory) | tau_int [coll/particle] | wall [s] |",
+             "(meas - th)/err | N_f | T_E | a2 (theory) | tau_int [mean free times] | wall [s] |",
              "|" + "---|" * 12]
     for s in summaries:
         p, th = s.params, s.theory
@@ -43,7 +43,7 @@ def table(summaries: list) -> str:
             f"{m.value:.4f} +- {m.error:.4f} | {ref:.4f} ({name}) | {z:+.1f} | "
             f"{nf.value:.1f} +- {nf.error:.1f} | {te.value:.4f} +- {te.error:.4f} | "
             f"{a2.value:.4f} +- {a2.error:.4f} ({th.a2:.4f}) | "
-            f"{s.tau_int_collisions:.2f} | {s.wall_seconds:.1f} |")
+            f"{s.tau_int_mean_free_times:.2f} | {s.wall_seconds:.1f} |")
     return "\n".join(lines) + "\n"
 
 

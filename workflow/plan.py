@@ -8,9 +8,9 @@ its measured restitution).  It is computed before anything is written, checked
 (:func:`workflow.checks.check_plan`), stored in ``run.json`` (keys ``lammps_variables`` and
 ``derived``) and read back from there by every later command (:meth:`Plan.from_meta`),
 never recomputed for an existing run.  Only an extension changes it (``nsteps_extended``,
-``production_extended_cpp``, written before LAMMPS continues).
+``production_extended``, written before LAMMPS continues).
 
-Times are measured in collisions per particle through the theory's collision frequency
+Times are measured in mean free times through the theory's collision frequency
 (:func:`analysis.theory.collision_frequency`, docs/theory.md §H1).
 """
 from __future__ import annotations
@@ -73,7 +73,7 @@ def make_plan(run) -> Plan:
 
 #: MD thermostat interval in mean free times (fix thermostat/* keyword every)
 THERMOSTAT_INTERVAL = 0.01
-#: longest LAMMPS step of an EDMD run, in collisions per particle: fix edmd takes a step of
+#: longest LAMMPS step of an EDMD run, in mean free times: fix edmd takes a step of
 #: more than 1000 collisions per atom for an inelastic collapse; a sample interval longer
 #: than this is cut into equal steps
 EDMD_STEP_MAX = 10.0
@@ -213,7 +213,7 @@ def lammps_variables(run) -> tuple[dict, dict]:
     T = expected_temperature(run)
     nu = theory.collision_frequency(T, run.density, run.d)
     p = thermostat_parameter(run)
-    total_collisions = run.equilibrate_collisions + run.collisions_per_particle
+    total_collisions = run.equilibration + run.production
     common = {"N": run.N, "alpha": run.alpha, "seed": run.seed}
     substeps = 1  # DSMC steps per LAMMPS step (homogeneous DSMC: the samples within a step)
     if run.method == "dsmc":
@@ -259,8 +259,8 @@ def lammps_variables(run) -> tuple[dict, dict]:
              nthermo=max(unit, unit * (nsteps // 20 // unit)))
     derived = {"template": run.template, "T_expected": T, "collision_frequency": nu,
                "thermostat_parameter": p, "dt": dt, "sample_dt": nsample * dt,
-               "steps_per_collision_per_particle": steps_per_collision,
-               "equilibrate_steps": math.ceil(run.equilibrate_collisions * steps_per_collision)}
+               "steps_per_mean_free_time": steps_per_collision,
+               "equilibrate_steps": math.ceil(run.equilibration * steps_per_collision)}
     if run.method == "md-homogeneous":
         derived.update(md_contact(run, T), thermostat_every=int(v["thermo_fix"].split()[-1]))
         derived["restitution_realised"] = measure_restitution(run.alpha, v["kn"], dt, math.sqrt(T))
@@ -276,14 +276,14 @@ def _vibrated_variables(run: VibratedParameters) -> tuple[dict, dict]:
     (:mod:`workflow.initial_state`); the rank count ``np`` is the launch's, never the
     plan's (a run may resume on another).
 
-    Times are measured in collisions per particle at the mean density and the wall's
+    Times are measured in mean free times at the mean density and the wall's
     temperature scale T_ref (collision frequency of a Maxwellian gas,
     analysis.theory.collision_frequency); the gas near the elastic wall is denser and
     colder, so these are nominal rates.
     """
     T = run.T_ref
     nu = theory.collision_frequency(T, run.density, 2)
-    total_collisions = run.equilibrate_collisions + run.collisions_per_particle
+    total_collisions = run.equilibration + run.production
     v = {"N": run.N, "H": run.H, "L": run.L, "alpha": run.alpha, "seed": run.seed, "T0": T,
          "wall": run.wall_arguments(), "xlo": -run.A if run.wall == "sine" else 0.0}
     derived = {"template": run.template, "T_ref": T, "collision_frequency": nu, "L": run.L,
@@ -316,6 +316,6 @@ def _vibrated_variables(run: VibratedParameters) -> tuple[dict, dict]:
     v.update(dt=dt, nsteps=nsteps, nsample=nsample, ndump=ndump, nrestart=nrestart,
              nthermo=max(nsample, nsteps // 20))
     derived.update(dt=dt, sample_dt=nsample * dt, dump_dt=ndump * dt,
-                   steps_per_collision_per_particle=steps_per_collision,
-                   equilibrate_steps=math.ceil(run.equilibrate_collisions * steps_per_collision))
+                   steps_per_mean_free_time=steps_per_collision,
+                   equilibrate_steps=math.ceil(run.equilibration * steps_per_collision))
     return v, derived

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import contextlib
 
-from .schema import (COLLISIONS_MAX, DENSITY_MIN, N_MAX, NP_MAX, SEED_MAX, THERMOSTATS,
+from .schema import (DURATION_MAX, DENSITY_MIN, N_MAX, NP_MAX, SEED_MAX, THERMOSTATS,
                      WALLS, HomogeneousParameters, ParameterError, VibratedParameters,
                      check_float, check_int, load_toml)
 
@@ -26,17 +26,17 @@ from .schema import (COLLISIONS_MAX, DENSITY_MIN, N_MAX, NP_MAX, SEED_MAX, THERM
 class Homogeneous:
     """[homogeneous]: DSMC of paper sec. III (Figs. ealphadriven ... figenpdfcool).
 
-    collisions_per_particle : production collisions per particle at alpha = 0.5 (scaled by 1/(1-alpha^2)),
+    production : production, mean free times, at alpha = 0.5 (scaled by 1/(1-alpha^2)),
         > 0.  sizes : N values (>= 10).  alphas : restitutions in (0, 1).
     xi2_factors : white-noise strengths at alpha = 0.5 as multiples of the T = 1 value.
-    elastic_collisions_per_particle, elastic_sizes, elastic_alphas : white-noise runs towards alpha -> 1
+    elastic_production, elastic_sizes, elastic_alphas : white-noise runs towards alpha -> 1
         (correction C5, docs/theory.md §C5); empty sizes for none.
     """
-    collisions_per_particle: float = 8000.0
+    production: float = 8000.0
     sizes: tuple = (100, 1000)
     alphas: tuple = (0.3, 0.5, 0.7, 0.9, 0.99)
     xi2_factors: tuple = (0.25, 1.0, 4.0)
-    elastic_collisions_per_particle: float = 2000.0
+    elastic_production: float = 2000.0
     elastic_sizes: tuple = (100,)
     elastic_alphas: tuple = (0.995, 0.999)
 
@@ -45,10 +45,10 @@ class Homogeneous:
 class MDHomogeneous:
     """[md_homogeneous]: LAMMPS MD beside the DSMC (stochastic thermostat).
 
-    collisions_per_particle : production collisions per particle (0: no MD run).  N >= 10, alpha in (0, 1),
+    production : production, mean free times, (0: no MD run).  N >= 10, alpha in (0, 1),
     np : MPI ranks of the LAMMPS run (>= 1).
     """
-    collisions_per_particle: float = 500.0
+    production: float = 500.0
     N: int = 100
     alpha: float = 0.5
     np: int = 1
@@ -58,10 +58,10 @@ class MDHomogeneous:
 class EDMDHomogeneous:
     """[edmd_homogeneous]: event-driven MD (fix edmd) beside the DSMC.
 
-    collisions_per_particle : production collisions per particle (0: no EDMD run).  N >= 10,
+    production : production, mean free times, (0: no EDMD run).  N >= 10,
     alpha in (0, 1); thermostats : a run for each (stochastic, gaussian).
     """
-    collisions_per_particle: float = 0.0
+    production: float = 0.0
     N: int = 100
     alpha: float = 0.5
     thermostats: tuple = THERMOSTATS
@@ -73,10 +73,10 @@ class Vibrated:
 
     N, H, density, alpha : the system (1000, 200, 0.05, 0.99 in the paper).
     walls : wall modes run by DSMC (thermal T0 = 1; sawtooth V = 1; sine A = 0.5,
-        omega = 2).  dsmc_collisions_per_particle : DSMC production, collisions per particle (> 0).
-    edmd_collisions_per_particle : event-driven MD (fix edmd, the paper's method) production
+        omega = 2).  dsmc_production : DSMC production, mean free times (> 0).
+    edmd_production : event-driven MD (fix edmd, the paper's method) production
         of the same system for each wall mode of edmd_walls (0: no EDMD run).
-    md_collisions_per_particle : soft-contact MD production of the thermal-wall system (0: no
+    md_production : soft-contact MD production of the thermal-wall system (0: no
         MD run); md_overlap : the MD contact's overlap at 4 sqrt(T0) (0 < md_overlap <=
         0.05); md_np : ranks.
     """
@@ -85,10 +85,10 @@ class Vibrated:
     density: float = 0.05
     alpha: float = 0.99
     walls: tuple = WALLS
-    dsmc_collisions_per_particle: float = 25000.0
-    edmd_collisions_per_particle: float = 0.0
+    dsmc_production: float = 25000.0
+    edmd_production: float = 0.0
     edmd_walls: tuple = WALLS
-    md_collisions_per_particle: float = 0.0
+    md_production: float = 0.0
     md_overlap: float = 0.04
     md_np: int = 1
 
@@ -100,26 +100,26 @@ class Scans:
     square, L, H : the N of each scan (empty: skip it); base_side : the fixed side of the
     L and H scans; relax_factor : production in heat-diffusion times (H/lambda)^2
     (>= 20: the blocked jackknife needs about 200 tau_int, tau_int ~ 0.1 (H/lambda)^2);
-    collisions_per_particle_floor : least production, collisions per particle.
+    production_floor : least production, mean free times.
     """
     square: tuple = (100, 300, 1000, 3000)
     L: tuple = (100, 300, 1000, 3000)
     H: tuple = (100, 300, 1000)
     base_side: float = 50.0
     relax_factor: float = 30.0
-    collisions_per_particle_floor: float = 4000.0
+    production_floor: float = 4000.0
 
 
 @dataclass(frozen=True)
 class LocalEnergy:
     """[localenergy]: Fig. localenergypdf (N = 100 square box, rho = 0.04, alpha = 0.95).
 
-    collisions_per_particle : DSMC production, collisions per particle (0: skip).
+    production : DSMC production, mean free times (0: skip).
     """
     N: int = 100
     density: float = 0.04
     alpha: float = 0.95
-    collisions_per_particle: float = 40000.0
+    production: float = 40000.0
 
 
 SECTIONS = {"homogeneous": Homogeneous, "md_homogeneous": MDHomogeneous,
@@ -152,23 +152,23 @@ class Preset:
 
         h = self.homogeneous
         with _gives("[homogeneous]"):
-            spec = {"collisions_per_particle": h.collisions_per_particle, "sizes": h.sizes, "alphas": h.alphas,
+            spec = {"production": h.production, "sizes": h.sizes, "alphas": h.alphas,
                     "xi2_factors": h.xi2_factors,
-                    "elastic": ({"collisions_per_particle": h.elastic_collisions_per_particle, "sizes": h.elastic_sizes,
+                    "elastic": ({"production": h.elastic_production, "sizes": h.elastic_sizes,
                                  "alphas": h.elastic_alphas} if h.elastic_sizes else {})}
             out = {"section3": list(dict.fromkeys(section3_runs(spec, seed=self.seed)))}
         m = self.md_homogeneous
-        if m.collisions_per_particle > 0:
+        if m.production > 0:
             with _gives("[md_homogeneous]"):
                 out["section3"].append(HomogeneousParameters(
                     method="md-homogeneous", N=m.N, alpha=m.alpha, thermostat="stochastic",
-                    seed=self.seed, collisions_per_particle=m.collisions_per_particle, sample_every=0.25, np=m.np))
+                    seed=self.seed, production=m.production, sample_every=0.25, np=m.np))
         e = self.edmd_homogeneous
-        if e.collisions_per_particle > 0:
+        if e.production > 0:
             with _gives("[edmd_homogeneous]"):
                 out["section3"] += [HomogeneousParameters(
                     method="edmd-homogeneous", N=e.N, alpha=e.alpha, thermostat=t, seed=self.seed,
-                    collisions_per_particle=e.collisions_per_particle) for t in e.thermostats]
+                    production=e.production) for t in e.thermostats]
         v = self.vibrated
         wall_args = {"thermal": {"T0": 1.0}, "sawtooth": {"V": 1.0},
                      "sine": {"A": 0.5, "omega": 2.0}}
@@ -176,17 +176,17 @@ class Preset:
             def profiles(method, walls, production):
                 return [VibratedParameters(method=method, N=v.N, H=v.H, density=v.density,
                                            alpha=v.alpha, wall=w, seed=self.seed,
-                                           collisions_per_particle=production, sample_every=0.5,
+                                           production=production, sample_every=0.5,
                                            dump_every=production / 2000, **wall_args[w]) for w in walls]
 
-            prof = profiles("dsmc-vibrated", v.walls, v.dsmc_collisions_per_particle)
-            if v.edmd_collisions_per_particle > 0:
-                prof += profiles("edmd-vibrated", v.edmd_walls, v.edmd_collisions_per_particle)
-            if v.md_collisions_per_particle > 0:
+            prof = profiles("dsmc-vibrated", v.walls, v.dsmc_production)
+            if v.edmd_production > 0:
+                prof += profiles("edmd-vibrated", v.edmd_walls, v.edmd_production)
+            if v.md_production > 0:
                 prof.append(VibratedParameters(method="md-vibrated", N=v.N, H=v.H, density=v.density,
                                                alpha=v.alpha, wall="thermal", T0=1.0, seed=self.seed,
-                                               collisions_per_particle=v.md_collisions_per_particle, sample_every=0.5,
-                                               dump_every=v.md_collisions_per_particle / 300, overlap=v.md_overlap,
+                                               production=v.md_production, sample_every=0.5,
+                                               dump_every=v.md_production / 300, overlap=v.md_overlap,
                                                np=v.md_np))
         if prof:
             out["profiles"] = prof
@@ -197,15 +197,15 @@ class Preset:
                 with _gives(f"[scans] {kind}"):
                     out[f"scan_{kind}"] = section2_size_scan(
                         kind, sizes=sizes, seed=self.seed, base_side=s.base_side,
-                        relax_factor=s.relax_factor, collisions_per_particle_floor=s.collisions_per_particle_floor)
+                        relax_factor=s.relax_factor, production_floor=s.production_floor)
         e = self.localenergy
-        if e.collisions_per_particle > 0:
+        if e.production > 0:
             H = math.sqrt(e.N / e.density)
             with _gives("[localenergy]"):
                 out["localenergy"] = [VibratedParameters(
                     method="dsmc-vibrated", N=e.N, H=H, density=e.density, alpha=e.alpha,
-                    wall="thermal", T0=1.0, seed=self.seed, collisions_per_particle=e.collisions_per_particle,
-                    sample_every=0.5, dump_every=e.collisions_per_particle / 2000)]
+                    wall="thermal", T0=1.0, seed=self.seed, production=e.production,
+                    sample_every=0.5, dump_every=e.production / 2000)]
         return out
 
 
@@ -266,7 +266,7 @@ def _item(q: str, proto, x, choices=WALLS):
         return x
     if isinstance(proto, int):
         return check_int(q, x, 1, N_MAX)
-    return check_float(q, x, 0.0, COLLISIONS_MAX, lo_open=False)
+    return check_float(q, x, 0.0, DURATION_MAX, lo_open=False)
 
 
 def _check_ranges(path: str, name: str, obj) -> None:
@@ -284,9 +284,9 @@ def _check_ranges(path: str, name: str, obj) -> None:
                 f.name == "H" and name == "scans"):
             if any(n < 10 for n in items):
                 bad(f.name, value, "N >= 10")
-        if f.name in ("collisions_per_particle", "elastic_collisions_per_particle") and name == "homogeneous" and value <= 0:
+        if f.name in ("production", "elastic_production") and name == "homogeneous" and value <= 0:
             bad(f.name, value, "> 0")
-        if f.name == "dsmc_collisions_per_particle" and name == "vibrated" and value <= 0:
+        if f.name == "dsmc_production" and name == "vibrated" and value <= 0:
             bad(f.name, value, "> 0")
         if f.name in ("H", "base_side") and name in ("vibrated", "scans") and isinstance(
                 value, float) and value <= 2:
@@ -312,8 +312,8 @@ def _check_ranges(path: str, name: str, obj) -> None:
 #: that asks for its runs (when non-zero or non-empty)}}; the scans' lists may be (empty:
 #: no scan), and so may xi2_factors (runs beside the alphas') and elastic_sizes (none)
 NON_EMPTY = {"homogeneous": {"sizes": None, "alphas": None, "elastic_alphas": "elastic_sizes"},
-             "edmd_homogeneous": {"thermostats": "collisions_per_particle"},
-             "vibrated": {"walls": None, "edmd_walls": "edmd_collisions_per_particle"}}
+             "edmd_homogeneous": {"thermostats": "production"},
+             "vibrated": {"walls": None, "edmd_walls": "edmd_production"}}
 
 
 #: the longest file name of the common file systems, in bytes (a preset's name is the default

@@ -6,7 +6,7 @@ reads the last :data:`TAIL_BYTES` of ``series.dat`` (a seek, never the whole fil
 step (first column) and, for homogeneous DSMC and EDMD, the cumulative collision count
 (fix dsmc ``f_gas[2]``, fix edmd ``f_md[2]``, :data:`COLLISION_COLUMN`); other methods
 count ``N/2`` collisions per
-``steps_per_collision_per_particle`` steps.  Only rows of this launch count (the file has
+``steps_per_mean_free_time`` steps.  Only rows of this launch count (the file has
 changed since the launch; rows after the last header line), so the rate of a resumed run
 is measured from the step it resumed at.  A :class:`Sweep` counts its runs done (those
 with a summary from the start) and takes its ETA from the wall times of the runs it
@@ -163,7 +163,7 @@ class RunMeter:
             der = Derived.from_dict(meta["derived"])
             self.eq = der.equilibrate_steps or 0
             self.column = COLLISION_COLUMN.get(der.template)
-            self.per_step = int(variables["N"]) / 2 / der.steps_per_collision_per_particle
+            self.per_step = int(variables["N"]) / 2 / der.steps_per_mean_free_time
             self.target = int(variables["nsteps"])
             from .schema import run_from_mapping
             self.label = run_from_mapping(meta["params"]).label()

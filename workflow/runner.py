@@ -353,18 +353,18 @@ def _extend(out: Path, run, meta: dict, lock: rundir.RunLock, exc: SeriesTooShor
     unit *= int(v.get("substeps", 1))
     limit = min(eq + int(EXTEND_MAX_FACTOR * requested), LAMMPS_MAX_STEP)
     limit -= limit % unit
-    spc = der.steps_per_collision_per_particle
+    spc = der.steps_per_mean_free_time
     if last >= limit or want > limit + (limit - last):
         # already at the limit, or so far from enough that even the limit would not do (an
         # estimate from this production): stop now rather than simulate it for nothing
         need = (want - eq) / spc / EXTEND_MARGIN
-        raise RunError(f"{out}: {exc}; the production needs about {need:.3g} collisions per "
-                       f"particle, more than {EXTEND_MAX_FACTOR:g} times the requested "
-                       f"{requested / spc:.3g}: raise collisions_per_particle to at least "
+        raise RunError(f"{out}: {exc}; the production needs about {need:.3g} mean free "
+                       f"times, more than {EXTEND_MAX_FACTOR:g} times the requested "
+                       f"{requested / spc:.3g}: raise production to at least "
                        f"{need:.2g}") from exc
     target = min(unit * math.ceil(max(want, last + nsample) / unit), limit)
     v["nsteps_extended"] = target
-    meta["derived"] = dataclasses.replace(der, production_extended_cpp=(target - eq) / spc
+    meta["derived"] = dataclasses.replace(der, production_extended=(target - eq) / spc
                                           ).as_dict()
     rundir.write_meta(out, meta)
     (out / rundir.SUMMARY).unlink(missing_ok=True)  # it sealed the data before the extension

@@ -67,12 +67,12 @@ T_MIN, T_MAX = 1e-20, 1e20
 #: number densities below this are a typo (mean free path > 3.5e8 sigma); in DSMC the
 #: density only sets the unit of time, so a larger one gives the same physics
 DENSITY_MIN = 1e-9
-#: longest run length, collisions per particle (checks.py refuses long runs much earlier)
-COLLISIONS_MAX = 1e12
+#: longest run length, mean free times (checks.py refuses long runs much earlier)
+DURATION_MAX = 1e12
 #: a production too short for its error bars is continued, at most to this multiple of the
 #: requested length (workflow.runner); the bounds on sample_every assume it
 EXTEND_MAX_FACTOR = 4.0
-#: finest sampling, dump and DSMC step intervals (collisions per particle, mean free times)
+#: finest sampling, dump and DSMC step intervals (mean free times)
 INTERVAL_MIN = 1e-4
 N_MAX = 10_000_000
 #: the largest seed: LAMMPS's Park-Miller generator (create_atoms random, velocity create)
@@ -305,7 +305,7 @@ def parameter(default=dataclasses.MISSING, *, help: str, unit: str = "", choices
     """A run parameter: a dataclass field whose metadata describes it, once.
 
     help : what it is (one line, lower case, no default: the command adds it).
-    unit : its unit ("collisions per particle", "sigma"), if any.
+    unit : its unit ("mean free times", "sigma"), if any.
     choices : the valid strings of a str parameter (validated by the class, listed in help).
     default_text : the default of a parameter whose default (None) is computed.
     """
@@ -429,27 +429,27 @@ def check_thermostat_parameter(name: str, value, thermostat: str, alpha: float, 
 def _validate_run_control(run, set_, md: bool) -> None:
     """Checks shared by every kind of run: lengths, equilibration, restarts, the MD contact,
     the EDMD TC model."""
-    set_("collisions_per_particle", check_float(
-        "collisions_per_particle", run.collisions_per_particle, 1.0, COLLISIONS_MAX, lo_open=False,
-        why="the production, in collisions per particle"))
-    production = run.collisions_per_particle
+    set_("production", check_float(
+        "production", run.production, 1.0, DURATION_MAX, lo_open=False,
+        why="the production, in mean free times"))
+    production = run.production
     from analysis.homogeneous import MIN_PRODUCTION_SAMPLES
 
     least = round(MIN_PRODUCTION_SAMPLES / EXTEND_MAX_FACTOR)
     set_("sample_every", check_float(
         "sample_every", run.sample_every, INTERVAL_MIN, production / least, lo_open=False,
-        valid=f"{INTERVAL_MIN:g} <= sample_every <= collisions_per_particle/{least} = "
+        valid=f"{INTERVAL_MIN:g} <= sample_every <= production/{least} = "
               f"{short_number(production / least)} (at least {least} samples: extended at most "
               f"{EXTEND_MAX_FACTOR:g} times, the production reaches the "
               f"{MIN_PRODUCTION_SAMPLES} the statistics need)"))
     if run.equilibrate is not None:
-        set_("equilibrate", check_float("equilibrate", run.equilibrate, 0.0, COLLISIONS_MAX, lo_open=False))
+        set_("equilibrate", check_float("equilibrate", run.equilibrate, 0.0, DURATION_MAX, lo_open=False))
     if run.restart_every is not None:
-        total = run.equilibrate_collisions + production
+        total = run.equilibration + production
         set_("restart_every", check_float(
             "restart_every", run.restart_every, 0.0, total, lo_open=False,
             valid=f"0 (no restart files) or 0 < restart_every <= equilibration + production = "
-                  f"{short_number(total)} collisions per particle"))
+                  f"{short_number(total)} mean free times"))
     if run.method.startswith("edmd"):
         set_("tc", check_float("tc", run.tc, 0.0, TC_MAX, lo_open=False,
                                why="mean free times; 0: no TC model"))
@@ -564,12 +564,12 @@ def _validate_vibrated_analysis(run) -> None:
              f"its {limit})")
     frames = limits.strip_frames_needed(run.N, run.H, run.density, run.alpha)
     frames = math.ceil(frames) if math.isfinite(frames) else frames
-    production = run.collisions_per_particle
+    production = run.production
     if max(production / run.dump_every, limits.fewest_production_frames()) < frames:
         occupation = limits.paper_strip_occupation(run.N, run.H, run.density, run.alpha)
         valid = ("none: the theory's profile leaves it empty (a smaller H)"
                  if not math.isfinite(frames) else
-                 f"{INTERVAL_MIN:g} <= dump_every <= collisions_per_particle/"
+                 f"{INTERVAL_MIN:g} <= dump_every <= production/"
                  f"{frames} = {short_number(production / frames)}")
         fail("dump_every", typed(run, "dump_every"), f"{valid} (the paper's strip, "
              f"{limits.PAPER_STRIP_WIDTH:g} wide at H/2, holds {occupation:.3g} disks on "
@@ -637,7 +637,7 @@ def _validate_dsmc_cells(run, set_) -> None:
 
 
 # descriptions shared by the two run classes (field metadata, see parameter())
-_CPP = "collisions per particle"
+_MFT = "mean free times"
 _T1 = "the value whose predicted temperature is 1"
 _OVERLAP = ("soft MD (md-*): overlap of a head-on collision at relative speed 4 sqrt(T) "
             "(sets the stiffness), 0.001 to 0.05")
@@ -685,19 +685,22 @@ class HomogeneousParameters:
         EDMD: also a box side (N/n)^(1/d) >= EDMD_SIDE_MIN, fix edmd's 3 cells).
     seed : int
         1 <= seed <= 2^31 - 2 (SEED_MAX).
-    collisions_per_particle : float
-        Length of the production part of the run, in collisions per particle, 1 <= . <= 1e12.
+    production : float
+        Length of the production part of the run, a duration in mean free times
+        1/nu (nu: analysis.theory.collision_frequency at the planned temperature),
+        1 <= . <= 1e12.  A duration, not a count: the summary's
+        production_collisions_per_particle counts the collisions made (DSMC, EDMD).
     equilibrate : float, optional
-        Collisions per particle discarded at the start; default
+        Mean free times discarded at the start; default
         max(20, 2/(1 - alpha^2)) (a few energy relaxation times).
     sample_every : float
-        Collisions per particle between samples of the energy, 1e-4 <= . <=
-        collisions_per_particle/50 (default 0.5; at least 50 samples, which the automatic
+        Mean free times between samples of the energy, 1e-4 <= . <=
+        production/50 (default 0.5; at least 50 samples, which the automatic
         extension of the production can take to the 200 the statistics need).
     np : int
         MPI ranks for LAMMPS; DSMC and EDMD run on 1.
     restart_every : float
-        Collisions per particle between restart files (0: none; default: about
+        Mean free times between restart files (0: none; default: about
         20 files per run); at most the whole run.
     overlap : float
         md-homogeneous only: maximal overlap, in sigma, of a head-on collision at relative
@@ -723,10 +726,10 @@ class HomogeneousParameters:
     thermostat: str = parameter(help="driving by white-noise kicks or by an anti-drag force",
                                 choices=THERMOSTATS)
     seed: int = parameter(help="random seed, 1 <= seed <= 2^31 - 2")
-    collisions_per_particle: float = parameter(
-        help="production length, as a time: collisions per particle at the planned "
-        "temperature's Boltzmann rate (the summary's production_collisions_per_particle counts "
-        "those made, DSMC and EDMD)", unit=_CPP)
+    production: float = parameter(
+        help="production length, a duration in mean free times 1/nu at the planned "
+        "temperature (the summary's production_collisions_per_particle counts the collisions "
+        "made, DSMC and EDMD)", unit=_MFT)
     xi2: Optional[float] = parameter(None, help="white-noise strength xi0^2",
                                      unit="velocity^2/time", default_text=_T1)
     gamma: Optional[float] = parameter(None, help="anti-drag rate", unit="1/time",
@@ -734,11 +737,11 @@ class HomogeneousParameters:
     d: int = parameter(2, help="dimension, 2 or 3 (MD: 2)")
     density: float = parameter(0.04, help="number density n", unit="sigma^-d")
     equilibrate: Optional[float] = parameter(None, help="equilibration (discarded)",
-                                             unit=_CPP, default_text="max(20, 2/(1-alpha^2))")
-    sample_every: float = parameter(0.5, help="interval between samples", unit=_CPP)
+                                             unit=_MFT, default_text="max(20, 2/(1-alpha^2))")
+    sample_every: float = parameter(0.5, help="interval between samples", unit=_MFT)
     np: int = parameter(1, help=_NP)
     restart_every: Optional[float] = parameter(
-        None, help="interval between restart files (0: none)", unit=_CPP,
+        None, help="interval between restart files (0: none)", unit=_MFT,
         default_text="about 20 per run")
     overlap: float = parameter(0.015, help=_OVERLAP, unit="sigma")
     steps_per_contact: float = parameter(35.0, help=_STEPS_PER_CONTACT)
@@ -812,19 +815,19 @@ class HomogeneousParameters:
         return (self.N - 1) * self.d
 
     @property
-    def equilibrate_collisions(self) -> float:
-        """Collisions per particle discarded as transient."""
+    def equilibration(self) -> float:
+        """Mean free times discarded as transient (equilibrate, or its default)."""
         if self.equilibrate is not None:
             return self.equilibrate
         from analysis import theory
 
-        return theory.equilibration_collisions(self.alpha, "homogeneous")
+        return theory.equilibration_time(self.alpha, "homogeneous")
 
     @property
     def restart_every_collisions(self) -> float:
         if self.restart_every is not None:
             return self.restart_every
-        return (self.equilibrate_collisions + self.collisions_per_particle) / 20.0
+        return (self.equilibration + self.production) / 20.0
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -861,7 +864,10 @@ class HomogeneousParameters:
         parameter is an error, named like any other bad input."""
         if not isinstance(data, dict):
             fail("run", data, "a table of run parameters")
-        names = [f.name for f in dataclasses.fields(cls)]
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        names = list(fields)
+        if "method" in data:  # first: the other keys are checked against the method's class
+            check_choice("method", data["method"], fields["method"].metadata["choices"])
         unknown = sorted(set(data) - set(names), key=str)
         if unknown:
             k = unknown[0]
@@ -970,17 +976,20 @@ class VibratedParameters:
         Restitution of the moving wall (sawtooth, sine), 0 < alpha_w <= 1.
     seed : int
         1 <= seed <= 2^31 - 2 (SEED_MAX).
-    collisions_per_particle : float
-        Production length, in collisions per particle at the mean density and the wall's
-        temperature scale T_ref (T0, V^2 or (A omega)^2).
+    production : float
+        Production length, a duration in nominal mean free times 1/nu, nu the collision
+        frequency at the mean density and the wall's temperature scale T_ref (T0, V^2 or
+        (A omega)^2).  A duration, not a count: the gas near the elastic wall is denser
+        and colder, and the summary's production_collisions_per_particle counts the
+        collisions made (DSMC, EDMD).
     equilibrate : float, optional
-        Discarded collisions per particle; default max(5/(1-alpha^2), 2 (H/lambda)^2),
+        Mean free times discarded at the start; default max(5/(1-alpha^2), 2 (H/lambda)^2),
         lambda the mean free path at the mean density (the heat-diffusion time across H).
     sample_every : float
-        Collisions per particle between samples of E, E_x, E_y and the injected power.
+        Mean free times between samples of E, E_x, E_y and the injected power.
     dump_every : float
-        Collisions per particle between dumps (positions and velocities) for the profiles,
-        1e-4 <= . <= collisions_per_particle/25 (at least 25 frames, which the extension
+        Mean free times between dumps (positions and velocities) for the profiles,
+        1e-4 <= . <= production/25 (at least 25 frames, which the extension
         of the production, at most EXTEND_MAX_FACTOR times, takes to the 100 of
         analysis.vibrated_limits.fewest_production_frames), and small enough that the paper's strip
         at H/2 holds a disk in enough frames (analysis.vibrated_limits.strip_frames_needed).
@@ -1019,7 +1028,7 @@ class VibratedParameters:
         edmd-vibrated only: the TC model, as for HomogeneousParameters (mean free times at the mean
         density and T_ref).
     restart_every : float, optional
-        Collisions per particle between restart files (default: about 20 per run).
+        Mean free times between restart files (default: about 20 per run).
     """
 
     method: str = parameter(help="simulation method", choices=VIBRATED_METHODS)
@@ -1028,11 +1037,11 @@ class VibratedParameters:
     alpha: float = parameter(help="restitution coefficient, 0 < alpha < 1")
     wall: str = parameter(help="driving wall", choices=WALLS)
     seed: int = parameter(help="random seed, 1 <= seed <= 2^31 - 2")
-    collisions_per_particle: float = parameter(
-        help="production length, as a time: collisions per particle at the nominal rate of the "
-        "mean density and T_ref (the gas near the elastic wall is denser and colder: the "
-        "summary's production_collisions_per_particle counts those made, DSMC and EDMD)",
-        unit=_CPP)
+    production: float = parameter(
+        help="production length, a duration in nominal mean free times 1/nu at the mean "
+        "density and T_ref (the gas near the elastic wall is denser and colder: the summary's "
+        "production_collisions_per_particle counts the collisions made, DSMC and EDMD)",
+        unit=_MFT)
     density: float = parameter(0.05, help="mean number density N/(L H), sets the width L",
                                unit="sigma^-2")
     T0: float = parameter(1.0, help="thermal wall temperature")
@@ -1043,10 +1052,10 @@ class VibratedParameters:
                                        unit="1/time")
     alpha_w: float = parameter(1.0, help="restitution of the moving (sawtooth, sine) wall")
     equilibrate: Optional[float] = parameter(
-        None, help="equilibration (discarded)", unit=_CPP,
+        None, help="equilibration (discarded)", unit=_MFT,
         default_text="max(5/(1-alpha^2), 2 (H/lambda)^2)")
-    sample_every: float = parameter(0.1, help="interval between samples", unit=_CPP)
-    dump_every: float = parameter(2.0, help="interval between dumps (profiles)", unit=_CPP)
+    sample_every: float = parameter(0.1, help="interval between samples", unit=_MFT)
+    dump_every: float = parameter(2.0, help="interval between dumps (profiles)", unit=_MFT)
     np: int = parameter(1, help=_NP_VIBRATED)
     dsmc_step: float = parameter(0.1, help="DSMC time step", unit="mean free times")
     cell_shape: Optional[str] = parameter(None, help="DSMC cells: a grid of NX x NY cells or "
@@ -1062,7 +1071,7 @@ class VibratedParameters:
     steps_per_contact: float = parameter(35.0, help=_STEPS_PER_CONTACT)
     tc: float = parameter(0.0, help=_TC, unit="mean free times")
     restart_every: Optional[float] = parameter(
-        None, help="interval between restart files (0: none)", unit=_CPP,
+        None, help="interval between restart files (0: none)", unit=_MFT,
         default_text="about 20 per run")
 
     d = 2
@@ -1145,12 +1154,12 @@ class VibratedParameters:
         _validate_run_control(self, set_, md)
         from analysis.vibrated_limits import fewest_production_frames
 
-        production = self.collisions_per_particle
+        production = self.production
         fewest = fewest_production_frames()
         least = math.ceil(fewest / EXTEND_MAX_FACTOR)
         set_("dump_every", check_float(
             "dump_every", self.dump_every, INTERVAL_MIN, production / least, lo_open=False,
-            valid=f"{INTERVAL_MIN:g} <= dump_every <= collisions_per_particle/{least} = "
+            valid=f"{INTERVAL_MIN:g} <= dump_every <= production/{least} = "
                   f"{short_number(production / least)} (at least {least} frames: extended at "
                   f"most {EXTEND_MAX_FACTOR:g} times, the production reaches the {fewest} the "
                   "profile's error bars need)"))
@@ -1178,20 +1187,20 @@ class VibratedParameters:
         return theory.mean_free_path(self.density, 2)
 
     @property
-    def equilibrate_collisions(self) -> float:
-        """Collisions per particle discarded as transient."""
+    def equilibration(self) -> float:
+        """Mean free times discarded as transient (equilibrate, or its default)."""
         if self.equilibrate is not None:
             return self.equilibrate
         from analysis import theory
 
-        return theory.equilibration_collisions(self.alpha, "vibrated",
+        return theory.equilibration_time(self.alpha, "vibrated",
                                                self.H / self.mean_free_path)
 
     @property
     def restart_every_collisions(self) -> float:
         if self.restart_every is not None:
             return self.restart_every
-        return (self.equilibrate_collisions + self.collisions_per_particle) / 20.0
+        return (self.equilibration + self.production) / 20.0
 
     def wall_arguments(self) -> str:
         """Arguments of fix wall/vibrating after the face."""

@@ -1,8 +1,8 @@
 """The studies behind the tables of docs/validation/: each runs its systems (cached and
 resumable, :func:`workflow.sweep.run_sweep`) and prints its table.
 
-    granfluct study kick-interval [--sizes N] [--collisions-per-particle C] --out DIR
-    granfluct study homogeneous-methods [--sizes N,N] [--collisions-per-particle C] --out DIR
+    granfluct study kick-interval [--sizes N] [--production C] --out DIR
+    granfluct study homogeneous-methods [--sizes N,N] [--production C] --out DIR
     granfluct study vibrated-runs --config FILE.toml --out DIR
     granfluct study replicas --config FILE.toml --out DIR
 
@@ -42,8 +42,8 @@ if TYPE_CHECKING:  # annotations only: the command imports analysis (numpy) when
 VALIDATION_STUDIES = ("kick-interval", "homogeneous-methods", "vibrated-runs", "replicas")
 
 #: the options of ``granfluct study`` each validation study takes (the others must be unset)
-STUDY_OPTIONS = {"kick-interval": ("sizes", "collisions_per_particle", "seed"),
-                 "homogeneous-methods": ("sizes", "collisions_per_particle", "seed"),
+STUDY_OPTIONS = {"kick-interval": ("sizes", "production", "seed"),
+                 "homogeneous-methods": ("sizes", "production", "seed"),
                  "vibrated-runs": ("config",), "replicas": ("config",)}
 
 #: options of ``granfluct study`` that no validation study takes
@@ -187,23 +187,23 @@ def _write(out: Path, name: str, data: dict) -> None:
 def _scaled_runs(make, cpp: float) -> list:
     """``make()``, the runs of a study whose production ``cpp`` (at alpha = 0.5) each run
     scales by its energy relaxation time; a run it makes invalid is one line naming the
-    user's ``collisions_per_particle`` and that run's own bound."""
+    user's ``production`` and that run's own bound."""
     try:
         return make()
     except ParameterError as exc:
-        raise ParameterError(f"collisions_per_particle={cpp:g} is invalid: valid range is a "
+        raise ParameterError(f"production={cpp:g} is invalid: valid range is a "
                              "production (at alpha = 0.5) that every run, scaled by its energy "
                              f"relaxation time, keeps within its bounds: here {exc}") from None
 
 
-def _common_options(collisions_per_particle, seed, jobs, out) -> tuple[float, int, int]:
+def _common_options(production, seed, jobs, out) -> tuple[float, int, int]:
     """The options kick-interval and homogeneous-methods share, checked (one line naming the
-    bad one): ``(collisions_per_particle, seed, jobs)``; ``out`` a usable output directory."""
+    bad one): ``(production, seed, jobs)``; ``out`` a usable output directory."""
     from .checks import check_jobs, check_output_dir
     from .schema import SEED_MAX, check_float, check_int
 
-    cpp = check_float("collisions_per_particle", collisions_per_particle, 1.0, 1e9,
-                      lo_open=False, why="collisions per particle at alpha = 0.5")
+    cpp = check_float("production", production, 1.0, 1e9,
+                      lo_open=False, why="mean free times at alpha = 0.5")
     seed = check_int("seed", seed, 1, SEED_MAX)
     jobs = check_jobs(jobs)
     check_output_dir("out", out)
@@ -224,7 +224,7 @@ def _scaled_study(name: str, what: str, make, cpp: float, out, jobs, note) -> tu
     return runs, summaries, failed
 
 
-def kick_interval(out, N: int = 100, collisions_per_particle: float = 10000.0, seed: int = 1,
+def kick_interval(out, N: int = 100, production: float = 10000.0, seed: int = 1,
                   jobs: int | None = None, note=None) -> dict:
     """White noise by EDMD at several kick intervals tau_k, beside the DSMC's exact white noise.
 
@@ -240,8 +240,8 @@ def kick_interval(out, N: int = 100, collisions_per_particle: float = 10000.0, s
         Root of the run directories; the table goes to ``out/kick_interval.json``.
     N : int
         Particles, 10 <= N <= N_MAX.
-    collisions_per_particle : float
-        Production at alpha = 0.5 (collisions per particle), scaled by the energy's
+    production : float
+        Production at alpha = 0.5 (mean free times), scaled by the energy's
         relaxation time at the other alphas; 1 to 1e9.
     seed : int
         Random seed of every run.
@@ -253,7 +253,7 @@ def kick_interval(out, N: int = 100, collisions_per_particle: float = 10000.0, s
     Returns
     -------
     dict
-        ``{"N", "collisions_per_particle", "rows"}``, a row per EDMD run.
+        ``{"N", "production", "rows"}``, a row per EDMD run.
 
     Raises
     ------
@@ -267,10 +267,10 @@ def kick_interval(out, N: int = 100, collisions_per_particle: float = 10000.0, s
     from .studies import kick_interval_runs
 
     N = check_int("N", N, 10, N_MAX)
-    cpp, seed, jobs = _common_options(collisions_per_particle, seed, jobs, out)
+    cpp, seed, jobs = _common_options(production, seed, jobs, out)
     runs, summaries, failed = _scaled_study(
         "kick-interval", "kick interval of the EDMD white noise",
-        lambda: kick_interval_runs(N=N, collisions_per_particle=cpp, seed=seed), cpp, out,
+        lambda: kick_interval_runs(N=N, production=cpp, seed=seed), cpp, out,
         jobs, note)
     out = Path(out)
     if failed:
@@ -297,7 +297,7 @@ def kick_interval(out, N: int = 100, collisions_per_particle: float = 10000.0, s
                 "z_sigma_E2_vs_dsmc": z_score(_pair(s.sigma_E2), _pair(dsmc.sigma_E2)),
                 "z_a2_vs_dsmc": z_score(_pair(s.a2), _pair(dsmc.a2)),
                 "dsmc_sigma_E2": _pair(dsmc.sigma_E2), "dsmc_a2": _pair(dsmc.a2)})
-    result = {"N": N, "collisions_per_particle": cpp, "rows": rows}
+    result = {"N": N, "production": cpp, "rows": rows}
     _write(out, "kick_interval", result)
     return result
 
@@ -323,7 +323,7 @@ def kick_interval_table(result: dict) -> str:
 # ---------------------------------------------------------------------------
 # the homogeneous gas by EDMD beside DSMC
 
-def homogeneous_methods(out, sizes=(100, 1000), collisions_per_particle: float = 4000.0,
+def homogeneous_methods(out, sizes=(100, 1000), production: float = 4000.0,
                         seed: int = 1, jobs: int | None = None, note=None) -> dict:
     """Section III's systems by DSMC and by EDMD at the same production, side by side.
 
@@ -340,8 +340,8 @@ def homogeneous_methods(out, sizes=(100, 1000), collisions_per_particle: float =
         Root of the run directories; the table goes to ``out/homogeneous_methods.json``.
     sizes : sequence of int
         The N, each 10 <= N <= N_MAX, distinct.
-    collisions_per_particle : float
-        Production at alpha = 0.5 (collisions per particle), scaled by the energy's
+    production : float
+        Production at alpha = 0.5 (mean free times), scaled by the energy's
         relaxation time at the other alphas (1.5 times more for the Gaussian thermostat);
         1 to 1e9.
     seed : int
@@ -367,8 +367,8 @@ def homogeneous_methods(out, sizes=(100, 1000), collisions_per_particle: float =
     sizes = tuple(check_int("sizes", n, 10, N_MAX) for n in sizes)
     if not sizes or len(set(sizes)) != len(sizes):
         fail("sizes", list(sizes), "a non-empty list of distinct N")
-    cpp, seed, jobs = _common_options(collisions_per_particle, seed, jobs, out)
-    statistics = {"collisions_per_particle": cpp, "sizes": sizes, "alphas": ALPHAS,
+    cpp, seed, jobs = _common_options(production, seed, jobs, out)
+    statistics = {"production": cpp, "sizes": sizes, "alphas": ALPHAS,
                   "xi2_factors": (1.0,), "elastic": {}}
     runs, summaries, failed = _scaled_study(
         "homogeneous-methods", "the homogeneous gas by DSMC and EDMD",
@@ -383,7 +383,7 @@ def homogeneous_methods(out, sizes=(100, 1000), collisions_per_particle: float =
         (i, d), (j, e) = (by_key[(m, r.thermostat, r.N, r.alpha)]
                           for m in ("dsmc", "edmd-homogeneous"))
         row = {"thermostat": r.thermostat, "N": r.N, "alpha": r.alpha,
-               "collisions_per_particle": r.collisions_per_particle}
+               "production": r.production}
         if d is None or e is None:
             m, k = ("dsmc", i) if d is None else ("edmd-homogeneous", j)
             rows.append(dict(row, failed=m, message=failed[k].splitlines()[0],
@@ -564,8 +564,8 @@ def _row(entry: dict, summary: VibratedSummary, der: Derived) -> dict:
         "cells_override": der.cells_override is not None,
         "atoms_per_cell": der.atoms_per_cell,
         "dsmc_step": run.dsmc_step if run.method == "dsmc-vibrated" else None,
-        "dt": der.dt, "collisions_per_particle": run.collisions_per_particle,
-        "production_extended_cpp": der.production_extended_cpp,
+        "dt": der.dt, "production": run.production,
+        "production_extended": der.production_extended,
         "tau_int_time": summary.tau_int_time,
         "T_g": _pair(summary.T_g),
         "T0_fit": None if summary.fit is None else _pair(summary.fit.T0),
@@ -866,7 +866,7 @@ def _check_options(args, name: str) -> None:
     from .schema import fail
 
     takes = STUDY_OPTIONS[name]
-    for option in _OTHER_OPTIONS + ("sizes", "collisions_per_particle", "config"):
+    for option in _OTHER_OPTIONS + ("sizes", "production", "config"):
         value = getattr(args, option, None)
         if option not in takes and value is not None and value is not False:
             fail(option, value, f"unset for study {name} (it takes "
@@ -884,19 +884,19 @@ def study_command(args, sizes, note) -> int:
 
     name = args.name
     _check_options(args, name)
-    cpp = getattr(args, "collisions_per_particle", None)
+    cpp = getattr(args, "production", None)
     if name == "kick-interval":
         if sizes is not None and len(sizes) != 1:
             from .schema import fail
 
             fail("sizes", ",".join(map(str, sizes)), "one N for study kick-interval")
         result = kick_interval(args.out, N=100 if sizes is None else sizes[0],
-                               collisions_per_particle=10000.0 if cpp is None else cpp,
+                               production=10000.0 if cpp is None else cpp,
                                seed=args.seed, jobs=args.jobs, note=note)
         table, failed = kick_interval_table(result), {}
     elif name == "homogeneous-methods":
         result = homogeneous_methods(args.out, sizes=(100, 1000) if sizes is None else sizes,
-                                     collisions_per_particle=4000.0 if cpp is None else cpp,
+                                     production=4000.0 if cpp is None else cpp,
                                      seed=args.seed, jobs=args.jobs, note=note)
         table = homogeneous_methods_table(result)
         failed = {f"{r['thermostat']} N={r['N']} alpha={r['alpha']:g} ({r['failed']})":
