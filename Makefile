@@ -60,11 +60,12 @@ $(PLUGIN): $(PLUGIN_SRC) $(PLUGIN_HDR) $(STAMP)
 	mv $@.tmp $@
 
 test-cpp: $(BUILD)/test_random $(BUILD)/test_exact_sum $(BUILD)/test_format \
-          $(BUILD)/test_dsmc_parts
+          $(BUILD)/test_dsmc_parts $(BUILD)/test_strip_sums
 	$(BUILD)/test_random
 	$(BUILD)/test_exact_sum
 	$(BUILD)/test_format
 	$(BUILD)/test_dsmc_parts
+	$(BUILD)/test_strip_sums
 
 $(BUILD)/test_random: tests/cpp/test_random.cpp src_fix/granfluct_random.h
 	@mkdir -p $(BUILD)
@@ -79,6 +80,11 @@ $(BUILD)/test_dsmc_parts: tests/cpp/test_dsmc_parts.cpp $(wildcard src_fix/dsmc_
                           src_fix/granfluct_moments.h src_fix/granfluct_random.h
 	@mkdir -p $(BUILD)
 	g++ -std=c++17 -O3 -fno-math-errno -Isrc_fix $< -o $@
+
+# compute strip/sums' kernel (exact sums: <mpi.h>), -O3 -fno-math-errno as the plugin
+$(BUILD)/test_strip_sums: tests/cpp/test_strip_sums.cpp src_fix/strip_sums.h src_fix/granfluct_exact_sum.h src_fix/granfluct_random.h $(STAMP)
+	@mkdir -p $(BUILD)
+	$(VENV)/bin/mpicxx -std=c++17 -O3 -fno-math-errno -Isrc_fix $< -o $@
 
 # the exact sums include <mpi.h>: the venv's compiler wrapper
 $(BUILD)/test_exact_sum: tests/cpp/test_exact_sum.cpp src_fix/granfluct_exact_sum.h src_fix/granfluct_random.h $(STAMP)

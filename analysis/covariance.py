@@ -46,13 +46,15 @@ from . import estimators, theory
 from .io import DamagedFileError
 from .records import RunRecord, as_records
 from .results import Summary, VibratedSummary
+from .strips import FRAME_MODES, StripFrames, StripLayout, reduce_particles
 
 __all__ = ["EnergyCovariance", "transverse_modes", "saturation_separation",
            "covariance_of_run", "covariance_row", "covariance_table", "scan_groups",
            "DEFAULT_MODES", "ROW_MEASUREMENTS"]
 
-#: transverse modes m = 1..DEFAULT_MODES of :func:`covariance_of_run` (wavelengths L/m)
-DEFAULT_MODES = 8
+#: transverse modes m = 1..DEFAULT_MODES of :func:`covariance_of_run` (wavelengths L/m):
+#: those of a run's frames (analysis.strips.FRAME_MODES)
+DEFAULT_MODES = FRAME_MODES
 D = 2  # the vibrated gas is two-dimensional
 
 
@@ -152,26 +154,42 @@ class EnergyCovariance(AnalysisBase):
         self.M = int(modes)
 
     def _prepare(self):
-        F, S = self.n_frames, self.nbins
-        self.dx = self.H / S
-        self._N, self._E, self._self = (np.zeros((F, S)) for _ in range(3))
-        self._Etot = np.zeros(F)
-        self._modes = np.zeros((F, S, self.M + 1), dtype=complex)
-        self._outside = 0
+        self.layout = StripLayout(0.0, self.H, self.nbins, self.L, self.M)
+        self._rows = np.zeros((self.n_frames, self.layout.size))
 
     def _single_frame(self):
-        i = self._frame_index
         pos = self.ag.positions.astype(float)
         v = self.ag.velocities.astype(float)
-        x = pos[:, 0] + self.xlo
-        e = 0.5 * (v[:, 0] ** 2 + v[:, 1] ** 2)
-        self._outside = max(self._outside, int(np.count_nonzero((x < 0) | (x > self.H))))
-        s = np.clip(np.floor(x / self.dx).astype(np.int64), 0, self.nbins - 1)
-        self._N[i] = np.bincount(s, minlength=self.nbins)
-        self._E[i] = np.bincount(s, e, self.nbins)
-        self._self[i] = np.bincount(s, e * e, self.nbins)
-        self._Etot[i] = e.sum()
-        self._modes[i] = transverse_modes(s, pos[:, 1], e, self.L, self.nbins, self.M)
+        self._rows[self._frame_index] = reduce_particles(self.layout, pos[:, 0] + self.xlo,
+                                                         pos[:, 1], v[:, 0], v[:, 1])
+
+    def _conclude(self):
+        self.results = covariance_from_frames(StripFrames(self.layout, self._rows),
+                                              self.block_len)
+
+
+def covariance_from_frames(frames: StripFrames, block_len: int | None = None) -> Results:
+    """The results of :class:`EnergyCovariance` from frames of per-strip sums
+    (:class:`analysis.strips.StripFrames` with M >= 0 modes: compute strip/sums' frames of a
+    run, or a trajectory's frames reduced by :func:`analysis.strips.reduce_particles`); the
+    disks outside [xlo, xhi] count in the first or last strip."""
+    if frames.layout.nbins < 2:
+        raise ValueError(f"nbins={frames.layout.nbins} is invalid: valid range is nbins >= 2")
+    return _Covariances(frames, block_len).results
+
+
+class _Covariances:
+    """The computation of :func:`covariance_from_frames` (see :class:`EnergyCovariance`)."""
+
+    def __init__(self, frames: StripFrames, block_len):
+        lay = frames.layout
+        self.nbins, self.M, self.L = lay.nbins, lay.modes, lay.L
+        self.H, self.block_len, self.n_frames = lay.xhi - lay.xlo, block_len, len(frames)
+        self.dx = self.H / self.nbins
+        self._N, self._E, self._self, self._modes = frames.clamped()
+        self._Etot = self._E.sum(axis=1)
+        self._outside = int(frames.outside.max(initial=0))
+        self._conclude()
 
     # the per-frame series the estimates are functions of, and the estimates from their means
     def _series(self):
@@ -260,7 +278,7 @@ class EnergyCovariance(AnalysisBase):
             return np.concatenate([np.ravel(out[k]) for k in keys])
 
         b = estimators.blocked_errors(flat, *series, block_len=self.block_len,
-                                      name="the covariances' production (dump frames)")
+                                      name="the covariances' production (frames)")
         err = np.full(sum(int(np.prod(s)) for s in shapes), np.nan) if b.err is None else b.err
         r = Results()
         at = 0
@@ -280,8 +298,8 @@ class EnergyCovariance(AnalysisBase):
         r.units = {"x": "sigma", "dx": "sigma", "delta": "strips", "k": "sigma^-1",
                    "energy": "m = k_B = 1 (T0 = 1 at the wall)", "cov": "energy^2",
                    "T": "energy",
-                   "mean_N": "disks per strip", "tau_int": "dump frames",
-                   "block_len": "dump frames", "fractions and ratios": "dimensionless"}
+                   "mean_N": "disks per strip", "tau_int": "frames",
+                   "block_len": "frames", "fractions and ratios": "dimensionless"}
         self.results = r
 
 
@@ -304,7 +322,7 @@ def covariance_of_run(run: RunRecord, modes: int = DEFAULT_MODES, block_len=None
     Parameters
     ----------
     run : RunRecord of a vibrated run (its summary holds ``strips`` and ``derived``); its
-        ``trajectory()`` (given by the workflow) returns the H5MD copy and the dump parts.
+        ``frames()`` (given by the workflow) returns the production's frames.
     modes : int, transverse modes besides m = 0.   block_len : as :class:`EnergyCovariance`.
 
     Returns
@@ -315,23 +333,18 @@ def covariance_of_run(run: RunRecord, modes: int = DEFAULT_MODES, block_len=None
     Raises
     ------
     DamagedFileError
-        naming the H5MD file when it is missing or not the copy of the run's dump parts.
+        naming the run's ``strips.dat`` when it is missing or damaged.
     """
-    from .vibrated import box_xlo, h5md_topology, open_h5md, production_frames
-
     if not isinstance(run, RunRecord):
         raise TypeError(f"covariance_of_run takes a RunRecord, not {type(run).__name__}")
     s = run.summary
     if not isinstance(s, VibratedSummary):
         raise TypeError(f"covariance_of_run takes a vibrated run; {run.name} is {s.kind}")
     p, der = s.params, s.derived
-    h5, parts = run.trajectory()
-    topology = h5md_topology(h5, parts, der.last_step)
-    start, stop = production_frames(h5, der)
-    u = open_h5md(h5, topology)
-    r = EnergyCovariance(u.atoms, p["H"], der.L, len(s.strips.x),
-                         xlo=box_xlo(p["wall"], p.get("A")), modes=modes,
-                         block_len=block_len).run(start=start, stop=stop).results
+    frames = run.frames()
+    if modes != frames.layout.modes:
+        frames = frames.with_modes(modes)
+    r = covariance_from_frames(frames, block_len=block_len)
     r.name, r.N, r.method = run.name, int(p["N"]), p["method"]
     r.mean_free_path = float(der.mean_free_path)
     return r

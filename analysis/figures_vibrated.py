@@ -421,7 +421,7 @@ def covariance_scan_figure(rows: Sequence[dict], out_dir: Path) -> list[Path]:
     ax.set_ylabel("ratio")
     place_legend(ax, fontsize=6)
     png, pdf = save_figure(fig, Path(out_dir), "covariance_scan")
-    caption = ("Var E of the dump frames over three independent-particle models at the measured "
+    caption = ("Var E of the frames over three independent-particle models at the measured "
                "strip occupations and temperatures (docs/theory.md §V10, eq. stripcov): fixed "
                "occupations (the paper's uncorrelated theory; this ratio is N_f of that theory "
                "on the measured profile over the measured N_f), multinomial occupations "

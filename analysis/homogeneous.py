@@ -11,7 +11,7 @@ restart file append to it; :func:`load_series` keeps one consistent trajectory.
 :func:`production_window` is the one definition of a run's production (the steps after the
 equilibration, up to the planned last step) and :data:`MIN_PRODUCTION_SAMPLES` the fewest
 production samples a summary is computed from; both serve the vibrated gas too
-(analysis.vibrated), for its series and its dump frames.
+(analysis.vibrated), for its series and its frames.
 """
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def production_window(steps, equilibrate_steps: int | None = None,
     The production is every step ``>= steps[0] + equilibrate_steps`` (the equilibration
     is discarded) and, when ``last_step`` is given, ``<= last_step`` (the run's planned
     end: rows or frames beyond it are not the run's).  ``steps`` are those of the series
-    rows or of the dump frames, in increasing order; ``equilibrate_steps=None`` keeps the
+    rows or of the frames (strips.dat), in increasing order; ``equilibrate_steps=None`` keeps the
     lower end open.
     """
     steps = np.asarray(steps)

@@ -13,12 +13,17 @@ import numpy as np
 
 from .results import Summary
 
-__all__ = ["RunRecord", "no_series", "no_trajectory", "no_memo", "as_records"]
+__all__ = ["RunRecord", "no_series", "no_frames", "no_trajectory", "no_memo", "as_records"]
 
 
 def no_series() -> np.ndarray:
     """The ``series`` of a record that has none (a summary alone): raises LookupError."""
     raise LookupError("this run record carries no time series")
+
+
+def no_frames() -> Any:
+    """The ``frames`` of a record that has none (a summary alone): raises LookupError."""
+    raise LookupError("this run record carries no frames (strips.dat)")
 
 
 def no_trajectory() -> tuple[Any, ...]:
@@ -47,6 +52,9 @@ class RunRecord:
         copy of the dumps (vibrated gas) and the dump parts it copies, in the order they were
         written (the analyses of the frames check that the copy is current:
         :func:`analysis.vibrated.h5md_topology`).
+    frames : called with no argument, returns the production's frames of a vibrated run
+        (:class:`analysis.strips.StripFrames` of its ``strips.dat``: the strips' sums the
+        profiles and the covariances are computed from); may raise DamagedFileError.
     memo : ``memo(name, params, compute)`` returns ``compute()``, a JSON-ready dict, or the
         value it stored for this run, this ``name`` and ``params``, this summary and this
         analysis code (the workflow keeps it in the run directory: an analysis of the frames
@@ -57,6 +65,7 @@ class RunRecord:
     summary: Summary = field(repr=False)
     series: Callable[[], np.ndarray] = field(default=no_series, repr=False)
     trajectory: Callable[[], tuple[Any, ...]] = field(default=no_trajectory, repr=False)
+    frames: Callable[[], Any] = field(default=no_frames, repr=False)
     memo: Callable[[str, Mapping[str, Any], Callable[[], dict[str, Any]]],
                    dict[str, Any]] = field(default=no_memo, repr=False)
 

@@ -303,7 +303,7 @@ def _covariance_rows(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         out.append(_row("II", f"Var E / independent particles (strip covariances), {tag}",
                         r["var_over_ind"], r["var_over_ind_err"], 1.0, None, None,
                         f"Var E = {format_measurement(r['var_E'], r['var_E_err'])} "
-                        f"({r['n_frames']} dump frames): diagonal "
+                        f"({r['n_frames']} frames): diagonal "
                         f"{format_measurement(r['diag_fraction'], r['diag_fraction_err'])}, "
                         f"off-diagonal {format_measurement(r['off_fraction'], r['off_fraction_err'])}"
                         f" of it; excess over independent particles: diagonal "

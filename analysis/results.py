@@ -116,7 +116,7 @@ def _arrays(obj: Any) -> None:
 
 @dataclass(frozen=True)
 class Profile(_FromDict):
-    """Profiles across the gap (bins in x), averaged over the production's dump frames.
+    """Profiles across the gap (bins in x), averaged over the production's frames (strips.dat).
 
     Arrays of one value per bin; ``*_err`` the blocked-jackknife errors.
     """
@@ -135,7 +135,7 @@ class Profile(_FromDict):
     kappa_x_err: np.ndarray = entry("kappa_x_err", "its error")
     kappa_y: np.ndarray = entry("kappa_y", "excess kurtosis of v_y (1)")
     kappa_y_err: np.ndarray = entry("kappa_y_err", "its error")
-    n_frames: int = entry("n_frames", "dump frames averaged")
+    n_frames: int = entry("n_frames", "frames averaged (strips.dat)")
     tau_int_frames: float = entry("tau_int_frames", "tau_int of the per-frame sums (frames)")
     block_len: int = entry("block_len", "frames per jackknife block (10 tau_int)")
     n_blocks: int = entry("n_blocks", "jackknife blocks")
@@ -364,8 +364,12 @@ class Derived(_FromDict):
     L: Optional[float] = quantity("L", "sigma", "box side along the walls", error=False)
     mean_free_path: Optional[float] = quantity("mean_free_path", "sigma", "at the mean density",
                                                error=False)
-    dump_dt: Optional[float] = quantity("dump_dt", "time", "interval between dump frames",
-                                        error=False)
+    dump_dt: Optional[float] = quantity("dump_dt", "time", "interval between frames (the "
+                                        "strips' sums, strips.dat)", error=False)
+    snapshot_dt: Optional[float] = quantity("snapshot_dt", "time", "interval between "
+                                            "snapshots of every disk (0: none)", error=False)
+    frame_bins: Optional[int] = entry("frame_bins", "strips of the frames (and the profile)")
+    frame_modes: Optional[int] = entry("frame_modes", "transverse modes of the frames")
     restitution_realised: Optional[float] = quantity("restitution_realised", "1", "restitution "
                                                      "of the soft contact, measured", error=False)
     production_extended: Optional[float] = quantity(

@@ -2,7 +2,7 @@
 
 ``format text`` (the default of the fix): comment lines (``#``, one header per LAMMPS
 launch) and rows of numbers, the step first, each value the shortest decimal that reads
-back as the same double.  ``format binary`` (what the homogeneous DSMC writes: a row per
+back as the same double.  ``format binary`` (what the homogeneous DSMC and the vibrated gas write: a row per
 25 collisions at N = 100 costs there as much as the collisions, and its text four times
 as much as its bytes): one text line
 
@@ -30,6 +30,9 @@ from .io import DamagedFileError, open_data
 #: edmd_vibrated.in add their engine's tallies): the step, the energies E, E_x, E_y, the
 #: wall's cumulative injected energy, its power and impacts
 VIBRATED_COLUMNS = ("step", "E", "E_x", "E_y", "energy_injected", "power", "wall_collisions")
+#: the last columns of the vibrated gas's series: the paper's strip (Fig. localenergypdf,
+#: width 1.66 at x = H/2; compute strip/sums): its disks, sum v_x^2 and sum v_y^2
+PAPER_STRIP_COLUMNS = ("strip_count", "strip_vx2", "strip_vy2")
 #: the series.dat columns of each LAMMPS input, in the order of its fix sample/series (the
 #: step first): the one layout (``tests/test_series.py`` checks it against the inputs)
 COLUMNS = {
@@ -40,10 +43,11 @@ COLUMNS = {
     "edmd_homogeneous.in": ("step", "E", "sum_c2", "sum_c4", "energy_injected",
                             "energy_dissipated", "collisions", "cell_crossings",
                             "tc_elastic_collisions", "kicks"),
-    "md_vibrated.in": VIBRATED_COLUMNS,
-    "dsmc_vibrated.in": VIBRATED_COLUMNS + ("energy_dissipated", "collisions"),
+    "md_vibrated.in": VIBRATED_COLUMNS + PAPER_STRIP_COLUMNS,
+    "dsmc_vibrated.in": VIBRATED_COLUMNS + ("energy_dissipated", "collisions")
+    + PAPER_STRIP_COLUMNS,
     "edmd_vibrated.in": VIBRATED_COLUMNS + ("collisions", "cell_crossings", "energy_dissipated",
-                                            "tc_elastic_collisions"),
+                                            "tc_elastic_collisions") + PAPER_STRIP_COLUMNS,
 }
 #: the cumulative tallies among those columns: a summary holds each one's value at the last
 #: row under the same name (counts as integers, energies as floats)

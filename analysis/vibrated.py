@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase, Results
 
-from . import dumps, estimators, seriesfile, theory
+from . import dumps, estimators, seriesfile, strips, theory
 from .geometry import close_packing_density, disk_centres_bound
 from .homogeneous import counters, production, production_window, realised_collisions
 from .io import FILE_MODE, DamagedFileError, UnsafePathError
@@ -279,10 +279,8 @@ def check_strips(analysis, atomgroup, H, L, nbins, xlo, block_len, min_bins: int
     analysis.block_len = None if block_len is None else int(block_len)
 
 
-#: smallest side (sigma) of the cells whose occupation LayerAnalysis watches: at 4 sigma
-#: Groemer's bound is 32 disks, which a uniform point gas at packing fraction 0.5 exceeds in
-#: fewer than 1e-6 of its cells
-WATCH_CELL = 4.0
+#: smallest side (sigma) of the cells whose occupation the profile watches (analysis.strips)
+WATCH_CELL = strips.WATCH_CELL
 
 
 class LayerAnalysis(AnalysisBase):
@@ -308,7 +306,7 @@ class LayerAnalysis(AnalysisBase):
     eps = sum |v|^2/2 and eps^2.  The errors are the blocked jackknife of
     :func:`analysis.estimators.blocked_jackknife` (mode "means") over these per-frame
     sums, with blocks of 10 tau_int (:func:`analysis.estimators.block_length`), tau_int
-    (in dump frames) being the largest integrated autocorrelation time of those sums over
+    (in frames) being the largest integrated autocorrelation time of those sums over
     every bin (:func:`analysis.estimators.series_tau`): the series the estimates are
     functions of, as for every other error bar (estimators.default_block_len), and one
     block length for the whole profile, so that every bin is blocked alike.  The total
@@ -342,7 +340,7 @@ class LayerAnalysis(AnalysisBase):
         max_cell_count : per frame, the most disks in one of them (the excluded-volume
         check of :func:`packing_check`; disks outside 0 <= x < H, as beyond a sine wall's
         rest position, are not counted, as in the profile's histogram).
-    tau_int (dump frames), block_len (frames), n_blocks : the blocking of the errors.
+    tau_int (frames), block_len (frames), n_blocks : the blocking of the errors.
     errors_problem : None, or why there is no error bar; n_frames_needed : 0, or the
     frames the rule needs.
     """
@@ -360,75 +358,87 @@ class LayerAnalysis(AnalysisBase):
         self.strip = strip
 
     def _prepare(self):
-        self.edges = np.linspace(0.0, self.H, self.nbins + 1)
-        self._sums = np.zeros((self.n_frames, self.NSUM, self.nbins))  # per frame, sum, bin
-        self._keep, self._strip_eps, self._strip_n = [], [], []
-        self._nx = max(1, int(self.H // WATCH_CELL))
-        self._ny = max(1, int(self.L // WATCH_CELL))
-        self._max_cell = np.zeros(self.n_frames, dtype=np.int64)
+        self.layout = strips.nominal_layout(self.H, self.L, self.nbins, 0)
+        self._rows = np.zeros((self.n_frames, self.layout.size))
+        self._strip_eps, self._strip_n = [], []
 
     def _single_frame(self):
         pos = self.ag.positions
         x = pos[:, 0].astype(float) + self.xlo
         v = self.ag.velocities.astype(float)
-        vx2, vy2 = v[:, 0] ** 2, v[:, 1] ** 2
-        h = [np.histogram(x, self.edges, weights=w)[0]
-             for w in (None, vx2, vy2, vx2 * vx2, vy2 * vy2, 0.5 * (vx2 + vy2))]
-        self._sums[self._frame_index] = np.array(h + [h[5] * h[5]])
-        inside = (x >= 0.0) & (x < self.H)
-        ix = np.minimum((x[inside] * (self._nx / self.H)).astype(np.int64), self._nx - 1)
-        iy = np.minimum((np.mod(pos[inside, 1].astype(float), self.L)
-                         * (self._ny / self.L)).astype(np.int64), self._ny - 1)
-        self._max_cell[self._frame_index] = (np.bincount(ix * self._ny + iy).max()
-                                             if ix.size else 0)
-        self._keep.append(h[5][self.keep])
+        self._rows[self._frame_index] = strips.reduce_particles(
+            self.layout, x, pos[:, 1].astype(float), v[:, 0], v[:, 1])
         if self.strip is not None:
             inside = np.abs(x - self.strip[0]) < 0.5 * self.strip[1]
-            self._strip_eps.append(0.5 * float(np.sum(vx2[inside] + vy2[inside])))
+            self._strip_eps.append(0.5 * float(np.sum(v[inside, 0] ** 2 + v[inside, 1] ** 2)))
             self._strip_n.append(int(inside.sum()))
 
-    @staticmethod
-    def _stats(S, d=2):
-        """Profile and strip statistics (10, nbins) from the time averages S (7, nbins) of the
-        per-frame sums (count, v_x^2, v_y^2, v_x^4, v_y^4, eps, eps^2)."""
-        c, sx2, sy2, sx4, sy4, se, se2 = S
-        with np.errstate(invalid="ignore", divide="ignore"):
-            tx, ty = sx2 / c, sy2 / c
-            var = se2 - se * se
-            return np.array([c, tx, ty, 0.5 * (tx + ty), sx4 / c / tx**2 - 3.0,
-                             sy4 / c / ty**2 - 3.0, c, se, var,
-                             (d * (d + 2) / d**2) * se * se / var / c])
-
     def _conclude(self):
-        X = self._sums
-        F = X.shape[0]
-        with np.errstate(invalid="ignore"):
-            full = self._stats(X.mean(axis=0) if F else np.full(X.shape[1:], np.nan))
-        b = estimators.blocked_errors(self._stats, X, block_len=self.block_len,
-                                      name="the profile's production (dump frames)")
-        err = np.full_like(full, np.nan) if b.err is None else b.err
-        tau, block_len, n_blocks, problem, needed = (b.tau, b.block_len, b.n_blocks, b.problem,
-                                                     b.n_needed)
-        dx = self.H / self.nbins
-        r = Results()
-        r.x = 0.5 * (self.edges[1:] + self.edges[:-1])
-        r.n, r.n_err = full[0] / (self.L * dx), err[0] / (self.L * dx)
-        names = ("T_x", "T_y", "T", "kappa_x", "kappa_y", "mean_N", "mean_eps", "var_eps",
-                 "n_f_over_n")
-        for i, k in enumerate(names, start=1):
-            r[k], r[k + "_err"] = full[i], err[i]
-        r.eps_keep = np.array(self._keep)
+        r = profile_from_frames(strips.StripFrames(self.layout, self._rows), self.keep,
+                                self.block_len)
         r.eps_strip, r.N_strip = np.array(self._strip_eps), np.array(self._strip_n)
-        r.x_keep = float(r.x[self.keep])
-        r.n_frames = int(F)
-        r.cell_dx, r.cell_dy = self.H / self._nx, self.L / self._ny
-        r.max_cell_count = self._max_cell.copy()
-        r.tau_int, r.block_len, r.n_blocks = float(tau), int(block_len), int(n_blocks)
-        r.errors_problem, r.n_frames_needed = problem, int(needed)
-        r.units = {"x": "sigma", "n": "sigma^-2", "T": "energy (m = k_B = 1)",
-                   "kappa": "dimensionless", "eps": "energy", "mean_N": "disks per strip",
-                   "tau_int": "dump frames", "block_len": "dump frames"}
         self.results = r
+
+
+def _profile_stats(S, d=2):
+    """Profile and strip statistics (10, nbins) from the time averages S (7, nbins) of the
+    per-frame sums (count, v_x^2, v_y^2, v_x^4, v_y^4, eps, eps^2)."""
+    c, sx2, sy2, sx4, sy4, se, se2 = S
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tx, ty = sx2 / c, sy2 / c
+        var = se2 - se * se
+        return np.array([c, tx, ty, 0.5 * (tx + ty), sx4 / c / tx**2 - 3.0,
+                         sy4 / c / ty**2 - 3.0, c, se, var,
+                         (d * (d + 2) / d**2) * se * se / var / c])
+
+
+def profile_from_frames(frames: strips.StripFrames, keep: int | None = None,
+                        block_len: int | None = None) -> Results:
+    """The profiles along x and the strip statistics of :class:`LayerAnalysis` (its Errors
+    and Results, without the paper strip's series) from frames of per-strip sums
+    (:class:`analysis.strips.StripFrames`: compute strip/sums' frames of a run, or the
+    frames of a trajectory reduced by :func:`analysis.strips.reduce_particles`).
+
+    Parameters
+    ----------
+    frames : StripFrames, the production's frames, strips of [0, H] (layout.xlo = 0).
+    keep : int, the strip whose energy series is kept (default: the middle one).
+    block_len : int or None, as :class:`LayerAnalysis`.
+    """
+    lay = frames.layout
+    nbins, H, L = lay.nbins, lay.xhi - lay.xlo, lay.L
+    keep = nbins // 2 if keep is None else int(keep)
+    eps = frames.energy
+    X = np.stack([frames.count, frames.vx2, frames.vy2, frames.vx4, frames.vy4, eps,
+                  eps * eps], axis=1)                          # per frame, sum, bin
+    F = X.shape[0]
+    with np.errstate(invalid="ignore"):
+        full = _profile_stats(X.mean(axis=0) if F else np.full(X.shape[1:], np.nan))
+    b = estimators.blocked_errors(_profile_stats, X, block_len=block_len,
+                                  name="the profile's production (frames)")
+    err = np.full_like(full, np.nan) if b.err is None else b.err
+    dx = H / nbins
+    r = Results()
+    r.x = lay.xlo + dx * (np.arange(nbins) + 0.5)
+    r.n, r.n_err = full[0] / (L * dx), err[0] / (L * dx)
+    names = ("T_x", "T_y", "T", "kappa_x", "kappa_y", "mean_N", "mean_eps", "var_eps",
+             "n_f_over_n")
+    for i, k in enumerate(names, start=1):
+        r[k], r[k + "_err"] = full[i], err[i]
+    r.eps_keep = eps[:, keep].copy()
+    r.eps_strip, r.N_strip = np.array([]), np.array([], dtype=np.int64)
+    r.x_keep = float(r.x[keep])
+    r.n_frames = int(F)
+    nx, ny = lay.cells
+    r.cell_dx, r.cell_dy = (H / nx, L / ny) if nx > 0 else (math.nan, math.nan)
+    r.max_cell_count = (frames.max_cell.copy() if frames.max_cell is not None
+                        else np.zeros(F, dtype=np.int64))
+    r.tau_int, r.block_len, r.n_blocks = float(b.tau), int(b.block_len), int(b.n_blocks)
+    r.errors_problem, r.n_frames_needed = b.problem, int(b.n_needed)
+    r.units = {"x": "sigma", "n": "sigma^-2", "T": "energy (m = k_B = 1)",
+               "kappa": "dimensionless", "eps": "energy", "mean_N": "disks per strip",
+               "tau_int": "frames", "block_len": "frames"}
+    return r
 
 
 def strip_pdf(eps, mean_N: float, T: float, tau: float | None = None, bins: int = 40) -> dict:
@@ -614,8 +624,10 @@ def _h5md_copy(parts, h5: Path, run, derived) -> tuple[Path, Path, list[str]]:
     a damaged copy) in words."""
     parts, h5, notes = [Path(p) for p in parts], Path(h5), []
     by_name = {p.name: p for p in parts}
-    every = int(round(derived.dump_dt / derived.dt))
+    every = int(round(derived.snapshot_dt / derived.dt))
     last = int(derived.last_step or 0) or None
+    if last is not None:
+        last -= last % every  # the last snapshot
     attrs = None
     if h5.exists():
         try:
@@ -741,7 +753,7 @@ def packing_check(prof, N: int, H: float, L: float, X: float,
     return packing, warnings_
 
 
-def summarize_run(data: np.ndarray, run, derived, *, parts, h5md: Path) -> dict:
+def summarize_run(data: np.ndarray, run, derived, *, parts, h5md: Path, frames: Path) -> dict:
     """Energy statistics, profiles, l-scale fit and theory for one vibrated-gas run.
 
     Parameters
@@ -752,14 +764,16 @@ def summarize_run(data: np.ndarray, run, derived, *, parts, h5md: Path) -> dict:
     derived : the run's derived values (time step, sample and dump intervals,
         equilibrate_steps) and, from the workflow, ``last_step``: the series and the dumps
         must reach it.
-    parts : the dump parts, in the order they were written.
+    parts : the dump parts (the snapshots), in the order they were written.
     h5md : path of their H5MD copy (a cache: read if it covers the parts up to
-        ``last_step``, else (re)written).
+        ``last_step``, else (re)written; none without snapshots).
+    frames : path of the frames, ``strips.dat`` (:mod:`analysis.strips`): the profiles,
+        strip statistics and the occupation watch come from them.
 
     The production is :func:`analysis.homogeneous.production_window` of the series rows and
-    of the dump frames alike.  SeriesTooShortError (in samples of the series) when the
+    of the frames alike.  SeriesTooShortError (in samples of the series) when the
     series has fewer than MIN_PRODUCTION_SAMPLES production rows, when the energy is too
-    short for its error bars, or when the profiles' dump frames are too few for theirs
+    short for its error bars, or when the profiles' frames are too few for theirs
     (:class:`LayerAnalysis`): the runner extends the run.
     """
     prod = production(data, derived)
@@ -778,18 +792,26 @@ def summarize_run(data: np.ndarray, run, derived, *, parts, h5md: Path) -> dict:
     summary.update(counters(data[-1], columns))
     summary.update(realised_collisions(prod, columns, N))
 
-    # profiles from the dumps (the production's frames)
-    h5, dump, summary["repairs"] = _h5md_copy(parts, h5md, run, derived)
-    start, stop = production_frames(h5, derived)
-    nbins = profile_bins(run.H, run.mean_free_path)
-    prof = profiles(h5, dump, run.H, run.L, nbins, box_xlo(run.wall, run.A), start=start,
-                    stop=stop, strip=(0.5 * run.H, PAPER_STRIP_WIDTH))
+    # the snapshots' H5MD copy (for MDAnalysis; the analysis does not read it)
+    summary["repairs"] = []
+    if derived.snapshot_dt:
+        summary["repairs"] = _h5md_copy(parts, h5md, run, derived)[2]
+    # profiles from the frames of the strips' sums (the production's)
+    layout = strips.nominal_layout(run.H, run.L, int(derived.frame_bins),
+                                   int(derived.frame_modes))
+    every = int(round(derived.dump_dt / derived.dt))
+    nbins = layout.nbins
+    prof = profile_from_frames(strips.production_frames(frames, layout, every, derived))
     if prof.errors_problem is not None:
         per_frame = max(1, int(round(derived.dump_dt / derived.sample_dt)))
         raise estimators.SeriesTooShortError(
-            f"{prof.errors_problem} (profiles of {prof.n_frames} dump frames after "
+            f"{prof.errors_problem} (profiles of {prof.n_frames} frames after "
             f"equilibration, tau_int = {prof.tau_int:.3g} frames)", len(prod),
             prof.n_frames_needed * per_frame)
+    cols = seriesfile.columns(derived.template)
+    strip_n = prod[:, cols.index("strip_count")]
+    prof.N_strip = strip_n.astype(np.int64)
+    prof.eps_strip = 0.5 * (prod[:, cols.index("strip_vx2")] + prod[:, cols.index("strip_vy2")])
     ell, ell_m_meas = ell_transform(prof.x, prof.n, run.H / nbins)
     st = prof
     summary["strips"] = {"x": st.x.tolist(), "n_f_over_n": st.n_f_over_n.tolist(),

@@ -122,10 +122,10 @@ def max_pdf_wall_distance(N: int, density: float, alpha: float, hi: float) -> fl
     return lo
 
 
-#: analysis.vibrated.strip_pdf histograms the frames in which the paper's strip holds a
-#: disk: it needs estimators.TAU_MIN_SAMPLES of them; a run is refused unless the theory's profile expects
-#: STRIP_FRAMES_MARGIN times as many (:func:`strip_frames_needed`)
-STRIP_FRAMES_MARGIN = 4.0
+#: analysis.vibrated.strip_pdf histograms the samples (series rows) in which the paper's strip
+#: holds a disk: it needs estimators.TAU_MIN_SAMPLES of them; a run is refused unless the theory's profile expects
+#: STRIP_SAMPLES_MARGIN times as many (:func:`strip_samples_needed`)
+STRIP_SAMPLES_MARGIN = 4.0
 
 
 def paper_strip_occupation(N: int, H: float, density: float, alpha: float) -> float:
@@ -152,17 +152,17 @@ def paper_strip_occupation(N: int, H: float, density: float, alpha: float) -> fl
     return PAPER_STRIP_WIDTH * L * density * ratio
 
 
-def strip_frames_needed(N: int, H: float, density: float, alpha: float) -> float:
-    """The production frames in which the theory's profile expects STRIP_FRAMES_MARGIN x
+def strip_samples_needed(N: int, H: float, density: float, alpha: float) -> float:
+    """The production samples in which the theory's profile expects STRIP_SAMPLES_MARGIN x
     estimators.TAU_MIN_SAMPLES non-empty paper strips (:func:`paper_strip_occupation`, empty
     with probability theory.strip_empty_probability); inf if the strip is never occupied."""
     full = 1.0 - float(theory.strip_empty_probability(paper_strip_occupation(N, H, density,
                                                                              alpha)))
-    return STRIP_FRAMES_MARGIN * estimators.TAU_MIN_SAMPLES / full if full > 0 else math.inf
+    return STRIP_SAMPLES_MARGIN * estimators.TAU_MIN_SAMPLES / full if full > 0 else math.inf
 
 
 def fewest_production_frames() -> int:
-    """The fewest production dump frames whose profile gets error bars (20 blocks of the
+    """The fewest production frames whose profile gets error bars (20 blocks of the
     shortest block length, estimators.block_length at tau_int <= 1/2): a run with fewer is
     extended (workflow.runner) before anything else of the analysis runs."""
     return estimators.JACKKNIFE_MIN_BLOCKS * estimators.block_length(0.0, 1)

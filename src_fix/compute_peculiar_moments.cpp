@@ -14,13 +14,14 @@
 #include "granfluct_exact_sum.h"
 #include "granfluct_moments.h"
 
+#include <cmath>
 #include <cstring>
 #include <mpi.h>
 
 using namespace LAMMPS_NS;
 
 ComputePeculiarMoments::ComputePeculiarMoments(LAMMPS *lmp, int narg, char **arg) :
-    Compute(lmp, narg, arg), com(1), exact(1), masstotal(0.0)
+    Compute(lmp, narg, arg), com(1), exact(1), all(1), masstotal(0.0)
 {
   // a keyword of two values: 1 for the first, 0 for the second
   auto choice = [&](int iarg, const char *key, const char *one, const char *zero) {
@@ -36,9 +37,10 @@ ComputePeculiarMoments::ComputePeculiarMoments(LAMMPS *lmp, int narg, char **arg
   while (iarg < narg) {
     if (strcmp(arg[iarg], "frame") == 0) com = choice(iarg, "frame", "com", "lab");
     else if (strcmp(arg[iarg], "sum") == 0) exact = choice(iarg, "sum", "exact", "double");
+    else if (strcmp(arg[iarg], "moments") == 0) all = choice(iarg, "moments", "all", "second");
     else
-      error->all(FLERR, "Compute peculiar/moments: unknown keyword '{}' (valid: frame, sum)",
-                 arg[iarg]);
+      error->all(FLERR, "Compute peculiar/moments: unknown keyword '{}' (valid: frame, sum, "
+                 "moments)", arg[iarg]);
     iarg += 2;
   }
   vector_flag = 1;
@@ -74,7 +76,10 @@ void ComputePeculiarMoments::compute_vector()
 {
   invoked_vector = update->ntimestep;
   const int r = atom->rmass ? 1 : 0;
-  if (domain->dimension == 2) r ? moments<2, 1>() : moments<2, 0>();
+  if (!all) {    // the energies only (elements 1-4), one exact sum a component
+    if (domain->dimension == 2) r ? moments<2, 1, false>() : moments<2, 0, false>();
+    else r ? moments<3, 1, false>() : moments<3, 0, false>();
+  } else if (domain->dimension == 2) r ? moments<2, 1>() : moments<2, 0>();
   else r ? moments<3, 1>() : moments<3, 0>();
 }
 
@@ -104,7 +109,7 @@ template <int RMASS> LocalAtoms<RMASS> local_atoms(const Atom *atom, int groupbi
    (the last bits depend on the partition), E = E_x + E_y + E_z
 ------------------------------------------------------------------------- */
 
-template <int DIM, int RMASS> void ComputePeculiarMoments::moments()
+template <int DIM, int RMASS, bool ALL> void ComputePeculiarMoments::moments()
 {
   constexpr int NS = 2 * DIM + 3;
   const auto atoms = local_atoms<RMASS>(atom, groupbit);
@@ -120,8 +125,14 @@ template <int DIM, int RMASS> void ComputePeculiarMoments::moments()
       for (int a = 0; a < DIM; a++) vcm[a] = p[a].value() / masstotal;
     }
     ExactSum s[NS];
-    GranFluct::moment_sums<DIM>(atoms, vcm, s);
-    GranFluct::allreduce(s, NS, world);
+    GranFluct::moment_sums<DIM, ExactSum, decltype(atoms), ALL>(atoms, vcm, s);
+    GranFluct::allreduce(s, ALL ? NS : 1 + DIM, world);
+    if (!ALL) {
+      for (int a = 0; a < DIM; a++) vector[1 + a] = 0.5 * s[1 + a].value();
+      vector[0] = vector[1] + vector[2] + vector[3];
+      for (int k = 4; k < NMOMENTS; k++) vector[k] = std::nan("");
+      return;
+    }
     vector[0] = 0.5 * s[0].value();
     for (int a = 0; a < DIM; a++) {
       vector[1 + a] = 0.5 * s[1 + a].value();
@@ -140,8 +151,10 @@ template <int DIM, int RMASS> void ComputePeculiarMoments::moments()
     for (int a = 0; a < DIM; a++) vcm[a] /= masstotal;
   }
   GranFluct::DoubleSum s[NS];
-  GranFluct::moment_sums<DIM>(atoms, vcm, s);
+  GranFluct::moment_sums<DIM, GranFluct::DoubleSum, decltype(atoms), ALL>(atoms, vcm, s);
   double mine[NMOMENTS];
   GranFluct::double_moments<DIM>(s, mine);
   MPI_Allreduce(mine, vector, NMOMENTS, MPI_DOUBLE, MPI_SUM, world);
+  if (!ALL)
+    for (int k = 4; k < NMOMENTS; k++) vector[k] = std::nan("");
 }

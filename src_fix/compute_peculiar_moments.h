@@ -3,7 +3,7 @@
 
    compute ID group-ID peculiar/moments keyword value ...
 
-     keyword = frame | sum
+     keyword = frame | sum | moments
        frame value = com | lab
          com = velocities relative to the group's centre-of-mass velocity V
                (default; the homogeneous gases conserve momentum)
@@ -16,6 +16,10 @@
                   rank: the sums in the order of the atoms); about 10x
                   cheaper, for a system that runs on one rank by construction
                   (fix dsmc density, fix edmd) and is sampled every step
+       moments value = all | second
+         all    = the 9 sums below (default)
+         second = the energies 1-4 only (one sum a component, 3x cheaper in
+                  2D); elements 5-9 are NaN
 
    Global vector of 9 sums over the group's atoms of the velocity
    c = v - V (frame com) or c = v (frame lab):
@@ -56,8 +60,9 @@ class ComputePeculiarMoments : public Compute {
  private:
   int com;             // 1 = subtract the centre-of-mass velocity
   int exact;           // 1 = exact sums (rank-independent), 0 = double sums
+  int all;             // 1 = the 9 moments, 0 = the energies 1-4 only
   double masstotal;    // group mass, set in init()
-  template <int DIM, int RMASS> void moments();
+  template <int DIM, int RMASS, bool ALL = true> void moments();
 };
 
 }    // namespace LAMMPS_NS

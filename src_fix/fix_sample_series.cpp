@@ -95,11 +95,16 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
     } else if (a.size() > 2 && (a.compare(0, 2, "c_") == 0 || a.compare(0, 2, "f_") == 0)) {
       Value v{a, a[0] == 'c', a.substr(2), 0, nullptr, nullptr};
       const auto open = v.id.find('[');
+      if (open != std::string::npos && v.id.compare(open, std::string::npos, "[*]") == 0) {
+        expand_vector(v, open);    // c_ID[*], f_ID[*]: every element, in order
+        iarg += 1;
+        continue;
+      }
       if (open != std::string::npos) {
         const auto close = v.id.find(']', open);
         if (close != v.id.size() - 1 || close == open + 1)
-          error->all(FLERR, "Fix sample/series: value {} is invalid, valid: c_ID, c_ID[I], f_ID, "
-                            "f_ID[I]", a);
+          error->all(FLERR, "Fix sample/series: value {} is invalid, valid: c_ID, c_ID[I], "
+                            "c_ID[*], f_ID, f_ID[I], f_ID[*]", a);
         v.index = utils::inumeric(FLERR, v.id.substr(open + 1, close - open - 1), false, lmp);
         if (v.index < 1)
           error->all(FLERR, "Fix sample/series: index of {} is invalid, valid range is I >= 1", a);
@@ -162,6 +167,35 @@ FixSampleSeries::FixSampleSeries(LAMMPS *lmp, int narg, char **arg) :
   row_max = binary ? row_bytes() : 32 * (values.size() + 1) + 2;
   row.resize(row_max);
   if (fp) buf.reserve(row_max * std::min(flush_every, 4096));
+}
+
+/* ----------------------------------------------------------------------
+   c_ID[*] or f_ID[*]: one value per element of the global vector of a
+   compute or fix defined before this fix (its length is known then)
+------------------------------------------------------------------------- */
+
+void FixSampleSeries::expand_vector(const Value &wild, size_t open)
+{
+  const std::string id = wild.id.substr(0, open);
+  int n = 0, flag = 0;
+  if (wild.is_compute) {
+    Compute *c = modify->get_compute_by_id(id);
+    if (!c)
+      error->all(FLERR, "Fix sample/series: {} names no compute defined before this fix",
+                 wild.name);
+    flag = c->vector_flag, n = c->size_vector;
+  } else {
+    Fix *f = modify->get_fix_by_id(id);
+    if (!f)
+      error->all(FLERR, "Fix sample/series: {} names no fix defined before this fix", wild.name);
+    flag = f->vector_flag, n = f->size_vector;
+  }
+  if (!flag || n < 1)
+    error->all(FLERR, "Fix sample/series: {} is invalid: {} has no global vector", wild.name, id);
+  const std::string prefix = wild.name.substr(0, 2) + id;
+  for (int k = 1; k <= n; k++)
+    values.push_back(Value{fmt::format("{}[{}]", prefix, k), wild.is_compute, id, k, nullptr,
+                           nullptr});
 }
 
 /* ----------------------------------------------------------------------

@@ -7,7 +7,9 @@
          (and at the first step of a run, if a multiple of N not sampled yet)
      file = the text file the samples go to
      value = c_ID, c_ID[I], f_ID or f_ID[I]: a global scalar, or element I
-             (1-based) of a global vector, of a compute or a fix
+             (1-based) of a global vector, of a compute or a fix; c_ID[*] or
+             f_ID[*]: every element of the vector of a compute or fix defined
+             before this fix, in order (named c_ID[1], c_ID[2], ...)
      keyword = mode, format, flush or substeps
        mode value = file | append   (default file: truncate; append: add to
                     the end, as after a restart)
@@ -98,6 +100,7 @@ class FixSampleSeries : public Fix, public GranFluct::SubstepObserver {
     class Fix *fix;
   };
   std::vector<Value> values;
+  void expand_vector(const Value &wild, size_t open);
   std::string filename;
   FILE *fp;
   int flush_every;

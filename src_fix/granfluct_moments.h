@@ -44,8 +44,9 @@ template <int DIM, class Sum, class Atoms> inline void momentum_sums(const Atoms
     }
 }
 
-// the 2 DIM + 3 sums of the header, c = v - vcm
-template <int DIM, class Sum, class Atoms>
+// the 2 DIM + 3 sums of the header, c = v - vcm; with ALL = false only the DIM sums
+// s[1 + a] = sum m c_a^2 (the energies; the others are left as they are)
+template <int DIM, class Sum, class Atoms, bool ALL = true>
 inline void moment_sums(const Atoms &atoms, const double *vcm, Sum *s)
 {
   const int n = atoms.size();
@@ -59,11 +60,13 @@ inline void moment_sums(const Atoms &atoms, const double *vcm, Sum *s)
       const double ca2 = c * c;
       c2 += ca2;
       s[1 + a].add(m * ca2);
-      s[1 + DIM + a].add(ca2 * ca2);
+      if (ALL) s[1 + DIM + a].add(ca2 * ca2);
     }
-    s[0].add(m * c2);
-    s[2 * DIM + 1].add(c2);
-    s[2 * DIM + 2].add(c2 * c2);
+    if (ALL) {
+      s[0].add(m * c2);
+      s[2 * DIM + 1].add(c2);
+      s[2 * DIM + 2].add(c2 * c2);
+    }
   }
 }
 

@@ -7,6 +7,7 @@
 
 #include "compute.h"
 #include "compute_peculiar_moments.h"
+#include "compute_strip_sums.h"
 #include "fix_dsmc.h"
 #include "fix_edmd.h"
 #include "fix_sample_series.h"
@@ -72,4 +73,7 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   register_style(reg, lmp, handle, "compute", "peculiar/moments",
                  "velocity moments in the centre-of-mass frame (granfluct) v" GRANFLUCT_VERSION,
                  (lammpsplugin_factory2 *) &create_compute<ComputePeculiarMoments>);
+  register_style(reg, lmp, handle, "compute", "strip/sums",
+                 "exact per-strip sums of a 2D gas between walls (granfluct) v" GRANFLUCT_VERSION,
+                 (lammpsplugin_factory2 *) &create_compute<ComputeStripSums>);
 }

@@ -120,7 +120,7 @@ def vibrated_summary() -> dict:
     s = {"params": {"N": 400, "H": 80.0, "alpha": 0.95, "method": "dsmc-vibrated",
                     "wall": "thermal", "A": None},
          "derived": {"L": 80.0, "dt": 1.0, "dump_dt": 1.0, "equilibrate_steps": 0,
-                     "mean_free_path": 8.8},
+                     "mean_free_path": 8.8, "frame_bins": 20, "frame_modes": 8},
          "profile": prof, "fit": {"T0": 0.65, "T0_err": 0.01, "ell_min": 1.0, "chi2_dof": 1.0,
                                   "rms_relative_deviation": 0.01},
          "theory": {"ell_m": 11.3, "a": 0.0103},
@@ -135,3 +135,13 @@ def vibrated_summary() -> dict:
                                           "theory": list(np.full(30, 0.02)), "mean_N": 16.0,
                                           "empty_fraction": 0.0, "empty_theory": 1e-7}}
     return s
+
+
+def write_frames(path, layout, rows, steps) -> None:
+    """A ``strips.dat`` as fix sample/series writes it (format binary, little-endian): its
+    header line, then per frame the step and the ``layout.size`` numbers of ``rows``."""
+    names = " ".join(f"c_strips[{k + 1}]" for k in range(layout.size))
+    head = (f"# granfluct binary series v1, rows of {layout.size + 1} float64 little-endian: "
+            f"TimeStep {names}\n").encode()
+    data = np.column_stack([np.asarray(steps, dtype=float), np.asarray(rows, dtype=float)])
+    Path(path).write_bytes(head + data.astype("<f8").tobytes())

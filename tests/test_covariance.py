@@ -9,12 +9,13 @@ import json
 import numpy as np
 import pytest
 
-from analysis import theory
+from analysis import strips, theory
 from analysis.covariance import (EnergyCovariance, covariance_of_run, covariance_row,
                                            saturation_separation, transverse_modes)
 from analysis.io import DamagedFileError
 from analysis.records import RunRecord
 from analysis.results import summary_from_dict
+from conftest import write_frames
 
 
 def universe(pos, vel):
@@ -177,11 +178,15 @@ def vibrated_run(tmp_path, vibrated_summary):
     (run / "summary.json").write_text(json.dumps(s))
     write_dump(run / "dump.lammpstrj.gz", pos, vel, H, L)
     ingest_h5md(run / "dump.lammpstrj.gz", run / "traj.h5md", {})
+    layout = strips.nominal_layout(H, L, 20, 8)
+    rows = [strips.reduce_particles(layout, p[:, 0], p[:, 1], v[:, 0], v[:, 1])
+            for p, v in zip(pos.astype(float), vel.astype(float))]
+    write_frames(run / "strips.dat", layout, rows, np.arange(frames))
     return run, pos, vel
 
 
 def test_covariance_of_a_run_directory(vibrated_run):
-    """The run's strips (its summary's), its production frames, its H5MD copy."""
+    """The run's strips (its summary's), its production frames (its strips.dat)."""
     from workflow.rundir import runs_below
 
     run, pos, vel = vibrated_run
@@ -237,22 +242,24 @@ def test_covariance_table_reads_the_frames_once(vibrated_run, monkeypatch, capsy
     assert "covariance.json was changed after granfluct wrote it" in capsys.readouterr().err
 
 
-def test_missing_h5md_is_one_line_naming_it(vibrated_summary, tmp_path, capsys):
-    """`granfluct figures` of a vibrated run without its H5MD copy: the summary's figures,
-    then one error line naming the file (no traceback), exit 1."""
+def test_missing_frames_is_one_line_naming_them(vibrated_summary, tmp_path, capsys):
+    """`granfluct figures` of a vibrated run without its frames (strips.dat): the summary's
+    figures, then one error line naming the file (no traceback), exit 1."""
     from workflow.cli import main
 
     run = tmp_path / "run"
     run.mkdir()
     summary = dict(vibrated_summary, kind="vibrated")
     (run / "summary.json").write_text(json.dumps(summary))
-    with pytest.raises(DamagedFileError, match="traj.h5md is missing"):
+    with pytest.raises(DamagedFileError, match="strips.dat is missing"):
         covariance_of_run(RunRecord(name=str(run), summary=summary_from_dict(summary),
-                                    trajectory=lambda: (run / "traj.h5md", [])))
+                                    frames=lambda: strips.summary_frames(run / "strips.dat",
+                                                                         summary_from_dict(
+                                                                             summary))))
     code = main(["figures", "--runs", str(run), "--out", str(tmp_path / "fig")])
     err = capsys.readouterr().err
     lines = err.strip().splitlines()
     assert code == 1 and "Traceback" not in err
-    assert len(lines) == 1 and lines[0].startswith(f"granfluct: error: {run / 'traj.h5md'} is "
+    assert len(lines) == 1 and lines[0].startswith(f"granfluct: error: {run / 'strips.dat'} is "
                                                    "missing")
     assert (tmp_path / "fig" / "profiles.png").exists()

@@ -216,8 +216,9 @@ add(bad_run("dsmc-vibrated", "--cell-width", "0.5"),
             "--H", "200"),                                            # 28285 slabs, 30 atoms
     bad_run("md-vibrated", "--cell-size", "2"), bad_run("edmd-vibrated", "--cell-size", "2"),
     bad_run("dsmc-vibrated", "--overlap", "0.02"),
-    Case("run-dsmc-vibrated-dumps", run("dsmc-vibrated", "--N", "9e6", "--H", "100"),
-         "dump_every=2"),
+    Case("run-dsmc-vibrated-dumps", run("dsmc-vibrated", "--N", "9e6", "--H", "100",
+                                        "--snapshot-every", "10"),
+         "of frames and snapshots (> 20 GB)"),
     Case("run-dsmc-vibrated-diffusion", run("dsmc-vibrated", "--N", "1e6", "--density", "0.3",
                                             "--H", "3000", "--alpha", "0.999999",
                                             "--dump-every", "40", "--cell-shape", "slab"),
@@ -320,15 +321,16 @@ for method in ("dsmc-vibrated", "md-vibrated", "edmd-vibrated"):
         Case(f"good-{method}-alpha-0.4", run(method, "--alpha", "0.4", "--N", "100",
                                              "--H", "20"), good=True),
         Case(f"good-{method}-H-pdf-edge", run(method, "--H", "537", "--N", "100", "--alpha",
-                                              "0.9", "--dump-every", "0.01", *cells), good=True))
+                                              "0.9", "--sample-every", "0.04", *cells),
+             good=True))
 add(bad_run("dsmc-vibrated", "--N", "1e7", "H=200 is invalid: valid range is 11.17 <= H <= 167.2"),
     bad_run("dsmc-vibrated", "--dump-every", "50", "dump_every=50 is invalid: valid range is "
             "0.0001 <= dump_every <= production/25 = 40"),     # 20 frames < 25
     bad_run("md-vibrated", "--dump-every", "5", "dump_every=5 is invalid: valid range is 0.0001 "
             "<= dump_every <= production/25 = 4"),
-    bad_run("dsmc-vibrated", "--H", "400", "dump_every=2.0 is invalid: valid range is 0.0001 <= "
-            "dump_every <= production/1316", "--N", "100", "--alpha", "0.9",
-            "--cell-shape", "grid", "--cell-size", "5"),                  # the paper's strip empty
+    bad_run("dsmc-vibrated", "--H", "400", "sample_every=2 is invalid: valid range is 0.0001 <= "
+            "sample_every <= production/1316", "--N", "100", "--alpha", "0.9",
+            "--cell-shape", "grid", "--cell-size", "5", "--sample-every", "2"),  # strip empty
     Case("good-dsmc-vibrated-dump-edge", run("dsmc-vibrated", "--dump-every", "40"), good=True),
     Case("good-md-vibrated-dump-edge", run("md-vibrated", "--dump-every", "4"), good=True))
 

@@ -370,7 +370,7 @@ def test_too_short_profile_production_has_no_error_bar():
     r = LayerAnalysis(u.atoms, H, 1.0, nbins=8).run().results
     assert r.block_len * 20 > 400 and r.n_frames_needed == 20 * r.block_len
     assert "too short for the blocked jackknife" in r.errors_problem
-    assert "dump frames" in r.errors_problem
+    assert "(frames)" in r.errors_problem
     for k in ("n_err", "T_err", "T_x_err", "kappa_y_err", "n_f_over_n_err"):
         assert np.all(np.isnan(r[k])), k
     X = per_frame_sums(u, H, 8)
@@ -385,13 +385,13 @@ def test_too_short_profile_production_has_no_error_bar():
 def test_summary_of_a_too_short_profile_asks_for_more_samples(short_vibrated_run):
     """The vibrated summary does not use error bars the profile does not have: its
     SeriesTooShortError asks (in series samples, what the runner's extension counts) for
-    the dump frames the profile needs; the run's files are given by the caller."""
+    the frames the profile needs; the run's files are given by the caller."""
     from analysis.estimators import SeriesTooShortError
     from analysis.vibrated import summarize_run
     from workflow.rundir import dump_parts
 
     out, run, derived = short_vibrated_run
-    # a series long enough for the energy (synthetic), the run's own 31 dump frames
+    # a series long enough for the energy (synthetic), the run's own 31 frames
     nsample = int(round(derived.sample_dt / derived.dt))
     n = 4000
     rng = np.random.default_rng(1)
@@ -400,13 +400,14 @@ def test_summary_of_a_too_short_profile_asks_for_more_samples(short_vibrated_run
     data[:, 1] = rng.gamma(run.N, 1.0 / run.N * 80, size=n)
     data[:, 3] = 0.5 * data[:, 1]
     h5 = out / "traj_summary_test.h5md"
-    with pytest.raises(SeriesTooShortError, match="dump frames") as exc:
-        summarize_run(data, run, derived, parts=dump_parts(out), h5md=h5)
+    with pytest.raises(SeriesTooShortError, match=r"profiles of \d+ frames") as exc:
+        summarize_run(data, run, derived, parts=dump_parts(out), h5md=h5,
+                      frames=out / "strips.dat")
     per_frame = round(derived.dump_dt / derived.sample_dt)
     assert exc.value.n_needed % per_frame == 0
     frames_needed = exc.value.n_needed // per_frame
     assert frames_needed > 31 and frames_needed % 20 == 0  # 20 blocks of the frames' rule
-    assert h5.exists()   # the H5MD copy is written where the caller said
+    assert h5.exists()   # the H5MD copy of the snapshots is written where the caller said
 
 
 def test_packing_check_flags_a_cell_beyond_close_packing():
@@ -472,3 +473,43 @@ def test_scan_exponent_fits_measured_and_theory_slopes():
     assert fit["beta"] == pytest.approx(0.4, abs=1e-12)
     assert fit["theory_beta"] == pytest.approx(0.7, abs=1e-12)
     assert fit["N"] == [1000, 3000, 10000] and fit["chi2_dof"] < 1e-20
+
+
+@pytest.mark.filterwarnings("ignore:Guessed all Masses:UserWarning",
+                            "ignore:Reader has no dt:UserWarning")
+def test_frames_of_lammps_are_the_sums_of_its_snapshots(short_vibrated_run):
+    """compute strip/sums (strips.dat) at the steps of the snapshots equals the Python twin
+    of its sums (analysis.strips.reduce_particles) on those dump frames, to the dumps'
+    9 digits; every frame holds every disk; the paper strip's series columns are the sums of
+    that strip at the sampled steps."""
+    import MDAnalysis as mda
+
+    from analysis import strips
+
+    out, run, derived = short_vibrated_run
+    layout = strips.nominal_layout(run.H, run.L, int(derived.frame_bins),
+                                   int(derived.frame_modes))
+    every = int(round(derived.dump_dt / derived.dt))
+    frames = strips.read_frames(out / "strips.dat", layout, every, derived.last_step)
+    assert np.all(frames.count.sum(axis=1) + frames.outside == run.N)
+    u = mda.Universe(str(out / "dump.lammpstrj.gz"), topology_format="LAMMPSDUMP",
+                     format="LAMMPSDUMP")
+    compared = 0
+    series = seriesfile.read_rows(out / "series.dat")
+    cols = seriesfile.columns(derived.template)
+    paper = strips.StripLayout(0.5 * run.H - 0.83, 0.5 * run.H + 0.83, 1, run.L)
+    for ts in u.trajectory:
+        i = int(np.searchsorted(frames.steps, ts.data["step"]))
+        assert frames.steps[i] == ts.data["step"]
+        x, y = u.atoms.positions[:, 0].astype(float), u.atoms.positions[:, 1].astype(float)
+        v = u.atoms.velocities.astype(float)
+        want = strips.reduce_particles(layout, x, y, v[:, 0], v[:, 1])
+        got = frames._rows()[i]
+        np.testing.assert_allclose(got, want, rtol=2e-6, atol=1e-5 * np.abs(want).max())
+        row = series[np.searchsorted(series[:, 0], ts.data["step"])]
+        p = strips.reduce_particles(paper, x, y, v[:, 0], v[:, 1])
+        assert row[cols.index("strip_count")] == p[6]
+        np.testing.assert_allclose(row[[cols.index("strip_vx2"), cols.index("strip_vy2")]],
+                                   p[7:9], rtol=1e-6)
+        compared += 1
+    assert compared >= 2

@@ -23,7 +23,7 @@ import os
 import re
 from pathlib import Path
 
-from analysis import seriesfile, theory
+from analysis import seriesfile, strips, theory
 from analysis.homogeneous import MIN_PRODUCTION_SAMPLES
 
 from . import paths
@@ -38,9 +38,10 @@ MAX_SERIES_MEMORY = 3.2e9
 #: bytes of a text series.dat per value (shortest exact decimals of doubles, with the
 #: separator; a binary one: 8)
 BYTES_PER_VALUE = 25
-#: dumps of one vibrated run: dump*.lammpstrj.gz plus its H5MD copy traj.h5md
+#: the frames and snapshots of one vibrated run: strips.dat, dump*.lammpstrj.gz and the
+#: snapshots' H5MD copy traj.h5md
 MAX_DUMP_BYTES = 20e9
-#: bytes per disk and frame: measured 23 (gzipped dump text) + 26 (H5MD copy)
+#: bytes per disk and snapshot: measured 23 (gzipped dump text) + 26 (H5MD copy)
 DUMP_BYTES_PER_DISK = 50
 #: DSMC (or EDMD) collisions of one run: about a core-year at the measured 4-10e6 DSMC
 #: collisions/s
@@ -100,16 +101,23 @@ def cost(run, plan) -> dict:
     nbytes = rows * cols * per
     res = {"steps": (nsteps, MAX_STEPS, nsteps / total),
            "series": (nbytes, MAX_SERIES_MEMORY * per / 8, nbytes / total)}
+    dumps_by = None
     if isinstance(run, VibratedParameters):
         frames = nsteps // int(variables["ndump"]) + 1
-        b = frames * run.N * DUMP_BYTES_PER_DISK
+        layout = strips.nominal_layout(run.H, run.L, int(plan.derived.frame_bins),
+                                       int(plan.derived.frame_modes))
+        frames_b = frames * (layout.size + 1) * 8
+        nsnap = int(variables["nsnapshot"])
+        snap_b = (nsteps // nsnap + 1) * run.N * DUMP_BYTES_PER_DISK if nsnap else 0
+        b = frames_b + snap_b
         res["dumps"] = (b, MAX_DUMP_BYTES, b / total)
+        dumps_by = "snapshot_every" if snap_b > frames_b else "dump_every"
     if not run.method.startswith("md"):  # the cost of DSMC and EDMD is per collision
         res["collisions"] = (run.N * total / 2.0, MAX_COLLISIONS, run.N / 2.0)
     else:
         res["atom_steps"] = (run.N * nsteps, MAX_ATOM_STEPS, run.N * nsteps / total)
     return {"resources": res, "total_collisions": total, "steps_per_collision": spc, "series_columns": cols,
-            "rows": rows}
+            "rows": rows, "dumps_by": dumps_by}
 
 
 #: collisions per second of one core by method, as run by the workflow on the development
@@ -137,7 +145,7 @@ def estimated_seconds(run, plan) -> float:
 
 _LABELS = {"steps": lambda a, m: f"{_count(a)} LAMMPS steps (> {_count(m)})",
            "series": lambda a, m: f"{_size(a)} of series.dat (> {_size(m)})",
-           "dumps": lambda a, m: f"{_size(a)} of dumps (> {_size(m)})",
+           "dumps": lambda a, m: f"{_size(a)} of frames and snapshots (> {_size(m)})",
            "collisions": lambda a, m: f"{_count(a)} collisions (> {_count(m)})",
            "atom_steps": lambda a, m: f"{_count(a)} MD atom-steps (> {_count(m)})"}
 
@@ -199,17 +207,20 @@ def _refuse(run, p: dict, exceeded: list) -> None:
                 fail("dsmc_step", typed(run, "dsmc_step"), f"dsmc_step >= {short_number(lo)} for this "
                       f"run ({_count(total)} mean free times need {needs})")
         if binding in ("steps", "series"):
-            lo = run.sample_every * res[binding][0] / res[binding][1]
+            lo = run.sample_interval * res[binding][0] / res[binding][1]
             if lo <= prod * EXTEND_MAX_FACTOR / MIN_PRODUCTION_SAMPLES:
                 fail("sample_every", typed(run, "sample_every"), f"sample_every >= {short_number(lo)} "
                       f"for this run ({_count(total)} mean free times sampled every "
-                      f"{run.sample_every:g} need {needs})")
+                      f"{run.sample_interval:g} need {needs})")
         if binding == "dumps":
-            lo = run.dump_every * res["dumps"][0] / res["dumps"][1]
+            name = p["dumps_by"]
+            every = run.dump_interval if name == "dump_every" else run.snapshot_interval
+            lo = every * res["dumps"][0] / res["dumps"][1]
             if lo <= prod / 10:
-                fail("dump_every", typed(run, "dump_every"), f"dump_every >= {short_number(lo)} for "
-                      f"this run ({run.N} disks, {_count(total)} mean free times dumped "
-                      f"every {run.dump_every:g} need {needs})")
+                what = "frames" if name == "dump_every" else "snapshots of every disk"
+                fail(name, typed(run, name), f"{name} >= {short_number(lo)} for "
+                      f"this run ({run.N} disks, {_count(total)} mean free times, {what} "
+                      f"every {every:g}, need {needs})")
     how = (f"{_count(spc)} LAMMPS steps per mean free time"
            + (f", {p['series_columns']} values per sample" if "series" in exceeded else ""))
     if eq >= prod:

@@ -18,8 +18,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from analysis import theory
+from analysis import strips, theory
 from analysis.results import Derived
+from analysis.vibrated_limits import PAPER_STRIP_WIDTH
 
 from . import rundir
 from .calibration import measure_restitution
@@ -298,7 +299,7 @@ def _vibrated_variables(run: VibratedParameters) -> tuple[dict, dict]:
                        cell_dx=(run.H - v["xlo"]) / nx, cell_dy=run.L / ny,
                        atoms_per_cell=run.N / (nx * ny))
     elif run.method == "edmd-vibrated":
-        dt = run.sample_every / (nu * edmd_steps_per_sample(run.sample_every))
+        dt = run.sample_interval / (nu * edmd_steps_per_sample(run.sample_interval))
         v["tc"] = run.tc / nu
     else:
         contact = md_contact(run, T)
@@ -308,14 +309,22 @@ def _vibrated_variables(run: VibratedParameters) -> tuple[dict, dict]:
         derived["restitution_realised"] = measure_restitution(run.alpha, contact["kn"], dt,
                                                               math.sqrt(T))
     steps_per_collision = 1.0 / (nu * dt)
-    nsample = max(1, round(run.sample_every * steps_per_collision))
-    ndump = max(nsample, nsample * round(run.dump_every * steps_per_collision / nsample))
+    nsample = max(1, round(run.sample_interval * steps_per_collision))
+    ndump = max(nsample, nsample * round(run.dump_interval * steps_per_collision / nsample))
     nsteps = ndump * math.ceil(total_collisions * steps_per_collision / ndump)
     nrestart = 0 if run.restart_every_collisions == 0 else max(
         ndump, ndump * round(run.restart_every_collisions * steps_per_collision / ndump))
+    nsnapshot = 0 if run.snapshot_interval == 0 else max(
+        ndump, ndump * round(run.snapshot_interval * steps_per_collision / ndump))
+    layout = strips.run_layout(run.H, run.L, run.mean_free_path)
+    half = 0.5 * PAPER_STRIP_WIDTH
     v.update(dt=dt, nsteps=nsteps, nsample=nsample, ndump=ndump, nrestart=nrestart,
+             nsnapshot=nsnapshot, strips=layout.compute_arguments(),
+             paper_strip=f"{0.5 * run.H - half!r} {0.5 * run.H + half!r}",
              nthermo=max(nsample, nsteps // 20))
     derived.update(dt=dt, sample_dt=nsample * dt, dump_dt=ndump * dt,
+                   snapshot_dt=nsnapshot * dt, frame_bins=layout.nbins,
+                   frame_modes=layout.modes,
                    steps_per_mean_free_time=steps_per_collision,
                    equilibrate_steps=math.ceil(run.equilibration * steps_per_collision))
     return v, derived

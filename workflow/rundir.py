@@ -11,10 +11,14 @@ Layout of a run directory ``DIR`` (every name is spelled here)::
     initial.data      dsmc-vibrated: the rank-independent initial state (LAMMPS data file,
                       workflow/initial_state.py), written before each fresh start
     series.dat        the time series (fix sample/series; text, or binary for the homogeneous
-                      DSMC: analysis.seriesfile reads both), appended by resumes
+                      DSMC and the vibrated gas: analysis.seriesfile reads both), appended
+                      by resumes
+    strips.dat        vibrated gas: the frames, binary rows of compute strip/sums (the strips'
+                      sums, analysis.strips), appended by resumes like the series
     restart.1/.2      rolling restart files;  restart.final  at the last step
-    dump.lammpstrj.gz, dump.resume.<ns>.lammpstrj.gz   vibrated gas: the dump parts
-    traj.h5md         vibrated gas: the H5MD copy of the dumps (a cache, rebuilt at will)
+    dump.lammpstrj.gz, dump.resume.<ns>.lammpstrj.gz   vibrated gas: the dump parts (its
+                      snapshots of every disk, ``snapshot_every``)
+    traj.h5md         vibrated gas: the H5MD copy of the snapshots (a cache, rebuilt at will)
     covariance.json   vibrated gas: the strip covariances of its frames (a cache of the
                       report's analysis, keyed by the summary and the analysis code)
     lammps.done.json  LAMMPS reached the run's last step (``last_step``, wall time) and the
@@ -52,6 +56,7 @@ RUN_JSON = "run.json"
 SUMMARY = "summary.json"
 DONE = "lammps.done.json"
 SERIES = "series.dat"
+FRAMES = "strips.dat"
 INPUT = "in.lammps"
 COMMAND = "command.txt"
 LOG = "log.lammps"
@@ -62,7 +67,7 @@ LOCK = ".lock"
 RESTART_STEM = "restart"
 RESTART_FINAL = "restart.final"
 #: files that only a run directory holds (a directory with one but no run.json is damaged)
-SIMULATION_RECORDS = frozenset({SUMMARY, DONE, SERIES})
+SIMULATION_RECORDS = frozenset({SUMMARY, DONE, SERIES, FRAMES})
 #: the analyses of a finished run kept by RunRecord.memo (name -> file)
 MEMOS = {"covariance": "covariance.json"}
 ROLLING_RESTARTS = ("restart.1", "restart.2")
@@ -91,7 +96,7 @@ def resume_log_name(stamp: int) -> str:
 def simulation_files(out: Path) -> list[Path]:
     """Every file a simulation of ``out`` wrote (what ``--force`` deletes before it reruns)."""
     out = Path(out)
-    fixed = [out / n for n in (SERIES, SUMMARY, DONE, H5MD, DUMP, RESTART_FINAL, COMMAND,
+    fixed = [out / n for n in (SERIES, FRAMES, SUMMARY, DONE, H5MD, DUMP, RESTART_FINAL, COMMAND,
                                INITIAL_STATE, *MEMOS.values())]
     globbed = [p for pat in ("restart.[12]", resume_dump_name("*"), resume_log_name("*"))
                for p in out.glob(pat)]
@@ -330,10 +335,11 @@ def read_done(out: Path) -> dict:
 
 
 def simulation_outputs(out: Path) -> list[Path]:
-    """The files LAMMPS wrote that the results (or an extension) read: the series, the dump
-    parts, ``restart.final``."""
+    """The files LAMMPS wrote that the results (or an extension) read: the series, the
+    frames, the dump parts, ``restart.final``."""
     out = Path(out)
-    return [p for p in [out / SERIES, out / RESTART_FINAL] + dump_parts(out) if p.exists()]
+    return [p for p in [out / SERIES, out / FRAMES, out / RESTART_FINAL] + dump_parts(out)
+            if p.exists()]
 
 
 def write_done(out: Path, key: str, last_step: int, wall_seconds: float) -> None:
@@ -426,6 +432,15 @@ def missing_data(out: Path, meta: dict) -> str | None:
     if last < target:
         return (f"{out / SERIES} ends at step {last}, the run's last step is {target}: the rows "
                 f"of steps {last + nsample}-{target} are missing")
+    if "ndump" in meta["lammps_variables"]:  # the vibrated gas: its frames too
+        ndump = int(meta["lammps_variables"]["ndump"])
+        target = target_step(meta) // ndump * ndump
+        last = series_last_step(out / FRAMES)
+        if last is None:
+            return f"{out / FRAMES} is missing or empty (frames of steps 0-{target} are missing)"
+        if last < target:
+            return (f"{out / FRAMES} ends at step {last}, the run's last step is {target}: the "
+                    f"frames of steps {last + ndump}-{target} are missing")
     for launch in meta.get("launches", []):
         part = None if launch.get("superseded") else launch.get("dump")
         if part and not (out / part).exists():
@@ -720,6 +735,16 @@ def _headline(summary: dict) -> str:
 
 # --- runs below a root (figures, report)
 
+def _frames(out: Path, summary):
+    """A vibrated run's production frames (``RunRecord.frames``), from its sealed
+    ``strips.dat`` (DamagedFileError when it is not the file LAMMPS wrote)."""
+    from analysis.strips import summary_frames
+
+    if (out / RUN_JSON).exists():
+        check_data(out)
+    return summary_frames(out / FRAMES, summary)
+
+
 def _trajectory(out: Path, summary: dict) -> tuple[Path, list[Path]]:
     """A run's H5MD copy of its dumps and the dump parts (``RunRecord.trajectory``), after
     the copy's seal in ``summary`` (DamagedFileError naming it when it changed)."""
@@ -828,5 +853,6 @@ def runs_below(root) -> tuple[list, list[tuple[Path, str]]]:
         records.append(RunRecord(name=str(out), summary=typed,
                                  series=functools.partial(load_series, out / SERIES, last_step),
                                  trajectory=functools.partial(_trajectory, out, summary),
+                                 frames=functools.partial(_frames, out, typed),
                                  memo=functools.partial(_memo, out, summary)))
     return records, damaged

@@ -79,6 +79,8 @@ def run_lammps(out: Path, np_ranks: int, variables: dict, restart_in: Path | Non
     # np: the launch's rank count (an input may lay out its ranks by it; never in the plan)
     base.update(plugin=paths.plugin_path(), series=rundir.SERIES, restart=rundir.RESTART_STEM,
                 np=np_ranks)
+    if "ndump" in base:  # the vibrated gas's frames
+        base["frames"] = rundir.FRAMES
     attempts = ([Path(restart_in)] if restart_in is not None
                 else (rundir.restart_candidates(out) or [None]))
     t0 = time.perf_counter()
@@ -398,7 +400,7 @@ def _summary(out: Path, run, meta: dict, notes: list) -> dict:
         from analysis import vibrated  # MDAnalysis: imported when needed
 
         summary = vibrated.summarize_run(data, run, derived, parts=rundir.dump_parts(out),
-                                         h5md=out / rundir.H5MD)
+                                         h5md=out / rundir.H5MD, frames=out / rundir.FRAMES)
     else:
         summary = homogeneous.summarize_run(data, run, derived)
     notes = notes + summary.get("repairs", [])

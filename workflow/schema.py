@@ -75,6 +75,17 @@ EXTEND_MAX_FACTOR = 4.0
 #: finest sampling, dump and DSMC step intervals (mean free times)
 INTERVAL_MIN = 1e-4
 N_MAX = 10_000_000
+#: snapshots of every disk in a vibrated run by default (VibratedParameters.snapshot_every)
+SNAPSHOTS_PER_RUN = 20
+#: the default frame interval of a vibrated run (VibratedParameters.dump_interval): the
+#: equilibration (a few energy relaxation times) over FRAMES_PER_RELAXATION, at least
+#: FRAME_EVERY_MIN mean free times
+FRAMES_PER_RELAXATION = 40
+FRAME_EVERY_MIN = 2.0
+#: the default sample interval of a vibrated run (VibratedParameters.sample_interval), mean
+#: free times: the energy's correlation time is tens to hundreds of them, and an exact sample
+#: of every disk costs about a DSMC step of 0.1 (docs/validation/vibrated.md, "Output")
+SAMPLE_EVERY_DEFAULT = 1.0
 #: the largest seed: LAMMPS's Park-Miller generator (create_atoms random, velocity create)
 #: needs 0 < seed < 2^31 - 1 (2^31 - 1 itself makes it return 0 for ever: the run hangs)
 SEED_MAX = 2**31 - 2
@@ -436,12 +447,13 @@ def _validate_run_control(run, set_, md: bool) -> None:
     from analysis.homogeneous import MIN_PRODUCTION_SAMPLES
 
     least = round(MIN_PRODUCTION_SAMPLES / EXTEND_MAX_FACTOR)
-    set_("sample_every", check_float(
-        "sample_every", run.sample_every, INTERVAL_MIN, production / least, lo_open=False,
-        valid=f"{INTERVAL_MIN:g} <= sample_every <= production/{least} = "
-              f"{short_number(production / least)} (at least {least} samples: extended at most "
-              f"{EXTEND_MAX_FACTOR:g} times, the production reaches the "
-              f"{MIN_PRODUCTION_SAMPLES} the statistics need)"))
+    if run.sample_every is not None:  # else the default, within this range
+        set_("sample_every", check_float(
+            "sample_every", run.sample_every, INTERVAL_MIN, production / least, lo_open=False,
+            valid=f"{INTERVAL_MIN:g} <= sample_every <= production/{least} = "
+                  f"{short_number(production / least)} (at least {least} samples: extended at "
+                  f"most {EXTEND_MAX_FACTOR:g} times, the production reaches the "
+                  f"{MIN_PRODUCTION_SAMPLES} the statistics need)"))
     if run.equilibrate is not None:
         set_("equilibrate", check_float("equilibrate", run.equilibrate, 0.0, DURATION_MAX, lo_open=False))
     if run.restart_every is not None:
@@ -522,8 +534,8 @@ def _validate_vibrated_analysis(run) -> None:
     functions and constants): the coefficient a(alpha) of the temperature profile positive
     (theory.a_profile_alpha_min), enough profile bins for the T0 fit (H from below,
     limits.min_fit_wall_distance), the E_y pdf's k grid within its cap (H from above,
-    limits.max_pdf_wall_distance), and frames in which the paper's strip holds a disk
-    (dump_every, limits.strip_frames_needed)."""
+    limits.max_pdf_wall_distance), and samples in which the paper's strip holds a disk
+    (sample_every, limits.strip_samples_needed)."""
     from analysis import estimators, theory
     from analysis import vibrated_limits as limits
 
@@ -562,21 +574,22 @@ def _validate_vibrated_analysis(run) -> None:
              f"theory's pdf of E_y, eq. charfunen on the fitted profile, needs about N e^X k "
              f"points, X = sqrt(a(alpha)) H/lambda = {X:.3g}: here {points:.3g}, more than "
              f"its {limit})")
-    frames = limits.strip_frames_needed(run.N, run.H, run.density, run.alpha)
-    frames = math.ceil(frames) if math.isfinite(frames) else frames
+    samples = limits.strip_samples_needed(run.N, run.H, run.density, run.alpha)
+    samples = math.ceil(samples) if math.isfinite(samples) else samples
     production = run.production
-    if max(production / run.dump_every, limits.fewest_production_frames()) < frames:
+    if production / run.sample_interval < samples:
         occupation = limits.paper_strip_occupation(run.N, run.H, run.density, run.alpha)
         valid = ("none: the theory's profile leaves it empty (a smaller H)"
-                 if not math.isfinite(frames) else
-                 f"{INTERVAL_MIN:g} <= dump_every <= production/"
-                 f"{frames} = {short_number(production / frames)}")
-        fail("dump_every", typed(run, "dump_every"), f"{valid} (the paper's strip, "
+                 if not math.isfinite(samples) else
+                 f"{INTERVAL_MIN:g} <= sample_every <= production/"
+                 f"{samples} = {short_number(production / samples)}")
+        given = typed(run, "sample_every") if run.sample_every is not None else run.sample_interval
+        fail("sample_every", given, f"{valid} (the paper's strip, "
              f"{limits.PAPER_STRIP_WIDTH:g} wide at H/2, holds {occupation:.3g} disks on "
              f"average by the theory's profile: the pdf of its energy needs "
-             f"{estimators.TAU_MIN_SAMPLES} frames in which it holds one, the "
-             f"production {limits.STRIP_FRAMES_MARGIN:g} times as many expected, "
-             f"{frames} frames)")
+             f"{estimators.TAU_MIN_SAMPLES} samples in which it holds one, the "
+             f"production {limits.STRIP_SAMPLES_MARGIN:g} times as many expected, "
+             f"{samples} samples)")
 
 
 def _divisors(n: int) -> list[int]:
@@ -829,6 +842,11 @@ class HomogeneousParameters:
             return self.restart_every
         return (self.equilibration + self.production) / 20.0
 
+    @property
+    def sample_interval(self) -> float:
+        """Mean free times between samples (sample_every)."""
+        return self.sample_every
+
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
 
@@ -986,13 +1004,18 @@ class VibratedParameters:
         Mean free times discarded at the start; default max(5/(1-alpha^2), 2 (H/lambda)^2),
         lambda the mean free path at the mean density (the heat-diffusion time across H).
     sample_every : float
-        Mean free times between samples of E, E_x, E_y and the injected power.
-    dump_every : float
-        Mean free times between dumps (positions and velocities) for the profiles,
+        Mean free times between samples of E, E_x, E_y, the injected power and the paper's
+        strip (default 1: the energy's correlation time is tens to hundreds of mean free
+        times, and an exact sample of every disk costs as much as a DSMC step of 0.1 mean
+        free times, docs/validation/vibrated.md "Output").
+    dump_every : float, optional
+        Mean free times between frames (strips.dat: the per-strip sums of compute
+        strip/sums, analysis.strips) for the profiles, strip energies and covariances,
         1e-4 <= . <= production/25 (at least 25 frames, which the extension
         of the production, at most EXTEND_MAX_FACTOR times, takes to the 100 of
-        analysis.vibrated_limits.fewest_production_frames), and small enough that the paper's strip
-        at H/2 holds a disk in enough frames (analysis.vibrated_limits.strip_frames_needed).
+        analysis.vibrated_limits.fewest_production_frames).  The paper's strip at H/2 is
+        sampled with the series: ``sample_every`` must be small enough that it holds a
+        disk in enough samples (analysis.vibrated_limits.strip_samples_needed).
     np : int
         MPI ranks for LAMMPS, 1 <= np <= NP_MAX.  md-vibrated: any.  dsmc-vibrated: a divisor
         of the cells along the direction it cuts (the grid's NY along y, ``processors 1 np
@@ -1029,6 +1052,11 @@ class VibratedParameters:
         density and T_ref).
     restart_every : float, optional
         Mean free times between restart files (default: about 20 per run).
+    snapshot_every : float, optional
+        Mean free times between snapshots of every disk (positions and velocities, the
+        dump parts MDAnalysis reads, ``RunRecord.trajectory``), 0 (none) or at most the
+        whole run; default: SNAPSHOTS_PER_RUN per run.  The analysis does not need them:
+        the profiles come from the frames of the strips' sums (``dump_every``).
     """
 
     method: str = parameter(help="simulation method", choices=VIBRATED_METHODS)
@@ -1054,8 +1082,13 @@ class VibratedParameters:
     equilibrate: Optional[float] = parameter(
         None, help="equilibration (discarded)", unit=_MFT,
         default_text="max(5/(1-alpha^2), 2 (H/lambda)^2)")
-    sample_every: float = parameter(0.1, help="interval between samples", unit=_MFT)
-    dump_every: float = parameter(2.0, help="interval between dumps (profiles)", unit=_MFT)
+    sample_every: Optional[float] = parameter(
+        None, help="interval between samples", unit=_MFT,
+        default_text="1, or less if the paper's strip needs more samples")
+    dump_every: Optional[float] = parameter(
+        None, help="interval between frames (the strips' sums: profiles, strip energies, "
+        "covariances)", unit=_MFT, default_text="max(2, equilibration/40), at most "
+        "production/25")
     np: int = parameter(1, help=_NP_VIBRATED)
     dsmc_step: float = parameter(0.1, help="DSMC time step", unit="mean free times")
     cell_shape: Optional[str] = parameter(None, help="DSMC cells: a grid of NX x NY cells or "
@@ -1073,6 +1106,9 @@ class VibratedParameters:
     restart_every: Optional[float] = parameter(
         None, help="interval between restart files (0: none)", unit=_MFT,
         default_text="about 20 per run")
+    snapshot_every: Optional[float] = parameter(
+        None, help="interval between snapshots of every disk, for MDAnalysis (0: none)",
+        unit=_MFT, default_text=f"{SNAPSHOTS_PER_RUN} per run")
 
     d = 2
 
@@ -1157,12 +1193,19 @@ class VibratedParameters:
         production = self.production
         fewest = fewest_production_frames()
         least = math.ceil(fewest / EXTEND_MAX_FACTOR)
-        set_("dump_every", check_float(
-            "dump_every", self.dump_every, INTERVAL_MIN, production / least, lo_open=False,
-            valid=f"{INTERVAL_MIN:g} <= dump_every <= production/{least} = "
-                  f"{short_number(production / least)} (at least {least} frames: extended at "
-                  f"most {EXTEND_MAX_FACTOR:g} times, the production reaches the {fewest} the "
-                  "profile's error bars need)"))
+        if self.dump_every is not None:
+            set_("dump_every", check_float(
+                "dump_every", self.dump_every, INTERVAL_MIN, production / least, lo_open=False,
+                valid=f"{INTERVAL_MIN:g} <= dump_every <= production/{least} = "
+                      f"{short_number(production / least)} (at least {least} frames: extended "
+                      f"at most {EXTEND_MAX_FACTOR:g} times, the production reaches the "
+                      f"{fewest} the profile's error bars need)"))
+        if self.snapshot_every is not None:
+            total = self.equilibration + production
+            set_("snapshot_every", check_float(
+                "snapshot_every", self.snapshot_every, 0.0, total, lo_open=False,
+                valid=f"0 (no snapshots) or 0 < snapshot_every <= equilibration + production = "
+                      f"{short_number(total)} mean free times"))
         _validate_vibrated_analysis(self)
 
     # -- derived ----------------------------------------------------------------
@@ -1201,6 +1244,47 @@ class VibratedParameters:
         if self.restart_every is not None:
             return self.restart_every
         return (self.equilibration + self.production) / 20.0
+
+    @property
+    def dump_interval(self) -> float:
+        """Mean free times between frames: dump_every, or max(FRAME_EVERY_MIN, equilibration
+        / FRAMES_PER_RELAXATION) (the equilibration is a few relaxation times of the energy,
+        whose correlation time sets how many independent frames there are), at most
+        production/25 (the frames the validation asks of a given dump_every) and at least
+        sample_every."""
+        if self.dump_every is not None:
+            return self.dump_every
+        from analysis.vibrated_limits import fewest_production_frames
+
+        least = math.ceil(fewest_production_frames() / EXTEND_MAX_FACTOR)
+        every = max(FRAME_EVERY_MIN, self.equilibration / FRAMES_PER_RELAXATION)
+        return max(min(every, self.production / least), self.sample_interval)
+
+    @property
+    def sample_interval(self) -> float:
+        """Mean free times between samples: sample_every, or SAMPLE_EVERY_DEFAULT, at most
+        production/50 (the samples the validation asks of a given sample_every) and
+        production over the samples the paper's strip needs
+        (analysis.vibrated_limits.strip_samples_needed), at least INTERVAL_MIN."""
+        if self.sample_every is not None:
+            return self.sample_every
+        from analysis.homogeneous import MIN_PRODUCTION_SAMPLES
+        from analysis.vibrated_limits import strip_samples_needed
+
+        least = round(MIN_PRODUCTION_SAMPLES / EXTEND_MAX_FACTOR)
+        every = min(SAMPLE_EVERY_DEFAULT, self.production / least)
+        needed = strip_samples_needed(self.N, self.H, self.density, self.alpha)
+        if math.isfinite(needed):
+            every = min(every, self.production / math.ceil(needed))
+        return max(every, INTERVAL_MIN)
+
+    @property
+    def snapshot_interval(self) -> float:
+        """Mean free times between snapshots: snapshot_every, or the run over
+        SNAPSHOTS_PER_RUN (0: none)."""
+        if self.snapshot_every is not None:
+            return self.snapshot_every
+        return (self.equilibration + self.production) / SNAPSHOTS_PER_RUN
 
     def wall_arguments(self) -> str:
         """Arguments of fix wall/vibrating after the face."""
