@@ -69,6 +69,7 @@ __all__ = [
     "histogram_pdf",
     "rescaled",
     "gamma_same_moments",
+    "gamma_pdf",
     "rescaled_gamma_pdf",
     "unit_gaussian_pdf",
     "TAU_MIN_SAMPLES",
@@ -1187,6 +1188,20 @@ def gamma_same_moments(mean, var):
     from scipy import stats as _stats  # lazily: 2 s to import
 
     return _stats.gamma(a=mean * mean / var, scale=var / mean)
+
+
+def gamma_pdf(x, shape: float, scale: float) -> np.ndarray:
+    """The gamma density x^(k-1) e^(-x/theta) / (Gamma(k) theta^k), k = ``shape``, theta =
+    ``scale`` (> 0 both), at ``x`` (0 for x <= 0), in log space (scipy.special.gammaln: no
+    import of scipy.stats, which costs the analysis of a run 0.7 s)."""
+    from scipy.special import gammaln, xlogy
+
+    k = _check_positive_float(shape, "shape")
+    theta = _check_positive_float(scale, "scale")
+    x = np.asarray(x, dtype=float)
+    u = np.where(x > 0, x, 1.0) / theta
+    out = np.exp(xlogy(k - 1.0, u) - u - gammaln(k)) / theta
+    return np.where(x > 0, out, 0.0)
 
 
 def rescaled_gamma_pdf(y, n_f):

@@ -585,15 +585,14 @@ def energy_y_pdf(Ey, T0: float, alpha: float, ell_m: float, N: int, stats_y: dic
     E = hist.centres
     T = profile_function(T0, alpha, ell_m, 2)
     charfun = 0.5 * np.asarray(theory.pdf_energy_charfun(0.5 * E, T, ell_m, N, 1))
-    same = estimators.gamma_same_moments(stats_y["mean_E"], stats_y["var_E"])
-    from scipy import stats as sst
-
+    mean, var = stats_y["mean_E"], stats_y["var_E"]
+    same = estimators.gamma_pdf(E, mean * mean / var, var / mean)  # estimators.gamma_same_moments
     Tg = stats_y["mean_E"] / N
-    g_tg = sst.gamma(a=N / 2.0, scale=2.0 * Tg)
+    g_tg = estimators.gamma_pdf(E, N / 2.0, 2.0 * Tg)
     return {"E_over_T0": (E / T0).tolist(), "density_T0": (hist.density * T0).tolist(),
             "err_T0": (hist.err * T0).tolist(), "charfun_T0": (charfun * T0).tolist(),
-            "gamma_same_moments_T0": (same.pdf(E) * T0).tolist(),
-            "gamma_Tg_T0": (g_tg.pdf(E) * T0).tolist(), "T0": T0,
+            "gamma_same_moments_T0": (same * T0).tolist(),
+            "gamma_Tg_T0": (g_tg * T0).tolist(), "T0": T0,
             "units": "E in units of T0; densities per unit E/T0"}
 
 

@@ -506,3 +506,22 @@ _NAN[7] = np.nan
 def test_validation_errors_name_parameter(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_gamma_pdf_is_the_gamma_density():
+    """estimators.gamma_pdf against scipy.stats.gamma (its light-import replacement in the
+    vibrated analysis), 0 at and below 0, and a density (integrates to 1)."""
+    from scipy import stats
+
+    from analysis.estimators import gamma_pdf
+
+    x = np.linspace(-1.0, 3000.0, 20001)
+    for k, theta in ((500.0, 1.3), (2.5, 0.7), (0.7, 2.0), (1.0, 5.0)):
+        want = stats.gamma(a=k, scale=theta).pdf(x)
+        np.testing.assert_allclose(gamma_pdf(x, k, theta), want, rtol=1e-12,
+                                   atol=1e-300)
+    assert gamma_pdf(np.array([-1.0, 0.0]), 2.0, 1.0).tolist() == [0.0, 0.0]
+    y = gamma_pdf(x, 500.0, 1.3)
+    assert float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x))) == pytest.approx(1.0, rel=1e-9)
+    with pytest.raises(ValueError, match="shape"):
+        gamma_pdf(x, 0.0, 1.0)

@@ -221,10 +221,11 @@ def test_failed_run_under_mpirun_ends_with_an_incomplete_report(mini, tmp_path,
 @pytest.mark.slow
 def test_quick_report_prints_the_numbers_it_printed_before(tmp_path):
     """The quick preset's report table, regenerated from scratch, holds the same rows as
-    the one of commit ffd0ea7 (tests/data/quick_report_rows.json, before the typed model and
-    the engines in named parts): the same quantities, and every number (measured, error,
-    theory, paper, z) equal to the last bit (the runs are bit-reproducible); a note differs
-    at most in the wall time it quotes."""
+    tests/data/quick_report_rows.json (made when the vibrated gas's profiles moved from the
+    dumps to the frames of strip sums; the rows before then, of commit ffd0ea7, are within
+    0.042 error bars of these: docs/validation/output.md): the same quantities, and every
+    number (measured, error, theory, paper, z) equal to the last bit (the runs are
+    bit-reproducible); a note differs at most in the wall time it quotes."""
     golden = json.loads((Path(__file__).parent / "data" / "quick_report_rows.json").read_text())
     report = reproduce("quick", tmp_path / "quick", jobs=2)
     rows = json.loads((report.parent / "report.json").read_text())["rows"]
