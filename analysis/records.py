@@ -49,9 +49,9 @@ class RunRecord:
         step, E, ...; :func:`analysis.homogeneous.load_series`); loaded only when a figure
         needs the samples, and may raise :class:`analysis.io.DamagedFileError`.
     trajectory : called with no argument, returns ``(h5md, dump_parts)``: the path of the H5MD
-        copy of the dumps (vibrated gas) and the dump parts it copies, in the order they were
-        written (the analyses of the frames check that the copy is current:
-        :func:`analysis.vibrated.h5md_topology`).
+        copy of the snapshots (vibrated gas) and the dump parts it copies, in the order they
+        were written (:func:`analysis.vibrated.open_h5md` opens them with MDAnalysis); raises
+        LookupError for a run without snapshots.
     frames : called with no argument, returns the production's frames of a vibrated run
         (:class:`analysis.strips.StripFrames` of its ``strips.dat``: the strips' sums the
         profiles and the covariances are computed from); may raise DamagedFileError.

@@ -27,7 +27,7 @@ from typing import Any, ClassVar, Iterator, Mapping, Optional, Sequence
 import numpy as np
 
 #: version of the layout of summary.json; raised when a key changes meaning or goes away
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 
 class SchemaError(ValueError):

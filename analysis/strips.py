@@ -258,7 +258,7 @@ def nominal_layout(H: float, L: float, nbins: int, modes: int) -> StripLayout:
     """The frames' layout of a run between walls at x = 0 and x = H (width L): S = nbins
     strips of [0, H], ``modes`` transverse modes, the watch cells of :func:`watch_cells`."""
     if not (math.isfinite(H) and H > 0):
-        raise ValueError(f"H={H!r} is invalid: valid is H > 0")
+        raise ValueError(f"H={H!r} is invalid: valid range is H > 0")
     return StripLayout(0.0, float(H), int(nbins), float(L), int(modes), watch_cells(H, L))
 
 
@@ -313,7 +313,12 @@ def summary_frames(path, summary) -> StripFrames:
     """The production's frames of the vibrated run whose summary is ``summary`` (an
     :class:`analysis.results.VibratedSummary`) and whose ``strips.dat`` is ``path``: the
     layout and the frame interval are those of its plan (``derived``)."""
+    from .io import DamagedFileError
+
     der = summary.derived
+    if der.frame_bins is None or der.frame_modes is None:
+        raise DamagedFileError(path, "is not part of this run: its summary predates the frames "
+                               "(strips.dat); `--force` simulates the run again")
     layout = nominal_layout(summary.params["H"], der.L, int(der.frame_bins),
                             int(der.frame_modes))
     return production_frames(path, layout, int(round(der.dump_dt / der.dt)), der)

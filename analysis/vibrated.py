@@ -1,15 +1,19 @@
-"""Analysis of the vibrated gas (paper sec. II): dumps -> H5MD -> profiles on the l scale.
+"""Analysis of the vibrated gas (paper sec. II): frames -> profiles on the l scale.
 
-Pipeline of one run (the caller, workflow.runner, names its files: the series, the dump
-parts, the H5MD copy):
+Pipeline of one run (the caller, workflow.runner, names its files: the series, the frames,
+the dump parts of the snapshots, their H5MD copy):
 
-1. :func:`ingest_h5md` streams the LAMMPS dump parts (read by MDAnalysis) into an H5MD
+1. :func:`profile_from_frames` turns the production's frames (``strips.dat``: the per-strip
+   sums compute strip/sums made inside LAMMPS, :mod:`analysis.strips`) into the density
+   n(x), temperatures T_x, T_y, T = (T_x + T_y)/2, kurtosis excesses, and the energies of
+   the strips (effective density); errors from the blocked jackknife of
+   analysis.estimators over blocks of 10 tau_int frames.  :class:`LayerAnalysis` (an
+   MDAnalysis ``AnalysisBase``) does the same for any trajectory, reducing each of its
+   frames to the same sums (:func:`analysis.strips.reduce_particles`);
+2. :func:`ingest_h5md` streams the snapshots' dump parts (read by MDAnalysis) into an H5MD
    file (written by MDAnalysis's H5MDWriter), one frame at a time, with the run's
-   parameters and provenance as attributes of the ``/parameters/granfluct`` group;
-2. :class:`LayerAnalysis` (an MDAnalysis ``AnalysisBase``) bins every frame along
-   x, in one pass: density n(x), temperatures T_x, T_y, T = (T_x + T_y)/2, kurtosis
-   excesses, and the energies of the strips (effective density); errors from the
-   blocked jackknife of analysis.estimators over blocks of 10 tau_int frames;
+   parameters and provenance as attributes of the ``/parameters/granfluct`` group (for
+   the user's own analyses; the summary does not read it);
 3. :func:`ell_transform` maps x to the l scale of eq. (lscale) and :func:`fit_T0`
    fits eq. (tempprofile) with T0 the only free parameter;
 4. :func:`summarize_run` adds the statistics of the total energy (N_f, T_E) beside
@@ -448,7 +452,7 @@ def strip_pdf(eps, mean_N: float, T: float, tau: float | None = None, bins: int 
     theory.strip_empty_probability (e^{-<N>}), compared with the measured fraction of
     frames with eps = 0.  ``eps`` is the strip's energy frame by frame (in time order);
     the histogram's errors (estimators.histogram_pdf) are inflated by its autocorrelation
-    time ``tau`` (frames; default: estimators.series_tau of ``eps``).
+    time ``tau`` (samples of ``eps``; default: estimators.series_tau of ``eps``).
     """
     eps = np.asarray(eps, dtype=float)
     if tau is None:
@@ -653,39 +657,6 @@ def _current_attrs(h5: Path, by_name: dict, last: int | None) -> dict | None:
             or attrs.get("dump_topology") not in by_name:
         return None
     return attrs
-
-
-def h5md_topology(h5md: Path, parts, last_step: int | None) -> Path:
-    """The dump part that serves as the topology of the H5MD copy ``h5md`` of ``parts``,
-    read only (nothing is rebuilt: :func:`_h5md_copy` does that when a run is analysed).
-
-    Raises
-    ------
-    DamagedFileError
-        naming ``h5md`` when it is missing, unreadable, or not a copy of ``parts`` up to
-        ``last_step``.
-    """
-    h5md, parts = Path(h5md), [Path(p) for p in parts]
-    again = ("the run's next analysis (`granfluct run`, `sweep` or `reproduce` of it) "
-             "rebuilds it from the dump parts")
-    if not h5md.is_file():
-        raise DamagedFileError(h5md, f"is missing: it is the H5MD copy of the dump parts that "
-                                     f"the frame analyses read; {again}")
-    attrs = _current_attrs(h5md, {p.name: p for p in parts},
-                           None if last_step is None else int(last_step))
-    if attrs is None:
-        raise DamagedFileError(h5md, f"is not the H5MD copy of the run's dump parts up to its "
-                                     f"last step {last_step}; {again}")
-    return {p.name: p for p in parts}[attrs["dump_topology"]]
-
-
-def production_frames(h5md: Path, derived) -> tuple[int, int]:
-    """The production's frames of an H5MD copy, as (start, stop) frame indices (stop
-    excluded; (0, 0) when there is none): :func:`analysis.homogeneous.production_window` of
-    its steps with the run's ``equilibrate_steps`` and ``last_step``."""
-    frames = np.flatnonzero(production_window(h5md_steps(h5md), derived.equilibrate_steps,
-                                              derived.last_step))
-    return (int(frames[0]), int(frames[-1]) + 1) if frames.size else (0, 0)
 
 
 def h5md_steps(h5md: Path) -> np.ndarray:

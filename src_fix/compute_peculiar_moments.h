@@ -19,7 +19,8 @@
        moments value = all | second
          all    = the 9 sums below (default)
          second = the energies 1-4 only (one sum a component, 3x cheaper in
-                  2D); elements 5-9 are NaN
+                  2D); elements 5-9 are NaN, and E is E_x + E_y + E_z of
+                  the rounded components (not one exact sum rounded once)
 
    Global vector of 9 sums over the group's atoms of the velocity
    c = v - V (frame com) or c = v (frame lab):

@@ -42,7 +42,8 @@ ComputeStripSums::ComputeStripSums(LAMMPS *lmp, int narg, char **arg) :
   int iarg = 6;
   while (iarg < narg) {
     if (strcmp(arg[iarg], "modes") == 0) {
-      if (iarg + 2 > narg) error->all(FLERR, "Compute strip/sums: keyword modes needs M");
+      if (iarg + 2 > narg)
+        error->all(FLERR, "Compute strip/sums: keyword modes needs M, 0 <= M <= {}", MAX_MODES);
       layout.modes = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
       if (layout.modes < 0 || layout.modes > MAX_MODES)
         error->all(FLERR, "Compute strip/sums: modes = {} is invalid, valid range is 0 <= M "
@@ -61,7 +62,9 @@ ComputeStripSums::ComputeStripSums(LAMMPS *lmp, int narg, char **arg) :
       layout.outside = utils::logical(FLERR, arg[iarg + 1], false, lmp) == 1;
       iarg += 2;
     } else if (strcmp(arg[iarg], "cells") == 0) {
-      if (iarg + 3 > narg) error->all(FLERR, "Compute strip/sums: keyword cells needs NX NY");
+      if (iarg + 3 > narg)
+        error->all(FLERR, "Compute strip/sums: keyword cells needs NX NY (0 0: none, or NX, NY "
+                          ">= 1 with NX NY <= {})", MAX_CELLS);
       layout.nx = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
       layout.ny = utils::inumeric(FLERR, arg[iarg + 2], false, lmp);
       if (layout.nx < 0 || layout.ny < 0 || (layout.nx == 0) != (layout.ny == 0)

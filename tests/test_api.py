@@ -67,8 +67,8 @@ def test_a_summary_of_another_schema_is_refused(small_run):
     with pytest.raises(results.SchemaError, match="not a summary kind"):
         results.summary_from_dict(dict(raw, kind="cooling"))
     # an older layout (renamed keys) is not read as this one: recomputed by the next run
-    with pytest.raises(results.SchemaError, match="older than this granfluct's 2: granfluct "
-                                                  "run"):
+    older = f"older than this granfluct's {results.SCHEMA_VERSION}: granfluct run"
+    with pytest.raises(results.SchemaError, match=older):
         results.summary_from_dict(dict(raw, schema_version=results.SCHEMA_VERSION - 1))
 
 

@@ -132,7 +132,7 @@ def test_missing_dump_part_is_named(resumed_vibrated, tmp_path):
     (out / "summary.json").unlink()
     [state] = run_states(out)
     assert state["state"] == "incomplete" and f"{part.name} is missing" in state["detail"]
-    with pytest.raises(RunError, match=f"{part.name} is missing: it held the frames of the LAMMPS "
+    with pytest.raises(RunError, match=f"{part.name} is missing: it held the snapshots of the LAMMPS "
                                        "launch of .* \\(resumed from restart.[12]\\)"):
         run_system(resumed_vibrated[1], out)
 

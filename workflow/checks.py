@@ -101,7 +101,7 @@ def cost(run, plan) -> dict:
     nbytes = rows * cols * per
     res = {"steps": (nsteps, MAX_STEPS, nsteps / total),
            "series": (nbytes, MAX_SERIES_MEMORY * per / 8, nbytes / total)}
-    dumps_by = None
+    dump_parts: dict = {}
     if isinstance(run, VibratedParameters):
         frames = nsteps // int(variables["ndump"]) + 1
         layout = strips.nominal_layout(run.H, run.L, int(plan.derived.frame_bins),
@@ -111,13 +111,13 @@ def cost(run, plan) -> dict:
         snap_b = (nsteps // nsnap + 1) * run.N * DUMP_BYTES_PER_DISK if nsnap else 0
         b = frames_b + snap_b
         res["dumps"] = (b, MAX_DUMP_BYTES, b / total)
-        dumps_by = "snapshot_every" if snap_b > frames_b else "dump_every"
+        dump_parts = {"dump_every": frames_b, "snapshot_every": snap_b}
     if not run.method.startswith("md"):  # the cost of DSMC and EDMD is per collision
         res["collisions"] = (run.N * total / 2.0, MAX_COLLISIONS, run.N / 2.0)
     else:
         res["atom_steps"] = (run.N * nsteps, MAX_ATOM_STEPS, run.N * nsteps / total)
     return {"resources": res, "total_collisions": total, "steps_per_collision": spc, "series_columns": cols,
-            "rows": rows, "dumps_by": dumps_by}
+            "rows": rows, "dump_parts": dump_parts}
 
 
 #: collisions per second of one core by method, as run by the workflow on the development
@@ -188,6 +188,11 @@ def _md_rate_blame(run, p: dict, exceeded: list, needs: str) -> None:
               f"mean free times) needs {needs}")
 
 
+def _given(run, name: str, default: float):
+    """The value of ``name`` as given, or its default (``default``) when it was not."""
+    return typed(run, name) if getattr(run, name) is not None else default
+
+
 def _join(parts: list) -> str:
     return parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
 
@@ -198,6 +203,15 @@ def _refuse(run, p: dict, exceeded: list) -> None:
     total_max = min(res[k][1] / res[k][2] for k in exceeded)
     eq, prod = run.equilibration, run.production
     binding = min(exceeded, key=lambda k: res[k][1] / res[k][2])
+    snap_b = p["dump_parts"].get("snapshot_every", 0)
+    if exceeded == ["dumps"] and snap_b and p["dump_parts"]["dump_every"] < MAX_DUMP_BYTES:
+        # the frames fit: fewer snapshots (or none) make the run fit
+        every = run.snapshot_interval
+        lo = every * snap_b / (MAX_DUMP_BYTES - p["dump_parts"]["dump_every"])
+        fail("snapshot_every", _given(run, "snapshot_every", every), f"snapshot_every >= "
+             f"{short_number(lo)}, or 0 (no snapshots), for this run ({run.N} disks, "
+             f"{_count(total)} mean free times, snapshots of every disk every {every:g} "
+             f"mean free times, need {needs})")
     if total_max < MIN_RUN:
         if binding in ("steps", "atom_steps") and run.method.startswith("md"):
             _md_rate_blame(run, p, exceeded, needs)
@@ -209,18 +223,17 @@ def _refuse(run, p: dict, exceeded: list) -> None:
         if binding in ("steps", "series"):
             lo = run.sample_interval * res[binding][0] / res[binding][1]
             if lo <= prod * EXTEND_MAX_FACTOR / MIN_PRODUCTION_SAMPLES:
-                fail("sample_every", typed(run, "sample_every"), f"sample_every >= {short_number(lo)} "
+                fail("sample_every", _given(run, "sample_every", run.sample_interval),
+                     f"sample_every >= {short_number(lo)} "
                       f"for this run ({_count(total)} mean free times sampled every "
                       f"{run.sample_interval:g} need {needs})")
         if binding == "dumps":
-            name = p["dumps_by"]
-            every = run.dump_interval if name == "dump_every" else run.snapshot_interval
-            lo = every * res["dumps"][0] / res["dumps"][1]
+            every = run.dump_interval
+            lo = every * p["dump_parts"]["dump_every"] / MAX_DUMP_BYTES
             if lo <= prod / 10:
-                what = "frames" if name == "dump_every" else "snapshots of every disk"
-                fail(name, typed(run, name), f"{name} >= {short_number(lo)} for "
-                      f"this run ({run.N} disks, {_count(total)} mean free times, {what} "
-                      f"every {every:g}, need {needs})")
+                fail("dump_every", _given(run, "dump_every", every), f"dump_every >= "
+                     f"{short_number(lo)} for this run ({run.N} disks, {_count(total)} mean free "
+                     f"times, frames every {every:g}, need {needs})")
     how = (f"{_count(spc)} LAMMPS steps per mean free time"
            + (f", {p['series_columns']} values per sample" if "series" in exceeded else ""))
     if eq >= prod:

@@ -319,8 +319,8 @@ def _check_runs_tree(runs: Path) -> tuple[list, list]:
 def _covariance_figures(records, out: Path, single: bool) -> tuple[list, list]:
     """The strip-covariance figures (docs/theory.md §V10): of the one vibrated run
     ``records[0]`` (``single``), else the scan figure of the vibrated runs among ``records``
-    (none: nothing).  Returns (files, damaged): a run whose H5MD copy cannot be used is left
-    out and named in ``damaged``."""
+    (none: nothing).  Returns (files, damaged): a run whose frames (strips.dat) cannot be
+    used is left out and named in ``damaged``."""
     from analysis.covariance import covariance_of_run, covariance_table
     from analysis.figures_vibrated import covariance_figures, covariance_scan_figure
     from analysis.io import DamagedFileError

@@ -101,7 +101,7 @@ def _records(root: Path, keep: set | None = None) -> list:
 def covariance_rows(view: Path, groups: dict) -> list[dict]:
     """The strip covariances (docs/theory.md §V10) of the square-box scan's finished runs
     (``groups`` as for :func:`figures`): :func:`analysis.covariance.covariance_table`'s rows;
-    a run whose H5MD copy cannot be used, or whose frames are too few for the error bars of
+    a run whose frames (strips.dat) cannot be used, or are too few for the error bars of
     the covariances (the runs are not extended for them), is named on stderr and left out."""
     from analysis.covariance import covariance_table
 

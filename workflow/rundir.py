@@ -419,9 +419,11 @@ def check_data(out: Path) -> None:
 def missing_data(out: Path, meta: dict) -> str | None:
     """Why the stored simulation of ``out`` does not cover its plan (None when it does).
 
-    Checks that ``series.dat`` reaches the run's last step and that every dump part a
-    launch wrote (``run.json`` ``launches``) is there.  The cheap checks only: the frames
-    inside the dump parts are checked when they are read (:mod:`analysis.dumps`).
+    Checks that ``series.dat`` (and, for the vibrated gas, ``strips.dat``) reaches the
+    run's last step and that every dump part a launch wrote (``run.json`` ``launches``) is
+    there.  The cheap checks only: the frames are checked when they are read
+    (:func:`analysis.strips.read_frames`), the snapshots inside the dump parts too
+    (:mod:`analysis.dumps`).
     """
     out = Path(out)
     nsample = int(meta["lammps_variables"]["nsample"])
@@ -444,7 +446,7 @@ def missing_data(out: Path, meta: dict) -> str | None:
     for launch in meta.get("launches", []):
         part = None if launch.get("superseded") else launch.get("dump")
         if part and not (out / part).exists():
-            return (f"{out / part} is missing: it held the frames of the LAMMPS launch of "
+            return (f"{out / part} is missing: it held the snapshots of the LAMMPS launch of "
                     f"{launch.get('started', '?')} (resumed from "
                     f"{launch.get('restart_in') or 'the start'})")
     return None
@@ -746,8 +748,13 @@ def _frames(out: Path, summary):
 
 
 def _trajectory(out: Path, summary: dict) -> tuple[Path, list[Path]]:
-    """A run's H5MD copy of its dumps and the dump parts (``RunRecord.trajectory``), after
-    the copy's seal in ``summary`` (DamagedFileError naming it when it changed)."""
+    """A run's H5MD copy of its snapshots and the dump parts (``RunRecord.trajectory``),
+    after the copy's seal in ``summary`` (DamagedFileError naming it when it changed);
+    LookupError for a run without snapshots (snapshot_every 0)."""
+    if not dump_parts(out):
+        raise LookupError(f"{out} holds no snapshots of its disks (snapshot_every = 0, or a "
+                          "run made before snapshots): its frames are in "
+                          f"{Path(out) / FRAMES}")
     problem = seal_problem(Path(out) / H5MD, summary["integrity"]["data"][H5MD]) if (
         isinstance(summary.get("integrity"), dict)
         and H5MD in summary["integrity"].get("data", {})) else None

@@ -77,11 +77,12 @@ INTERVAL_MIN = 1e-4
 N_MAX = 10_000_000
 #: snapshots of every disk in a vibrated run by default (VibratedParameters.snapshot_every)
 SNAPSHOTS_PER_RUN = 20
-#: the default frame interval of a vibrated run (VibratedParameters.dump_interval): the
-#: equilibration (a few energy relaxation times) over FRAMES_PER_RELAXATION, at least
-#: FRAME_EVERY_MIN mean free times
-FRAMES_PER_RELAXATION = 40
-FRAME_EVERY_MIN = 2.0
+#: the default frame interval of a vibrated run, mean free times (VibratedParameters.
+#: dump_interval): the profile's per-strip sums decorrelate in about one frame at this
+#: interval (their tau_int, 1.1 frames in the N = 1000 square box), so that sparser frames
+#: lose statistics: frames every 16 mean free times gave the fitted T0 a seed-to-seed
+#: scatter 3.5 times that of frames every 2 (docs/validation/output.md)
+DUMP_EVERY_DEFAULT = 2.0
 #: the default sample interval of a vibrated run (VibratedParameters.sample_interval), mean
 #: free times: the energy's correlation time is tens to hundreds of them, and an exact sample
 #: of every disk costs about a DSMC step of 0.1 (docs/validation/vibrated.md, "Output")
@@ -577,7 +578,9 @@ def _validate_vibrated_analysis(run) -> None:
     samples = limits.strip_samples_needed(run.N, run.H, run.density, run.alpha)
     samples = math.ceil(samples) if math.isfinite(samples) else samples
     production = run.production
-    if production / run.sample_interval < samples:
+    adapted = (run.sample_every is None and math.isfinite(samples)
+               and run.sample_interval > INTERVAL_MIN)  # the default fits the strip by design
+    if not adapted and production / run.sample_interval < samples:
         occupation = limits.paper_strip_occupation(run.N, run.H, run.density, run.alpha)
         valid = ("none: the theory's profile leaves it empty (a smaller H)"
                  if not math.isfinite(samples) else
@@ -1087,8 +1090,7 @@ class VibratedParameters:
         default_text="1, or less if the paper's strip needs more samples")
     dump_every: Optional[float] = parameter(
         None, help="interval between frames (the strips' sums: profiles, strip energies, "
-        "covariances)", unit=_MFT, default_text="max(2, equilibration/40), at most "
-        "production/25")
+        "covariances)", unit=_MFT, default_text="2, at most production/25")
     np: int = parameter(1, help=_NP_VIBRATED)
     dsmc_step: float = parameter(0.1, help="DSMC time step", unit="mean free times")
     cell_shape: Optional[str] = parameter(None, help="DSMC cells: a grid of NX x NY cells or "
@@ -1247,9 +1249,7 @@ class VibratedParameters:
 
     @property
     def dump_interval(self) -> float:
-        """Mean free times between frames: dump_every, or max(FRAME_EVERY_MIN, equilibration
-        / FRAMES_PER_RELAXATION) (the equilibration is a few relaxation times of the energy,
-        whose correlation time sets how many independent frames there are), at most
+        """Mean free times between frames: dump_every, or DUMP_EVERY_DEFAULT, at most
         production/25 (the frames the validation asks of a given dump_every) and at least
         sample_every."""
         if self.dump_every is not None:
@@ -1257,8 +1257,7 @@ class VibratedParameters:
         from analysis.vibrated_limits import fewest_production_frames
 
         least = math.ceil(fewest_production_frames() / EXTEND_MAX_FACTOR)
-        every = max(FRAME_EVERY_MIN, self.equilibration / FRAMES_PER_RELAXATION)
-        return max(min(every, self.production / least), self.sample_interval)
+        return max(min(DUMP_EVERY_DEFAULT, self.production / least), self.sample_interval)
 
     @property
     def sample_interval(self) -> float:

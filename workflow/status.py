@@ -11,11 +11,12 @@ A run directory (one with a ``run.json``) is in one of these states
 ``simulated``    LAMMPS reached the last step (``lammps.done.json``) but the summary is
                  missing or from older analysis code: the next ``run``/``sweep``/``reproduce``
                  analyses it without LAMMPS;
-``incomplete``   LAMMPS finished but data are missing (rows of ``series.dat``, a dump part):
+``incomplete``   LAMMPS finished but data are missing (rows of ``series.dat`` or of
+                 ``strips.dat``, a dump part):
                  the detail names the file and the steps; ``--force`` reruns it;
 ``damaged``      a file of the run cannot be read (named in the detail);
-``modified``     the summary or the data it was computed from (series, dump parts, the
-                 H5MD copy, ``lammps.done.json``) changed after it was written: the next
+``modified``     the summary or the data it was computed from (series, frames, dump parts,
+                 the H5MD copy, ``lammps.done.json``) changed after it was written: the next
                  command checks the data and analyses them again (or names the damage);
 ``interrupted``  none of these: the next command resumes it from its newest restart file;
 ``not started``  listed in a sweep's ``sweep.json`` (a sweep, a study, ``reproduce``) but
