@@ -41,6 +41,16 @@ _ROW = re.compile(r"^(Output|Modify|Comm|Neigh|Pair|Other)\s*\|\s*([0-9.eE+-]+)\
 OUTPUT_FILES = ("strips.dat", "traj.h5md")
 
 
+def _commit(tree: Path) -> str:
+    """The tree's git commit (a "+" when it has changes): what the JSON records of a tree,
+    not its path."""
+    def git(*args):
+        return subprocess.run(["git", "-C", str(tree), *args], capture_output=True,
+                              text=True).stdout.strip()
+    head = git("rev-parse", "--short", "HEAD") or "unknown"
+    return head + ("+" if git("status", "--porcelain", "--untracked-files=no") else "")
+
+
 def log_breakdown(log: str) -> dict:
     """Loop time and the MPI task timing rows (average seconds) of a LAMMPS log."""
     loop = sum(float(t) for t in re.findall(r"Loop time of ([0-9.eE+-]+) on", log))
@@ -109,7 +119,7 @@ def measure(tree: Path, method: str, N: int, production: float) -> dict:
         frames_bytes = sum(v for k, v in files.items() if k != "traj.h5md")
         share = output_share(tree, out)
     b = log_breakdown(logs)
-    return {"tree": str(tree), "method": method, "N": N, "production": production,
+    return {"tree": _commit(tree), "method": method, "N": N, "production": production,
             "command_s": wall, "lammps_launches_s": launch_s, "rest_s": wall - launch_s,
             "loop_s": b["loop"], "output_s": b.get("Output", 0.0),
             "modify_s": b.get("Modify", 0.0),
@@ -142,7 +152,7 @@ def main() -> int:
                 key = (str(tree), method)
                 if key not in best or r["command_s"] < best[key]["command_s"]:
                     best[key] = r
-                print(f"{tree.name:>12s} {method:14s} command {r['command_s']:7.1f} s, loop "
+                print(f"{r['tree']:>12s} {method:14s} command {r['command_s']:7.1f} s, loop "
                       f"{r['loop_s']:7.1f} s (Output {100 * r['output_fraction']:4.1f} %, all "
                       f"outputs {100 * r['output_share']:4.1f} %), rest "
                       f"{r['rest_s']:6.1f} s = {100 * r['rest_over_loop']:5.1f} % of the loop, "
@@ -151,7 +161,9 @@ def main() -> int:
     atomic_write_json(Path(args.out), {"machine": platform.node(), "cores": os.cpu_count(),
                                        "lammps": provenance.lammps_version(),
                                        "date": time.strftime("%Y-%m-%d"),
-                                       "command": " ".join(sys.argv),
+                                       "command": "python -m bench.bench_vibrated_output "
+                                       + " ".join(a if a not in args.tree else "CHECKOUT"
+                                                  for a in sys.argv[1:]),
                                        "best": list(best.values())})
     return 0
 

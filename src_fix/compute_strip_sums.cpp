@@ -74,8 +74,8 @@ ComputeStripSums::ComputeStripSums(LAMMPS *lmp, int narg, char **arg) :
                    MAX_CELLS);
       iarg += 3;
     } else
-      error->all(FLERR, "Compute strip/sums: unknown keyword '{}' (valid: modes, cells, outside, sum); "
-                        "usage: {}", arg[iarg], USAGE);
+      error->all(FLERR, "Compute strip/sums: unknown keyword '{}' (valid: modes, cells, "
+                        "outside, sum); usage: {}", arg[iarg], USAGE);
   }
   vector_flag = 1;
   size_vector = layout.size();

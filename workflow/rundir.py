@@ -426,23 +426,18 @@ def missing_data(out: Path, meta: dict) -> str | None:
     (:mod:`analysis.dumps`).
     """
     out = Path(out)
-    nsample = int(meta["lammps_variables"]["nsample"])
-    target = target_step(meta) // nsample * nsample  # the last sampled step
-    last = series_last_step(out / SERIES)
-    if last is None:
-        return f"{out / SERIES} is missing or empty (steps 0-{target} are missing)"
-    if last < target:
-        return (f"{out / SERIES} ends at step {last}, the run's last step is {target}: the rows "
-                f"of steps {last + nsample}-{target} are missing")
-    if "ndump" in meta["lammps_variables"]:  # the vibrated gas: its frames too
-        ndump = int(meta["lammps_variables"]["ndump"])
-        target = target_step(meta) // ndump * ndump
-        last = series_last_step(out / FRAMES)
+    v = meta["lammps_variables"]
+    rows = [(out / SERIES, int(v["nsample"]), "rows")]
+    if "ndump" in v:  # the vibrated gas: its frames too
+        rows.append((out / FRAMES, int(v["ndump"]), "frames"))
+    for path, every, what in rows:
+        target = target_step(meta) // every * every  # the last step written
+        last = series_last_step(path)
         if last is None:
-            return f"{out / FRAMES} is missing or empty (frames of steps 0-{target} are missing)"
+            return f"{path} is missing or empty (the {what} of steps 0-{target} are missing)"
         if last < target:
-            return (f"{out / FRAMES} ends at step {last}, the run's last step is {target}: the "
-                    f"frames of steps {last + ndump}-{target} are missing")
+            return (f"{path} ends at step {last}, the run's last step is {target}: the {what} "
+                    f"of steps {last + every}-{target} are missing")
     for launch in meta.get("launches", []):
         part = None if launch.get("superseded") else launch.get("dump")
         if part and not (out / part).exists():
