@@ -19,10 +19,10 @@ using namespace LAMMPS_NS;
 
 static const char *USAGE =
     "compute ID group strip/sums xlo xhi S [modes M] [cells NX NY] [outside yes|no] "
-    "[sum exact|double]";
+    "[sum exact|quantized|double]";
 
 ComputeStripSums::ComputeStripSums(LAMMPS *lmp, int narg, char **arg) :
-    Compute(lmp, narg, arg), exact(true)
+    Compute(lmp, narg, arg), kind(EXACT)
 {
   if (narg < 6)
     error->all(FLERR, "Compute strip/sums: expected xlo, xhi and S, got {} arguments; usage: {}",
@@ -50,12 +50,14 @@ ComputeStripSums::ComputeStripSums(LAMMPS *lmp, int narg, char **arg) :
                           "<= {}", arg[iarg + 1], MAX_MODES);
       iarg += 2;
     } else if (strcmp(arg[iarg], "sum") == 0) {
-      if (iarg + 2 > narg) error->all(FLERR, "Compute strip/sums: keyword sum needs exact|double");
-      if (strcmp(arg[iarg + 1], "exact") == 0) exact = true;
-      else if (strcmp(arg[iarg + 1], "double") == 0) exact = false;
+      if (iarg + 2 > narg)
+        error->all(FLERR, "Compute strip/sums: keyword sum needs exact|quantized|double");
+      if (strcmp(arg[iarg + 1], "exact") == 0) kind = EXACT;
+      else if (strcmp(arg[iarg + 1], "quantized") == 0) kind = QUANTIZED;
+      else if (strcmp(arg[iarg + 1], "double") == 0) kind = DOUBLE;
       else
-        error->all(FLERR, "Compute strip/sums: sum = {} is invalid (valid: exact, double)",
-                   arg[iarg + 1]);
+        error->all(FLERR, "Compute strip/sums: sum = {} is invalid (valid: exact, quantized, "
+                          "double)", arg[iarg + 1]);
       iarg += 2;
     } else if (strcmp(arg[iarg], "outside") == 0) {
       if (iarg + 2 > narg) error->all(FLERR, "Compute strip/sums: keyword outside needs yes|no");
@@ -96,7 +98,8 @@ void ComputeStripSums::init()
                       "take y modulo the box's width)");
   layout.ylo = domain->boxlo[1];
   layout.L = domain->prd[1];
-  if (exact) sums = std::make_unique<GranFluct::StripSums<GranFluct::ExactSum>>(layout);
+  if (kind == EXACT) sums = std::make_unique<GranFluct::StripSums<GranFluct::ExactSum>>(layout);
+  else if (kind == QUANTIZED) sums = std::make_unique<GranFluct::QuantizedStripSums>(layout);
   else sums = std::make_unique<GranFluct::StripSums<GranFluct::DoubleSum>>(layout);
 }
 
@@ -104,6 +107,7 @@ void ComputeStripSums::compute_vector()
 {
   invoked_vector = update->ntimestep;
   sums->clear();
+  sums->begin(atom->v, atom->mask, groupbit, atom->nlocal, world);
   sums->add_atoms(atom->x, atom->v, atom->mask, groupbit, atom->nlocal);
   sums->allreduce(world);
   sums->values(vector);

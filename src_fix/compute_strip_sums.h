@@ -10,9 +10,14 @@
                              energy density along y (default 0), 0 <= M <= 64
        cells values = NX NY  also the most atoms in one cell of an NX x NY grid
                              of [xlo, xhi) x the box in y (default 0 0: none)
-       sum value = exact | double
+       sum value = exact | quantized | double
          exact  = exact sums (default): the same numbers bit for bit on any
                   number of MPI ranks (granfluct_exact_sum.h)
+         quantized = every term rounded to a multiple of 2^-62 times the
+                  frame's bound (|v|^2 max over the ranks, a power of two),
+                  the multiples summed exactly: the same numbers on any rank
+                  count too, within 2^-63 (max term / mean term) of the exact
+                  sums, ~1 ns a term instead of 3-6 (fix dsmc's frames)
          double = double sums, the last bits depend on the partition; ~10x
                   cheaper (22 sums an atom with 8 modes), for fix edmd (one
                   rank by construction) and soft MD (not rank-reproducible)
@@ -68,7 +73,7 @@ class ComputeStripSums : public Compute {
 
  private:
   GranFluct::StripLayout layout;
-  bool exact;    // exact sums (rank-independent), else double sums
+  enum Kind { EXACT, QUANTIZED, DOUBLE } kind;    // the sums (see the keyword sum)
   std::unique_ptr<GranFluct::StripSumsBase> sums;
 };
 

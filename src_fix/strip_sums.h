@@ -108,6 +108,8 @@ class StripSumsBase {
  public:
   virtual ~StripSumsBase() = default;
   virtual void clear() = 0;
+  // called before add_atoms with the same atoms (collective): the frame's scale, if any
+  virtual void begin(const double *const *, const int *, int, int, MPI_Comm) {}
   virtual void add(double x, double y, double vx, double vy) = 0;
   // the atoms k < n with mask[k] & groupbit, positions x[k][0..1], velocities v[k][0..1]
   virtual void add_atoms(const double *const *x, const double *const *v, const int *mask,
@@ -197,6 +199,139 @@ template <class Sum> class StripSums : public StripSumsBase {
   StripLayout lay_;
   std::vector<Sum> sums_;
   std::vector<int> counts_;
+};
+
+// a 128-bit integer as four 32-bit limbs in int64 (the top one signed), and back: limbs of
+// several ranks summed as int64 (no overflow below 2^31 ranks) are the limbs of the sum
+inline void split_limbs(__int128 a, int64_t *limbs)
+{
+  for (int j = 0; j < 3; j++) {
+    limbs[j] = static_cast<int64_t>(static_cast<uint64_t>(a) & 0xffffffffULL);
+    a >>= 32;    // arithmetic: the sign stays in the top limb
+  }
+  limbs[3] = static_cast<int64_t>(a);
+}
+
+inline __int128 join_limbs(const int64_t *limbs)
+{
+  __int128 a = 0;
+  for (int j = 3; j >= 0; j--) a = a * (static_cast<__int128>(1) << 32) + limbs[j];
+  return a;
+}
+
+// The quantized sums: every term rounded to a multiple of a power of two, the quantum, and
+// the multiples summed exactly as 128-bit integers (order- and partition-independent, one
+// MPI call).  The quantum of a column is 2^-62 times the frame's bound of its terms (the
+// largest |v|^2 over every rank's atoms, or its square, rounded up to a power of two; an
+// MPI max), so that a term carries 62 bits and a sum is exact for up to 2^64 terms.  The
+// result differs from the exact sum of the doubles by at most N quantum / 2 (relative to a
+// sum of N terms: 2^-63 times the ratio of the largest term to the mean one), about 1 ns a
+// term against the 3-6 ns of ExactSum: the frames of a multi-rank engine (fix dsmc).
+class QuantizedStripSums : public StripSumsBase {
+ public:
+  explicit QuantizedStripSums(const StripLayout &lay) :
+      lay_(lay), acc_(static_cast<size_t>(lay.slots()) * lay.per_slot()),
+      counts_(lay.cells() ? static_cast<size_t>(lay.nx) * lay.ny : 0, 0)
+  {
+  }
+
+  void clear() override
+  {
+    std::fill(acc_.begin(), acc_.end(), 0);
+    std::fill(counts_.begin(), counts_.end(), 0);
+  }
+
+  void begin(const double *const *v, const int *mask, int groupbit, int n, MPI_Comm comm) override
+  {
+    double vmax2 = 0.0;
+    for (int k = 0; k < n; k++)
+      if (mask[k] & groupbit) vmax2 = std::max(vmax2, v[k][0] * v[k][0] + v[k][1] * v[k][1]);
+    MPI_Allreduce(MPI_IN_PLACE, &vmax2, 1, MPI_DOUBLE, MPI_MAX, comm);
+    finite_ = std::isfinite(vmax2);
+    // bounds 2^b2 >= vmax^2 and 2^b4 >= vmax^4 (e <= vmax^2/2, e^2 <= vmax^4/4)
+    int b2 = 0;
+    std::frexp(vmax2 > 0.0 && std::isfinite(vmax2) ? vmax2 : 1.0, &b2);
+    const int b4 = 2 * b2;
+    scale2_ = std::ldexp(1.0, 62 - b2), quantum2_ = std::ldexp(1.0, b2 - 62);
+    scale4_ = std::ldexp(1.0, 62 - b4), quantum4_ = std::ldexp(1.0, b4 - 62);
+  }
+
+  void add(double x, double y, double vx, double vy) override
+  {
+    const int K = lay_.per_slot(), M = lay_.modes;
+    const int slot = lay_.slot(x);
+    if (!finite_ || (!lay_.outside && (slot == 0 || slot == lay_.nbins + 1))) return;
+    __int128 *s = &acc_[static_cast<size_t>(slot) * K];
+    const double vx2 = vx * vx, vy2 = vy * vy, e = 0.5 * (vx2 + vy2);
+    s[0] += 1;
+    s[1] += q2(vx2);
+    s[2] += q2(vy2);
+    s[3] += q4(vx2 * vx2);
+    s[4] += q4(vy2 * vy2);
+    s[5] += q4(e * e);
+    if (M > 0) {
+      const double k1 = 2.0 * M_PI / lay_.L * (y - lay_.ylo);
+      const double c1 = std::cos(k1), s1 = std::sin(k1);
+      double c = c1, sn = s1;
+      for (int m = 0; m < M; m++) {
+        s[StripLayout::BASE + m] += q2(e * c);
+        s[StripLayout::BASE + M + m] += q2(e * sn);
+        const double cn = c * c1 - sn * s1;
+        sn = sn * c1 + c * s1;
+        c = cn;
+      }
+    }
+    if (!counts_.empty()) {
+      const int cl = lay_.cell(x, y);
+      if (cl >= 0) counts_[cl]++;
+    }
+  }
+
+  void add_atoms(const double *const *x, const double *const *v, const int *mask, int groupbit,
+                 int n) override
+  {
+    for (int k = 0; k < n; k++)
+      if (mask[k] & groupbit) add(x[k][0], x[k][1], v[k][0], v[k][1]);
+  }
+
+  // the 128-bit sums as four 32-bit limbs in int64 (summed without overflow), one MPI call
+  void allreduce(MPI_Comm comm) override
+  {
+    int nranks = 1;
+    MPI_Comm_size(comm, &nranks);
+    if (nranks > 1) {
+      std::vector<int64_t> limbs(4 * acc_.size());
+      for (size_t i = 0; i < acc_.size(); i++) split_limbs(acc_[i], &limbs[4 * i]);
+      MPI_Allreduce(MPI_IN_PLACE, limbs.data(), static_cast<int>(limbs.size()), MPI_INT64_T,
+                    MPI_SUM, comm);
+      for (size_t i = 0; i < acc_.size(); i++) acc_[i] = join_limbs(&limbs[4 * i]);
+    }
+    if (!counts_.empty())
+      MPI_Allreduce(MPI_IN_PLACE, counts_.data(), static_cast<int>(counts_.size()), MPI_INT,
+                    MPI_SUM, comm);
+  }
+
+  void values(double *out) const override
+  {
+    const int K = lay_.per_slot();
+    for (size_t k = 0; k < acc_.size(); k++) {
+      const int q = static_cast<int>(k % K);
+      const double quantum = (q == 0) ? 1.0 : (q >= 3 && q <= 5) ? quantum4_ : quantum2_;
+      out[k] = finite_ ? static_cast<double>(acc_[k]) * quantum : std::nan("");
+    }
+    if (!counts_.empty())
+      out[acc_.size()] = *std::max_element(counts_.begin(), counts_.end());
+  }
+
+ private:
+  int64_t q2(double t) const { return std::llrint(t * scale2_); }
+  int64_t q4(double t) const { return std::llrint(t * scale4_); }
+
+  StripLayout lay_;
+  std::vector<__int128> acc_;
+  std::vector<int> counts_;
+  double scale2_ = 1.0, quantum2_ = 1.0, scale4_ = 1.0, quantum4_ = 1.0;
+  bool finite_ = true;    // false: a velocity not finite (every sum NaN)
 };
 
 }    // namespace GranFluct

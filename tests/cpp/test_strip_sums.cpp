@@ -126,6 +126,48 @@ static void test_order_independence()
   CHECK(a == b, "the same atoms in another order give the same sums bit for bit");
 }
 
+static std::vector<double> quantized_of(const StripLayout &lay, const std::vector<Atom> &atoms)
+{
+  GranFluct::QuantizedStripSums s(lay);
+  s.clear();
+  std::vector<double> v(2 * atoms.size());
+  std::vector<const double *> vp(atoms.size());
+  std::vector<int> mask(atoms.size(), 1);
+  for (size_t k = 0; k < atoms.size(); k++) {
+    v[2 * k] = atoms[k].vx, v[2 * k + 1] = atoms[k].vy;
+    vp[k] = &v[2 * k];
+  }
+  s.begin(vp.data(), mask.data(), 1, static_cast<int>(atoms.size()), MPI_COMM_SELF);
+  for (const auto &p : atoms) s.add(p.x, p.y, p.vx, p.vy);
+  std::vector<double> out(lay.size());
+  s.values(out.data());
+  return out;
+}
+
+static void test_quantized_sums()
+{
+  const StripLayout lay = layout(6, 4, 3, 3);
+  auto atoms = gas(5000, 13);
+  const auto exact = sums_of(lay, atoms);
+  const auto a = quantized_of(lay, atoms);
+  double worst = 0.0;
+  for (size_t k = 0; k < exact.size(); k++)
+    worst = std::max(worst, std::fabs(a[k] - exact[k]) / std::max(1.0, std::fabs(exact[k])));
+  CHECK(worst < 1e-14, "quantized against exact sums: worst relative %.3g", worst);
+  std::reverse(atoms.begin(), atoms.end());
+  std::rotate(atoms.begin(), atoms.begin() + 777, atoms.end());
+  CHECK(quantized_of(lay, atoms) == a, "quantized sums: another order, the same bits");
+  // two "ranks" (halves) summed through the limbs: the sums of the whole, bit for bit
+  const __int128 big = (static_cast<__int128>(1) << 100) + 12345, neg = -big / 3 - 7;
+  int64_t la[4], lb[4], lc[4];
+  GranFluct::split_limbs(big, la);
+  GranFluct::split_limbs(neg, lb);
+  for (int j = 0; j < 4; j++) lc[j] = la[j] + lb[j];
+  CHECK(GranFluct::join_limbs(la) == big && GranFluct::join_limbs(lb) == neg,
+        "limbs: split and joined back");
+  CHECK(GranFluct::join_limbs(lc) == big + neg, "limbs: the limbs of a sum are summed limbs");
+}
+
 static void test_outside_skipped()
 {
   const auto atoms = gas(1000, 3);
@@ -140,12 +182,15 @@ static void test_outside_skipped()
   CHECK(with[0] > 0 && with[4 * K] > 0, "the gas has atoms on both sides (the test's premise)");
 }
 
-int main()
+int main(int argc, char **argv)
 {
+  MPI_Init(&argc, &argv);    // QuantizedStripSums::begin reduces its bound (MPI_COMM_SELF)
   test_slots();
   test_against_direct_sums();
   test_order_independence();
+  test_quantized_sums();
   test_outside_skipped();
   std::printf("strip sums: %d checks, %d failures\n", checks, failures);
+  MPI_Finalize();
   return failures ? 1 : 0;
 }
