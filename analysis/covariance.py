@@ -46,7 +46,8 @@ from . import estimators, theory
 from .io import DamagedFileError
 from .records import RunRecord, as_records
 from .results import Summary, VibratedSummary
-from .strips import FRAME_MODES, StripFrames, StripLayout, reduce_particles
+from .strips import (FRAME_MODES, StripFrames, StripLayout, reduce_particles,  # noqa: F401
+                     transverse_modes)  # transverse_modes: part of this module's API
 
 __all__ = ["EnergyCovariance", "transverse_modes", "saturation_separation",
            "covariance_of_run", "covariance_row", "covariance_table", "scan_groups",
@@ -56,30 +57,6 @@ __all__ = ["EnergyCovariance", "transverse_modes", "saturation_separation",
 #: those of a run's frames (analysis.strips.FRAME_MODES)
 DEFAULT_MODES = FRAME_MODES
 D = 2  # the vibrated gas is two-dimensional
-
-
-def transverse_modes(strip: np.ndarray, y: np.ndarray, e: np.ndarray, L: float, nbins: int,
-                     modes: int) -> np.ndarray:
-    """ê_s(k_m) = sum_{i in s} e_i exp(i k_m y_i), k_m = 2 pi m / L, for m = 0..modes.
-
-    Parameters
-    ----------
-    strip : int array (n,), the strip of every particle, in [0, nbins).
-    y : array (n,), positions along the periodic direction (sigma; any origin).
-    e : array (n,), energies of the particles.
-    L : float, the period along y.   nbins : int, S.   modes : int, M >= 0.
-
-    Returns
-    -------
-    complex ndarray of shape (S, M + 1); column 0 is the strip energies E_s.
-    """
-    m = np.arange(modes + 1)
-    w = e[:, None] * np.exp(2j * np.pi * np.outer(np.asarray(y, dtype=float) / L, m))
-    idx = (np.asarray(strip)[:, None] * (modes + 1) + m).ravel()
-    size = nbins * (modes + 1)
-    re = np.bincount(idx, w.real.ravel(), size)
-    im = np.bincount(idx, w.imag.ravel(), size)
-    return (re + 1j * im).reshape(nbins, modes + 1)
 
 
 def _cumulative(matrix: np.ndarray, sep: np.ndarray) -> np.ndarray:

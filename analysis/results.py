@@ -155,7 +155,7 @@ class StripPdf(_FromDict):
     density: np.ndarray = entry("density", "pdf at eps (1/energy)")
     err: np.ndarray = entry("err", "its error")
     theory: np.ndarray = entry("theory", "eq. (pdfstripe2) at eps (1/energy)")
-    empty_fraction: float = entry("empty_fraction", "fraction of frames with the strip empty")
+    empty_fraction: float = entry("empty_fraction", "fraction of samples with the strip empty")
     empty_theory: float = entry("empty_theory", "its theory, Poisson at mean_N")
     mean_N: float = entry("mean_N", "mean number of particles in the strip")
     T: float = entry("T", "temperature at x = H/2 (energy)")

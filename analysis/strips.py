@@ -28,7 +28,7 @@ import numpy as np
 
 __all__ = ["BASE_SUMS", "FRAME_MODES", "StripLayout", "StripFrames", "nominal_layout",
            "production_frames", "read_frames", "reduce_particles", "run_layout",
-           "summary_frames", "watch_cells"]
+           "summary_frames", "transverse_modes", "watch_cells"]
 
 #: the sums of a slot before its modes: count, vx^2, vy^2, vx^4, vy^4, e^2
 BASE_SUMS = 6
@@ -100,6 +100,30 @@ class StripLayout:
         return s
 
 
+def transverse_modes(strip: np.ndarray, y: np.ndarray, e: np.ndarray, L: float, nbins: int,
+                     modes: int) -> np.ndarray:
+    """ê_s(k_m) = sum_{i in s} e_i exp(i k_m y_i), k_m = 2 pi m / L, for m = 0..modes.
+
+    Parameters
+    ----------
+    strip : int array (n,), the strip of every particle, in [0, nbins).
+    y : array (n,), positions along the periodic direction (sigma; any origin).
+    e : array (n,), energies of the particles.
+    L : float, the period along y.   nbins : int, S.   modes : int, M >= 0.
+
+    Returns
+    -------
+    complex ndarray of shape (S, M + 1); column 0 is the strip energies E_s.
+    """
+    m = np.arange(modes + 1)
+    w = e[:, None] * np.exp(2j * np.pi * np.outer(np.asarray(y, dtype=float) / L, m))
+    idx = (np.asarray(strip)[:, None] * (modes + 1) + m).ravel()
+    size = nbins * (modes + 1)
+    re = np.bincount(idx, w.real.ravel(), size)
+    im = np.bincount(idx, w.imag.ravel(), size)
+    return (re + 1j * im).reshape(nbins, modes + 1)
+
+
 def reduce_particles(layout: StripLayout, x, y, vx, vy) -> np.ndarray:
     """One frame's sums (``layout.size`` numbers, the layout of the module docstring) from
     the disks' positions and velocities: what ``compute strip/sums`` gives at that step, to
@@ -120,12 +144,9 @@ def reduce_particles(layout: StripLayout, x, y, vx, vy) -> np.ndarray:
     for q, w in enumerate((None, vx2, vy2, vx2 * vx2, vy2 * vy2, e * e)):
         out[:, q] = np.bincount(slot, w, S2)
     if M:
-        m = np.arange(1, M + 1)
-        phase = np.exp(2j * np.pi * np.outer(np.mod(y, layout.L) / layout.L, m)) * e[:, None]
-        idx = (slot[:, None] * M + (m - 1)).ravel()
-        out[:, BASE_SUMS:BASE_SUMS + M] = np.bincount(idx, phase.real.ravel(),
-                                                      S2 * M).reshape(S2, M)
-        out[:, BASE_SUMS + M:] = np.bincount(idx, phase.imag.ravel(), S2 * M).reshape(S2, M)
+        modes = transverse_modes(slot, np.mod(y, layout.L), e, layout.L, S2, M)[:, 1:]
+        out[:, BASE_SUMS:BASE_SUMS + M] = modes.real
+        out[:, BASE_SUMS + M:] = modes.imag
     flat = out.ravel()
     nx, ny = layout.cells
     if nx > 0:

@@ -118,13 +118,85 @@ class StripSumsBase {
   virtual void values(double *out) const = 0;
 };
 
+// the loops over the atoms of a kind of sums Self (its add_one, inlined in them)
+template <class Self> class StripSumsOf : public StripSumsBase {
+ public:
+  void add(double x, double y, double vx, double vy) override
+  {
+    static_cast<Self *>(this)->add_one(x, y, vx, vy);
+  }
+  void add_atoms(const double *const *x, const double *const *v, const int *mask, int groupbit,
+                 int n) override
+  {
+    Self *self = static_cast<Self *>(this);
+    for (int k = 0; k < n; k++)
+      if (mask[k] & groupbit) self->add_one(x[k][0], x[k][1], v[k][0], v[k][1]);
+  }
+};
+
+// the K terms of one atom in the order of a slot's sums: f(q, term), q = 0..K-1 (q = 0:
+// the count; the modes by the angle-addition recurrence from sin and cos of k_1 y)
+template <class F>
+inline void strip_terms(const StripLayout &lay, double y, double vx, double vy, F &&f)
+{
+  const double vx2 = vx * vx, vy2 = vy * vy, e = 0.5 * (vx2 + vy2);
+  f(0, 1.0);
+  f(1, vx2);
+  f(2, vy2);
+  f(3, vx2 * vx2);
+  f(4, vy2 * vy2);
+  f(5, e * e);
+  const int M = lay.modes;
+  if (M == 0) return;
+  const double k1 = 2.0 * M_PI / lay.L * (y - lay.ylo);
+  const double c1 = std::cos(k1), s1 = std::sin(k1);
+  double c = c1, sn = s1;
+  for (int m = 0; m < M; m++) {
+    f(StripLayout::BASE + m, e * c);
+    f(StripLayout::BASE + M + m, e * sn);
+    const double cn = c * c1 - sn * s1;
+    sn = sn * c1 + c * s1;
+    c = cn;
+  }
+}
+
+// the occupation watch: atoms per cell of the layout's NX x NY grid (none without cells)
+class CellWatch {
+ public:
+  explicit CellWatch(const StripLayout &lay) :
+      lay_(lay), counts_(lay.cells() ? static_cast<size_t>(lay.nx) * lay.ny : 0, 0)
+  {
+  }
+  void clear() { std::fill(counts_.begin(), counts_.end(), 0); }
+  void add(double x, double y)
+  {
+    if (counts_.empty()) return;
+    const int c = lay_.cell(x, y);
+    if (c >= 0) counts_[c]++;
+  }
+  void allreduce(MPI_Comm comm)
+  {
+    if (!counts_.empty())
+      MPI_Allreduce(MPI_IN_PLACE, counts_.data(), static_cast<int>(counts_.size()), MPI_INT,
+                    MPI_SUM, comm);
+  }
+  // the largest count after the slots' sums (out[n]), if the layout watches cells
+  void value(double *out, size_t n) const
+  {
+    if (!counts_.empty()) out[n] = *std::max_element(counts_.begin(), counts_.end());
+  }
+
+ private:
+  StripLayout lay_;
+  std::vector<int> counts_;
+};
+
 // Sum = ExactSum (the same numbers on any number of ranks) or DoubleSum (double precision:
 // the last bits depend on the order of the atoms; ~10x cheaper, for an engine on one rank)
-template <class Sum> class StripSums : public StripSumsBase {
+template <class Sum> class StripSums : public StripSumsOf<StripSums<Sum>> {
  public:
   explicit StripSums(const StripLayout &lay) :
-      lay_(lay), sums_(static_cast<size_t>(lay.slots()) * lay.per_slot()),
-      counts_(lay.cells() ? static_cast<size_t>(lay.nx) * lay.ny : 0, 0)
+      lay_(lay), sums_(static_cast<size_t>(lay.slots()) * lay.per_slot()), cells_(lay)
   {
   }
 
@@ -133,72 +205,36 @@ template <class Sum> class StripSums : public StripSumsBase {
   void clear() override
   {
     for (auto &s : sums_) s = Sum();
-    std::fill(counts_.begin(), counts_.end(), 0);
+    cells_.clear();
   }
 
   // one atom's terms
-  void add(double x, double y, double vx, double vy) override
+  void add_one(double x, double y, double vx, double vy)
   {
-    const int K = lay_.per_slot(), M = lay_.modes;
     const int slot = lay_.slot(x);
     if (!lay_.outside && (slot == 0 || slot == lay_.nbins + 1)) return;
-    Sum *s = &sums_[static_cast<size_t>(slot) * K];
-    const double vx2 = vx * vx, vy2 = vy * vy, e = 0.5 * (vx2 + vy2);
-    s[0].add(1.0);
-    s[1].add(vx2);
-    s[2].add(vy2);
-    s[3].add(vx2 * vx2);
-    s[4].add(vy2 * vy2);
-    s[5].add(e * e);
-    if (M > 0) add_modes(s + StripLayout::BASE, y, e);
-    if (!counts_.empty()) {
-      const int c = lay_.cell(x, y);
-      if (c >= 0) counts_[c]++;
-    }
-  }
-
-  void add_atoms(const double *const *x, const double *const *v, const int *mask, int groupbit,
-                 int n) override
-  {
-    for (int k = 0; k < n; k++)
-      if (mask[k] & groupbit) add(x[k][0], x[k][1], v[k][0], v[k][1]);
+    Sum *s = &sums_[static_cast<size_t>(slot) * lay_.per_slot()];
+    strip_terms(lay_, y, vx, vy, [s](int q, double t) { s[q].add(t); });
+    cells_.add(x, y);
   }
 
   void allreduce(MPI_Comm comm) override
   {
     allreduce_all(sums_, comm);
-    if (!counts_.empty())
-      MPI_Allreduce(MPI_IN_PLACE, counts_.data(), static_cast<int>(counts_.size()), MPI_INT,
-                    MPI_SUM, comm);
+    cells_.allreduce(comm);
   }
 
   // the output vector (layout().size() values): each sum rounded once
   void values(double *out) const override
   {
     for (size_t k = 0; k < sums_.size(); k++) out[k] = value_of(sums_[k]);
-    if (!counts_.empty())
-      out[sums_.size()] = *std::max_element(counts_.begin(), counts_.end());
+    cells_.value(out, sums_.size());
   }
 
  private:
-  void add_modes(Sum *s, double y, double e)
-  {
-    const int M = lay_.modes;
-    const double k1 = 2.0 * M_PI / lay_.L * (y - lay_.ylo);
-    const double c1 = std::cos(k1), s1 = std::sin(k1);
-    double c = c1, sn = s1;
-    for (int m = 0; m < M; m++) {
-      s[m].add(e * c);
-      s[M + m].add(e * sn);
-      const double cn = c * c1 - sn * s1;
-      sn = sn * c1 + c * s1;
-      c = cn;
-    }
-  }
-
   StripLayout lay_;
   std::vector<Sum> sums_;
-  std::vector<int> counts_;
+  CellWatch cells_;
 };
 
 // a 128-bit integer as four 32-bit limbs in int64 (the top one signed), and back: limbs of
@@ -223,22 +259,23 @@ inline __int128 join_limbs(const int64_t *limbs)
 // the multiples summed exactly as 128-bit integers (order- and partition-independent, one
 // MPI call).  The quantum of a column is 2^-62 times the frame's bound of its terms (the
 // largest |v|^2 over every rank's atoms, or its square, rounded up to a power of two; an
-// MPI max), so that a term carries 62 bits and a sum is exact for up to 2^64 terms.  The
-// result differs from the exact sum of the doubles by at most N quantum / 2 (relative to a
-// sum of N terms: 2^-63 times the ratio of the largest term to the mean one), about 1 ns a
-// term against the 3-6 ns of ExactSum: the frames of a multi-rank engine (fix dsmc).
-class QuantizedStripSums : public StripSumsBase {
+// MPI max), so that a term carries 62 bits and a sum is exact for up to 2^64 terms; the
+// count's quantum is 1.  The result differs from the exact sum of the doubles by at most
+// N quantum / 2 (relative to a sum of N terms: 2^-63 times the ratio of the largest term to
+// the mean one), about 1 ns a term against the 3-6 ns of ExactSum: the frames of a
+// multi-rank engine (fix dsmc).
+class QuantizedStripSums : public StripSumsOf<QuantizedStripSums> {
  public:
   explicit QuantizedStripSums(const StripLayout &lay) :
-      lay_(lay), acc_(static_cast<size_t>(lay.slots()) * lay.per_slot()),
-      counts_(lay.cells() ? static_cast<size_t>(lay.nx) * lay.ny : 0, 0)
+      lay_(lay), acc_(static_cast<size_t>(lay.slots()) * lay.per_slot()), cells_(lay),
+      scale_(lay.per_slot(), 1.0), quantum_(lay.per_slot(), 1.0)
   {
   }
 
   void clear() override
   {
     std::fill(acc_.begin(), acc_.end(), 0);
-    std::fill(counts_.begin(), counts_.end(), 0);
+    cells_.clear();
   }
 
   void begin(const double *const *v, const int *mask, int groupbit, int n, MPI_Comm comm) override
@@ -248,50 +285,26 @@ class QuantizedStripSums : public StripSumsBase {
       if (mask[k] & groupbit) vmax2 = std::max(vmax2, v[k][0] * v[k][0] + v[k][1] * v[k][1]);
     MPI_Allreduce(MPI_IN_PLACE, &vmax2, 1, MPI_DOUBLE, MPI_MAX, comm);
     finite_ = std::isfinite(vmax2);
-    // bounds 2^b2 >= vmax^2 and 2^b4 >= vmax^4 (e <= vmax^2/2, e^2 <= vmax^4/4)
+    // bounds 2^b2 >= vmax^2 and 2^(2 b2) >= vmax^4 (e <= vmax^2/2, e^2 <= vmax^4/4)
     int b2 = 0;
-    std::frexp(vmax2 > 0.0 && std::isfinite(vmax2) ? vmax2 : 1.0, &b2);
-    const int b4 = 2 * b2;
-    scale2_ = std::ldexp(1.0, 62 - b2), quantum2_ = std::ldexp(1.0, b2 - 62);
-    scale4_ = std::ldexp(1.0, 62 - b4), quantum4_ = std::ldexp(1.0, b4 - 62);
+    std::frexp(vmax2 > 0.0 && finite_ ? vmax2 : 1.0, &b2);
+    for (int q = 1; q < lay_.per_slot(); q++) {
+      const int bound = (q >= 3 && q <= 5) ? 2 * b2 : b2;    // vx^4, vy^4, e^2: 4th powers
+      scale_[q] = std::ldexp(1.0, 62 - bound);
+      quantum_[q] = std::ldexp(1.0, bound - 62);
+    }
   }
 
-  void add(double x, double y, double vx, double vy) override
+  // one atom's terms
+  void add_one(double x, double y, double vx, double vy)
   {
-    const int K = lay_.per_slot(), M = lay_.modes;
     const int slot = lay_.slot(x);
     if (!finite_ || (!lay_.outside && (slot == 0 || slot == lay_.nbins + 1))) return;
-    __int128 *s = &acc_[static_cast<size_t>(slot) * K];
-    const double vx2 = vx * vx, vy2 = vy * vy, e = 0.5 * (vx2 + vy2);
-    s[0] += 1;
-    s[1] += q2(vx2);
-    s[2] += q2(vy2);
-    s[3] += q4(vx2 * vx2);
-    s[4] += q4(vy2 * vy2);
-    s[5] += q4(e * e);
-    if (M > 0) {
-      const double k1 = 2.0 * M_PI / lay_.L * (y - lay_.ylo);
-      const double c1 = std::cos(k1), s1 = std::sin(k1);
-      double c = c1, sn = s1;
-      for (int m = 0; m < M; m++) {
-        s[StripLayout::BASE + m] += q2(e * c);
-        s[StripLayout::BASE + M + m] += q2(e * sn);
-        const double cn = c * c1 - sn * s1;
-        sn = sn * c1 + c * s1;
-        c = cn;
-      }
-    }
-    if (!counts_.empty()) {
-      const int cl = lay_.cell(x, y);
-      if (cl >= 0) counts_[cl]++;
-    }
-  }
-
-  void add_atoms(const double *const *x, const double *const *v, const int *mask, int groupbit,
-                 int n) override
-  {
-    for (int k = 0; k < n; k++)
-      if (mask[k] & groupbit) add(x[k][0], x[k][1], v[k][0], v[k][1]);
+    __int128 *s = &acc_[static_cast<size_t>(slot) * lay_.per_slot()];
+    const double *scale = scale_.data();
+    strip_terms(lay_, y, vx, vy,
+                [s, scale](int q, double t) { s[q] += std::llrint(t * scale[q]); });
+    cells_.add(x, y);
   }
 
   // the 128-bit sums as four 32-bit limbs in int64 (summed without overflow), one MPI call
@@ -306,32 +319,23 @@ class QuantizedStripSums : public StripSumsBase {
                     MPI_SUM, comm);
       for (size_t i = 0; i < acc_.size(); i++) acc_[i] = join_limbs(&limbs[4 * i]);
     }
-    if (!counts_.empty())
-      MPI_Allreduce(MPI_IN_PLACE, counts_.data(), static_cast<int>(counts_.size()), MPI_INT,
-                    MPI_SUM, comm);
+    cells_.allreduce(comm);
   }
 
   void values(double *out) const override
   {
-    const int K = lay_.per_slot();
-    for (size_t k = 0; k < acc_.size(); k++) {
-      const int q = static_cast<int>(k % K);
-      const double quantum = (q == 0) ? 1.0 : (q >= 3 && q <= 5) ? quantum4_ : quantum2_;
-      out[k] = finite_ ? static_cast<double>(acc_[k]) * quantum : std::nan("");
-    }
-    if (!counts_.empty())
-      out[acc_.size()] = *std::max_element(counts_.begin(), counts_.end());
+    const size_t K = quantum_.size();
+    for (size_t k = 0; k < acc_.size(); k++)
+      out[k] = finite_ ? static_cast<double>(acc_[k]) * quantum_[k % K] : std::nan("");
+    cells_.value(out, acc_.size());
   }
 
  private:
-  int64_t q2(double t) const { return std::llrint(t * scale2_); }
-  int64_t q4(double t) const { return std::llrint(t * scale4_); }
-
   StripLayout lay_;
   std::vector<__int128> acc_;
-  std::vector<int> counts_;
-  double scale2_ = 1.0, quantum2_ = 1.0, scale4_ = 1.0, quantum4_ = 1.0;
-  bool finite_ = true;    // false: a velocity not finite (every sum NaN)
+  CellWatch cells_;
+  std::vector<double> scale_, quantum_;    // per column of a slot (column 0, the count: 1)
+  bool finite_ = true;                     // false: a velocity not finite (every sum NaN)
 };
 
 }    // namespace GranFluct

@@ -68,15 +68,36 @@ static std::vector<Atom> gas(int n, unsigned seed)
   return a;
 }
 
-template <class Sum = ExactSum>
-static std::vector<double> sums_of(const StripLayout &lay, const std::vector<Atom> &atoms)
+// the frame's sums of the atoms by the sums s (begin, the atoms one by one, values)
+static std::vector<double> frame_of(GranFluct::StripSumsBase &s, const StripLayout &lay,
+                                    const std::vector<Atom> &atoms)
 {
-  StripSums<Sum> s(lay);
+  std::vector<double> v(2 * atoms.size());
+  std::vector<const double *> vp(atoms.size());
+  std::vector<int> mask(atoms.size(), 1);
+  for (size_t k = 0; k < atoms.size(); k++) {
+    v[2 * k] = atoms[k].vx, v[2 * k + 1] = atoms[k].vy;
+    vp[k] = &v[2 * k];
+  }
   s.clear();
+  s.begin(vp.data(), mask.data(), 1, static_cast<int>(atoms.size()), MPI_COMM_SELF);
   for (const auto &p : atoms) s.add(p.x, p.y, p.vx, p.vy);
   std::vector<double> out(lay.size());
   s.values(out.data());
   return out;
+}
+
+template <class Sum = ExactSum>
+static std::vector<double> sums_of(const StripLayout &lay, const std::vector<Atom> &atoms)
+{
+  StripSums<Sum> s(lay);
+  return frame_of(s, lay, atoms);
+}
+
+static std::vector<double> quantized_of(const StripLayout &lay, const std::vector<Atom> &atoms)
+{
+  GranFluct::QuantizedStripSums s(lay);
+  return frame_of(s, lay, atoms);
 }
 
 static void test_against_direct_sums()
@@ -124,24 +145,6 @@ static void test_order_independence()
   std::rotate(atoms.begin(), atoms.begin() + 1234, atoms.end());
   const auto b = sums_of(lay, atoms);
   CHECK(a == b, "the same atoms in another order give the same sums bit for bit");
-}
-
-static std::vector<double> quantized_of(const StripLayout &lay, const std::vector<Atom> &atoms)
-{
-  GranFluct::QuantizedStripSums s(lay);
-  s.clear();
-  std::vector<double> v(2 * atoms.size());
-  std::vector<const double *> vp(atoms.size());
-  std::vector<int> mask(atoms.size(), 1);
-  for (size_t k = 0; k < atoms.size(); k++) {
-    v[2 * k] = atoms[k].vx, v[2 * k + 1] = atoms[k].vy;
-    vp[k] = &v[2 * k];
-  }
-  s.begin(vp.data(), mask.data(), 1, static_cast<int>(atoms.size()), MPI_COMM_SELF);
-  for (const auto &p : atoms) s.add(p.x, p.y, p.vx, p.vy);
-  std::vector<double> out(lay.size());
-  s.values(out.data());
-  return out;
 }
 
 static void test_quantized_sums()
