@@ -81,7 +81,7 @@ SNAPSHOTS_PER_RUN = 20
 #: dump_interval): the profile's per-strip sums decorrelate in about one frame at this
 #: interval (their tau_int, 1.1 frames in the N = 1000 square box), so that sparser frames
 #: lose statistics: frames every 16 mean free times gave the fitted T0 a seed-to-seed
-#: scatter 3.5 times that of frames every 2 (docs/validation/output.md)
+#: scatter 3.5 +- 2 times that of frames every 2 (3 and 4 seeds, docs/validation/output.md)
 DUMP_EVERY_DEFAULT = 2.0
 #: the default sample interval of a vibrated run (VibratedParameters.sample_interval), mean
 #: free times: the energy's correlation time is tens to hundreds of them, and an exact sample
