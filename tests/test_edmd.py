@@ -8,6 +8,7 @@ of the time series, or the spread of independent replicas).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -560,3 +561,60 @@ def test_refuses_two_ranks(lammps):
     assert res.returncode != 0
     assert ("Fix edmd runs on one MPI rank, found 2 ranks; run independent systems in parallel "
             "with granfluct sweep") in res.log + res.stdout
+
+
+# ---------------------------------------------------------------------------
+# the engine's trajectory, bit for bit, against the one recorded
+
+TRAJECTORY_FILE = Path(__file__).parent / "data" / "edmd_trajectories.json"
+TRAJECTORY_CASES = {  # what the engine's templates and drives do: d, system, fix arguments
+    "2d-none": (2, "lattice", "alpha 0.8"),
+    "3d-none": (3, "lattice", "alpha 0.9"),
+    "2d-gaussian": (2, "lattice", "alpha 0.7 thermostat gaussian 0.2"),
+    "3d-gaussian-tc": (3, "lattice", "alpha 0.5 thermostat gaussian 0.3 tc 0.02"),
+    "2d-noise": (2, "lattice", "alpha 0.8 thermostat noise 0.5 5"),
+    "2d-sine": (2, "walls", "sine 0.3 20.0 alpha_w 0.95 position 0.0"),
+    "2d-sawtooth": (2, "walls", "sawtooth 1.0"),
+    "2d-thermal": (2, "walls", "thermal 1.5 seed 7"),
+    "3d-thermal": (3, "walls", "thermal 1.5 seed 7"),
+}
+
+
+def trajectory_digest(lammps, case: str) -> str:
+    """SHA-256 of the final atoms (%.17g) and of the fix's outputs after a short run."""
+    import hashlib
+
+    from test_edmd_walls import walled_gas
+
+    d, system, args = TRAJECTORY_CASES[case]
+    if system == "lattice":
+        script = lattice_system(d, 0.3, 12 if d == 2 else 5) + f"fix md all edmd {args}\n"
+        steps = 200
+    else:
+        script = walled_gas(d, args, N=200)
+        steps = 500
+    res = lammps(script + f"run {steps}\n" + FINAL + "print \"WALLS $(f_md[8]) "
+                 "$(f_md[10]:%.17g) $(f_md[11]) $(f_md[12])\"\n", name=case)
+    assert values(res, "FIX")[2] > 1000  # chaotic: a changed bit anywhere shows
+    text = "\n".join(" ".join(row) for row in dump_atoms(res.cwd / "final.txt"))
+    text += "\n" + [ln for ln in res.log.splitlines() if ln.startswith("FIX ")][-1]
+    text += "\n" + [ln for ln in res.log.splitlines() if ln.startswith("WALLS ")][-1]
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+@pytest.mark.parametrize("case", list(TRAJECTORY_CASES))
+def test_trajectory_is_the_recorded_one(lammps, case):
+    """A refactoring of the engine leaves every trajectory as it was, bit for bit.  A change
+    of the algorithm (event order, arithmetic) changes them: the file is then regenerated
+    on purpose, with `GRANFLUCT_RECORD_TRAJECTORIES=1 pytest tests/test_edmd.py -k recorded`,
+    and the commit says why."""
+    import json
+    import os
+
+    digest = trajectory_digest(lammps, case)
+    if os.environ.get("GRANFLUCT_RECORD_TRAJECTORIES") == "1":
+        record = json.loads(TRAJECTORY_FILE.read_text()) if TRAJECTORY_FILE.exists() else {}
+        record[case] = digest
+        TRAJECTORY_FILE.write_text(json.dumps(dict(sorted(record.items())), indent=1) + "\n")
+    recorded = json.loads(TRAJECTORY_FILE.read_text())[case]
+    assert digest == recorded, f"{case}: the trajectory changed"
