@@ -151,13 +151,11 @@ FixStyle(edmd,FixEDMD);
 namespace LAMMPS_NS {
 
 namespace EDMD {
-class Engine;    // the event-driven dynamics on the fix's own arrays (fix_edmd.cpp)
+class Engine;    // the event-driven dynamics on the fix's own arrays (edmd_engine.h)
 }
 
 class FixEDMD : public Fix {
  public:
-  // the energy source: none (free cooling), a thermostat, or a driving wall (>= SINE)
-  enum Drive { NONE = 0, GAUSSIAN = 1, NOISE = 2, SINE = 3, SAWTOOTH = 4, THERMAL = 5 };
   // default tau_k: the noise injects this fraction of the kinetic energy per kick,
   // xi2 tau_k / T (0.027 Enskog mean free times at alpha = 0.5, 0.1 at 0.9, 1 at 0.99
   // in 2D), at most one mean free time (KICK_MAX_MFT); granfluct study kick-interval
@@ -190,7 +188,7 @@ class FixEDMD : public Fix {
 
  private:
   double alpha, sigma, gamma, xi2, tau_k, tc, cell_request;
-  int drive, check, rebuild_every;
+  int drive, check, rebuild_every;    // drive: EDMD::Drive (edmd_engine.h)
   // walls
   double amplitude, omega, vwall, twall, alpha_w, x0;
   int x0_set, seed, xhi_elastic;
