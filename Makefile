@@ -60,12 +60,13 @@ $(PLUGIN): $(PLUGIN_SRC) $(PLUGIN_HDR) $(STAMP)
 	mv $@.tmp $@
 
 test-cpp: $(BUILD)/test_random $(BUILD)/test_exact_sum $(BUILD)/test_format \
-          $(BUILD)/test_dsmc_parts $(BUILD)/test_strip_sums
+          $(BUILD)/test_dsmc_parts $(BUILD)/test_strip_sums $(BUILD)/test_edmd_parts
 	$(BUILD)/test_random
 	$(BUILD)/test_exact_sum
 	$(BUILD)/test_format
 	$(BUILD)/test_dsmc_parts
 	$(BUILD)/test_strip_sums
+	$(BUILD)/test_edmd_parts
 
 $(BUILD)/test_random: tests/cpp/test_random.cpp src_fix/granfluct_random.h
 	@mkdir -p $(BUILD)
@@ -80,6 +81,13 @@ $(BUILD)/test_dsmc_parts: tests/cpp/test_dsmc_parts.cpp $(wildcard src_fix/dsmc_
                           src_fix/granfluct_moments.h src_fix/granfluct_random.h
 	@mkdir -p $(BUILD)
 	g++ -std=c++17 -O3 -fno-math-errno -Isrc_fix $< -o $@
+
+# fix edmd's engine without LAMMPS (src_fix/edmd_*), -O3 -fno-math-errno as the plugin
+$(BUILD)/test_edmd_parts: tests/cpp/test_edmd_parts.cpp src_fix/edmd_engine.cpp \
+                          $(wildcard src_fix/edmd_*.h) src_fix/granfluct_random.h \
+                          src_fix/granfluct_wall_laws.h
+	@mkdir -p $(BUILD)
+	g++ -std=c++17 -O3 -fno-math-errno -Isrc_fix $< src_fix/edmd_engine.cpp -o $@
 
 # compute strip/sums' kernel (exact sums: <mpi.h>), -O3 -fno-math-errno as the plugin
 $(BUILD)/test_strip_sums: tests/cpp/test_strip_sums.cpp src_fix/strip_sums.h src_fix/granfluct_exact_sum.h src_fix/granfluct_random.h $(STAMP)
