@@ -73,19 +73,22 @@ struct Best {
 template <int DIM>
 GF_INLINE double pair_time(const double *r, const double *u, double sigma2, double t, double bound)
 {
+  // without branches on the data (a scan's pairs are approaching or not at random: a
+  // branch per test was most of the mispredictions of a run); the cases as masks
   double b = 0.0, r2 = 0.0, u2 = 0.0;
-  for (int a = 0; a < DIM; a++) b += r[a] * u[a];
-  if (b >= 0.0) return INF;
   for (int a = 0; a < DIM; a++) {
+    b += r[a] * u[a];
     r2 += r[a] * r[a];
     u2 += u[a] * u[a];
   }
   const double c = r2 - sigma2;
-  if (c <= 0.0) return t;    // overlapping and approaching: collide now
-  if (c >= -2.0 * b * (bound - t)) return INF;
   const double disc = b * b - u2 * c;
-  if (disc < 0.0) return INF;
-  return t + c / (-b + std::sqrt(disc));
+  const double root = std::sqrt(disc > 0.0 ? disc : 0.0);
+  const double s = c / (-b + root);
+  const bool approaching = b < 0.0;
+  const bool hit = approaching & (disc >= 0.0) & (c < -2.0 * b * (bound - t));
+  const double tc = hit ? t + s : INF;
+  return (approaching & (c <= 0.0)) ? t : tc;    // overlapping and approaching: collide now
 }
 
 /* ----------------------------------------------------------------------
@@ -169,26 +172,21 @@ template <int DIM, bool WALLED> class CellGrid {
   // code 2 a + (direction > 0); with walls the outer x faces are left out
   GF_INLINE void next_crossing(const Particle<DIM> &q, double &best, int &code) const
   {
+    // the face ahead along each dimension, selected without branches (the signs of the
+    // velocity are random: a branch per dimension was a misprediction in two)
     const int *c = q.c;
     best = INF;
     code = 0;
     for (int a = 0; a < DIM; a++) {
       const double va = q.v[a];
+      const int up = va > 0.0;
+      bool moving = va != 0.0;
       if constexpr (WALLED)
-        if (a == 0 && (va > 0.0 ? c[0] == ncell[0] - 2 : c[0] == 1)) continue;
-      if (va > 0.0) {
-        const double s = (lo[a] + (c[a] + 1) * w[a] - q.x[a]) / va;
-        if (s < best) {
-          best = s;
-          code = 2 * a + 1;
-        }
-      } else if (va < 0.0) {
-        const double s = (lo[a] + c[a] * w[a] - q.x[a]) / va;
-        if (s < best) {
-          best = s;
-          code = 2 * a;
-        }
-      }
+        if (a == 0) moving = moving & (c[0] != (up ? ncell[0] - 2 : 1));
+      const double s = (lo[a] + (c[a] + up) * w[a] - q.x[a]) / va;
+      const bool earlier = moving & (s < best);
+      best = earlier ? s : best;
+      code = earlier ? 2 * a + up : code;
     }
   }
 
@@ -233,9 +231,9 @@ template <int DIM, bool WALLED> class CellGrid {
   {
     const Particle<DIM> &qi = part[i];
     bool found = false;
+    // i itself (r = u = 0, not approaching) gives INF: no test for it
     for (int j = head[cell]; j >= 0; j = part[j].next) {
       const Particle<DIM> &qj = part[j];
-      if (j == i) continue;
       const double s = t - qj.t;
       double r[DIM], u[DIM];
       for (int a = 0; a < DIM; a++) {
@@ -243,11 +241,10 @@ template <int DIM, bool WALLED> class CellGrid {
         u[a] = qj.v[a] - qi.v[a];
       }
       const double tc = pair_time<DIM>(r, u, sigma2, t, best.t);
-      if (tc < best.t) {
-        best.t = tc;
-        best.j = j;
-        found = true;
-      }
+      const bool better = tc < best.t;
+      best.t = better ? tc : best.t;
+      best.j = better ? j : best.j;
+      found |= better;
     }
     return found;
   }
@@ -268,7 +265,19 @@ template <int DIM, bool WALLED> class CellGrid {
     const double *sh0 = &nb_shift[0][3 * c[0]], *sh1 = &nb_shift[1][3 * c[1]];
     bool found = false;
     double shift[3];
-    if constexpr (DIM == 2) {
+    if constexpr (DIM == 2 && !ALL) {
+      // the new row or column of 3 cells, one loop of fixed length whichever the axis
+      const int a = code >> 1, o = (code & 1) ? 2 : 0;
+      const int fixed = a == 0 ? cell0[o] : cell1[o];
+      const double fixed_shift = a == 0 ? sh0[o] : sh1[o];
+      const int *run = a == 0 ? cell1 : cell0;
+      const double *run_shift = a == 0 ? sh1 : sh0;
+      for (int k = 0; k < 3; k++) {
+        shift[a] = fixed_shift;
+        shift[1 - a] = run_shift[k];
+        found |= scan_cell(part, i, fixed + run[k], shift, t, best);
+      }
+    } else if constexpr (DIM == 2) {
       for (int o1 = lo_[1]; o1 <= hi_[1]; o1++) {
         shift[1] = sh1[o1];
         for (int o0 = lo_[0]; o0 <= hi_[0]; o0++) {
