@@ -20,6 +20,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <limits>
 #include <vector>
 
 namespace LAMMPS_NS {
@@ -70,6 +72,19 @@ struct Best {
    rejected before the square root.
 ------------------------------------------------------------------------- */
 
+// a or b by a mask, without a branch (the compiler may turn a ?: of doubles into one)
+GF_INLINE double select(bool which, double a, double b)
+{
+  uint64_t ua, ub;
+  std::memcpy(&ua, &a, 8);
+  std::memcpy(&ub, &b, 8);
+  const uint64_t m = -(uint64_t) which;
+  const uint64_t r = (ua & m) | (ub & ~m);
+  double out;
+  std::memcpy(&out, &r, 8);
+  return out;
+}
+
 template <int DIM>
 GF_INLINE double pair_time(const double *r, const double *u, double sigma2, double t, double bound)
 {
@@ -83,12 +98,12 @@ GF_INLINE double pair_time(const double *r, const double *u, double sigma2, doub
   }
   const double c = r2 - sigma2;
   const double disc = b * b - u2 * c;
-  const double root = std::sqrt(disc > 0.0 ? disc : 0.0);
+  const double root = std::sqrt(select(disc > 0.0, disc, 0.0));
   const double s = c / (-b + root);
   const bool approaching = b < 0.0;
   const bool hit = approaching & (disc >= 0.0) & (c < -2.0 * b * (bound - t));
-  const double tc = hit ? t + s : INF;
-  return (approaching & (c <= 0.0)) ? t : tc;    // overlapping and approaching: collide now
+  const bool now = approaching & (c <= 0.0);    // overlapping and approaching: collide now
+  return select(now, t, select(hit, t + s, INF));
 }
 
 /* ----------------------------------------------------------------------
@@ -145,15 +160,32 @@ template <int DIM, bool WALLED> class CellGrid {
     }
   }
 
-  // empty lists
-  void clear() { head.assign(ncells, -1); }
+  // empty lists over n atoms; the lists end at the ghost, atom n of the particle array,
+  // whose links may be written without a test (its position is NaN: a pair test with it
+  // never predicts a collision)
+  void clear(int n)
+  {
+    ghost = n;
+    head.assign(ncells, ghost);
+  }
+  static void make_ghost(Particle<DIM> &q, int n)
+  {
+    q = Particle<DIM>();
+    for (int a = 0; a < DIM; a++) {
+      q.x[a] = std::numeric_limits<double>::quiet_NaN();
+      q.v[a] = 0.0;
+    }
+    q.t = 0.0;
+    q.next = n;
+    q.prev = -1;
+  }
 
   GF_INLINE void insert(Particle<DIM> *part, int i, int c)
   {
     const int h = head[c];
     part[i].next = h;
     part[i].prev = -1;
-    if (h >= 0) part[h].prev = i;
+    part[h].prev = i;    // the ghost's prev is never read
     head[c] = i;
     part[i].cell = c;
   }
@@ -165,7 +197,7 @@ template <int DIM, bool WALLED> class CellGrid {
       part[pv].next = nx;
     else
       head[part[i].cell] = nx;
-    if (nx >= 0) part[nx].prev = pv;
+    part[nx].prev = pv;
   }
 
   // the time from now to q's next crossing of a face of its cell (best, INF: none) and its
@@ -232,7 +264,7 @@ template <int DIM, bool WALLED> class CellGrid {
     const Particle<DIM> &qi = part[i];
     bool found = false;
     // i itself (r = u = 0, not approaching) gives INF: no test for it
-    for (int j = head[cell]; j >= 0; j = part[j].next) {
+    auto test = [&](int j) {
       const Particle<DIM> &qj = part[j];
       const double s = t - qj.t;
       double r[DIM], u[DIM];
@@ -245,7 +277,8 @@ template <int DIM, bool WALLED> class CellGrid {
       best.t = better ? tc : best.t;
       best.j = better ? j : best.j;
       found |= better;
-    }
+    };
+    for (int j = head[cell]; j != ghost; j = part[j].next) test(j);
     return found;
   }
 
@@ -321,7 +354,7 @@ template <int DIM, bool WALLED> class CellGrid {
           cell = cell * ncell[a] + idx[a][o[a]];
           shift[a] = sh[a][o[a]];
         }
-        for (int j = head[cell]; j >= 0; j = part[j].next) {
+        for (int j = head[cell]; j != ghost; j = part[j].next) {
           if (j <= i) continue;
           double r2 = 0.0;
           for (int a = 0; a < DIM; a++) {
@@ -345,6 +378,7 @@ template <int DIM, bool WALLED> class CellGrid {
   int ncell[3] = {1, 1, 1}, ncells = 1;
   double lo[3] = {0, 0, 0}, len[3] = {1, 1, 1}, w[3] = {1, 1, 1}, halflen[3] = {0.5, 0.5, 0.5};
   std::vector<int> head;
+  int ghost = 0;    // the end of every list (clear)
   // neighbour cells along each dimension: for coordinate c and offset o in {-1,0,1},
   // [3c + o + 1] = the neighbour's coordinate times the dimension's stride in the linear
   // cell index, and the shift of its atoms' periodic image

@@ -418,10 +418,11 @@ void EngineT<DIM, THERMO, TC>::load(const double *x, const double *v, const int 
   for (int c = 0; c < ncells; c++) start[c + 1] += start[c];
   for (int k = 0; k < n; k++) order[start[cin[k]]++] = k;
 
-  part.assign(n, Particle<DIM>());
+  part.assign(n + 1, Particle<DIM>());    // and the ghost that ends the cell lists
+  CellGrid<DIM, WALLED>::make_ghost(part[n], n);
   slot.assign(n, Slot());
   image.assign((size_t) DIM * n, 0);
-  grid.clear();
+  grid.clear(n);
   tlast.assign(TC ? n : 0, NEVER);
   frame.reset();
   if constexpr (THERMO == GAUSSIAN) frame.centre(v, n);

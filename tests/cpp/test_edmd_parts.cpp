@@ -145,9 +145,10 @@ template <int DIM> static void test_cells()
   const double L = 40.0, w = L / ncell;
   Params p = box_params<DIM>(n, L, ncell);
   CellGrid<DIM, false> grid(p);
-  std::vector<Particle<DIM>> part(n);
+  std::vector<Particle<DIM>> part(n + 1);    // and the ghost that ends the lists
+  CellGrid<DIM, false>::make_ghost(part[n], n);
   Xoshiro256pp rng(3 + DIM);
-  grid.clear();
+  grid.clear(n);
   // random positions without overlaps (ties of collisions "now" would make the earliest
   // partner ambiguous), random velocities
   for (int i = 0; i < n; i++) {
