@@ -91,6 +91,19 @@ def output_share(tree: Path, out: Path, window_fraction: float = 0.25) -> dict:
             "output_share": 1.0 - times["off"] / times["default"]}
 
 
+def event_counts(out: Path, method: str) -> dict:
+    """The pair collisions, cell crossings (0 for the DSMC) and wall impacts of the whole run:
+    the last row of its series (the fixes' cumulative counts, analysis.seriesfile.COLUMNS)."""
+    from analysis import seriesfile
+
+    names = seriesfile.columns(method.replace("-", "_") + ".in")
+    last = dict(zip(names, seriesfile.read_rows(out / "series.dat")[-1]))
+    coll = float(last["collisions"])
+    return {"pair_collisions": coll,
+            "crossings_per_collision": float(last.get("cell_crossings", 0.0)) / coll,
+            "wall_impacts_per_collision": float(last["wall_collisions"]) / coll}
+
+
 def measure(tree: Path, method: str, N: int, production: float) -> dict:
     """One `granfluct run` of ``tree``'s code in a fresh directory."""
     H = math.sqrt(N / 0.04)
@@ -118,6 +131,7 @@ def measure(tree: Path, method: str, N: int, production: float) -> dict:
         independent = prod_time / summary["tau_int_time"]
         frames_bytes = sum(v for k, v in files.items() if k != "traj.h5md")
         share = output_share(tree, out)
+        counts = event_counts(out, method)
     b = log_breakdown(logs)
     return {"tree": _commit(tree), "method": method, "N": N, "production": production,
             "command_s": wall, "lammps_launches_s": launch_s, "rest_s": wall - launch_s,
@@ -128,6 +142,8 @@ def measure(tree: Path, method: str, N: int, production: float) -> dict:
             **share, "files": files, "independent_frames": independent,
             "bytes_per_disk_per_independent_frame": frames_bytes / N / independent,
             "collisions_per_particle": summary.get("production_collisions_per_particle"),
+            **counts, "command_rate": counts["pair_collisions"] / wall,
+            "collisions_per_second": counts["pair_collisions"] / b["loop"],
             "N_f_over_Nd": summary["measured_over_theory"]["N_f_over_Nd"],
             "N_f_over_Nd_err": summary["measured_over_theory"]["N_f_over_Nd_err"],
             "T0_fit": summary["fit"]["T0"], "T0_fit_err": summary["fit"]["T0_err"]}
