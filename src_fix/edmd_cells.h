@@ -373,6 +373,14 @@ template <int DIM, bool WALLED> class CellGrid {
     return false;
   }
 
+  // the atoms of cell c, in the order of the scans (a test's view)
+  std::vector<int> atoms(const Particle<DIM> *part, int c) const
+  {
+    std::vector<int> out;
+    for (int j = head[c]; j != ghost; j = part[j].next) out.push_back(j);
+    return out;
+  }
+
  private:
   double sigma2;
   int ncell[3] = {1, 1, 1}, ncells = 1;

@@ -16,7 +16,7 @@ import pytest
 import granfluct
 from analysis import results, seriesfile
 from workflow import plan, rundir
-from workflow.schema import EDMD_THERMOSTATS
+from workflow.schema import EDMD_THERMOSTATS, run_from_mapping
 from workflow.studies import section3_runs
 
 Z = 3.0  # tolerance of the statistical comparisons, in combined standard errors
@@ -230,3 +230,27 @@ def test_edmd_vibrated_end_to_end(tmp_path, wall):
     assert words[words.index("xlo") + 1] == wall and words[-2:] == ["xhi", "elastic"]
     assert s.fit.T0.value > 0 and s.profile.n_frames > 100
     assert s.measured_over_theory.N_f_over_Nd.error > 0
+
+
+@pytest.mark.parametrize("thermostat", ["gaussian", "stochastic"])
+def test_default_strength_gives_the_expected_temperature(tmp_path, thermostat):
+    """edmd-homogeneous plans with Enskog's collision rate (plan.collision_rate_factor): its
+    default strength is chi(n) times the Boltzmann gas's, and the gas settles at the
+    temperature its summary expects, within 5 standard errors; the Boltzmann expectation
+    (1/chi^2 below it under the Gaussian thermostat, chi^(-2/3) under white noise) is
+    excluded by the same measurement."""
+    from analysis import theory
+
+    params = dict(N=100, alpha=0.9, thermostat=thermostat, seed=1, production=3000)
+    r = granfluct.run("edmd-homogeneous", out=tmp_path / "r", **params)
+    s = r.summary
+    chi = theory.contact_value(0.04, 2)
+    assert plan.collision_rate_factor(r.params) == chi
+    dsmc = plan.make_plan(run_from_mapping(dict(params, method="dsmc"))).derived
+    assert r.plan.derived.thermostat_parameter == pytest.approx(
+        chi * dsmc.thermostat_parameter, rel=1e-14)
+    assert s.T_expected == pytest.approx(1.0, rel=1e-12)
+    T, err = s.T_g.value, s.T_g.error
+    assert abs(T - s.T_expected) < 5 * err, (T, err)
+    boltzmann = chi ** (-2.0 if thermostat == "gaussian" else -2.0 / 3.0)
+    assert abs(T - boltzmann) > 5 * err, (T, err, boltzmann)

@@ -121,24 +121,48 @@ def edmd_steps_per_sample(sample_every: float) -> int:
 # ---------------------------------------------------------------------------
 # physical set-up of a homogeneous run
 
+#: the homogeneous methods whose collision rate is Enskog's, chi(n) times the Boltzmann rate
+#: of the paper's temperature formulas: the hard disks/spheres of EDMD.  The DSMC is a
+#: Boltzmann gas; the soft disks of MD are left Boltzmann (N = 100, n = 0.04, alpha = 0.5,
+#: white noise: T = 0.992 +- 0.010 measured, 0.967 with chi: not resolved, not assumed)
+ENSKOG_METHODS = ("edmd-homogeneous",)
+
+
+def collision_rate_factor(run: HomogeneousParameters) -> float:
+    """The factor of the run's collision rate over the Boltzmann rate of the temperature
+    formulas: Enskog's contact value chi(n) (:func:`analysis.theory.contact_value`,
+    docs/theory.md §H3) for :data:`ENSKOG_METHODS`, else 1.
+
+    Every collision-driven rate (the cooling rate zeta) carries it, so a thermostat of
+    strength p acting on the Enskog gas settles where the Boltzmann gas would under p/chi:
+    T_Enskog(p) = T_Boltzmann(p/chi) (docs/theory.md §H4).
+    """
+    if run.method in ENSKOG_METHODS:
+        return float(theory.contact_value(run.density, run.d))
+    return 1.0
+
+
 def thermostat_parameter(run: HomogeneousParameters) -> float:
     """xi0^2 or gamma of the run; when unset, the value whose theoretical T is 1.
 
     Uses :func:`analysis.theory.temperature_stochastic` (T ~ xi2^(2/3)) and
-    :func:`analysis.theory.temperature_gaussian` (T ~ gamma^2).
+    :func:`analysis.theory.temperature_gaussian` (T ~ gamma^2), at the run's collision rate
+    (:func:`collision_rate_factor`: the default strength is chi times the Boltzmann gas's).
     """
+    chi = collision_rate_factor(run)
     if run.thermostat == "stochastic":
         if run.xi2 is not None:
             return run.xi2
-        return theory.temperature_stochastic(1.0, run.alpha, run.d, run.density) ** -1.5
+        return chi * theory.temperature_stochastic(1.0, run.alpha, run.d, run.density) ** -1.5
     if run.gamma is not None:
         return run.gamma
-    return theory.temperature_gaussian(1.0, run.alpha, run.d, run.density) ** -0.5
+    return chi * theory.temperature_gaussian(1.0, run.alpha, run.d, run.density) ** -0.5
 
 
 def expected_temperature(run: HomogeneousParameters) -> float:
-    """Stationary temperature predicted by the paper's formulas (with the Sonine factor)."""
-    p = thermostat_parameter(run)
+    """Stationary temperature predicted by the paper's formulas (with the Sonine factor), at
+    the run's collision rate: T(p/chi) (:func:`collision_rate_factor`)."""
+    p = thermostat_parameter(run) / collision_rate_factor(run)
     if run.thermostat == "stochastic":
         return theory.temperature_stochastic(p, run.alpha, run.d, run.density)
     return theory.temperature_gaussian(p, run.alpha, run.d, run.density)

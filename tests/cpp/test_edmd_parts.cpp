@@ -151,11 +151,12 @@ template <int DIM> static void test_cells()
   grid.clear(n);
   // random positions without overlaps (ties of collisions "now" would make the earliest
   // partner ambiguous), random velocities
-  for (int i = 0; i < n; i++) {
+  auto place = [&](int i, int upto) {
     for (bool free = false; !free;) {
       for (int a = 0; a < DIM; a++) part[i].x[a] = L * rng.uniform();
       free = true;
-      for (int j = 0; j < i; j++) {
+      for (int j = 0; j < upto; j++) {
+        if (j == i) continue;
         double r2 = 0.0;
         for (int a = 0; a < DIM; a++) {
           const double d = grid.nearest(part[j].x[a] - part[i].x[a], a);
@@ -164,11 +165,16 @@ template <int DIM> static void test_cells()
         free = free && r2 > 1.0;
       }
     }
+  };
+  for (int i = 0; i < n; i++) {
+    place(i, i);
     for (int a = 0; a < DIM; a++) part[i].v[a] = 2.0 * rng.uniform() - 1.0;
     part[i].t = 0.0;
     grid.coordinates(part[i].x, part[i].c);
     grid.insert(part.data(), i, grid.cell_index(part[i].c));
   }
+  // the brute-force earliest collision of every atom against the scans'
+  auto count_wrong = [&]() {
   int wrong = 0;
   for (int i = 0; i < n; i++) {
     Best best{INF, -1};
@@ -193,9 +199,30 @@ template <int DIM> static void test_cells()
     }
     if (best.j != brute.j || std::fabs(best.t - brute.t) > 1e-12 * (1.0 + brute.t)) ++wrong;
   }
+  return wrong;
+  };
   char what[80];
   std::snprintf(what, sizeof what, "cells %dD: the scan finds the brute-force earliest", DIM);
-  check_true(what, wrong == 0);
+  check_true(what, count_wrong() == 0);
+  // atoms moved at random between cells, each move a remove and an insert: the cells hold
+  // exactly their atoms, the scans still agree
+  for (int m = 0; m < 20000; m++) {
+    const int i = (int) (rng.uniform() * n);
+    grid.remove(part.data(), i);
+    place(i, n);
+    grid.coordinates(part[i].x, part[i].c);
+    grid.insert(part.data(), i, grid.cell_index(part[i].c));
+  }
+  int misplaced = 0, total = 0;
+  for (int c = 0; c < grid.cells(); c++)
+    for (int i : grid.atoms(part.data(), c)) {
+      ++total;
+      misplaced += part[i].cell != c;
+    }
+  std::snprintf(what, sizeof what, "cells %dD: after 2e4 moves each atom in its one cell", DIM);
+  check_true(what, misplaced == 0 && total == n);
+  std::snprintf(what, sizeof what, "cells %dD: ... and the scans agree with brute force", DIM);
+  check_true(what, count_wrong() == 0);
   // a crossing through the periodic face: coordinates wrap, position and image move by L
   Particle<DIM> &q = part[0];
   q.x[0] = L - 1e-3;
@@ -220,9 +247,16 @@ template <int DIM> static void test_cells()
   grid.remove(part.data(), 1);
   grid.coordinates(part[1].x, part[1].c);
   grid.insert(part.data(), 1, grid.cell_index(part[1].c));
-  std::snprintf(what, sizeof what, "cells %dD: find_overlap finds a pair at 0.5", DIM);
-  check_true(what, grid.find_overlap(part.data(), n, 1.0 - 1e-10, io, jo, dist) &&
-                       std::fabs(dist - 0.5) < 1e-9);
+  // (atom 0 was put at the face without a look at its neighbours: the first overlapping
+  // pair found may be another one of atom 0's)
+  const bool found = grid.find_overlap(part.data(), n, 1.0 - 1e-10, io, jo, dist);
+  double d2 = 0.0;
+  for (int a = 0; a < DIM; a++) {
+    const double d = found ? grid.nearest(part[jo].x[a] - part[io].x[a], a) : 0.0;
+    d2 += d * d;
+  }
+  std::snprintf(what, sizeof what, "cells %dD: find_overlap finds an overlapping pair", DIM);
+  check_true(what, found && io == 0 && dist < 1.0 && std::fabs(dist - std::sqrt(d2)) < 1e-12);
 }
 
 /* ---------------------------------------------------------------------- */
