@@ -180,6 +180,29 @@ def test_elastic_gas_conserves_and_collides_at_enskog_rate(lammps):
     assert br.se < 2e-3 * nu  # the test resolves a 1 % error of the collision rule
 
 
+@pytest.mark.slow
+def test_elastic_gas_over_1e7_collisions(lammps):
+    """The gas above for 1e7 collisions (about 15 s) with the overlap check after every step
+    (`check yes`): the energy to round-off over the whole run, the momentum zero, no pair
+    ever closer than sigma (1 - 1e-10), and the collision frequency Enskog's within its
+    error and within 0.5 %."""
+    d, n, nx, dt, every = 2, 0.3, 32, 0.3, 50
+    N = nx * nx
+    res = lammps(lattice_system(d, n, nx) + f"timestep {dt}\nfix md all edmd alpha 1 check yes\n"
+                 + moments_series(every) + "run 40000\n")
+    s = res.table("series.dat")
+    E, ncoll, px, py = s[:, 1], s[:, 6], s[:, 8], s[:, 9]
+    assert ncoll[-1] > 1e7
+    assert np.abs(E - E[0]).max() < 1e-10 * E[0]
+    assert np.abs(px).max() < 1e-11 and np.abs(py).max() < 1e-11
+    skip = len(s) // 20
+    T = 2 * E[0] / (d * (N - 1))
+    br = blocking(2 * np.diff(ncoll[skip:]) / N / (every * dt))
+    nu = enskog_frequency_2d(n, T)
+    assert br.reliable and abs(br.mean - nu) < Z * br.se, (br.mean, br.se, nu)
+    assert abs(br.mean / nu - 1) < 0.005
+
+
 # ---------------------------------------------------------------------------
 # exact identities
 
