@@ -150,7 +150,7 @@ def main() -> int:
             if not args.no_vibrated and rep < 2:  # minutes each: best of 2
                 keep(("baseline", "vibrated"), run_baseline(exe, "vibrated", 200.0))
                 for tree in trees:
-                    r = vibrated_run(tree, "edmd-vibrated", N, args.production)
+                    r = vibrated_run(tree, "edmd-vibrated", N, args.production, share=False)
                     keep((_commit(tree), "vibrated"), r, rate="command_rate")
             for (who, system), r in sorted(best.items()):
                 rate = r.get("command_rate", r["collisions_per_second"])

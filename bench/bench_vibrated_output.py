@@ -104,8 +104,9 @@ def event_counts(out: Path, method: str) -> dict:
             "wall_impacts_per_collision": float(last["wall_collisions"]) / coll}
 
 
-def measure(tree: Path, method: str, N: int, production: float) -> dict:
-    """One `granfluct run` of ``tree``'s code in a fresh directory."""
+def measure(tree: Path, method: str, N: int, production: float, share: bool = True) -> dict:
+    """One `granfluct run` of ``tree``'s code in a fresh directory (``share``: and the
+    output's share of the loop, :func:`output_share`, a second LAMMPS run)."""
     H = math.sqrt(N / 0.04)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
@@ -130,7 +131,7 @@ def measure(tree: Path, method: str, N: int, production: float) -> dict:
         prod_time = (summary["n_samples"] - 1) * der["sample_dt"]
         independent = prod_time / summary["tau_int_time"]
         frames_bytes = sum(v for k, v in files.items() if k != "traj.h5md")
-        share = output_share(tree, out)
+        share = output_share(tree, out) if share else {}
         counts = event_counts(out, method)
     b = log_breakdown(logs)
     return {"tree": _commit(tree), "method": method, "N": N, "production": production,

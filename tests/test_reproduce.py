@@ -223,7 +223,8 @@ def test_quick_report_prints_the_numbers_it_printed_before(tmp_path):
     """The quick preset's report table, regenerated from scratch, holds the same rows as
     tests/data/quick_report_rows.json (made when the vibrated gas's profiles moved from the
     dumps to the frames of strip sums; the rows before then, of commit ffd0ea7, are within
-    0.042 error bars of these: docs/validation/output.md): the same quantities, and every
+    0.042 error bars of these: docs/validation/output.md; its two EDMD - DSMC rows redrawn
+    when edmd-homogeneous took Enskog's collision rate): the same quantities, and every
     number (measured, error, theory, paper, z) equal to the last bit (the runs are
     bit-reproducible); a note differs at most in the wall time it quotes."""
     golden = json.loads((Path(__file__).parent / "data" / "quick_report_rows.json").read_text())
