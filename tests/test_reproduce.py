@@ -25,12 +25,26 @@ def test_shipped_presets_load_and_cover_every_group(name):
     assert {r.wall for r in groups["profiles"]} == {"thermal", "sawtooth", "sine"}
     assert any(r.method == "edmd-homogeneous" for r in groups["section3"])
     if name == "paper":
-        # the MD of the vibrated gas is event-driven (every wall), as the paper's; one soft-MD
-        # run of the Fig. profiles system stays for comparison
+        # the MD is event-driven (every wall), as the paper's: no soft-contact MD (the preset
+        # crosscheck)
         assert {r.wall for r in groups["profiles"] if r.method == "edmd-vibrated"} == {
             "thermal", "sawtooth", "sine"}
-        assert [r.wall for r in groups["profiles"] if r.method == "md-vibrated"] == ["thermal"]
+        assert not any(r.method.startswith("md-") for g in groups.values() for r in g)
         assert max(r.N for r in groups["scan_square"]) == 10000
+
+
+def test_crosscheck_preset_runs_the_three_methods_on_the_same_systems():
+    p = load_preset(resolve_preset("crosscheck"))
+    groups = p.groups()
+    assert set(groups) == {"section3", "profiles"}
+    for g, methods in (("section3", {"dsmc", "md-homogeneous", "edmd-homogeneous"}),
+                       ("profiles", {"dsmc-vibrated", "md-vibrated", "edmd-vibrated"})):
+        assert {r.method for r in groups[g]} == methods
+        # the same system for every method
+        keys = ("N", "alpha", "density") + (("wall", "H") if g == "profiles" else ())
+        systems = {tuple(getattr(r, k) for k in keys) for r in groups[g]
+                   if getattr(r, "thermostat", "stochastic") == "stochastic"}
+        assert len(systems) == 1, systems
 
 
 @pytest.mark.parametrize("text, message", [

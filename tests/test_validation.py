@@ -930,7 +930,8 @@ def test_every_shipped_configuration_passes_the_plan(monkeypatch):
 
     monkeypatch.setattr(plan, "measure_restitution", lambda alpha, *a, **k: alpha)
     runs = section3_runs("demo") + section3_runs("full") + demo_runs()
-    for name in ("quick", "paper", str(Path(__file__).parent / "data" / "mini.toml")):
+    presets = ("quick", "paper", "crosscheck", str(Path(__file__).parent / "data" / "mini.toml"))
+    for name in presets:
         for group in load_preset(resolve_preset(name)).groups().values():
             runs += group
     for kind in ("square", "L", "H"):

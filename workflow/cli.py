@@ -374,11 +374,11 @@ def cmd_reproduce(args) -> int:
 
     jobs = check_jobs(args.jobs)
     if not args.preset.strip():
-        fail("preset", args.preset, "quick | paper (presets/) or the path of a preset TOML "
+        fail("preset", args.preset, "quick | paper | crosscheck (presets/) or the path of a preset TOML "
              "file (it is empty)")
     path = resolve_preset(args.preset)
     if not path.exists():
-        fail("preset", args.preset, f"quick | paper (presets/) or the path of a preset TOML "
+        fail("preset", args.preset, f"quick | paper | crosscheck (presets/) or the path of a preset TOML "
              f"file (there is no file {path})")
     preset = load_preset(path)
     check_output_dir("out", f"results/{preset.name}" if args.out is None else args.out)
@@ -497,7 +497,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("reproduce", help="every run of the paper's figures and numbers (cached, "
                                          "resumable), the figures and an HTML report")
     p.add_argument("--preset", default="quick",
-                   help="quick | paper (files in presets/) or the path of a preset TOML file")
+                   help="quick | paper | crosscheck (files in presets/) or the path of a preset TOML file")
     p.add_argument("--out", help="output directory (default results/<preset name>)")
     p.add_argument("--jobs", type=NUMBER, help="simultaneous runs (default: number of cores)")
     p.set_defaults(func=cmd_reproduce)
