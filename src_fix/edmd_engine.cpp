@@ -28,7 +28,7 @@ namespace LAMMPS_NS {
 namespace EDMD {
 
 static constexpr double NEVER = -1e300;    // "last collision" of an atom that never collided
-static constexpr double RESORT_CROSSINGS = 2.0;    // face crossings per atom between sorts
+static constexpr double RESORT_CROSSINGS = 8.0;    // face crossings per atom between sorts
 
 namespace {
 
@@ -210,7 +210,7 @@ void EngineT<DIM, THERMO, TC>::kick_all(double t, Tally &tally)
   std::vector<double> &dv = kick_buffer;
   double mean[DIM];
   NoiseKicks<DIM>::draw(p.key, label.data(), n, nimpact, p.kick_sd, dv, mean);
-  // the kicks and their sums in the order of load (ext), whatever the atoms' order
+  // the kicks and their sum in the order of load (ext), whatever the atoms' order
   double de = 0.0;
   for (int e = 0; e < n; e++) {
     Particle<DIM> &q = part[intl[e]];
@@ -348,9 +348,11 @@ void EngineT<DIM, THERMO, TC>::finish_step(double *x, double *v, int *img, doubl
   const int n = p.n;
   const double tend = p.step_time, g = p.growth;
   double mean[DIM] = {0.0};
-  // the sums (centre of mass, kinetic energy) in the order of load, whatever the atoms'
-  for (int e = 0; e < n; e++) {
-    Particle<DIM> &q = part[intl[e]];
+  // the Gaussian thermostat's sums (centre of mass, kinetic energy) in the order of load,
+  // whatever the atoms' (the others have none that matters: in the atoms' order)
+  constexpr bool LOAD_ORDER = THERMO == GAUSSIAN;
+  for (int m = 0; m < n; m++) {
+    Particle<DIM> &q = part[LOAD_ORDER ? intl[m] : m];
     move_to(q, tend);
     q.t = 0.0;
     if constexpr (THERMO == GAUSSIAN)
@@ -361,8 +363,8 @@ void EngineT<DIM, THERMO, TC>::finish_step(double *x, double *v, int *img, doubl
   }
   if constexpr (THERMO == GAUSSIAN) frame.end_step(mean, n, p.dt);
   double kin = 0.0;
-  for (int e = 0; e < n; e++) {
-    const int k = intl[e];
+  for (int m = 0; m < n; m++) {
+    const int k = LOAD_ORDER ? intl[m] : m, e = LOAD_ORDER ? m : ext[k];    // e: the fix's
     Particle<DIM> &q = part[k];
     for (int a = 0; a < DIM; a++) {
       if constexpr (THERMO == GAUSSIAN) q.v[a] -= mean[a];
