@@ -77,13 +77,14 @@ $(BUILD)/test_format: tests/cpp/test_format.cpp src_fix/granfluct_format.h src_f
 	g++ -std=c++17 -O2 -Isrc_fix $< -o $@
 
 # fix dsmc's parts without LAMMPS (src_fix/dsmc_*.h): -O3 -fno-math-errno as the plugin
-$(BUILD)/test_dsmc_parts: tests/cpp/test_dsmc_parts.cpp $(wildcard src_fix/dsmc_*.h) \
+$(BUILD)/test_dsmc_parts: tests/cpp/test_dsmc_parts.cpp tests/cpp/checks.h \
+                          $(wildcard src_fix/dsmc_*.h) \
                           src_fix/granfluct_moments.h src_fix/granfluct_random.h
 	@mkdir -p $(BUILD)
 	g++ -std=c++17 -O3 -fno-math-errno -Isrc_fix $< -o $@
 
 # fix edmd's engine without LAMMPS (src_fix/edmd_*), -O3 -fno-math-errno as the plugin
-$(BUILD)/test_edmd_parts: tests/cpp/test_edmd_parts.cpp src_fix/edmd_engine.cpp \
+$(BUILD)/test_edmd_parts: tests/cpp/test_edmd_parts.cpp tests/cpp/checks.h src_fix/edmd_engine.cpp \
                           $(wildcard src_fix/edmd_*.h) src_fix/granfluct_random.h \
                           src_fix/granfluct_wall_laws.h
 	@mkdir -p $(BUILD)

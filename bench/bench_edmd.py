@@ -32,7 +32,7 @@ from workflow import provenance
 from workflow.io import atomic_write_json
 
 DENSITY = 0.04
-SIDES = {1000: 32, 10000: 100, 100000: 316}
+SIDES = {1000: 32, 10000: 100, 100000: 316, 1000000: 1000}
 
 
 def mean_free_time(n: float = DENSITY, T: float = 1.0) -> float:

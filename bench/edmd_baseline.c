@@ -11,11 +11,12 @@
      edmd_baseline homogeneous N density alpha collisions_per_disk seed [relax]
      edmd_baseline vibrated    N density alpha collisions_per_disk seed T0 [relax]
    homogeneous: periodic square box, square lattice, Gaussian velocities at T = 1, melted
-   for relax (default 5) collisions per disk before the timed window.  vibrated: the square box of side
-   H = sqrt(N / density), a thermal wall (flux-weighted Maxwellian at T0, contact at sigma/2)
-   at x = 0, an elastic wall at x = H (on the centres), periodic in y, relaxed for relax
-   (default 5) collisions per disk first.  Prints one line of key=value pairs: collisions, events,
-   crossings, seconds (the timed window), collisions_per_second, energy.
+   for relax (default 5) collisions per disk before the timed window.  vibrated: the square
+   box of side H = sqrt(N / density), a thermal wall (flux-weighted Maxwellian at T0,
+   contact at sigma/2) at x = 0, an elastic wall at x = H (on the centres), periodic in y,
+   relaxed for relax (default 5) collisions per disk first.  Prints one line of key=value
+   pairs: collisions, events, crossings, seconds (the timed window), collisions_per_second,
+   energy_per_disk.
    sigma = 1, mass = 1. */
 
 #define _POSIX_C_SOURCE 199309L

@@ -13,6 +13,7 @@
 #include "dsmc_rate.h"
 #include "dsmc_sampling.h"
 #include "dsmc_thermostat.h"
+#include "checks.h"
 
 #include <algorithm>
 #include <cmath>
@@ -23,29 +24,6 @@
 
 using namespace GranFluct::DSMC;
 using GranFluct::Xoshiro256pp;
-
-static int failures = 0;
-
-// |got - want| <= tol
-static void check_close(const char *what, double got, double want, double tol)
-{
-  const bool ok = std::fabs(got - want) <= tol;
-  std::printf("%-52s %14.8g  expected %14.8g +- %.2e  %s\n", what, got, want, tol,
-              ok ? "ok" : "FAIL");
-  if (!ok) ++failures;
-}
-
-// a statistical estimate within 5 standard errors
-static void check_stat(const char *what, double got, double want, double err)
-{
-  check_close(what, got, want, 5.0 * err);
-}
-
-static void check_true(const char *what, bool ok)
-{
-  std::printf("%-52s %s\n", what, ok ? "ok" : "FAIL");
-  if (!ok) ++failures;
-}
 
 /* ---------------------------------------------------------------------- */
 // one collision: momentum, energy loss, normal and tangential parts, the cosine law

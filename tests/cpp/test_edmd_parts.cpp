@@ -13,6 +13,7 @@
 #include "edmd_thermostats.h"
 #include "edmd_walls.h"
 #include "granfluct_random.h"
+#include "checks.h"
 
 #include <algorithm>
 #include <cmath>
@@ -22,22 +23,6 @@
 
 using namespace LAMMPS_NS::EDMD;
 using GranFluct::Xoshiro256pp;
-
-static int failures = 0;
-
-static void check_close(const char *what, double got, double want, double tol)
-{
-  const bool ok = std::fabs(got - want) <= tol;
-  std::printf("%-58s %14.8g  expected %14.8g +- %.2e  %s\n", what, got, want, tol,
-              ok ? "ok" : "FAIL");
-  if (!ok) ++failures;
-}
-
-static void check_true(const char *what, bool ok)
-{
-  std::printf("%-58s %s\n", what, ok ? "ok" : "FAIL");
-  if (!ok) ++failures;
-}
 
 /* ---------------------------------------------------------------------- */
 // the calendar: top() is the least (key, atom) after any sequence of updates and shifts
@@ -285,7 +270,8 @@ static void test_walls()
   double best = INF;
   int code = -1;
   thermal.predict(q, 0.0, 9, best, code);
-  check_true("walls: the driving wall is predicted for a near atom", code == WALL_LO && best == 1.0);
+  check_true("walls: the driving wall is predicted for a near atom",
+             code == WALL_LO && best == 1.0);
   Tally tally;
   uint64_t draw = 0;
   // sawtooth: v_n' = (1 + alpha_w) V - alpha_w v_n with alpha_w = 1
