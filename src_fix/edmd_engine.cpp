@@ -400,8 +400,9 @@ void EngineT<DIM, THERMO, TC>::finish_step(double *x, double *v, int *img, doubl
   kin0 = kin;
   if constexpr (WALLED || THERMO == NOISE) set_clock(clock + p.dt, (double) nimpact);
   // the atoms in the order of their cells again once they have crossed RESORT_CROSSINGS
-  // faces each on average: the atoms of a scan's cells then share cache lines (N = 1e5:
-  // 2.1e5 collisions/s in the order of the last rebuild, 7.7e5 at N = 1e4)
+  // faces each on average, so that the atoms of a scan's cells share cache lines (meant
+  // for N >= 1e5, whose rate per collision is a quarter of N = 1e4's; the gain is not
+  // resolved on the development VM: docs/validation/edmd_speed.md)
   crossings += tally.ncross;
   const bool sort = crossings >= RESORT_CROSSINGS * n;
   auto shift_slots = [&](auto shift_time) {

@@ -398,19 +398,21 @@ def _unused(run, name: str, why: str) -> None:
         fail(name, value, f"unset ({why}; this run would ignore it)")
 
 
-def thermostat_range(thermostat: str, alpha: float, d: int, density: float) -> tuple:
+def thermostat_range(thermostat: str, alpha: float, d: int, density: float,
+                     rate_factor: float = 1.0) -> tuple:
     """(lo, hi, T1): the xi2 (stochastic) or gamma (gaussian) values whose predicted
     temperature lies in [T_MIN, T_MAX], and T1, the temperature at xi2 or gamma = 1.
 
     T = T1 xi2^(2/3) (analysis.theory.temperature_stochastic), T = T1 gamma^2
-    (analysis.theory.temperature_gaussian).
+    (analysis.theory.temperature_gaussian), of a gas whose collision rate is rate_factor
+    times Boltzmann's (workflow.plan.collision_rate_factor: T1 is then that of 1/rate_factor).
     """
     from analysis import theory
 
     if thermostat == "stochastic":
-        T1 = float(theory.temperature_stochastic(1.0, alpha, d, density))
+        T1 = float(theory.temperature_stochastic(1.0 / rate_factor, alpha, d, density))
         return (T_MIN / T1) ** 1.5, (T_MAX / T1) ** 1.5, T1
-    T1 = float(theory.temperature_gaussian(1.0, alpha, d, density))
+    T1 = float(theory.temperature_gaussian(1.0 / rate_factor, alpha, d, density))
     return math.sqrt(T_MIN / T1), math.sqrt(T_MAX / T1), T1
 
 
@@ -421,10 +423,11 @@ def _exp10_text(log10: float) -> str:
 
 
 def check_thermostat_parameter(name: str, value, thermostat: str, alpha: float, d: int,
-                               density: float) -> float:
-    """xi2 or gamma (under ``name``): > 0 and a predicted temperature in [T_MIN, T_MAX]."""
+                               density: float, rate_factor: float = 1.0) -> float:
+    """xi2 or gamma (under ``name``): > 0 and a predicted temperature in [T_MIN, T_MAX]
+    (``rate_factor``: :func:`thermostat_range`)."""
     x = check_float(name, value, 0.0)
-    lo, hi, T1 = thermostat_range(thermostat, alpha, d, density)
+    lo, hi, T1 = thermostat_range(thermostat, alpha, d, density, rate_factor)
     if not lo <= x <= hi:
         power = 2.0 / 3.0 if thermostat == "stochastic" else 2.0
         log_T = math.log10(T1) + power * math.log10(x)
@@ -809,19 +812,22 @@ class HomogeneousParameters:
         if edmd and self.thermostat not in EDMD_THERMOSTATS:
             fail("thermostat", typed(self, "thermostat"), " | ".join(EDMD_THERMOSTATS)
                  + " for edmd-homogeneous (fix edmd has no such thermostat)")
+        from .plan import collision_rate_factor
+
+        chi = collision_rate_factor(self)    # the predicted temperature at the run's rate
         if self.thermostat == "stochastic":
             if self.gamma is not None:
                 fail("gamma", typed(self, "gamma"),
                       "unset for the stochastic thermostat (give xi2)")
             if self.xi2 is not None:
                 set_("xi2", check_thermostat_parameter("xi2", self.xi2, "stochastic", self.alpha,
-                                                       self.d, self.density))
+                                                       self.d, self.density, chi))
         else:
             if self.xi2 is not None:
                 fail("xi2", typed(self, "xi2"), "unset for the gaussian thermostat (give gamma)")
             if self.gamma is not None:
                 set_("gamma", check_thermostat_parameter("gamma", self.gamma, "gaussian",
-                                                         self.alpha, self.d, self.density))
+                                                         self.alpha, self.d, self.density, chi))
         _validate_run_control(self, set_, md)
 
     # -- derived quantities -------------------------------------------------

@@ -369,15 +369,31 @@ static void test_engine_elastic()
     }
   engine->set_clock(0.0, 0.0);
   engine->load(x.data(), v.data(), img.data(), tl.data(), order.data());
+  // (one Tally over all steps: its crossings grow, and the engine re-sorts its atoms at
+  // almost every step; the outputs stay in the engine's order of load: atom k is input
+  // atom order[k])
+  {
+    std::vector<double> x0(x);
+    for (int k = 0; k < n; k++)
+      for (int a = 0; a < 2; a++) x[2 * k + a] = x0[2 * order[k] + a];
+  }
   Tally tally;
-  bool overlap = false, ok = true;
+  bool overlap = false, ok = true, continuous = true;
+  const double vmax = std::sqrt(2.0 * e0);    // no atom is faster in an elastic gas
   for (int step = 0; step < 200; step++) {
+    const std::vector<double> before(x);
     ok = ok && engine->advance(tally) == OK;
     engine->finish_step(x.data(), v.data(), img.data(), tl.data(), tally);
     int i, j;
     double dist;
     overlap = overlap || engine->find_overlap(1e-10, i, j, dist);
+    for (int k = 0; k < 2 * n; k++) {    // each atom of the fix's order moved at most vmax dt
+      double d = x[k] - before[k];
+      d -= L * std::round(d / L);
+      continuous = continuous && std::fabs(d) <= vmax * p.dt;
+    }
   }
+  check_true("engine: each atom (order of load) moves continuously", continuous);
   double e1 = 0.0;
   for (int k = 0; k < 2 * n; k++) e1 += 0.5 * v[k] * v[k];
   check_true("engine: elastic gas ran (> 20 collisions per atom)", ok && tally.ncoll > 10.0 * n);
