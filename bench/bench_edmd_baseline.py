@@ -39,9 +39,9 @@ import time
 from pathlib import Path
 
 from bench.bench_edmd import script as homogeneous_script
-from bench.bench_vibrated_output import _commit, log_breakdown, measure as vibrated_run
-from bench.common import loop_time
-from workflow import paths, provenance
+from bench.bench_vibrated_output import _commit, measure as vibrated_run
+from bench.common import lmp, loop_time
+from workflow import provenance
 from workflow.io import atomic_write_json
 
 REPO = Path(__file__).resolve().parents[1]
@@ -72,34 +72,28 @@ def run_baseline(exe: Path, system: str, per_disk: float, prefix: list | None = 
             "crossings_per_collision": float(vals["crossings"]) / coll}
 
 
-def lmp_log(tree: Path, script: str, prefix: list | None = None) -> str:
-    """LAMMPS on ``script`` with the plugin of ``tree``, in a scratch directory."""
-    with tempfile.TemporaryDirectory() as tmp:
-        plugin = tree / "build" / "granfluctplugin.so"
-        (Path(tmp) / "in.bench").write_text(f"plugin load {plugin}\n" + script)
-        proc = subprocess.run([*(prefix or []), str(paths.lmp_executable()), "-in", "in.bench",
-                               "-log", "log", "-screen", "none", "-nocite"], cwd=tmp,
-                              capture_output=True, text=True, env=paths.lammps_environment())
-        log = (Path(tmp) / "log").read_text()
-        if proc.returncode != 0:
-            raise RuntimeError(log[-2000:])
-        return log
+def homogeneous_log(tree: Path, steps: int, prefix: list | None = None) -> tuple:
+    """The homogeneous gas by ``tree``'s plugin: its log and the collisions, crossings and
+    stale predictions of the timed window."""
+    log = lmp(homogeneous_script(N, "none", steps), tree / "build" / "granfluctplugin.so",
+              prefix)
+    return (log, *map(float, _END.findall(log)[-1]))
 
 
 def run_homogeneous(tree: Path, steps: int = 40) -> dict:
-    log = lmp_log(tree, homogeneous_script(N, "none", steps))
-    coll, cross, stale = map(float, _END.findall(log)[-1])
+    log, coll, cross, stale = homogeneous_log(tree, steps)
     return {"collisions": coll, "collisions_per_second": coll / loop_time(log),
             "events_per_collision": (coll + cross + stale) / coll,
             "crossings_per_collision": cross / coll}
 
 
-def cachegrind_ir(cmd_prefix_run) -> float:
-    """Instructions of one run under cachegrind (its total)."""
+def cachegrind_ir(run_behind) -> tuple:
+    """(instructions, result) of ``run_behind(prefix)`` under cachegrind: its total count
+    and what the run returned."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "cg.out"
-        result = cmd_prefix_run(["valgrind", "--tool=cachegrind", "--cache-sim=no",
-                                 f"--cachegrind-out-file={out}"])
+        result = run_behind(["valgrind", "--tool=cachegrind", "--cache-sim=no",
+                             f"--cachegrind-out-file={out}"])
         text = subprocess.run(["cg_annotate", str(out)], capture_output=True, text=True).stdout
         ir = float(re.search(r"^\s*([0-9,]+)\s.*PROGRAM TOTALS", text, re.M).group(1)
                    .replace(",", ""))
@@ -115,11 +109,7 @@ def instructions_per_event(tree: Path | None, exe: Path) -> float:
         return (ir2 - ir1) / (r2["events"] - r1["events"])
 
     def run(steps):
-        def go(pre):
-            log = lmp_log(tree, homogeneous_script(N, "none", steps), pre)
-            coll, cross, stale = map(float, _END.findall(log)[-1])
-            return coll + cross + stale
-        return cachegrind_ir(go)
+        return cachegrind_ir(lambda pre: sum(homogeneous_log(tree, steps, pre)[1:]))
     (ir1, e1), (ir2, e2) = run(10), run(20)
     return (ir2 - ir1) / (e2 - e1)
 

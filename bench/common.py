@@ -16,12 +16,15 @@ from workflow import paths
 __all__ = ["dsmc_script", "lmp", "loop_time", "md_disks", "workflow_log"]
 
 
-def lmp(script: str) -> str:
+def lmp(script: str, plugin: Path | None = None, prefix: list | None = None) -> str:
+    """The log of LAMMPS on ``script`` in a scratch directory, with this tree's plugin or
+    ``plugin`` (another checkout's), the command behind ``prefix`` (e.g. valgrind)."""
+    plugin = paths.plugin_path() if plugin is None else plugin
     with tempfile.TemporaryDirectory() as tmp:
-        (Path(tmp) / "in.bench").write_text(f"plugin load {paths.plugin_path()}\n" + script)
-        proc = subprocess.run([str(paths.lmp_executable()), "-in", "in.bench", "-log", "log",
-                               "-screen", "none", "-nocite"], cwd=tmp, capture_output=True,
-                              text=True, env=paths.lammps_environment())
+        (Path(tmp) / "in.bench").write_text(f"plugin load {plugin}\n" + script)
+        proc = subprocess.run([*(prefix or []), str(paths.lmp_executable()), "-in", "in.bench",
+                               "-log", "log", "-screen", "none", "-nocite"], cwd=tmp,
+                              capture_output=True, text=True, env=paths.lammps_environment())
         log = (Path(tmp) / "log").read_text()
         if proc.returncode != 0:
             raise RuntimeError(log[-2000:])

@@ -69,7 +69,8 @@ struct Best {
    the smaller root of |r + u s| = sigma, in the cancellation-free form
      s = (r^2 - sigma^2) / (-b + sqrt(b^2 - u^2 (r^2 - sigma^2))),  b = r.u < 0,
    which is >= 0.  A candidate that cannot beat bound (s >= c/(-2b) > bound - t) is
-   rejected before the square root.
+   rejected by the cheap test c >= -2b (bound - t).  Every case is a mask (no branch on the
+   data): the square root and the division are computed for every pair.
 ------------------------------------------------------------------------- */
 
 // a or b by a mask, without a branch (the compiler may turn a ?: of doubles into one)

@@ -28,7 +28,6 @@ namespace LAMMPS_NS {
 namespace EDMD {
 
 static constexpr double NEVER = -1e300;    // "last collision" of an atom that never collided
-static constexpr double RESORT_CROSSINGS = 8.0;    // face crossings per atom between sorts
 
 namespace {
 
@@ -38,7 +37,6 @@ template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
 
   explicit EngineT(const Params &p_) : p(p_), grid(p_), walls(p_)
   {
-    sigma2 = p.sigma * p.sigma;
     half1pa = 0.5 * (1.0 + p.alpha);
   }
 
@@ -60,17 +58,12 @@ template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
   void finish_step(double *x, double *v, int *img, double *tl, Tally &) override;
   bool find_overlap(double tol, int &i, int &j, double &dist) const override
   {
-    const bool found = grid.find_overlap(part.data(), p.n, p.sigma * (1.0 - tol), i, j, dist);
-    if (found) {
-      i = ext[i];
-      j = ext[j];
-    }
-    return found;
+    return grid.find_overlap(part.data(), p.n, p.sigma * (1.0 - tol), i, j, dist);
   }
 
  private:
   Params p;
-  double sigma2, half1pa;
+  double half1pa;
   CellGrid<DIM, WALLED> grid;
   Walls<DIM, THERMO> walls;
   std::vector<Particle<DIM>> part;
@@ -84,12 +77,7 @@ template <int DIM, int THERMO, bool TC> class EngineT final : public Engine {
   double clock = 0.0;       // walls, white noise: physical time at the start of the step
   uint64_t nimpact = 0;     // driving-wall impacts or kicks so far (the draws' counter)
   double tkick = INF;       // white noise: the next kick (time from the step's start)
-  std::vector<long> label;  // white noise: the atoms' tags, in the order of load
-  // the atoms are kept in the order of their cells (resort): ext[k] is the index of atom k
-  // in the order of load (the fix's), intl its inverse
-  std::vector<int> ext, intl;
-  double crossings = 0.0;    // since the last sort
-  void resort();
+  std::vector<long> label;  // white noise: the atoms' tags
 
   // kernels, in the order of an event
   GF_INLINE void move_to(Particle<DIM> &q, double t)
@@ -210,13 +198,12 @@ void EngineT<DIM, THERMO, TC>::kick_all(double t, Tally &tally)
   std::vector<double> &dv = kick_buffer;
   double mean[DIM];
   NoiseKicks<DIM>::draw(p.key, label.data(), n, nimpact, p.kick_sd, dv, mean);
-  // the kicks and their sum in the order of load (ext), whatever the atoms' order
   double de = 0.0;
-  for (int e = 0; e < n; e++) {
-    Particle<DIM> &q = part[intl[e]];
+  for (int k = 0; k < n; k++) {
+    Particle<DIM> &q = part[k];
     move_to(q, t);
     for (int a = 0; a < DIM; a++) {
-      const double w = q.v[a] + (dv[DIM * e + a] - mean[a]);
+      const double w = q.v[a] + (dv[DIM * k + a] - mean[a]);
       de += w * w - q.v[a] * q.v[a];
       q.v[a] = w;
     }
@@ -348,11 +335,8 @@ void EngineT<DIM, THERMO, TC>::finish_step(double *x, double *v, int *img, doubl
   const int n = p.n;
   const double tend = p.step_time, g = p.growth;
   double mean[DIM] = {0.0};
-  // the Gaussian thermostat's sums (centre of mass, kinetic energy) in the order of load,
-  // whatever the atoms' (the others have none that matters: in the atoms' order)
-  constexpr bool LOAD_ORDER = THERMO == GAUSSIAN;
-  for (int m = 0; m < n; m++) {
-    Particle<DIM> &q = part[LOAD_ORDER ? intl[m] : m];
+  for (int k = 0; k < n; k++) {
+    Particle<DIM> &q = part[k];
     move_to(q, tend);
     q.t = 0.0;
     if constexpr (THERMO == GAUSSIAN)
@@ -363,8 +347,7 @@ void EngineT<DIM, THERMO, TC>::finish_step(double *x, double *v, int *img, doubl
   }
   if constexpr (THERMO == GAUSSIAN) frame.end_step(mean, n, p.dt);
   double kin = 0.0;
-  for (int m = 0; m < n; m++) {
-    const int k = LOAD_ORDER ? intl[m] : m, e = LOAD_ORDER ? m : ext[k];    // e: the fix's
+  for (int k = 0; k < n; k++) {
     Particle<DIM> &q = part[k];
     for (int a = 0; a < DIM; a++) {
       if constexpr (THERMO == GAUSSIAN) q.v[a] -= mean[a];
@@ -383,13 +366,13 @@ void EngineT<DIM, THERMO, TC>::finish_step(double *x, double *v, int *img, doubl
         }
         if (xa < lo) xa = lo;
       }
-      x[DIM * e + a] = xa;
-      img[DIM * e + a] = image[DIM * k + a] + shift;
-      v[DIM * e + a] = (THERMO == GAUSSIAN) ? frame.V[a] + q.v[a] : q.v[a];
+      x[DIM * k + a] = xa;
+      img[DIM * k + a] = image[DIM * k + a] + shift;
+      v[DIM * k + a] = (THERMO == GAUSSIAN) ? frame.V[a] + q.v[a] : q.v[a];
     }
     if constexpr (TC) {
       tlast[k] -= p.dt;
-      tl[e] = tlast[k];
+      tl[k] = tlast[k];
     }
   }
   kin *= 0.5;
@@ -399,61 +382,21 @@ void EngineT<DIM, THERMO, TC>::finish_step(double *x, double *v, int *img, doubl
   }
   kin0 = kin;
   if constexpr (WALLED || THERMO == NOISE) set_clock(clock + p.dt, (double) nimpact);
-  // the atoms in the order of their cells again once they have crossed RESORT_CROSSINGS
-  // faces each on average, so that the atoms of a scan's cells share cache lines (meant
-  // for N >= 1e5, whose rate per collision is a quarter of N = 1e4's; the gain is not
-  // resolved on the development VM: docs/validation/edmd_speed.md)
-  crossings += tally.ncross;
-  const bool sort = crossings >= RESORT_CROSSINGS * n;
-  auto shift_slots = [&](auto shift_time) {
+  if constexpr (THERMO == GAUSSIAN) {
+    auto shift_time = [tend, g](double t) { return (t - tend) / g; };
     for (auto &s : slot) {
       s.tcoll = shift_time(s.tcoll);
       s.tcross = shift_time(s.tcross);
     }
-    if (sort) {
-      resort();
-      build_calendar();    // the keys min(tcoll, tcross), as transform() would map them
-    } else
-      heap.transform(shift_time);
-  };
-  if constexpr (THERMO == GAUSSIAN)
-    shift_slots([tend, g](double t) { return (t - tend) / g; });
-  else
-    shift_slots([tend](double t) { return t - tend; });
-}
-
-/* ----------------------------------------------------------------------
-   the atoms in the order of their cells (a stable counting sort: ties in the current
-   order), every per-atom array permuted with them, the partners renamed, the cell lists
-   rebuilt in memory order; all atoms are at time 0 (the end of a step)
-------------------------------------------------------------------------- */
-
-template <int DIM, int THERMO, bool TC> void EngineT<DIM, THERMO, TC>::resort()
-{
-  const int n = p.n, ncells = grid.cells();
-  std::vector<int> start(ncells + 1, 0), from(n), to(n);
-  for (int k = 0; k < n; k++) ++start[part[k].cell + 1];
-  for (int c = 0; c < ncells; c++) start[c + 1] += start[c];
-  for (int k = 0; k < n; k++) {
-    const int e = start[part[k].cell]++;
-    from[e] = k;    // new index e holds old atom from[e]
-    to[k] = e;
+    heap.transform(shift_time);
+  } else {
+    auto shift_time = [tend](double t) { return t - tend; };
+    for (auto &s : slot) {
+      s.tcoll = shift_time(s.tcoll);
+      s.tcross = shift_time(s.tcross);
+    }
+    heap.transform(shift_time);
   }
-  auto permute = [&](auto &a, int width) {
-    auto old = a;
-    for (int e = 0; e < n; e++)
-      for (int w = 0; w < width; w++) a[(size_t) width * e + w] = old[(size_t) width * from[e] + w];
-  };
-  permute(part, 1);
-  permute(slot, 1);
-  permute(image, DIM);
-  permute(ext, 1);
-  if constexpr (TC) permute(tlast, 1);
-  for (auto &s : slot) s.partner = to[s.partner];
-  for (int e = 0; e < n; e++) intl[ext[e]] = e;
-  grid.clear(n);
-  for (int e = n - 1; e >= 0; e--) grid.insert(part.data(), e, part[e].cell);
-  crossings = 0.0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -501,10 +444,6 @@ void EngineT<DIM, THERMO, TC>::load(const double *x, const double *v, const int 
   // each cell's list in memory order
   for (int e = n - 1; e >= 0; e--) grid.insert(part.data(), e, grid.cell_index(part[e].c));
   kin0 = 0.5 * kin;
-  ext.resize(n);
-  intl.resize(n);
-  for (int e = 0; e < n; e++) ext[e] = intl[e] = e;
-  crossings = 0.0;
   for (int e = 0; e < n; e++) predict_all(e, 0.0);
   build_calendar();
 }
@@ -513,9 +452,8 @@ void EngineT<DIM, THERMO, TC>::load(const double *x, const double *v, const int 
 // White noise will use it inside the step: a kick changes the counter, so that the
 // collisions predicted with the atom go stale, and the atom predicts again
 template <int DIM, int THERMO, bool TC>
-void EngineT<DIM, THERMO, TC>::kick(int ke, const double *v)
+void EngineT<DIM, THERMO, TC>::kick(int k, const double *v)
 {
-  const int k = intl[ke];
   Particle<DIM> &q = part[k];
   move_to(q, 0.0);
   for (int a = 0; a < DIM; a++) {

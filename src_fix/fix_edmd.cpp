@@ -27,13 +27,11 @@
 #include "edmd_engine.h"
 #include "granfluct_checks.h"
 #include "granfluct_random.h"
-#include "granfluct_wall_laws.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <limits>
 #include <mpi.h>
 #include <utility>
 

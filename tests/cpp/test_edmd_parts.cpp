@@ -160,31 +160,31 @@ template <int DIM> static void test_cells()
   }
   // the brute-force earliest collision of every atom against the scans'
   auto count_wrong = [&]() {
-  int wrong = 0;
-  for (int i = 0; i < n; i++) {
-    Best best{INF, -1};
-    grid.template scan_neighbours<true>(part.data(), i, 0.0, 0, best);
-    // brute force over the atoms of the 3^d cells around i's, nearest image
-    Best brute{INF, -1};
-    for (int j = 0; j < n; j++) {
-      if (j == i) continue;
-      bool near = true;
-      for (int a = 0; a < DIM; a++) {
-        const int dc = ((part[j].c[a] - part[i].c[a]) % ncell + ncell) % ncell;
-        near = near && (dc <= 1 || dc == ncell - 1);
+    int wrong = 0;
+    for (int i = 0; i < n; i++) {
+      Best best{INF, -1};
+      grid.template scan_neighbours<true>(part.data(), i, 0.0, 0, best);
+      // brute force over the atoms of the 3^d cells around i's, nearest image
+      Best brute{INF, -1};
+      for (int j = 0; j < n; j++) {
+        if (j == i) continue;
+        bool near = true;
+        for (int a = 0; a < DIM; a++) {
+          const int dc = ((part[j].c[a] - part[i].c[a]) % ncell + ncell) % ncell;
+          near = near && (dc <= 1 || dc == ncell - 1);
+        }
+        if (!near) continue;
+        double r[DIM], u[DIM];
+        for (int a = 0; a < DIM; a++) {
+          r[a] = grid.nearest(part[j].x[a] - part[i].x[a], a);
+          u[a] = part[j].v[a] - part[i].v[a];
+        }
+        const double t = pair_time<DIM>(r, u, 1.0, 0.0, brute.t);
+        if (t < brute.t) brute = Best{t, j};
       }
-      if (!near) continue;
-      double r[DIM], u[DIM];
-      for (int a = 0; a < DIM; a++) {
-        r[a] = grid.nearest(part[j].x[a] - part[i].x[a], a);
-        u[a] = part[j].v[a] - part[i].v[a];
-      }
-      const double t = pair_time<DIM>(r, u, 1.0, 0.0, brute.t);
-      if (t < brute.t) brute = Best{t, j};
+      if (best.j != brute.j || std::fabs(best.t - brute.t) > 1e-12 * (1.0 + brute.t)) ++wrong;
     }
-    if (best.j != brute.j || std::fabs(best.t - brute.t) > 1e-12 * (1.0 + brute.t)) ++wrong;
-  }
-  return wrong;
+    return wrong;
   };
   char what[80];
   std::snprintf(what, sizeof what, "cells %dD: the scan finds the brute-force earliest", DIM);
@@ -369,9 +369,8 @@ static void test_engine_elastic()
     }
   engine->set_clock(0.0, 0.0);
   engine->load(x.data(), v.data(), img.data(), tl.data(), order.data());
-  // (one Tally over all steps: its crossings grow, and the engine re-sorts its atoms at
-  // almost every step; the outputs stay in the engine's order of load: atom k is input
-  // atom order[k])
+  // the outputs are in the engine's order (atom k is input atom order[k]): from there on
+  // each atom must move continuously
   {
     std::vector<double> x0(x);
     for (int k = 0; k < n; k++)
